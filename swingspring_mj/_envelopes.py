@@ -123,8 +123,11 @@ class Invariants:
         return 0.5 * (self.N - self.J)
 
     def as_dict(self) -> dict[str, float]:
-        return {"H": float(np.ravel(self.H)[0]), "J": float(np.ravel(self.J)[0]),
-                "N": float(np.ravel(self.N)[0])}
+        return {
+            "H": float(np.ravel(self.H)[0]),
+            "J": float(np.ravel(self.J)[0]),
+            "N": float(np.ravel(self.N)[0]),
+        }
 
 
 def invariants(env: ArrayLike) -> Invariants:

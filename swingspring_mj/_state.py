@@ -162,5 +162,3 @@ def qpos_qvel_to_paper(
     vel = qvel[..., 3:4] * u + np.cross(omega_world, rod)
     pos = rod + np.array([0.0, 0.0, params.l])
     return pos, vel
-
-

@@ -1,0 +1,113 @@
+"""The ``exact`` engine: the full nonlinear point mass on a spring, independent of MuJoCo.
+
+In paper coordinates the rod from the pivot ``(0, 0, l)`` to the bob is ``d = (x, y, z - l)``
+with length ``r = |d|``; per unit mass the spring pulls with ``omega_Z^2 (r - l0)`` along ``-d/r``
+and gravity pulls down:
+
+    x'' = -omega_Z^2 (1 - l0 / r) d,    plus ``-g`` in the z component.
+
+The full energy relative to the resting state is
+``E = m [ |v|^2 / 2 + g z + omega_Z^2 ((r - l0)^2 - (l - l0)^2) / 2 ]``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._ode import integrate
+from ._params import PAPER_PARAMS, SpringParams
+from ._sampling import DEFAULT_SAMPLE_DT, Sampling
+from ._state import PAPER_STATE, InitialState
+from ._trajectory import Trajectory
+
+__all__ = ["FULL_ENERGY_KIND", "angular_momentum", "full_energy", "simulate_exact"]
+
+FULL_ENERGY_KIND = "full energy relative to the resting state, J"
+
+DEFAULT_RTOL = 1e-12
+# absolute tolerance in m and m/s: 1e-9 of the paper's amplitudes (~1e-2)
+DEFAULT_ATOL = 1e-14
+
+
+def full_energy(pos: ArrayLike, vel: ArrayLike, params: SpringParams) -> NDArray[np.float64]:
+    """Full energy of the spring relative to rest, J; ``pos``, ``vel`` (..., 3) paper coords."""
+    pos = np.asarray(pos, dtype=float)
+    vel = np.asarray(vel, dtype=float)
+    rod = pos - np.array([0.0, 0.0, params.l])
+    r = np.linalg.norm(rod, axis=-1)
+    w2 = params.omega_Z**2
+    # (r - l0)^2 - (l - l0)^2 factored as (r - l)(r + l - 2 l0) to avoid cancellation
+    spring = 0.5 * w2 * (r - params.l) * (r + params.l - 2.0 * params.l0)
+    kinetic = 0.5 * np.sum(vel * vel, axis=-1)
+    return params.m * (kinetic + params.g * pos[..., 2] + spring)
+
+
+def angular_momentum(pos: ArrayLike, vel: ArrayLike, params: SpringParams) -> NDArray[np.float64]:
+    """Vertical angular momentum ``m (x vy - y vx)``, kg m^2/s; inputs (..., 3)."""
+    pos = np.asarray(pos, dtype=float)
+    vel = np.asarray(vel, dtype=float)
+    return params.m * (pos[..., 0] * vel[..., 1] - pos[..., 1] * vel[..., 0])
+
+
+def exact_rhs(params: SpringParams):
+    """Right-hand side ``f(t, (x, y, z, vx, vy, vz))`` of the full equations, SI units."""
+    w2, l, l0, g = params.omega_Z**2, params.l, params.l0, params.g
+
+    def rhs(_t: float, s: NDArray[np.float64]) -> NDArray[np.float64]:
+        x, y, z = s[0], s[1], s[2] - l
+        r = np.sqrt(x * x + y * y + z * z)
+        f = -w2 * (1.0 - l0 / r)
+        return np.array([s[3], s[4], s[5], f * x, f * y, f * z - g])
+
+    return rhs
+
+
+def simulate_exact(
+    state: InitialState = PAPER_STATE,
+    params: SpringParams = PAPER_PARAMS,
+    *,
+    duration: float,
+    sample_dt: float = DEFAULT_SAMPLE_DT,
+    rtol: float = DEFAULT_RTOL,
+    atol: float = DEFAULT_ATOL,
+    method: str = "DOP853",
+) -> Trajectory:
+    """Integrate the full nonlinear equations with scipy's adaptive ``method``.
+
+    Parameters
+    ----------
+    state : InitialState
+        Initial state, paper coordinates.
+    params : SpringParams
+        Physical parameters.
+    duration, sample_dt : float
+        Run length and output interval, s.
+    rtol, atol : float
+        Tolerances of the adaptive integrator (atol in m and m/s).
+    """
+    state.check_for(params)
+    sampling = Sampling.make(duration, sample_dt)
+    t = sampling.times
+    y = integrate(
+        exact_rhs(params),
+        state.as_array(),
+        t,
+        rtol=rtol,
+        atol=atol,
+        method=method,
+        what="the exact equations",
+    )
+    pos, vel = y[:, :3], y[:, 3:]
+    return Trajectory(
+        t=t,
+        pos=pos,
+        vel=vel,
+        energy=full_energy(pos, vel, params),
+        angular_momentum=angular_momentum(pos, vel, params),
+        engine="exact",
+        params=params,
+        initial_state=state,
+        settings={"sample_dt": sampling.sample_dt, "method": method, "rtol": rtol, "atol": atol},
+        energy_kind=FULL_ENERGY_KIND,
+    )
