@@ -131,7 +131,10 @@ class Invariants:
 
 
 def invariants(env: ArrayLike) -> Invariants:
-    """``H = Re{(a^2+b^2) c*}``, ``J = Im{a b*}``, ``N = |a|^2+|b|^2+4|c|^2`` of envelopes (..., 3)."""
+    """The invariants ``H = Re{(a^2+b^2) c*}``, ``J = Im{a b*}``, ``N = |a|^2+|b|^2+4|c|^2``.
+
+    ``env`` has shape (..., 3); each invariant has shape (...).
+    """
     env = np.asarray(env, dtype=complex)
     a, b, c = env[..., 0], env[..., 1], env[..., 2]
     H = np.real((a * a + b * b) * np.conj(c))

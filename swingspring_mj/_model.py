@@ -126,7 +126,7 @@ def params_from_model(model: mujoco.MjModel) -> SpringParams:
     if bob < 0 or spring < 0:
         raise SwingSpringError("the model has no body 'bob' or joint 'spring'; is it the spring?")
     m = float(model.body_mass[bob])
-    l = float(-model.body_ipos[bob][2])  # noqa: E741
+    l = float(-model.body_ipos[bob][2])
     g = float(-model.opt.gravity[2])
     k = float(np.ravel(model.jnt_stiffness[spring])[0])
     params = SpringParams(m=m, l=l, g=g, k=k)

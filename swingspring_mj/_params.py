@@ -50,7 +50,7 @@ class SpringParams:
     """
 
     m: float = 1.0
-    l: float = 1.0  # noqa: E741 - the paper's symbol for the equilibrium length
+    l: float = 1.0
     g: float = math.pi**2
     k: float = 4.0 * math.pi**2
 

@@ -75,7 +75,7 @@ class Sampling:
                 f"sample interval {sample_dt:g} s is longer than the duration {duration:g} s; "
                 "choose --sample-dt <= --duration"
             )
-        n = int(math.floor(duration / sample_dt * (1.0 + 1e-12))) + 1
+        n = math.floor(duration / sample_dt * (1.0 + 1e-12)) + 1
         return cls(duration=duration, sample_dt=sample_dt, n=n)
 
     @property

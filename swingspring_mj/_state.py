@@ -156,7 +156,7 @@ def qpos_qvel_to_paper(
     qvel = np.asarray(qvel, dtype=float)
     quat = qpos[..., :4] / np.linalg.norm(qpos[..., :4], axis=-1, keepdims=True)
     r = params.l + qpos[..., 4:5]
-    u = _rotate(quat, np.broadcast_to(np.array([0.0, 0.0, -1.0]), quat.shape[:-1] + (3,)))
+    u = _rotate(quat, np.broadcast_to(np.array([0.0, 0.0, -1.0]), (*quat.shape[:-1], 3)))
     rod = r * u
     omega_world = _rotate(quat, qvel[..., :3])
     vel = qvel[..., 3:4] * u + np.cross(omega_world, rod)
