@@ -1,5 +1,5 @@
-<!-- The swinging spring with a floor, lights and cameras, for the viewer and offscreen renders:
-     python -m mujoco.viewer --mjcf models/scene.xml -->
+<!-- The swinging spring with a floor, lights and cameras, for the viewer and offscreen renders.
+     Open it with MuJoCo's viewer: see models/README.md. -->
 <mujoco model="swinging_spring_scene">
   <include file="swinging_spring.xml"/>
 

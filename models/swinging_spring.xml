@@ -18,11 +18,12 @@
 <mujoco model="swinging_spring">
   <compiler angle="radian" autolimits="true"/>
 
-  <!-- RK4 is MuJoCo's integrator for conservative systems; timestep 2 ms = T_Z / 500.
+  <!-- RK4 is MuJoCo's integrator for conservative systems; timestep 1.25 ms = T_Z / 800 keeps
+       the energy error of a 1000 s run below 1e-8 relative (2 ms gives 1.6e-8).
        gravity = -g = -pi^2. Contacts are off: nothing touches. The energy flag makes
        mj_forward fill data.energy (gravity m g z_world plus spring k (s - springref)^2 / 2,
        plus kinetic), which the tests compare with the engines' energy formula. -->
-  <option timestep="0.002" integrator="RK4" gravity="0 0 -9.869604401089358">
+  <option timestep="0.00125" integrator="RK4" gravity="0 0 -9.869604401089358">
     <flag energy="enable" contact="disable"/>
   </option>
 

@@ -68,6 +68,7 @@ def simulate_cubic(
     rtol: float = DEFAULT_RTOL,
     atol: float = DEFAULT_ATOL,
     method: str = "DOP853",
+    max_step: float = np.inf,
 ) -> Trajectory:
     """Integrate the cubic equations (2.2)-(2.4); arguments as :func:`simulate_exact`."""
     state.check_for(params)
@@ -80,6 +81,7 @@ def simulate_cubic(
         rtol=rtol,
         atol=atol,
         method=method,
+        max_step=max_step,
         what="the cubic equations",
     )
     pos, vel = y[:, :3], y[:, 3:]
@@ -92,6 +94,12 @@ def simulate_cubic(
         engine="cubic",
         params=params,
         initial_state=state,
-        settings={"sample_dt": sampling.sample_dt, "method": method, "rtol": rtol, "atol": atol},
+        settings={
+            "sample_dt": sampling.sample_dt,
+            "method": method,
+            "rtol": rtol,
+            "atol": atol,
+            "max_step": None if np.isinf(max_step) else max_step,
+        },
         energy_kind=CUBIC_ENERGY_KIND,
     )

@@ -72,6 +72,7 @@ def simulate_exact(
     rtol: float = DEFAULT_RTOL,
     atol: float = DEFAULT_ATOL,
     method: str = "DOP853",
+    max_step: float = np.inf,
 ) -> Trajectory:
     """Integrate the full nonlinear equations with scipy's adaptive ``method``.
 
@@ -96,6 +97,7 @@ def simulate_exact(
         rtol=rtol,
         atol=atol,
         method=method,
+        max_step=max_step,
         what="the exact equations",
     )
     pos, vel = y[:, :3], y[:, 3:]
@@ -108,6 +110,12 @@ def simulate_exact(
         engine="exact",
         params=params,
         initial_state=state,
-        settings={"sample_dt": sampling.sample_dt, "method": method, "rtol": rtol, "atol": atol},
+        settings={
+            "sample_dt": sampling.sample_dt,
+            "method": method,
+            "rtol": rtol,
+            "atol": atol,
+            "max_step": None if np.isinf(max_step) else max_step,
+        },
         energy_kind=FULL_ENERGY_KIND,
     )

@@ -100,7 +100,7 @@ def build_model(
     params : SpringParams
         Physical parameters.
     timestep : float, optional
-        Integrator time step, s (the XML's 0.002 s when omitted).
+        Integrator time step, s (the XML's 0.00125 s when omitted).
     scene : bool
         Compile ``scene.xml`` (floor, light, cameras) instead of the bare model.
     """

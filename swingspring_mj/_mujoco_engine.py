@@ -141,15 +141,12 @@ def simulate_mujoco(
         k = min(samples_per_chunk, n - kept)
         # the last chunk needs one step past its last sample only, not a full stride
         nstep = (k - 1) * stride + 1 if kept + k == n else k * stride
-        rollout.rollout(
-            model,
-            datas,
-            init,
-            nstep=nstep,
-            state=state_buf[:, :nstep],
-            sensordata=sens_buf[:, :nstep],
-            skip_checks=False,
-        )
+        if nstep != state_buf.shape[1]:
+            # rollout writes its outputs as contiguous blocks: a shorter last chunk gets its
+            # own buffers rather than a (non-contiguous) slice of the big ones
+            state_buf = np.empty((nbatch, nstep, nstate))
+            sens_buf = np.empty((nbatch, nstep, model.nsensordata))
+        rollout.rollout(model, datas, init, nstep=nstep, state=state_buf, sensordata=sens_buf)
         samples[:, kept : kept + k] = sens_buf[:, 0:nstep:stride][:, :k]
         t_reached = (kept + k - 1) * sampling.sample_dt
         _check_warnings(datas, t_reached)

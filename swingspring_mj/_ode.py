@@ -21,6 +21,7 @@ def integrate(
     rtol: float,
     atol: float,
     method: str = "DOP853",
+    max_step: float = np.inf,
     what: str = "the ODE",
 ) -> NDArray[np.float64]:
     """Integrate ``y' = rhs(t, y)`` from ``t_eval[0]`` and return ``y`` at ``t_eval``, (n, dim).
@@ -40,6 +41,7 @@ def integrate(
         t_eval=t_eval,
         rtol=rtol,
         atol=atol,
+        max_step=max_step,
     )
     if sol.status != 0 or sol.y.shape[1] != t_eval.shape[0]:
         raise SwingSpringError(f"integration of {what} failed: {sol.message}")

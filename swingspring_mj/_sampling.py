@@ -16,8 +16,9 @@ __all__ = ["DEFAULT_DT", "DEFAULT_SAMPLE_DT", "STEPS_PER_VERTICAL_PERIOD_MIN", "
 DEFAULT_SAMPLE_DT = 0.05
 """Default output sampling interval, s (40 samples per pendular period of the paper's case)."""
 
-DEFAULT_DT = 0.002
-"""Default MuJoCo time step, s (the XML's; 500 RK4 steps per vertical period of the paper)."""
+DEFAULT_DT = 0.00125
+"""Default MuJoCo time step, s (the XML's; 800 RK4 steps per vertical period of the paper: the
+largest round step that keeps the energy error of the 1000 s run below 1e-8 relative)."""
 
 STEPS_PER_VERTICAL_PERIOD_MIN = 20
 """A time step must resolve the vertical period T_Z = 2 pi / omega_Z with at least this many

@@ -1,0 +1,80 @@
+"""One entry point for every engine: :func:`simulate`."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from ._cubic import simulate_cubic
+from ._errors import SwingSpringError
+from ._exact import simulate_exact
+from ._modulation import simulate_modulation
+from ._mujoco_engine import simulate_mujoco
+from ._params import PAPER_PARAMS, SpringParams
+from ._sampling import DEFAULT_DT, DEFAULT_SAMPLE_DT, Sampling, check_time_step
+from ._state import PAPER_STATE, InitialState
+from ._trajectory import Trajectory
+
+__all__ = ["ENGINES", "simulate"]
+
+
+def _closed_form(state, params, **kw):
+    from ._closed_form_engine import simulate_closed_form
+
+    return simulate_closed_form(state, params, **kw)
+
+
+_RUNNERS: dict[str, Callable[..., Trajectory]] = {
+    "mujoco": simulate_mujoco,
+    "exact": simulate_exact,
+    "cubic": simulate_cubic,
+    "modulation": simulate_modulation,
+    "closed-form": _closed_form,
+}
+
+ENGINES: tuple[str, ...] = tuple(_RUNNERS)
+"""Engine names: the rigid body (``mujoco``, ``exact``) and the approximations."""
+
+_ADAPTIVE = ("exact", "cubic")
+
+
+def simulate(
+    engine: str,
+    state: InitialState = PAPER_STATE,
+    params: SpringParams = PAPER_PARAMS,
+    *,
+    duration: float,
+    sample_dt: float = DEFAULT_SAMPLE_DT,
+    dt: float | None = None,
+    **options: Any,
+) -> Trajectory:
+    """Run ``engine`` from ``state`` for ``duration`` seconds, sampled every ``sample_dt``.
+
+    Parameters
+    ----------
+    engine : str
+        One of :data:`ENGINES`.
+    state, params
+        Initial state (paper coordinates) and physical parameters.
+    duration, sample_dt : float
+        Run length and output interval, s.
+    dt : float, optional
+        MuJoCo's RK4 time step (default 0.00125 s). For the adaptive ``exact`` and ``cubic``
+        engines an explicit ``dt`` caps the step size. Validated for every engine: at most
+        ``T_Z / 20`` and dividing ``sample_dt``.
+    **options
+        Engine-specific options (``rtol``, ``atol``, ``nthread``, ...).
+    """
+    if engine not in _RUNNERS:
+        raise SwingSpringError(f"unknown engine {engine!r}; choose one of {', '.join(ENGINES)}")
+    sampling = Sampling.make(duration, sample_dt)
+    if dt is not None:
+        dt = check_time_step(dt, params)
+        sampling.steps_per_sample(dt)
+    if engine == "mujoco":
+        return simulate_mujoco(
+            state, params, duration=duration, sample_dt=sample_dt, dt=dt or DEFAULT_DT, **options
+        )
+    if dt is not None and engine in _ADAPTIVE:
+        options["max_step"] = dt
+    return _RUNNERS[engine](state, params, duration=duration, sample_dt=sample_dt, **options)
