@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import signal
 import sys
 import time
 import warnings
@@ -199,11 +200,17 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
     print(f"swingspring: warning: {message}", file=sys.stderr)
 
 
+def _terminate(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``swingspring`` console script; returns the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
     warnings.showwarning = _show_warning
+    # a terminated run cleans up like an interrupted one (no half-written output)
+    signal.signal(signal.SIGTERM, _terminate)
     try:
         return int(args.func(args) or 0)
     except SwingSpringError as exc:

@@ -151,10 +151,12 @@ def test_other_parameters_reach_mujoco_and_agree_with_exact():
     assert np.max(np.abs(mj.pos - ex.pos)) < 1e-8
 
 
-def test_mujoco_warning_raises():
+def test_mujoco_warning_raises(tmp_path, monkeypatch):
     from swingspring_mj import SwingSpringError
 
-    # a huge initial speed flings the bob far out: the run must stop with a clear error
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes MUJOCO_LOG.TXT into the working directory
+    # a huge initial speed makes the accelerations blow up: MuJoCo warns (and would silently
+    # reset the state); the engine must stop with a clear error instead
     st = InitialState((0.0, 0.0, 0.0), (1e9, 0.0, 0.0))
-    with pytest.raises(SwingSpringError, match="diverged|warning"):
+    with pytest.raises(SwingSpringError, match="MuJoCo raised warning mjWARN_BADQACC"):
         simulate("mujoco", st, duration=5.0)

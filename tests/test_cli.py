@@ -1,0 +1,170 @@
+"""The command line: outputs, summaries and every kind of bad input."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from swingspring_mj import read_trajectory
+from swingspring_mj.cli import main
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_info_prints_the_paper_case(capsys):
+    code, out, _ = run(capsys, "info")
+    assert code == 0
+    assert "omega_R   = 3.141592654" in out
+    assert "l0        = 0.75 m" in out
+    assert "H = 4.02926e-07" in out and "J = 9.33921e-06" in out and "N = 0.000614423" in out
+
+
+def test_simulate_npz_round_trip(tmp_path, capsys):
+    out_file = tmp_path / "run.npz"
+    code, out, _ = run(
+        capsys, "simulate", "--engine", "mujoco", "--duration", "5", "--out", str(out_file)
+    )
+    assert code == 0 and "wrote" in out
+    with np.load(out_file) as data:
+        assert data["t"].shape == (101,)
+        assert data["pos"].shape == (101, 3) and data["vel"].shape == (101, 3)
+        meta = json.loads(str(data["meta"]))
+    assert meta["engine"] == "mujoco"
+    assert meta["dt"] == 0.00125 and meta["params"]["k"] == pytest.approx(4 * np.pi**2)
+    assert set(meta["versions"]) >= {"mujoco", "numpy", "scipy", "swingspring_mj"}
+    traj = read_trajectory(out_file)
+    np.testing.assert_allclose(traj.pos[0], [0.006, 0, 0.012])
+
+
+def test_simulate_csv_header_and_first_row(tmp_path, capsys):
+    out_file = tmp_path / "exact.csv"
+    code, _, _ = run(
+        capsys,
+        "simulate",
+        "--engine",
+        "exact",
+        "--ic",
+        "0.006",
+        "0",
+        "0.012",
+        "0",
+        "0.00489",
+        "0",
+        "--duration",
+        "2",
+        "--out",
+        str(out_file),
+    )
+    assert code == 0
+    lines = out_file.read_text().splitlines()
+    assert lines[0] == "t,x,y,z,vx,vy,vz"
+    np.testing.assert_allclose(
+        [float(v) for v in lines[1].split(",")], [0, 0.006, 0, 0.012, 0, 0.00489, 0]
+    )
+    assert len(lines) == 1 + 41
+
+
+@pytest.mark.parametrize(
+    "argv, needle",
+    [
+        (["--mass", "-1"], "mass m"),
+        (["--length", "0"], "length l"),
+        (["--gravity", "nan"], "gravity g"),
+        (["--stiffness", "inf"], "stiffness k"),
+        (["--stiffness", "5"], "use a stiffness k > m g / l"),
+        (["--ic", "0", "nan", "0", "0", "0", "0"], "not finite"),
+        (["--ic", "0", "0", "1.5", "0", "0", "0"], "above the pivot"),
+        (["--duration", "0"], "duration"),
+        (["--duration", "-5"], "duration"),
+        (["--dt", "0.2"], "largest allowed is T_Z/20 = 0.05 s"),
+        (["--dt", "0.003"], "not a multiple of the time step"),
+        (["--sample-dt", "0.051"], "not a multiple of the time step"),
+    ],
+)
+def test_bad_input_exits_2_with_a_message(tmp_path, capsys, argv, needle):
+    out_file = tmp_path / "x.npz"
+    code, _, err = run(capsys, "simulate", "--duration", "1", *argv, "--out", str(out_file))
+    assert code == 2
+    assert needle in err
+    assert "Traceback" not in err
+    assert not out_file.exists()
+    assert os.listdir(tmp_path) == []  # no partial output either
+
+
+def test_output_file_rules(tmp_path, capsys):
+    existing = tmp_path / "keep.npz"
+    existing.write_bytes(b"precious")
+    code, _, err = run(capsys, "simulate", "--duration", "1", "--out", str(existing))
+    assert code == 2 and "already exists" in err and "--force" in err
+    assert existing.read_bytes() == b"precious"
+    code, _, _ = run(capsys, "simulate", "--duration", "1", "--out", str(existing), "--force")
+    assert code == 0 and existing.read_bytes() != b"precious"
+
+    code, _, err = run(capsys, "simulate", "--duration", "1", "--out", str(tmp_path / "a.h5"))
+    assert code == 2 and "allowed: .npz, .csv" in err
+    code, _, err = run(
+        capsys, "simulate", "--duration", "1", "--out", str(tmp_path / "missing" / "a.npz")
+    )
+    assert code == 2 and "does not exist" in err
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root can write anywhere")
+def test_unwritable_folder(tmp_path, capsys):
+    locked = tmp_path / "locked"
+    locked.mkdir(mode=0o500)
+    code, _, err = run(capsys, "simulate", "--duration", "1", "--out", str(locked / "a.npz"))
+    assert code == 2 and "not writable" in err
+
+
+def test_unwritable_path_as_root_too(tmp_path, capsys):
+    # a path through a regular file cannot be written by anyone, root included
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    code, _, err = run(capsys, "simulate", "--duration", "1", "--out", str(blocker / "a.npz"))
+    assert code == 2 and "does not exist" in err
+
+
+def test_interrupted_run_leaves_no_file_and_no_traceback(tmp_path):
+    out_file = tmp_path / "long.npz"
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "swingspring_mj.cli",
+            "simulate",
+            "--duration",
+            "1000",
+            "--out",
+            str(out_file),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    time.sleep(2.5)  # well into the ~10 s MuJoCo run
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert "Traceback" not in err and "interrupted" in err
+    assert os.listdir(tmp_path) == []
+
+
+def test_help_for_every_command():
+    for cmd in ([], ["info"], ["simulate"]):
+        res = subprocess.run(
+            [sys.executable, "-m", "swingspring_mj.cli", *cmd, "--help"],
+            capture_output=True,
+            text=True,
+        )
+        assert res.returncode == 0 and "usage:" in res.stdout
