@@ -1,0 +1,121 @@
+"""MuJoCo engine benchmarks (issue 2): cost per step against bare rollout, batch scaling, memory.
+
+Run: ``python benchmarks/bench_mujoco.py [--quick] [--json FILE]``. Prints a table. Figures, not
+asserts: timings belong here, never in tests.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+import mujoco
+import numpy as np
+from mujoco import rollout
+
+from swingspring_mj import PAPER_PARAMS, PAPER_STATE, build_model, paper_to_qpos_qvel, simulate
+from swingspring_mj._mujoco_engine import simulate_mujoco
+from swingspring_mj._sampling import DEFAULT_DT
+
+
+def _best(fn, repeat: int) -> float:
+    best = np.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def bare_rollout_seconds(duration: float, nbatch: int = 1, nthread: int = 1) -> float:
+    """Wall time of one bare ``rollout`` over all steps (every state kept, no post-processing)."""
+    model = build_model(PAPER_PARAMS, timestep=DEFAULT_DT)
+    datas = [mujoco.MjData(model) for _ in range(nthread)]
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    qpos, qvel = paper_to_qpos_qvel(PAPER_STATE.pos, PAPER_STATE.vel, PAPER_PARAMS)
+    d = mujoco.MjData(model)
+    d.qpos[:] = qpos
+    d.qvel[:] = qvel
+    init = np.empty((nbatch, mujoco.mj_stateSize(model, spec)))
+    mujoco.mj_getState(model, d, init[0], spec)
+    init[:] = init[0]
+    nstep = round(duration / DEFAULT_DT)
+    t0 = time.perf_counter()
+    rollout.rollout(model, datas if nthread > 1 else datas[0], init, nstep=nstep)
+    return time.perf_counter() - t0
+
+
+def peak_memory_mb(duration: float) -> tuple[float, float]:
+    """Peak RSS of a fresh interpreter before and after a ``duration`` s run, MB."""
+    code = (
+        "import resource, swingspring_mj as s, mujoco\n"
+        "base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
+        f"s.simulate('mujoco', duration={duration})\n"
+        "print(base, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    base, peak = (int(v) / 1024 for v in out.stdout.split())
+    return base, peak
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--quick", action="store_true", help="shorter runs")
+    parser.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    args = parser.parse_args()
+    duration = 200.0 if args.quick else 1000.0
+    repeat = 1 if args.quick else 3
+    nstep = round(duration / DEFAULT_DT)
+
+    bare = _best(lambda: bare_rollout_seconds(duration), repeat)
+    proj = _best(lambda: simulate("mujoco", PAPER_STATE, duration=duration), repeat)
+    rows = {
+        "steps": nstep,
+        "bare_rollout_ns_per_step": bare / nstep * 1e9,
+        "project_ns_per_step": proj / nstep * 1e9,
+        "project_overhead_pct": (proj / bare - 1) * 100,
+    }
+
+    nb = 64
+    batch_duration = 20.0 if args.quick else 50.0
+    states = [PAPER_STATE.scaled(0.5 + i / nb) for i in range(nb)]
+    t1 = _best(lambda: simulate_mujoco(states, duration=batch_duration, nthread=1), 1)
+    t2 = _best(lambda: simulate_mujoco(states, duration=batch_duration, nthread=2), 1)
+    rows.update(
+        {
+            "batch_states": nb,
+            "batch_sim_seconds_each": batch_duration,
+            "batch_1thread_s": t1,
+            "batch_2thread_s": t2,
+            "batch_speedup_2_over_1": t1 / t2,
+            "cores": os.cpu_count(),
+        }
+    )
+    base, peak = peak_memory_mb(duration)
+    rows.update({"rss_baseline_mb": base, "rss_peak_mb": peak, "rss_added_mb": peak - base})
+
+    ref_dur = 200.0 if args.quick else 1000.0
+    for engine in ("exact", "cubic", "modulation"):
+        rows[f"{engine}_wall_s_{ref_dur:g}s"] = _best(
+            lambda e=engine: simulate(e, PAPER_STATE, duration=ref_dur), 1
+        )
+
+    width = max(len(k) for k in rows)
+    print(f"MuJoCo {mujoco.__version__}, {os.cpu_count()} cores, paper case, dt = {DEFAULT_DT} s")
+    for key, value in rows.items():
+        print(
+            f"  {key:<{width}}  {value:.4g}"
+            if isinstance(value, float)
+            else f"  {key:<{width}}  {value}"
+        )
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(rows, fh, indent=2)
+
+
+if __name__ == "__main__":
+    main()
