@@ -1,0 +1,218 @@
+"""Precession per modulation cycle: synthetic steps, the paper's case, sign, sampling, edges."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose
+from scipy.integrate import solve_ivp
+from scipy.special import erf
+
+from swingspring_mj._ellipse import instantaneous_ellipse
+from swingspring_mj._errors import SwingSpringError
+from swingspring_mj._precession import horizontal_envelope, precession
+
+W = np.pi  # paper case omega_R, rad/s
+KAPPA = 3.0 * np.pi / 4.0  # lam / (4 omega_R) with lam = l0 omega_Z^2 / l^2 = 3 pi^2, 1/(m s)
+PAPER_A0, PAPER_B0, PAPER_C0 = 0.006 + 0j, -0.00489j / np.pi, 0.012 + 0j  # envelopes at t = 0
+
+
+def synthetic(
+    *,
+    T: float = 1000.0,
+    dt: float = 0.05,
+    step_deg: float = 30.0,
+    Tm: float = 160.0,
+    sigma: float = 6.0,
+    theta0_deg: float = 10.0,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``x + i y = S(t) e^{i Theta(t)} (A cos wt + i B sin wt)``, A = 1 m, B = 0.3 m.
+
+    ``S = 0.3 + 0.7 sin^2(pi t / Tm)`` has minima at ``k Tm`` and maxima at ``(k + 1/2) Tm``;
+    ``Theta`` rises by ``step_deg`` in an erf-shaped burst of width ``sigma`` at each minimum
+    ``k >= 1`` and is flat (to ``erfc(80/6) ~ 1e-79``) on the plateaus.
+    """
+    t = np.arange(0.0, T + dt / 2, dt)
+    S = 0.3 + 0.7 * np.sin(np.pi * t / Tm) ** 2
+    k = np.arange(1, int(T / Tm) + 2)
+    bursts = 0.5 * (1.0 + erf((t[:, None] - k[None, :] * Tm) / sigma)).sum(axis=1)
+    theta = np.radians(theta0_deg + step_deg * bursts)
+    z = S * np.exp(1j * theta) * (np.cos(W * t) + 0.3j * np.sin(W * t))
+    return t, z.real, z.imag, theta
+
+
+def modulation(
+    *, T: float = 1000.0, dt: float = 0.05, a0: complex = PAPER_A0, b0: complex = PAPER_B0
+) -> tuple[np.ndarray, ...]:
+    """Paper eqs. (2.8)-(2.10), i a' = kappa a* c, i b' = kappa b* c, i c' = kappa/4 (a^2+b^2),
+    integrated in physical seconds and reconstructed: x = Re[a e^{i w t}], y = Re[b e^{i w t}]."""
+
+    def rhs(_t: float, s: np.ndarray) -> np.ndarray:
+        a, b, c = s[0] + 1j * s[1], s[2] + 1j * s[3], s[4] + 1j * s[5]
+        da = -1j * KAPPA * np.conj(a) * c
+        db = -1j * KAPPA * np.conj(b) * c
+        dc = -0.25j * KAPPA * (a * a + b * b)
+        return np.array([da.real, da.imag, db.real, db.imag, dc.real, dc.imag])
+
+    t = np.arange(0.0, T + dt / 2, dt)
+    s0 = [a0.real, a0.imag, b0.real, b0.imag, PAPER_C0.real, PAPER_C0.imag]
+    sol = solve_ivp(rhs, (0.0, t[-1]), s0, t_eval=t, method="DOP853", rtol=1e-11, atol=1e-15)
+    a = sol.y[0] + 1j * sol.y[1]
+    b = sol.y[2] + 1j * sol.y[3]
+    phase = np.exp(1j * W * t)
+    return t, (a * phase).real, (b * phase).real, a, b
+
+
+@pytest.fixture(scope="module")
+def paper_signal() -> tuple[np.ndarray, ...]:
+    return modulation()
+
+
+def test_synthetic_steps_are_recovered() -> None:
+    t, x, y, _ = synthetic()
+    res = precession(t, x, y, omega_R=W)
+    assert res.n_cycles == 5 and res.n_partial == 0 and res.n_bridged == 0
+    # Maxima of S at (k + 1/2) Tm; the parabola refinement of a sin^2 peak is exact to ~1e-9.
+    assert_allclose(res.plateau_times_s, 80.0 + 160.0 * np.arange(6), atol=1e-6)
+    assert_allclose(res.cycle_length_s, 160.0, rtol=1e-9)
+    # Theta is flat on the plateaus, so only the conic fit's fast wobble (+-0.07 deg at 0.2 s,
+    # averaging to < 1e-3 deg over the window) remains: 2e-3 deg per step.
+    assert_allclose(res.steps_deg, 30.0, atol=2e-3)
+    assert_allclose(res.plateau_azimuth_deg, 10.0 + 30.0 * np.arange(6), atol=2e-3)
+    assert_allclose(res.total_change_deg, 150.0, atol=2e-3)
+    # The whole series spans six bursts (minima at 160 ... 960 s; the last ends by 1000 s).
+    assert_allclose(res.series_change_deg, 180.0, atol=0.05)  # end-period means: wobble
+    assert res.step_std_deg < 1e-3
+
+
+def test_reversed_sense_gives_negative_steps() -> None:
+    t, x, y, _ = synthetic(step_deg=-30.0, theta0_deg=-5.0)
+    res = precession(t, x, -y, omega_R=W)  # mirror too: both the sense and the rotation flip
+    assert_allclose(res.steps_deg, 30.0, atol=2e-3)  # mirror of a -30 deg step is +30 deg
+    res = precession(t, x, y, omega_R=W)
+    assert_allclose(res.steps_deg, -30.0, atol=2e-3)
+    assert res.mean_step_deg < 0 and res.total_change_deg < 0
+
+
+@pytest.mark.parametrize("step_deg", [5.0, 75.0, 120.0])
+def test_steps_of_other_sizes(step_deg: float) -> None:
+    """Steps beyond 90 degrees are fine: the azimuth is unwrapped sample by sample."""
+    t, x, y, _ = synthetic(step_deg=step_deg, T=600.0)
+    res = precession(t, x, y, omega_R=W)
+    assert_allclose(res.steps_deg, step_deg, atol=2e-3)  # as in the 30-degree test
+
+
+@pytest.mark.parametrize("dt", [0.01, 0.02, 0.1, 0.2])
+def test_insensitive_to_sampling_interval(dt: float, paper_signal: tuple) -> None:
+    """0.01-0.2 s (200 to 10 samples per pendular period) give the same steps."""
+    t, x, y, _ = synthetic(dt=dt)
+    assert_allclose(precession(t, x, y, omega_R=W).steps_deg, 30.0, atol=2e-3)  # see above
+    ref = precession(*paper_signal[:3], omega_R=W)
+    t2, x2, y2, _, _ = modulation(dt=dt)
+    res = precession(t2, x2, y2, omega_R=W)
+    # Measured: mean step 29.964725 deg at every interval, per-step spread <= 4e-4 deg at 0.2 s
+    # (the plateau windows hold ten samples per period); 2e-3 deg leaves a margin of 5.
+    assert_allclose(res.steps_deg, ref.steps_deg, atol=2e-3)
+    assert_allclose(res.cycle_length_s, ref.cycle_length_s, atol=0.01)  # peak refinement
+
+
+def test_paper_case(paper_signal: tuple) -> None:
+    t, x, y, a, b = paper_signal
+    res = precession(t, x, y, omega_R=W)
+    # Paper: "close to 30 degrees" per cycle, cycle "approximately 167 seconds", six cycles
+    # and 180 degrees in 1000 s. Measured here 29.9647 deg and 167.20 s (5 complete steps
+    # between the 6 maxima); the amplitudes are periodic, so the steps agree to 1e-6 deg.
+    assert res.n_cycles == 5 and res.n_bridged == 0
+    assert_allclose(res.mean_step_deg, 29.9647, atol=1e-3)
+    assert res.step_std_deg < 1e-4
+    assert_allclose(res.cycle_length_s, 167.2, atol=0.05)
+    assert_allclose(res.total_change_deg, 5 * res.mean_step_deg, rtol=1e-12)
+    assert 170.0 < res.series_change_deg < 185.0  # ~180 deg over 1000 s, as in the paper
+    # The envelope is the paper's S = sqrt(|a|^2 + |b|^2) (Fig. 9), up to the one-period mean
+    # of its slow change (relative ~ (T/Tm)^2 ~ 1e-3) and the held ends.
+    S = np.sqrt(np.abs(a) ** 2 + np.abs(b) ** 2)
+    assert_allclose(res.envelope[40:-40], S[40:-40], rtol=5e-3)
+
+
+def test_conic_and_instantaneous_ellipse_agree_per_cycle(paper_signal: tuple) -> None:
+    t, x, y, a, b = paper_signal
+    conic = precession(t, x, y, omega_R=W)
+    ell = precession(t, x, y, omega_R=W, azimuth_rad=instantaneous_ellipse(a, b).azimuth_rad)
+    assert ell.azimuth_source == "given" and conic.azimuth_source == "conic"
+    assert_allclose(conic.plateau_times_s, ell.plateau_times_s)  # same envelope, same maxima
+    # Brief: ~0.02 degree. Measured 1e-5 deg: on the reconstructed motion each triple lies on
+    # an ellipse that differs from the instantaneous one only by the slow drift over 0.1 s.
+    assert_allclose(conic.plateau_azimuth_deg, ell.plateau_azimuth_deg, atol=0.02)
+    assert_allclose(conic.steps_deg, ell.steps_deg, atol=1e-3)
+
+
+def test_given_azimuth_on_its_own_times(paper_signal: tuple) -> None:
+    t, x, y, a, b = paper_signal
+    az = instantaneous_ellipse(a, b).azimuth_rad
+    full = precession(t, x, y, omega_R=W, azimuth_rad=az)
+    sub = precession(t, x, y, omega_R=W, azimuth_rad=az[::4], azimuth_t=t[::4])
+    # Every fourth sample of the same series: the plateau means change by the discretisation
+    # of a slowly varying function over 33 s windows, ~1e-5 deg.
+    assert_allclose(sub.steps_deg, full.steps_deg, atol=1e-3)
+    with pytest.raises(SwingSpringError, match="one azimuth per sample"):
+        precession(t, x, y, omega_R=W, azimuth_rad=az[:-1])
+
+
+def test_negative_J_precesses_the_other_way() -> None:
+    t, x, y, _, _ = modulation(b0=-PAPER_B0)  # the mirror image: J -> -J
+    res = precession(t, x, y, omega_R=W)
+    assert_allclose(res.mean_step_deg, -29.9647, atol=1e-3)  # mirror of the paper case
+
+
+def test_planar_swing_does_not_precess() -> None:
+    psi = np.radians(40.0)
+    t, x, y, _, _ = modulation(a0=0.006 * np.cos(psi) + 0j, b0=0.006 * np.sin(psi) + 0j)
+    res = precession(t, x, y, omega_R=W)
+    assert res.n_cycles >= 4 and res.n_bridged == 0
+    # J = 0 keeps b/a real and constant: the swing stays on the 40-degree line to rounding.
+    assert_allclose(res.steps_deg, 0.0, atol=1e-9)
+    assert_allclose(res.plateau_azimuth_deg, 40.0, atol=1e-9)
+
+
+def test_partial_cycles_at_the_edges_are_not_counted() -> None:
+    t, x, y, _ = synthetic()
+    # Start inside the first plateau (window +-16 s around 80 s) and stop inside the last.
+    sel = (t >= 75.0) & (t <= 885.0)
+    res = precession(t[sel], x[sel], y[sel], omega_R=W)
+    assert res.plateau_times_s[0] > 200.0 and res.plateau_times_s[-1] < 800.0
+    assert res.n_cycles == 3
+    assert_allclose(res.steps_deg, 30.0, atol=2e-3)  # as in the full-run test
+
+
+def test_too_short_run_raises_with_the_needed_duration() -> None:
+    t, x, y, _, _ = modulation(T=200.0)  # one maximum, at 83.6 s
+    with pytest.raises(SwingSpringError, match="no precession step can be measured") as err:
+        precession(t, x, y, omega_R=W)
+    msg = str(err.value)
+    assert "1 maximum" in msg and "200 s" in msg
+    # Cycle estimated as twice the maximum-to-minimum distance, 2 (167.2 - 83.6) s.
+    assert "about 167" in msg and "at least 41" in msg
+    t, x, y, _, _ = modulation(T=60.0)
+    with pytest.raises(SwingSpringError, match=r"at least 2\.5 modulation cycles"):
+        precession(t, x, y, omega_R=W)
+
+
+def test_unmodulated_motion_and_bad_sampling_raise() -> None:
+    t = np.arange(0.0, 400.0, 0.05)
+    z = np.exp(0.01j * t) * (0.02 * np.cos(W * t) + 0.005j * np.sin(W * t))
+    with pytest.raises(SwingSpringError, match="not modulated"):
+        precession(t, z.real, z.imag, omega_R=W)
+    tc = np.arange(0.0, 1000.0, 0.6)
+    with pytest.raises(SwingSpringError, match="too coarse"):
+        precession(tc, np.cos(W * tc), np.sin(W * tc), omega_R=W)
+    with pytest.raises(SwingSpringError, match="omega_R"):
+        precession(t, z.real, z.imag, omega_R=0.0)
+    with pytest.raises(SwingSpringError, match="no horizontal motion"):
+        precession(t, 0 * t, 0 * t, omega_R=W)
+
+
+def test_horizontal_envelope_of_fixed_ellipse() -> None:
+    t = np.arange(0.0, 20.0, 0.05)
+    S = horizontal_envelope(t, 0.02 * np.cos(W * t), 0.01 * np.sin(W * t), omega_R=W)
+    # sqrt(A^2 + B^2); the trapezoid rule is exact for cos^2 over whole periods on the grid.
+    assert_allclose(S, np.hypot(0.02, 0.01), rtol=1e-12)
