@@ -94,8 +94,9 @@ def modulation_derivatives(env: ArrayLike, params: SpringParams) -> NDArray[np.c
     return np.stack([da, db, dc], axis=-1)
 
 
-def _rhs(params: SpringParams):
-    kap, sig = params.kappa, detuning(params)
+def _rhs(params: SpringParams, sigma: float | None = None):
+    kap = params.kappa
+    sig = detuning(params) if sigma is None else sigma
 
     def rhs(_t: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
         # y = (Re a, Im a, Re b, Im b, Re c, Im c); physical time t
@@ -117,11 +118,16 @@ def integrate_envelopes(
     *,
     rtol: float = MODULATION_RTOL,
     atol: float = MODULATION_ATOL,
+    sigma: float | None = None,
 ) -> NDArray[np.complex128]:
-    """Envelopes ``(a, b, c)`` at times ``t`` (s) from ``env0`` at ``t[0]``; complex (n, 3)."""
+    """Envelopes ``(a, b, c)`` at times ``t`` (s) from ``env0`` at ``t[0]``; complex (n, 3).
+
+    ``sigma`` overrides the detuning (rad/s) taken from ``params``; the tests use ``0`` to show
+    what the resonant equations would get wrong off resonance.
+    """
     env0 = np.asarray(env0, dtype=complex)
     y0 = np.column_stack([env0.real, env0.imag]).ravel()
-    y = integrate(_rhs(params), y0, t, rtol=rtol, atol=atol, what="the modulation equations")
+    y = integrate(_rhs(params, sigma), y0, t, rtol=rtol, atol=atol, what="the modulation equations")
     return y[:, 0::2] + 1j * y[:, 1::2]
 
 
