@@ -41,9 +41,10 @@ For planar motion (``J = 0``) the swing plane does not precess and the steps are
 Accuracy and sampling interval
 ------------------------------
 Mean step (degrees) measured on 1000 s signals with ``omega_R = pi`` (``max dev`` = largest
-deviation of a single synthetic step from 30 degrees; the last two columns use the conic fit
-on the paper's case from the modulation equations (2.8)-(2.10), reconstructed, and from the
-full cubic equations (2.2)-(2.4) integrated with DOP853 at rtol 1e-11):
+deviation of a single synthetic step from 30 degrees; the last three columns are the paper's
+case from the modulation equations (2.8)-(2.10), reconstructed, with the conic-fit and the
+instantaneous-ellipse azimuth, and from the cubic equations (2.2)-(2.4) integrated with DOP853
+at rtol 1e-11, with the conic fit):
 
 =============  ===========  ========  ================  ==================  ============
 sample_dt (s)  synthetic    max dev   modulation conic  modulation ellipse  cubic conic
@@ -54,6 +55,10 @@ sample_dt (s)  synthetic    max dev   modulation conic  modulation ellipse  cubi
 0.1            30.000000    3e-4      29.964725         29.964725           29.964833
 0.2            30.000125    6e-4      29.964725         29.964725           29.964784
 =============  ===========  ========  ================  ==================  ============
+
+On the full nonlinear ``mujoco`` engine (paper case, default settings) the mean step is
+29.74438, 29.74438 and 29.74438 degrees at 0.02, 0.05 and 0.2 s (spread < 1e-5 degrees),
+cycle 167.01 s, with no bridged triple.
 
 The synthetic signal is ``x + i y = S(t) e^{i Theta(t)} (A cos w t + i B sin w t)`` with
 ``Theta`` stepping by exactly 30 degrees in smooth bursts at the minima of ``S``. The cycle
