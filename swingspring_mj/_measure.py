@@ -1,0 +1,130 @@
+"""Precession of a :class:`Trajectory`, whatever engine made it, and its JSON report.
+
+:func:`measure_precession` runs the one algorithm of :mod:`swingspring_mj._precession` on the
+horizontal motion. By default the azimuth comes from the three-point conic fit of the sampled
+``x, y`` for every engine (so engines are compared by the same yardstick); ``azimuth="ellipse"``
+uses the instantaneous ellipse of the envelopes instead (envelope engines only).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from ._closed_form_engine import RESONANCE_RTOL
+from ._ellipse import instantaneous_ellipse
+from ._envelopes import envelopes_from_state, invariants
+from ._errors import SwingSpringError
+from ._modulation import effective_H
+from ._precession import PrecessionResult, precession
+from ._trajectory import Trajectory
+
+__all__ = ["MIN_CYCLES", "measure_precession", "precession_report", "theory_prediction"]
+
+MIN_CYCLES = 2
+"""A run must span at least this many modulation cycles for a step to be reported."""
+
+
+def measure_precession(traj: Trajectory, *, azimuth: str = "conic") -> PrecessionResult:
+    """Precession per modulation cycle of ``traj``.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        Any engine's trajectory; at least two modulation cycles long (else
+        :class:`SwingSpringError` says how long it must be).
+    azimuth : {"conic", "ellipse"}
+        The azimuth series: the three-point conic fit of ``x, y`` (every engine), or the
+        instantaneous ellipse of the envelopes (``modulation``, ``closed-form``).
+    """
+    if azimuth == "conic":
+        az = None
+    elif azimuth == "ellipse":
+        if traj.envelopes is None:
+            raise SwingSpringError(
+                f"the {traj.engine} engine carries no envelopes; use azimuth='conic'"
+            )
+        az = instantaneous_ellipse(traj.envelopes[:, 0], traj.envelopes[:, 1]).azimuth_rad
+    else:
+        raise SwingSpringError(f"azimuth={azimuth!r}: choose 'conic' or 'ellipse'")
+    result = precession(traj.t, traj.x, traj.y, omega_R=traj.params.omega_R, azimuth_rad=az)
+    # One step needs a whole cycle between two plateaus plus the rise to the first: a run
+    # shorter than two cycles cannot show a step that is representative of the motion.
+    if traj.duration < MIN_CYCLES * result.cycle_length_s:
+        raise SwingSpringError(
+            f"no precession step can be measured: the run lasts {traj.duration:g} s, shorter "
+            f"than two modulation cycles (cycle ~{result.cycle_length_s:.4g} s); run for at "
+            f"least {2.5 * result.cycle_length_s:.0f} s (--duration)"
+        )
+    return result
+
+
+def theory_prediction(traj: Trajectory) -> dict[str, float | None]:
+    """Closed-form modulation period (s) and Lynch's Theta per period (deg) for ``traj``'s start.
+
+    ``None`` off resonance (the closed form assumes it) and for an infinite period.
+    """
+    params = traj.params
+    if not params.is_resonant(RESONANCE_RTOL):
+        return {"modulation_period_s": None, "precession_per_cycle_deg": None}
+    from ._closed_form import ClosedFormSolution
+
+    state = traj.initial_state
+    sol = ClosedFormSolution(
+        envelopes_from_state(state.pos, state.vel, params.omega_R), params.kappa
+    )
+    period = sol.period_s
+    return {
+        "modulation_period_s": period if math.isfinite(period) else None,
+        "precession_per_cycle_deg": math.degrees(sol.precession_per_period)
+        if math.isfinite(period)
+        else None,
+    }
+
+
+def _ratio(final: float, initial: float) -> float | None:
+    return None if initial == 0 else float(final / initial)
+
+
+def precession_report(traj: Trajectory, result: PrecessionResult) -> dict[str, Any]:
+    """The ``precession --json`` object for ``traj`` and its measured ``result``."""
+    params = traj.params
+    state = traj.initial_state
+    env0 = envelopes_from_state(state.pos, state.vel, params.omega_R)
+    inv0 = invariants(env0)
+    conservation = None
+    if traj.envelopes is not None:
+        inv = invariants(traj.envelopes)
+        h_eff = effective_H(traj.envelopes, params)
+        conservation = {
+            "H": _ratio(h_eff[-1], h_eff[0]),
+            "J": _ratio(inv.J[-1], inv.J[0]),
+            "N": _ratio(inv.N[-1], inv.N[0]),
+        }
+    return {
+        "engine": traj.engine,
+        "ic": [*state.pos, *state.vel],
+        "params": params.as_dict(),
+        "derived": params.derived(),
+        "duration_s": traj.duration,
+        "sample_dt_s": float(traj.t[1] - traj.t[0]),
+        "invariants": inv0.as_dict(),
+        "modulation_period_s": result.cycle_length_s,
+        "precession_per_cycle_deg": result.mean_step_deg,
+        "precession_step_std_deg": None if math.isnan(result.step_std_deg) else result.step_std_deg,
+        "precession_steps_deg": [float(v) for v in result.steps_deg],
+        "cycles": result.n_cycles,
+        "azimuth_total_deg": result.total_change_deg,
+        "azimuth_series_change_deg": result.series_change_deg,
+        "plateau_times_s": [float(v) for v in result.plateau_times_s],
+        "plateau_azimuth_deg": [float(v) for v in result.plateau_azimuth_deg],
+        "degenerate_triples_bridged": result.n_bridged,
+        "azimuth_source": result.azimuth_source,
+        "conservation": conservation,
+        "energy_conservation": {
+            "energy": _ratio(traj.energy[-1], traj.energy[0]),
+            "angular_momentum": _ratio(traj.angular_momentum[-1], traj.angular_momentum[0]),
+            "energy_kind": traj.energy_kind,
+        },
+        "theory": theory_prediction(traj),
+    }
