@@ -4,6 +4,10 @@ The public API speaks physical units (s, m, kg, rad/s). Implementation lives in 
 this file only re-exports.
 """
 
+from ._closed_form import ClosedFormSolution
+from ._closed_form_engine import closed_form_solution
+from ._conic import ConicFit, conic_fit
+from ._ellipse import InstantaneousEllipse, instantaneous_ellipse, unwrap_azimuth
 from ._engines import ENGINES, simulate
 from ._envelopes import (
     Invariants,
@@ -17,9 +21,11 @@ from ._envelopes import (
 from ._errors import SwingSpringError
 from ._exact import angular_momentum, full_energy
 from ._io import read_trajectory, write_trajectory
+from ._measure import measure_precession, precession_report, theory_prediction
 from ._model import MODEL_PATH, SCENE_PATH, build_model, build_spec, params_from_model
 from ._modulation import SmallAmplitudeWarning
 from ._params import PAPER_PARAMS, SpringParams
+from ._precession import PrecessionResult, horizontal_envelope, precession
 from ._state import PAPER_STATE, InitialState, paper_to_qpos_qvel, qpos_qvel_to_paper
 from ._trajectory import Trajectory
 
@@ -31,8 +37,12 @@ __all__ = [
     "PAPER_PARAMS",
     "PAPER_STATE",
     "SCENE_PATH",
+    "ClosedFormSolution",
+    "ConicFit",
     "InitialState",
+    "InstantaneousEllipse",
     "Invariants",
+    "PrecessionResult",
     "SmallAmplitudeWarning",
     "SpringParams",
     "SwingSpringError",
@@ -41,17 +51,26 @@ __all__ = [
     "angular_momentum",
     "build_model",
     "build_spec",
+    "closed_form_solution",
+    "conic_fit",
     "envelopes_from_state",
     "from_threewave",
     "full_energy",
+    "horizontal_envelope",
+    "instantaneous_ellipse",
     "invariants",
-    "params_from_model",
+    "measure_precession",
     "paper_to_qpos_qvel",
+    "params_from_model",
+    "precession",
+    "precession_report",
     "qpos_qvel_to_paper",
     "read_trajectory",
     "reconstruct",
     "simulate",
+    "theory_prediction",
     "threewave_invariants",
     "to_threewave",
+    "unwrap_azimuth",
     "write_trajectory",
 ]
