@@ -21,8 +21,8 @@ TITLE = "Horizontal projection of the motion"
 
 LABELS = {
     "mujoco": "rigid body (MuJoCo)",
-    "cubic": "cubic eqs. (2.2)-(2.4)\n(the paper's 'exact')",
-    "modulation": "modulation eqs. (2.8)-(2.10)\n(the paper's 'approximate')",
+    "cubic": "cubic eqs. (2.2)-(2.4), paper's 'exact'",
+    "modulation": "modulation eqs. (2.8)-(2.10), paper's 'approx.'",
 }
 
 
@@ -46,13 +46,13 @@ def compute(quick: bool = False, run: PaperRun | None = None) -> HorizontalData:
 
 def draw(data: HorizontalData, fig: Figure | None = None) -> Figure:
     with style():
-        fig = new_figure(11.0, 4.2, fig)
+        fig = new_figure(12.0, 4.6, fig)
         axes = fig.subplots(1, len(ENGINES), sharex=True, sharey=True)
         lim = 1.05e3 * max(np.max(np.abs(xy)) for xy in data.xy_m.values())
         for ax, engine in zip(axes, ENGINES, strict=True):
             xy = data.xy_m[engine] * 1e3
             ax.plot(xy[:, 0], xy[:, 1], lw=0.25, color="C0")
-            ax.set_title(LABELS[engine], fontsize=10)
+            ax.set_title(LABELS[engine], fontsize=9.5)
             ax.set_xlabel("x (mm)")
             ax.set_aspect("equal")
             ax.set_xlim(-lim, lim)

@@ -59,7 +59,7 @@ def draw(data: EnvelopeData, fig: Figure | None = None) -> Figure:
         )
         bottom.set_ylabel(r"$e^2$ and $50\,\Omega$")
         bottom.set_xlabel("t (s)")
-        bottom.legend(loc="lower right")
+        bottom.legend(loc="center", bbox_to_anchor=(0.585, 0.45))
         bottom.set_xlim(data.t_s[0], data.t_s[-1])
         fig.suptitle(TITLE)
     return fig
