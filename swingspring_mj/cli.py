@@ -262,7 +262,14 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-_EXTRA_COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = []
+def _register_reproduce(sub: argparse._SubParsersAction) -> None:
+    from analysis.reproduce import register
+
+    register(sub)
+
+
+_EXTRA_COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [_register_reproduce]
+"""Sub-commands defined outside this module, each added by its ``register(subparsers)``."""
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:

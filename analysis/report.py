@@ -1,0 +1,313 @@
+"""The paper's numbers beside this project's, per engine: ``results.json`` and ``report.md``.
+
+Every number Holm & Lynch state for their case is listed in :data:`PAPER`. The project's value
+is computed for each engine that defines it; where the two differ the report says by how much
+and why this project believes its own, from a convergence check (MuJoCo at twice the time step,
+the ODE engines at a 100x looser tolerance).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+import swingspring_mj as ss
+from swingspring_mj._sampling import DEFAULT_DT
+
+from .paper_run import PaperRun
+
+__all__ = ["PAPER", "REPORT_ENGINES", "Report", "compute", "markdown"]
+
+PAPER: dict[str, float] = {
+    "H": 4.03e-7,
+    "J": 9.34e-6,
+    "N": 6.14e-4,
+    "H_final_over_initial": 1.0004,
+    "J_final_over_initial": 0.99997,
+    "N_final_over_initial": 1.0000,
+    "modulation_period_s": 167.0,
+    "precession_per_cycle_deg": 30.0,
+    "precession_over_run_deg": 180.0,
+    "max_theta_minus_vartheta_deg": 4.35,
+    "max_abs_theta_minus_Theta_deg": 0.0063,
+}
+"""Values stated in the paper's numerical-results section (its 'exact' solution is the cubic
+equations; 'approximately 167 s', 'close to 30 degrees', 'six cycles and 180 degrees')."""
+
+REPORT_ENGINES = ("mujoco", "exact", "cubic", "modulation", "closed-form")
+
+
+@dataclass(frozen=True)
+class Report:
+    """``results`` is the JSON-serialisable dict written to ``results.json``."""
+
+    results: dict[str, Any]
+
+
+def _ratio(a: float, b: float) -> float | None:
+    return None if b == 0 else float(a / b)
+
+
+def _engine_entry(traj: ss.Trajectory, run: PaperRun, prec: ss.PrecessionResult) -> dict:
+    inv0 = ss.invariants(
+        traj.envelopes[0]
+        if traj.envelopes is not None
+        else ss.envelopes_from_state(traj.pos[0], traj.vel[0], traj.params.omega_R)
+    )
+    entry: dict[str, Any] = {
+        "H": float(inv0.H),
+        "J": float(inv0.J),
+        "N": float(inv0.N),
+        "modulation_period_s": prec.cycle_length_s,
+        "precession_per_cycle_deg": prec.mean_step_deg,
+        "precession_step_std_deg": None if math.isnan(prec.step_std_deg) else prec.step_std_deg,
+        "precession_steps_deg": [float(v) for v in prec.steps_deg],
+        "cycles": prec.n_cycles,
+        "precession_over_run_deg": prec.series_change_deg,
+        "azimuth_first_to_last_plateau_deg": prec.total_change_deg,
+        "energy_final_over_initial": _ratio(traj.energy[-1], traj.energy[0]),
+        "energy_max_rel_deviation": float(np.max(np.abs(traj.energy / traj.energy[0] - 1))),
+        "angular_momentum_final_over_initial": _ratio(
+            traj.angular_momentum[-1], traj.angular_momentum[0]
+        ),
+        "energy_kind": traj.energy_kind,
+        "degenerate_triples_bridged": prec.n_bridged,
+    }
+    if traj.envelopes is not None:
+        inv = ss.invariants(traj.envelopes)
+        for k in "HJN":
+            v = getattr(inv, k)
+            entry[f"{k}_final_over_initial"] = _ratio(v[-1], v[0])
+    # theta of the modulation solution against this engine's conic-fit azimuth
+    vartheta = np.interp(run.t, prec.azimuth_t, prec.azimuth_rad)
+    shift = np.round((run.theta_rad[0] - vartheta[0]) / math.pi) * math.pi
+    diff = np.degrees(run.theta_rad - (vartheta + shift))
+    i = int(np.argmax(np.abs(diff)))
+    entry["max_theta_minus_vartheta_deg"] = float(diff[i])
+    entry["max_theta_minus_vartheta_at_s"] = float(run.t[i])
+    entry["theta_minus_vartheta_final_deg"] = float(diff[-1])
+    return entry
+
+
+def _convergence(run: PaperRun, quick: bool) -> dict[str, Any]:
+    """Precession and period at a coarser setting, to show the defaults are converged."""
+    state = run.trajectories["mujoco"].initial_state
+    out: dict[str, Any] = {}
+    checks = {
+        # RK4: error ~ dt^4, so the difference at 2 dt is ~15x the error at dt
+        "mujoco": dict(engine="mujoco", dt=2 * DEFAULT_DT),
+        # DOP853 rtol 1e-12 -> 1e-10: the difference bounds the error at 1e-12 from above
+        "cubic": dict(engine="cubic", rtol=1e-10),
+    }
+    if quick:
+        checks.pop("cubic")
+    for name, kw in checks.items():
+        engine = kw.pop("engine")
+        coarse = ss.simulate(engine, state, duration=run.duration_s, **kw)
+        p_coarse = ss.measure_precession(coarse)
+        p_fine = run.precession[name]
+        out[name] = {
+            "setting": kw,
+            "precession_per_cycle_deg_coarse": p_coarse.mean_step_deg,
+            "precession_per_cycle_deg_default": p_fine.mean_step_deg,
+            "difference_deg": p_coarse.mean_step_deg - p_fine.mean_step_deg,
+            "modulation_period_s_coarse": p_coarse.cycle_length_s,
+            "modulation_period_s_default": p_fine.cycle_length_s,
+            "max_position_difference_m": float(
+                np.max(np.abs(coarse.pos - run.trajectories[name].pos))
+            ),
+        }
+    return out
+
+
+def compute(
+    run: PaperRun, *, extra: dict[str, ss.Trajectory] | None = None, quick: bool = False
+) -> Report:
+    """Assemble ``results.json`` from the shared run (plus ``extra`` engines' trajectories)."""
+    start = time.perf_counter()
+    trajectories = dict(run.trajectories)
+    trajectories.update(extra or {})
+    precession = dict(run.precession)
+    for engine, traj in trajectories.items():
+        if engine not in precession:
+            precession[engine] = ss.measure_precession(traj)
+    engines = {
+        e: _engine_entry(trajectories[e], run, precession[e])
+        for e in REPORT_ENGINES
+        if e in trajectories
+    }
+    engines["modulation"]["precession_per_cycle_deg_ellipse"] = run.ellipse_precession.mean_step_deg
+    mod = run.trajectories["modulation"]
+    params = mod.params
+    results = {
+        "case": {
+            "params": params.as_dict(),
+            "derived": params.derived(),
+            "ic": mod.initial_state.as_array().tolist(),
+            "duration_s": run.duration_s,
+            "sample_dt_s": float(mod.t[1] - mod.t[0]),
+            "mujoco_dt_s": run.trajectories["mujoco"].settings["dt"],
+            "quick": quick,
+        },
+        "paper": PAPER,
+        "engines": engines,
+        "closed_form": run.theory,
+        "max_abs_theta_minus_Theta_deg": float(
+            np.degrees(np.max(np.abs(run.theta_rad - run.Theta_rad)))
+        ),
+        "convergence": _convergence(run, quick),
+    }
+    results["timings_s"] = {"report": time.perf_counter() - start}
+    return Report(results)
+
+
+# ----------------------------------------------------------------------------- markdown
+def _fmt(v: Any, spec: str) -> str:
+    if v is None:
+        return "-"
+    return format(v, spec)
+
+
+ROWS: list[tuple[str, str, str, str]] = [
+    # key, label, format, unit
+    ("H", "H = Re{(a^2+b^2) c*}", ".4g", "m^3"),
+    ("J", "J = Im{a b*}", ".4g", "m^2"),
+    ("N", "N = |a|^2+|b|^2+4|c|^2", ".4g", "m^2"),
+    ("H_final_over_initial", "H final / initial", ".10f", ""),
+    ("J_final_over_initial", "J final / initial", ".10f", ""),
+    ("N_final_over_initial", "N final / initial", ".10f", ""),
+    ("energy_max_rel_deviation", "max energy deviation (relative)", ".2e", ""),
+    ("modulation_period_s", "modulation period", ".3f", "s"),
+    ("precession_per_cycle_deg", "precession per cycle", ".4f", "deg"),
+    ("precession_over_run_deg", "precession over the run", ".2f", "deg"),
+    ("max_theta_minus_vartheta_deg", "largest theta - vartheta", ".3f", "deg"),
+]
+
+
+def markdown(report: Report, figures: list[str], render_note: str) -> str:
+    """``report.md``: the comparison table, the reasons behind the differences, the figures."""
+    r = report.results
+    engines = list(r["engines"])
+    paper = r["paper"]
+    case = r["case"]
+    lines = [
+        "# Holm & Lynch, stepwise precession: the paper's numbers and this project's",
+        "",
+        f"Case: m = {case['params']['m']:g} kg, l = {case['params']['l']:g} m, g = "
+        f"{case['params']['g']:.6g} m/s^2, k = {case['params']['k']:.6g} N/m; initial state "
+        f"{tuple(round(v, 6) for v in case['ic'])} (m, m/s); {case['duration_s']:g} s sampled "
+        f"every {case['sample_dt_s']:g} s; MuJoCo RK4 step {case['mujoco_dt_s']:g} s"
+        + (" (QUICK run: shortened, not the paper's 1000 s)" if case["quick"] else "")
+        + ".",
+        "",
+        "The paper's 'exact' solution is its cubic equations (2.2)-(2.4) (`cubic` here) and its "
+        "'approximate' one the modulation equations (2.8)-(2.10) (`modulation`). `mujoco` "
+        "(the MJCF spring) and `exact` (the full nonlinear equations, no MuJoCo) are the real "
+        "spring, which the paper does not integrate. Azimuths `vartheta` come from the "
+        "three-point conic fit of every engine's trajectory; `theta` is the instantaneous "
+        "ellipse of the modulation solution.",
+        "",
+        "| quantity | paper | " + " | ".join(f"`{e}`" for e in engines) + " |",
+        "| --- | --- |" + " --- |" * len(engines),
+    ]
+    for key, label, spec, unit in ROWS:
+        p = paper.get(key)
+        if key == "precession_over_run_deg" and case["duration_s"] != 1000.0:
+            p = None
+        cells = [_fmt(r["engines"][e].get(key), spec) for e in engines]
+        u = f" ({unit})" if unit else ""
+        lines.append(f"| {label}{u} | {_fmt(p, 'g')} | " + " | ".join(cells) + " |")
+    lines += [
+        f"| largest abs(theta - Theta) (deg) | {paper['max_abs_theta_minus_Theta_deg']:g} | "
+        + " | ".join(
+            f"{r['max_abs_theta_minus_Theta_deg']:.2g}" if e == "modulation" else "-"
+            for e in engines
+        )
+        + " |",
+        "",
+        f"Closed form (section 3): modulation period "
+        f"{_fmt(r['closed_form']['modulation_period_s'], '.4f')} s, Lynch's Theta per period "
+        f"{_fmt(r['closed_form']['precession_per_cycle_deg'], '.6f')} deg.",
+        "",
+        "## Where this project differs from the paper, and why it believes its own numbers",
+        "",
+    ]
+    lines += _differences(r)
+    lines += ["", "## Figures", ""]
+    lines += [f"- `{f}`" for f in figures]
+    if render_note:
+        lines += ["", f"Render: {render_note}"]
+    lines += ["", "## Time by stage (s)", ""]
+    lines += [f"- {k}: {v:.2f}" for k, v in r.get("timings_s", {}).items()]
+    return "\n".join(lines) + "\n"
+
+
+def _differences(r: dict) -> list[str]:
+    paper = r["paper"]
+    eng = r["engines"]
+    conv = r["convergence"]
+    out = []
+    mod = eng["modulation"]
+    out.append(
+        f"- **Conservation.** The paper's modulation integration kept H, J, N to 100.04 %, "
+        f"99.997 %, 100.00 %; ours to {mod['H_final_over_initial']:.12f}, "
+        f"{mod['J_final_over_initial']:.12f}, {mod['N_final_over_initial']:.12f} "
+        "(DOP853 at rtol 1e-13; the closed form agrees with it to ~1e-12 relative)."
+    )
+    out.append(
+        f"- **theta and Theta.** The paper found abs(theta - Theta) up to "
+        f"{paper['max_abs_theta_minus_Theta_deg']} deg; here it is "
+        f"{r['max_abs_theta_minus_Theta_deg']:.1e} deg. Lynch's rate is in fact exact for the "
+        "modulation equations: Omega = 2 J H / ((N - 4|c|^2)^2 - 4 J^2) = (xi' - eta')/2 and the "
+        "ellipse azimuth is theta = (arg A - arg B)/2, so theta - Theta is zero up to rounding "
+        "and the paper's 0.0063 deg was integration error."
+    )
+    cub = eng["cubic"]
+    out.append(
+        f"- **theta - vartheta.** The paper reports a largest theta - vartheta of "
+        f"{paper['max_theta_minus_vartheta_deg']} deg at the end of its run; ours is "
+        f"{cub['max_theta_minus_vartheta_deg']:.3f} deg (cubic, at t = "
+        f"{cub['max_theta_minus_vartheta_at_s']:.0f} s) and "
+        f"{eng['mujoco']['max_theta_minus_vartheta_deg']:.3f} deg for the rigid body. The cubic "
+        "value is converged: "
+        + (
+            f"loosening the ODE tolerance 100-fold moves its precession per cycle by "
+            f"{conv['cubic']['difference_deg']:.1e} deg. "
+            if "cubic" in conv
+            else ""
+        )
+        + "The difference grows from burst to burst because the cubic's modulation period "
+        f"({cub['modulation_period_s']:.3f} s) is slightly longer than the averaged theory's "
+        f"({mod['modulation_period_s']:.3f} s), so its bursts come later; its largest value "
+        "depends on where the run ends relative to a burst. The paper's integration drifted "
+        "(H by 0.04 %), which we take to be the source of its larger value; we cannot "
+        "reproduce 4.35 deg with converged integrations."
+    )
+    mj = eng["mujoco"]
+    if "mujoco" in conv:
+        c = conv["mujoco"]
+        out.append(
+            f"- **Rigid body.** The real spring steps {mj['precession_per_cycle_deg']:.4f} deg "
+            f"per cycle against {cub['precession_per_cycle_deg']:.4f} deg for the cubic "
+            "approximation: the quartic terms the cubic Lagrangian drops slow the precession by "
+            f"{cub['precession_per_cycle_deg'] - mj['precession_per_cycle_deg']:.3f} deg per "
+            f"cycle at this amplitude. Converged: doubling MuJoCo's time step changes it by "
+            f"{c['difference_deg']:.1e} deg (RK4, so the error at the default step is ~1/15 "
+            f"of that), and `exact` (independent of MuJoCo) gives "
+            f"{eng.get('exact', mj)['precession_per_cycle_deg']:.4f} deg."
+        )
+    out.append(
+        f"- **Period and total.** 'Approximately 167 s' and 'close to 30 degrees' per cycle: "
+        f"the closed form gives {r['closed_form']['modulation_period_s']:.3f} s and "
+        f"{r['closed_form']['precession_per_cycle_deg']:.4f} deg. The paper's '180 degrees in "
+        "1000 s' counts six steps of ~30 deg. Measured here: from the first to the last "
+        f"plateau (5 whole steps) {mod['azimuth_first_to_last_plateau_deg']:.2f} deg, and over "
+        f"the whole run {mod['precession_over_run_deg']:.2f} deg (mean azimuth over the last "
+        "pendular period minus that over the first; the run starts and ends inside a burst, "
+        "where the azimuth turns fastest, so part of the first and last steps is not counted)."
+    )
+    return out

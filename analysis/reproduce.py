@@ -1,0 +1,149 @@
+"""``swingspring reproduce``: every figure and number of the paper, headless, in one command.
+
+Runs the studies (one module per figure, each with ``compute`` and ``draw``), writes
+``figNN_<what>.<fmt>``, ``results.json`` and ``report.md`` into the output folder. Every file
+is written under a temporary name and renamed when complete, so an interrupted run leaves no
+half-written file; a non-empty output folder is refused without ``--force``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+from swingspring_mj._errors import SwingSpringError
+
+__all__ = ["FIGURE_MODULES", "register", "reproduce"]
+
+FIGURE_MODULES = (
+    "fig01_model",
+    "fig02_critical_plane",
+    "fig03_zplane",
+    "fig04_qphase",
+    "fig05_tricorn",
+    "fig06_threewave_surfaces",
+    "fig07_horizontal",
+    "fig08_vertical",
+    "fig09_envelopes",
+    "fig10_azimuth",
+)
+"""The studies, in the paper's figure order; Figs. 7-10 share one run of the paper's case."""
+
+_SHARED_RUN = {"fig07_horizontal", "fig08_vertical", "fig09_envelopes", "fig10_azimuth"}
+FORMATS = ("png", "pdf", "svg")
+
+
+def _check_out(out: Path, force: bool) -> None:
+    if out.exists() and not out.is_dir():
+        raise SwingSpringError(f"--out {str(out)!r} is a file; give a folder")
+    if out.is_dir() and any(out.iterdir()) and not force:
+        raise SwingSpringError(
+            f"output folder {str(out)!r} is not empty; pass --force to overwrite the files "
+            "reproduce writes there, or choose another folder"
+        )
+    parent = out.parent if str(out.parent) else Path(".")
+    if not out.exists() and not parent.is_dir():
+        raise SwingSpringError(f"cannot create {str(out)!r}: {str(parent)!r} does not exist")
+
+
+def reproduce(
+    out: str | os.PathLike,
+    *,
+    formats: tuple[str, ...] = ("png",),
+    quick: bool = False,
+    force: bool = False,
+    log=print,
+) -> dict[str, Any]:
+    """Write all figures, ``results.json`` and ``report.md`` into ``out``; returns the results."""
+    from swingspring_mj._io import atomic_output
+
+    from ._headless import configure_headless, save_figure
+    from ._style import DPI
+
+    out = Path(out)
+    for fmt in formats:
+        if fmt not in FORMATS:
+            raise SwingSpringError(f"format {fmt!r} is not one of {', '.join(FORMATS)}")
+    _check_out(out, force)
+    total = time.perf_counter()
+    status = configure_headless()
+    log(f"headless: {status.message}")
+    out.mkdir(parents=True, exist_ok=True)
+
+    from . import report as report_mod
+    from .paper_run import run_paper_case
+
+    timings: dict[str, float] = {}
+    start = time.perf_counter()
+    run = run_paper_case(quick)
+    timings.update(run.timings_s)
+    log(
+        f"paper case: {run.duration_s:g} s on mujoco, cubic, modulation "
+        f"({time.perf_counter() - start:.1f} s)"
+    )
+
+    import swingspring_mj as ss
+
+    extra = {}
+    for engine in ("exact", "closed-form"):
+        t0 = time.perf_counter()
+        extra[engine] = ss.simulate(engine, duration=run.duration_s)
+        timings[f"run_{engine}"] = time.perf_counter() - t0
+
+    written: list[str] = []
+    render_note = ""
+    for name in FIGURE_MODULES:
+        t0 = time.perf_counter()
+        module = importlib.import_module(f"analysis.{name}")
+        data = (
+            module.compute(quick=quick, run=run)
+            if name in _SHARED_RUN
+            else module.compute(quick=quick)
+        )
+        note = getattr(data, "note", "") or getattr(data, "message", "")
+        if name == "fig01_model" and not getattr(data, "available", True):
+            render_note = f"Fig. 1 not rendered: {note}"
+            log(f"warning: {render_note}")
+        fig = module.draw(data)
+        paths = save_figure(fig, out / module.FIGURE_NAME, formats, dpi=DPI)
+        written += [p.name for p in paths]
+        timings[f"figure_{name}"] = time.perf_counter() - t0
+        log(f"  wrote {', '.join(p.name for p in paths)} ({timings[f'figure_{name}']:.1f} s)")
+
+    t0 = time.perf_counter()
+    rep = report_mod.compute(run, extra=extra, quick=quick)
+    timings.update(rep.results.pop("timings_s"))
+    timings["report_total"] = time.perf_counter() - t0
+    timings["total"] = time.perf_counter() - total
+    rep.results["timings_s"] = timings
+    rep.results["figures"] = written
+    rep.results["render"] = {"backend": status.backend, "message": status.message}
+    with atomic_output(out / "results.json", "w") as fh:
+        json.dump(rep.results, fh, indent=2, allow_nan=False, default=float)
+    with atomic_output(out / "report.md", "w") as fh:
+        fh.write(report_mod.markdown(rep, written, render_note))
+    log(f"wrote results.json and report.md into {out} ({timings['total']:.1f} s in all)")
+    return rep.results
+
+
+def _cmd(args: argparse.Namespace) -> int:
+    formats = ("png",) if args.format == "png" else ("png", args.format)
+    reproduce(args.out, formats=formats, quick=args.quick, force=args.force)
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``reproduce`` sub-command to the ``swingspring`` parser."""
+    p = sub.add_parser("reproduce", help="every figure and number of the paper, headless")
+    p.add_argument("--out", default="results", metavar="DIR", help="output folder (results/)")
+    p.add_argument(
+        "--format", choices=FORMATS, default="png", help="figure format besides PNG (png)"
+    )
+    p.add_argument("--quick", action="store_true", help="a shortened case (420 s) for smoke tests")
+    p.add_argument("--force", action="store_true", help="write into a non-empty folder")
+    p.set_defaults(func=_cmd)
