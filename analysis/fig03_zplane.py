@@ -79,7 +79,7 @@ def level_curve(H: float, N: float = 1.0, n: int = 241) -> np.ndarray:
     width = zb - za
     Z1 = za + width * np.sin(0.5 * theta) ** 2
     Z2 = 0.5 * width * np.sin(theta) * np.sqrt((Z1 - zc) / Z1)
-    Z2[-1] = Z2[0]  # sin(2 pi) is 2e-16, not 0
+    Z1[-1], Z2[-1] = Z1[0], Z2[0]  # sin(2 pi) is 2e-16, not 0: close the curve exactly
     return np.stack([sign * Z1, Z2], axis=-1)
 
 

@@ -104,7 +104,7 @@ def closed_curve(J: float, E: float, n: int = 401) -> np.ndarray | None:
     width = q2 - q1
     Q = q1 + width * np.sin(0.5 * theta) ** 2
     Qdot = 0.5 * width * np.sin(theta) * np.sqrt(np.maximum(q3 - Q, 0.0))
-    Qdot[-1] = Qdot[0]  # sin(2 pi) is 2e-16, not 0
+    Q[-1], Qdot[-1] = Q[0], Qdot[0]  # sin(2 pi) is 2e-16, not 0: close the curve exactly
     return np.stack([Q, Qdot], axis=-1)
 
 

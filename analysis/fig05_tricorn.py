@@ -93,11 +93,11 @@ def compute(quick: bool = False) -> TricornData:
     P = np.empty((nJ, nt))
     for i, J in enumerate(J_axis):
         Q[i], P[i] = section(J, theta)
-    P[:, -1] = P[:, 0]
+    Q[:, -1], P[:, -1] = Q[:, 0], P[:, 0]  # sin(2 pi) is 2e-16, not 0: closed exactly
     stripe_J = np.array([-0.8, -0.6, -0.4, -0.2, 0.0, 0.2, 0.4, 0.6, 0.8])
     theta_fine = np.linspace(0.0, 2.0 * np.pi, 4 * nt)
     stripes = np.stack([np.stack(section(J, theta_fine), axis=-1) for J in stripe_J])
-    stripes[:, -1, 1] = stripes[:, 0, 1]
+    stripes[:, -1] = stripes[:, 0]
     points = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [-1.0, 0.0, 0.0]])
     return TricornData(
         J=np.broadcast_to(J_axis[:, None], Q.shape).copy(),
