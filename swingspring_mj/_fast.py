@@ -23,9 +23,11 @@ both potentials are axisymmetric every kick and drift conserves ``x vy - y vx`` 
 angular momentum is conserved to round-off.
 
 The kernels are compiled with numba (``@njit(cache=True, fastmath=False)``, batches in parallel
-with ``prange``). numba is optional: it is imported on first use, and where it is missing a
-vectorised numpy implementation of the same scheme (same operations in the same order) runs
-instead, with a one-time :class:`SlowPathWarning`.
+with ``prange``; 16 ms CPU per state per 1000 s of the paper's case). numba is optional: it is
+imported on first use, and where it is missing the same kernel runs as plain Python for small
+batches (~0.4 s per state per 1000 s) and a numpy version vectorised over the batch for large
+ones (~0.09 s per state per 1000 s at 256 states), both with the same floating-point operations
+in the same order (results measured bitwise equal), after a one-time :class:`SlowPathWarning`.
 """
 
 from __future__ import annotations
@@ -240,7 +242,7 @@ def _warn_slow_path() -> None:
     why = "forced by use_numpy_fallback()" if _force_fallback else "numba is not installed"
     warnings.warn(
         f"swingspring-mj: the symplectic integrator is running its slow numba-free path ({why}); "
-        "install numba (pip install 'swingspring-mj[fast]') for the compiled path, ~30x faster "
+        "install numba (pip install 'swingspring-mj[fast]') for the compiled path, ~25x faster "
         "for one state and more for batches",
         SlowPathWarning,
         stacklevel=3,
@@ -350,9 +352,10 @@ def _numpy_acc(sysid, x, y, z, p):
     return c * x, c * y, 0.5 * lam * (x * x + y * y) - wz2 * z
 
 
-# Below this batch size the fallback runs the scalar kernel in plain Python per state (~0.5 ms
-# per state per simulated second, paper case), above it the numpy version vectorised over the
-# batch (~20 ms per step-second for the whole batch, so ~0.4 ms per state at 32 states).
+# Below this batch size the fallback runs the scalar kernel in plain Python per state (~0.4 ms
+# per state per simulated second, paper case); from it on, the numpy version vectorised over the
+# batch, whose cost (~13 ms per simulated second for the whole batch, numpy call overhead) breaks
+# even with the scalar loop at ~32 states (measured).
 _SCALAR_MAX_BATCH = 32
 
 
@@ -400,7 +403,7 @@ def _numpy_run(sysid, p, y0, nsamples, nsub, kick, drift, eval_after, out):
 
 # ----------------------------------------------------------------------------- public API
 def _check_system(system: str) -> int:
-    if system not in _SYSTEM_ID:
+    if not isinstance(system, str) or system not in _SYSTEM_ID:
         raise SwingSpringError(
             f"system = {system!r} is not known; the symplectic path integrates one of "
             f"{', '.join(repr(s) for s in SYSTEMS)}"
@@ -409,7 +412,7 @@ def _check_system(system: str) -> int:
 
 
 def _check_scheme(scheme: str) -> Scheme:
-    if scheme not in SCHEMES:
+    if not isinstance(scheme, str) or scheme not in SCHEMES:
         raise SwingSpringError(
             f"scheme = {scheme!r} is not known; choose one of {', '.join(repr(s) for s in SCHEMES)}"
         )
@@ -443,7 +446,12 @@ def default_step(
     """
     params = _check_params(params)
     sch = _check_scheme(scheme)
-    sample_dt = Sampling.make(sample_dt, sample_dt).sample_dt
+    try:
+        sample_dt = float(sample_dt)
+    except (TypeError, ValueError):
+        raise SwingSpringError(f"sample_dt = {sample_dt!r} is not a number of seconds") from None
+    if not math.isfinite(sample_dt) or sample_dt <= 0.0:
+        raise SwingSpringError(f"sample_dt = {sample_dt!r} s must be positive and finite")
     target = params.period_Z / sch.steps_per_period
     nsub = max(1, math.ceil(sample_dt / target * (1.0 - 1e-12)))
     return sample_dt / nsub
@@ -590,10 +598,15 @@ def integrate_separable(
 
     bad = np.nonzero(~np.all(np.isfinite(out[:, -1, :]), axis=1))[0]
     if bad.size:
+        hint = (
+            "the cubic potential is unbounded, so large amplitudes escape; reduce the amplitude"
+            if sysid == 1
+            else f"the bob may have passed through the pivot; reduce the amplitude or the step "
+            f"(now {h:g} s)"
+        )
         raise SwingSpringError(
-            f"the symplectic integration of the {system} equations diverged for states "
-            f"{bad[:5].tolist()}{'...' if bad.size > 5 else ''} (non-finite values); reduce the "
-            f"step (now {h:g} s) or the amplitude"
+            f"the symplectic integration of the {system} equations diverged (non-finite values) "
+            f"for states {bad[:5].tolist()}{'...' if bad.size > 5 else ''}: {hint}"
         )
     return out[0] if single else out
 

@@ -294,6 +294,7 @@ def test_works_without_numba():
     ("kwargs", "match"),
     [
         ({"system": "mujoco"}, "system = 'mujoco'"),
+        ({"system": ["exact"]}, "is not known"),
         ({"params": {"m": 1.0}}, "SpringParams"),
         ({"states": np.zeros(5)}, r"shape \(5,\)"),
         ({"states": np.zeros((3, 7))}, r"shape \(3, 7\)"),
@@ -324,6 +325,13 @@ def test_bad_input_errors(kwargs, match):
     system, params, states = args.pop("system"), args.pop("params"), args.pop("states")
     with pytest.raises(SwingSpringError, match=match):
         fast.integrate_separable(system, params, states, **args)
+
+
+def test_default_step_bad_input():
+    with pytest.raises(SwingSpringError, match="sample_dt = -1"):
+        fast.default_step(PAPER_PARAMS, -1.0)
+    with pytest.raises(SwingSpringError, match="scheme = 'rk4'"):
+        fast.default_step(PAPER_PARAMS, 0.05, "rk4")
 
 
 def test_cubic_allows_any_height_and_reports_divergence():
