@@ -263,9 +263,24 @@ def test_fig01_render(data, headless):
     assert d.top.shape == d.side.shape
     for img in (*d.side, *d.top):
         assert img.astype(float).std() > 10  # not blank (a flat image has std 0)
-    # two instants differ (the bob moved about 50 cm on screen... well, ~50 px)
+    # two instants differ (the scaled bob moves ~120 px between them)
     assert np.mean(np.abs(d.side[0].astype(float) - d.side[1].astype(float))) > 0.05
     assert np.count_nonzero(np.any(d.side[0] != d.side[1], axis=-1)) > 200
+    # the spring: pixels with the tendon's chromaticity (rgba 0.2 0.45 0.85; shading changes
+    # the brightness, not the hue; sky and floor are >= 0.07 away), all on the segment from
+    # the pivot to the bob (within 12 px: the tendon radius and the bob's size)
+    rgb = np.array(fig01.SPRING_RGBA[:3])
+    for img, bob in zip(d.side, d.bob_side, strict=True):
+        f = img.astype(float)
+        total = f.sum(axis=-1)
+        chroma = f / np.maximum(total, 1.0)[..., None]
+        spring = (np.abs(chroma - rgb / rgb.sum()).max(axis=-1) < 0.03) & (total > 150)
+        rows, cols = np.nonzero(spring)
+        assert spring.sum() > 200  # measured 700-1200
+        lo = np.minimum(d.pivot_side, bob) - 12
+        hi = np.maximum(d.pivot_side, bob) + 12
+        assert cols.min() >= lo[0] and cols.max() <= hi[0]
+        assert rows.min() >= lo[1] and rows.max() <= hi[1]
     # the bob (rgba 0.85 0.25 0.15) is where the projection of its position says
     for img, bob in zip(d.side, d.bob_side, strict=True):
         f = img.astype(float)
