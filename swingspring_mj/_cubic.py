@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._exact import DEFAULT_ATOL, DEFAULT_RTOL, angular_momentum
-from ._ode import integrate
+from ._ode import solve_reference_engine
 from ._params import PAPER_PARAMS, SpringParams
 from ._sampling import DEFAULT_SAMPLE_DT, Sampling
 from ._state import PAPER_STATE, InitialState
@@ -65,24 +65,31 @@ def simulate_cubic(
     *,
     duration: float,
     sample_dt: float = DEFAULT_SAMPLE_DT,
-    rtol: float = DEFAULT_RTOL,
-    atol: float = DEFAULT_ATOL,
-    method: str = "DOP853",
+    method: str | None = None,
+    rtol: float | None = None,
+    atol: float | None = None,
     max_step: float = np.inf,
+    step: float | None = None,
+    scheme: str | None = None,
 ) -> Trajectory:
     """Integrate the cubic equations (2.2)-(2.4); arguments as :func:`simulate_exact`."""
     state.check_for(params)
     sampling = Sampling.make(duration, sample_dt)
     t = sampling.times
-    y = integrate(
+    y, settings = solve_reference_engine(
+        "cubic",
         cubic_rhs(params),
         state.as_array(),
-        t,
+        params,
+        sampling,
+        method=method,
         rtol=rtol,
         atol=atol,
-        method=method,
         max_step=max_step,
-        what="the cubic equations",
+        step=step,
+        scheme=scheme,
+        default_rtol=DEFAULT_RTOL,
+        default_atol=DEFAULT_ATOL,
     )
     pos, vel = y[:, :3], y[:, 3:]
     return Trajectory(
@@ -94,12 +101,6 @@ def simulate_cubic(
         engine="cubic",
         params=params,
         initial_state=state,
-        settings={
-            "sample_dt": sampling.sample_dt,
-            "method": method,
-            "rtol": rtol,
-            "atol": atol,
-            "max_step": None if np.isinf(max_step) else max_step,
-        },
+        settings=settings,
         energy_kind=CUBIC_ENERGY_KIND,
     )

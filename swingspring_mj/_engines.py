@@ -59,9 +59,9 @@ def simulate(
     duration, sample_dt : float
         Run length and output interval, s.
     dt : float, optional
-        MuJoCo's RK4 time step (default 0.00125 s). For the adaptive ``exact`` and ``cubic``
-        engines an explicit ``dt`` caps the step size. Validated for every engine: at most
-        ``T_Z / 20`` and dividing ``sample_dt``.
+        MuJoCo's RK4 time step (default 0.00125 s). For ``exact`` and ``cubic`` it is the
+        fixed step of their symplectic integrator (or caps the step of the adaptive one).
+        Validated for every engine: at most ``T_Z / 20`` and dividing ``sample_dt``.
     **options
         Engine-specific options (``rtol``, ``atol``, ``nthread``, ...).
     """
@@ -76,5 +76,9 @@ def simulate(
             state, params, duration=duration, sample_dt=sample_dt, dt=dt or DEFAULT_DT, **options
         )
     if dt is not None and engine in _ADAPTIVE:
-        options["max_step"] = dt
+        # dt is the fixed step of the symplectic integrator, or caps the adaptive one
+        adaptive = options.get("method") not in (None, "symplectic") or bool(
+            {"rtol", "atol"} & options.keys()
+        )
+        options["max_step" if adaptive else "step"] = dt
     return _RUNNERS[engine](state, params, duration=duration, sample_dt=sample_dt, **options)

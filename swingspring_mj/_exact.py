@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._ode import integrate
+from ._ode import solve_reference_engine
 from ._params import PAPER_PARAMS, SpringParams
 from ._sampling import DEFAULT_SAMPLE_DT, Sampling
 from ._state import PAPER_STATE, InitialState
@@ -69,12 +69,14 @@ def simulate_exact(
     *,
     duration: float,
     sample_dt: float = DEFAULT_SAMPLE_DT,
-    rtol: float = DEFAULT_RTOL,
-    atol: float = DEFAULT_ATOL,
-    method: str = "DOP853",
+    method: str | None = None,
+    rtol: float | None = None,
+    atol: float | None = None,
     max_step: float = np.inf,
+    step: float | None = None,
+    scheme: str | None = None,
 ) -> Trajectory:
-    """Integrate the full nonlinear equations with scipy's adaptive ``method``.
+    """Integrate the full nonlinear equations of the point mass on the spring.
 
     Parameters
     ----------
@@ -84,21 +86,35 @@ def simulate_exact(
         Physical parameters.
     duration, sample_dt : float
         Run length and output interval, s.
-    rtol, atol : float
-        Tolerances of the adaptive integrator (atol in m and m/s).
+    method : {None, "symplectic", "DOP853", ...}
+        ``None``: the compiled symplectic integrator (:mod:`swingspring_mj._fast`, a
+        6th-order Blanes-Moan splitting at a fixed step ``~T_Z/32`` dividing ``sample_dt``;
+        < 1e-10 m from the adaptive reference over 1000 s of the paper's case), unless an
+        adaptive option below is given. Any scipy ``solve_ivp`` method name selects it.
+    rtol, atol, max_step : float, optional
+        Options of the adaptive integrator (default rtol 1e-12, atol 1e-14 m and m/s).
+    step : float, optional
+        Fixed step of the symplectic integrator, s; must divide ``sample_dt``.
+    scheme : str, optional
+        Splitting scheme of the symplectic integrator (``swingspring_mj._fast.SCHEMES``).
     """
     state.check_for(params)
     sampling = Sampling.make(duration, sample_dt)
     t = sampling.times
-    y = integrate(
+    y, settings = solve_reference_engine(
+        "exact",
         exact_rhs(params),
         state.as_array(),
-        t,
+        params,
+        sampling,
+        method=method,
         rtol=rtol,
         atol=atol,
-        method=method,
         max_step=max_step,
-        what="the exact equations",
+        step=step,
+        scheme=scheme,
+        default_rtol=DEFAULT_RTOL,
+        default_atol=DEFAULT_ATOL,
     )
     pos, vel = y[:, :3], y[:, 3:]
     return Trajectory(
@@ -110,12 +126,6 @@ def simulate_exact(
         engine="exact",
         params=params,
         initial_state=state,
-        settings={
-            "sample_dt": sampling.sample_dt,
-            "method": method,
-            "rtol": rtol,
-            "atol": atol,
-            "max_step": None if np.isinf(max_step) else max_step,
-        },
+        settings=settings,
         energy_kind=FULL_ENERGY_KIND,
     )

@@ -49,3 +49,82 @@ def integrate(
     if not np.all(np.isfinite(y)):
         raise SwingSpringError(f"integration of {what} produced non-finite values (diverged)")
     return y
+
+
+def solve_reference_engine(
+    system: str,
+    rhs: Callable[[float, NDArray[np.float64]], NDArray[np.float64]],
+    y0: NDArray[np.float64],
+    params,
+    sampling,
+    *,
+    method: str | None,
+    rtol: float | None,
+    atol: float | None,
+    max_step: float,
+    step: float | None,
+    scheme: str | None,
+    default_rtol: float,
+    default_atol: float,
+) -> tuple[NDArray[np.float64], dict]:
+    """States at the sample times for the ``exact`` or ``cubic`` engine, and the settings used.
+
+    ``method=None`` picks the compiled symplectic integrator (:mod:`swingspring_mj._fast`)
+    unless an adaptive option (``rtol``, ``atol``, ``max_step``) is given, which selects
+    scipy's DOP853 (kept as the reference the tests compare against).
+    """
+    from ._fast import DEFAULT_SCHEME, active_backend, default_step, integrate_separable
+
+    adaptive_options = rtol is not None or atol is not None or np.isfinite(max_step)
+    if method is None:
+        method = "DOP853" if adaptive_options else "symplectic"
+    if method == "symplectic":
+        if adaptive_options:
+            raise SwingSpringError(
+                "rtol, atol and max_step apply to an adaptive method (method='DOP853'); the "
+                "symplectic method takes a fixed step (step=, or --dt at the CLI)"
+            )
+        scheme = scheme or DEFAULT_SCHEME
+        h = default_step(params, sampling.sample_dt, scheme) if step is None else float(step)
+        y = integrate_separable(
+            system,
+            params,
+            y0,
+            duration=sampling.duration,
+            sample_dt=sampling.sample_dt,
+            step=h,
+            scheme=scheme,
+        )
+        settings = {
+            "sample_dt": sampling.sample_dt,
+            "method": "symplectic",
+            "scheme": scheme,
+            "step": h,
+            "backend": active_backend(),
+        }
+        return y, settings
+    if step is not None or scheme is not None:
+        raise SwingSpringError(
+            f"step= and scheme= belong to method='symplectic', not {method!r} (which takes "
+            "rtol, atol, max_step)"
+        )
+    rtol = default_rtol if rtol is None else rtol
+    atol = default_atol if atol is None else atol
+    y = integrate(
+        rhs,
+        y0,
+        sampling.times,
+        rtol=rtol,
+        atol=atol,
+        method=method,
+        max_step=max_step,
+        what=f"the {system} equations",
+    )
+    settings = {
+        "sample_dt": sampling.sample_dt,
+        "method": method,
+        "rtol": rtol,
+        "atol": atol,
+        "max_step": None if np.isinf(max_step) else max_step,
+    }
+    return y, settings

@@ -64,7 +64,7 @@ def _add_run(p: argparse.ArgumentParser, *, duration: float = 1000.0) -> None:
         type=float,
         default=None,
         metavar="S",
-        help="MuJoCo RK4 time step, s (0.00125); caps the step of exact/cubic",
+        help="MuJoCo RK4 time step, s (0.00125); the fixed step of exact/cubic",
     )
     g.add_argument(
         "--sample-dt",

@@ -152,7 +152,9 @@ def test_interrupted_run_leaves_no_file_and_no_traceback(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
     )
-    time.sleep(2.5)  # well into the ~10 s MuJoCo run
+    # past the imports (a signal before main() starts kills Python without cleanup, which is
+    # not the path under test) and well inside the ~40 s MuJoCo run
+    time.sleep(8.0)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130
