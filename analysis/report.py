@@ -20,7 +20,7 @@ from swingspring_mj._sampling import DEFAULT_DT
 
 from .paper_run import PaperRun
 
-__all__ = ["PAPER", "REPORT_ENGINES", "Report", "compute", "markdown"]
+__all__ = ["PAPER", "REPORT_ENGINES", "Report", "compute", "convergence_runs", "markdown"]
 
 PAPER: dict[str, float] = {
     "H": 4.03e-7,
@@ -93,39 +93,58 @@ def _engine_entry(traj: ss.Trajectory, run: PaperRun, prec: ss.PrecessionResult)
     return entry
 
 
-def _convergence(run: PaperRun, quick: bool) -> dict[str, Any]:
-    """Precession and period at a coarser setting, to show the defaults are converged."""
-    state = run.trajectories["mujoco"].initial_state
-    out: dict[str, Any] = {}
-    checks = {
+def convergence_runs(
+    state: ss.InitialState, duration: float, quick: bool = False
+) -> dict[str, ss.Trajectory]:
+    """The coarser runs of the convergence check (independent of the shared run, so
+    :func:`analysis.reproduce.reproduce` can start them in a background thread)."""
+    runs = {
         # RK4: error ~ dt^4, so the difference at 2 dt is ~15x the error at dt
-        "mujoco": dict(engine="mujoco", dt=2 * DEFAULT_DT),
-        # DOP853 rtol 1e-12 -> 1e-10: the difference bounds the error at 1e-12 from above
-        "cubic": dict(engine="cubic", rtol=1e-10),
+        "mujoco": ss.simulate("mujoco", state, duration=duration, dt=2 * DEFAULT_DT),
     }
-    if quick:
-        checks.pop("cubic")
-    for name, kw in checks.items():
-        engine = kw.pop("engine")
-        coarse = ss.simulate(engine, state, duration=run.duration_s, **kw)
+    if not quick:
+        # the symplectic integrator at twice its default step (6th order: the difference is
+        # ~63x its error at the default step)
+        from swingspring_mj._fast import default_step
+
+        step = default_step(ss.PAPER_PARAMS, 0.05)
+        for engine in ("cubic", "exact"):
+            runs[engine] = ss.simulate(engine, state, duration=duration, step=2 * step)
+    return runs
+
+
+def _convergence(run: PaperRun, trajectories: dict, coarse_runs: dict) -> dict[str, Any]:
+    """Precession and period at the coarser settings, to show the defaults are converged."""
+    out: dict[str, Any] = {}
+    for name, coarse in coarse_runs.items():
         p_coarse = ss.measure_precession(coarse)
-        p_fine = run.precession[name]
+        fine = trajectories[name]
+        p_fine = (
+            ss.measure_precession(fine) if name not in run.precession else (run.precession[name])
+        )
+        setting = (
+            {"dt": coarse.settings["dt"]}
+            if name == "mujoco"
+            else {"method": coarse.settings["method"], "step": coarse.settings["step"]}
+        )
         out[name] = {
-            "setting": kw,
+            "setting": setting,
             "precession_per_cycle_deg_coarse": p_coarse.mean_step_deg,
             "precession_per_cycle_deg_default": p_fine.mean_step_deg,
             "difference_deg": p_coarse.mean_step_deg - p_fine.mean_step_deg,
             "modulation_period_s_coarse": p_coarse.cycle_length_s,
             "modulation_period_s_default": p_fine.cycle_length_s,
-            "max_position_difference_m": float(
-                np.max(np.abs(coarse.pos - run.trajectories[name].pos))
-            ),
+            "max_position_difference_m": float(np.max(np.abs(coarse.pos - fine.pos))),
         }
     return out
 
 
 def compute(
-    run: PaperRun, *, extra: dict[str, ss.Trajectory] | None = None, quick: bool = False
+    run: PaperRun,
+    *,
+    extra: dict[str, ss.Trajectory] | None = None,
+    coarse: dict[str, ss.Trajectory] | None = None,
+    quick: bool = False,
 ) -> Report:
     """Assemble ``results.json`` from the shared run (plus ``extra`` engines' trajectories)."""
     start = time.perf_counter()
@@ -159,7 +178,13 @@ def compute(
         "max_abs_theta_minus_Theta_deg": float(
             np.degrees(np.max(np.abs(run.theta_rad - run.Theta_rad)))
         ),
-        "convergence": _convergence(run, quick),
+        "convergence": _convergence(
+            run,
+            trajectories,
+            coarse
+            if coarse is not None
+            else convergence_runs(mod.initial_state, run.duration_s, quick),
+        ),
     }
     results["timings_s"] = {"report": time.perf_counter() - start}
     return Report(results)
@@ -275,8 +300,9 @@ def _differences(r: dict) -> list[str]:
         f"{eng['mujoco']['max_theta_minus_vartheta_deg']:.3f} deg for the rigid body. The cubic "
         "value is converged: "
         + (
-            f"loosening the ODE tolerance 100-fold moves its precession per cycle by "
-            f"{conv['cubic']['difference_deg']:.1e} deg. "
+            f"doubling the integrator's step moves its precession per cycle by "
+            f"{conv['cubic']['difference_deg']:.1e} deg and its positions by "
+            f"{conv['cubic']['max_position_difference_m']:.1e} m. "
             if "cubic" in conv
             else ""
         )

@@ -13,6 +13,7 @@ import importlib
 import json
 import os
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
@@ -75,19 +76,28 @@ def reproduce(
     log(f"headless: {status.message}")
     out.mkdir(parents=True, exist_ok=True)
 
+    import swingspring_mj as ss
+
     from . import report as report_mod
-    from .paper_run import run_paper_case
+    from .paper_run import FULL_DURATION_S, QUICK_DURATION_S, run_paper_case
 
     timings: dict[str, float] = {}
     start = time.perf_counter()
+    # The convergence runs (MuJoCo at twice the step, ...) are independent of the shared run:
+    # MuJoCo's rollout releases the GIL, so they use the second core meanwhile.
+    pool = ThreadPoolExecutor(max_workers=1)
+    coarse_future = pool.submit(
+        report_mod.convergence_runs,
+        ss.PAPER_STATE,
+        QUICK_DURATION_S if quick else FULL_DURATION_S,
+        quick,
+    )
     run = run_paper_case(quick)
     timings.update(run.timings_s)
     log(
         f"paper case: {run.duration_s:g} s on mujoco, cubic, modulation "
         f"({time.perf_counter() - start:.1f} s)"
     )
-
-    import swingspring_mj as ss
 
     extra = {}
     for engine in ("exact", "closed-form"):
@@ -116,7 +126,10 @@ def reproduce(
         log(f"  wrote {', '.join(p.name for p in paths)} ({timings[f'figure_{name}']:.1f} s)")
 
     t0 = time.perf_counter()
-    rep = report_mod.compute(run, extra=extra, quick=quick)
+    coarse = coarse_future.result()
+    pool.shutdown()
+    timings["convergence_wait"] = time.perf_counter() - t0
+    rep = report_mod.compute(run, extra=extra, coarse=coarse, quick=quick)
     timings.update(rep.results.pop("timings_s"))
     timings["report_total"] = time.perf_counter() - t0
     timings["total"] = time.perf_counter() - total
