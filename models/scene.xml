@@ -22,8 +22,10 @@
   <worldbody>
     <light name="key_light" pos="0 0 3.5" dir="0 0 -1" directional="true"/>
     <geom name="floor" size="0 0 0.05" type="plane" material="grid" contype="0" conaffinity="0"/>
-    <!-- side view of the whole spring; top view looking down the vertical onto the swing plane -->
-    <camera name="side" pos="0 -3.2 1.3" xyaxes="1 0 0 0 0.2 1" fovy="45"/>
+    <!-- side: a level view of the whole spring, floor to pivot (pivot at 2 l, 1.33 l half
+         height at 3.2 l distance); top: looking down the vertical onto the swing plane,
+         through the translucent pivot mount -->
+    <camera name="side" pos="0 -3.2 1.25" xyaxes="1 0 0 0 0 1" fovy="45"/>
     <camera name="top" pos="0 0 4.2" xyaxes="1 0 0 0 1 0" fovy="30"/>
   </worldbody>
 </mujoco>

@@ -41,8 +41,9 @@
   <worldbody>
     <!-- pivot height 2 l = 2 m -->
     <site name="pivot" class="swinging_spring" pos="0 0 2" size="0.02" rgba="0.3 0.3 0.3 1"/>
+    <!-- translucent, so the top camera sees the bob through it -->
     <geom name="pivot_mount" class="swinging_spring" type="box" pos="0 0 2.02" size="0.12 0.12 0.02"
-          rgba="0.35 0.35 0.4 1"/>
+          rgba="0.35 0.35 0.4 0.35"/>
     <body name="bob" childclass="swinging_spring" pos="0 0 2">
       <joint name="swing" type="ball"/>
       <!-- stiffness = k = 4 pi^2 N/m; springref = -m g / k = -0.25 m -->

@@ -80,7 +80,8 @@ def build_spec(params: SpringParams = PAPER_PARAMS, *, scene: bool = False) -> m
     spring.stiffness = stiffness if stiffness.ndim else float(params.k)
     spring.springref = params.l0 - params.l
     if scene:
-        spec.camera("side").pos = np.array([0.0, -3.2 * params.l, 1.3 * params.l])
+        # the scene's cameras scale with the length (see scene.xml)
+        spec.camera("side").pos = np.array([0.0, -3.2 * params.l, 1.25 * params.l])
         spec.camera("top").pos = np.array([0.0, 0.0, 4.2 * params.l])
     return spec
 
