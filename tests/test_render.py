@@ -1,0 +1,334 @@
+"""Movies: MuJoCo renders and swing-plane animations decode back, show the physics, and every
+bad request fails cleanly before any work.
+
+Rendering tests are skipped (with the reason) when no OpenGL backend works; MP4 tests when
+imageio-ffmpeg is missing. Frames are few and small so the whole file runs in well under a
+minute on two cores.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import os
+
+import numpy as np
+import pytest
+
+import swingspring_mj as ss
+from swingspring_mj import SwingSpringError, _render, _swing_plane, _video, cli
+
+for _register in (_render.register, _swing_plane.register):
+    if _register not in cli._EXTRA_COMMANDS:
+        cli._EXTRA_COMMANDS.append(_register)
+
+
+def run(capsys, *argv):
+    code = cli.main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture(scope="session")
+def gl():
+    """The MUJOCO_GL backend, or skip: rendering needs EGL or OSMesa."""
+    try:
+        return _render.ensure_rendering()
+    except SwingSpringError as err:
+        pytest.skip(str(err))
+
+
+@pytest.fixture(scope="session")
+def ffmpeg():
+    return pytest.importorskip("imageio_ffmpeg")
+
+
+def read_mp4(path):
+    import imageio_ffmpeg
+
+    reader = imageio_ffmpeg.read_frames(str(path))
+    meta = next(reader)
+    w, h = meta["size"]
+    frames = [np.frombuffer(f, dtype=np.uint8).reshape(h, w, 3) for f in reader]
+    return meta, np.stack(frames)
+
+
+def read_gif(path):
+    from PIL import Image
+
+    with Image.open(path) as im:
+        frames = []
+        for k in range(im.n_frames):
+            im.seek(k)
+            frames.append(np.asarray(im.convert("RGB")))
+        return np.stack(frames), im.info.get("loop")
+
+
+def assert_moving_pictures(frames):
+    """Not blank, and the picture changes as the bob moves."""
+    assert frames.std() > 10.0
+    diffs = [np.abs(frames[k].astype(int) - frames[0].astype(int)).mean() for k in (1, -1)]
+    assert min(diffs) > 0.2, diffs
+
+
+@pytest.fixture(scope="session")
+def long_run():
+    """The paper's case for 400 s with MuJoCo: two plateaus one modulation cycle apart."""
+    traj = ss.simulate("mujoco", duration=400.0)
+    return traj, ss.measure_precession(traj)
+
+
+# ----------------------------------------------------------------------------- render
+def test_render_mp4_decodes_to_the_planned_frames(tmp_path, capsys, gl, ffmpeg):
+    out = tmp_path / "spring.mp4"
+    # 4 s at speed 1 and 5 fps: frames at 0, 0.2, ..., 4 s
+    code, text, err = run(
+        capsys, "render", "--duration", 4, "--speed", 1, "--fps", 5, "--width", 160,
+        "--height", 90, "--out", out,
+    )  # fmt: skip
+    assert code == 0, err
+    assert "21 frames, 160x90" in text and f"wrote         {out}" in text
+    meta, frames = read_mp4(out)
+    assert meta["size"] == (160, 90) and meta["fps"] == pytest.approx(5.0)
+    assert frames.shape == (21, 90, 160, 3)
+    assert_moving_pictures(frames)
+    assert sorted(os.listdir(tmp_path)) == ["spring.mp4"]  # no temporary left behind
+
+
+def test_render_gif_single_view_decodes(tmp_path, capsys, gl):
+    out = tmp_path / "spring.gif"
+    code, _text, err = run(
+        capsys, "render", "--duration", 3, "--speed", 1, "--fps", 4, "--width", 96,
+        "--height", 96, "--view", "side", "--out", out,
+    )  # fmt: skip
+    assert code == 0, err
+    frames, loop = read_gif(out)
+    assert frames.shape == (13, 96, 96, 3) and loop == 0
+    assert_moving_pictures(frames)
+
+
+def test_gif_frames_match_the_rendered_frames(tmp_path, gl):
+    """The GIF (global palette, changed rectangles, transparency) decodes to the frames."""
+    traj = ss.simulate("mujoco", duration=2.0)
+    request = _video.check_movie_request(tmp_path / "m.gif", width=120, height=68, force=False)
+    timing = _video.plan_timing(2.0, ext=".gif", fps=5.0, speed=1.0, force=False)
+    with _render.SpringRenderer(traj, width=120, height=68, speed=1.0) as r:
+        direct = np.stack([r.frame(t) for t in timing.times])
+    _render.render_movie(traj, request, timing, progress=False)
+    frames, _ = read_gif(request.path)
+    assert frames.shape == direct.shape
+    # 255 colours for the whole movie: each pixel within a palette step of its source
+    err = np.abs(frames.astype(int) - direct.astype(int))
+    assert np.median(err) <= 4 and np.percentile(err, 99) <= 40
+
+
+def trail_axis_deg(img):
+    """Angle of the principal axis of the trail's pixels, degrees from +x towards +y (world).
+
+    The trail is amber (red high, green between, blue low); the bob is red-orange (green low)
+    and the background black, so neither is selected. Image rows grow downwards while the top
+    camera has world +y up, hence the minus sign.
+    """
+    f = img.astype(float)
+    r, g, b = f[..., 0], f[..., 1], f[..., 2]
+    mask = (r > 120) & (g > 0.55 * r) & (g < 0.95 * r) & (b < 0.45 * r)
+    rows, cols = np.nonzero(mask)
+    assert rows.size > 100, "trail not found in the top view"
+    x = cols - cols.mean()
+    y = -(rows - rows.mean())
+    evals, evecs = np.linalg.eigh(np.cov(np.vstack([x, y])))
+    major = evecs[:, np.argmax(evals)]
+    return math.degrees(math.atan2(major[1], major[0]))
+
+
+def wrap180(deg):
+    """Reduce an axis angle (defined modulo 180 degrees) to [-90, 90)."""
+    return (deg + 90.0) % 180.0 - 90.0
+
+
+def test_top_view_trail_turns_with_the_measured_azimuth(long_run, gl):
+    traj, res = long_run
+    t0, t1 = res.plateau_times_s[:2]
+    assert t1 - t0 == pytest.approx(167.0, abs=2.0)  # one modulation cycle
+    # Trail = the last 10 s (5 swings) around each plateau; axis off so only the trail counts.
+    with _render.SpringRenderer(
+        traj, width=240, height=240, view="top", trail=10.0, overlay=False, axis=False
+    ) as r:
+        angles = [trail_axis_deg(r.frame(t)) for t in (t0, t1)]
+    step_image = wrap180(angles[1] - angles[0])
+    # the measured step is 29.744 deg; the image resolves the axis to ~0.1 deg
+    assert step_image == pytest.approx(res.steps_deg[0], abs=1.0)
+    # and the orientation itself is right (x right, y up): the plateau azimuths
+    for angle, plateau in zip(angles, res.plateau_azimuth_deg[:2], strict=True):
+        assert wrap180(angle - plateau) == pytest.approx(0.0, abs=1.0)
+
+
+# ----------------------------------------------------------------------------- swing-plane
+def test_swing_plane_mp4_decodes(tmp_path, capsys, ffmpeg):
+    out = tmp_path / "plane.mp4"
+    code, text, err = run(
+        capsys, "swing-plane", "--engine", "modulation", "--duration", 400, "--speed", 40,
+        "--fps", 2, "--width", 320, "--height", 180, "--out", out,
+    )  # fmt: skip
+    assert code == 0, err
+    assert "from the envelopes" in text
+    _meta, frames = read_mp4(out)
+    assert frames.shape == (21, 180, 320, 3)
+    assert_moving_pictures(frames)
+
+
+@pytest.mark.parametrize("engine", ss.ENGINES)
+def test_swing_plane_every_engine(tmp_path, capsys, engine):
+    out = tmp_path / f"{engine}.gif"
+    code, _text, err = run(
+        capsys, "swing-plane", "--engine", engine, "--duration", 6, "--speed", 2, "--fps", 2,
+        "--width", 160, "--height", 90, "--out", out,
+    )  # fmt: skip
+    assert code == 0, err
+    frames, _ = read_gif(out)
+    assert frames.shape == (7, 90, 160, 3)
+    assert_moving_pictures(frames)
+
+
+# ----------------------------------------------------------------------------- bad input
+@pytest.fixture
+def no_simulation(monkeypatch):
+    """Fail the test if anything simulates: bad input must be refused before any work."""
+
+    def forbidden(*args, **kwargs):
+        raise AssertionError("simulate() was called for a request that should be refused")
+
+    monkeypatch.setattr(ss._engines, "simulate", forbidden)
+
+
+@pytest.mark.parametrize("command", ["render", "swing-plane"])
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["--out", "{d}/m.avi"], "movies are written as .mp4 or .gif"),
+        (["--out", "{d}/m"], "extension '(none)'"),
+        (["--out", "{d}/m.mp4", "--width", "0"], "positive integer"),
+        (["--out", "{d}/m.mp4", "--width", "-64"], "positive integer"),
+        (["--out", "{d}/m.mp4", "--width", "161", "--height", "90"], "even width and height"),
+        (["--out", "{d}/m.gif", "--width", "99999"], "at most 4096"),
+        (["--out", "{d}/m.mp4", "--fps", "0"], "--fps 0.0: the frame rate must be positive"),
+        (["--out", "{d}/m.mp4", "--fps", "nan"], "must be positive and finite"),
+        (["--out", "{d}/m.gif", "--fps", "60"], "at most 50 frames per second"),
+        (["--out", "{d}/m.mp4", "--speed", "-1"], "--speed -1.0"),
+        (["--out", "{d}/m.mp4", "--speed", "1"], "more than 10,000: raise --speed to at least"),
+        (["--out", "{d}/m.mp4", "--trail", "-1"], "--trail"),
+        (["--out", "{d}/m.mp4", "--duration", "0"], "--duration 0.0"),
+        (["--out", "{d}/m.mp4", "--duration", "20", "--sample-dt", "0.051"], "not a multiple"),
+        (["--out", "{d}/m.mp4", "--ic", "0", "0", "2", "0", "0", "0"], "above the pivot"),
+        (["--out", "{d}/m.mp4", "--stiffness", "1"], "l0"),
+        (["--out", "{d}/missing/m.mp4"], "does not exist"),
+    ],
+)
+def test_bad_requests_fail_before_any_work(tmp_path, capsys, no_simulation, command, argv, message):
+    argv = [a.format(d=tmp_path) for a in argv]
+    code, _out, err = run(capsys, command, *argv)
+    assert code == 2
+    assert message in err and "Traceback" not in err
+    assert err.startswith("swingspring: error: ")
+    assert os.listdir(tmp_path) == []
+
+
+@pytest.mark.parametrize("command", ["render", "swing-plane"])
+def test_existing_output_needs_force(tmp_path, capsys, no_simulation, command):
+    out = tmp_path / "m.gif"
+    out.write_bytes(b"keep me")
+    code, _, err = run(capsys, command, "--out", out)
+    assert code == 2 and "already exists; pass --force" in err
+    assert out.read_bytes() == b"keep me"
+
+
+def test_render_refuses_an_exaggeration_that_reaches_the_pivot(tmp_path, capsys, gl):
+    code, _, err = run(
+        capsys, "render", "--duration", 3, "--speed", 1, "--fps", 2, "--exaggerate", 1000,
+        "--out", tmp_path / "m.gif",
+    )  # fmt: skip
+    assert code == 2 and "--exaggerate 1000" in err and "or less" in err
+    assert os.listdir(tmp_path) == []
+
+
+def test_render_refuses_nonpositive_exaggeration_before_work(tmp_path, capsys, no_simulation):
+    code, _, err = run(capsys, "render", "--exaggerate", "0", "--out", tmp_path / "m.gif")
+    assert code == 2 and "--exaggerate 0.0 must be positive" in err
+
+
+@pytest.mark.parametrize("ext", [".gif", ".mp4"])
+@pytest.mark.parametrize("exc", [RuntimeError("encoder failed"), KeyboardInterrupt()])
+def test_no_partial_file_on_failure(tmp_path, ext, exc):
+    if ext == ".mp4":
+        pytest.importorskip("imageio_ffmpeg")
+    request = _video.check_movie_request(tmp_path / f"m{ext}", width=64, height=36, force=False)
+    frame = np.full((36, 64, 3), 128, dtype=np.uint8)
+    with pytest.raises(type(exc)), _video.open_video_writer(request, 10.0) as sink:
+        sink.write(frame)
+        sink.write(frame[::-1].copy())
+        raise exc
+    assert os.listdir(tmp_path) == []
+
+
+def test_wrong_frame_size_is_an_error_not_a_corrupt_movie(tmp_path):
+    request = _video.check_movie_request(tmp_path / "m.gif", width=64, height=36, force=False)
+    with pytest.raises(SwingSpringError, match="frame of shape"):
+        with _video.open_video_writer(request, 10.0) as sink:
+            sink.write(np.zeros((36, 63, 3), dtype=np.uint8))
+    assert os.listdir(tmp_path) == []
+
+
+# ----------------------------------------------------------------------------- helpers
+@pytest.mark.parametrize(
+    ("duration", "speed"), [(1000.0, 20.0), (340.0, 10.0), (60.0, 1.0), (30.0, 1.0), (61, 2.0)]
+)
+def test_default_speed_fits_a_minute(duration, speed):
+    assert _video.default_speed(duration) == speed
+    assert duration / speed <= _video.DEFAULT_MOVIE_SECONDS
+
+
+def test_timing_of_the_issue_example():
+    # 1000 s at --speed 40 and 30 fps: 25 s of movie, frames every 4/3 s of simulation
+    timing = _video.plan_timing(1000.0, ext=".mp4", fps=None, speed=40.0, force=False)
+    assert timing.n_frames == 751 and timing.movie_seconds == pytest.approx(25.03, abs=0.01)
+    assert timing.times[-1] == pytest.approx(1000.0)
+    # --force lifts the frame limit
+    big = _video.plan_timing(1000.0, ext=".mp4", fps=30.0, speed=1.0, force=True)
+    assert big.n_frames == 30_001
+
+
+def test_hermite_interpolation_between_samples():
+    """Interpolating 0.05 s samples reproduces a 0.0125 s run to < 1e-6 m (a 1 cm swing)."""
+    coarse = ss.simulate("mujoco", duration=10.0, sample_dt=0.05)
+    fine = ss.simulate("mujoco", duration=10.0, sample_dt=0.0125)
+    pos, vel = _video.interpolate_state(coarse, fine.t)
+    assert np.max(np.abs(pos - fine.pos)) < 1e-6
+    assert np.max(np.abs(vel - fine.vel)) < 2e-5
+    # exact at the samples
+    pos, _ = _video.interpolate_state(coarse, coarse.t[:50])
+    np.testing.assert_allclose(pos, coarse.pos[:50], rtol=0, atol=1e-15)
+
+
+def test_progress_quiet_unless_a_terminal(monkeypatch):
+    quiet = io.StringIO()
+    with _video.Progress(10, "x", stream=quiet) as bar:
+        for _ in range(10):
+            bar.update()
+    assert quiet.getvalue() == ""
+    # forced on, without tqdm: the own bar, ending at 100 %
+    import builtins
+
+    real_import = builtins.__import__
+
+    def no_tqdm(name, *args, **kwargs):
+        if name == "tqdm":
+            raise ImportError(name)
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, "__import__", no_tqdm)
+    loud = io.StringIO()
+    with _video.Progress(10, "enc", stream=loud, enabled=True) as bar:
+        for _ in range(10):
+            bar.update()
+    text = loud.getvalue()
+    assert "enc 100%" in text and "10/10" in text and text.endswith("\n")
