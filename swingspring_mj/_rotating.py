@@ -238,7 +238,7 @@ def theta_per_period_exact(H: float, J: float, N: float, kappa: float) -> float:
 
 
 def theta_lynch(
-    t: ArrayLike, env: ArrayLike, kappa: float, *, atol: float | None = 1e-9
+    t: ArrayLike, env: ArrayLike, kappa: float, *, atol: float | None = 1e-7
 ) -> NDArray[np.float64]:
     """Precession angle ``Theta(t) = int Omega_lynch dt``, rad.
 
@@ -262,7 +262,8 @@ def theta_lynch(
     kappa : float
         Coupling, 1/(m s).
     atol : float or None, keyword-only
-        Largest accepted estimated quadrature error, rad (sampled mode only).
+        Largest accepted estimated quadrature error, rad (sampled mode only; the default
+        ``1e-7`` rad is ``6e-6`` degrees, far below the paper's ``0.0063`` degrees).
 
     Returns
     -------
