@@ -1,4 +1,5 @@
-"""Closed-form (reduced) solution of the modulation equations, Holm & Lynch section 2.3.
+"""Closed-form (reduced) solution of the modulation equations (Holm & Lynch, "Reduction of the
+system & Reconstruction of the solution").
 
 The modulation equations (2.8)-(2.10), in physical time ``t`` (s),
 
@@ -34,7 +35,8 @@ zero, which the polar form above cannot describe.
 
 Lynch's precession rate (paper eq. OmegaSpec) is ``Omega = (xi' - eta')/2`` exactly, so the
 precession angle is ``Theta(t) = [xi(t) - eta(t) - xi(0) + eta(0)]/2`` - which is also exactly
-the change of the azimuth ``(xi - eta)/2`` of the instantaneous ellipse (section 5.4).
+the change of the azimuth ``(xi - eta)/2`` of the instantaneous ellipse (paper subsection
+"The instantaneous ellipse", eq. ElAzimuth).
 """
 
 from __future__ import annotations

@@ -1,8 +1,9 @@
 """Precession of the swing plane: rotating-frame modulation equations and the rate Omega.
 
-Holm & Lynch, section "The Precession of the swing plane" (the brief's section 5). All public
-functions speak physical time ``t`` (s) and rates in rad/s; the paper writes these formulas in
-the rescaled time ``s = kappa t`` (m s), so every rate below carries a factor ``kappa`` (1/(m s)).
+Holm & Lynch, section "The Precession of the swing plane" (rotating coordinates, averaged
+Lagrangian for slow rotation, the instantaneous ellipse). All public functions speak physical
+time ``t`` (s) and rates in rad/s; the paper writes these formulas in the rescaled time
+``s = kappa t`` (m s), so every rate below carries a factor ``kappa`` (1/(m s)).
 
 * Rotating-frame modulation equations (paper eqs. Adot-rot, Bdot-rot, Cdot-rot). In the paper's
   time ``s`` they read ``i a_s = a* c + i Omega_s b``, ``i b_s = b* c - i Omega_s a``,
