@@ -22,10 +22,24 @@ from ._errors import SwingSpringError
 from ._exact import angular_momentum, full_energy
 from ._io import read_trajectory, write_trajectory
 from ._measure import measure_precession, precession_report, theory_prediction
-from ._model import MODEL_PATH, SCENE_PATH, build_model, build_spec, params_from_model
+from ._model import (
+    MODEL_PATH,
+    SCENE_PATH,
+    build_model,
+    build_spec,
+    params_from_model,
+    pivot_height,
+)
 from ._modulation import SmallAmplitudeWarning
 from ._params import PAPER_PARAMS, SpringParams
 from ._precession import PrecessionResult, horizontal_envelope, precession
+from ._rotating import (
+    omega_general,
+    omega_lynch,
+    rotating_frame_rhs,
+    theta_lynch,
+    theta_per_period_exact,
+)
 from ._state import PAPER_STATE, InitialState, paper_to_qpos_qvel, qpos_qvel_to_paper
 from ._trajectory import Trajectory
 
@@ -60,15 +74,21 @@ __all__ = [
     "instantaneous_ellipse",
     "invariants",
     "measure_precession",
+    "omega_general",
+    "omega_lynch",
     "paper_to_qpos_qvel",
     "params_from_model",
+    "pivot_height",
     "precession",
     "precession_report",
     "qpos_qvel_to_paper",
     "read_trajectory",
     "reconstruct",
+    "rotating_frame_rhs",
     "simulate",
     "theory_prediction",
+    "theta_lynch",
+    "theta_per_period_exact",
     "threewave_invariants",
     "to_threewave",
     "unwrap_azimuth",
