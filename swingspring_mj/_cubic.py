@@ -13,10 +13,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._exact import DEFAULT_ATOL, DEFAULT_RTOL, angular_momentum
-from ._ode import solve_reference_engine
+from ._exact import run_separable_engine
 from ._params import PAPER_PARAMS, SpringParams
-from ._sampling import DEFAULT_SAMPLE_DT, Sampling
+from ._sampling import DEFAULT_SAMPLE_DT
 from ._state import PAPER_STATE, InitialState
 from ._trajectory import Trajectory
 
@@ -73,34 +72,19 @@ def simulate_cubic(
     scheme: str | None = None,
 ) -> Trajectory:
     """Integrate the cubic equations (2.2)-(2.4); arguments as :func:`simulate_exact`."""
-    state.check_for(params)
-    sampling = Sampling.make(duration, sample_dt)
-    t = sampling.times
-    y, settings = solve_reference_engine(
+    return run_separable_engine(
         "cubic",
         cubic_rhs(params),
-        state.as_array(),
+        cubic_energy,
+        CUBIC_ENERGY_KIND,
+        state,
         params,
-        sampling,
+        duration=duration,
+        sample_dt=sample_dt,
         method=method,
         rtol=rtol,
         atol=atol,
         max_step=max_step,
         step=step,
         scheme=scheme,
-        default_rtol=DEFAULT_RTOL,
-        default_atol=DEFAULT_ATOL,
-    )
-    pos, vel = y[:, :3], y[:, 3:]
-    return Trajectory(
-        t=t,
-        pos=pos,
-        vel=vel,
-        energy=cubic_energy(pos, vel, params),
-        angular_momentum=angular_momentum(pos, vel, params),
-        engine="cubic",
-        params=params,
-        initial_state=state,
-        settings=settings,
-        energy_kind=CUBIC_ENERGY_KIND,
     )

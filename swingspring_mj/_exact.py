@@ -98,34 +98,60 @@ def simulate_exact(
     scheme : str, optional
         Splitting scheme of the symplectic integrator (``swingspring_mj._fast.SCHEMES``).
     """
-    state.check_for(params)
-    sampling = Sampling.make(duration, sample_dt)
-    t = sampling.times
-    y, settings = solve_reference_engine(
+    return run_separable_engine(
         "exact",
         exact_rhs(params),
-        state.as_array(),
+        full_energy,
+        FULL_ENERGY_KIND,
+        state,
         params,
-        sampling,
+        duration=duration,
+        sample_dt=sample_dt,
         method=method,
         rtol=rtol,
         atol=atol,
         max_step=max_step,
         step=step,
         scheme=scheme,
+    )
+
+
+def run_separable_engine(
+    system: str,
+    rhs,
+    energy,
+    energy_kind: str,
+    state: InitialState,
+    params: SpringParams,
+    *,
+    duration: float,
+    sample_dt: float,
+    **options,
+) -> Trajectory:
+    """The common body of the ``exact`` and ``cubic`` engines (they differ only in the
+    right-hand side ``rhs`` and the ``energy(pos, vel, params)`` they conserve)."""
+    state.check_for(params)
+    sampling = Sampling.make(duration, sample_dt)
+    y, settings = solve_reference_engine(
+        system,
+        rhs,
+        state.as_array(),
+        params,
+        sampling,
         default_rtol=DEFAULT_RTOL,
         default_atol=DEFAULT_ATOL,
+        **options,
     )
     pos, vel = y[:, :3], y[:, 3:]
     return Trajectory(
-        t=t,
+        t=sampling.times,
         pos=pos,
         vel=vel,
-        energy=full_energy(pos, vel, params),
+        energy=energy(pos, vel, params),
         angular_momentum=angular_momentum(pos, vel, params),
-        engine="exact",
+        engine=system,
         params=params,
         initial_state=state,
         settings=settings,
-        energy_kind=FULL_ENERGY_KIND,
+        energy_kind=energy_kind,
     )
