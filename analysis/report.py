@@ -48,40 +48,10 @@ class Report:
     results: dict[str, Any]
 
 
-def _ratio(a: float, b: float) -> float | None:
-    return None if b == 0 else float(a / b)
-
-
 def _engine_entry(traj: ss.Trajectory, run: PaperRun, prec: ss.PrecessionResult) -> dict:
-    inv0 = ss.invariants(
-        traj.envelopes[0]
-        if traj.envelopes is not None
-        else ss.envelopes_from_state(traj.pos[0], traj.vel[0], traj.params.omega_R)
-    )
-    entry: dict[str, Any] = {
-        "H": float(inv0.H),
-        "J": float(inv0.J),
-        "N": float(inv0.N),
-        "modulation_period_s": prec.cycle_length_s,
-        "precession_per_cycle_deg": prec.mean_step_deg,
-        "precession_step_std_deg": None if math.isnan(prec.step_std_deg) else prec.step_std_deg,
-        "precession_steps_deg": [float(v) for v in prec.steps_deg],
-        "cycles": prec.n_cycles,
-        "precession_over_run_deg": prec.series_change_deg,
-        "azimuth_first_to_last_plateau_deg": prec.total_change_deg,
-        "energy_final_over_initial": _ratio(traj.energy[-1], traj.energy[0]),
-        "energy_max_rel_deviation": float(np.max(np.abs(traj.energy / traj.energy[0] - 1))),
-        "angular_momentum_final_over_initial": _ratio(
-            traj.angular_momentum[-1], traj.angular_momentum[0]
-        ),
-        "energy_kind": traj.energy_kind,
-        "degenerate_triples_bridged": prec.n_bridged,
-    }
-    if traj.envelopes is not None:
-        inv = ss.invariants(traj.envelopes)
-        for k in "HJN":
-            v = getattr(inv, k)
-            entry[f"{k}_final_over_initial"] = _ratio(v[-1], v[0])
+    """The ``precession --json`` object of ``traj`` plus the report's own comparisons."""
+    entry = ss.precession_report(traj, prec)
+    entry["energy_max_rel_deviation"] = float(np.max(np.abs(traj.energy / traj.energy[0] - 1)))
     # theta of the modulation solution against this engine's conic-fit azimuth
     vartheta = np.interp(run.t, prec.azimuth_t, prec.azimuth_rad)
     shift = np.round((run.theta_rad[0] - vartheta[0]) / math.pi) * math.pi
@@ -197,19 +167,40 @@ def _fmt(v: Any, spec: str) -> str:
     return format(v, spec)
 
 
-ROWS: list[tuple[str, str, str, str]] = [
-    # key, label, format, unit
-    ("H", "H = Re{(a^2+b^2) c*}", ".4g", "m^3"),
-    ("J", "J = Im{a b*}", ".4g", "m^2"),
-    ("N", "N = |a|^2+|b|^2+4|c|^2", ".4g", "m^2"),
-    ("H_final_over_initial", "H final / initial", ".10f", ""),
-    ("J_final_over_initial", "J final / initial", ".10f", ""),
-    ("N_final_over_initial", "N final / initial", ".10f", ""),
-    ("energy_max_rel_deviation", "max energy deviation (relative)", ".2e", ""),
-    ("modulation_period_s", "modulation period", ".3f", "s"),
-    ("precession_per_cycle_deg", "precession per cycle", ".4f", "deg"),
-    ("precession_over_run_deg", "precession over the run", ".2f", "deg"),
-    ("max_theta_minus_vartheta_deg", "largest theta - vartheta", ".3f", "deg"),
+def _get(entry: dict, path: str) -> Any:
+    """``entry["a"]["b"]`` for ``path = "a.b"``; None where a level is missing or None."""
+    for key in path.split("."):
+        if not isinstance(entry, dict) or entry.get(key) is None:
+            return None
+        entry = entry[key]
+    return entry
+
+
+ROWS: list[tuple[str, str, str, str, str]] = [
+    # paper key, path in the engine entry, label, format, unit
+    ("H", "invariants.H", "H = Re{(a^2+b^2) c*}", ".4g", "m^3"),
+    ("J", "invariants.J", "J = Im{a b*}", ".4g", "m^2"),
+    ("N", "invariants.N", "N = |a|^2+|b|^2+4|c|^2", ".4g", "m^2"),
+    ("H_final_over_initial", "conservation.H", "H final / initial", ".10f", ""),
+    ("J_final_over_initial", "conservation.J", "J final / initial", ".10f", ""),
+    ("N_final_over_initial", "conservation.N", "N final / initial", ".10f", ""),
+    ("", "energy_max_rel_deviation", "max energy deviation (relative)", ".2e", ""),
+    ("modulation_period_s", "modulation_period_s", "modulation period", ".3f", "s"),
+    ("precession_per_cycle_deg", "precession_per_cycle_deg", "precession per cycle", ".4f", "deg"),
+    (
+        "precession_over_run_deg",
+        "azimuth_series_change_deg",
+        "precession over the run",
+        ".2f",
+        "deg",
+    ),
+    (
+        "max_theta_minus_vartheta_deg",
+        "max_theta_minus_vartheta_deg",
+        "largest theta - vartheta",
+        ".3f",
+        "deg",
+    ),
 ]
 
 
@@ -239,11 +230,11 @@ def markdown(report: Report, figures: list[str], render_note: str) -> str:
         "| quantity | paper | " + " | ".join(f"`{e}`" for e in engines) + " |",
         "| --- | --- |" + " --- |" * len(engines),
     ]
-    for key, label, spec, unit in ROWS:
+    for key, path, label, spec, unit in ROWS:
         p = paper.get(key)
         if key == "precession_over_run_deg" and case["duration_s"] != 1000.0:
             p = None
-        cells = [_fmt(r["engines"][e].get(key), spec) for e in engines]
+        cells = [_fmt(_get(r["engines"][e], path), spec) for e in engines]
         u = f" ({unit})" if unit else ""
         lines.append(f"| {label}{u} | {_fmt(p, 'g')} | " + " | ".join(cells) + " |")
     lines += [
@@ -279,8 +270,8 @@ def _differences(r: dict) -> list[str]:
     mod = eng["modulation"]
     out.append(
         f"- **Conservation.** The paper's modulation integration kept H, J, N to 100.04 %, "
-        f"99.997 %, 100.00 %; ours to {mod['H_final_over_initial']:.12f}, "
-        f"{mod['J_final_over_initial']:.12f}, {mod['N_final_over_initial']:.12f} "
+        f"99.997 %, 100.00 %; ours to {mod['conservation']['H']:.12f}, "
+        f"{mod['conservation']['J']:.12f}, {mod['conservation']['N']:.12f} "
         "(DOP853 at rtol 1e-13; the closed form agrees with it to ~1e-12 relative)."
     )
     out.append(
@@ -297,10 +288,11 @@ def _differences(r: dict) -> list[str]:
         f"{paper['max_theta_minus_vartheta_deg']} deg at the end of its run; ours is "
         f"{cub['max_theta_minus_vartheta_deg']:.3f} deg (cubic, at t = "
         f"{cub['max_theta_minus_vartheta_at_s']:.0f} s) and "
-        f"{eng['mujoco']['max_theta_minus_vartheta_deg']:.3f} deg for the rigid body. The cubic "
-        "value is converged: "
+        f"{eng['mujoco']['max_theta_minus_vartheta_deg']:.3f} deg for the rigid body. "
         + (
-            f"doubling the integrator's step moves its precession per cycle by "
+            "The cubic value is converged: doubling the integrator's step moves its precession "
+            "per cycle by "
+            f"
             f"{conv['cubic']['difference_deg']:.1e} deg and its positions by "
             f"{conv['cubic']['max_position_difference_m']:.1e} m. "
             if "cubic" in conv
@@ -331,8 +323,8 @@ def _differences(r: dict) -> list[str]:
         f"the closed form gives {r['closed_form']['modulation_period_s']:.3f} s and "
         f"{r['closed_form']['precession_per_cycle_deg']:.4f} deg. The paper's '180 degrees in "
         "1000 s' counts six steps of ~30 deg. Measured here: from the first to the last "
-        f"plateau (5 whole steps) {mod['azimuth_first_to_last_plateau_deg']:.2f} deg, and over "
-        f"the whole run {mod['precession_over_run_deg']:.2f} deg (mean azimuth over the last "
+        f"plateau ({mod['cycles']} whole steps) {mod['azimuth_total_deg']:.2f} deg, and over "
+        f"the whole run {mod['azimuth_series_change_deg']:.2f} deg (mean azimuth over the last "
         "pendular period minus that over the first; the run starts and ends inside a burst, "
         "where the azimuth turns fastest, so part of the first and last steps is not counted)."
     )

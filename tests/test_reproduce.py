@@ -85,7 +85,7 @@ def test_full_scale_results_hold_the_paper_case(tmp_path):
     assert results["closed_form"]["modulation_period_s"] == pytest.approx(167.2009, abs=1e-3)
     for e in ("modulation", "closed-form"):
         for k in "HJN":
-            assert eng[e][f"{k}_final_over_initial"] == pytest.approx(1.0, abs=1e-10)
+            assert eng[e]["conservation"][k] == pytest.approx(1.0, abs=1e-10)
         assert eng[e]["precession_per_cycle_deg"] == pytest.approx(29.9647, abs=1e-3)
         assert eng[e]["cycles"] == 5
     assert eng["cubic"]["precession_per_cycle_deg"] == pytest.approx(
