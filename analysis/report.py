@@ -292,7 +292,6 @@ def _differences(r: dict) -> list[str]:
         + (
             "The cubic value is converged: doubling the integrator's step moves its precession "
             "per cycle by "
-            f"
             f"{conv['cubic']['difference_deg']:.1e} deg and its positions by "
             f"{conv['cubic']['max_position_difference_m']:.1e} m. "
             if "cubic" in conv
