@@ -37,6 +37,7 @@ import argparse
 import math
 import os
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -75,7 +76,7 @@ QUALITIES = ("low", "medium", "high")
 # offscreen multisamples, shadow-map size (0: shadows off), floor reflection
 _QUALITY = {
     "low": (0, 0, False),
-    "medium": (0, 1024, True),
+    "medium": (0, 1024, False),
     "high": (4, 4096, True),
 }
 TRAIL_RGB = (1.0, 0.78, 0.08)
@@ -110,7 +111,10 @@ def ensure_rendering() -> str:
         os.environ.setdefault("MUJOCO_GL", "egl")
         os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
         return os.environ["MUJOCO_GL"]
+    asked = os.environ.get("MUJOCO_GL", "").strip().lower()
     result = configure_headless()
+    if result.backend is not None and asked and asked != result.backend:
+        warnings.warn(result.message, stacklevel=2)
     if result.backend is None:
         try:
             from analysis._headless import _explain

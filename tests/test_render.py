@@ -256,6 +256,21 @@ def test_render_refuses_nonpositive_exaggeration_before_work(tmp_path, capsys, n
     assert code == 2 and "--exaggerate 0.0 must be positive" in err
 
 
+def test_no_gl_backend_is_a_clear_error_before_work(tmp_path, capsys, no_simulation, monkeypatch):
+    from analysis import _headless
+
+    down = _headless.HeadlessStatus(
+        None,
+        "unavailable",
+        (("egl", "cannot open display"), ("osmesa", "crashed with signal 11")),
+    )
+    monkeypatch.setattr(_headless, "configure_headless", lambda **kw: down)
+    code, _, err = run(capsys, "render", "--out", tmp_path / "m.gif")
+    assert code == 2 and "cannot render: MuJoCo offscreen rendering is unavailable" in err
+    assert "egl:" in err and "osmesa:" in err
+    assert os.listdir(tmp_path) == []
+
+
 @pytest.mark.parametrize("ext", [".gif", ".mp4"])
 @pytest.mark.parametrize("exc", [RuntimeError("encoder failed"), KeyboardInterrupt()])
 def test_no_partial_file_on_failure(tmp_path, ext, exc):
