@@ -22,7 +22,12 @@ from swingspring_mj import PAPER_PARAMS, PAPER_STATE, SwingSpringError, cli
 from swingspring_mj._envelopes import envelopes_from_state, invariants
 from swingspring_mj._sweep import load_sweep, parse_sweep, register, run_sweep
 
-xr = pytest.importorskip("xarray", reason="the sweep extra is not installed")
+
+@pytest.fixture(scope="module")
+def xr():
+    """xarray: the tests that run sweeps need the sweep extra (validation tests do not)."""
+    return pytest.importorskip("xarray", reason="the sweep extra is not installed")
+
 
 if register not in cli._EXTRA_COMMANDS:
     cli._EXTRA_COMMANDS.append(register)
@@ -68,9 +73,11 @@ scale = [6.0, 7.0, 8.0, 9.0]
 """
 
 
-def values(path: Path) -> xr.Dataset:
+def values(path: Path):
     """The result without its attributes (which carry no numbers that could differ)."""
-    return xr.load_dataset(path).drop_attrs()
+    import xarray
+
+    return xarray.load_dataset(path).drop_attrs()
 
 
 def assert_same(a: Path, b: Path) -> None:
@@ -210,14 +217,14 @@ def test_spec_hash_ignores_names_but_not_values():
 
 # ----------------------------------------------------------------------------- results
 @pytest.fixture(scope="module")
-def fast_result(tmp_path_factory):
+def fast_result(tmp_path_factory, xr):
     d = tmp_path_factory.mktemp("fast")
     spec = parse_sweep(FAST, "fast.toml")
     run_sweep(spec, d / "inline.nc", workers=1, progress=False)
     return spec, d
 
 
-def test_result_file_describes_itself(fast_result):
+def test_result_file_describes_itself(fast_result, xr):
     spec, d = fast_result
     ds = xr.load_dataset(d / "inline.nc")
     assert ds.sizes["engine"] == 2 and ds.sizes["point"] == 3
@@ -251,7 +258,7 @@ def test_same_inputs_same_numbers_on_every_local_executor(fast_result, tmp_path)
     assert_same(d / "inline.nc", tmp_path / "pool.nc")
 
 
-def test_dask_cluster_gives_the_same_numbers(tmp_path):
+def test_dask_cluster_gives_the_same_numbers(tmp_path, xr):
     distributed = pytest.importorskip("distributed")
     spec = parse_sweep(WITH_MUJOCO.replace("[6.0, 7.0, 8.0, 9.0]", "[8.0, 9.0]"), "dask.toml")
     run_sweep(spec, tmp_path / "local.nc", workers=1, progress=False)
@@ -273,7 +280,7 @@ def test_dask_cluster_gives_the_same_numbers(tmp_path):
     assert np.all(ds.warning.sel(engine="modulation").str.contains("small-amplitude|sqrt\\(N\\)"))
 
 
-def test_unreachable_scheduler_fails_within_seconds(tmp_path):
+def test_unreachable_scheduler_fails_within_seconds(tmp_path, xr):
     pytest.importorskip("distributed")
     spec = parse_sweep(FAST)
     start = time.monotonic()
@@ -289,7 +296,7 @@ def test_unreachable_scheduler_fails_within_seconds(tmp_path):
     assert not list(tmp_path.iterdir())
 
 
-def test_failed_runs_are_recorded_and_the_sweep_goes_on(tmp_path):
+def test_failed_runs_are_recorded_and_the_sweep_goes_on(tmp_path, xr):
     text = """
     [sweep]
     engines = ["modulation", "closed-form"]
@@ -364,7 +371,7 @@ def _interrupt_after_new_chunk(proc: subprocess.Popen, chunks: Path, before: int
     proc.wait(timeout=60)
 
 
-def test_interrupted_sweep_resumes_and_matches_an_uninterrupted_one(tmp_path, capsys):
+def test_interrupted_sweep_resumes_and_matches_an_uninterrupted_one(tmp_path, capsys, xr):
     sweep = tmp_path / "resume.toml"
     sweep.write_text(WITH_MUJOCO)
     spec = load_sweep(sweep)
