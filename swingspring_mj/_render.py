@@ -267,7 +267,8 @@ class SpringRenderer:
         r_max = float(np.max(np.hypot(traj.x, traj.y)))
         scaled_r = max(e * r_max, 0.02 * l)  # a pure bounce still gets a sensible frame
         bob = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "bob_sphere")
-        self._bob_radius = min(float(model.geom_size[bob][0]), 0.1 * scaled_r)
+        d_max = float(np.max(np.linalg.norm(traj.pos, axis=1)))
+        self._bob_radius = min(float(model.geom_size[bob][0]), 0.1 * max(scaled_r, e * d_max))
         model.geom_size[bob][0] = self._bob_radius
         tendon = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, "spring_coil")
         model.tendon_width[tendon] = max(float(model.tendon_width[tendon]), 0.006 * l)
@@ -325,7 +326,8 @@ class SpringRenderer:
         opt = self._mj.MjvOption()
         opt.geomgroup[0] = 0  # no floor: a dark, uniform background for the trail
         opt.tendongroup[:] = 0  # the rod seen end-on would cover the trail
-        half = (scaled_r + self._bob_radius) * 1.2
+        # a pure bounce has no horizontal extent: still frame a few bob radii around it
+        half = (max(scaled_r, 3.0 * self._bob_radius) + self._bob_radius) * 1.2
         view_h = 2.0 * half / min(1.0, aspect)
         return _Panel("top", cam, opt, view_h, False, False, True)
 
@@ -367,7 +369,7 @@ class SpringRenderer:
     def _decorations(self, scn, t: float):
         mj = self._mj
         l = self.params.l
-        reach = self._scaled_r * 1.3
+        reach = max(self._scaled_r, 3.0 * self._bob_radius) * 1.3
         z = self._eq[2] - 0.5 * l  # below every scaled bob position: drawn behind the trail
         cross = np.array(
             [[-reach, 0.0, z], [reach, 0.0, z], [0.0, -reach, z], [0.0, reach, z]], dtype=float

@@ -309,6 +309,12 @@ def cmd_swing_plane(args: argparse.Namespace) -> int:
     if not (math.isfinite(args.trail) and args.trail >= 0):
         raise SwingSpringError(f"--trail {args.trail!r} must be a non-negative number of seconds")
     params, state = _validated_run(args)
+    if not any(state.pos[:2]) and not any(state.vel[:2]):
+        raise SwingSpringError(
+            f"the initial state {(*state.pos, *state.vel)} has no horizontal displacement or "
+            "velocity, so the motion stays a vertical bounce and there is no swing plane to "
+            "draw; give x, y, vx or vy a non-zero value (--ic)"
+        )
     status(f"simulating {args.duration:g} s with the {args.engine} engine ...")
     t0 = time.perf_counter()
     traj = simulate(

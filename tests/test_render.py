@@ -233,6 +233,13 @@ def test_bad_requests_fail_before_any_work(tmp_path, capsys, no_simulation, comm
     assert os.listdir(tmp_path) == []
 
 
+def test_swing_plane_refuses_a_pure_bounce_before_work(tmp_path, capsys, no_simulation):
+    code, _, err = run(
+        capsys, "swing-plane", "--ic", 0, 0, 0.01, 0, 0, 0.001, "--out", tmp_path / "m.gif"
+    )
+    assert code == 2 and "no swing plane" in err
+
+
 @pytest.mark.parametrize("command", ["render", "swing-plane"])
 def test_existing_output_needs_force(tmp_path, capsys, no_simulation, command):
     out = tmp_path / "m.gif"
