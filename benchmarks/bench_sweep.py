@@ -22,6 +22,8 @@ configurations more than others, so repeat and compare the best figures.
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import sys
 import tempfile
 import time
@@ -42,6 +44,33 @@ scale = {{ start = 0.95, stop = 1.05, num = {runs} }}
 """
 
 
+def timed_sweep(spec, out: Path, **kw) -> dict:
+    """Run the sweep; wall time, busy fraction of the workers, CPU share inside the chunks."""
+    from swingspring_mj._sweep import run_sweep
+
+    start = time.perf_counter()
+    run_sweep(spec, out, progress=False, keep_chunks=True, **kw)
+    wall = time.perf_counter() - start
+    timings = [
+        json.loads(p.read_text())["timing"] for p in out.with_name(out.name + ".chunks").glob("c*")
+    ]
+    workers = {t["worker"] for t in timings}
+    busy = sum(t["wall_s"] for t in timings) / (len(workers) * wall)
+    share = sum(t["cpu_s"] for t in timings) / sum(t["wall_s"] for t in timings)
+    print(f"  {out.stem}: {wall:.1f} s on {len(workers)} worker(s)", flush=True)
+    return {"wall": wall, "busy": busy, "share": share}
+
+
+def row(name: str, t: dict) -> dict:
+    return {
+        "name": name,
+        "wall": t["wall"],
+        "busy": f"{100 * t['busy']:.1f} %",
+        "share": f"{100 * t['share']:.0f} %",
+        "note": "",
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="16 runs of 100 s")
@@ -57,19 +86,23 @@ def main(argv: list[str] | None = None) -> int:
     from swingspring_mj import PAPER_PARAMS
     from swingspring_mj._mujoco_engine import simulate_mujoco
     from swingspring_mj._state import InitialState
-    from swingspring_mj._sweep import parse_sweep, run_sweep
+    from swingspring_mj._sweep import parse_sweep
 
     warnings.simplefilter("ignore")
     spec = parse_sweep(sweep_text(runs, duration, chunk_size), "bench.toml")
     simulated = runs * duration
-    rows: list[tuple[str, float, str]] = []
+    rows: list[dict] = []
+    load0 = f"{os.getloadavg()[0]:.2f}"
 
     states = [InitialState.from_array(p["ic"]) for p in spec.chunk_points(0)]
     start = time.perf_counter()
     simulate_mujoco(states, PAPER_PARAMS, duration=duration, nthread=1)
     bare_chunk = time.perf_counter() - start
     bare = bare_chunk * runs / len(states)
-    rows.append(("bare simulate_mujoco, 1 thread (scaled)", bare, ""))
+    rows.append(
+        {"name": "bare simulate_mujoco, 1 thread (scaled)", "wall": bare, "busy": "", "share": ""}
+    )
+    rows[-1]["note"] = "stepping only: the floor for one worker"
     print(
         f"{runs} MuJoCo runs of {duration:g} s, {spec.n_chunks} chunks of {chunk_size} "
         f"({bare_chunk:.2f} s of stepping per chunk)",
@@ -79,46 +112,47 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         walls = {}
         for workers in (1, 2):
-            start = time.perf_counter()
-            run_sweep(spec, Path(tmp) / f"local{workers}.nc", workers=workers, progress=False)
-            walls[workers] = time.perf_counter() - start
-            print(f"  local {workers}: {walls[workers]:.1f} s", flush=True)
-        rows.append(("local, 1 worker (this process)", walls[1], ""))
-        rows.append(
-            (
-                "local, 2 worker processes",
-                walls[2],
-                f"speedup {walls[1] / walls[2]:.2f}x (target >= 1.8)",
-            )
-        )
+            walls[workers] = timed_sweep(spec, Path(tmp) / f"local{workers}.nc", workers=workers)
+            rows.append(row(f"local, {workers} worker{'s' if workers > 1 else ''}", walls[workers]))
+        rows[-1]["note"] = f"speedup {walls[1]['wall'] / walls[2]['wall']:.2f}x (target >= 1.8)"
         if not args.no_dask:
-            from distributed import LocalCluster
+            import importlib
+
+            from distributed import Client, LocalCluster
 
             with LocalCluster(
                 n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
             ) as cluster:
-                start = time.perf_counter()
-                run_sweep(
-                    spec,
-                    Path(tmp) / "dask.nc",
-                    scheduler=cluster.scheduler_address,
-                    progress=False,
-                )
-                wall = time.perf_counter() - start
-            print(f"  dask 2: {wall:.1f} s", flush=True)
-            rows.append(
-                (
-                    "dask LocalCluster, 2 workers x 1 thread",
-                    wall,
-                    f"overhead vs local 2: {100 * (wall / walls[2] - 1):+.1f} % (target < 5 %)",
-                )
+                with Client(cluster) as client:  # warm workers, as on a running cluster
+                    for module in ("swingspring_mj._sweep", "swingspring_mj._engines"):
+                        client.run(importlib.import_module, module)
+                dask = timed_sweep(spec, Path(tmp) / "dask.nc", scheduler=cluster.scheduler_address)
+            rows.append(row("dask LocalCluster, 2 workers x 1 thread", dask))
+            rows[-1]["note"] = (
+                f"wall vs local 2: {100 * (dask['wall'] / walls[2]['wall'] - 1):+.1f} %; "
+                f"idle {100 * (1 - dask['busy']):.1f} % vs {100 * (1 - walls[2]['busy']):.1f} % "
+                "(target: overhead < 5 %)"
             )
 
     print()
-    print("| configuration | wall (s) | simulated s per wall s | note |")
-    print("| --- | --- | --- | --- |")
-    for name, wall, note in rows:
-        print(f"| {name} | {wall:.1f} | {simulated / wall:,.0f} | {note} |")
+    print(f"load average before/after: {load0} / {os.getloadavg()[0]:.2f} (2 cores; other jobs)")
+    print()
+    print(
+        "| configuration | wall (s) | simulated s per wall s | workers busy | CPU share in "
+        "chunks | note |"
+    )
+    print("| --- | --- | --- | --- | --- | --- |")
+    for r in rows:
+        print(
+            f"| {r['name']} | {r['wall']:.1f} | {simulated / r['wall']:,.0f} | {r['busy']} | "
+            f"{r['share']} | {r['note']} |"
+        )
+    print()
+    print(
+        "workers busy: time inside chunk tasks / (workers x wall), i.e. 1 - orchestration "
+        "overhead (start-up, dispatch, saving, assembling); CPU share: CPU time / wall time "
+        "inside the chunks (below 100 % when other jobs take the cores)"
+    )
     return 0
 
 

@@ -770,13 +770,15 @@ def run_chunk(payload: dict[str, Any]) -> dict[str, Any]:
     Returns
     -------
     dict
-        ``chunk`` and ``records``: one dict per (point, engine) with ``point``, ``engine``,
+        ``chunk``; ``records``: one dict per (point, engine) with ``point``, ``engine``,
         ``status`` (``"ok"`` or the reason), ``warning`` and ``values`` (see
-        :data:`RUN_VARIABLES`; NaN or -1 where not available).
+        :data:`RUN_VARIABLES`; NaN or -1 where not available); ``versions`` of the software
+        that ran it; ``timing`` (``wall_s``, ``cpu_s``, ``worker``; not part of the result).
     """
     from ._compare import REFERENCE_ENGINE, errors_vs_reference
     from ._engines import simulate
 
+    wall0, cpu0 = time.perf_counter(), time.process_time()
     engines = list(payload["engines"])
     points = payload["points"]
     records = []
@@ -839,7 +841,20 @@ def run_chunk(payload: dict[str, Any]) -> dict[str, Any]:
                         "values": values,
                     }
                 )
-    return {"chunk": payload["chunk"], "records": records, "versions": _versions()}
+    import socket
+
+    # timing is kept in the chunk file for throughput studies; it is not part of the result
+    timing = {
+        "wall_s": time.perf_counter() - wall0,
+        "cpu_s": time.process_time() - cpu0,
+        "worker": f"{socket.gethostname()}:{os.getpid()}",
+    }
+    return {
+        "chunk": payload["chunk"],
+        "records": records,
+        "versions": _versions(),
+        "timing": timing,
+    }
 
 
 # ============================================================================ executors
