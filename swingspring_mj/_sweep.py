@@ -587,12 +587,14 @@ class _Parser:
         inv = invariants(envelopes_from_state(state.pos, state.vel, params.omega_R))
         theory = {"modulation_period_s": None, "precession_per_cycle_deg": None}
         if params.is_resonant(RESONANCE_RTOL):
-            sol = closed_form_solution(state, params)
-            if math.isfinite(sol.period_s):
-                theory = {
-                    "modulation_period_s": float(sol.period_s),
-                    "precession_per_cycle_deg": math.degrees(sol.precession_per_period),
-                }
+            # the closed form is an estimate for the user, never a reason to refuse a point
+            with contextlib.suppress(SwingSpringError):
+                sol = closed_form_solution(state, params)
+                if math.isfinite(sol.period_s):
+                    theory = {
+                        "modulation_period_s": float(sol.period_s),
+                        "precession_per_cycle_deg": math.degrees(sol.precession_per_period),
+                    }
         return {
             "index": index,
             "coords": coords,
