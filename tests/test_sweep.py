@@ -36,7 +36,8 @@ if register not in cli._EXTRA_COMMANDS:
 SWEEP_CMD = [
     sys.executable,
     "-c",
-    "from swingspring_mj import cli, _sweep; cli._EXTRA_COMMANDS.append(_sweep.register); "
+    "from swingspring_mj import cli, _sweep\n"
+    "if _sweep.register not in cli._EXTRA_COMMANDS: cli._EXTRA_COMMANDS.append(_sweep.register)\n"
     "raise SystemExit(cli.main())",
     "sweep",
 ]
