@@ -1,0 +1,751 @@
+"""Precession map: the step per modulation cycle over the scaled invariants (closed form).
+
+Axes
+----
+* ``Jc = 2J/N`` in ``(-1, 1)`` - the paper's scaled angular momentum of the Q-equation
+  (``J3/N3`` in the three-wave normalisation; ``J/N`` in the user normalisation is half of it).
+  ``|Jc| = 1`` is circular conical swinging.
+* ``h = H / H_max(Jc, N)`` in ``[-1, 1]``, where ``H_max = sqrt(N^3 f(Q*) / 4)`` is the largest
+  ``|H|`` any motion with these ``J, N`` has (``f(Q) = Q((1-Q)^2 - Jc^2)``, maximal at
+  ``Q* = (2 - sqrt(1 + 3 Jc^2)) / 3``). With this normalisation the accessible region is the
+  rectangle ``(-1, 1) x [-1, 1]``; ``h = +-1`` are the relative equilibria (``Q`` constant).
+
+Both are scale-free: the modulation equations are invariant under ``a -> s a, t -> t/s``, so
+the step depends on ``(Jc, h)`` only, and the period is ``T = tau_T / (kappa sqrt(N))`` with a
+dimensionless ``tau_T(Jc, h)`` (the second panel).
+
+Value
+-----
+The colour is Lynch's Theta per modulation period,
+:attr:`~swingspring_mj.ClosedFormSolution.precession_per_period` - exactly the change of the
+azimuth of the instantaneous ellipse over one period of ``Q``, which is what
+:func:`~swingspring_mj.measure_precession` measures between plateaus. Each grid point is
+realised by envelopes with the given invariants (:func:`realise`; any realisation gives the
+same reduced motion, hence the same value, which the tests check).
+
+Branches and jumps
+------------------
+Theta is a rotation number: an angle defined modulo 180 degrees (the ellipse's axis), and not
+a single-valued smooth function of the invariants. The map shows the principal value in
+``(-90, 90]`` with a cyclic colour map (so -90 and +90 have the same colour) and finds:
+
+* ``J = 0``: no precession; Theta is odd in ``J`` and *continuous* across ``J = 0`` (for
+  ``H != 0``), so this is a zero contour, not a jump.
+* ``H = 0``: Theta tends to +90 degrees from one side and -90 from the other (for ``J > 0``,
+  ``H -> 0+`` gives +90): the orbit passes ever closer to a circular swing once per cycle, where
+  the major axis turns by nearly 90 degrees, in the sense of the sign of ``H``. Modulo 180 the
+  two limits agree; the principal value jumps by 180 degrees. On ``H = 0`` itself (rigid-body
+  branch) the orbit passes *through* a circle, the azimuth is undefined there and the closed
+  form reports 0. Theta is also odd in ``H``: ``(a, b, c) -> (i a, i b, c)`` maps ``H -> -H``
+  and the motion onto its time reversal (``H`` is the Hamiltonian of the modulation equations),
+  so every step is undone.
+* ``(Jc, h) = (0, 0)``: the homoclinic orbit to purely vertical bouncing (period infinite,
+  logarithmically). Followed continuously around this point counter-clockwise, Theta changes
+  by -360 degrees (the rotation number ``Theta / 2 pi`` by -1): Hamiltonian monodromy (Dullin,
+  Giacobbe & Cushman 2004), so no continuous branch exists on any region around it.
+  :func:`monodromy_lift_change_deg` measures this on a small circle.
+
+Cells with a neighbour differing by more than :data:`JUMP_THRESHOLD_DEG` (the two rows beside
+``H = 0`` away from the origin, and the cells around the origin, where the grid cannot resolve
+the field) are masked in the colour map and the contours; the lines and the point above are
+drawn explicitly.
+
+Spot checks
+-----------
+At ``K`` points the motion is run on MuJoCo (the paper's spring, envelope scale
+``sqrt(N) = 0.015 m`` by default, :data:`CYCLES` closed-form periods, batched with
+``simulate_mujoco``) and measured with :func:`measure_precession`; the full motion departs from
+the averaged theory by a relative ``O(sqrt(N) / l)`` (about 0.1-0.3 degrees here; the stated
+tolerance is :data:`SPOT_TOLERANCE_DEG`).
+
+Command line: ``swingspring precession-map --out map.png [--grid N] [--force]
+[--spot-checks K] [--json]`` (:func:`register`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from matplotlib.colors import Normalize
+from matplotlib.figure import Figure
+
+import swingspring_mj as ss
+from swingspring_mj._closed_form import ClosedFormSolution
+from swingspring_mj._envelopes import from_threewave
+from swingspring_mj._errors import SwingSpringError
+
+from ._style import new_figure, style
+from .study_amplitude import CYCLES, run_mujoco_batch
+
+__all__ = [
+    "DEFAULT_GRID",
+    "DEFAULT_SPOT_CHECKS",
+    "FIGURE_NAME",
+    "JUMP_THRESHOLD_DEG",
+    "SPOT_SQRT_N_M",
+    "SPOT_TOLERANCE_DEG",
+    "TITLE",
+    "PrecessionMapData",
+    "SpotCheck",
+    "cell_centres",
+    "cmd_precession_map",
+    "compute",
+    "draw",
+    "h_max",
+    "jump_mask",
+    "monodromy_lift_change_deg",
+    "paper_point",
+    "precession_at",
+    "principal_deg",
+    "realise",
+    "register",
+    "scaled_invariants",
+    "spot_check_points",
+    "state_from_envelopes",
+]
+
+FIGURE_NAME = "precession_map"
+TITLE = "Precession per modulation cycle over the scaled invariants (closed form)"
+
+DEFAULT_GRID = 100
+QUICK_GRID = 32
+MAX_GRID = 1000
+DEFAULT_SPOT_CHECKS = 10
+QUICK_SPOT_CHECKS = 2
+MAX_SPOT_CHECKS = 50
+SPOT_SQRT_N_M = 0.015
+"""Envelope scale ``sqrt(N)`` of the spot checks, m (0.6 of the paper's 0.0248 m)."""
+SPOT_TOLERANCE_DEG = 0.5
+"""Stated agreement of MuJoCo with the closed form at the spot checks' amplitude, degrees."""
+JUMP_THRESHOLD_DEG = 60.0
+"""Neighbouring cells differing by more than this are masked (a jump the grid cannot resolve)."""
+MONODROMY_RADIUS = 0.05
+FORMATS = (".png", ".pdf", ".svg")
+
+
+# ----------------------------------------------------------------------------- invariants
+def _f(q: float, jc: float) -> float:
+    return q * ((1.0 - q) ** 2 - jc * jc)
+
+
+def _q_star(jc: float) -> float:
+    return (2.0 - math.sqrt(1.0 + 3.0 * jc * jc)) / 3.0
+
+
+def _check_jc(jc: float) -> float:
+    jc = float(jc)
+    if not (math.isfinite(jc) and abs(jc) < 1.0):
+        raise SwingSpringError(
+            f"Jc = 2J/N = {jc!r} is outside (-1, 1); |Jc| = 1 is circular motion, where H_max = 0"
+        )
+    return jc
+
+
+def h_max(jc: float, N: float = 1.0) -> float:
+    """The largest ``|H|`` (m^3) of any motion with ``Jc = 2J/N`` and ``N`` (m^2)."""
+    jc = _check_jc(jc)
+    return math.sqrt(N**3 * _f(_q_star(jc), jc) / 4.0)
+
+
+def scaled_invariants(env) -> tuple[float, float]:
+    """``(Jc, h) = (2J/N, H / H_max(Jc, N))`` of envelopes ``(a, b, c)`` (m), shape (3,)."""
+    inv = ss.invariants(np.asarray(env, dtype=complex))
+    N = float(inv.N)
+    jc = 2.0 * float(inv.J) / N
+    return jc, float(inv.H) / h_max(jc, N)
+
+
+def realise(
+    jc: float,
+    h: float,
+    N: float = 1.0,
+    *,
+    q: float | None = None,
+    descending: bool = False,
+    rotation: float = 0.0,
+    phase: float = 0.0,
+) -> np.ndarray:
+    """Envelopes ``(a, b, c)`` (m) with ``2J/N = jc``, ``H/H_max = h`` and the given ``N``.
+
+    In three-wave variables ``A = (a + i b)/2, B = (a - i b)/2, C = c``: ``|C|^2 = N q / 4``
+    (so ``Q = 4|c|^2/N = q``), ``|A|^2, |B|^2`` from Manley-Rowe, and the relative phase
+    ``phi = arg A + arg B - arg C`` from ``Re(A B C*) = H/4``. The default ``q = Q*`` (the
+    maximum of ``f``, inside every orbit) gives ``cos(phi) = h`` exactly. Any ``q`` between the
+    turning points ``e1 <= q <= e2`` realises the same invariants; ``descending`` takes the
+    point where ``Q`` decreases (``Im(A B C*) < 0``); ``rotation`` (rad) turns the horizontal
+    plane and ``phase`` (rad) shifts the fast phase - all leave ``H, J, N`` unchanged.
+    """
+    jc = _check_jc(jc)
+    h = float(h)
+    if not (math.isfinite(h) and abs(h) <= 1.0 + 1e-12):
+        raise SwingSpringError(f"h = H/H_max = {h!r} is outside [-1, 1]")
+    if not (math.isfinite(N) and N > 0):
+        raise SwingSpringError(f"N = {N!r} must be positive")
+    h = max(-1.0, min(1.0, h))
+    qs = _q_star(jc)
+    q = qs if q is None else float(q)
+    if not (0.0 < q < 1.0 - abs(jc)):
+        raise SwingSpringError(f"q = {q!r} is outside (0, 1 - |Jc|)")
+    N3, J3 = 0.5 * N, 0.5 * jc * N
+    W = 0.25 * N * q  # |C|^2
+    A2, B2 = 0.5 * (N3 + J3) - W, 0.5 * (N3 - J3) - W
+    H3 = 0.25 * h * h_max(jc, N)
+    cos_phi = H3 / math.sqrt(A2 * B2 * W)
+    if abs(cos_phi) > 1.0 + 1e-9:
+        raise SwingSpringError(
+            f"q = {q:g} is not between the turning points of the orbit (Jc = {jc:g}, h = {h:g})"
+        )
+    phi = math.acos(max(-1.0, min(1.0, cos_phi)))
+    if descending:
+        phi = -phi
+    A = math.sqrt(A2)
+    B = math.sqrt(B2)
+    C = math.sqrt(W) * complex(math.cos(-phi), math.sin(-phi))
+    a, b, c = from_threewave(np.array([A, B, C]))
+    cr, sr = math.cos(rotation), math.sin(rotation)
+    a, b = a * cr - b * sr, a * sr + b * cr
+    rot = complex(math.cos(phase), math.sin(phase))
+    return np.array([a * rot, b * rot, c * rot * rot])
+
+
+def principal_deg(theta_deg):
+    """Angles (degrees) reduced modulo 180 into ``(-90, 90]``."""
+    t = np.asarray(theta_deg, dtype=float)
+    return 90.0 - np.mod(90.0 - t, 180.0)
+
+
+def precession_at(jc: float, h: float, **realisation) -> tuple[float, float, str]:
+    """Closed-form step (degrees, principal value), scaled period ``kappa sqrt(N) T``, branch.
+
+    Computed at ``N = 1``, ``kappa = 1`` (the answer is scale-free); ``realisation`` is passed
+    to :func:`realise`.
+    """
+    sol = ClosedFormSolution(realise(jc, h, 1.0, **realisation), 1.0)
+    step = float(principal_deg(math.degrees(sol.precession_per_period)))
+    return step, float(sol.period_s), sol.kind
+
+
+def paper_point(
+    state: ss.InitialState = ss.PAPER_STATE, params: ss.SpringParams = ss.PAPER_PARAMS
+) -> tuple[float, float]:
+    """``(Jc, h)`` of a physical state (the paper's: ``(0.03040, 0.13761)``)."""
+    return scaled_invariants(ss.envelopes_from_state(state.pos, state.vel, params.omega_R))
+
+
+def cell_centres(n: int) -> np.ndarray:
+    """``n`` cell centres in ``(-1, 1)``: ``-1 + (i + 1/2) 2/n``, exactly antisymmetric."""
+    c = -1.0 + (np.arange(n) + 0.5) * (2.0 / n)
+    return 0.5 * (c - c[::-1])
+
+
+def jump_mask(theta_deg: np.ndarray, threshold_deg: float = JUMP_THRESHOLD_DEG) -> np.ndarray:
+    """Cells (shape of ``theta_deg``, (ny, nx)) with a neighbour differing by > ``threshold``.
+
+    Non-finite cells are masked too.
+    """
+    t = np.asarray(theta_deg, dtype=float)
+    mask = ~np.isfinite(t)
+    with np.errstate(invalid="ignore"):
+        dx = np.abs(np.diff(t, axis=1)) > threshold_deg
+        dy = np.abs(np.diff(t, axis=0)) > threshold_deg
+    mask[:, :-1] |= dx
+    mask[:, 1:] |= dx
+    mask[:-1, :] |= dy
+    mask[1:, :] |= dy
+    return mask
+
+
+def monodromy_lift_change_deg(radius: float = MONODROMY_RADIUS, n: int = 72) -> float:
+    """Change of Theta followed continuously (mod 180) once round ``(0, 0)``, counter-clockwise.
+
+    The circle ``(Jc, h) = r (cos a, sin a)`` is sampled at ``a = 2 pi (k + 1/2)/n`` (so no
+    sample lies on ``H = 0``); consecutive values are unwrapped with period 180 degrees.
+    """
+    angles = 2.0 * math.pi * (np.arange(n + 1) + 0.5) / n
+    vals = np.array([precession_at(radius * math.cos(a), radius * math.sin(a))[0] for a in angles])
+    lift = np.unwrap(vals, period=180.0)
+    return float(lift[-1] - lift[0])
+
+
+# ----------------------------------------------------------------------------- spot checks
+def spot_check_points(k: int) -> list[tuple[float, float]]:
+    """``k`` deterministic points ``(Jc, h)`` spread over the map, away from the jumps.
+
+    ``|Jc|`` in [0.1, 0.7] and ``|h|`` in [0.2, 0.8] (modulation deep enough to measure, not
+    near-circular, not near ``H = 0``), filled by the additive recurrence of the plastic number
+    (a low-discrepancy sequence), quadrants taken in turn.
+    """
+    if k < 0:
+        raise SwingSpringError(f"the number of spot checks must be >= 0, not {k}")
+    g = 1.32471795724474602596
+    alpha = (1.0 / g, 1.0 / g**2)
+    signs = ((1, 1), (-1, 1), (1, -1), (-1, -1))
+    out = []
+    for i in range(k):
+        u = (0.5 + alpha[0] * (i + 1)) % 1.0
+        v = (0.5 + alpha[1] * (i + 1)) % 1.0
+        sx, sy = signs[i % 4]
+        out.append((sx * (0.1 + 0.6 * u), sy * (0.2 + 0.6 * v)))
+    return out
+
+
+def state_from_envelopes(env, params: ss.SpringParams) -> ss.InitialState:
+    """The physical state at ``t = 0`` of envelopes ``(a, b, c)`` (m): ``x = Re a``,
+    ``xdot = -omega_R Im a`` and likewise (``2 omega_R`` for ``c``)."""
+    env = np.asarray(env, dtype=complex)
+    freq = np.array([1.0, 1.0, 2.0]) * params.omega_R
+    return ss.InitialState(tuple(env.real), tuple(-freq * env.imag))
+
+
+@dataclass(frozen=True)
+class SpotCheck:
+    """One MuJoCo run against the closed form at ``(jc, h)``.
+
+    ``ic`` the initial state (m, m/s); ``theory_deg`` / ``theory_period_s`` the closed form;
+    ``mujoco_deg`` / ``mujoco_period_s`` measured (NaN with ``error`` set if not measurable);
+    ``difference_deg`` = mujoco - theory, reduced into (-90, 90].
+    """
+
+    jc: float
+    h: float
+    sqrt_N_m: float
+    ic: tuple[float, ...]
+    duration_s: float
+    theory_deg: float
+    theory_period_s: float
+    mujoco_deg: float
+    mujoco_period_s: float
+    difference_deg: float
+    error: str | None
+
+    def as_dict(self) -> dict:
+        return {
+            "Jc": self.jc,
+            "h": self.h,
+            "sqrt_N_m": self.sqrt_N_m,
+            "ic": list(self.ic),
+            "duration_s": self.duration_s,
+            "theory_deg": self.theory_deg,
+            "theory_period_s": self.theory_period_s,
+            "mujoco_deg": None if math.isnan(self.mujoco_deg) else self.mujoco_deg,
+            "mujoco_period_s": None if math.isnan(self.mujoco_period_s) else self.mujoco_period_s,
+            "difference_deg": None if math.isnan(self.difference_deg) else self.difference_deg,
+            "error": self.error,
+        }
+
+
+def run_spot_checks(
+    points: Sequence[tuple[float, float]],
+    *,
+    sqrt_N: float = SPOT_SQRT_N_M,
+    params: ss.SpringParams = ss.PAPER_PARAMS,
+    cycles: float = CYCLES,
+) -> tuple[SpotCheck, ...]:
+    """MuJoCo runs (one batch per group of similar durations) at ``points`` ``(Jc, h)``."""
+    if not (math.isfinite(sqrt_N) and 0.0 < sqrt_N <= 0.1 * params.l):
+        raise SwingSpringError(
+            f"spot-check amplitude sqrt(N) = {sqrt_N!r} m must be in (0, 0.1 l] = "
+            f"(0, {0.1 * params.l:g}] m, where the modulation theory applies"
+        )
+    jobs, theory = [], []
+    for jc, h in points:
+        env = realise(jc, h, sqrt_N**2)
+        state = state_from_envelopes(env, params)
+        sol = ss.closed_form_solution(state, params)
+        theory.append((float(principal_deg(math.degrees(sol.precession_per_period))), sol.period_s))
+        jobs.append((state, params, cycles * sol.period_s))
+    results = run_mujoco_batch(jobs)
+    out = []
+    for (jc, h), (state, _, dur), (th, tp), m in zip(points, jobs, theory, results, strict=True):
+        diff = float(principal_deg(m.step_deg - th)) if m.ok else math.nan
+        out.append(
+            SpotCheck(
+                jc=float(jc),
+                h=float(h),
+                sqrt_N_m=float(sqrt_N),
+                ic=tuple(state.as_array().tolist()),
+                duration_s=float(dur),
+                theory_deg=th,
+                theory_period_s=float(tp),
+                mujoco_deg=m.step_deg,
+                mujoco_period_s=m.period_s,
+                difference_deg=diff,
+                error=m.error,
+            )
+        )
+    return tuple(out)
+
+
+# ----------------------------------------------------------------------------- the map
+@dataclass(frozen=True)
+class PrecessionMapData:
+    """The map on cell centres ``jc`` (nx,) x ``h`` (ny,); arrays are (ny, nx).
+
+    ``theta_deg``: Lynch's Theta per period, principal value in (-90, 90], degrees.
+    ``period_scaled``: ``kappa sqrt(N) T`` (dimensionless; ``inf`` at the homoclinic point).
+    ``rigid_body``: cells exactly on ``H = 0``. ``mask``: cells not drawn (a neighbour differs
+    by more than ``threshold_deg``, or non-finite, or on ``H = 0``). ``paper_jc, paper_h`` and
+    ``paper_deg``: the paper's state. ``monodromy_deg``: the change of Theta's continuous lift
+    round the origin (:func:`monodromy_lift_change_deg`). ``spot_checks``: MuJoCo runs.
+    """
+
+    jc: np.ndarray
+    h: np.ndarray
+    theta_deg: np.ndarray
+    period_scaled: np.ndarray
+    rigid_body: np.ndarray
+    mask: np.ndarray
+    threshold_deg: float
+    paper_jc: float
+    paper_h: float
+    paper_deg: float
+    monodromy_deg: float
+    spot_checks: tuple[SpotCheck, ...]
+    spot_tolerance_deg: float
+    timings_s: dict[str, float] = field(default_factory=dict)
+
+    def summary(self) -> dict:
+        """A JSON-ready description (without the grid arrays)."""
+        checks = [s.as_dict() for s in self.spot_checks]
+        diffs = [abs(s.difference_deg) for s in self.spot_checks if s.error is None]
+        return {
+            "grid": [int(self.h.size), int(self.jc.size)],
+            "x_axis": "Jc = 2J/N (three-wave J3/N3), cell centres in (-1, 1)",
+            "y_axis": "h = H / H_max(Jc, N), H_max = sqrt(N^3 f(Q*)/4), cell centres in (-1, 1)",
+            "value": "Lynch's Theta per modulation period (closed form), deg, principal value "
+            "in (-90, 90]",
+            "theta_range_deg": [float(np.nanmin(self.theta_deg)), float(np.nanmax(self.theta_deg))],
+            "masked_cells": int(self.mask.sum()),
+            "jump_threshold_deg": self.threshold_deg,
+            "jumps": {
+                "H = 0": "principal value jumps by 180 deg (limits +-90 deg; circular passage)",
+                "J = 0": "Theta = 0, continuous (no jump)",
+                "J = H = 0": "homoclinic orbit, period infinite; monodromy",
+            },
+            "monodromy_lift_change_deg": self.monodromy_deg,
+            "paper_point": {"Jc": self.paper_jc, "h": self.paper_h, "theta_deg": self.paper_deg},
+            "spot_checks": checks,
+            "spot_tolerance_deg": self.spot_tolerance_deg,
+            "spot_max_abs_difference_deg": max(diffs) if diffs else None,
+            "spot_failures": sum(1 for s in self.spot_checks if s.error is not None),
+            "timings_s": self.timings_s,
+        }
+
+
+def compute(
+    quick: bool = False,
+    *,
+    grid: int | None = None,
+    jc: Sequence[float] | None = None,
+    h: Sequence[float] | None = None,
+    spot_checks: int | None = None,
+    sqrt_N: float = SPOT_SQRT_N_M,
+    params: ss.SpringParams = ss.PAPER_PARAMS,
+    threshold_deg: float = JUMP_THRESHOLD_DEG,
+    symmetric: bool = True,
+) -> PrecessionMapData:
+    """Evaluate the map (and the spot checks).
+
+    Parameters
+    ----------
+    quick : bool
+        32 x 32 cells and 2 spot checks instead of 100 x 100 and 10.
+    grid : int, optional
+        Cells per axis (cell centres, so no cell lies on ``H = 0`` or ``J = 0`` for even
+        ``grid``).
+    jc, h : sequence of float, optional
+        Explicit axes instead of the cell centres (``|jc| < 1``, ``|h| <= 1``).
+    spot_checks : int, optional
+        Number of MuJoCo spot checks (0 for none).
+    sqrt_N : float
+        Envelope scale of the spot checks, m.
+    params : SpringParams
+        Spring of the spot checks (resonant).
+    threshold_deg : float
+        Cells with a neighbour differing by more than this are masked.
+    symmetric : bool
+        On axes symmetric about 0, compute the quadrant ``Jc >= 0, h >= 0`` only and fill the
+        others by ``Theta(-Jc, h) = Theta(Jc, -h) = -Theta(Jc, h)`` (4x faster).
+    """
+    if grid is None:
+        grid = QUICK_GRID if quick else DEFAULT_GRID
+    if (
+        isinstance(grid, bool)
+        or not isinstance(grid, (int, np.integer))
+        or not 2 <= grid <= MAX_GRID
+    ):
+        raise SwingSpringError(f"grid = {grid!r} cells per axis: give an integer in 2..{MAX_GRID}")
+    if spot_checks is None:
+        spot_checks = QUICK_SPOT_CHECKS if quick else DEFAULT_SPOT_CHECKS
+    if not 0 <= spot_checks <= MAX_SPOT_CHECKS:
+        raise SwingSpringError(f"spot checks = {spot_checks}: give 0..{MAX_SPOT_CHECKS}")
+    xs = cell_centres(grid) if jc is None else np.asarray(jc, dtype=float)
+    ys = cell_centres(grid) if h is None else np.asarray(h, dtype=float)
+    timings: dict[str, float] = {}
+
+    t0 = time.perf_counter()
+    theta = np.full((ys.size, xs.size), np.nan)
+    period = np.full_like(theta, np.nan)
+    rigid = np.zeros(theta.shape, dtype=bool)
+    mirror = symmetric and _is_symmetric(xs) and _is_symmetric(ys)
+    # Theta is odd in J (mirror y -> -y) and odd in H (time reversal, module docstring); the
+    # period is even in both. With symmetric axes one quadrant is computed and mirrored (the
+    # tests compare against the full computation).
+    rows = np.flatnonzero(ys >= 0) if mirror else np.arange(ys.size)
+    cols = np.flatnonzero(xs >= 0) if mirror else np.arange(xs.size)
+    for i in rows:
+        for j in cols:
+            theta[i, j], period[i, j], kind = precession_at(float(xs[j]), float(ys[i]))
+            rigid[i, j] = kind != "elliptic"
+    if mirror:
+        for i in rows:
+            for j in cols:
+                for ii, jj, sign in (
+                    (i, xs.size - 1 - j, -1.0),
+                    (ys.size - 1 - i, j, -1.0),
+                    (ys.size - 1 - i, xs.size - 1 - j, 1.0),
+                ):
+                    theta[ii, jj] = float(principal_deg(sign * theta[i, j]))
+                    period[ii, jj] = period[i, j]
+                    rigid[ii, jj] = rigid[i, j]
+    timings["map"] = time.perf_counter() - t0
+    mask = jump_mask(theta, threshold_deg) | rigid | ~np.isfinite(period)
+
+    t0 = time.perf_counter()
+    pjc, ph = paper_point(ss.PAPER_STATE, ss.PAPER_PARAMS)
+    pdeg = precession_at(pjc, ph)[0]
+    mono = monodromy_lift_change_deg()
+    timings["paper point and monodromy"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    checks = (
+        run_spot_checks(spot_check_points(spot_checks), sqrt_N=sqrt_N, params=params)
+        if spot_checks
+        else ()
+    )
+    timings["spot checks"] = time.perf_counter() - t0
+    return PrecessionMapData(
+        jc=xs,
+        h=ys,
+        theta_deg=theta,
+        period_scaled=period,
+        rigid_body=rigid,
+        mask=mask,
+        threshold_deg=float(threshold_deg),
+        paper_jc=pjc,
+        paper_h=ph,
+        paper_deg=pdeg,
+        monodromy_deg=mono,
+        spot_checks=checks,
+        spot_tolerance_deg=SPOT_TOLERANCE_DEG,
+        timings_s=timings,
+    )
+
+
+# ----------------------------------------------------------------------------- drawing
+def _is_symmetric(c: np.ndarray) -> bool:
+    return bool(np.array_equal(c, -c[::-1]))
+
+
+def _edges(c: np.ndarray) -> np.ndarray:
+    if c.size == 1:
+        return np.array([c[0] - 0.5, c[0] + 0.5])
+    mid = 0.5 * (c[1:] + c[:-1])
+    return np.concatenate([[2 * c[0] - mid[0]], mid, [2 * c[-1] - mid[-1]]])
+
+
+def _features(ax, data: PrecessionMapData) -> None:
+    ax.axhline(0.0, color="k", ls="--", lw=1.0)
+    ax.axvline(0.0, color="k", ls=":", lw=0.9)
+    ax.plot([0.0], [0.0], "*", color="gold", mec="k", ms=13, zorder=5)
+    ax.plot([data.paper_jc], [data.paper_h], "D", color="white", mec="k", ms=6, zorder=5)
+    ax.set_xlim(-1, 1)
+    ax.set_ylim(-1, 1)
+    ax.set_xlabel("scaled angular momentum Jc = 2J/N")
+    ax.set_ylabel("scaled energy h = H / H_max(Jc)")
+
+
+def draw(data: PrecessionMapData, fig: Figure | None = None) -> Figure:
+    with style():
+        fig = new_figure(13.0, 6.2, fig)
+        a1, a2 = fig.subplots(1, 2)
+        xe, ye = _edges(data.jc), _edges(data.h)
+        theta = np.ma.array(data.theta_deg, mask=data.mask)
+        mesh = a1.pcolormesh(
+            xe, ye, theta, cmap="twilight_shifted", vmin=-90, vmax=90, shading="flat"
+        )
+        cb = fig.colorbar(mesh, ax=a1, ticks=np.arange(-90, 91, 30))
+        cb.set_label("precession per modulation cycle Θ (deg, mod 180, in (−90, 90])")
+        if data.jc.size >= 3 and data.h.size >= 3:
+            cs = a1.contour(
+                data.jc,
+                data.h,
+                theta,
+                levels=np.arange(-75, 76, 15),
+                colors="k",
+                linewidths=0.5,
+            )
+            a1.clabel(cs, fmt="%d°", fontsize=7)
+        _features(a1, data)
+        a1.text(
+            0.8,
+            0.03,
+            "H = 0: Θ jumps ±90° → ∓90°",
+            fontsize=7.5,
+            ha="center",
+            transform=a1.get_yaxis_transform(),
+        )
+        a1.text(0.02, -0.9, "J = 0:\nΘ = 0", fontsize=7.5)
+        a1.annotate(
+            f"J = H = 0: homoclinic, T → ∞\nmonodromy: Θ lift {data.monodromy_deg:+.0f}° round it",
+            (0.0, 0.0),
+            xytext=(-0.95, 0.55),
+            fontsize=7.5,
+            arrowprops={"arrowstyle": "->", "lw": 0.7},
+            bbox={"boxstyle": "round", "fc": "white", "alpha": 0.8},
+        )
+        a1.annotate(
+            f"paper {data.paper_deg:.4f}°",
+            (data.paper_jc, data.paper_h),
+            xytext=(0.25, 0.3),
+            fontsize=7.5,
+            arrowprops={"arrowstyle": "-", "lw": 0.6},
+        )
+        for s in data.spot_checks:
+            ok = s.error is None
+            a1.plot([s.jc], [s.h], "o" if ok else "x", color="k", mfc="white", ms=6, zorder=6)
+            label = f"{s.mujoco_deg:.1f}° ({s.difference_deg:+.2f})" if ok else "failed"
+            a1.annotate(
+                label,
+                (s.jc, s.h),
+                xytext=(4, 4),
+                textcoords="offset points",
+                fontsize=6.5,
+                zorder=6,
+            )
+        n_masked = int(data.mask.sum())
+        a1.set_title(
+            f"Θ per cycle; {n_masked} cells masked (jump > {data.threshold_deg:g}° to a "
+            "neighbour)\nspot checks: MuJoCo value (MuJoCo − theory)",
+            fontsize=9.5,
+        )
+
+        per = np.ma.array(data.period_scaled, mask=~np.isfinite(data.period_scaled))
+        finite = per.compressed()
+        norm = (
+            Normalize(vmin=float(finite.min()), vmax=float(finite.max())) if finite.size else None
+        )
+        mesh2 = a2.pcolormesh(xe, ye, per, cmap="viridis", norm=norm, shading="flat")
+        cb2 = fig.colorbar(mesh2, ax=a2)
+        cb2.set_label("modulation period × κ√N (dimensionless)")
+        if data.jc.size >= 3 and data.h.size >= 3 and finite.size:
+            levels = np.geomspace(finite.min() * 1.02, finite.max() / 1.02, 9)
+            cs2 = a2.contour(data.jc, data.h, per, levels=levels, colors="w", linewidths=0.5)
+            a2.clabel(cs2, fmt="%.1f", fontsize=7)
+        _features(a2, data)
+        a2.set_title("modulation period (diverges at J = H = 0)\nT = value / (κ √N)", fontsize=9.5)
+        fig.suptitle(TITLE)
+    return fig
+
+
+# ----------------------------------------------------------------------------- command line
+def cmd_precession_map(args: argparse.Namespace) -> int:
+    """``swingspring precession-map``: compute, draw and write the map; print a summary."""
+    from swingspring_mj._io import atomic_output, check_output_path
+
+    out = check_output_path(args.out, force=args.force, extensions=FORMATS)
+    if not 2 <= args.grid <= MAX_GRID:
+        raise SwingSpringError(f"--grid {args.grid}: give 2..{MAX_GRID} cells per axis")
+    if not 0 <= args.spot_checks <= MAX_SPOT_CHECKS:
+        raise SwingSpringError(f"--spot-checks {args.spot_checks}: give 0..{MAX_SPOT_CHECKS}")
+    if args.spot_checks and not (math.isfinite(args.amplitude) and 0.0 < args.amplitude <= 0.1):
+        raise SwingSpringError(
+            f"--amplitude {args.amplitude!r} m: give a spot-check envelope scale sqrt(N) in "
+            "(0, 0.1] m, where the modulation theory applies on the paper's 1 m spring"
+        )
+    from ._headless import configure_headless
+
+    configure_headless()
+    start = time.perf_counter()
+    data = compute(grid=args.grid, spot_checks=args.spot_checks, sqrt_N=args.amplitude)
+    fig = draw(data)
+    t0 = time.perf_counter()
+    with atomic_output(out) as fh:
+        fig.savefig(fh, format=out.suffix.lower().lstrip("."), dpi=150)
+    data.timings_s["figure"] = time.perf_counter() - t0
+    data.timings_s["total"] = time.perf_counter() - start
+    summary = {"figure": str(Path(out)), **data.summary()}
+    if args.json:
+        from swingspring_mj.cli import dumps
+
+        print(dumps(summary))
+        return 0
+    print(f"precession map written to {out} ({args.grid} x {args.grid} cells)")
+    print(f"  x: {summary['x_axis']}")
+    print(f"  y: {summary['y_axis']}")
+    lo, hi = summary["theta_range_deg"]
+    print(
+        f"  Theta per cycle from {lo:+.3f} to {hi:+.3f} deg; {summary['masked_cells']} cells masked"
+    )
+    print(
+        f"  paper's point Jc = {data.paper_jc:.5f}, h = {data.paper_h:.5f}: "
+        f"{data.paper_deg:.4f} deg"
+    )
+    print(f"  monodromy: Theta's lift changes by {data.monodromy_deg:+.2f} deg round J = H = 0")
+    if data.spot_checks:
+        print(
+            f"  spot checks on MuJoCo (sqrt(N) = {args.amplitude:g} m), tolerance "
+            f"{SPOT_TOLERANCE_DEG:g} deg:"
+        )
+        print("       Jc        h    theory (deg)   mujoco (deg)   diff (deg)   period (s)")
+        for s in data.spot_checks:
+            if s.error is None:
+                print(
+                    f"  {s.jc:+7.3f}  {s.h:+7.3f}  {s.theory_deg:+13.4f}  {s.mujoco_deg:+13.4f}"
+                    f"  {s.difference_deg:+11.4f}  {s.mujoco_period_s:11.2f}"
+                )
+            else:
+                print(f"  {s.jc:+7.3f}  {s.h:+7.3f}  {s.theory_deg:+13.4f}  failed: {s.error}")
+    print(f"  time {data.timings_s['total']:.1f} s (map {data.timings_s['map']:.1f} s)")
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``precession-map`` sub-command to the ``swingspring`` parser."""
+    p = subparsers.add_parser(
+        "precession-map",
+        help="map of the precession per cycle over the scaled invariants, with MuJoCo checks",
+        description="Lynch's Theta per modulation period (closed form) over Jc = 2J/N and "
+        "h = H/H_max(Jc), with the jumps of the rotation number marked and MuJoCo spot checks.",
+    )
+    p.add_argument("--out", required=True, metavar="FILE", help="figure: .png, .pdf or .svg")
+    p.add_argument(
+        "--grid",
+        type=int,
+        default=DEFAULT_GRID,
+        metavar="N",
+        help=f"cells per axis ({DEFAULT_GRID})",
+    )
+    p.add_argument(
+        "--spot-checks",
+        type=int,
+        default=DEFAULT_SPOT_CHECKS,
+        metavar="K",
+        help=f"MuJoCo runs compared with the map ({DEFAULT_SPOT_CHECKS}; 0 for none)",
+    )
+    p.add_argument(
+        "--amplitude",
+        type=float,
+        default=SPOT_SQRT_N_M,
+        metavar="M",
+        help=f"envelope scale sqrt(N) of the spot checks, m ({SPOT_SQRT_N_M:g})",
+    )
+    p.add_argument("--force", action="store_true", help="overwrite an existing output file")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=cmd_precession_map)

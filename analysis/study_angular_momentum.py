@@ -1,0 +1,289 @@
+"""Study: precession per cycle and modulation period against the angular momentum, fixed N.
+
+A one-parameter family through the paper's state at fixed ``N = |a|^2 + |b|^2 + 4|c|^2``
+(the averaged energy ``m omega_R^2 N / 2``): the vertical state ``z0, zdot0`` and the horizontal
+amplitude ``h^2 = |a|^2 + |b|^2`` are kept, and ``h`` is shared between a swing along ``x`` and
+a ``y`` velocity,
+
+    x0 = h cos(theta),  y0 = 0,  vx0 = 0,  vy0 = omega_R h sin(theta),
+
+so ``J = Im{a b*} = h^2 sin(2 theta) / 2`` runs from ``-h^2/2`` to ``+h^2/2`` (a circular
+swing) and ``H = Re{(a^2 + b^2) c*} = h^2 cos(2 theta) z0`` (for the paper's ``zdot0 = 0``).
+The paper's state is the member ``theta = arctan(vy0 / (omega_R x0))``, ``J/N = 0.0152``.
+
+Physics the figure shows (closed form, confirmed by every engine):
+
+* ``J = 0`` (planar swing) gives no precession; the step is odd in ``J`` (mirror ``y -> -y``).
+* The step grows from 0 to 90 degrees as ``J/N`` goes to its circular limit, where
+  ``H -> 0``: the motion passes ever closer to a circular (conical) swing once per cycle, where
+  the ellipse's major axis turns by nearly 90 degrees. At the limit itself (``H = 0``, a
+  circle) the azimuth is undefined; the closed form reports 0 there.
+* The period barely changes (167.5 s at ``J = 0`` to 166.2 s near the circular limit).
+
+The full energy of the family is not exactly constant (the cubic term ``lambda (x^2+y^2) z / 2``
+differs between members); ``energy_J`` records it.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from matplotlib.figure import Figure
+
+import swingspring_mj as ss
+from swingspring_mj._errors import SwingSpringError
+
+from ._style import new_figure, style
+from .study_amplitude import CYCLES, ENGINES, Measurement, run_engine, run_mujoco_batch
+
+__all__ = [
+    "FIGURE_NAME",
+    "TITLE",
+    "AngularMomentumData",
+    "compute",
+    "draw",
+    "j_over_n_limit",
+    "state_with_j_over_n",
+]
+
+FIGURE_NAME = "study_angular_momentum"
+TITLE = "Precession per cycle and modulation period against the angular momentum (fixed N)"
+
+FULL_FRACTIONS = tuple(float(v) for v in np.linspace(-0.98, 0.98, 13))
+"""Full study: ``J/N`` as these fractions of the circular limit, plus the paper's point."""
+QUICK_FRACTIONS = (0.0,)
+"""Quick study: ``J = 0`` plus the paper's point."""
+THEORY_POINTS = 401
+
+
+def _horizontal(state: ss.InitialState, params: ss.SpringParams) -> tuple[float, float]:
+    a, b, c = ss.envelopes_from_state(state.pos, state.vel, params.omega_R)
+    h2 = abs(a) ** 2 + abs(b) ** 2
+    return h2, h2 + 4.0 * abs(c) ** 2
+
+
+def j_over_n_limit(state: ss.InitialState, params: ss.SpringParams) -> float:
+    """The largest ``|J/N|`` of the family through ``state``: ``h^2 / (2 N)`` (circular swing)."""
+    h2, n = _horizontal(state, params)
+    if n == 0.0:
+        raise SwingSpringError("the base state is at rest: N = 0")
+    return h2 / (2.0 * n)
+
+
+def state_with_j_over_n(
+    state: ss.InitialState, params: ss.SpringParams, j_over_n: float
+) -> ss.InitialState:
+    """The member of the family with ``J/N = j_over_n`` (same ``N``, same vertical state)."""
+    h2, n = _horizontal(state, params)
+    limit = h2 / (2.0 * n) if n > 0 else 0.0
+    if abs(j_over_n) > limit * (1.0 + 1e-12):
+        raise SwingSpringError(
+            f"J/N = {j_over_n:g} is out of reach: this family's largest |J/N| is {limit:.6g} "
+            "(a circular swing)"
+        )
+    sin2 = max(-1.0, min(1.0, 2.0 * j_over_n * n / h2)) if h2 > 0 else 0.0
+    theta = 0.5 * math.asin(sin2)
+    h = math.sqrt(h2)
+    w = params.omega_R
+    return ss.InitialState(
+        (h * math.cos(theta), 0.0, state.pos[2]), (0.0, w * h * math.sin(theta), state.vel[2])
+    )
+
+
+@dataclass(frozen=True)
+class AngularMomentumData:
+    """Per member (shape (n,), sorted by ``J/N``): measured steps (deg) and periods (s).
+
+    ``j_over_n`` is ``J/N``; ``states`` (n, 6) the initial states; ``energy_J`` their full
+    energy relative to rest (J). ``step_deg[engine]``, ``period_s[engine]``,
+    ``errors[engine]`` for ``mujoco``, ``cubic``, ``modulation``. ``theory_*`` is the closed
+    form on a dense grid of ``J/N`` strictly inside the circular limits; ``closed_form_*`` the
+    closed form at the members. ``paper_index`` is the paper's state.
+    """
+
+    j_over_n: np.ndarray
+    j_over_n_limit: float
+    N_m2: float
+    states: np.ndarray
+    energy_J: np.ndarray
+    duration_s: np.ndarray
+    step_deg: dict[str, np.ndarray]
+    step_std_deg: dict[str, np.ndarray]
+    period_s: dict[str, np.ndarray]
+    errors: dict[str, tuple[str | None, ...]]
+    closed_form_step_deg: np.ndarray
+    closed_form_period_s: np.ndarray
+    theory_j_over_n: np.ndarray
+    theory_step_deg: np.ndarray
+    theory_period_s: np.ndarray
+    paper_index: int
+    timings_s: dict[str, float] = field(default_factory=dict)
+
+
+def compute(
+    quick: bool = False,
+    *,
+    fractions: Sequence[float] | None = None,
+    state: ss.InitialState = ss.PAPER_STATE,
+    params: ss.SpringParams = ss.PAPER_PARAMS,
+    cycles: float = CYCLES,
+    mujoco_all: bool | None = None,
+) -> AngularMomentumData:
+    """Run the angular-momentum study.
+
+    Parameters
+    ----------
+    quick : bool
+        ``J = 0`` and the paper's state, MuJoCo on the paper's state only (one ~450 s run,
+        shared with the other studies), instead of 13 members from -0.98 to 0.98 of the
+        circular limit plus the paper's state, all on MuJoCo.
+    fractions : sequence of float, optional
+        Members as fractions of the circular limit of ``|J/N|`` (in ``[-1, 1]``); the paper's
+        state is always added.
+    mujoco_all : bool, optional
+        Run MuJoCo on every member (default unless ``quick``) or on the paper's state only.
+    """
+    fractions = QUICK_FRACTIONS if (fractions is None and quick) else fractions
+    fractions = FULL_FRACTIONS if fractions is None else tuple(fractions)
+    if any(not (-1.0 <= f <= 1.0) for f in fractions):
+        raise SwingSpringError("fractions of the circular limit must lie in [-1, 1]")
+    limit = j_over_n_limit(state, params)
+    inv0 = ss.invariants(ss.envelopes_from_state(state.pos, state.vel, params.omega_R))
+    paper_j = float(inv0.J / inv0.N)
+    members: dict[float, ss.InitialState] = {}
+    for f in fractions:
+        members[f * limit] = state_with_j_over_n(state, params, f * limit)
+    members[paper_j] = state  # the base state itself, bit for bit (shares cached runs)
+    j = np.array(sorted(members))
+    states = [members[v] for v in j]
+    n = j.size
+    timings: dict[str, float] = {}
+
+    t0 = time.perf_counter()
+    cf_step = np.empty(n)
+    cf_period = np.empty(n)
+    for i, st in enumerate(states):
+        sol = ss.closed_form_solution(st, params)
+        cf_step[i] = math.degrees(sol.precession_per_period)
+        cf_period[i] = sol.period_s
+    # uniform in the polarisation angle theta (J ~ sin 2 theta), to resolve the steep approach
+    # to +-90 degrees at the circular limits
+    tj = limit * np.sin(np.linspace(-0.5 * math.pi, 0.5 * math.pi, THEORY_POINTS)[1:-1])
+    th_step = np.empty(tj.size)
+    th_period = np.empty(tj.size)
+    for i, v in enumerate(tj):
+        sol = ss.closed_form_solution(state_with_j_over_n(state, params, float(v)), params)
+        th_step[i] = math.degrees(sol.precession_per_period)
+        th_period[i] = sol.period_s
+    timings["closed-form"] = time.perf_counter() - t0
+    duration = cycles * cf_period
+
+    step = {e: np.full(n, math.nan) for e in ENGINES}
+    std = {e: np.full(n, math.nan) for e in ENGINES}
+    period = {e: np.full(n, math.nan) for e in ENGINES}
+    errors: dict[str, list[str | None]] = {e: [None] * n for e in ENGINES}
+
+    def store(engine: str, i: int, m: Measurement) -> None:
+        step[engine][i], std[engine][i], period[engine][i] = m.step_deg, m.step_std_deg, m.period_s
+        errors[engine][i] = m.error
+
+    for engine in ("cubic", "modulation"):
+        t0 = time.perf_counter()
+        for i, st in enumerate(states):
+            store(engine, i, run_engine(engine, st, params, duration=float(duration[i]))[0])
+        timings[engine] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    if mujoco_all is None:
+        mujoco_all = not quick
+    paper_index = int(np.flatnonzero(j == paper_j)[0])
+    run_mj = list(range(n)) if mujoco_all else [paper_index]
+    for i in range(n):
+        if i not in run_mj:
+            errors["mujoco"][i] = "not run (quick study: MuJoCo on the paper's state only)"
+    jobs = [(states[i], params, float(duration[i])) for i in run_mj]
+    for i, m in zip(run_mj, run_mujoco_batch(jobs), strict=True):
+        store("mujoco", i, m)
+    timings["mujoco"] = time.perf_counter() - t0
+
+    arr = np.array([st.as_array() for st in states])
+    energy = ss.full_energy(arr[:, :3], arr[:, 3:], params)
+    return AngularMomentumData(
+        j_over_n=j,
+        j_over_n_limit=limit,
+        N_m2=float(inv0.N),
+        states=arr,
+        energy_J=np.asarray(energy, dtype=float),
+        duration_s=duration,
+        step_deg=step,
+        step_std_deg=std,
+        period_s=period,
+        errors={e: tuple(v) for e, v in errors.items()},
+        closed_form_step_deg=cf_step,
+        closed_form_period_s=cf_period,
+        theory_j_over_n=tj,
+        theory_step_deg=th_step,
+        theory_period_s=th_period,
+        paper_index=paper_index,
+        timings_s=timings,
+    )
+
+
+_COLOURS = {"mujoco": "C3", "cubic": "C0", "modulation": "C2"}
+_MARKERS = {"mujoco": "o", "cubic": "s", "modulation": "^"}
+
+
+def draw(data: AngularMomentumData, fig: Figure | None = None) -> Figure:
+    with style():
+        fig = new_figure(11.0, 4.6, fig)
+        a1, a2 = fig.subplots(1, 2)
+        a1.plot(data.theory_j_over_n, data.theory_step_deg, "k-", lw=1.0, label="closed form")
+        a2.plot(data.theory_j_over_n, data.theory_period_s, "k-", lw=1.0, label="closed form")
+        for e in ENGINES:
+            ok = np.isfinite(data.step_deg[e])
+            a1.plot(
+                data.j_over_n[ok],
+                data.step_deg[e][ok],
+                _MARKERS[e],
+                color=_COLOURS[e],
+                mfc="none",
+                ms=5,
+                label=e,
+            )
+            ok = np.isfinite(data.period_s[e])
+            a2.plot(
+                data.j_over_n[ok],
+                data.period_s[e][ok],
+                _MARKERS[e],
+                color=_COLOURS[e],
+                mfc="none",
+                ms=5,
+                label=e,
+            )
+        p = data.paper_index
+        a1.annotate(
+            f"paper's state\n{data.step_deg['mujoco'][p]:.2f}° (mujoco)",
+            (data.j_over_n[p], data.closed_form_step_deg[p]),
+            xytext=(10, -28),
+            textcoords="offset points",
+            fontsize=8,
+            arrowprops={"arrowstyle": "-", "lw": 0.6},
+        )
+        for ax in (a1, a2):
+            for side in (-1.0, 1.0):
+                ax.axvline(side * data.j_over_n_limit, color="0.6", ls=":", lw=0.8)
+            ax.set_xlabel(
+                f"angular momentum J/N (fixed N = {data.N_m2:.4g} m², circular limit ±"
+                f"{data.j_over_n_limit:.4f})"
+            )
+            ax.legend(loc="best", fontsize=8)
+        a1.axhline(0.0, color="0.8", lw=0.6, zorder=0)
+        a1.set_ylabel("precession per modulation cycle (deg)")
+        a1.set_title("J = 0: no precession; circular limit (H → 0): ±90°")
+        a2.set_ylabel("modulation period (s)")
+        a2.set_title("modulation period")
+        fig.suptitle(TITLE)
+    return fig
