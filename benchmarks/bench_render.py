@@ -44,30 +44,44 @@ def time_frames(make, times, repeat: int) -> float:
         return _best(lambda: [drawer.frame(t) for t in times], repeat) / len(times)
 
 
-def time_movie(render, traj, ext: str, n_frames: int, repeat: int) -> tuple[float, float]:
-    """Drawing + encoding a movie: ``(fixed, per_frame)`` wall times, s.
+def time_movie(render, traj, ext: str, n_frames: int, repeat: int) -> float:
+    """Wall time per frame of drawing + encoding a whole ``n_frames`` movie, s.
 
-    Times movies of ``n_frames`` and ``2 n_frames`` frames; the difference is the marginal
-    cost per frame, the rest the fixed cost (renderer, azimuth fit, encoder start and end).
+    Includes the fixed costs (renderer, azimuth fit, GIF palette frames, encoder start and
+    finish) spread over the frames, so the extrapolation to 1800 frames is an upper bound.
     """
     fps = _video.DEFAULT_FPS[ext]
     speed = traj.duration / (TARGET_FRAMES / 30.0)  # the 1000 s run in 60 s at 30 fps
+    timing = _video.MovieTiming(
+        duration=n_frames * speed / fps, fps=fps, speed=speed, n_frames=n_frames
+    )
+    with tempfile.TemporaryDirectory() as tmp:
 
-    def movie_seconds(n: int) -> float:
-        timing = _video.MovieTiming(duration=n * speed / fps, fps=fps, speed=speed, n_frames=n)
-        with tempfile.TemporaryDirectory() as tmp:
+        def once():
+            req = _video.check_movie_request(
+                os.path.join(tmp, f"m{ext}"), width=WIDTH, height=HEIGHT, force=True
+            )
+            render(traj, req, timing, progress=False)
 
-            def once():
-                req = _video.check_movie_request(
-                    os.path.join(tmp, f"m{ext}"), width=WIDTH, height=HEIGHT, force=True
-                )
-                render(traj, req, timing, progress=False)
+        return _best(once, repeat) / n_frames
 
-            return _best(once, repeat)
 
-    short, long = movie_seconds(n_frames), movie_seconds(2 * n_frames)
-    per_frame = max(long - short, 1e-9) / n_frames
-    return max(short - n_frames * per_frame, 0.0), per_frame
+def time_cli(command: str) -> float:
+    """Wall time of the real command for the target movie (1000 s run, 60 s at 30 fps), s."""
+    from swingspring_mj import cli
+
+    for register in (_render.register, _swing_plane.register):
+        if register not in cli._EXTRA_COMMANDS:
+            cli._EXTRA_COMMANDS.append(register)
+    with tempfile.TemporaryDirectory() as tmp:
+        argv = [command, "--duration", "1000", "--fps", "30", "--speed", f"{1000 / 60:.10g}"]
+        argv += ["--out", os.path.join(tmp, "m.mp4")]
+        t0 = time.perf_counter()
+        code = cli.main(argv)
+        wall = time.perf_counter() - t0
+    if code != 0:
+        raise SystemExit(f"{command} failed with status {code}")
+    return wall
 
 
 def main(argv=None) -> int:
@@ -75,9 +89,15 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="fewer frames, one repeat")
     ap.add_argument("--frames", type=int, default=None, help="frames per timing (60)")
     ap.add_argument("--repeat", type=int, default=None, help="repeats, best taken (2)")
+    ap.add_argument(
+        "--full",
+        action="store_true",
+        help="also run the real commands for the 60 s target movie end to end (minutes)",
+    )
     ap.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     args = ap.parse_args(argv)
     n = args.frames or (20 if args.quick else 60)
+    n_movie = 60 if args.quick else 300
     repeat = args.repeat or (1 if args.quick else 2)
 
     backend = _render.ensure_rendering()
@@ -90,25 +110,13 @@ def main(argv=None) -> int:
     print()
     rows = []
 
-    def row(name, per_frame_s, fixed_s=None):
+    def row(name, per_frame_s):
         fps = 1.0 / per_frame_s
-        est = sim_s + (fixed_s or 0.0) + TARGET_FRAMES * per_frame_s
-        rows.append(
-            {
-                "case": name,
-                "ms_per_frame": 1e3 * per_frame_s,
-                "fps": fps,
-                "fixed_s": fixed_s,
-                "est_s": est,
-            }
-        )
-        fixed = "" if fixed_s is None else f"{fixed_s:8.1f}"
-        print(f"{name:36s} {1e3 * per_frame_s:8.1f} {fps:8.1f} {fixed:>8s} {est:10.0f}")
+        est = sim_s + TARGET_FRAMES * per_frame_s
+        rows.append({"case": name, "ms_per_frame": 1e3 * per_frame_s, "fps": fps, "est_s": est})
+        print(f"{name:40s} {1e3 * per_frame_s:8.1f} {fps:8.1f} {est:10.0f}")
 
-    print(
-        f"{'case (640x360)':36s} {'ms/frame':>8s} {'frames/s':>8s} {'fixed s':>8s} "
-        f"{'60 s movie':>10s}"
-    )
+    print(f"{'case (640x360)':40s} {'ms/frame':>8s} {'frames/s':>8s} {'60 s movie':>10s}")
     for view in ("both", "side", "top"):
         for quality in ("low", "medium", "high"):
             if args.quick and quality == "high":
@@ -121,24 +129,34 @@ def main(argv=None) -> int:
 
             row(f"render --view {view} --quality {quality}", time_frames(make, times, repeat))
     for ext in (".mp4", ".gif"):
-        fixed, per = time_movie(_render.render_movie, traj, ext, n, repeat)
-        row(f"render both medium + {ext[1:].upper()} encode", per, fixed)
+        per = time_movie(_render.render_movie, traj, ext, n_movie, 1)
+        row(f"render both medium + {ext[1:].upper()}, {n_movie} fr", per)
 
     def make_plane():
         return _swing_plane.SwingPlaneAnimator(traj, width=WIDTH, height=HEIGHT, speed=16.7)
 
     row("swing-plane (draw only)", time_frames(make_plane, times, repeat))
     for ext in (".mp4", ".gif"):
-        fixed, per = time_movie(_swing_plane.render_swing_plane, traj, ext, n, repeat)
-        row(f"swing-plane + {ext[1:].upper()} encode", per, fixed)
+        per = time_movie(_swing_plane.render_swing_plane, traj, ext, n_movie, 1)
+        row(f"swing-plane + {ext[1:].upper()}, {n_movie} fr", per)
     print()
     print(
-        f"'60 s movie' = the 1000 s simulation ({sim_s:.0f} s) + fixed cost + {TARGET_FRAMES} "
-        "frames (60 s at 30 fps), in s; target < 180 s"
+        f"'60 s movie' = the 1000 s simulation ({sim_s:.0f} s) + {TARGET_FRAMES} frames (60 s at "
+        "30 fps) at that rate, in s; target < 180 s"
     )
+    full = {}
+    if args.full:
+        print()
+        for command in ("render", "swing-plane"):
+            full[command] = time_cli(command)
+            print(
+                f"{command} --duration 1000 (60 s MP4 at 30 fps), end to end: {full[command]:.0f} s"
+            )
     if args.json:
         with open(args.json, "w") as fh:
-            json.dump({"backend": backend, "sim_s": sim_s, "rows": rows}, fh, indent=2)
+            json.dump(
+                {"backend": backend, "sim_s": sim_s, "rows": rows, "full_s": full}, fh, indent=2
+            )
     return 0
 
 
