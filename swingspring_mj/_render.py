@@ -177,6 +177,7 @@ class _Panel:
     shadow: bool
     reflection: bool
     decorations: bool  # equilibrium cross-hair and azimuth axis (top view)
+    bob_scale: float  # the bob's sphere drawn this much larger (side: far; top: zoomed in)
 
 
 class SpringRenderer:
@@ -270,6 +271,7 @@ class SpringRenderer:
         d_max = float(np.max(np.linalg.norm(traj.pos, axis=1)))
         self._bob_radius = min(float(model.geom_size[bob][0]), 0.1 * max(scaled_r, e * d_max))
         model.geom_size[bob][0] = self._bob_radius
+        self._bob_geom = bob
         tendon = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, "spring_coil")
         model.tendon_width[tendon] = max(float(model.tendon_width[tendon]), 0.006 * l)
         self._trail_px = max(1.5, self.height / 150)  # line width, pixels
@@ -310,7 +312,7 @@ class SpringRenderer:
         cam.azimuth = 90.0  # looking along +y: x to the right, z up
         cam.elevation = _SIDE_ELEVATION_DEG
         opt = mj.MjvOption()
-        return _Panel("side", cam, opt, _SIDE_FOVY_DEG, shadow, True, False)
+        return _Panel("side", cam, opt, _SIDE_FOVY_DEG, shadow, True, False, 1.5)
 
     def _top_panel(self, scaled_r, aspect):
         mj = self._mj
@@ -319,7 +321,7 @@ class SpringRenderer:
         cam.type = mj.mjtCamera.mjCAMERA_FREE
         cam.orthographic = 1
         cam.lookat[:] = self._eq
-        # below the pivot mount (2 l + 0.02 l .. 2 l + 0.04 l), above any scaled bob position
+        # below the pivot mount (from 2 l up), above any scaled bob position (at most 1.6 l)
         cam.distance = 0.9 * l
         cam.azimuth = 90.0  # with elevation -90: x to the right, y up in the image
         cam.elevation = -90.0
@@ -329,7 +331,7 @@ class SpringRenderer:
         # a pure bounce has no horizontal extent: still frame a few bob radii around it
         half = (max(scaled_r, 3.0 * self._bob_radius) + self._bob_radius) * 1.2
         view_h = 2.0 * half / min(1.0, aspect)
-        return _Panel("top", cam, opt, view_h, False, False, True)
+        return _Panel("top", cam, opt, view_h, False, False, True, 0.6)
 
     # -- geoms added to the scene
     def _add_segments(self, scn, pts, rgba, width, geom_type):
@@ -406,6 +408,10 @@ class SpringRenderer:
             self.model.vis.global_.fovy = panel.fovy
             renderer.update_scene(self.data, panel.camera, panel.option)
             scn = renderer.scene
+            for i in range(scn.ngeom):
+                g = scn.geoms[i]
+                if g.objtype == mj.mjtObj.mjOBJ_GEOM and g.objid == self._bob_geom:
+                    g.size[:] = self._bob_radius * panel.bob_scale
             scn.flags[mj.mjtRndFlag.mjRND_SHADOW] = panel.shadow
             scn.flags[mj.mjtRndFlag.mjRND_REFLECTION] = panel.reflection and self._reflection
             if panel.decorations and self.axis:
