@@ -549,6 +549,9 @@ def compute(
 
 
 # ----------------------------------------------------------------------------- drawing
+_BOX = {"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.75}
+
+
 def _is_symmetric(c: np.ndarray) -> bool:
     return bool(np.array_equal(c, -c[::-1]))
 
@@ -595,13 +598,14 @@ def draw(data: PrecessionMapData, fig: Figure | None = None) -> Figure:
         _features(a1, data)
         a1.text(
             0.8,
-            0.03,
+            0.045,
             "H = 0: Θ jumps ±90° → ∓90°",
             fontsize=7.5,
             ha="center",
+            bbox=_BOX,
             transform=a1.get_yaxis_transform(),
         )
-        a1.text(0.02, -0.9, "J = 0:\nΘ = 0", fontsize=7.5)
+        a1.text(0.02, -0.9, "J = 0:\nΘ = 0", fontsize=7.5, bbox=_BOX)
         a1.annotate(
             f"J = H = 0: homoclinic, T → ∞\nmonodromy: Θ lift {data.monodromy_deg:+.0f}° round it",
             (0.0, 0.0),
@@ -611,11 +615,12 @@ def draw(data: PrecessionMapData, fig: Figure | None = None) -> Figure:
             bbox={"boxstyle": "round", "fc": "white", "alpha": 0.8},
         )
         a1.annotate(
-            f"paper {data.paper_deg:.4f}°",
+            f"paper's case {data.paper_deg:.4f}°",
             (data.paper_jc, data.paper_h),
-            xytext=(0.25, 0.3),
+            xytext=(0.12, -0.2),
             fontsize=7.5,
             arrowprops={"arrowstyle": "-", "lw": 0.6},
+            bbox=_BOX,
         )
         for s in data.spot_checks:
             ok = s.error is None
@@ -628,6 +633,7 @@ def draw(data: PrecessionMapData, fig: Figure | None = None) -> Figure:
                 textcoords="offset points",
                 fontsize=6.5,
                 zorder=6,
+                bbox=_BOX,
             )
         n_masked = int(data.mask.sum())
         a1.set_title(
