@@ -58,6 +58,7 @@ from ._video import (
     open_video_writer,
     plan_timing,
     status,
+    trail_samples,
 )
 
 __all__ = [
@@ -348,24 +349,16 @@ class SpringRenderer:
             g.category = mj.mjtCatBit.mjCAT_DECOR
             scn.ngeom += 1
 
-    def _trail_points(self, t: float, current: NDArray[np.float64]):
-        traj = self.traj
-        if self.trail <= 0.0:
+    def _trail_points(self, t: float):
+        got = trail_samples(self.traj, t, self.trail, max_points=_MAX_TRAIL_SEGMENTS + 1)
+        if got is None:
             return None
-        i0 = int(np.searchsorted(traj.t, t - self.trail, side="left"))
-        i1 = int(np.searchsorted(traj.t, t, side="left"))
-        idx = np.arange(i0, i1)
-        if idx.size > _MAX_TRAIL_SEGMENTS:
-            idx = idx[:: math.ceil(idx.size / _MAX_TRAIL_SEGMENTS)]
-        if idx.size == 0:
-            return None
-        times = np.append(traj.t[idx], t)
-        pts = np.vstack([self.exaggerate * traj.pos[idx], current]) + self._eq
+        times, pos = got
+        pts = self.exaggerate * pos + self._eq
         age = (t - times[1:]) / self.trail  # age of each segment's newer end, 0..1
-        alpha = 0.95 * np.clip(1.0 - age, 0.0, 1.0) ** 1.5
-        rgba = np.empty((alpha.size, 4), dtype=np.float32)
+        rgba = np.empty((age.size, 4), dtype=np.float32)
         rgba[:, :3] = TRAIL_RGB
-        rgba[:, 3] = alpha
+        rgba[:, 3] = 0.95 * np.clip(1.0 - age, 0.0, 1.0) ** 1.5
         return pts, rgba
 
     def _decorations(self, scn, t: float):
@@ -401,7 +394,7 @@ class SpringRenderer:
         self.data.qpos[:] = qpos
         self.data.qvel[:] = 0.0
         mj.mj_forward(self.model, self.data)
-        trail = self._trail_points(float(t), scaled)
+        trail = self._trail_points(float(t))
         images = []
         for panel, w in zip(self._panels, self._panel_w, strict=True):
             renderer = self._renderers[w]

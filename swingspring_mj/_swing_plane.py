@@ -38,6 +38,7 @@ from ._video import (
     open_video_writer,
     plan_timing,
     status,
+    trail_samples,
 )
 
 __all__ = ["SwingPlaneAnimator", "cmd_swing_plane", "register", "render_swing_plane"]
@@ -193,12 +194,12 @@ class SwingPlaneAnimator:
         pos, _ = interpolate_state(traj, t)
         cur = 1e3 * pos[:2]
         # recent path, fading
-        i0 = int(np.searchsorted(traj.t, t - self.trail, side="left"))
-        i1 = int(np.searchsorted(traj.t, t, side="left"))
-        pts = np.vstack([1e3 * traj.pos[i0:i1, :2], cur[None, :]])
-        if pts.shape[0] >= 2 and self.trail > 0:
+        got = trail_samples(traj, t, self.trail)
+        if got is not None:
+            times, path = got
+            pts = 1e3 * path[:, :2]
             seg = np.stack([pts[:-1], pts[1:]], axis=1)
-            ages = (t - np.append(traj.t[i0 + 1 : i1], t)) / self.trail
+            ages = (t - times[1:]) / self.trail
             rgba = np.empty((seg.shape[0], 4))
             rgba[:, :3] = _PATH_RGB
             rgba[:, 3] = np.clip(1.0 - ages, 0.0, 1.0) ** 1.5

@@ -53,6 +53,7 @@ __all__ = [
     "interpolate_state",
     "open_video_writer",
     "plan_timing",
+    "trail_samples",
 ]
 
 VIDEO_EXTENSIONS = (".mp4", ".gif")
@@ -325,6 +326,34 @@ def interpolate_state(
         (3 * s2 - 2 * s) * m1
     ) / h
     return pos, vel
+
+
+def trail_samples(
+    traj: Trajectory, t: float, length: float, *, max_points: int = 1500
+) -> tuple[NDArray[np.float64], NDArray[np.float64]] | None:
+    """Times and positions of the trail ending at ``t``: the last ``length`` seconds.
+
+    The points are evenly spaced, interpolated with :func:`interpolate_state` at the finer of
+    the sampling interval and 1/40 of a pendular period (so a coarse ``--sample-dt`` still
+    gives a smooth curve), at most ``max_points``; the last point is the position at ``t``.
+    ``None`` for a zero length or at ``t = t0``.
+
+    Returns
+    -------
+    times : ndarray, shape (k,)
+        s, increasing, ``times[-1] = t``.
+    pos : ndarray, shape (k, 3)
+        m, paper coordinates.
+    """
+    t0 = max(float(traj.t[0]), t - length)
+    if length <= 0.0 or t <= t0:
+        return None
+    sample_dt = float(traj.t[1] - traj.t[0]) if traj.n > 1 else length
+    step = min(sample_dt, traj.params.period_R / 40.0)
+    n = min(max_points, math.ceil((t - t0) / step) + 1)
+    times = np.linspace(t0, t, max(n, 2))
+    pos, _ = interpolate_state(traj, times)
+    return times, pos
 
 
 @dataclass(frozen=True)

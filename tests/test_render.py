@@ -354,3 +354,14 @@ def test_progress_quiet_unless_a_terminal(monkeypatch):
             bar.update()
     text = loud.getvalue()
     assert "enc 100%" in text and "10/10" in text and text.endswith("\n")
+
+
+def test_trail_is_smooth_even_for_coarse_sampling():
+    traj = ss.simulate("mujoco", duration=20.0, sample_dt=0.2)
+    times, pos = _video.trail_samples(traj, 15.0, 8.0)
+    # 1/40 of the 2 s pendular period, not the 0.2 s samples
+    assert np.diff(times) == pytest.approx(0.05, rel=1e-9)
+    assert times[0] == pytest.approx(7.0) and times[-1] == 15.0
+    np.testing.assert_allclose(pos[-1], _video.interpolate_state(traj, 15.0)[0])
+    assert _video.trail_samples(traj, 0.0, 8.0) is None
+    assert _video.trail_samples(traj, 5.0, 0.0) is None
