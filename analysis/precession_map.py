@@ -70,18 +70,19 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.colors import Normalize
-from matplotlib.figure import Figure
 
 import swingspring_mj as ss
 from swingspring_mj._closed_form import ClosedFormSolution
 from swingspring_mj._envelopes import from_threewave
 from swingspring_mj._errors import SwingSpringError
 
-from ._style import new_figure, style
 from .study_amplitude import CYCLES, run_mujoco_batch
+
+if TYPE_CHECKING:  # matplotlib is imported when drawing only (keeps the CLI start fast)
+    from matplotlib.figure import Figure
 
 __all__ = [
     "DEFAULT_GRID",
@@ -575,6 +576,10 @@ def _features(ax, data: PrecessionMapData) -> None:
 
 
 def draw(data: PrecessionMapData, fig: Figure | None = None) -> Figure:
+    from matplotlib.colors import Normalize
+
+    from ._style import new_figure, style
+
     with style():
         fig = new_figure(13.0, 6.2, fig)
         a1, a2 = fig.subplots(1, 2)
@@ -723,7 +728,9 @@ def cmd_precession_map(args: argparse.Namespace) -> int:
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add the ``precession-map`` sub-command to the ``swingspring`` parser."""
+    """Add the ``precession-map`` sub-command to the ``swingspring`` parser (once)."""
+    if "precession-map" in subparsers.choices:
+        return
     p = subparsers.add_parser(
         "precession-map",
         help="map of the precession per cycle over the scaled invariants, with MuJoCo checks",

@@ -20,15 +20,23 @@ and higher terms of the Lagrangian.
 
 Measured (full study, ``s`` from 0.01 to 10; mujoco from 0.1), precession per cycle:
 
-* ``cubic - modulation = c1 s + c2 s^2`` with ``c1 ~ +2.8e-3`` and ``c2 ~ -2.8e-3`` degrees:
-  log-log slope 0.97 for ``s <= 0.1`` (first order in ``eps``, as the averaging error
-  should be) and ~2.3 for ``s >= 2`` (going over to 2); the two terms cancel near ``s = 1.05``,
-  which is why the paper's case shows only 1.4e-4 degrees. The relative period difference
-  behaves the same way at small ``s`` (slope 1.0, ``~4.8e-4 s``).
-* ``mujoco - cubic`` ~ ``-0.22 s`` degrees: slope 1.0 over the two decades, *not* 2. The quartic
-  terms shift the pendular and vertical frequencies by ``O(s^2)`` (an effective detuning); what
-  matters for the three-wave dynamics is that shift relative to the coupling rate
-  ``kappa sqrt(N) ~ s``, i.e. a relative effect of order ``s``.
+* ``cubic - modulation = c1 s + c2 s^2`` with ``c1 = +2.98e-3`` and ``c2 = -2.82e-3`` degrees:
+  log-log slope 0.95 over ``s = 0.01..0.1`` (the local slope rising to 0.97 at the small end:
+  first order in ``eps``, as the averaging error should be) and 2.27 over ``s = 2.5..10`` (going
+  over to 2); the two terms cancel near ``s = 1.05``, which is why the paper's case shows only
+  1.4e-4 degrees. The relative period difference is first order too at small ``s`` (slope
+  0.97, ``~4.95e-4 s``) and changes sign near ``s = 4.5``.
+* ``mujoco - cubic = -0.224 s`` degrees (+0.003 s^2): slope 0.97 over ``s = 0.1..10``
+  (``mujoco - modulation``: 1.00), i.e. first order, *not* second. The quartic terms shift the
+  pendular and vertical frequencies by ``O(s^2)`` (an effective detuning); what matters for
+  the three-wave dynamics is that shift relative to the coupling rate ``kappa sqrt(N) ~ s``,
+  a relative effect of order ``s``. The relative period difference: slope 0.87 (1.02 for
+  ``mujoco - modulation``).
+
+The measured modulation step is the closed form's 29.96473 degrees to 3e-6 degrees up to
+``s = 1`` and to 5.6e-4 degrees at ``s = 10``, where the fast and slow time scales are only 8x
+apart and the conic-fit yardstick itself errs; the closed form is constant to 7e-14 degrees.
+Cost of the full study: ~190 s on the project machine (MuJoCo, ~12,000 s simulated).
 
 The module also holds the helpers the other studies share: :class:`Measurement`,
 :func:`measure`, :func:`run_engine`, :func:`run_mujoco_batch` (MuJoCo runs batched through
@@ -44,16 +52,17 @@ import time
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.figure import Figure
 
 import swingspring_mj as ss
 from swingspring_mj._errors import SwingSpringError
 from swingspring_mj._mujoco_engine import simulate_mujoco
 from swingspring_mj._sampling import DEFAULT_SAMPLE_DT, Sampling
 
-from ._style import new_figure, style
+if TYPE_CHECKING:  # matplotlib is imported when drawing only (keeps the CLI start fast)
+    from matplotlib.figure import Figure
 
 __all__ = [
     "CYCLES",
@@ -568,6 +577,8 @@ def _draw_difference(ax, f: DifferenceFit, scale: float) -> None:
 
 
 def draw(data: AmplitudeData, fig: Figure | None = None) -> Figure:
+    from ._style import new_figure, style
+
     with style():
         fig = new_figure(11.0, 8.0, fig)
         (a1, a2), (a3, a4) = fig.subplots(2, 2)

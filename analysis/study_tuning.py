@@ -54,7 +54,7 @@ __all__ = [
 ]
 
 FIGURE_NAME = "study_tuning"
-TITLE = "Precession per cycle and modulation period against the tuning ω_Z / (2 ω_R)"
+TITLE = r"Precession per cycle and modulation period against the tuning $\omega_Z / (2\omega_R)$"
 
 ENGINES = ("mujoco", "modulation")
 FULL_TUNING = tuple(float(v) for v in np.round(np.linspace(0.98, 1.02, 17), 12))
@@ -175,7 +175,11 @@ def compute(
     params : SpringParams
         Supplies ``m, l, g``; ``k`` is set from each ratio.
     """
-    rs = np.array(sorted(QUICK_TUNING if (tuning is None and quick) else (tuning or FULL_TUNING)))
+    if tuning is None:
+        tuning_values = QUICK_TUNING if quick else FULL_TUNING
+    else:
+        tuning_values = tuple(float(r) for r in tuning)
+    rs = np.array(sorted(tuning_values))
     ref = int(np.argmin(np.abs(rs - 1.0)))
     if abs(rs[ref] - 1.0) > RESONANCE_RTOL:
         raise SwingSpringError("the tuning ratios must include 1 (the resonant reference)")
@@ -319,7 +323,7 @@ def draw(data: TuningData, fig: Figure | None = None) -> Figure:
         a2.set_ylabel("modulation period (s)")
         a2.set_title("modulation period")
         for ax in (a1, a2):
-            ax.set_xlabel("tuning ω_Z / (2 ω_R) (k varied at fixed m, l, g)")
+            ax.set_xlabel(r"tuning $\omega_Z / (2\omega_R)$ (k varied at fixed m, l, g)")
             ax.legend(loc="best", fontsize=7.5)
             scale = float(np.polyfit(r, data.sigma_scaled, 1)[0])
             top = ax.secondary_xaxis(

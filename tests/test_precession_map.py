@@ -245,3 +245,23 @@ def test_output_file_rules(tmp_path):
         code, _, err = _run(["precession-map", *bad])
         assert code != 0 and message in err, (bad, err)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["map.png"]  # nothing else written
+
+
+def test_register_is_idempotent():
+    import argparse
+
+    sub = argparse.ArgumentParser().add_subparsers()
+    pm.register(sub)
+    pm.register(sub)  # a second registration (e.g. also listed in cli) is a no-op
+    assert "precession-map" in sub.choices
+
+
+@pytest.mark.slow
+def test_default_spot_checks_against_mujoco():
+    # the command's ten default points (~5,000 s of MuJoCo time, ~1.5-3 min): measured
+    # |MuJoCo - theory| from 0.18 to 0.44 deg at sqrt(N) = 0.015 m
+    data = pm.compute(grid=8, spot_checks=pm.DEFAULT_SPOT_CHECKS)
+    assert len(data.spot_checks) == 10
+    for c in data.spot_checks:
+        assert c.error is None, c
+        assert abs(c.difference_deg) < pm.SPOT_TOLERANCE_DEG, c
