@@ -71,6 +71,10 @@ def atomic_output(path: str | os.PathLike, mode: str = "wb") -> Iterator[IO[Any]
     """Open a temporary file beside ``path``; rename it to ``path`` only on success."""
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent or ".")
+    # mkstemp creates the file 0600; give the result the permissions the umask allows
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)
     try:
         with os.fdopen(fd, mode) as fh:
             yield fh

@@ -98,7 +98,7 @@ _SIDE_ELEVATION_DEG = -8.0
 def ensure_rendering() -> str:
     """Make MuJoCo render offscreen without a display; returns the ``MUJOCO_GL`` used.
 
-    Uses :func:`analysis._headless.configure_headless` (EGL, then OSMesa, each probed in a
+    Uses :func:`swingspring_mj._headless.configure_headless` (EGL, then OSMesa, each probed in a
     subprocess so that a failed attempt cannot spoil this process).
 
     Raises
@@ -107,7 +107,7 @@ def ensure_rendering() -> str:
         If neither backend can create an OpenGL context, naming the missing system library.
     """
     try:
-        from analysis._headless import configure_headless
+        from ._headless import configure_headless
     except ImportError:  # the harness is not installed: choose like it would, without probing
         os.environ.setdefault("MUJOCO_GL", "egl")
         os.environ.setdefault("PYOPENGL_PLATFORM", os.environ["MUJOCO_GL"])
@@ -118,7 +118,7 @@ def ensure_rendering() -> str:
         warnings.warn(result.message, stacklevel=2)
     if result.backend is None:
         try:
-            from analysis._headless import _explain
+            from ._headless import _explain
 
             reasons = "; ".join(_explain(b, r) for b, r in result.tried)
         except ImportError:  # pragma: no cover - older harness
