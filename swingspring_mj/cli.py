@@ -257,18 +257,36 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=cmd_precession)
 
-    for register in _EXTRA_COMMANDS:
-        register(sub)
+    registered = []
+    for entry in _EXTRA_COMMANDS:
+        register = entry.resolve() if isinstance(entry, _LazyCommand) else entry
+        if register not in registered:  # the same command listed twice is added once
+            registered.append(register)
+            register(sub)
     return parser
 
 
-def _register_reproduce(sub: argparse._SubParsersAction) -> None:
-    from analysis.reproduce import register
+class _LazyCommand:
+    """A sub-command defined in ``module``'s ``register(subparsers)``, imported only when the
+    parser is built (so ``swingspring info`` does not import the renderers or xarray)."""
 
-    register(sub)
+    def __init__(self, module: str) -> None:
+        self.module = module
+
+    def resolve(self) -> Callable[[argparse._SubParsersAction], None]:
+        import importlib
+
+        return importlib.import_module(self.module).register
 
 
-_EXTRA_COMMANDS: list[Callable[[argparse._SubParsersAction], None]] = [_register_reproduce]
+_EXTRA_COMMANDS: list = [
+    _LazyCommand("swingspring_mj._compare"),
+    _LazyCommand("swingspring_mj._sweep"),
+    _LazyCommand("analysis.precession_map"),
+    _LazyCommand("analysis.reproduce"),
+    _LazyCommand("swingspring_mj._render"),
+    _LazyCommand("swingspring_mj._swing_plane"),
+]
 """Sub-commands defined outside this module, each added by its ``register(subparsers)``."""
 
 
