@@ -38,8 +38,19 @@ def test_joint_order_ball_then_slide():
 def test_every_element_named():
     # menagerie style: every element of the model has a name (defaults classes and the site
     # references of a tendon path are not elements; MJCF gives <inertial> no name attribute)
-    nameable = {"body", "joint", "geom", "site", "camera", "light", "spatial",
-                "framepos", "framelinvel", "texture", "material"}
+    nameable = {
+        "body",
+        "joint",
+        "geom",
+        "site",
+        "camera",
+        "light",
+        "spatial",
+        "framepos",
+        "framelinvel",
+        "texture",
+        "material",
+    }
 
     def walk(el, inside_default=False, inside_tendon=False):
         inside_default |= el.tag == "default"
