@@ -13,7 +13,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._envelopes import envelopes_from_state
 from ._exact import run_separable_engine
+from ._modulation import warn_if_large_amplitude
 from ._params import PAPER_PARAMS, SpringParams
 from ._sampling import DEFAULT_SAMPLE_DT
 from ._state import PAPER_STATE, InitialState
@@ -71,7 +73,14 @@ def simulate_cubic(
     step: float | None = None,
     scheme: str | None = None,
 ) -> Trajectory:
-    """Integrate the cubic equations (2.2)-(2.4); arguments as :func:`simulate_exact`."""
+    """Integrate the cubic equations (2.2)-(2.4); arguments as :func:`simulate_exact`.
+
+    The cubic Lagrangian is a small-amplitude expansion: a state whose envelope scale
+    ``sqrt(N)`` exceeds ``0.1 l`` draws :class:`~swingspring_mj.SmallAmplitudeWarning`.
+    """
+    warn_if_large_amplitude(
+        envelopes_from_state(state.pos, state.vel, params.omega_R), params, "cubic"
+    )
     return run_separable_engine(
         "cubic",
         cubic_rhs(params),

@@ -91,7 +91,7 @@ def test_closed_form_refuses_detuned_parameters():
         simulate("closed-form", PAPER_STATE, params, duration=10.0)
 
 
-@pytest.mark.parametrize("engine", ["modulation", "closed-form"])
+@pytest.mark.parametrize("engine", ["cubic", "modulation", "closed-form"])
 def test_large_amplitude_warns_but_runs(engine):
     big = PAPER_STATE.scaled(20.0)  # sqrt(N) ~ 0.5 m on a 1 m spring
     with pytest.warns(SmallAmplitudeWarning, match="sqrt\\(N\\) = 0.496 m"):
