@@ -530,8 +530,10 @@ class _Parser:
             return ("base",)
 
         def fail(keys: tuple[str, ...], exc: Exception) -> SwingSpringError:
-            at = f" at the sweep point {_describe(coords)}" if coords else ""
-            return self.fail(blame(*keys), f"{exc}{at}")
+            at = f" (at the sweep point {_describe(coords)})" if coords else ""
+            # the engines' messages name command-line flags; here the fix is in the file
+            text = re.sub(r" \((?:--[a-z-]+)\)", "", str(exc))
+            return self.fail(blame(*keys), f"{text}{at}")
 
         param_keys = ("tuning", "k", "m", "l", "g")
         try:
