@@ -81,10 +81,10 @@ def main() -> None:
     }
 
     nb = 64
-    batch_duration = 20.0 if args.quick else 50.0
+    batch_duration = 10.0 if args.quick else 20.0
     states = [PAPER_STATE.scaled(0.5 + i / nb) for i in range(nb)]
-    t1 = _best(lambda: simulate_mujoco(states, duration=batch_duration, nthread=1), 1)
-    t2 = _best(lambda: simulate_mujoco(states, duration=batch_duration, nthread=2), 1)
+    t1 = _best(lambda: simulate_mujoco(states, duration=batch_duration, nthread=1), repeat)
+    t2 = _best(lambda: simulate_mujoco(states, duration=batch_duration, nthread=2), repeat)
     rows.update(
         {
             "batch_states": nb,

@@ -29,9 +29,11 @@ from ._trajectory import Trajectory
 __all__ = ["simulate_mujoco"]
 
 _STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
-# Steps per rollout call: large enough that the per-call cost vanishes against the stepping,
-# small enough that the buffers (nbatch x steps x nstate doubles) stay a few MB.
+# Steps per rollout call and state: large enough that the per-call cost vanishes against the
+# stepping, small enough that the buffers of the whole batch stay in cache-friendly MBs.
 _TARGET_CHUNK_STEPS = 20_000
+# At most this many doubles in the rollout output buffers (state + sensors, all states): 8 MB.
+_BUFFER_DOUBLES = 1_000_000
 # A bob farther than this many lengths from the pivot has diverged.
 _DIVERGED_IN_L = 100.0
 
@@ -86,7 +88,8 @@ def simulate_mujoco(
     nthread : int, optional
         Threads for a batch (default: all cores, at most one per state).
     chunk_steps : int
-        Approximate steps per ``rollout`` call (memory/overhead trade-off).
+        Approximate steps per ``rollout`` call and state (memory/overhead trade-off); a
+        large batch uses fewer, so the buffers stay under 8 MB.
 
     Returns
     -------
@@ -131,7 +134,8 @@ def simulate_mujoco(
 
     n = sampling.n
     samples = np.empty((nbatch, n, model.nsensordata))
-    samples_per_chunk = max(1, chunk_steps // stride)
+    per_state = max(1, min(chunk_steps, _BUFFER_DOUBLES // (nbatch * (nstate + model.nsensordata))))
+    samples_per_chunk = max(1, per_state // stride)
     buf_steps = samples_per_chunk * stride
     state_buf = np.empty((nbatch, buf_steps, nstate))
     sens_buf = np.empty((nbatch, buf_steps, model.nsensordata))
