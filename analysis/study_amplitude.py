@@ -58,6 +58,7 @@ import numpy as np
 
 import swingspring_mj as ss
 from swingspring_mj._errors import SwingSpringError
+from swingspring_mj._measure import IrregularPrecessionWarning
 from swingspring_mj._mujoco_engine import simulate_mujoco
 from swingspring_mj._sampling import DEFAULT_SAMPLE_DT, Sampling
 
@@ -159,15 +160,21 @@ def measure(traj: ss.Trajectory, duration: float | None = None) -> Measurement:
     """Measure ``traj`` (cut to ``duration`` s if given) with :func:`measure_precession`.
 
     Failures (too short, unmodulated, a cycle shorter than
-    :data:`MIN_CYCLE_IN_PENDULAR_PERIODS` pendular periods) are returned with ``error`` set
-    rather than raised.
+    :data:`MIN_CYCLE_IN_PENDULAR_PERIODS` pendular periods, steps that scatter - an
+    :class:`~swingspring_mj._measure.IrregularPrecessionWarning`) are returned with ``error``
+    set rather than raised.
     """
     if duration is not None:
         traj = _truncate(traj, duration)
     try:
-        res = ss.measure_precession(traj)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", IrregularPrecessionWarning)
+            res = ss.measure_precession(traj)
     except SwingSpringError as exc:
         return Measurement(duration_s=traj.duration, error=str(exc))
+    irregular = [w for w in caught if issubclass(w.category, IrregularPrecessionWarning)]
+    if irregular:
+        return Measurement(duration_s=traj.duration, error=str(irregular[0].message))
     floor = MIN_CYCLE_IN_PENDULAR_PERIODS * traj.params.period_R
     if not res.cycle_length_s >= floor:
         return Measurement(

@@ -9,6 +9,7 @@ uses the instantaneous ellipse of the envelopes instead (envelope engines only).
 from __future__ import annotations
 
 import math
+import warnings
 from typing import Any
 
 from ._closed_form_engine import RESONANCE_RTOL
@@ -19,10 +20,46 @@ from ._modulation import effective_H
 from ._precession import PrecessionResult, precession
 from ._trajectory import Trajectory
 
-__all__ = ["MIN_CYCLES", "measure_precession", "precession_report", "theory_prediction"]
+__all__ = [
+    "MIN_CYCLES",
+    "IrregularPrecessionWarning",
+    "measure_precession",
+    "precession_report",
+    "shortest_cycle_s",
+    "theory_prediction",
+]
 
 MIN_CYCLES = 2
+IRREGULAR_STEP_STD_DEG = 1.0
+"""Spread of the steps (deg) above which :class:`IrregularPrecessionWarning` is issued (regular
+motion scatters by < 1e-3 deg: the integrable theory has identical steps)."""
+
+
+class IrregularPrecessionWarning(UserWarning):
+    """The measured steps scatter too much for their mean to describe the motion."""
+
+
 """A run must span at least this many modulation cycles for a step to be reported."""
+
+
+def shortest_cycle_s(traj: Trajectory) -> float:
+    """A lower bound on the modulation cycle of ``traj``, s: ``0.4 x 2 pi / rate``.
+
+    The envelopes exchange energy at the rate ``sqrt((kappa sqrt(N))^2 + sigma^2)`` (coupling
+    and detuning; the paper's case: 0.058 rad/s and a cycle of 167 s = 1.6 x 2 pi / rate). The
+    fastest modulation of the resonant three-wave motion, small oscillations about ``Q = 0``
+    (``V''(Q) = 2 - 3 Q``), has period ``2 pi / (sqrt(2) kappa sqrt(N)) = 0.71 x 2 pi / rate``,
+    so maxima of the horizontal excursion closer than ``0.4 x 2 pi / rate`` are fast ripple of
+    a shallow modulation, not cycles.
+    """
+    from ._modulation import detuning
+
+    state, params = traj.initial_state, traj.params
+    n = float(invariants(envelopes_from_state(state.pos, state.vel, params.omega_R)).N)
+    rate = math.hypot(params.kappa * math.sqrt(n), detuning(params))
+    if rate == 0.0:
+        return 0.0
+    return 0.4 * 2.0 * math.pi / rate
 
 
 def measure_precession(traj: Trajectory, *, azimuth: str = "conic") -> PrecessionResult:
@@ -47,7 +84,14 @@ def measure_precession(traj: Trajectory, *, azimuth: str = "conic") -> Precessio
         az = instantaneous_ellipse(traj.envelopes[:, 0], traj.envelopes[:, 1]).azimuth_rad
     else:
         raise SwingSpringError(f"azimuth={azimuth!r}: choose 'conic' or 'ellipse'")
-    result = precession(traj.t, traj.x, traj.y, omega_R=traj.params.omega_R, azimuth_rad=az)
+    result = precession(
+        traj.t,
+        traj.x,
+        traj.y,
+        omega_R=traj.params.omega_R,
+        azimuth_rad=az,
+        min_cycle_s=shortest_cycle_s(traj),
+    )
     # One step needs a whole cycle between two plateaus plus the rise to the first: a run
     # shorter than two cycles cannot show a step that is representative of the motion.
     if traj.duration < MIN_CYCLES * result.cycle_length_s:
@@ -55,6 +99,16 @@ def measure_precession(traj: Trajectory, *, azimuth: str = "conic") -> Precessio
             f"no precession step can be measured: the run lasts {traj.duration:g} s, shorter "
             f"than two modulation cycles (cycle ~{result.cycle_length_s:.4g} s); run for at "
             f"least {2.5 * result.cycle_length_s:.0f} s (--duration)"
+        )
+    if result.n_cycles >= 2 and result.step_std_deg > IRREGULAR_STEP_STD_DEG:
+        warnings.warn(
+            f"the precession steps of the {traj.engine} run scatter by "
+            f"{result.step_std_deg:.3g} deg (mean {result.mean_step_deg:.4g} deg over "
+            f"{result.n_cycles} cycles of {result.cycle_length_s:.4g} s): the motion is not a "
+            "regular stepwise precession (shallow or irregular modulation), so the mean step "
+            "does not characterise it",
+            IrregularPrecessionWarning,
+            stacklevel=2,
         )
     return result
 

@@ -97,6 +97,8 @@ __all__ = ["PrecessionResult", "horizontal_envelope", "precession"]
 _TRIM = 0.1
 #: Relative modulation depth of S below which the motion counts as unmodulated.
 _MIN_DEPTH = 1e-3
+#: Shortest modulation cycle accepted, in pendular periods (the paper's case: 84).
+MIN_CYCLE_IN_PERIODS = 5.0
 #: Half-width of the parabola fit that refines each maximum, in cycles.
 _REFINE_FRACTION = 0.05
 #: Run length recommended per modulation cycle, when a run is too short: two cycles plus the
@@ -298,6 +300,7 @@ def precession(
     azimuth_t: ArrayLike | None = None,
     plateau_fraction: float = 0.1,
     min_prominence: float = 0.2,
+    min_cycle_s: float | None = None,
 ) -> PrecessionResult:
     """Measure the stepwise precession of the swing plane per modulation cycle.
 
@@ -321,6 +324,9 @@ def precession(
     min_prominence : float
         Smallest prominence of a maximum of the envelope, as a fraction of its range
         (default 0.2).
+    min_cycle_s : float, optional
+        Shortest modulation cycle accepted, s: maxima closer than this are ripple, not cycles
+        (default ``MIN_CYCLE_IN_PERIODS`` pendular periods).
 
     Returns
     -------
@@ -357,7 +363,12 @@ def precession(
     prominence = min_prominence * (top - float(env.min()))
     if depth < _MIN_DEPTH:
         raise _too_short(t, env, np.array([], dtype=int), prominence, depth)
-    peaks, _ = find_peaks(env, prominence=prominence)
+    # A modulation cycle spans many pendular periods (its rate kappa sqrt(N) << omega_R); maxima
+    # closer than MIN_CYCLE_IN_PERIODS periods are the residual fast ripple of a shallow
+    # modulation, not cycles.
+    shortest = MIN_CYCLE_IN_PERIODS * period if min_cycle_s is None else float(min_cycle_s)
+    min_distance = max(1, int(shortest / float(np.median(np.diff(t)))))
+    peaks, _ = find_peaks(env, prominence=prominence, distance=min_distance)
     if peaks.size < 2:
         raise _too_short(t, env, peaks, prominence, depth)
     cycle0 = float(np.mean(np.diff(t[peaks])))

@@ -244,8 +244,8 @@ def test_unwrap_branch_follows_steps_modulo_180():
 
 
 def test_unmeasurable_run_is_recorded_not_raised():
-    # r = 0.99: the modulation of the full motion is too shallow (S max/min ~ 1.04) for the
-    # cycle detection, which locks onto the fast ripple; the helper records that as a failure
+    # r = 0.99: the modulation of the full motion is too shallow (S max/min ~ 1.04) to show a
+    # regular stepwise precession (the steps scatter by ~11 deg); recorded as a failure
     traj = ss.simulate("exact", ss.PAPER_STATE, study_tuning.params_for_tuning(0.99), duration=400)
     m = study_amplitude.measure(traj)
     assert not m.ok and math.isnan(m.step_deg)
