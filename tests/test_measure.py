@@ -132,3 +132,16 @@ def test_cli_precession_table_and_short_error(capsys):
     assert main(["precession", "--engine", "modulation", "--duration", "200"]) == 2
     _, err = capsys.readouterr()
     assert "no precession step can be measured" in err and "Traceback" not in err
+
+
+def test_shallow_detuned_modulation_is_flagged_not_trusted():
+    # omega_Z = 0.99 * 2 omega_R: the full motion's modulation is only a few per cent deep and
+    # its "steps" scatter by ~10 deg; the measurement must say so instead of handing back a
+    # mean that describes nothing (regular motion scatters by < 1e-3 deg)
+    from swingspring_mj import SpringParams
+    from swingspring_mj._measure import IrregularPrecessionWarning
+
+    params = SpringParams(k=4 * np.pi**2 * 0.99**2)
+    traj = simulate("exact", PAPER_STATE, params, duration=600.0)
+    with pytest.warns(IrregularPrecessionWarning, match="not a regular stepwise precession"):
+        measure_precession(traj)
