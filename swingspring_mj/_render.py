@@ -50,12 +50,11 @@ from ._trajectory import Trajectory
 from ._video import (
     AzimuthSeries,
     MovieTiming,
-    Progress,
     add_movie_options,
     azimuth_series,
     check_movie_request,
+    encode_frames,
     interpolate_state,
-    open_video_writer,
     plan_timing,
     status,
     trail_samples,
@@ -519,27 +518,11 @@ def render_movie(
         quality=quality,
         speed=timing.speed,
     ) as renderer:
-
-        def palette_frames():
-            picks = np.unique(np.linspace(0, times.size - 1, 4).round().astype(int))
-            return [renderer.frame(times[k]) for k in picks]
-
-        start = time.perf_counter()
-        with (
-            open_video_writer(request, timing.fps, palette_frames=palette_frames) as sink,
-            Progress(times.size, f"render {request.path.name}", enabled=progress) as bar,
-        ):
-            for tk in times:
-                sink.write(renderer.frame(tk))
-                bar.update()
-        wall = time.perf_counter() - start
-        used = renderer.exaggerate
-    return {
-        "frames": float(times.size),
-        "wall_s": wall,
-        "fps": times.size / wall if wall > 0 else float("nan"),
-        "exaggerate": used,
-    }
+        summary = encode_frames(
+            renderer.frame, times, request, timing.fps, label="render", progress=progress
+        )
+        summary["exaggerate"] = renderer.exaggerate
+    return summary
 
 
 # ----------------------------------------------------------------------------- CLI

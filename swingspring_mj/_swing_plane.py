@@ -30,12 +30,11 @@ from ._trajectory import Trajectory
 from ._video import (
     AzimuthSeries,
     MovieTiming,
-    Progress,
     add_movie_options,
     azimuth_series,
     check_movie_request,
+    encode_frames,
     interpolate_state,
-    open_video_writer,
     plan_timing,
     status,
     trail_samples,
@@ -275,27 +274,11 @@ def render_swing_plane(
     with SwingPlaneAnimator(
         traj, width=request.width, height=request.height, trail=trail, speed=timing.speed
     ) as anim:
-
-        def palette_frames():
-            picks = np.unique(np.linspace(0, times.size - 1, 4).round().astype(int))
-            return [anim.frame(times[k]) for k in picks]
-
-        start = time.perf_counter()
-        with (
-            open_video_writer(request, timing.fps, palette_frames=palette_frames) as sink,
-            Progress(times.size, f"swing-plane {request.path.name}", enabled=progress) as bar,
-        ):
-            for tk in times:
-                sink.write(anim.frame(tk))
-                bar.update()
-        wall = time.perf_counter() - start
-        source = anim.series.source if anim.series is not None else "none"
-    return {
-        "frames": float(times.size),
-        "wall_s": wall,
-        "fps": times.size / wall if wall > 0 else float("nan"),
-        "source": source,
-    }
+        summary = encode_frames(
+            anim.frame, times, request, timing.fps, label="swing-plane", progress=progress
+        )
+        summary["source"] = anim.series.source if anim.series is not None else "none"
+    return summary
 
 
 def cmd_swing_plane(args: argparse.Namespace) -> int:

@@ -712,3 +712,38 @@ class _CheckedSink:
             )
         self._encoder.write(frame)
         self.frames += 1
+
+
+def encode_frames(
+    frame: Callable[[float], NDArray[np.uint8]],
+    times: NDArray[np.float64],
+    request: MovieRequest,
+    fps: float,
+    *,
+    label: str,
+    progress: bool | None = None,
+) -> dict[str, float]:
+    """Draw ``frame(t)`` at every movie time ``t`` (s) and encode it into ``request``.
+
+    The GIF palette is taken from four frames spread over the movie. Returns the frame count,
+    the wall time of drawing plus encoding (s) and the frames per second.
+    """
+
+    def palette_frames():
+        picks = np.unique(np.linspace(0, times.size - 1, 4).round().astype(int))
+        return [frame(times[k]) for k in picks]
+
+    start = time.perf_counter()
+    with (
+        open_video_writer(request, fps, palette_frames=palette_frames) as sink,
+        Progress(times.size, f"{label} {request.path.name}", enabled=progress) as bar,
+    ):
+        for tk in times:
+            sink.write(frame(tk))
+            bar.update()
+    wall = time.perf_counter() - start
+    return {
+        "frames": float(times.size),
+        "wall_s": wall,
+        "fps": times.size / wall if wall > 0 else float("nan"),
+    }
