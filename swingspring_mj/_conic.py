@@ -65,6 +65,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.ndimage import maximum_filter1d, median_filter
 
+from ._ellipse import squared_eccentricity
 from ._errors import SwingSpringError
 
 __all__ = ["ConicFit", "conic_fit"]
@@ -125,13 +126,7 @@ class ConicFit:
     @property
     def e2(self) -> NDArray[np.float64]:
         """Squared eccentricity ``1 - (semi_minor/semi_major)^2``."""
-        ratio = np.divide(
-            self.semi_minor,
-            self.semi_major,
-            out=np.ones_like(self.semi_major),
-            where=self.semi_major > 0,
-        )
-        return 1.0 - ratio**2
+        return squared_eccentricity(self.semi_major, self.semi_minor)
 
 
 def _validate_series(

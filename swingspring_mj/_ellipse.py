@@ -60,6 +60,7 @@ __all__ = [
     "InstantaneousEllipse",
     "ellipse_from_state",
     "instantaneous_ellipse",
+    "squared_eccentricity",
     "unwrap_azimuth",
     "wrap_azimuth",
 ]
@@ -105,13 +106,7 @@ class InstantaneousEllipse:
     @property
     def e2(self) -> NDArray[np.float64]:
         """Squared eccentricity ``1 - (A2/A1)^2`` (paper Fig. 9); 0 for circles and points."""
-        ratio = np.divide(
-            self.semi_minor,
-            self.semi_major,
-            out=np.ones_like(self.semi_major),
-            where=self.semi_major > 0,
-        )
-        return 1.0 - ratio**2
+        return squared_eccentricity(self.semi_major, self.semi_minor)
 
     @property
     def eccentricity(self) -> NDArray[np.float64]:
@@ -122,6 +117,13 @@ class InstantaneousEllipse:
     def area(self) -> NDArray[np.float64]:
         """Area ``pi A1 A2`` (``= pi |J|``), m^2."""
         return np.pi * self.semi_major * self.semi_minor
+
+
+def squared_eccentricity(semi_major: ArrayLike, semi_minor: ArrayLike) -> NDArray[np.float64]:
+    """``e^2 = 1 - (semi_minor / semi_major)^2``; 0 where the ellipse is a point."""
+    semi_major = np.asarray(semi_major, dtype=float)
+    ratio = np.divide(semi_minor, semi_major, out=np.ones_like(semi_major), where=semi_major > 0)
+    return 1.0 - ratio**2
 
 
 def instantaneous_ellipse(a: ArrayLike, b: ArrayLike) -> InstantaneousEllipse:
