@@ -27,6 +27,8 @@ def main() -> None:
     parser.add_argument(
         "--no-full", action="store_true", help="skip the map without the symmetry shortcut"
     )
+    parser.add_argument("--quick", action="store_true", help="same as --no-full")
+    parser.add_argument("--json", metavar="FILE", help="also write the timings as JSON")
     args = parser.parse_args()
     from analysis._headless import configure_headless
 
@@ -36,7 +38,7 @@ def main() -> None:
     data, t_sym = _timed(lambda: pm.compute(grid=n, spot_checks=0))
     cells = n * n
     rows.append((f"map {n}x{n}, one quadrant + symmetry", t_sym, t_sym / (cells / 4) * 1e3))
-    if not args.no_full:
+    if not (args.no_full or args.quick):
         _, t_full = _timed(lambda: pm.compute(grid=n, spot_checks=0, symmetric=False))
         rows.append((f"map {n}x{n}, every cell", t_full, t_full / cells * 1e3))
     fig, t_draw = _timed(lambda: pm.draw(data))
@@ -67,6 +69,13 @@ def main() -> None:
         f"Theta = {data.paper_deg:.4f} deg; {int(data.mask.sum())} cells masked; monodromy "
         f"{data.monodromy_deg:+.1f} deg"
     )
+    if args.json:
+        import json
+
+        with open(args.json, "w") as fh:
+            json.dump(
+                {name: {"wall_s": t, "ms_per_cell": per} for name, t, per in rows}, fh, indent=2
+            )
 
 
 if __name__ == "__main__":

@@ -78,6 +78,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--duration", type=float, help="simulated s per run (1000; quick 100)")
     parser.add_argument("--chunk-size", type=int, help="points per chunk (4; quick 2)")
     parser.add_argument("--no-dask", action="store_true", help="skip the Dask configuration")
+    parser.add_argument("--json", metavar="FILE", help="also write the table as JSON")
     args = parser.parse_args(argv)
     runs = args.runs or (16 if args.quick else 256)
     duration = args.duration or (100.0 if args.quick else 1000.0)
@@ -153,6 +154,16 @@ def main(argv: list[str] | None = None) -> int:
         "overhead (start-up, dispatch, saving, assembling); CPU share: CPU time / wall time "
         "inside the chunks (below 100 % when other jobs take the cores)"
     )
+    if args.json:
+        table = {
+            r["name"]: {
+                "wall_s": r["wall"],
+                "simulated_s_per_wall_s": simulated / r["wall"],
+                "note": r["note"],
+            }
+            for r in rows
+        }
+        Path(args.json).write_text(json.dumps({"simulated_s": simulated, "rows": table}, indent=2))
     return 0
 
 
