@@ -15,7 +15,7 @@ from ._sampling import DEFAULT_DT, DEFAULT_SAMPLE_DT, Sampling, check_time_step
 from ._state import PAPER_STATE, InitialState
 from ._trajectory import Trajectory
 
-__all__ = ["ENGINES", "simulate"]
+__all__ = ["ENGINES", "check_run", "simulate"]
 
 
 def _closed_form(state, params, **kw):
@@ -36,6 +36,32 @@ ENGINES: tuple[str, ...] = tuple(_RUNNERS)
 """Engine names: the rigid body (``mujoco``, ``exact``) and the approximations."""
 
 _ADAPTIVE = ("exact", "cubic")
+
+
+def check_run(
+    engine: str,
+    state: InitialState,
+    params: SpringParams,
+    *,
+    duration: float,
+    sample_dt: float = DEFAULT_SAMPLE_DT,
+    dt: float | None = None,
+) -> Sampling:
+    """Every check :func:`simulate` makes, without running: call it before costly set-up.
+
+    Refuses an unknown engine, a state at or above the pivot, a bad duration or sample
+    interval, a time step coarser than ``T_Z / 20`` and a sample interval that the time step
+    (MuJoCo's default when ``dt`` is None) does not divide. Returns the output sampling.
+    """
+    if engine not in _RUNNERS:
+        raise SwingSpringError(f"unknown engine {engine!r}; choose one of {', '.join(ENGINES)}")
+    state.check_for(params)
+    sampling = Sampling.make(duration, sample_dt)
+    if dt is not None:
+        sampling.steps_per_sample(check_time_step(dt, params))
+    elif engine == "mujoco":
+        sampling.steps_per_sample(DEFAULT_DT)
+    return sampling
 
 
 def simulate(
@@ -65,12 +91,7 @@ def simulate(
     **options
         Engine-specific options (``rtol``, ``atol``, ``nthread``, ...).
     """
-    if engine not in _RUNNERS:
-        raise SwingSpringError(f"unknown engine {engine!r}; choose one of {', '.join(ENGINES)}")
-    sampling = Sampling.make(duration, sample_dt)
-    if dt is not None:
-        dt = check_time_step(dt, params)
-        sampling.steps_per_sample(dt)
+    check_run(engine, state, params, duration=duration, sample_dt=sample_dt, dt=dt)
     if engine == "mujoco":
         return simulate_mujoco(
             state, params, duration=duration, sample_dt=sample_dt, dt=dt or DEFAULT_DT, **options

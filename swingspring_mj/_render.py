@@ -578,16 +578,13 @@ def cmd_render(args: argparse.Namespace) -> int:
 def _validated_run(args: argparse.Namespace):
     """Parameters and initial state of the run, every check done before any simulation."""
     from . import cli
-    from ._sampling import DEFAULT_DT, Sampling, check_time_step
+    from ._engines import check_run
 
     params = cli._params(args)
     state = cli._state(args)
-    state.check_for(params)
-    sampling = Sampling.make(args.duration, args.sample_dt)
-    if args.dt is not None:
-        check_time_step(args.dt, params)
-    if args.engine == "mujoco":
-        sampling.steps_per_sample(args.dt or DEFAULT_DT)
+    check_run(
+        args.engine, state, params, duration=args.duration, sample_dt=args.sample_dt, dt=args.dt
+    )
     return params, state
 
 
