@@ -235,9 +235,8 @@ def compare_engines(
     SwingSpringError
         For bad input (validated before any run), or when no engine could be measured.
     """
-    from ._engines import ENGINES, simulate
+    from ._engines import ENGINES, check_run, simulate
     from ._measure import measure_precession, precession_report
-    from ._sampling import Sampling, check_time_step
 
     names = tuple(ENGINES) if engines is None else tuple(dict.fromkeys(engines))
     unknown = [e for e in names if e not in ENGINES]
@@ -246,11 +245,9 @@ def compare_engines(
             f"unknown engine(s) {', '.join(map(repr, unknown)) or '(none given)'}; choose from "
             f"{', '.join(ENGINES)}"
         )
-    # validate everything before the first (long) run
-    sampling = Sampling.make(duration, sample_dt)
-    if dt is not None:
-        sampling.steps_per_sample(check_time_step(dt, params))
-    state.check_for(params)
+    # validate everything, for every engine, before the first (long) run
+    for name in names:
+        check_run(name, state, params, duration=duration, sample_dt=sample_dt, dt=dt)
 
     out: dict[str, EngineComparison] = {}
     runs: dict[str, tuple[Trajectory, PrecessionResult | None, dict[str, Any] | None]] = {}
