@@ -27,6 +27,7 @@ __all__ = [
     "atomic_output",
     "check_output_path",
     "read_trajectory",
+    "software_versions",
     "trajectory_meta",
     "write_trajectory",
 ]
@@ -87,7 +88,8 @@ def atomic_output(path: str | os.PathLike, mode: str = "wb") -> Iterator[IO[Any]
         raise
 
 
-def _versions() -> dict[str, str]:
+def software_versions() -> dict[str, str]:
+    """Versions of the packages whose numbers a result depends on."""
     import mujoco
     import scipy
 
@@ -119,7 +121,7 @@ def trajectory_meta(traj: Trajectory) -> dict[str, Any]:
             "energy": "J",
             "angular_momentum": "kg m^2/s",
         },
-        "versions": _versions(),
+        "versions": software_versions(),
     }
 
 

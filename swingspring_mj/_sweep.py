@@ -1031,11 +1031,9 @@ class _Progress:
 
 # ============================================================================ chunk store
 def _versions() -> dict[str, str]:
-    import mujoco
+    from ._io import software_versions
 
-    from . import __version__
-
-    return {"swingspring_mj": __version__, "mujoco": mujoco.__version__, "numpy": np.__version__}
+    return software_versions()
 
 
 def _write_json(path: Path, obj: Any) -> None:
