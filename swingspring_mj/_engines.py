@@ -107,7 +107,8 @@ def simulate(
     duration, sample_dt : float
         Run length and output interval, s.
     dt : float, optional
-        MuJoCo's RK4 time step (default 0.00125 s). For ``exact`` and ``cubic`` it is the
+        MuJoCo's RK4 time step (default 0.00125 s; 0.0025 s for a segmented coil unless its
+        fastest mode needs less). For ``exact`` and ``cubic`` it is the
         fixed step of their symplectic integrator (or caps the step of the adaptive one).
         Validated for every engine: at most ``T_Z / 20`` and dividing ``sample_dt``.
     allow_long : bool
@@ -126,7 +127,7 @@ def simulate(
     check_run(engine, state, params, **run, **options)
     if engine == "mujoco":
         traj = _runner("mujoco")(
-            state, params, duration=duration, sample_dt=sample_dt, dt=dt or DEFAULT_DT, **options
+            state, params, duration=duration, sample_dt=sample_dt, dt=dt, **options
         )
         return check_result(traj)
     if dt is not None and engine in _ADAPTIVE:
@@ -167,7 +168,7 @@ def simulate_batch(
         check_run(engine, state, params, nstates=len(states), **run, **options)
     if engine == "mujoco":
         trajs = _runner("mujoco")(
-            states, params, duration=duration, sample_dt=sample_dt, dt=dt or DEFAULT_DT, **options
+            states, params, duration=duration, sample_dt=sample_dt, dt=dt, **options
         )
         return [check_result(traj) for traj in trajs]
     return [simulate(engine, s, params, **run, **options) for s in states]

@@ -21,15 +21,24 @@ from swingspring_mj import PAPER_PARAMS, PAPER_STATE, InitialState, SpringParams
 from swingspring_mj.core._errors import SwingSpringError
 from swingspring_mj.core._model import build_model
 from swingspring_mj.core._mujoco_engine import simulate_mujoco
+from swingspring_mj.core._sampling import DEFAULT_DT
 from swingspring_mj.core._spring_options import (
+    MAX_OMEGA_DT,
+    SEGMENTED_DT,
     STANDARD_AIR,
     SpringOptions,
+    default_real_time_step,
     equilibrium_length,
     rest_length,
     run_real_spring,
     segment_lengths,
 )
-from swingspring_mj.core._tune import continuum_vertical_omega, small_oscillations, tune
+from swingspring_mj.core._tune import (
+    continuum_vertical_omega,
+    fastest_mode,
+    small_oscillations,
+    tune,
+)
 
 G, K, L0 = PAPER_PARAMS.g, PAPER_PARAMS.k, PAPER_PARAMS.l0
 
@@ -128,8 +137,57 @@ def test_coarse_time_step_for_a_light_coil_is_refused():
     # 16 segments of a 1 g coil: the fastest axial mode is ~2 n sqrt(k/M) ~ 6000 rad/s
     opts = SpringOptions(spring_mass_kg=0.001, segments=16)
     with pytest.raises(SwingSpringError, match="time step") as info:
-        run_real_spring(PAPER_STATE, hanging(1.0, 0.001), opts, duration=1.0)
+        run_real_spring(PAPER_STATE, hanging(1.0, 0.001), opts, duration=1.0, dt=DEFAULT_DT)
     assert info.value.parameter == "dt"
+
+
+# ----------------------------------------------------------------- the default time step
+def test_default_step_of_a_segmented_coil():
+    w = 600.0  # rad/s: 2.5 ms resolves it (omega dt = 1.5)
+    assert default_real_time_step(w, 0.05) == SEGMENTED_DT == 2 * DEFAULT_DT
+    # a sample interval 2.5 ms does not divide: the point-mass step, which does
+    assert default_real_time_step(w, 0.00375) == DEFAULT_DT
+    # a fast coil: the largest halving of 1.25 ms with omega dt <= MAX_OMEGA_DT
+    for w in (800.0, 1500.0, 6000.0, 1e5):
+        dt = default_real_time_step(w, 0.05)
+        assert w * dt <= MAX_OMEGA_DT < 2 * w * dt
+        assert math.log2(DEFAULT_DT / dt) == round(math.log2(DEFAULT_DT / dt))
+        assert (0.05 / dt) == round(0.05 / dt)
+
+
+def test_default_step_adapts_to_a_light_coil_and_single_segments_keep_the_model_step():
+    # the 1 g coil refused above at 1.25 ms runs at the default, at a step that resolves it
+    opts = SpringOptions(spring_mass_kg=0.001, segments=16)
+    params = hanging(1.0, 0.001)
+    traj = run_real_spring(PAPER_STATE, params, opts, duration=0.2).trajectory
+    dt = traj.settings["dt"]
+    w = fastest_mode(build_model(params, options=opts))
+    assert w * dt <= MAX_OMEGA_DT < 2 * w * dt
+    # one segment (finite bob, losses) is the cheap 4-dof model: the strict model step
+    bob = SpringOptions(bob_radius_m=0.05, damping_ns_per_m=0.01)
+    assert run_real_spring(PAPER_STATE, duration=0.2, options=bob).trajectory.settings[
+        "dt"
+    ] == pytest.approx(DEFAULT_DT, rel=0, abs=0)
+
+
+def test_default_step_of_a_segmented_coil_follows_the_bob_like_a_fine_step():
+    # 8 segments of a 0.1 kg coil (re-tuned bob), 100 s from the paper's state: the default
+    # 2.5 ms against a 4x finer step: measured 1.7e-7 m, 7e-6 of the 0.025 m swing (n = 16:
+    # 1.8e-7 m; over 1000 s 6e-7 m against a 0.3 ms run); a 5 ms step gives 3.1e-5. The
+    # bound, 1e-5 of the swing (~1e-5 rad of azimuth), is 20 times finer than the 0.01 deg
+    # a step is measured to, and catches a default twice as coarse.
+    opts = SpringOptions(spring_mass_kg=0.1, segments=8)
+    params = tune(
+        stiffness_n_per_m=K, rest_length_m=L0, spring_mass_kg=0.1, segments=8, gravity_m_s2=G
+    ).params()
+    coarse = run_real_spring(PAPER_STATE, params, opts, duration=100.0).trajectory
+    fine = run_real_spring(
+        PAPER_STATE, params, opts, duration=100.0, dt=SEGMENTED_DT / 4
+    ).trajectory
+    assert coarse.settings["dt"] == SEGMENTED_DT
+    swing = float(np.max(np.hypot(fine.pos[:, 0], fine.pos[:, 1])))
+    error = float(np.max(np.linalg.norm(coarse.pos - fine.pos, axis=1)))
+    assert error < 1e-5 * swing, (error, swing)
 
 
 # ----------------------------------------------------------------------- the hanging chain

@@ -127,7 +127,6 @@ def _run_mujoco(points: list[dict[str, Any]], nthread: int | None) -> dict[int, 
     """MuJoCo trajectories (or the SwingSpringError) of ``points``, batched per parameter set
     and real-spring options."""
     from swingspring_mj.core._mujoco_engine import simulate_mujoco
-    from swingspring_mj.core._sampling import DEFAULT_DT
     from swingspring_mj.core._spring_options import SpringOptions
 
     groups: dict[tuple, list[dict[str, Any]]] = {}
@@ -143,7 +142,7 @@ def _run_mujoco(points: list[dict[str, Any]], nthread: int | None) -> dict[int, 
         kw = {
             "duration": first["duration"],
             "sample_dt": first["sample_dt"],
-            "dt": first["dt"] or DEFAULT_DT,
+            "dt": first["dt"],  # None: the model's default (a segmented coil's own)
             "nthread": nthread,
         }
         if first.get("options") is not None:  # a real spring: one batch per identical options

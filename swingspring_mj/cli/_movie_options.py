@@ -111,7 +111,6 @@ def run_for_movie(args: argparse.Namespace, params, state, options=None):
     status(f"simulating {args.duration:g} s with the {args.engine} engine ...")
     start = time.perf_counter()
     if options is not None:
-        from swingspring_mj.core._sampling import DEFAULT_DT
         from swingspring_mj.core._spring_options import run_real_spring
 
         run = run_real_spring(
@@ -120,7 +119,7 @@ def run_for_movie(args: argparse.Namespace, params, state, options=None):
             options,
             duration=args.duration,
             sample_dt=args.sample_dt,
-            dt=args.dt or DEFAULT_DT,
+            dt=args.dt,
         )
         return run.trajectory, time.perf_counter() - start, run.qpos
     traj = simulate(args.engine, state, params, **run_settings(args))

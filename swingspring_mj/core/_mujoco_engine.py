@@ -266,7 +266,7 @@ def simulate_mujoco(
     params: SpringParams = PAPER_PARAMS,
     *,
     duration: float,
-    dt: float = DEFAULT_DT,
+    dt: float | None = None,
     sample_dt: float = DEFAULT_SAMPLE_DT,
     nthread: int | None = None,
     chunk_steps: int = _TARGET_CHUNK_STEPS,
@@ -283,8 +283,10 @@ def simulate_mujoco(
         recorded in the trajectory are read back from the compiled model.
     duration : float
         Length of the run, s.
-    dt : float
-        RK4 time step, s; at most ``T_Z / 20``.
+    dt : float, optional
+        RK4 time step, s; at most ``T_Z / 20``. Default: the model's 1.25 ms; for a segmented
+        coil 2.5 ms unless its fastest mode needs less
+        (:func:`~swingspring_mj.core._spring_options.default_real_time_step`).
     sample_dt : float
         Output sampling interval, s; a multiple of ``dt``.
     nthread : int, optional
@@ -320,7 +322,7 @@ def simulate_mujoco(
     if not state_list:
         raise SwingSpringError("no initial states given", parameter="state")
     sampling = Sampling.make(duration, sample_dt)
-    dt = check_time_step(dt, params)
+    dt = check_time_step(DEFAULT_DT if dt is None else dt, params)
     stride = sampling.steps_per_sample(dt)
     for s in state_list:
         s.check_for(params)

@@ -75,7 +75,9 @@ mujoco = import_mujoco()  # whatever MUJOCO_GL holds: computing needs no GL
 
 __all__ = [
     "INTEGRATORS",
+    "MAX_OMEGA_DT",
     "MAX_SEGMENTS",
+    "SEGMENTED_DT",
     "STANDARD_AIR",
     "RealRun",
     "SpringOptions",
@@ -83,6 +85,7 @@ __all__ = [
     "check_engine_options",
     "check_real_time_step",
     "coil_points",
+    "default_real_time_step",
     "equilibrium_length",
     "node_masses",
     "real_state_to_qpos_qvel",
@@ -114,6 +117,18 @@ ANGULAR_MOMENTUM_KIND = "total vertical angular momentum of coil and bob about t
 # Largest omega dt of the fastest mode: the explicit integrators' stability limits on the
 # imaginary axis are 2 (semi-implicit Euler) and 2.83 (RK4); keep a margin below both.
 MAX_OMEGA_DT = 1.8
+
+SEGMENTED_DT = 2.0 * DEFAULT_DT
+"""Default time step of a segmented coil, s: 2.5 ms, ``T_Z / 400`` of the paper's spring.
+
+The point-mass step (1.25 ms) is the strictest affordable one for a 4-dof model; the
+16-segment chain costs ~15 times more per step. Measured on it (paper state, ``M = 0.1 kg``,
+re-tuned, 1000 s against a 0.3125 ms run): the precession per cycle agrees to 4e-7 deg and
+the modulation period to 1e-5 s at 2.5 ms, as at 1.25 ms. What grows with the step is the
+numerical damping of the coil's internal vibrations (RK4 damps modes with ``omega dt`` near 1;
+the chain's energy falls by 3.6e-6 of itself over 1000 s at 1.25 ms, 1.9e-5 at 2.5 ms,
+5e-8 at 0.3125 ms), which does not reach the bob's motion. See docs/real_spring.md, "Time
+step"."""
 _DIVERGED_IN_L = 100.0
 _STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
@@ -544,14 +559,16 @@ def _omega_max(model: mujoco.MjModel) -> float:
     return fastest_mode(model)
 
 
-def check_real_time_step(model: mujoco.MjModel, dt: float, options: SpringOptions) -> float:
+def check_real_time_step(
+    model: mujoco.MjModel, dt: float, options: SpringOptions, *, omega_max: float | None = None
+) -> float:
     """Refuse a time step that the fastest mode of the segmented coil makes unstable.
 
-    The fastest small oscillation ``omega_max`` (from the linearisation about rest) must have
-    ``omega_max dt <= 1.8`` (explicit integrators go unstable at 2 to 2.83). Returns
-    ``omega_max`` in rad/s.
+    The fastest small oscillation ``omega_max`` (from the linearisation about rest; pass it,
+    rad/s, when already known) must have ``omega_max dt <= 1.8`` (explicit integrators go
+    unstable at 2 to 2.83). Returns ``omega_max`` in rad/s.
     """
-    w = _omega_max(model)
+    w = _omega_max(model) if omega_max is None else omega_max
     if w * dt > MAX_OMEGA_DT:
         raise SwingSpringError(
             f"time step dt = {dt:g} s is too coarse for the fastest mode of the "
@@ -561,6 +578,27 @@ def check_real_time_step(model: mujoco.MjModel, dt: float, options: SpringOption
             parameter="dt",
         )
     return w
+
+
+def default_real_time_step(omega_max: float, sample_dt: float) -> float:
+    """The time step of a segmented-coil run when none is given, s.
+
+    :data:`SEGMENTED_DT` (2.5 ms) when it divides ``sample_dt`` and resolves the coil's fastest
+    mode (``omega_max dt <= MAX_OMEGA_DT``, ``omega_max`` in rad/s), else the point-mass
+    default 1.25 ms halved until it does (so it divides every sample interval the point-mass
+    default divides). Deterministic: a function of the model and the sample interval only.
+    """
+    if _divides(SEGMENTED_DT, sample_dt) and omega_max * SEGMENTED_DT <= MAX_OMEGA_DT:
+        return SEGMENTED_DT
+    dt = DEFAULT_DT
+    while omega_max * dt > MAX_OMEGA_DT:
+        dt *= 0.5
+    return dt
+
+
+def _divides(dt: float, sample_dt: float) -> bool:
+    ratio = sample_dt / dt
+    return round(ratio) >= 1 and abs(ratio - round(ratio)) <= 1e-9 * ratio
 
 
 # ---------------------------------------------------------------------------------- running
@@ -623,7 +661,7 @@ def run_real_spring(
     options: SpringOptions = POINT_MASS,
     *,
     duration: float,
-    dt: float = DEFAULT_DT,
+    dt: float | None = None,
     sample_dt: float = DEFAULT_SAMPLE_DT,
     integrator: str = "RK4",
     nthread: int | None = None,
@@ -642,6 +680,8 @@ def run_real_spring(
         Coil, bob and losses (the point mass by default, with MuJoCo's energy).
     duration, dt, sample_dt : float
         Run length, time step and output interval, s (``sample_dt`` a multiple of ``dt``).
+        ``dt=None`` is the model's 1.25 ms for a single segment, and for a segmented coil
+        :func:`default_real_time_step` (2.5 ms unless the coil's fastest mode needs less).
     integrator : {"RK4", "Euler", "implicit", "implicitfast"}
         MuJoCo's integrator (the model's RK4 by default).
     nthread : int, optional
@@ -663,14 +703,21 @@ def run_real_spring(
     if not state_list:
         raise SwingSpringError("no initial states given")
     sampling = Sampling.make(duration, sample_dt)
-    dt = check_time_step(dt, params)
-    stride = sampling.steps_per_sample(dt)
     for s in state_list:
         s.check_for(params)
-    model = build_model(params, timestep=dt, options=options)
+    if dt is not None:
+        dt = check_time_step(dt, params)
+        sampling.steps_per_sample(dt)
+    model = build_model(params, timestep=dt or DEFAULT_DT, options=options)
     model.opt.integrator = INTEGRATORS[integrator]
-    if not options.is_point_mass:
-        check_real_time_step(model, dt, options)
+    omega_max = None if options.is_point_mass else _omega_max(model)
+    if dt is None and options.segments > 1:
+        dt = default_real_time_step(omega_max, sampling.sample_dt)
+    dt = check_time_step(dt or DEFAULT_DT, params)
+    stride = sampling.steps_per_sample(dt)
+    model.opt.timestep = dt
+    if omega_max is not None:
+        check_real_time_step(model, dt, options, omega_max=omega_max)
     # the energy is recomputed from the kept states below: the rollout need not fill it
     # (~12 % of a step of the 16-segment coil); it does not change the dynamics
     energy_bit = int(mujoco.mjtEnableBit.mjENBL_ENERGY)
