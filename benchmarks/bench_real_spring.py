@@ -3,9 +3,10 @@
 Run: ``python benchmarks/bench_real_spring.py [--quick] [--json FILE]``. Prints a table:
 
 * ``tune`` wall time for the point mass and for a 16-segment coil (target < 2 s);
-* the wall time of a 1000 s run of the 16-segment spring (``M = 0.1 kg``, re-tuned bob) with
-  RK4 at 1.25 ms (the model's step) and 2.5 ms, and with semi-implicit Euler at 1.25 ms
-  (target < 60 s on one core);
+* the time of a 1000 s run of the 16-segment spring (``M = 0.1 kg``, re-tuned bob) on one
+  thread with RK4 at the default step of a segmented coil (2.5 ms here,
+  ``default_real_time_step``) and at the point-mass model's 1.25 ms, and with semi-implicit
+  Euler at 1.25 ms (target < 60 s on one core);
 * the cost per step (bare ``mj_step``) of the chain against the point-mass model.
 
 Times are CPU seconds of this process (``time.process_time``), and the runs' wall time beside
@@ -92,17 +93,20 @@ def main(argv: list[str] | None = None) -> int:
         f"tune: point mass {out['tune_point_mass_s']:.3f} s, 16 segments "
         f"{out['tune_16_segments_s']:.3f} s (bob {res.bob_mass_kg:.5f} kg)"
     )
-    for integrator, dt in (("RK4", 0.00125), ("RK4", 0.0025), ("Euler", 0.00125)):
+    for integrator, dt in (("RK4", None), ("RK4", 0.00125), ("Euler", 0.00125)):
         t0, c0 = time.perf_counter(), time.process_time()
-        run_real_spring(
+        run = run_real_spring(
             PAPER_STATE, params, opts, duration=duration, dt=dt, integrator=integrator, nthread=1
         )
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-        key = f"run_{duration:g}s_16seg_{integrator}_{dt * 1e3:g}ms"
+        label = "default" if dt is None else f"{dt * 1e3:g}ms"
+        dt = run.trajectory.settings["dt"]
+        key = f"run_{duration:g}s_16seg_{integrator}_{label}"
         out[key + "_wall_s"] = wall
         out[key + "_cpu_s"] = cpu
         print(
-            f"{duration:g} s of the 16-segment spring, {integrator} dt = {dt * 1e3:g} ms: "
+            f"{duration:g} s of the 16-segment spring, {integrator} dt = {dt * 1e3:g} ms "
+            f"({label}): "
             f"{cpu:.1f} s CPU, {wall:.1f} s wall "
             f"({cpu / (duration / dt) * 1e6:.1f} us CPU per step, all included)"
         )

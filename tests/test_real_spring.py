@@ -543,3 +543,21 @@ def test_coil_mass_is_lumped_by_the_trapezoid_rule():
     masses = model.body_mass[1:]
     assert np.allclose(masses[:-1], 0.4 / 8, rtol=1e-15)
     assert masses[-1] == pytest.approx(0.8 + 0.4 / 16, rel=1e-15)
+
+
+def test_chain_step_study_converges_at_rk4_order():
+    # The study behind the default step, small: 4 segments, a 3x state (55 s modulation
+    # period), 160 s, three steps. The bob's path must converge at RK4's order (measured 3.9
+    # between 1.25 and 2.5 ms; the reference's own error is 16x smaller than the 1.25 ms run's),
+    # the measured step by ~1e-6 deg (measured 3.4e-6 at 2.5 ms), and the chain's energy falls
+    # (numerical damping of its internal modes), more at the coarser step.
+    from swingspring_mj.analysis.study_chain_step import compute
+
+    ref, mid, coarse = compute(
+        dts_ms=(0.625, 1.25, 2.5), duration=160.0, segments=4, state=PAPER_STATE.scaled(3.0)
+    )
+    assert ref.path_error_m == 0.0 and ref.step_error_deg == 0.0
+    assert 0.0 < mid.path_error_m < coarse.path_error_m
+    assert math.log2(coarse.path_error_m / mid.path_error_m) > 3.0
+    assert abs(mid.step_error_deg) < abs(coarse.step_error_deg) < 1e-4
+    assert coarse.energy_change < mid.energy_change < 0.0

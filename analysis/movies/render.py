@@ -300,7 +300,7 @@ def chain_states(traj: Trajectory, options) -> NDArray[np.float64]:
         traj.params,
         options,
         duration=traj.duration,
-        dt=settings.get("dt", 0.00125),
+        dt=settings.get("dt"),  # None: the default step of these options
         sample_dt=settings.get("sample_dt", float(traj.t[1] - traj.t[0])),
         integrator=settings.get("integrator", "RK4"),
     )

@@ -96,7 +96,10 @@ def add_run(p: argparse.ArgumentParser, *, duration: float = 1000.0) -> None:
         type=float,
         default=None,
         metavar="S",
-        help="MuJoCo RK4 time step, s (0.00125); the fixed step of exact/cubic",
+        help=(
+            "MuJoCo RK4 time step, s (0.00125; a segmented coil 0.0025 unless its fastest mode "
+            "needs less); the fixed step of exact/cubic"
+        ),
     )
     g.add_argument(
         "--sample-dt",
