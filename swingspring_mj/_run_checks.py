@@ -31,6 +31,7 @@ __all__ = [
     "check_result",
     "energy_bound",
     "estimate_run",
+    "mujoco_step_seconds",
 ]
 
 # ----------------------------------------------------------------------------- the budget
@@ -53,6 +54,10 @@ complex envelopes (6), in float64. Working copies while the engine runs come on 
 # 4 us, and 34 us at 10 times it); the closed form 2.4 us per sample. The constants are the
 # upper ends, so the estimate errs on the long side.
 MUJOCO_STEP_SECONDS = 15e-6
+# A segmented coil costs more per step: bare RK4 mj_step 5.6, 11.7, 26.9 and 95.3 us at 1, 4,
+# 8 and 16 segments (nv = 4 n; benchmarks/bench_real_spring.py), within 3 % of
+# 3.7 + 0.455 nv + 2.41e-4 nv^3 us (the cubic term: factorising the chain's dense mass matrix).
+_CHAIN_STEP_US = (3.7, 0.455, 2.41e-4)
 SYMPLECTIC_FORCE_SECONDS = 0.15e-6
 ADAPTIVE_PERIOD_SECONDS = 0.02
 MODULATION_SAMPLE_SECONDS = 200e-6
@@ -114,6 +119,20 @@ def _adaptive(options: Mapping[str, Any]) -> bool:
     return method not in (None, "symplectic") or bool({"rtol", "atol", "max_step"} & options.keys())
 
 
+def mujoco_step_seconds(segments: int = 1) -> float:
+    """Estimated wall time of one MuJoCo RK4 step of a coil in ``segments`` segments, s.
+
+    :data:`MUJOCO_STEP_SECONDS` for the point mass, scaled by the measured growth of the bare
+    step with the chain's ``nv = 4 segments`` dofs.
+    """
+    a, b, c = _CHAIN_STEP_US
+
+    def bare(nv: int) -> float:
+        return a + b * nv + c * nv**3
+
+    return MUJOCO_STEP_SECONDS * bare(4 * max(1, int(segments))) / bare(4)
+
+
 def estimate_run(
     engine: str,
     params: SpringParams,
@@ -133,14 +152,17 @@ def estimate_run(
     memory = float(n) * BYTES_PER_SAMPLE * nstates
     duration = sampling.duration
     if engine == "mujoco":
+        # without dt: the model's 1.25 ms (a segmented coil's default is at most 2.5 ms, so
+        # this errs on the long side)
         step = dt or DEFAULT_DT
         steps = duration / step
+        per_step = mujoco_step_seconds(getattr(options.get("options"), "segments", 1))
         return RunEstimate(
             n,
             memory,
             steps,
-            steps * MUJOCO_STEP_SECONDS,
-            f"{steps:.3g} RK4 steps of {step:g} s at ~{MUJOCO_STEP_SECONDS * 1e6:g} us each",
+            steps * per_step,
+            f"{steps:.3g} RK4 steps of {step:g} s at ~{per_step * 1e6:.3g} us each",
         )
     if engine in ("exact", "cubic") and _adaptive(options):
         periods = duration / params.period_Z

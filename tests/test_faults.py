@@ -20,6 +20,7 @@ from swingspring_mj._run_checks import (
     check_result,
     energy_bound,
     estimate_run,
+    mujoco_step_seconds,
 )
 from swingspring_mj.cli import main
 from swingspring_mj.core import _model
@@ -93,6 +94,23 @@ def test_the_estimate_counts_samples_memory_and_steps():
     assert batch.memory_bytes == 100 * mj.memory_bytes < MEMORY_BUDGET_BYTES
     for engine in ENGINES:  # every engine within the budget for the paper's run
         check_run(engine, PAPER_STATE, PAPER_PARAMS, duration=1000.0)
+
+
+def test_the_estimate_of_a_segmented_coil_counts_its_dearer_steps():
+    from swingspring_mj.core._spring_options import SpringOptions
+
+    # benchmarks/bench_real_spring.py measured the bare RK4 step of a 16-segment coil at 17.1
+    # times the point mass's (95.3 against 5.58 us); the cost model must follow within 10 %
+    assert mujoco_step_seconds(16) / mujoco_step_seconds(1) == pytest.approx(17.1, rel=0.1)
+    assert mujoco_step_seconds(1) == 15e-6  # MUJOCO_STEP_SECONDS, the point mass
+    sampling = Sampling.make(20_000.0, 0.05)
+    coil = {"options": SpringOptions(spring_mass_kg=0.1, segments=16)}
+    point = estimate_run("mujoco", PAPER_PARAMS, sampling)
+    chain = estimate_run("mujoco", PAPER_PARAMS, sampling, options=coil)
+    assert chain.seconds == pytest.approx(point.seconds * mujoco_step_seconds(16) / 15e-6)
+    # 20,000 s: ~5 minutes for the point mass, over an hour for the coil at 1.25 ms
+    assert point.seconds < MAX_RUN_SECONDS < chain.seconds
+    assert "us each" in chain.how
 
 
 def test_overflowing_sample_counts_are_refused_not_raised():
