@@ -110,7 +110,7 @@ def test_the_estimate_of_a_segmented_coil_counts_its_dearer_steps():
     assert chain.seconds == pytest.approx(point.seconds * mujoco_step_seconds(16) / 15e-6)
     # 20,000 s: ~5 minutes for the point mass, over an hour for the coil at 1.25 ms
     assert point.seconds < MAX_RUN_SECONDS < chain.seconds
-    assert "us each" in chain.how
+    assert "260 us each" in chain.what
 
 
 def test_overflowing_sample_counts_are_refused_not_raised():
