@@ -57,7 +57,11 @@ At ``K`` points the motion is run on MuJoCo (the paper's spring, envelope scale
 ``sqrt(N) = 0.015 m`` by default, :data:`CYCLES` closed-form periods, batched with
 ``simulate_mujoco``) and measured with :func:`measure_precession`; the full motion departs from
 the averaged theory by a relative ``O(sqrt(N) / l)`` (about 0.1-0.3 degrees here; the stated
-tolerance is :data:`SPOT_TOLERANCE_DEG`).
+tolerance is :data:`SPOT_TOLERANCE_DEG`). With real-spring ``options``
+(:class:`~swingspring_mj.core._spring_options.SpringOptions`) the spot checks run the real
+spring from the same states while the map stays the point-mass closed form: the differences
+then hold the real spring's effect (a coil or a finite bob detunes the paper's spring), and no
+tolerance is claimed for them (``spot_tolerance_deg`` is ``None``).
 
 Command line: ``swingspring precession-map`` (:mod:`swingspring_mj.cli.precession_map`).
 """
@@ -73,6 +77,17 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 import swingspring_mj as ss
+from swingspring_mj.analysis._map_defaults import (
+    DEFAULT_GRID,
+    DEFAULT_SPOT_CHECKS,
+    FORMATS,
+    MAX_GRID,
+    MAX_SPOT_CHECKS,
+    QUICK_GRID,
+    QUICK_SPOT_CHECKS,
+    SPOT_SQRT_N_M,
+    SPOT_TOLERANCE_DEG,
+)
 from swingspring_mj.analysis.study_amplitude import CYCLES, run_mujoco_batch
 from swingspring_mj.core._errors import SwingSpringError
 from swingspring_mj.theory._closed_form import ClosedFormSolution
@@ -81,11 +96,16 @@ from swingspring_mj.theory._scaled import h_max, realise, scaled_invariants
 if TYPE_CHECKING:  # matplotlib is imported when drawing only (keeps the CLI start fast)
     from matplotlib.figure import Figure
 
+    from swingspring_mj.core._spring_options import SpringOptions
+
 __all__ = [
     "DEFAULT_GRID",
     "DEFAULT_SPOT_CHECKS",
     "FIGURE_NAME",
+    "FORMATS",
     "JUMP_THRESHOLD_DEG",
+    "MAX_GRID",
+    "MAX_SPOT_CHECKS",
     "SPOT_SQRT_N_M",
     "SPOT_TOLERANCE_DEG",
     "TITLE",
@@ -108,21 +128,14 @@ __all__ = [
 
 FIGURE_NAME = "precession_map"
 TITLE = "Precession per modulation cycle over the scaled invariants (closed form)"
+MAP_MODEL = (
+    "the point-mass closed form (Lynch's Theta of the modulation equations), whatever spring "
+    "the spot checks run"
+)
 
-DEFAULT_GRID = 100
-QUICK_GRID = 32
-MAX_GRID = 1000
-DEFAULT_SPOT_CHECKS = 10
-QUICK_SPOT_CHECKS = 2
-MAX_SPOT_CHECKS = 50
-SPOT_SQRT_N_M = 0.015
-"""Envelope scale ``sqrt(N)`` of the spot checks, m (0.6 of the paper's 0.0248 m)."""
-SPOT_TOLERANCE_DEG = 0.5
-"""Stated agreement of MuJoCo with the closed form at the spot checks' amplitude, degrees."""
 JUMP_THRESHOLD_DEG = 60.0
 """Neighbouring cells differing by more than this are masked (a jump the grid cannot resolve)."""
 MONODROMY_RADIUS = 0.05
-FORMATS = (".png", ".pdf", ".svg")
 
 
 # ----------------------------------------------------------------------------- invariants
@@ -258,14 +271,23 @@ def run_spot_checks(
     sqrt_N: float = SPOT_SQRT_N_M,
     params: ss.SpringParams = ss.PAPER_PARAMS,
     cycles: float = CYCLES,
+    options: SpringOptions | None = None,
 ) -> tuple[SpotCheck, ...]:
-    """MuJoCo runs (one batch per group of similar durations) at ``points`` ``(Jc, h)``."""
+    """MuJoCo runs (one batch per group of similar durations) at ``points`` ``(Jc, h)``.
+
+    ``options`` makes MuJoCo run the real spring
+    (:class:`~swingspring_mj.core._spring_options.SpringOptions`: coil, finite bob, losses) from
+    the same states; the theory stays the point-mass closed form of ``params``, so the
+    differences then hold the real spring's effect (no tolerance applies to them). ``None`` or
+    the default options: the paper's point mass.
+    """
     if not (math.isfinite(sqrt_N) and 0.0 < sqrt_N <= 0.1 * params.l):
         raise SwingSpringError(
             f"spot-check amplitude sqrt(N) = {sqrt_N!r} m must be in (0, 0.1 l] = "
             f"(0, {0.1 * params.l:g}] m, where the modulation theory applies",
             parameter="sqrt_N",
         )
+    options = _real_spring(options, params)
     jobs, theory = [], []
     for jc, h in points:
         env = realise(jc, h, sqrt_N**2)
@@ -273,7 +295,7 @@ def run_spot_checks(
         sol = ss.theory.closed_form_solution(state, params)
         theory.append((float(principal_deg(math.degrees(sol.precession_per_period))), sol.period_s))
         jobs.append((state, params, cycles * sol.period_s))
-    results = run_mujoco_batch(jobs)
+    results = run_mujoco_batch(jobs, options=options)
     out = []
     for (jc, h), (state, _, dur), (th, tp), m in zip(points, jobs, theory, results, strict=True):
         diff = float(principal_deg(m.step_deg - th)) if m.ok else math.nan
@@ -295,6 +317,24 @@ def run_spot_checks(
     return tuple(out)
 
 
+def _real_spring(options: SpringOptions | None, params: ss.SpringParams) -> SpringOptions | None:
+    """``options`` if they describe a real spring that can hang as ``params`` says (checked
+    before any run: the coil's rest length, the bob's size), ``None`` for the point mass."""
+    if options is None:
+        return None
+    from swingspring_mj.core._spring_options import SpringOptions, segment_lengths
+
+    if not isinstance(options, SpringOptions):
+        raise SwingSpringError(
+            f"options = {options!r}: give a SpringOptions (or None for the point mass)",
+            parameter="options",
+        )
+    if options.is_point_mass:
+        return None
+    segment_lengths(params, options)  # refuses a coil that cannot hang, a bob too large
+    return options
+
+
 # ----------------------------------------------------------------------------- the map
 @dataclass(frozen=True)
 class PrecessionMapData:
@@ -306,6 +346,10 @@ class PrecessionMapData:
     by more than ``threshold_deg``, or non-finite, or on ``H = 0``). ``paper_jc, paper_h`` and
     ``paper_deg``: the paper's state. ``monodromy_deg``: the change of Theta's continuous lift
     round the origin (:func:`monodromy_lift_change_deg`). ``spot_checks``: MuJoCo runs.
+    ``spring_options``: the real spring the spot checks ran (``None``: the paper's point mass);
+    the map itself is always the point-mass closed form. ``spot_tolerance_deg``: the stated
+    agreement of the point-mass spot checks (``None`` with a real spring: no tolerance is
+    claimed for it).
     """
 
     jc: np.ndarray
@@ -320,8 +364,20 @@ class PrecessionMapData:
     paper_deg: float
     monodromy_deg: float
     spot_checks: tuple[SpotCheck, ...]
-    spot_tolerance_deg: float
+    spot_tolerance_deg: float | None
     timings_s: dict[str, float] = field(default_factory=dict)
+    spring_options: SpringOptions | None = None
+
+    @property
+    def spot_model(self) -> str:
+        """What the spot checks ran, in words."""
+        if self.spring_options is None:
+            return "MuJoCo, the paper's point mass on a massless, lossless spring"
+        return (
+            f"MuJoCo, the real spring ({self.spring_options.describe()}); the theory is the "
+            "point-mass closed form, so the differences hold the real spring's effect and no "
+            "tolerance is claimed"
+        )
 
     def summary(self) -> dict:
         """A JSON-ready description (without the grid arrays)."""
@@ -343,6 +399,11 @@ class PrecessionMapData:
             },
             "monodromy_lift_change_deg": self.monodromy_deg,
             "paper_point": {"Jc": self.paper_jc, "h": self.paper_h, "theta_deg": self.paper_deg},
+            "map_model": MAP_MODEL,
+            "spring_options": (
+                None if self.spring_options is None else self.spring_options.as_dict()
+            ),
+            "spot_model": self.spot_model,
             "spot_checks": checks,
             "spot_tolerance_deg": self.spot_tolerance_deg,
             "spot_max_abs_difference_deg": max(diffs) if diffs else None,
@@ -416,6 +477,7 @@ def compute(
     params: ss.SpringParams = ss.PAPER_PARAMS,
     threshold_deg: float = JUMP_THRESHOLD_DEG,
     symmetric: bool = True,
+    options: SpringOptions | None = None,
 ) -> PrecessionMapData:
     """Evaluate the map (and the spot checks).
 
@@ -439,8 +501,12 @@ def compute(
     symmetric : bool
         On axes symmetric about 0, compute the quadrant ``Jc >= 0, h >= 0`` only and fill the
         others by ``Theta(-Jc, h) = Theta(Jc, -h) = -Theta(Jc, h)`` (4x faster).
+    options : SpringOptions, optional
+        The real spring of the spot checks (:func:`run_spot_checks`); the map stays the
+        point-mass closed form. ``None`` (or the default options): the paper's point mass.
     """
     grid, spot_checks = _check_counts(quick, grid, spot_checks)
+    options = _real_spring(options, params)  # before any work
     xs = cell_centres(grid) if jc is None else np.asarray(jc, dtype=float)
     ys = cell_centres(grid) if h is None else np.asarray(h, dtype=float)
     timings: dict[str, float] = {}
@@ -458,7 +524,9 @@ def compute(
 
     t0 = time.perf_counter()
     checks = (
-        run_spot_checks(spot_check_points(spot_checks), sqrt_N=sqrt_N, params=params)
+        run_spot_checks(
+            spot_check_points(spot_checks), sqrt_N=sqrt_N, params=params, options=options
+        )
         if spot_checks
         else ()
     )
@@ -476,8 +544,9 @@ def compute(
         paper_deg=pdeg,
         monodromy_deg=mono,
         spot_checks=checks,
-        spot_tolerance_deg=SPOT_TOLERANCE_DEG,
+        spot_tolerance_deg=SPOT_TOLERANCE_DEG if options is None else None,
         timings_s=timings,
+        spring_options=options,
     )
 
 
@@ -526,9 +595,14 @@ def _draw_theta(fig: Figure, ax, data: PrecessionMapData) -> None:
         ax.clabel(cs, fmt="%d°", fontsize=7)
     _features(ax, data)
     n_masked = int(data.mask.sum())
+    spots = (
+        "spot checks: MuJoCo value (MuJoCo − theory)"
+        if data.spring_options is None
+        else "spot checks: real-spring MuJoCo value (real spring − point-mass theory)"
+    )
     ax.set_title(
         f"Θ per cycle; {n_masked} cells masked (jump > {data.threshold_deg:g}° to a "
-        "neighbour)\nspot checks: MuJoCo value (MuJoCo − theory)",
+        f"neighbour)\n{spots}",
         fontsize=9.5,
     )
     _annotate_theta(ax, data)

@@ -20,7 +20,7 @@ import math
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -30,6 +30,9 @@ from swingspring_mj.core._errors import SwingSpringError
 from swingspring_mj.core._sampling import DEFAULT_SAMPLE_DT, Sampling
 from swingspring_mj.measure._measure import IrregularPrecessionWarning, irregularity
 from swingspring_mj.measure._precession import RUN_CYCLES
+
+if TYPE_CHECKING:
+    from swingspring_mj.core._spring_options import SpringOptions
 
 __all__ = [
     "CYCLES",
@@ -179,7 +182,7 @@ def _study_run(run: Run, duration: float) -> StudyRun:
     return StudyRun(m, warned, c_ratio)
 
 
-def _key(engine: str, job: Job, sample_dt: float) -> tuple:
+def _key(engine: str, job: Job, sample_dt: float, options: dict | None = None) -> tuple:
     state, params, duration = job
     return (
         engine,
@@ -187,6 +190,7 @@ def _key(engine: str, job: Job, sample_dt: float) -> tuple:
         tuple(params.as_dict().values()),
         round(float(duration), 9),
         float(sample_dt),
+        None if options is None else tuple(sorted(options.items())),
     )
 
 
@@ -195,13 +199,23 @@ def clear_cache() -> None:
     _CACHE.clear()
 
 
-def run_jobs(engine: str, jobs: Sequence[Job], *, sample_dt: float | None = None) -> list[StudyRun]:
+def run_jobs(
+    engine: str,
+    jobs: Sequence[Job],
+    *,
+    sample_dt: float | None = None,
+    options: SpringOptions | None = None,
+) -> list[StudyRun]:
     """Run ``engine`` on every job (on the sweep's runner), measured; cached per process.
 
     ``sample_dt`` defaults to :func:`sample_dt_for` of each job's duration. MuJoCo runs the
-    jobs of one spring and one duration as one batch, on all cores.
+    jobs of one spring and one duration as one batch, on all cores. ``options`` makes every
+    run the real spring (:class:`~swingspring_mj.core._spring_options.SpringOptions`; MuJoCo
+    only, the other engines refuse it as failed runs); ``None`` (or the default options) is the
+    paper's point mass.
     """
-    keys = [_key(engine, job, sample_dt or sample_dt_for(job[2])) for job in jobs]
+    opts = None if options is None or options.is_point_mass else options.as_dict()
+    keys = [_key(engine, job, sample_dt or sample_dt_for(job[2]), opts) for job in jobs]
     todo = {key: job for key, job in zip(keys, jobs, strict=True) if key not in _CACHE}
     points = [
         {
@@ -211,6 +225,7 @@ def run_jobs(engine: str, jobs: Sequence[Job], *, sample_dt: float | None = None
             "duration": float(job[2]),
             "sample_dt": key[4],
             "dt": None,
+            "options": opts,
         }
         for i, (key, job) in enumerate(todo.items())
     ]
@@ -222,9 +237,17 @@ def run_jobs(engine: str, jobs: Sequence[Job], *, sample_dt: float | None = None
     return [_CACHE[key] for key in keys]
 
 
-def run_mujoco_batch(jobs: Sequence[Job], *, sample_dt: float | None = None) -> list[Measurement]:
-    """The :class:`Measurement` of MuJoCo runs of ``jobs`` (see :func:`run_jobs`)."""
-    return [r.measurement for r in run_jobs("mujoco", jobs, sample_dt=sample_dt)]
+def run_mujoco_batch(
+    jobs: Sequence[Job],
+    *,
+    sample_dt: float | None = None,
+    options: SpringOptions | None = None,
+) -> list[Measurement]:
+    """The :class:`Measurement` of MuJoCo runs of ``jobs`` (see :func:`run_jobs`); ``options``
+    the real spring (``None``: the point mass)."""
+    return [
+        r.measurement for r in run_jobs("mujoco", jobs, sample_dt=sample_dt, options=options)
+    ]
 
 
 class Table:

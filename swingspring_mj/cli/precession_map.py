@@ -8,7 +8,8 @@ import math
 import time
 from pathlib import Path
 
-from swingspring_mj.analysis.precession_map import (
+# the defaults come from a module that imports nothing: --help stays instant
+from swingspring_mj.analysis._map_defaults import (
     DEFAULT_GRID,
     DEFAULT_SPOT_CHECKS,
     FORMATS,
@@ -16,10 +17,9 @@ from swingspring_mj.analysis.precession_map import (
     MAX_SPOT_CHECKS,
     SPOT_SQRT_N_M,
     SPOT_TOLERANCE_DEG,
-    compute,
-    draw,
 )
 from swingspring_mj.cli._common import add_flags, dumps
+from swingspring_mj.cli._spring_options import add_spring_options, spring_options_from
 from swingspring_mj.core._errors import SwingSpringError
 
 
@@ -27,6 +27,8 @@ def run(args: argparse.Namespace) -> int:
     """``swingspring precession-map``: compute, draw and write the map; print a summary."""
     from swingspring_mj.core._io import atomic_output, check_output_path
 
+    options = spring_options_from(args)  # every value checked, with its flag
+    options = None if options.is_point_mass else options
     out = check_output_path(args.out, force=args.force, extensions=FORMATS)
     if not 2 <= args.grid <= MAX_GRID:
         raise SwingSpringError(f"--grid {args.grid}: give 2..{MAX_GRID} cells per axis")
@@ -38,10 +40,13 @@ def run(args: argparse.Namespace) -> int:
             "(0, 0.1] m, where the modulation theory applies on the paper's 1 m spring"
         )
     from swingspring_mj.analysis._headless import configure_headless
+    from swingspring_mj.analysis.precession_map import compute, draw
 
     configure_headless()
     start = time.perf_counter()
-    data = compute(grid=args.grid, spot_checks=args.spot_checks, sqrt_N=args.amplitude)
+    data = compute(
+        grid=args.grid, spot_checks=args.spot_checks, sqrt_N=args.amplitude, options=options
+    )
     fig = draw(data)
     t0 = time.perf_counter()
     with atomic_output(out) as fh:
@@ -53,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
         print(dumps(summary))
         return 0
     print(f"precession map written to {out} ({args.grid} x {args.grid} cells)")
+    print("  map: the point-mass closed form (Lynch's Theta of the modulation equations)")
     print(f"  x: {summary['x_axis']}")
     print(f"  y: {summary['y_axis']}")
     lo, hi = summary["theta_range_deg"]
@@ -64,11 +70,21 @@ def run(args: argparse.Namespace) -> int:
         f"{data.paper_deg:.4f} deg"
     )
     print(f"  monodromy: Theta's lift changes by {data.monodromy_deg:+.2f} deg round J = H = 0")
-    if data.spot_checks:
+    if data.spot_checks and options is None:
         print(
             f"  spot checks on MuJoCo (sqrt(N) = {args.amplitude:g} m), tolerance "
             f"{SPOT_TOLERANCE_DEG:g} deg:"
         )
+    elif data.spot_checks:
+        print(
+            f"  spot checks on MuJoCo's real spring ({options.describe()}; sqrt(N) = "
+            f"{args.amplitude:g} m) against the point-mass closed form;"
+        )
+        print(
+            "  the differences hold the real spring's effect, no tolerance claimed (the "
+            f"{SPOT_TOLERANCE_DEG:g} deg tolerance is for the point mass):"
+        )
+    if data.spot_checks:
         print("       Jc        h    theory (deg)   mujoco (deg)   diff (deg)   period (s)")
         for s in data.spot_checks:
             if s.error is None:
@@ -89,7 +105,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "precession-map",
         help="map of the precession per cycle over the scaled invariants, with MuJoCo checks",
         description="Lynch's Theta per modulation period (closed form) over Jc = 2J/N and "
-        "h = H/H_max(Jc), with the jumps of the rotation number marked and MuJoCo spot checks.",
+        "h = H/H_max(Jc), with the jumps of the rotation number marked and MuJoCo spot checks. "
+        "With the real-spring options (--spring-mass, --bob-radius, --air, ...) the spot checks "
+        "run the real spring; the map stays the point-mass closed form, so the differences are "
+        "the real spring's effect and no tolerance is claimed for them.",
     )
     p.add_argument("--out", required=True, metavar="FILE", help="figure: .png, .pdf or .svg")
     p.add_argument(
@@ -113,6 +132,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="M",
         help=f"envelope scale sqrt(N) of the spot checks, m ({SPOT_SQRT_N_M:g})",
     )
+    add_spring_options(p)
     p.add_argument("--force", action="store_true", help="overwrite an existing output file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
