@@ -109,6 +109,38 @@ def add_spring_options(p: argparse.ArgumentParser, *, air: bool = True) -> None:
     )
 
 
+_DEFAULTS = {
+    "spring_mass": 0.0,
+    "segments": None,
+    "bending_stiffness": 0.0,
+    "bob_radius": 0.0,
+    "bob_shape": "sphere",
+    "bob_height": 0.0,
+    "coil_radius": 0.02,
+    "air": False,
+    "air_density": None,
+    "air_viscosity": None,
+    "damping": 0.0,
+}
+"""The parser's defaults of the group (the paper's point mass)."""
+
+
+def real_spring_asked(args: argparse.Namespace) -> bool:
+    """True if any real-spring flag holds other than its default - decided without importing
+    MuJoCo, so a command that needs no model for the point mass (``info``) stays light.
+
+    A value equal to the default (``--spring-mass 0``) is the point mass; a bad value (NaN, a
+    negative mass) counts as asked, so :func:`spring_options_from` refuses it.
+    """
+    for dest, default in _DEFAULTS.items():
+        value = getattr(args, dest, default)
+        if value is None and default is None:
+            continue
+        if default is None or not value == default:
+            return True
+    return False
+
+
 def spring_options_from(args: argparse.Namespace):
     """The :class:`~swingspring_mj.core._spring_options.SpringOptions` of the parsed flags.
 

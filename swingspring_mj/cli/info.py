@@ -1,19 +1,85 @@
-"""The ``swingspring info`` command: parameters, derived quantities and invariants."""
+"""The ``swingspring info`` command: parameters, derived quantities and invariants.
+
+With the real-spring options (``--spring-mass``, ``--bob-radius``, ...) it adds the real
+spring's small-oscillation frequencies from the linearised MuJoCo model (the modes ``swingspring
+tune`` uses), its tuning ratio, the coil's rest length and its node masses. Without them it
+imports neither MuJoCo nor scipy (``tests/test_startup.py``).
+"""
 
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
-from swingspring_mj.cli._common import add_ic, add_params, params_from, state_from
+from swingspring_mj.cli._common import add_ic, add_params, dumps, params_from, state_from
+from swingspring_mj.cli._spring_options import (
+    add_spring_options,
+    real_spring_asked,
+    spring_options_from,
+)
 
 HELP = "parameters, derived quantities and invariants"
 
+UNITS = {
+    "omega_R": "rad/s",
+    "omega_Z": "rad/s",
+    "l0": "m",
+    "lambda": "1/(m s^2)",
+    "kappa": "1/(m s)",
+    "tuning": "(omega_Z / 2 omega_R)",
+    "period_R": "s",
+    "period_Z": "s",
+}
+
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("info", help=HELP, description=HELP)
+    p = sub.add_parser(
+        "info",
+        help=HELP,
+        description="The spring's parameters, derived quantities (the point mass's "
+        "frequencies, l0, lambda, kappa) and the invariants H, J, N of the initial state. With "
+        "the real-spring options (--spring-mass, --bob-radius, ...) also the real spring's "
+        "small-oscillation frequencies from the linearised MuJoCo model (as swingspring tune), "
+        "its tuning ratio, the coil's rest length and its node masses.",
+    )
     add_params(p)
     add_ic(p, help="initial state (default the paper's)")
+    add_spring_options(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
+
+
+def real_spring_info(params, options) -> dict[str, Any]:
+    """The real spring's numbers (the ``real_spring`` object of ``info --json``).
+
+    Frequencies are the undamped small-oscillation modes of the linearised MuJoCo model about
+    rest (:func:`~swingspring_mj.core._tune.small_oscillations`; losses act on velocities and
+    do not enter), Hz and rad/s; masses in kg, lengths in m.
+    """
+    from swingspring_mj.core._spring_options import node_masses, rest_length, segment_lengths
+    from swingspring_mj.core._tune import small_oscillations
+
+    segment_lengths(params, options)  # refuses a coil that cannot hang, a bob too large
+    modes = small_oscillations(params, options)
+    masses = node_masses(params, options)
+    n = options.segments
+    return {
+        "spring_options": options.as_dict(),
+        "description": options.describe(),
+        "swing_frequency_hz": modes.swing_hz,
+        "bounce_frequency_hz": modes.bounce_hz,
+        "swing_rad_s": modes.swing_rad_s,
+        "bounce_rad_s": modes.bounce_rad_s,
+        "tuning_ratio": modes.tuning,
+        "point_mass_tuning_ratio": params.derived()["tuning"],
+        "rest_length_m": rest_length(params, options),
+        "equilibrium_length_m": params.l,
+        "nodes": n,
+        "node_mass_inner_kg": float(masses[0]) if n > 1 else None,
+        "node_mass_bob_kg": float(masses[-1]),
+        "moving_mass_kg": float(masses.sum()),
+        "coil_mass_at_pivot_kg": options.spring_mass_kg / (2 * n),
+    }
 
 
 def run(args: argparse.Namespace) -> int:
@@ -23,25 +89,68 @@ def run(args: argparse.Namespace) -> int:
     state = state_from(args)
     # the same checks as every command that runs: a state info describes could be simulated
     state.check_for(params)
+    real = None
+    if real_spring_asked(args):  # the point mass imports no MuJoCo
+        options = spring_options_from(args)  # every value checked, with its flag
+        if not options.is_point_mass:
+            real = real_spring_info(params, options)
+    inv = invariants(envelopes_from_state(state.pos, state.vel, params.omega_R))
+    if args.json:
+        print(
+            dumps(
+                {
+                    "params": params.as_dict(),
+                    "derived": params.derived(),
+                    "ic": state.as_array().tolist(),
+                    "invariants": {"H": float(inv.H), "J": float(inv.J), "N": float(inv.N)},
+                    "real_spring": real,
+                }
+            )
+        )
+        return 0
     print("swinging spring parameters")
     for key, unit in (("m", "kg"), ("l", "m"), ("g", "m/s^2"), ("k", "N/m")):
         print(f"  {key:<9} = {getattr(params, key):.10g} {unit}")
     print("derived")
-    units = {
-        "omega_R": "rad/s",
-        "omega_Z": "rad/s",
-        "l0": "m",
-        "lambda": "1/(m s^2)",
-        "kappa": "1/(m s)",
-        "tuning": "(omega_Z / 2 omega_R)",
-        "period_R": "s",
-        "period_Z": "s",
-    }
     for key, value in params.derived().items():
-        print(f"  {key:<9} = {value:.10g} {units[key]}")
+        print(f"  {key:<9} = {value:.10g} {UNITS[key]}")
     print("initial state (paper coordinates)")
     print(f"  pos = {state.pos} m, vel = {state.vel} m/s")
-    inv = invariants(envelopes_from_state(state.pos, state.vel, params.omega_R))
     print("invariants (numerical-results normalisation)")
     print(f"  H = {float(inv.H):.6g} m^3, J = {float(inv.J):.6g} m^2, N = {float(inv.N):.6g} m^2")
+    if real is not None:
+        print_real_spring(real, params.derived())
     return 0
+
+
+def print_real_spring(real: dict[str, Any], derived: dict[str, float]) -> None:
+    """The real spring's block of the ``info`` table (``derived``: the point mass's)."""
+    print(f"real spring (MuJoCo model: {real['description']})")
+    print("  small oscillations of the linearised model (undamped), point mass beside:")
+    for name, key, pm in (("swing", "swing", "omega_R"), ("bounce", "bounce", "omega_Z")):
+        print(
+            f"  {name:<9} = {real[f'{key}_frequency_hz']:.10g} Hz = {real[f'{key}_rad_s']:.10g} "
+            f"rad/s (point mass {derived[pm]:.10g} rad/s)"
+        )
+    print(
+        f"  tuning    = {real['tuning_ratio']:.10g} (f_bounce / 2 f_swing; point mass "
+        f"{real['point_mass_tuning_ratio']:.10g})"
+    )
+    print(
+        f"  L0        = {real['rest_length_m']:.10g} m (the coil unstretched, "
+        f"l - (m + M/2) g / k; at rest l = {real['equilibrium_length_m']:.10g} m)"
+    )
+    n = real["nodes"]
+    if real["node_mass_inner_kg"] is None and real["coil_mass_at_pivot_kg"] == 0.0:
+        print(f"  nodes     = 1: the bob, {real['node_mass_bob_kg']:.10g} kg (massless coil)")
+        return
+    inner = (
+        f"{n - 1} inner nodes of {real['node_mass_inner_kg']:.6g} kg, "
+        if real["node_mass_inner_kg"] is not None
+        else ""
+    )
+    print(
+        f"  nodes     = {n}: {inner}the bob's node {real['node_mass_bob_kg']:.10g} kg "
+        f"(bob + M/2n); moving mass {real['moving_mass_kg']:.10g} kg "
+        f"(+ {real['coil_mass_at_pivot_kg']:.6g} kg of coil at the pivot)"
+    )
