@@ -223,6 +223,8 @@ def test_spot_checks_against_mujoco_from_the_command_line(tmp_path):
         PAPER_DEG, abs=1e-4
     )
     assert data["monodromy_lift_change_deg"] == pytest.approx(-360.0, abs=1e-6)
+    # the paper's point mass: no real-spring options, the stated tolerance claimed
+    assert data["spring_options"] is None and data["spot_tolerance_deg"] == pm.SPOT_TOLERANCE_DEG
     checks = data["spot_checks"]
     assert len(checks) == 2 and data["spot_failures"] == 0
     for c, (jc, h) in zip(checks, pm.spot_check_points(2), strict=True):

@@ -31,6 +31,19 @@ CASES = {
     "import swingspring_mj and list its names": "import swingspring_mj\ndir(swingspring_mj)",
     "swingspring --help": "from swingspring_mj.cli import main\nmain(['--help'])",
     "swingspring info": "from swingspring_mj.cli import main\nmain(['info'])",
+    "swingspring info --json": "from swingspring_mj.cli import main\nmain(['info', '--json'])",
+    # the point mass's values of the real-spring options need no model either
+    "swingspring info --spring-mass 0": (
+        "from swingspring_mj.cli import main\nmain(['info', '--spring-mass', '0'])"
+    ),
+    # --help of every command builds its parser only (its defaults from light modules)
+    **{
+        f"swingspring {name} --help": (
+            f"from swingspring_mj.cli import main\ntry:\n    main([{name!r}, '--help'])\n"
+            "except SystemExit:\n    pass"
+        )
+        for name in ("precession-map", "reproduce", "compare", "precession", "simulate")
+    },
 }
 
 
@@ -55,6 +68,12 @@ def test_quick_paths_import_neither_mujoco_nor_scipy(case, tmp_path):
     modules = imported_modules(CASES[case], tmp_path)
     assert "swingspring_mj" in modules
     assert not modules & set(HEAVY), f"{case} imported {sorted(modules & set(HEAVY))}"
+
+
+def test_info_of_a_real_spring_builds_the_model(tmp_path):
+    # the guard can fail: info with a real spring linearises the MuJoCo model
+    code = "from swingspring_mj.cli import main\nmain(['info', '--spring-mass', '0.1'])"
+    assert "mujoco" in imported_modules(code, tmp_path)
 
 
 def test_the_probe_sees_a_heavy_import(tmp_path):

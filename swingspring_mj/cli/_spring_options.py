@@ -30,14 +30,20 @@ STANDARD_AIR_DENSITY = 1.204
 STANDARD_AIR_VISCOSITY = 1.81e-5
 
 
-def add_spring_options(p: argparse.ArgumentParser, *, air: bool = True) -> None:
+def add_spring_options(
+    p: argparse.ArgumentParser, *, air: bool = True, hidden: bool = False
+) -> None:
     """The real-spring options group (all default to the paper's point mass).
 
-    ``air=False`` leaves out the loss options (``tune``: losses do not move the modes).
+    ``air=False`` leaves out the loss options (``tune``: losses do not move the modes);
+    ``hidden=True`` parses them without listing them in ``--help`` (a command that refuses them
+    with its reason, ``reproduce``).
     """
     g = p.add_argument_group(
         "real spring (MuJoCo only; default: the paper's point mass on a massless, lossless spring)"
     )
+    if hidden:
+        g = _Hidden(g)
     g.add_argument(
         "--spring-mass", type=float, default=0.0, metavar="KG", help="mass of the coil, kg (0)"
     )
@@ -109,6 +115,17 @@ def add_spring_options(p: argparse.ArgumentParser, *, air: bool = True) -> None:
     )
 
 
+class _Hidden:
+    """An argument group whose arguments parse but do not show in ``--help``."""
+
+    def __init__(self, group) -> None:
+        self._group = group
+
+    def add_argument(self, *names: str, **kwargs):
+        kwargs["help"] = argparse.SUPPRESS
+        return self._group.add_argument(*names, **kwargs)
+
+
 _DEFAULTS = {
     "spring_mass": 0.0,
     "segments": None,
@@ -125,20 +142,30 @@ _DEFAULTS = {
 """The parser's defaults of the group (the paper's point mass)."""
 
 
-def real_spring_asked(args: argparse.Namespace) -> bool:
-    """True if any real-spring flag holds other than its default - decided without importing
-    MuJoCo, so a command that needs no model for the point mass (``info``) stays light.
+def asked_flags(args: argparse.Namespace) -> list[str]:
+    """The real-spring options given with a value other than the default, as command-line
+    words (``["--spring-mass", "0.1", "--air"]``) - decided without importing MuJoCo.
 
-    A value equal to the default (``--spring-mass 0``) is the point mass; a bad value (NaN, a
-    negative mass) counts as asked, so :func:`spring_options_from` refuses it.
+    A value equal to the default (``--spring-mass 0``) is the point mass and not listed; a bad
+    value (NaN, a negative mass) is listed, so that it is refused rather than ignored.
     """
+    words: list[str] = []
     for dest, default in _DEFAULTS.items():
         value = getattr(args, dest, default)
-        if value is None and default is None:
+        if (value is None and default is None) or (default is not None and value == default):
             continue
-        if default is None or not value == default:
-            return True
-    return False
+        words.append("--" + dest.replace("_", "-"))
+        if isinstance(value, float):
+            words.append(f"{value:g}")
+        elif not isinstance(value, bool):  # --air is a switch
+            words.append(str(value))
+    return words
+
+
+def real_spring_asked(args: argparse.Namespace) -> bool:
+    """True if any real-spring option holds other than its default (:func:`asked_flags`), so a
+    command that needs no model for the point mass (``info``) stays light."""
+    return bool(asked_flags(args))
 
 
 def spring_options_from(args: argparse.Namespace):
