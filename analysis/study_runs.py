@@ -245,9 +245,7 @@ def run_mujoco_batch(
 ) -> list[Measurement]:
     """The :class:`Measurement` of MuJoCo runs of ``jobs`` (see :func:`run_jobs`); ``options``
     the real spring (``None``: the point mass)."""
-    return [
-        r.measurement for r in run_jobs("mujoco", jobs, sample_dt=sample_dt, options=options)
-    ]
+    return [r.measurement for r in run_jobs("mujoco", jobs, sample_dt=sample_dt, options=options)]
 
 
 class Table:
