@@ -77,6 +77,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 import swingspring_mj as ss
+from swingspring_mj._engines import check_run
 from swingspring_mj.analysis._map_defaults import (
     DEFAULT_GRID,
     DEFAULT_SPOT_CHECKS,
@@ -88,7 +89,7 @@ from swingspring_mj.analysis._map_defaults import (
     SPOT_SQRT_N_M,
     SPOT_TOLERANCE_DEG,
 )
-from swingspring_mj.analysis.study_amplitude import CYCLES, run_mujoco_batch
+from swingspring_mj.analysis.study_amplitude import CYCLES, run_mujoco_batch, sample_dt_for
 from swingspring_mj.core._errors import SwingSpringError
 from swingspring_mj.theory._closed_form import ClosedFormSolution
 from swingspring_mj.theory._scaled import h_max, realise, scaled_invariants
@@ -272,6 +273,7 @@ def run_spot_checks(
     params: ss.SpringParams = ss.PAPER_PARAMS,
     cycles: float = CYCLES,
     options: SpringOptions | None = None,
+    dt: float | None = None,
 ) -> tuple[SpotCheck, ...]:
     """MuJoCo runs (one batch per group of similar durations) at ``points`` ``(Jc, h)``.
 
@@ -279,7 +281,10 @@ def run_spot_checks(
     (:class:`~swingspring_mj.core._spring_options.SpringOptions`: coil, finite bob, losses) from
     the same states; the theory stays the point-mass closed form of ``params``, so the
     differences then hold the real spring's effect (no tolerance applies to them). ``None`` or
-    the default options: the paper's point mass.
+    the default options: the paper's point mass. ``dt`` is MuJoCo's RK4 step, s (``None``: its
+    default; a light coil in many segments needs a finer one). Every run is checked before any
+    runs (:func:`~swingspring_mj.check_run`; for a real spring also its time step against the
+    coil's fastest mode).
     """
     if not (math.isfinite(sqrt_N) and 0.0 < sqrt_N <= 0.1 * params.l):
         raise SwingSpringError(
@@ -287,7 +292,7 @@ def run_spot_checks(
             f"(0, {0.1 * params.l:g}] m, where the modulation theory applies",
             parameter="sqrt_N",
         )
-    options = _real_spring(options, params)
+    options = _real_spring(options, params, dt)
     jobs, theory = [], []
     for jc, h in points:
         env = realise(jc, h, sqrt_N**2)
@@ -295,7 +300,30 @@ def run_spot_checks(
         sol = ss.theory.closed_form_solution(state, params)
         theory.append((float(principal_deg(math.degrees(sol.precession_per_period))), sol.period_s))
         jobs.append((state, params, cycles * sol.period_s))
-    results = run_mujoco_batch(jobs, options=options)
+    for state, _, duration in jobs:  # before any run
+        sample_dt = sample_dt_for(duration)
+        try:
+            check_run(
+                "mujoco",
+                state,
+                params,
+                duration=duration,
+                sample_dt=sample_dt,
+                dt=dt,
+                options=options,
+            )
+        except SwingSpringError as exc:
+            if exc.parameter != "sample_dt":
+                raise
+            # the spot checks choose their sampling: the time step is what to change
+            finer = [s for s in _ROUND_STEPS if s <= dt] or [_ROUND_STEPS[-1]]
+            raise SwingSpringError(
+                f"time step dt = {dt:g} s does not divide the spot checks' sample interval "
+                f"{sample_dt:g} s (0.1 s for runs beyond 5000 s); give a time step that "
+                f"divides it, e.g. {finer[0]:g} s",
+                parameter="dt",
+            ) from exc
+    results = run_mujoco_batch(jobs, options=options, dt=dt)
     out = []
     for (jc, h), (state, _, dur), (th, tp), m in zip(points, jobs, theory, results, strict=True):
         diff = float(principal_deg(m.step_deg - th)) if m.ok else math.nan
@@ -317,9 +345,16 @@ def run_spot_checks(
     return tuple(out)
 
 
-def _real_spring(options: SpringOptions | None, params: ss.SpringParams) -> SpringOptions | None:
-    """``options`` if they describe a real spring that can hang as ``params`` says (checked
-    before any run: the coil's rest length, the bob's size), ``None`` for the point mass."""
+_ROUND_STEPS = (0.0025, 0.002, 0.00125, 0.001, 0.000625, 0.0005, 0.0004, 0.00025, 0.0002, 1e-4)
+"""Time steps that divide both sample intervals of the spot checks (0.05 and 0.1 s), s."""
+
+
+def _real_spring(
+    options: SpringOptions | None, params: ss.SpringParams, dt: float | None = None
+) -> SpringOptions | None:
+    """``options`` if they describe a real spring that can hang as ``params`` says and run at
+    the time step ``dt`` (s; ``None``: MuJoCo's default), checked before any run (the coil's
+    rest length, the bob's size, the coil's fastest mode); ``None`` for the point mass."""
     if options is None:
         return None
     from swingspring_mj.core._spring_options import SpringOptions, segment_lengths
@@ -332,6 +367,13 @@ def _real_spring(options: SpringOptions | None, params: ss.SpringParams) -> Spri
     if options.is_point_mass:
         return None
     segment_lengths(params, options)  # refuses a coil that cannot hang, a bob too large
+    if options.segments > 1:  # the fastest mode of the chain bounds the explicit step
+        from swingspring_mj.core._model import build_model
+        from swingspring_mj.core._sampling import DEFAULT_DT
+        from swingspring_mj.core._spring_options import check_real_time_step
+
+        step = DEFAULT_DT if dt is None else dt
+        check_real_time_step(build_model(params, options=options), step, options)
     return options
 
 
@@ -478,6 +520,7 @@ def compute(
     threshold_deg: float = JUMP_THRESHOLD_DEG,
     symmetric: bool = True,
     options: SpringOptions | None = None,
+    dt: float | None = None,
 ) -> PrecessionMapData:
     """Evaluate the map (and the spot checks).
 
@@ -504,9 +547,14 @@ def compute(
     options : SpringOptions, optional
         The real spring of the spot checks (:func:`run_spot_checks`); the map stays the
         point-mass closed form. ``None`` (or the default options): the paper's point mass.
+    dt : float, optional
+        MuJoCo's RK4 step of the spot checks, s (its default when ``None``).
     """
     grid, spot_checks = _check_counts(quick, grid, spot_checks)
-    options = _real_spring(options, params)  # before any work
+    if spot_checks:
+        options = _real_spring(options, params, dt)  # before any work
+    else:
+        options = _real_spring(options, params)
     xs = cell_centres(grid) if jc is None else np.asarray(jc, dtype=float)
     ys = cell_centres(grid) if h is None else np.asarray(h, dtype=float)
     timings: dict[str, float] = {}
@@ -525,7 +573,7 @@ def compute(
     t0 = time.perf_counter()
     checks = (
         run_spot_checks(
-            spot_check_points(spot_checks), sqrt_N=sqrt_N, params=params, options=options
+            spot_check_points(spot_checks), sqrt_N=sqrt_N, params=params, options=options, dt=dt
         )
         if spot_checks
         else ()

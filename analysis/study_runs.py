@@ -182,7 +182,9 @@ def _study_run(run: Run, duration: float) -> StudyRun:
     return StudyRun(m, warned, c_ratio)
 
 
-def _key(engine: str, job: Job, sample_dt: float, options: dict | None = None) -> tuple:
+def _key(
+    engine: str, job: Job, sample_dt: float, options: dict | None = None, dt: float | None = None
+) -> tuple:
     state, params, duration = job
     return (
         engine,
@@ -191,6 +193,7 @@ def _key(engine: str, job: Job, sample_dt: float, options: dict | None = None) -
         round(float(duration), 9),
         float(sample_dt),
         None if options is None else tuple(sorted(options.items())),
+        None if dt is None else float(dt),
     )
 
 
@@ -205,6 +208,7 @@ def run_jobs(
     *,
     sample_dt: float | None = None,
     options: SpringOptions | None = None,
+    dt: float | None = None,
 ) -> list[StudyRun]:
     """Run ``engine`` on every job (on the sweep's runner), measured; cached per process.
 
@@ -212,10 +216,10 @@ def run_jobs(
     jobs of one spring and one duration as one batch, on all cores. ``options`` makes every
     run the real spring (:class:`~swingspring_mj.core._spring_options.SpringOptions`; MuJoCo
     only, the other engines refuse it as failed runs); ``None`` (or the default options) is the
-    paper's point mass.
+    paper's point mass. ``dt`` is the engine's time step, s (``None``: its default).
     """
     opts = None if options is None or options.is_point_mass else options.as_dict()
-    keys = [_key(engine, job, sample_dt or sample_dt_for(job[2]), opts) for job in jobs]
+    keys = [_key(engine, job, sample_dt or sample_dt_for(job[2]), opts, dt) for job in jobs]
     todo = {key: job for key, job in zip(keys, jobs, strict=True) if key not in _CACHE}
     points = [
         {
@@ -224,7 +228,7 @@ def run_jobs(
             "ic": [float(x) for x in job[0].as_array()],
             "duration": float(job[2]),
             "sample_dt": key[4],
-            "dt": None,
+            "dt": dt,
             "options": opts,
         }
         for i, (key, job) in enumerate(todo.items())
@@ -242,10 +246,13 @@ def run_mujoco_batch(
     *,
     sample_dt: float | None = None,
     options: SpringOptions | None = None,
+    dt: float | None = None,
 ) -> list[Measurement]:
     """The :class:`Measurement` of MuJoCo runs of ``jobs`` (see :func:`run_jobs`); ``options``
-    the real spring (``None``: the point mass)."""
-    return [r.measurement for r in run_jobs("mujoco", jobs, sample_dt=sample_dt, options=options)]
+    the real spring (``None``: the point mass), ``dt`` MuJoCo's time step (``None``: its
+    default)."""
+    runs = run_jobs("mujoco", jobs, sample_dt=sample_dt, options=options, dt=dt)
+    return [r.measurement for r in runs]
 
 
 class Table:

@@ -115,6 +115,10 @@ def test_map_without_options_is_the_point_mass(tmp_path, capsys):
         (["--bob-radius", 0.6], "--bob-radius"),
         (["--spring-mass", 10], "cannot hang"),
         (["--bob-radius", 0.03, "--damping", "inf"], "--damping"),
+        # a 10 g coil in 16 segments: its fastest mode (2000 rad/s) needs dt <= 0.9 ms
+        (["--spring-mass", 0.01], "too coarse for the fastest mode"),
+        (["--bob-radius", 0.05, "--dt", 0.0007], "e.g. 0.000625 s (set with --dt)"),
+        (["--dt", -1], "--dt"),
     ],
 )
 def test_map_refuses_bad_spring_options_before_any_run(tmp_path, capsys, argv, words):

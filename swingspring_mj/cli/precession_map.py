@@ -45,7 +45,11 @@ def run(args: argparse.Namespace) -> int:
     configure_headless()
     start = time.perf_counter()
     data = compute(
-        grid=args.grid, spot_checks=args.spot_checks, sqrt_N=args.amplitude, options=options
+        grid=args.grid,
+        spot_checks=args.spot_checks,
+        sqrt_N=args.amplitude,
+        options=options,
+        dt=args.dt,
     )
     fig = draw(data)
     t0 = time.perf_counter()
@@ -131,6 +135,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         default=SPOT_SQRT_N_M,
         metavar="M",
         help=f"envelope scale sqrt(N) of the spot checks, m ({SPOT_SQRT_N_M:g})",
+    )
+    p.add_argument(
+        "--dt",
+        type=float,
+        default=None,
+        metavar="S",
+        help="MuJoCo RK4 step of the spot checks, s (0.00125); a light coil in many segments "
+        "needs a finer one; must divide 0.05 s",
     )
     add_spring_options(p)
     p.add_argument("--force", action="store_true", help="overwrite an existing output file")
