@@ -14,6 +14,15 @@ modulation period (plateau spacing), and the invariants of the envelopes scaled 
 that keeps the motion's shape would leave constant: ``N / N0`` (the energy of the swing in
 amplitude^2), ``J / N`` and ``H / N^{3/2}`` (both constant for a uniform decay).
 
+Each run is a sweep point with the real-spring keys (``spring_mass``, ``segments``,
+``bob_radius``, ``air``, ``damping``), run and measured by the sweep's runner
+(:func:`~swingspring_mj.analysis.sweep.chunk.run_points`) in this process, one after the other,
+each a MuJoCo batch of one state on one thread (as the runner runs it anywhere). Not as chunks
+on the sweep's process pool: the study needs each run's whole trajectory - the envelopes'
+invariants and the energy at every sample, the plateau times and the steps of its precession -
+and a chunk returns only the summary numbers of its runs; the two runs (air alone, air and
+damping) are all there is to spread, and they differ in their coil, so they share no batch.
+
 Run: ``python -m swingspring_mj.analysis.study_air_drag [--quick] [--scale S] [--damping NS_PER_M]
 [--duration S] [--out DIR]``; writes ``air_drag.png`` and prints the steps and a summary.
 """
@@ -23,7 +32,6 @@ from __future__ import annotations
 import argparse
 import math
 import time
-import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,14 +39,15 @@ import numpy as np
 from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
+from swingspring_mj.analysis.sweep.chunk import run_points
 from swingspring_mj.core._envelopes import envelopes_from_state, invariants
 from swingspring_mj.core._errors import SwingSpringError
-from swingspring_mj.core._spring_options import SpringOptions, run_real_spring
+from swingspring_mj.core._spring_options import SpringOptions
 from swingspring_mj.core._state import PAPER_STATE
 from swingspring_mj.core._tune import small_oscillations, tune
-from swingspring_mj.measure._measure import measure_precession
 
 from ._style import DPI, new_figure, style
+from .study_runs import point
 
 __all__ = ["FIGURE_NAME", "AirDragData", "compute", "draw", "main"]
 
@@ -48,6 +57,8 @@ BOB_RADIUS = 0.03
 SPRING_MASS, SEGMENTS = 0.02, 2
 DEMO_S = 600.0
 """A demonstration's length: ten minutes of a lecture."""
+SAMPLE_DT = 0.05
+"""Output interval, s."""
 
 
 @dataclass(frozen=True)
@@ -80,6 +91,9 @@ def _smooth(u: NDArray, width: int) -> NDArray:
 def compute(
     *, scale: float = 5.0, damping: float = 0.0, duration: float = 3000.0, dt: float = 0.00125
 ) -> AirDragData:
+    """One run of the tuned demonstration spring in standard air (coil damping ``damping``
+    N s/m), the paper's state times ``scale``, for ``duration`` s at MuJoCo's step ``dt`` s;
+    its invariants over time (two-period means) and its steps."""
     res = tune(
         stiffness_n_per_m=K,
         rest_length_m=L0,
@@ -97,7 +111,10 @@ def compute(
     )
     modes = small_oscillations(params, opts)
     state = PAPER_STATE.scaled(scale)
-    run = run_real_spring(state, params, opts, duration=duration, dt=dt)
+    p = point(0, state, params, duration, sample_dt=SAMPLE_DT, dt=dt, options=opts)
+    (run,) = run_points([p], ["mujoco"], nthread=None)
+    if run.trajectory is None:
+        raise SwingSpringError(f"the air-drag study's {run.status}")
     tr = run.trajectory
     env = envelopes_from_state(tr.pos, tr.vel, modes.swing_rad_s, tr.t)
     inv = invariants(env)
@@ -105,13 +122,10 @@ def compute(
     n = _smooth(np.asarray(inv.N), width)
     j = _smooth(np.asarray(inv.J), width)
     h = _smooth(np.asarray(inv.H), width)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        try:
-            prec = measure_precession(tr)
-            plateaus, steps = prec.plateau_times_s, prec.steps_deg
-        except SwingSpringError:
-            plateaus, steps = np.array([]), np.array([])
+    if run.result is not None:  # measured by the runner (None: no step could be measured)
+        plateaus, steps = run.result.plateau_times_s, run.result.steps_deg
+    else:
+        plateaus, steps = np.array([]), np.array([])
     return AirDragData(
         t=tr.t,
         n_scaled=n / n[width],

@@ -7,46 +7,67 @@ integrators - ``Euler`` (MuJoCo's default: semi-implicit, velocities first), ``i
 * the error of the precession per modulation cycle and of the modulation period against the
   ``exact`` engine (the full nonlinear equations, 6th-order symplectic at a fixed small step),
   both measured by the same conic-fit yardstick on the same samples;
-* the energy drift over the run (``max |E - E0| / E0``, MuJoCo's own energy);
-* the cost per simulated second (CPU time of the run / its duration, one thread).
+* the energy drift over the run (``max |E - E0| / E0``);
+* the cost per simulated second (CPU s of stepping / simulated s, one thread).
+
+The runs are sweep points with the sweep's ``integrator`` and ``dt`` keys, run and measured by
+the sweep's runner, one chunk per run on the sweep's local executor (all cores;
+:func:`~swingspring_mj.analysis.study_runs.run_records`), the ``exact`` reference among them.
+The cost is a timing, so it is not taken from those runs (several share the cores, and a run's
+CPU time there includes its measurement): a separate, small timed pass afterwards runs each
+integrator and step in this process, single-threaded, for :data:`TIMING_STEPS` steps
+(:func:`~swingspring_mj.core._mujoco_engine.simulate_mujoco`, the stepping and sampling the
+runner's runs do), and keeps the best CPU time of :data:`TIMING_REPEATS`.
 
 Run: ``python -m swingspring_mj.analysis.study_integrators [--quick] [--out DIR] [--workers N]``.
-It writes
-``integrators.png`` and prints the table and the recommendation. The full study (1000 s runs)
-takes ~2-4 minutes on 2 cores, ``--quick`` (400 s, four steps) well under one.
+It writes ``integrators.png`` and ``integrators.json`` and prints the table and the
+recommendation. The full study (1000 s runs) takes ~2 minutes on 2 cores, ``--quick`` (400 s,
+four steps) ~15 s.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
-import os
 import time
-import warnings
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from swingspring_mj._engines import simulate
-from swingspring_mj.core._errors import SwingSpringError
 from swingspring_mj.core._params import PAPER_PARAMS
-from swingspring_mj.core._spring_options import INTEGRATORS, run_real_spring
 from swingspring_mj.core._state import PAPER_STATE
-from swingspring_mj.measure._measure import measure_precession
 
 from ._style import DPI, new_figure, style
+from .study_runs import point, run_records, workers_arg
 
-__all__ = ["FIGURE_NAME", "Row", "compute", "draw", "main", "recommend"]
+__all__ = [
+    "FIGURE_NAME",
+    "INTEGRATORS",
+    "Row",
+    "compute",
+    "draw",
+    "main",
+    "recommend",
+    "runs",
+    "step_cost",
+]
 
 FIGURE_NAME = "integrators.png"
+INTEGRATORS = ("Euler", "implicit", "implicitfast", "RK4")
+"""MuJoCo's integrators in the order of the table (the sweep's ``integrator`` names)."""
 DTS_MS = (0.25, 0.5, 1.0, 2.5, 5.0, 10.0)
 QUICK_DTS_MS = (0.5, 1.25, 5.0, 10.0)
 DURATION = 1000.0
 QUICK_DURATION = 400.0
 SAMPLE_DT = 0.05
+TIMING_STEPS = 40_000
+"""Steps of each timed run (10 s of simulated time at 0.25 ms, 400 s at 10 ms): long enough that
+building the model and the per-call overheads vanish against the stepping."""
+QUICK_TIMING_STEPS = 20_000
+TIMING_REPEATS = 3
+"""Timed runs per integrator and step; the best (least CPU) is kept."""
 
 
 @dataclass(frozen=True)
@@ -61,66 +82,103 @@ class Row:
     cost_s_per_s: float
 
 
-def _measure(traj):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        try:
-            res = measure_precession(traj)
-        except SwingSpringError:
-            return math.nan, math.nan
-    return res.precession_per_cycle_deg, res.modulation_period_s
+def _relative_cost(integrator: str, dt_ms: float) -> float:
+    """Rough CPU of a run, for starting the slowest first: RK4's step costs ~4 Euler steps."""
+    return (4.0 if integrator == "RK4" else 1.0) / dt_ms
 
 
-def _reference(duration: float) -> tuple[float, float]:
-    return _measure(simulate("exact", PAPER_STATE, PAPER_PARAMS, duration=duration))
+def runs(
+    *, quick: bool = False, workers: int | None = None
+) -> tuple[dict[tuple[str, float], dict], float, float]:
+    """Every integrator at every step, and the exact reference, on the sweep's runner.
+
+    Returns the measured values of each run (the sweep's run variables, NaN where the run or
+    its measurement failed) by ``(integrator, dt_ms)``, and the reference's step (deg) and
+    modulation period (s).
+    """
+    duration = QUICK_DURATION if quick else DURATION
+    dts = QUICK_DTS_MS if quick else DTS_MS
+    combos = sorted(
+        ((name, dt) for name in INTEGRATORS for dt in dts),
+        key=lambda c: _relative_cost(*c),
+        reverse=True,
+    )
+    tasks = [(["exact"], point(0, PAPER_STATE, PAPER_PARAMS, duration, sample_dt=SAMPLE_DT))]
+    tasks += [
+        (
+            ["mujoco"],
+            point(
+                i + 1,
+                PAPER_STATE,
+                PAPER_PARAMS,
+                duration,
+                sample_dt=SAMPLE_DT,
+                dt=dt_ms * 1e-3,
+                integrator=name,
+            ),
+        )
+        for i, (name, dt_ms) in enumerate(combos)
+    ]
+    # the exact run (~1 s) after the two slowest, so that it does not hold up the start
+    tasks.insert(min(2, len(tasks) - 1), tasks.pop(0))
+    records = run_records(tasks, workers=workers)
+    by_index = {recs[0]["point"]: recs[0] for recs in records}
+    ref = by_index[0]["values"]
+    values = {combo: by_index[i + 1]["values"] for i, combo in enumerate(combos)}
+    return values, ref["precession_per_cycle_deg"], ref["modulation_period_s"]
 
 
-def _one(args: tuple[str, float, float, float, float]) -> Row:
-    integrator, dt_ms, duration, ref_step, ref_period = args
-    t0 = time.process_time()  # CPU of this worker: the machine may be shared
-    try:
-        run = run_real_spring(
+def step_cost(
+    integrator: str, dt_ms: float, *, steps: int = TIMING_STEPS, repeats: int = TIMING_REPEATS
+) -> float:
+    """CPU seconds per simulated second of the paper's run with ``integrator`` at ``dt_ms`` ms:
+    ``steps`` steps in this process on one thread, the best of ``repeats`` timings."""
+    from swingspring_mj.core._mujoco_engine import simulate_mujoco
+
+    dt = dt_ms * 1e-3
+    duration = max(1, round(steps * dt / SAMPLE_DT)) * SAMPLE_DT
+    best = math.inf
+    for _ in range(repeats):
+        t0 = time.process_time()
+        simulate_mujoco(
             PAPER_STATE,
             PAPER_PARAMS,
             duration=duration,
-            dt=dt_ms * 1e-3,
+            dt=dt,
             sample_dt=SAMPLE_DT,
             integrator=integrator,
             nthread=1,
         )
-    except SwingSpringError:
-        return Row(integrator, dt_ms, *([math.nan] * 6))
-    cost = (time.process_time() - t0) / duration
-    tr = run.trajectory
-    step, period = _measure(tr)
-    drift = float(np.max(np.abs(tr.energy - tr.energy[0])) / tr.energy[0])
-    return Row(
-        integrator=integrator,
-        dt_ms=dt_ms,
-        step_deg=step,
-        step_error_deg=abs(step - ref_step),
-        period_s=period,
-        period_error_s=abs(period - ref_period),
-        energy_drift=drift,
-        cost_s_per_s=cost,
-    )
+        best = min(best, time.process_time() - t0)
+    return best / duration
 
 
-def compute(*, quick: bool = False, workers: int | None = None) -> tuple[list[Row], float, float]:
-    """All runs; returns the rows and the exact reference (step in degrees, period in s)."""
-    duration = QUICK_DURATION if quick else DURATION
-    dts = QUICK_DTS_MS if quick else DTS_MS
-    ref_step, ref_period = _reference(duration)
-    jobs = [(name, dt, duration, ref_step, ref_period) for name in INTEGRATORS for dt in dts]
-    # the slowest first, so two workers finish together
-    jobs.sort(key=lambda j: (j[0] == "RK4") * 4.0 / j[1] + 1.0 / j[1], reverse=True)
-    workers = workers or min(2, os.cpu_count() or 1)
-    if workers > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            rows = list(pool.map(_one, jobs))
-    else:
-        rows = [_one(j) for j in jobs]
-    rows.sort(key=lambda r: (list(INTEGRATORS).index(r.integrator), r.dt_ms))
+def compute(
+    *, quick: bool = False, workers: int | None = None, timing: bool = True
+) -> tuple[list[Row], float, float]:
+    """All runs, then the timed pass (``timing=False``: cost NaN); returns the rows in table
+    order and the exact reference (step in degrees, period in s)."""
+    values, ref_step, ref_period = runs(quick=quick, workers=workers)
+    steps = QUICK_TIMING_STEPS if quick else TIMING_STEPS
+    rows = []
+    for name in INTEGRATORS:
+        for dt_ms in sorted(dt for n, dt in values if n == name):
+            v = values[(name, dt_ms)]
+            step, period = v["precession_per_cycle_deg"], v["modulation_period_s"]
+            ran = math.isfinite(v["energy_max_rel_drift"])  # NaN: the run itself failed
+            cost = step_cost(name, dt_ms, steps=steps) if timing and ran else math.nan
+            rows.append(
+                Row(
+                    integrator=name,
+                    dt_ms=dt_ms,
+                    step_deg=step,
+                    step_error_deg=abs(step - ref_step),
+                    period_s=period,
+                    period_error_s=abs(period - ref_period),
+                    energy_drift=v["energy_max_rel_drift"],
+                    cost_s_per_s=cost,
+                )
+            )
     return rows, ref_step, ref_period
 
 
@@ -181,7 +239,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="400 s runs, four time steps")
     parser.add_argument("--out", type=Path, default=Path("docs"), help="figure folder")
-    parser.add_argument("--workers", type=int, default=None, help="processes (default 2)")
+    parser.add_argument(
+        "--workers", type=workers_arg, default=None, help="processes (default: all cores)"
+    )
     args = parser.parse_args(argv)
     t0 = time.perf_counter()
     rows, ref_step, ref_period = compute(quick=args.quick, workers=args.workers)

@@ -6,6 +6,13 @@ by :func:`~swingspring_mj.measure_precession`); this module turns the jobs into 
 the runs into :class:`Measurement` by the studies' rules, and caches the results per process
 (the paper's case is shared by the studies and the precession map).
 
+Studies whose runs differ in more than the initial state (a time step, an integrator, a coil
+per run: :mod:`.study_integrators`, :mod:`.study_spring_mass`) cannot share a MuJoCo batch, so
+:func:`run_records` runs them as the sweep runs its chunks - one chunk per point, on the
+sweep's local executor (a process pool, :func:`~swingspring_mj.analysis.sweep.executors.
+local_executor`) - and returns the chunk records (the numbers of
+:data:`~swingspring_mj.analysis.sweep.chunk.RUN_VARIABLES`); :func:`point` builds their points.
+
 The studies' rules are the measurement's: a run is recorded as failed (``error`` set, NaN
 numbers) when it or its measurement fails - which includes maxima closer than
 :data:`~swingspring_mj.measure._precession.MIN_CYCLE_IN_PERIODS` pendular periods (the fast
@@ -41,9 +48,12 @@ __all__ = [
     "clear_cache",
     "closed_form_columns",
     "measure",
+    "point",
     "run_jobs",
     "run_mujoco_batch",
+    "run_records",
     "sample_dt_for",
+    "workers_arg",
 ]
 
 CYCLES = 2.7
@@ -204,22 +214,97 @@ def run_jobs(engine: str, jobs: Sequence[Job], *, sample_dt: float | None = None
     keys = [_key(engine, job, sample_dt or sample_dt_for(job[2])) for job in jobs]
     todo = {key: job for key, job in zip(keys, jobs, strict=True) if key not in _CACHE}
     points = [
-        {
-            "index": i,
-            "params": job[1].as_dict(),
-            "ic": [float(x) for x in job[0].as_array()],
-            "duration": float(job[2]),
-            "sample_dt": key[4],
-            "dt": None,
-        }
+        point(i, job[0], job[1], job[2], sample_dt=key[4])
         for i, (key, job) in enumerate(todo.items())
     ]
     runs = run_points(points, [engine], nthread=None) if points else []
-    for key, point, run in zip(todo, points, runs, strict=True):
+    for key, p, run in zip(todo, points, runs, strict=True):
         if len(_CACHE) >= _CACHE_MAX:
             _CACHE.pop(next(iter(_CACHE)))
-        _CACHE[key] = _study_run(run, point["duration"])
+        _CACHE[key] = _study_run(run, p["duration"])
     return [_CACHE[key] for key in keys]
+
+
+def point(
+    index: int,
+    state: ss.InitialState,
+    params: ss.SpringParams,
+    duration: float,
+    *,
+    sample_dt: float = DEFAULT_SAMPLE_DT,
+    dt: float | None = None,
+    options: Any = None,
+    integrator: str = "RK4",
+) -> dict[str, Any]:
+    """A sweep point (the keys :func:`~swingspring_mj.analysis.sweep.chunk.run_points` reads)
+    for one run: ``state`` of the spring ``params`` for ``duration`` s, sampled every
+    ``sample_dt`` s, at MuJoCo's step ``dt`` s (None: the engine's default), with the real
+    spring's :class:`~swingspring_mj.SpringOptions` ``options`` (None or the default: the point
+    mass) and MuJoCo's ``integrator``."""
+    real = options is not None and not options.is_point_mass
+    return {
+        "index": int(index),
+        "params": params.as_dict(),
+        "ic": [float(x) for x in state.as_array()],
+        "duration": float(duration),
+        "sample_dt": float(sample_dt),
+        "dt": None if dt is None else float(dt),
+        "options": options.as_dict() if real else None,
+        "integrator": integrator,
+    }
+
+
+def run_records(
+    tasks: Sequence[tuple[Sequence[str], dict[str, Any]]], *, workers: int | None = None
+) -> list[list[dict[str, Any]]]:
+    """The chunk records of every task ``(engines, point)``: one chunk per task, run by the
+    sweep's local executor (``workers`` processes, default all cores; one task or one worker:
+    in this process), the chunks started in the order given (put the slowest first).
+
+    Returns, per task, one record per engine in its order: ``point``, ``engine``, ``status``
+    (``"ok"`` or the reason), ``warning`` and ``values`` (the numbers of
+    :data:`~swingspring_mj.analysis.sweep.chunk.RUN_VARIABLES`, NaN or -1 where not available).
+    The numbers are those of :func:`~swingspring_mj.analysis.sweep.chunk.run_points` on the
+    point (MuJoCo single-threaded in its chunk), wherever it runs.
+    """
+    from swingspring_mj.analysis.sweep.executors import local_executor
+
+    if workers is not None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
+        raise SwingSpringError(
+            f"workers = {workers!r} is not allowed: give a whole number >= 1 (or None: all cores)",
+            parameter="workers",
+        )
+    payloads = [
+        {"chunk": k, "engines": list(engines), "points": [p]}
+        for k, (engines, p) in enumerate(tasks)
+    ]
+    out: list[list[dict[str, Any]]] = [[] for _ in payloads]
+    executor = local_executor(len(payloads), workers)
+    try:
+        for result in executor.run(payloads):
+            out[result["chunk"]] = result["records"]
+    except BaseException:
+        executor.close(interrupted=True)
+        raise
+    executor.close()
+    return out
+
+
+def workers_arg(text: str) -> int:
+    """A study's ``--workers N`` (argparse ``type``): a whole number >= 1."""
+    import argparse
+
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not allowed: give a whole number of processes >= 1"
+        )
+    return n
 
 
 def run_mujoco_batch(jobs: Sequence[Job], *, sample_dt: float | None = None) -> list[Measurement]:

@@ -14,11 +14,13 @@ Each run is the MuJoCo rollout of the segmented spring (RK4; 8 segments from ``M
 or 2 for lighter coils; dt = 2 ms unless the coil's fastest mode needs less), measured by the
 same conic-fit precession as every other study; the point mass's values are the reference. A
 step that cannot be measured (the modulation too shallow: detuning of ~1 % already does that)
-is NaN.
+is NaN. The runs are sweep points with the real-spring keys (``spring_mass``, ``segments``) and
+their own ``dt``, run and measured by the sweep's runner, one chunk per run on the sweep's local
+executor (all cores; :func:`~swingspring_mj.analysis.study_runs.run_records`): every run has
+its own bob and coil, so no two share a MuJoCo batch.
 
 Run: ``python -m swingspring_mj.analysis.study_spring_mass [--quick] [--out DIR] [--workers N]``;
-writes
-``spring_mass.png`` and prints the table.
+writes ``spring_mass.png`` and ``spring_mass.json`` and prints the table.
 """
 
 from __future__ import annotations
@@ -26,24 +28,20 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
 import time
-import warnings
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
 
-from swingspring_mj.core._errors import SwingSpringError
 from swingspring_mj.core._params import SpringParams
-from swingspring_mj.core._spring_options import SpringOptions, equilibrium_length, run_real_spring
+from swingspring_mj.core._spring_options import SpringOptions, equilibrium_length
 from swingspring_mj.core._state import PAPER_STATE
 from swingspring_mj.core._tune import small_oscillations, tune
-from swingspring_mj.measure._measure import measure_precession
 
 from ._style import DPI, new_figure, style
+from .study_runs import point, run_records, workers_arg
 
 __all__ = ["FIGURE_NAME", "Row", "compute", "draw", "main"]
 
@@ -57,6 +55,8 @@ SEGMENTS, QUICK_SEGMENTS = 8, 4
 DURATION, QUICK_DURATION = 560.0, 400.0
 DTS = (0.002, 0.00125, 0.001, 0.0005)
 """Time steps tried, largest first: the largest with omega_max dt <= 1.5 is used."""
+SAMPLE_DT = 0.05
+"""Output interval, s."""
 
 
 def segments_for(ratio: float, segments: int) -> int:
@@ -103,11 +103,13 @@ def _options(ratio: float, m: float, segments: int) -> SpringOptions:
     return SpringOptions(spring_mass_kg=ratio * m, segments=segments)
 
 
-def _one(job: tuple[float, str, float, int, float]) -> Row:
-    ratio, case, m, segments, duration = job
+def _run(job: tuple[float, str, float, int, float]) -> tuple[SpringParams, SpringOptions, float]:
+    """The spring, the coil and the time step (s) of one job ``(ratio, case, m, segments,
+    duration)``: the largest of :data:`DTS` with ``omega_max dt <= 1.5`` for the coil's fastest
+    mode (2 ms for the point mass)."""
+    ratio, _, m, segments, _ = job
     opts = _options(ratio, m, segments)
     params = SpringParams(m=m, l=equilibrium_length(L0, m, G, K, opts.spring_mass_kg), g=G, k=K)
-    tuning = small_oscillations(params, opts).tuning
     dt = DTS[0]
     if not opts.is_point_mass:
         from swingspring_mj.core._model import build_model
@@ -115,20 +117,11 @@ def _one(job: tuple[float, str, float, int, float]) -> Row:
 
         w = fastest_mode(build_model(params, options=opts))
         dt = next((d for d in DTS if w * d <= 1.5), DTS[-1])
-    try:
-        tr = run_real_spring(
-            PAPER_STATE, params, opts, duration=duration, dt=dt, nthread=1
-        ).trajectory
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            res = measure_precession(tr)
-        step, period = res.precession_per_cycle_deg, res.modulation_period_s
-    except SwingSpringError:
-        step, period = math.nan, math.nan
-    return Row(ratio, case, m, segments if ratio else 1, tuning, step, period)
+    return params, opts, dt
 
 
 def compute(*, quick: bool = False, workers: int | None = None) -> list[Row]:
+    """Every ratio in both cases, on the sweep's runner; the rows in job order."""
     ratios = QUICK_RATIOS if quick else RATIOS
     segments = QUICK_SEGMENTS if quick else SEGMENTS
     duration = QUICK_DURATION if quick else DURATION
@@ -139,12 +132,32 @@ def compute(*, quick: bool = False, workers: int | None = None) -> list[Row]:
         jobs.append((r, "re-tuned", retuned_bob(r, n), n, duration))
         if r > 0.0:
             jobs.append((r, "point-mass tuning", m_pm, n, duration))
-    workers = workers or min(2, os.cpu_count() or 1)
-    if workers > 1:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            rows = list(pool.map(_one, jobs))
-    else:
-        rows = [_one(j) for j in jobs]
+    tasks, settings = [], []
+    for i, job in enumerate(jobs):
+        params, opts, dt = _run(job)
+        settings.append((params, opts))
+        p = point(i, PAPER_STATE, params, job[4], sample_dt=SAMPLE_DT, dt=dt, options=opts)
+        tasks.append((["mujoco"], p))
+    # the heaviest runs first (segments / dt), so the workers finish together
+    order = sorted(range(len(jobs)), key=lambda i: -jobs[i][3] / (tasks[i][1]["dt"] or 1.0))
+    records = run_records([tasks[i] for i in order], workers=workers)
+    values = {recs[0]["point"]: recs[0]["values"] for recs in records}
+    rows = []
+    for i, ((ratio, case, m, segs, _), (params, opts)) in enumerate(
+        zip(jobs, settings, strict=True)
+    ):
+        v = values[i]
+        rows.append(
+            Row(
+                ratio,
+                case,
+                m,
+                segs if ratio else 1,
+                small_oscillations(params, opts).tuning,
+                v["precession_per_cycle_deg"],
+                v["modulation_period_s"],
+            )
+        )
     return rows
 
 
@@ -208,7 +221,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="three ratios, 4 segments, 400 s")
     parser.add_argument("--out", type=Path, default=Path("docs"), help="figure folder")
-    parser.add_argument("--workers", type=int, default=None, help="processes (default 2)")
+    parser.add_argument(
+        "--workers", type=workers_arg, default=None, help="processes (default: all cores)"
+    )
     parser.add_argument(
         "--from-json", type=Path, default=None, help="redraw from a saved spring_mass.json"
     )

@@ -324,7 +324,9 @@ def check_result(traj: Trajectory) -> Trajectory:
     or the energy drifted beyond :func:`energy_bound`. Returns ``traj`` unchanged otherwise.
 
     The same rule for every engine; ``mujoco`` and ``exact`` also watch every step while they
-    run, the others are checked here on the samples and the straight chords between them.
+    run, the others are checked here on the samples and the straight chords between them. The
+    energy is not checked for a real spring (it may lose energy) nor for MuJoCo's first-order
+    integrators (``Euler``, ``implicit``, ``implicitfast``: no error law to bound).
     """
     params = traj.params
     if not np.all(np.isfinite(traj.pos)) or not np.all(np.isfinite(traj.energy)):
@@ -341,6 +343,12 @@ def check_result(traj: Trajectory) -> Trajectory:
     if (traj.settings or {}).get("spring_options"):
         # a real spring (coil, losses): its energy may fall, and its step is checked against
         # the coil's fastest mode by the run itself (check_real_time_step)
+        return traj
+    if traj.engine == "mujoco" and (traj.settings or {}).get("integrator", "RK4") != "RK4":
+        # MuJoCo's first-order integrators (Euler, implicit, implicitfast; studied in
+        # analysis/study_integrators.py) follow no energy law like RK4's: they drift or damp by
+        # 0.3 % to 77 % over 1000 s of the paper's motion at 0.25 to 10 ms (docs/integrators.txt),
+        # so an energy bound would either pass anything or refuse the runs under study
         return traj
     bound, why = energy_bound(traj)
     values, name, unit, _ = _conserved(traj)

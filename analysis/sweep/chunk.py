@@ -124,9 +124,9 @@ def _measure(traj) -> tuple[dict[str, float], Any, str]:
 
 
 def _run_mujoco(points: list[dict[str, Any]], nthread: int | None) -> dict[int, Any]:
-    """MuJoCo trajectories (or the SwingSpringError) of ``points``, batched per parameter set
-    and real-spring options."""
-    from swingspring_mj.core._mujoco_engine import simulate_mujoco
+    """MuJoCo trajectories (or the SwingSpringError) of ``points``, batched per parameter set,
+    run length, sampling, time step, real-spring options and integrator."""
+    from swingspring_mj.core._mujoco_engine import DEFAULT_INTEGRATOR, simulate_mujoco
     from swingspring_mj.core._sampling import DEFAULT_DT
     from swingspring_mj.core._spring_options import SpringOptions
 
@@ -134,7 +134,15 @@ def _run_mujoco(points: list[dict[str, Any]], nthread: int | None) -> dict[int, 
     for p in points:
         options = p.get("options")
         options_key = None if options is None else tuple(sorted(options.items()))
-        key = (tuple(p["params"].values()), p["duration"], p["sample_dt"], p["dt"], options_key)
+        integrator = p.get("integrator") or DEFAULT_INTEGRATOR
+        key = (
+            tuple(p["params"].values()),
+            p["duration"],
+            p["sample_dt"],
+            p["dt"],
+            options_key,
+            integrator,
+        )
         groups.setdefault(key, []).append(p)
     out: dict[int, Any] = {}
     for group in groups.values():
@@ -145,6 +153,7 @@ def _run_mujoco(points: list[dict[str, Any]], nthread: int | None) -> dict[int, 
             "sample_dt": first["sample_dt"],
             "dt": first["dt"] or DEFAULT_DT,
             "nthread": nthread,
+            "integrator": first.get("integrator") or DEFAULT_INTEGRATOR,
         }
         if first.get("options") is not None:  # a real spring: one batch per identical options
             kw["options"] = SpringOptions(**first["options"])
@@ -177,12 +186,20 @@ def _simulate(engine: str, p: dict[str, Any]):
     """One ODE engine's trajectory of point ``p``, or the error that stopped it.
 
     At a real-spring point (non-default options) the engine, which models the point mass only,
-    does not run: the error is :func:`check_engine_options`' refusal (a failed run).
+    does not run: the error is :func:`check_engine_options`' refusal (a failed run); nor at a
+    point that sets MuJoCo's integrator (not RK4), which the engine does not use.
     """
     from swingspring_mj._engines import simulate
     from swingspring_mj.core._spring_options import SpringOptions, check_engine_options
 
     try:
+        integrator = p.get("integrator") or "RK4"
+        if integrator != "RK4":
+            raise SwingSpringError(
+                f"the {engine} engine integrates its own equations, not MuJoCo's model: the "
+                f"integrator {integrator!r} applies to the mujoco engine only",
+                parameter="integrator",
+            )
         if p.get("options") is not None:
             check_engine_options(engine, SpringOptions(**p["options"]))
         return simulate(
@@ -222,8 +239,9 @@ def run_points(
     """Every engine on every point (point-major order), measured.
 
     ``points`` are :attr:`SweepSpec.points` entries (``index``, ``params``, ``ic``,
-    ``duration``, ``sample_dt``, ``dt`` and ``options`` are used); ``nthread`` the MuJoCo
-    threads of a batch (1 in a chunk: the parallelism is across chunks; None: all cores).
+    ``duration``, ``sample_dt``, ``dt``, and if given ``options`` and ``integrator`` are used);
+    ``nthread`` the MuJoCo threads of a batch (1 in a chunk: the parallelism is across chunks;
+    None: all cores).
     """
     from swingspring_mj.analysis.compare import REFERENCE_ENGINE
 

@@ -24,6 +24,7 @@ from swingspring_mj.analysis.sweep.spec import (
     DEFAULT_CHUNK_SIZE,
     DEFAULTS,
     DURATION_SCALINGS,
+    INTEGRATORS,
     POSITIVE,
     SWEEP_KEYS,
     SweepSpec,
@@ -69,12 +70,19 @@ def parse_sweep(text: str, source: str = "<sweep>", *, allow_long: bool = False)
     sweep, base_raw, axes_raw = f.table("sweep"), f.table("base"), f.table("axes")
     f.unknown("sweep", sweep, SWEEP_KEYS)
     f.unknown("base", base_raw, set(AXES) | BASE_ONLY)
+    for key in axes_raw:
+        if key in BASE_ONLY:
+            raise f.fail(
+                ("axes", key),
+                f"{key!r} is not a number to sweep: fix it in [base] (one sweep file per value)",
+            )
     f.unknown("axes", axes_raw, AXES)
     header = _sweep_table(f, sweep)
     _check_exclusive(f, base_raw, axes_raw)
     base = _base_values(f, base_raw, axes_raw)
     axes = _axes_values(f, axes_raw, header["mode"])
     engines = header.pop("engines")
+    _check_integrator_engines(f, engines, base)
     # count and cost first, from the axes: a huge grid is refused before it is built
     cost = estimate(engines, header["mode"], header["chunk_size"], base, axes)
     check_budget(cost, source, allow_long=allow_long)
@@ -155,6 +163,15 @@ def _base_values(f: SweepFile, base_raw: dict[str, Any], axes_raw: dict[str, Any
             base[key] = f.string(path, value, DURATION_SCALINGS)
         elif key == "bob_shape":
             base[key] = f.string(path, value, BOB_SHAPES)
+        elif key == "integrator":
+            base[key] = f.string(path, value)
+            if value not in INTEGRATORS:
+                raise f.fail(
+                    path,
+                    f"{value!r} is not one of MuJoCo's integrators; choose one of "
+                    f"{', '.join(INTEGRATORS)} (spelled as MuJoCo's XML spells them; without "
+                    "the key the model's RK4 runs)",
+                )
         elif key == "air":
             if not isinstance(value, bool):
                 raise f.fail(path, "give true (standard air) or false")
@@ -188,6 +205,21 @@ def _axes_values(f: SweepFile, axes_raw: dict[str, Any], mode: str):
                 "mode = 'grid' for every combination)",
             )
     return axes
+
+
+def _check_integrator_engines(f: SweepFile, engines: list[str], base: dict[str, Any]) -> None:
+    """``integrator`` chooses MuJoCo's integrator: refused with any other engine, which steps
+    its own equations with its own integrator (``dt`` is the one step setting they share)."""
+    if "integrator" not in base:
+        return
+    others = [e for e in engines if e != "mujoco"]
+    if others:
+        raise f.fail(
+            ("base", "integrator"),
+            f"integrator sets MuJoCo's integrator, which the {others[0]} engine does not use "
+            "(it integrates its own equations); run this sweep with engines = ['mujoco'] only, "
+            "or remove integrator",
+        )
 
 
 def _check_point_mass_engines(f: SweepFile, engines: list[str], points: list[dict]) -> None:

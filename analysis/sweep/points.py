@@ -16,7 +16,12 @@ from typing import Any
 import numpy as np
 
 from swingspring_mj.analysis.sweep._toml import KeyPath, SweepFile
-from swingspring_mj.analysis.sweep.spec import OPTION_FIELDS, OPTION_KEYS, describe
+from swingspring_mj.analysis.sweep.spec import (
+    DEFAULT_INTEGRATOR,
+    OPTION_FIELDS,
+    OPTION_KEYS,
+    describe,
+)
 from swingspring_mj.core._envelopes import envelopes_from_state, invariants
 from swingspring_mj.core._errors import SwingSpringError
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
@@ -47,6 +52,7 @@ KEYS_OF: dict[str, tuple[str, ...]] = {
     "air_density_kg_m3": ("air_density", "air"),
     "air_viscosity_pa_s": ("air_viscosity", "air"),
     "damping_ns_per_m": ("damping",),
+    "integrator": ("integrator",),
 }
 """Library parameter (``SwingSpringError.parameter``) -> the sweep-file keys that set it."""
 
@@ -225,6 +231,8 @@ def resolve_point(
         "theory": theory,
         # the real spring's options (SpringOptions fields), None for the point mass
         "options": None if options is None else options.as_dict(),
+        # MuJoCo's integrator (mujoco only: parse refuses it with another engine)
+        "integrator": v.get("integrator", DEFAULT_INTEGRATOR),
     }
 
 

@@ -47,6 +47,8 @@ def dataset(spec: SweepSpec, records: list[dict[str, Any]]):
         # the real spring's fixed options (swept ones are coordinates); sweeps/README.md
         attrs["spring_options"] = json.dumps(fixed, sort_keys=True)
         attrs.update({f"spring_option_{k}": _attr(v) for k, v in fixed.items()})
+    if "integrator" in spec.base:
+        attrs["integrator"] = spec.base["integrator"]  # MuJoCo's (the model's RK4 when absent)
     return xr.Dataset(data_vars=data_vars, coords=_coordinates(spec), attrs=attrs)
 
 
@@ -174,6 +176,7 @@ def csv_text(spec: SweepSpec, records: list[dict[str, Any]]) -> str:
     # a swept parameter is already a column of its own
     param_cols = [c for c in ("m", "l", "g", "k", "tuning") if c not in spec.axes]
     fixed = fixed_options(spec)  # the swept options are axis columns already
+    integrator = ["integrator"] if "integrator" in spec.base else []
     header = [
         "engine",
         *(["point"] if spec.mode == "list" else []),
@@ -183,6 +186,7 @@ def csv_text(spec: SweepSpec, records: list[dict[str, Any]]) -> str:
         "duration_s",
         "sample_dt_s",
         "dt_s",
+        *integrator,
         *(f"{c}0" for c in COMPONENTS),
         "H0",
         "J0",
@@ -220,6 +224,7 @@ def csv_text(spec: SweepSpec, records: list[dict[str, Any]]) -> str:
                 fmt(p["duration"]),
                 fmt(p["sample_dt"]),
                 fmt(p["dt"]),
+                *(p["integrator"] for _ in integrator),
                 *(fmt(x) for x in p["ic"]),
                 *(fmt(p["invariants"][k]) for k in ("H", "J", "N")),
                 fmt(p["theory"]["modulation_period_s"]),

@@ -10,7 +10,7 @@ from typing import Any
 
 from swingspring_mj.core._errors import SwingSpringError
 
-__all__ = ["AXES", "DEFAULT_CHUNK_SIZE", "EXTRA", "SweepSpec"]
+__all__ = ["AXES", "DEFAULT_CHUNK_SIZE", "EXTRA", "INTEGRATORS", "SweepSpec"]
 
 EXTRA = "sweep"
 """The optional dependency group of the sweep command: ``pip install 'swingspring-mj[sweep]'``."""
@@ -29,7 +29,7 @@ AXES: dict[str, str] = {
     "tuning": "tuning ratio omega_Z / (2 omega_R) at fixed m, l, g (sets k = 4 tuning^2 m g / l)",
     "duration": "simulated time, s",
     "sample_dt": "output sampling interval, s",
-    "dt": "MuJoCo RK4 step, s (caps the adaptive step of exact/cubic)",
+    "dt": "MuJoCo time step, s (caps the adaptive step of exact/cubic)",
     # the real spring (issue 13; mujoco only): SpringOptions fields, see sweeps/README.md
     "spring_mass": "mass of the coil, kg (0: massless spring)",
     "segments": "segments of the coil model (default 16 for a massive coil; 1 when massless)",
@@ -69,7 +69,7 @@ UNITS: dict[str, str] = {
 
 POSITIVE = {"scale", "m", "l", "g", "k", "tuning", "duration", "sample_dt", "dt"}
 SWEEP_KEYS = {"name", "description", "engines", "mode", "chunk_size"}
-BASE_ONLY = {"ic", "duration_scaling", "bob_shape", "air"}
+BASE_ONLY = {"ic", "duration_scaling", "bob_shape", "air", "integrator"}
 OPTION_FIELDS: dict[str, str] = {
     "spring_mass": "spring_mass_kg",
     "segments": "segments",
@@ -86,6 +86,11 @@ OPTION_FIELDS: dict[str, str] = {
 ``air = true`` is standard air, and ``air_density``/``air_viscosity`` override either value)."""
 OPTION_KEYS = frozenset(OPTION_FIELDS) | {"air"}
 BOB_SHAPES = ("sphere", "cylinder")
+INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
+"""MuJoCo's integrators by the names its XML uses (``integrator`` in ``[base]``, mujoco only;
+the model's RK4 when not given): the names of ``core._spring_options.INTEGRATORS``, kept here
+so that reading a sweep file loads no MuJoCo."""
+DEFAULT_INTEGRATOR = "RK4"
 DURATION_SCALINGS = ("none", "inverse-scale")
 RANGE_KEYS = {"start", "stop", "num", "step", "spacing"}
 COMPONENTS = ("x", "y", "z", "vx", "vy", "vz")
@@ -114,8 +119,10 @@ class SweepSpec:
     points : list of dict
         Every point resolved: ``index``, ``coords`` (axis values), ``params`` (m, l, g, k),
         ``ic`` (six floats, after ``ydot0``/``J_over_N`` and ``scale``), ``duration``,
-        ``sample_dt``, ``dt`` (None: engine defaults), ``invariants`` (H, J, N of ``ic``) and
-        ``theory`` (the closed form's period and step, None off resonance).
+        ``sample_dt``, ``dt`` (None: engine defaults), ``invariants`` (H, J, N of ``ic``),
+        ``theory`` (the closed form's period and step, None off resonance), ``options`` (the
+        real spring's :class:`SpringOptions` fields, None for the point mass) and
+        ``integrator`` (MuJoCo's, ``"RK4"`` unless ``[base]`` says).
     source : str
         The file it came from.
     warnings : tuple of str

@@ -39,7 +39,10 @@ from swingspring_mj.core._trajectory import Trajectory
 mujoco = import_mujoco()  # whatever MUJOCO_GL holds: computing needs no GL
 rollout = importlib.import_module("mujoco.rollout")
 
-__all__ = ["rollout_chunks", "simulate_mujoco"]
+__all__ = ["DEFAULT_INTEGRATOR", "check_integrator", "rollout_chunks", "simulate_mujoco"]
+
+DEFAULT_INTEGRATOR = "RK4"
+"""The model's integrator (``models/swing_spring.xml``): the one every engine comparison uses."""
 
 _STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
 # Steps per rollout call and state: large enough that the per-call cost vanishes against the
@@ -116,6 +119,20 @@ def _check_slide(
             params,
             f"{which}MuJoCo's spring length l + s fell to {r[b, j]:.3g} m",
         )
+
+
+def check_integrator(name: object) -> str:
+    """``name`` if it is one of MuJoCo's integrators (``RK4``, ``Euler``, ``implicit``,
+    ``implicitfast``, spelled as MuJoCo's XML spells them), else a :class:`SwingSpringError`."""
+    from swingspring_mj.core._spring_options import INTEGRATORS
+
+    if not isinstance(name, str) or name not in INTEGRATORS:
+        raise SwingSpringError(
+            f"integrator {name!r} is not one of MuJoCo's integrators; choose one of "
+            f"{', '.join(INTEGRATORS)} (the model's default is {DEFAULT_INTEGRATOR})",
+            parameter="integrator",
+        )
+    return name
 
 
 def _initial_states(
@@ -271,6 +288,7 @@ def simulate_mujoco(
     nthread: int | None = None,
     chunk_steps: int = _TARGET_CHUNK_STEPS,
     options=None,
+    integrator: str = DEFAULT_INTEGRATOR,
 ) -> Trajectory | list[Trajectory]:
     """Run the MJCF model from one or many initial states.
 
@@ -284,7 +302,7 @@ def simulate_mujoco(
     duration : float
         Length of the run, s.
     dt : float
-        RK4 time step, s; at most ``T_Z / 20``.
+        Time step, s; at most ``T_Z / 20``.
     sample_dt : float
         Output sampling interval, s; a multiple of ``dt``.
     nthread : int, optional
@@ -296,6 +314,10 @@ def simulate_mujoco(
         A real spring (massive coil, finite bob, losses): run by
         :func:`swingspring_mj.core._spring_options.simulate_real_spring`. ``None`` or
         ``SpringOptions()`` is the point-mass model, unchanged.
+    integrator : {"RK4", "Euler", "implicit", "implicitfast"}
+        MuJoCo's integrator (default the model's RK4). The others are first order: they are
+        there to study (``analysis/study_integrators.py``), not for results; the result check
+        of their runs watches the pivot only (see :func:`swingspring_mj._run_checks.check_result`).
 
     Returns
     -------
@@ -310,11 +332,14 @@ def simulate_mujoco(
     SwingSpringError
         On bad input, any MuJoCo warning, or divergence.
     """
+    integrator = check_integrator(integrator)
     if options is not None and not options.is_point_mass:  # a real spring (SpringOptions)
         from swingspring_mj.core._spring_options import simulate_real_spring
 
         kw = {"duration": duration, "dt": dt, "sample_dt": sample_dt, "nthread": nthread}
-        return simulate_real_spring(states, params, options, chunk_steps=chunk_steps, **kw)
+        return simulate_real_spring(
+            states, params, options, chunk_steps=chunk_steps, integrator=integrator, **kw
+        )
     single = isinstance(states, InitialState)
     state_list = [states] if single else list(states)
     if not state_list:
@@ -327,13 +352,17 @@ def simulate_mujoco(
 
     _install_warning_handler()
     model = build_model(params, timestep=dt)
+    if integrator != DEFAULT_INTEGRATOR:
+        from swingspring_mj.core._spring_options import INTEGRATORS
+
+        model.opt.integrator = INTEGRATORS[integrator]
     used = params_from_model(model)
     nthread = nthread or min(os.cpu_count() or 1, len(state_list))
     samples = _step(model, used, state_list, sampling, stride, nthread, chunk_steps)
     settings = {
         "dt": dt,
         "sample_dt": sampling.sample_dt,
-        "integrator": "RK4",
+        "integrator": integrator,
         "mujoco_version": mujoco.__version__,
         "nthread": nthread,
     }
