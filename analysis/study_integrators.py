@@ -7,7 +7,9 @@ integrators - ``Euler`` (MuJoCo's default: semi-implicit, velocities first), ``i
 * the error of the precession per modulation cycle and of the modulation period against the
   ``exact`` engine (the full nonlinear equations, 6th-order symplectic at a fixed small step),
   both measured by the same conic-fit yardstick on the same samples;
-* the energy drift over the run (``max |E - E0| / E0``);
+* the energy drift over the run (``max |E - E0| / E0``, the runner's ``energy_max_rel_drift``
+  of the full energy of the samples; MuJoCo's own ``data.energy``, which the study read before
+  it moved to the runner, agrees to its round-off, 7e-12 of ``E0``);
 * the cost per simulated second (CPU s of stepping / simulated s, one thread).
 
 The runs are sweep points with the sweep's ``integrator`` and ``dt`` keys, run and measured by
@@ -21,8 +23,8 @@ runner's runs do), and keeps the best CPU time of :data:`TIMING_REPEATS`.
 
 Run: ``python -m swingspring_mj.analysis.study_integrators [--quick] [--out DIR] [--workers N]``.
 It writes ``integrators.png`` and ``integrators.json`` and prints the table and the
-recommendation. The full study (1000 s runs) takes ~2 minutes on 2 cores, ``--quick`` (400 s,
-four steps) ~15 s.
+recommendation. The full study (1000 s runs) takes ~2.2 minutes on 2 cores, ``--quick`` (400 s,
+four steps) ~30 s; of these the timed pass takes ~10 s and ~3 s.
 """
 
 from __future__ import annotations
