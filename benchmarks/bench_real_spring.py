@@ -105,8 +105,8 @@ def main(argv: list[str] | None = None) -> int:
         out[key + "_wall_s"] = wall
         out[key + "_cpu_s"] = cpu
         print(
-            f"{duration:g} s of the 16-segment spring, {integrator} dt = {dt * 1e3:g} ms "
-            f"({label}): "
+            f"{duration:g} s of the 16-segment spring, {integrator} dt = {dt * 1e3:g} ms"
+            f"{' (the default)' if label == 'default' else ''}: "
             f"{cpu:.1f} s CPU, {wall:.1f} s wall "
             f"({cpu / (duration / dt) * 1e6:.1f} us CPU per step, all included)"
         )

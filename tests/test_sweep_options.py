@@ -155,8 +155,9 @@ def test_the_budget_counts_the_segmented_coil():
             "segments = 2", "segments = 16"
         )
     )
-    assert segment_cost(1) == 1.0 and segment_cost(16) == pytest.approx(99 / 5.8)
-    assert coil.estimate.steps == pytest.approx(point.estimate.steps * 99 / 5.8)
+    # the benchmark measured 17.1 (95.3 against 5.58 us per RK4 step)
+    assert segment_cost(1) == 1.0 and segment_cost(16) == pytest.approx(17.1, rel=0.1)
+    assert coil.estimate.steps == pytest.approx(point.estimate.steps * segment_cost(16))
 
 
 # ----------------------------------------------------------------------- MuJoCo's integrator

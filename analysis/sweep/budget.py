@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from swingspring_mj._run_checks import MUJOCO_STEP_SECONDS, mujoco_step_seconds
 from swingspring_mj.core._errors import SwingSpringError
 from swingspring_mj.core._sampling import DEFAULT_DT
 
@@ -55,7 +56,7 @@ MAX_POINTS = 1_000_000
 MAX_AXIS_VALUES = MAX_POINTS
 """Values of one axis beyond which it is refused before its values are made."""
 
-STEP_SECONDS = 15e-6
+STEP_SECONDS = MUJOCO_STEP_SECONDS
 """Wall time per step or sample used for the time estimate, s (MuJoCo's RK4 step on the
 project's 2-core machine under load, the upper end; the other engines cost less)."""
 
@@ -67,18 +68,14 @@ complex envelopes, float64)."""
 # at the samples (cost ~ duration / sample_dt)
 SAMPLE_ENGINES = frozenset({"modulation", "modulation2", "closed-form"})
 
-SEGMENTED_COST_AT_16 = 99.0 / 5.8
-"""Per-step cost of the 16-segment real spring over the point-mass model (99 us against
-5.8 us per step, ``benchmarks/bench_real_spring.py``)."""
-
 
 def segment_cost(segments: float) -> float:
     """Per-step cost of a ``segments``-segment coil relative to the point mass, 1.
 
-    Linear in the segments through the measured 16-segment cost, ``1 + (n - 1) (17.1 - 1) / 15``
-    (a chain's bodies cost each about the same per step); 1 for one segment (massless coil).
+    The library's cost model (:func:`swingspring_mj._run_checks.mujoco_step_seconds`, fitted to
+    ``benchmarks/bench_real_spring.py``: 17 at 16 segments, 87 at 32); 1 for one segment.
     """
-    return 1.0 + (max(float(segments), 1.0) - 1.0) * (SEGMENTED_COST_AT_16 - 1.0) / 15.0
+    return mujoco_step_seconds(max(1, round(segments))) / mujoco_step_seconds(1)
 
 
 @dataclass(frozen=True)
