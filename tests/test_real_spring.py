@@ -561,3 +561,26 @@ def test_chain_step_study_converges_at_rk4_order():
     assert math.log2(coarse.path_error_m / mid.path_error_m) > 3.0
     assert abs(mid.step_error_deg) < abs(coarse.step_error_deg) < 1e-4
     assert coarse.energy_change < mid.energy_change < 0.0
+
+
+def test_a_real_spring_is_measured_at_its_own_frequencies():
+    # A 0.1 kg coil in 4 segments, bob re-tuned: it swings at 3.167 rad/s and bounces at twice
+    # that, not at sqrt(g/l) = 3.142 and sqrt(k/m) = 6.446 (tuning 1.026 by the point-mass
+    # formulas). The run records the linearised frequencies and the measurement uses them.
+    from swingspring_mj.measure._measure import linear_frequencies
+
+    res = tune(
+        stiffness_n_per_m=K, rest_length_m=L0, spring_mass_kg=0.1, segments=4, gravity_m_s2=G
+    )
+    params = res.params()
+    opts = SpringOptions(spring_mass_kg=0.1, segments=4)
+    traj = run_real_spring(PAPER_STATE, params, opts, duration=1.0).trajectory
+    modes = small_oscillations(params, opts)
+    assert linear_frequencies(traj) == (modes.swing_rad_s, modes.bounce_rad_s)
+    swing, bounce = linear_frequencies(traj)
+    assert swing == pytest.approx(2 * math.pi * res.swing_frequency_hz, rel=1e-12)
+    assert bounce / (2 * swing) == pytest.approx(1.0, abs=1e-8)  # tuned, as tune says
+    assert params.omega_Z / (2 * params.omega_R) > 1.02  # what the point-mass formulas say
+    # the point mass keeps the parameters' frequencies (and its numbers, bit for bit)
+    point = simulate_mujoco(PAPER_STATE, duration=1.0)
+    assert linear_frequencies(point) == (PAPER_PARAMS.omega_R, PAPER_PARAMS.omega_Z)

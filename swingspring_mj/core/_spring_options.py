@@ -773,6 +773,14 @@ def run_real_spring(
         "spring_options": options.as_dict(),
         "angular_momentum_kind": ANGULAR_MOMENTUM_KIND,
     }
+    if not options.is_point_mass:
+        # the real spring's own swing and bounce frequencies (not sqrt(g/l), sqrt(k/m)): the
+        # measurement's pendular period and tuning
+        from swingspring_mj.core._tune import small_oscillations
+
+        modes = small_oscillations(params, options, model=model)
+        settings["swing_rad_s"] = modes.swing_rad_s
+        settings["bounce_rad_s"] = modes.bounce_rad_s
     t = sampling.times
     nq, nv = model.nq, model.nv
     model.opt.enableflags |= energy_bit

@@ -121,6 +121,22 @@ def _no_envelopes(engine: str) -> str:
     )
 
 
+def linear_frequencies(traj: Trajectory) -> tuple[float, float]:
+    """``(omega_R, omega_Z)`` of ``traj``'s spring, rad/s: the pendular and vertical frequencies
+    the measurement uses (the running mean over one pendular period, the detuning).
+
+    A real spring's run records its own small-oscillation frequencies (``settings``
+    ``swing_rad_s``, ``bounce_rad_s``, from the linearised MuJoCo model): a massive coil or a
+    finite bob swings and bounces at neither ``sqrt(g/l)`` nor ``sqrt(k/m)``. Otherwise the
+    parameters' ``omega_R``, ``omega_Z``.
+    """
+    settings = traj.settings or {}
+    swing, bounce = settings.get("swing_rad_s"), settings.get("bounce_rad_s")
+    if swing is None or bounce is None:
+        return traj.params.omega_R, traj.params.omega_Z
+    return float(swing), float(bounce)
+
+
 def shortest_cycle_s(traj: Trajectory) -> float:
     """A lower bound on the modulation cycle of ``traj``, s: ``0.4 x 2 pi / rate``.
 
@@ -131,11 +147,10 @@ def shortest_cycle_s(traj: Trajectory) -> float:
     so maxima of the horizontal excursion closer than ``0.4 x 2 pi / rate`` are fast ripple of
     a shallow modulation, not cycles.
     """
-    from swingspring_mj.theory._modulation import detuning
-
     state, params = traj.initial_state, traj.params
-    n = float(invariants(envelopes_from_state(state.pos, state.vel, params.omega_R)).N)
-    rate = math.hypot(params.kappa * math.sqrt(n), detuning(params))
+    omega_r, omega_z = linear_frequencies(traj)
+    n = float(invariants(envelopes_from_state(state.pos, state.vel, omega_r)).N)
+    rate = math.hypot(params.kappa * math.sqrt(n), omega_z - 2.0 * omega_r)  # sigma: detuning
     if rate == 0.0:
         return 0.0
     return 0.4 * 2.0 * math.pi / rate
@@ -176,14 +191,15 @@ def measure_precession(traj: Trajectory, *, azimuth: str = "conic") -> Precessio
         if traj.envelopes is None:
             raise SwingSpringError(_no_envelopes(traj.engine), parameter="azimuth")
         az = instantaneous_ellipse(traj.envelopes[:, 0], traj.envelopes[:, 1]).azimuth_rad
+    omega_r, omega_z = linear_frequencies(traj)
     result = precession(
         traj.t,
         traj.x,
         traj.y,
-        omega_R=traj.params.omega_R,
+        omega_R=omega_r,
         azimuth_rad=az,
         min_cycle_s=shortest_cycle_s(traj),
-        omega_Z=traj.params.omega_Z,
+        omega_Z=omega_z,
     )
     # a run shorter than MIN_CYCLES cycles cannot show a step representative of the motion
     if traj.duration < MIN_CYCLES * result.modulation_period_s:
