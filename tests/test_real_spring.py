@@ -27,6 +27,7 @@ from swingspring_mj.core._spring_options import (
     SEGMENTED_DT,
     STANDARD_AIR,
     SpringOptions,
+    check_real_time_step,
     default_real_time_step,
     equilibrium_length,
     rest_length,
@@ -139,6 +140,13 @@ def test_coarse_time_step_for_a_light_coil_is_refused():
     with pytest.raises(SwingSpringError, match="time step") as info:
         run_real_spring(PAPER_STATE, hanging(1.0, 0.001), opts, duration=1.0, dt=DEFAULT_DT)
     assert info.value.parameter == "dt"
+    # the limit the message states (rounded down) is a step the check accepts
+    import re
+
+    limit = float(re.search(r"needs dt <= ([0-9.e-]+) s", str(info.value)).group(1))
+    model = build_model(hanging(1.0, 0.001), options=opts)
+    check_real_time_step(model, limit, opts)
+    assert "leave dt unset for the default" in str(info.value)
 
 
 # ----------------------------------------------------------------- the default time step

@@ -80,6 +80,10 @@ def run(args: argparse.Namespace) -> int:
     if options is not None:
         print(f"real spring   {options.describe()}")
     print(f"samples       {traj.n} over {traj.duration:g} s (every {args.sample_dt:g} s)")
+    step = (traj.settings or {}).get("dt")
+    if traj.engine == "mujoco" and step is not None:
+        given = "given" if args.dt is not None else "default"
+        print(f"time step     {step:g} s ({traj.settings.get('integrator', 'RK4')}, {given})")
     print(f"energy        {e0:.10g} J ({traj.energy_kind})")
     print(f"  max |dE|/E  {drift}")
     if h0:

@@ -570,11 +570,15 @@ def check_real_time_step(
     """
     w = _omega_max(model) if omega_max is None else omega_max
     if w * dt > MAX_OMEGA_DT:
+        limit = MAX_OMEGA_DT / w
+        digits = 10.0 ** (math.floor(math.log10(limit)) - 2)
+        limit = math.floor(limit / digits) * digits  # rounded down: the limit said is allowed
         raise SwingSpringError(
             f"time step dt = {dt:g} s is too coarse for the fastest mode of the "
             f"{options.segments}-segment coil (omega = {w:.4g} rad/s, period "
-            f"{2 * math.pi / w:.3g} s): it needs dt <= {MAX_OMEGA_DT / w:.3g} s, or fewer "
-            "segments, or a heavier coil",
+            f"{2 * math.pi / w:.3g} s): it needs dt <= {limit:.3g} s (leave dt unset for "
+            f"the default, {default_real_time_step(w, DEFAULT_SAMPLE_DT):g} s at the default "
+            "sampling), or fewer segments, or a heavier coil",
             parameter="dt",
         )
     return w
