@@ -10,6 +10,7 @@ time-domain checks run the same model with ``mujoco.rollout``.
 from __future__ import annotations
 
 import math
+import re
 
 import mujoco
 import numpy as np
@@ -141,8 +142,6 @@ def test_coarse_time_step_for_a_light_coil_is_refused():
         run_real_spring(PAPER_STATE, hanging(1.0, 0.001), opts, duration=1.0, dt=DEFAULT_DT)
     assert info.value.parameter == "dt"
     # the limit the message states (rounded down) is a step the check accepts
-    import re
-
     limit = float(re.search(r"needs dt <= ([0-9.e-]+) s", str(info.value)).group(1))
     model = build_model(hanging(1.0, 0.001), options=opts)
     check_real_time_step(model, limit, opts)

@@ -709,6 +709,59 @@ def run_real_spring(
     sampling = Sampling.make(duration, sample_dt)
     for s in state_list:
         s.check_for(params)
+    model, dt = _real_model(params, options, integrator, dt, sampling)
+    stride = sampling.steps_per_sample(dt)
+    # the energy is recomputed from the kept states below: the rollout need not fill it
+    # (~12 % of a step of the 16-segment coil); it does not change the dynamics
+    energy_bit = int(mujoco.mjtEnableBit.mjENBL_ENERGY)
+    model.opt.enableflags &= ~energy_bit
+    nthread = nthread or min(os.cpu_count() or 1, len(state_list))
+    init = _initial_physics_states(model, params, options, state_list)
+
+    # the chunked rollout loop of the point-mass engine, keeping the states at the samples
+    from swingspring_mj.core._mujoco_engine import rollout_chunks
+
+    samples, states_kept = rollout_chunks(
+        model,
+        init,
+        sampling,
+        stride,
+        nthread,
+        chunk_steps,
+        _chunk_checker(params),
+        keep_states=True,
+    )
+    model.opt.enableflags |= energy_bit
+    settings = {
+        "dt": dt,
+        "sample_dt": sampling.sample_dt,
+        "integrator": integrator,
+        "mujoco_version": mujoco.__version__,
+        "nthread": nthread,
+        "spring_options": options.as_dict(),
+        "angular_momentum_kind": ANGULAR_MOMENTUM_KIND,
+        **_own_frequencies(model, params, options),
+    }
+    out = [
+        _real_run(model, params, s, sampling.times, samples[i], states_kept[i], settings)
+        for i, s in enumerate(state_list)
+    ]
+    return out[0] if single else out
+
+
+def _real_model(
+    params: SpringParams,
+    options: SpringOptions,
+    integrator: str,
+    dt: float | None,
+    sampling: Sampling,
+) -> tuple[mujoco.MjModel, float]:
+    """The compiled real spring with its integrator and time step, and the step, s.
+
+    ``dt=None`` resolves to :func:`default_real_time_step` for a segmented coil, else the
+    model's 1.25 ms; any step is checked against ``T_Z / 20``, the sample interval and the
+    coil's fastest mode.
+    """
     if dt is not None:
         dt = check_time_step(dt, params)
         sampling.steps_per_sample(dt)
@@ -718,21 +771,22 @@ def run_real_spring(
     if dt is None and options.segments > 1:
         dt = default_real_time_step(omega_max, sampling.sample_dt)
     dt = check_time_step(dt or DEFAULT_DT, params)
-    stride = sampling.steps_per_sample(dt)
     model.opt.timestep = dt
     if omega_max is not None:
         check_real_time_step(model, dt, options, omega_max=omega_max)
-    # the energy is recomputed from the kept states below: the rollout need not fill it
-    # (~12 % of a step of the 16-segment coil); it does not change the dynamics
-    energy_bit = int(mujoco.mjtEnableBit.mjENBL_ENERGY)
-    model.opt.enableflags &= ~energy_bit
-    nbatch = len(state_list)
-    nthread = nthread or min(os.cpu_count() or 1, nbatch)
-    sensors = _sensor_slices(model)
-    nstate = mujoco.mj_stateSize(model, _STATE_SPEC)
-    init = np.empty((nbatch, nstate))
+    return model, dt
+
+
+def _initial_physics_states(
+    model: mujoco.MjModel,
+    params: SpringParams,
+    options: SpringOptions,
+    states: Sequence[InitialState],
+) -> NDArray[np.float64]:
+    """MuJoCo's full-physics state of the straight coil for each bob state, shape (n, nstate)."""
+    init = np.empty((len(states), mujoco.mj_stateSize(model, _STATE_SPEC)))
     scratch = mujoco.MjData(model)
-    for i, s in enumerate(state_list):
+    for i, s in enumerate(states):
         if options.is_point_mass:
             qpos, qvel = paper_to_qpos_qvel(s.pos, s.vel, params)
         else:
@@ -741,7 +795,11 @@ def run_real_spring(
         scratch.qpos[:] = qpos
         scratch.qvel[:] = qvel
         mujoco.mj_getState(model, scratch, init[i], _STATE_SPEC)
+    return init
 
+
+def _chunk_checker(params: SpringParams):
+    """The per-chunk check of a real-spring rollout: any MuJoCo warning, or divergence."""
     limit = _DIVERGED_IN_L * params.l + pivot_height(params)
 
     def check_chunk(datas, state_buf, nstep, block, t_reached) -> None:
@@ -760,54 +818,54 @@ def run_real_spring(
                 parameter="dt",
             )
 
-    # the chunked rollout loop of the point-mass engine, keeping the states at the samples
-    from swingspring_mj.core._mujoco_engine import rollout_chunks
+    return check_chunk
 
-    samples, states_kept = rollout_chunks(
-        model, init, sampling, stride, nthread, chunk_steps, check_chunk, keep_states=True
-    )
 
-    equilibrium = np.array([0.0, 0.0, pivot_height(params) - params.l])
-    settings = {
-        "dt": dt,
-        "sample_dt": sampling.sample_dt,
-        "integrator": integrator,
-        "mujoco_version": mujoco.__version__,
-        "nthread": nthread,
-        "spring_options": options.as_dict(),
-        "angular_momentum_kind": ANGULAR_MOMENTUM_KIND,
-    }
-    if not options.is_point_mass:
-        # the real spring's own swing and bounce frequencies (not sqrt(g/l), sqrt(k/m)): the
-        # measurement's pendular period and tuning
-        from swingspring_mj.core._tune import small_oscillations
+def _own_frequencies(
+    model: mujoco.MjModel, params: SpringParams, options: SpringOptions
+) -> dict[str, float]:
+    """The real spring's own swing and bounce frequencies, rad/s (``swing_rad_s``,
+    ``bounce_rad_s``; not ``sqrt(g/l)``, ``sqrt(k/m)``): the measurement's pendular period and
+    tuning. Empty for the point mass, whose parameters give them exactly."""
+    if options.is_point_mass:
+        return {}
+    from swingspring_mj.core._tune import small_oscillations
 
-        modes = small_oscillations(params, options, model=model)
-        settings["swing_rad_s"] = modes.swing_rad_s
-        settings["bounce_rad_s"] = modes.bounce_rad_s
-    t = sampling.times
+    modes = small_oscillations(params, options, model=model)
+    return {"swing_rad_s": modes.swing_rad_s, "bounce_rad_s": modes.bounce_rad_s}
+
+
+def _real_run(
+    model: mujoco.MjModel,
+    params: SpringParams,
+    state: InitialState,
+    t: NDArray[np.float64],
+    samples: NDArray[np.float64],
+    states_kept: NDArray[np.float64],
+    settings: dict,
+) -> RealRun:
+    """One state's :class:`RealRun` from its sensor samples (n, nsensordata) and kept
+    full-physics states (n, nstate)."""
+    sensors = _sensor_slices(model)
     nq, nv = model.nq, model.nv
-    model.opt.enableflags |= energy_bit
-    out = []
-    for i, s in enumerate(state_list):
-        # full-physics state = (time, qpos, qvel, act, ...)
-        qpos = states_kept[i, :, 1 : 1 + nq]
-        qvel = states_kept[i, :, 1 + nq : 1 + nq + nv]
-        energy, power, lz = _energy_power_lz(model, qpos, qvel)
-        traj = Trajectory(
-            t=t,
-            pos=samples[i, :, sensors["bob_pos"]] - equilibrium,
-            vel=samples[i, :, sensors["bob_vel"]],
-            energy=energy,
-            angular_momentum=lz,
-            engine="mujoco",
-            params=params,
-            initial_state=s,
-            settings=settings,
-            energy_kind=ENERGY_KIND,
-        )
-        out.append(RealRun(trajectory=traj, qpos=qpos.copy(), qvel=qvel.copy(), power=power))
-    return out[0] if single else out
+    # full-physics state = (time, qpos, qvel, act, ...)
+    qpos = states_kept[:, 1 : 1 + nq]
+    qvel = states_kept[:, 1 + nq : 1 + nq + nv]
+    energy, power, lz = _energy_power_lz(model, qpos, qvel)
+    equilibrium = np.array([0.0, 0.0, pivot_height(params) - params.l])
+    traj = Trajectory(
+        t=t,
+        pos=samples[:, sensors["bob_pos"]] - equilibrium,
+        vel=samples[:, sensors["bob_vel"]],
+        energy=energy,
+        angular_momentum=lz,
+        engine="mujoco",
+        params=params,
+        initial_state=state,
+        settings=settings,
+        energy_kind=ENERGY_KIND,
+    )
+    return RealRun(trajectory=traj, qpos=qpos.copy(), qvel=qvel.copy(), power=power)
 
 
 def simulate_real_spring(
