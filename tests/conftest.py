@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import signal
+
 import numpy as np
 import pytest
 
@@ -32,3 +34,21 @@ def zero_crossing_frequency(t: np.ndarray, u: np.ndarray) -> float:
     tc = t[i] - u[i] * (t[i + 1] - t[i]) / (u[i + 1] - u[i])
     periods = np.diff(tc)
     return float(2 * np.pi / periods.mean())
+
+
+def default_sigint() -> None:
+    """``preexec_fn`` of a child that a test interrupts: SIGINT at its default and unblocked.
+
+    A child inherits its parent's signal disposition and mask, and Python keeps an inherited
+    ``SIG_IGN`` for SIGINT (no KeyboardInterrupt). A CI run once saw three such children exit 0
+    after SIGINT; whatever in the test process held SIGINT then, the child under test must not
+    inherit it.
+    """
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+
+
+def sigint_state() -> str:
+    """This process's SIGINT handler and whether it is blocked (for a failure message)."""
+    blocked = signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, [])
+    return f"parent SIGINT handler {signal.getsignal(signal.SIGINT)!r}, blocked {blocked}"

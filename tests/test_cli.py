@@ -11,6 +11,7 @@ import threading
 
 import numpy as np
 import pytest
+from conftest import default_sigint, sigint_state
 
 from swingspring_mj import read_trajectory
 from swingspring_mj.cli import COMMANDS, main
@@ -178,6 +179,7 @@ def test_interrupted_run_leaves_no_file_and_no_traceback(tmp_path):
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        preexec_fn=default_sigint,
     )
     # the status line comes once main() runs and the input is checked: a signal before main()
     # would kill Python without cleanup, which is not the path under test
@@ -190,7 +192,7 @@ def test_interrupted_run_leaves_no_file_and_no_traceback(tmp_path):
         proc.kill()
         proc.wait()
     err, out = started.text(), proc.stdout.read()
-    assert proc.returncode == 130, err
+    assert proc.returncode == 130, f"{err} ({sigint_state()})"
     assert "Traceback" not in err and "interrupted" in err
     assert "wrote" not in out  # the signal landed inside the run, not after it
     assert os.listdir(tmp_path) == []

@@ -591,3 +591,41 @@ def test_a_real_spring_is_measured_at_its_own_frequencies():
     # the point mass keeps the parameters' frequencies (and its numbers, bit for bit)
     point = simulate_mujoco(PAPER_STATE, duration=1.0)
     assert linear_frequencies(point) == (PAPER_PARAMS.omega_R, PAPER_PARAMS.omega_Z)
+
+
+def test_the_theory_beside_a_real_spring_is_its_equivalent_point_mass():
+    # The re-tuned 0.1 kg coil in 4 segments, 600 s from the paper's state. By the formulas of
+    # the point mass with the same m, l, k it is detuned (omega_Z / 2 omega_R = 1.026), and
+    # that theory predicts a 0.44 deg step in 41 s; the point mass with the coil's own swing and
+    # bounce frequencies is resonant, and its second-order step is within 0.01 deg of the
+    # measured one (measured 0.003 deg: the coil's mass changes the cubic coupling a little).
+    from swingspring_mj.measure._measure import (
+        EQUIVALENT_POINT_MASS,
+        measure_precession,
+        precession_report,
+        second_order_entries,
+        theory_params,
+    )
+
+    res = tune(
+        stiffness_n_per_m=K, rest_length_m=L0, spring_mass_kg=0.1, segments=4, gravity_m_s2=G
+    )
+    params, opts = res.params(), SpringOptions(spring_mass_kg=0.1, segments=4)
+    traj = run_real_spring(PAPER_STATE, params, opts, duration=600.0).trajectory
+    eq = theory_params(traj)
+    swing, bounce = traj.settings["swing_rad_s"], traj.settings["bounce_rad_s"]
+    assert eq.omega_R == pytest.approx(swing, rel=1e-12)
+    assert eq.omega_Z == pytest.approx(bounce, rel=1e-12)
+    assert eq.m == params.m and eq.g == params.g
+    measured = measure_precession(traj)
+    report = precession_report(traj, measured)
+    assert report["theory_model"] == EQUIVALENT_POINT_MASS
+    assert report["real_spring_frequencies"]["tuning"] == pytest.approx(1.0, abs=1e-8)
+    step = report["theory"]["second_order_precession_per_cycle_deg"]
+    assert abs(step - measured.precession_per_cycle_deg) < 0.01
+    naive = second_order_entries(PAPER_STATE, params)["second_order_precession_per_cycle_deg"]
+    assert abs(naive - measured.precession_per_cycle_deg) > 10.0
+    # the point mass: its own parameters, and no real-spring keys in its report
+    point = simulate_mujoco(PAPER_STATE, duration=600.0)
+    assert theory_params(point) is point.params
+    assert "theory_model" not in precession_report(point, measure_precession(point))

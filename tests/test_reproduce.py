@@ -7,6 +7,7 @@ import json
 import matplotlib.image as mpimg
 import numpy as np
 import pytest
+from conftest import default_sigint, sigint_state
 
 from swingspring_mj import SwingSpringError
 from swingspring_mj.analysis import fig07_horizontal, fig08_vertical, fig09_envelopes, fig10_azimuth
@@ -113,6 +114,7 @@ def test_interrupted_reproduce_leaves_nothing(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
         env={**os.environ, "PYTHONUNBUFFERED": "1"},
+        preexec_fn=default_sigint,
     )
     # an observable event, not a fixed sleep: the first figure has been written (into staging)
     for line in proc.stdout:
@@ -120,7 +122,7 @@ def test_interrupted_reproduce_leaves_nothing(tmp_path):
             break
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err
+    assert proc.returncode == 130, f"{err} ({sigint_state()})"
     assert "Traceback" not in err
     assert not out.exists()
     assert os.listdir(tmp_path) == []

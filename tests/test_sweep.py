@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import default_sigint
 
 from swingspring_mj import PAPER_PARAMS, PAPER_STATE, SwingSpringError, cli
 from swingspring_mj.analysis.sweep import load_sweep, parse_sweep, run_sweep
@@ -363,6 +364,7 @@ def _start(args: list[str], cwd: Path) -> subprocess.Popen:
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,  # its own process group: the workers go with it
+        preexec_fn=default_sigint,
     )
 
 

@@ -74,6 +74,14 @@ def run(args: argparse.Namespace) -> int:
         f"invariants             H = {inv['H']:.4g} m^3, J = {inv['J']:.4g} m^2, "
         f"N = {inv['N']:.4g} m^2"
     )
+    real = report.get("real_spring_frequencies")
+    if real is not None:
+        print(
+            f"real spring            swing {real['swing_rad_s']:.6g} rad/s, bounce "
+            f"{real['bounce_rad_s']:.6g} rad/s, tuning {real['tuning']:.6g} (linearised "
+            "MuJoCo model); the theory below is the equivalent point mass (l = g/omega_R^2, "
+            "k = m omega_Z^2)"
+        )
     print(f"modulation period      {result.modulation_period_s:.4f} s (measured)")
     print(f"precession per cycle   {result.precession_per_cycle_deg:+.5f} deg (measured)")
     for label, prefix in (("first-order theory", ""), ("second-order theory", "second_order_")):

@@ -34,6 +34,7 @@ from swingspring_mj.theory._modulation import effective_H
 
 __all__ = [
     "ENVELOPE_ENGINES",
+    "EQUIVALENT_POINT_MASS",
     "IRREGULAR_STEP_FLOOR_DEG",
     "IRREGULAR_STEP_REL",
     "MIN_CYCLES",
@@ -43,10 +44,12 @@ __all__ = [
     "closed_form_prediction",
     "conservation_ratios",
     "irregularity",
+    "linear_frequencies",
     "measure_precession",
     "precession_report",
     "sense_ambiguity",
     "shortest_cycle_s",
+    "theory_params",
     "theory_prediction",
 ]
 
@@ -390,14 +393,38 @@ def second_order_entries(state: InitialState, params: SpringParams) -> dict[str,
     }
 
 
+EQUIVALENT_POINT_MASS = (
+    "equivalent point mass: the bob's mass m on a massless spring with the real spring's own "
+    "swing and bounce frequencies (l = g / omega_R^2, k = m omega_Z^2)"
+)
+"""What the theory beside a real spring is (``precession --json`` ``theory_model``)."""
+
+
+def theory_params(traj: Trajectory) -> SpringParams:
+    """The point-mass spring the theory beside ``traj`` describes.
+
+    For the point mass, ``traj.params``. For a real spring (its run records its own
+    small-oscillation frequencies, :func:`linear_frequencies`), the :data:`EQUIVALENT_POINT_MASS`:
+    the paper's theory has no coil, no finite bob and no losses, and the point mass of the same
+    ``m, l, k`` swings and bounces at other frequencies (a re-tuned massive coil would look
+    detuned by several per cent), so the theory is taken at the frequencies the spring has.
+    """
+    omega_r, omega_z = linear_frequencies(traj)
+    params = traj.params
+    if (omega_r, omega_z) == (params.omega_R, params.omega_Z):
+        return params
+    return SpringParams(m=params.m, l=params.g / omega_r**2, g=params.g, k=params.m * omega_z**2)
+
+
 def theory_prediction(traj: Trajectory) -> dict[str, float | bool | None]:
-    """The theory beside a measurement of ``traj``: the first-order closed form
-    (:func:`closed_form_prediction`: ``modulation_period_s``, ``precession_per_cycle_deg``,
-    ``precession_per_cycle_sense_defined``) and the second-order theory
-    (:func:`second_order_entries`: the period and step with ``second_order_``)."""
+    """The theory beside a measurement of ``traj`` (of :func:`theory_params`): the first-order
+    closed form (:func:`closed_form_prediction`: ``modulation_period_s``,
+    ``precession_per_cycle_deg``, ``precession_per_cycle_sense_defined``) and the second-order
+    theory (:func:`second_order_entries`: the period and step with ``second_order_``)."""
+    params = theory_params(traj)
     return {
-        **closed_form_prediction(traj.initial_state, traj.params),
-        **second_order_entries(traj.initial_state, traj.params),
+        **closed_form_prediction(traj.initial_state, params),
+        **second_order_entries(traj.initial_state, params),
     }
 
 
@@ -450,7 +477,8 @@ def precession_report(traj: Trajectory, result: PrecessionResult) -> dict[str, A
     """The ``precession --json`` object for ``traj`` and its measured ``result``."""
     params = traj.params
     state = traj.initial_state
-    env0 = envelopes_from_state(state.pos, state.vel, params.omega_R)
+    theory = theory_params(traj)
+    env0 = envelopes_from_state(state.pos, state.vel, theory.omega_R)
     inv0 = invariants(env0)
     ratios = conservation_ratios(traj)
     conservation = None
@@ -462,6 +490,18 @@ def precession_report(traj: Trajectory, result: PrecessionResult) -> dict[str, A
         conservation = {k: _or_none(_ratio(v[-1], v[0])) for k, v in cq.items()}
     elif traj.envelopes is not None:
         conservation = {q: _or_none(ratios[f"{q}_ratio"]) for q in ("H", "J", "N")}
+    real = theory is not params  # a real spring: the theory is its equivalent point mass
+    extra = {}
+    if real:
+        extra = {
+            "theory_model": EQUIVALENT_POINT_MASS,
+            "theory_params": theory.as_dict(),
+            "real_spring_frequencies": {
+                "swing_rad_s": theory.omega_R,
+                "bounce_rad_s": theory.omega_Z,
+                "tuning": theory.tuning,
+            },
+        }
     return {
         "engine": traj.engine,
         "ic": [*state.pos, *state.vel],
@@ -489,4 +529,5 @@ def precession_report(traj: Trajectory, result: PrecessionResult) -> dict[str, A
             "energy_kind": traj.energy_kind,
         },
         "theory": theory_prediction(traj),
+        **extra,
     }
