@@ -199,6 +199,14 @@ def _closed_form_skip_reason(params: SpringParams) -> str | None:
     )
 
 
+def _equivalent_point_mass(params: SpringParams, options: Any) -> SpringParams:
+    """The point mass with the real spring's own small-oscillation frequencies."""
+    from swingspring_mj.core._tune import small_oscillations
+
+    modes = small_oscillations(params, options)
+    return params.with_frequencies(modes.swing_rad_s, modes.bounce_rad_s)
+
+
 def compare_engines(
     state: InitialState,
     params: SpringParams,
@@ -227,9 +235,13 @@ def compare_engines(
         Run even beyond the budget of :func:`~swingspring_mj.check_run`.
     options : SpringOptions, optional
         A real spring (massive coil, finite bob, losses) for the ``mujoco`` run. The other
-        engines model the paper's point mass only and run it with the same ``params``, so their
-        errors against ``mujoco`` are the effect of the real spring. The ``mujoco`` report gets
-        the key ``spring_options``, every other engine's ``spring_model: "point mass"``.
+        engines model the paper's point mass only: they run its *equivalent point mass*, the
+        bob on a massless spring with the real spring's own swing and bounce frequencies
+        (:meth:`SpringParams.with_frequencies` of the linearised MuJoCo model; the point mass of
+        the same ``params`` would be detuned by the coil), so their errors against ``mujoco``
+        are what the coil, the bob's size and the losses do beyond setting the frequencies.
+        The ``mujoco`` report gets the key ``spring_options``, every other engine's
+        ``spring_model`` (:data:`~swingspring_mj.measure._measure.EQUIVALENT_POINT_MASS`).
 
     Returns
     -------
@@ -243,7 +255,11 @@ def compare_engines(
         For bad input (validated before any run), or when no engine could be measured.
     """
     from swingspring_mj._engines import ENGINES, check_run, simulate
-    from swingspring_mj.measure._measure import measure_precession, precession_report
+    from swingspring_mj.measure._measure import (
+        EQUIVALENT_POINT_MASS,
+        measure_precession,
+        precession_report,
+    )
 
     names = tuple(ENGINES) if engines is None else tuple(dict.fromkeys(engines))
     unknown = [e for e in names if e not in ENGINES]
@@ -252,25 +268,29 @@ def compare_engines(
             f"unknown engine(s) {', '.join(map(repr, unknown)) or '(none given)'}; choose from "
             f"{', '.join(ENGINES)}"
         )
+    real_spring = options is not None and not options.is_point_mass
+    point_mass = _equivalent_point_mass(params, options) if real_spring else params
     # validate everything, for every engine, before the first (long) run
     settings = {"duration": duration, "sample_dt": sample_dt, "dt": dt, "allow_long": allow_long}
     for name in names:
-        check_run(name, state, params, **settings)
+        check_run(name, state, params if name == "mujoco" else point_mass, **settings)
 
     out: dict[str, EngineComparison] = {}
     runs: dict[str, tuple[Trajectory, PrecessionResult | None, dict[str, Any] | None]] = {}
     first_error: SwingSpringError | None = None
     for name in names:
         if name == "closed-form":
-            reason = _closed_form_skip_reason(params)
+            reason = _closed_form_skip_reason(point_mass)
             if reason is not None:
                 out[name] = EngineComparison(name, skipped=reason)
                 continue
         start = time.perf_counter()
         try:
-            real = name == "mujoco" and options is not None and not options.is_point_mass
-            extra = {"options": options} if real else {}
-            traj = simulate(name, state, params, **settings, **extra)
+            if name == "mujoco":
+                extra = {"options": options} if real_spring else {}
+                traj = simulate(name, state, params, **settings, **extra)
+            else:
+                traj = simulate(name, state, point_mass, **settings)
         except SwingSpringError as exc:
             first_error = first_error or exc
             out[name] = EngineComparison(name, error=f"run failed: {exc}")
@@ -284,11 +304,11 @@ def compare_engines(
             out[name] = EngineComparison(name, trajectory=traj, error=f"measurement failed: {exc}")
             continue
         report["wall_time_s"] = time.perf_counter() - start
-        if options is not None and not options.is_point_mass:
+        if real_spring:
             if name == "mujoco":
                 report["spring_options"] = options.as_dict()
             else:
-                report["spring_model"] = "point mass"
+                report["spring_model"] = EQUIVALENT_POINT_MASS
         runs[name] = (traj, result, report)
 
     if first_error is not None and all(r[2] is None for r in runs.values()):

@@ -629,3 +629,19 @@ def test_the_theory_beside_a_real_spring_is_its_equivalent_point_mass():
     point = simulate_mujoco(PAPER_STATE, duration=600.0)
     assert theory_params(point) is point.params
     assert "theory_model" not in precession_report(point, measure_precession(point))
+
+
+def test_with_frequencies_is_the_point_mass_with_those_frequencies():
+    eq = PAPER_PARAMS.with_frequencies(3.1, 6.5)
+    assert eq.omega_R == pytest.approx(3.1, rel=1e-15) and eq.omega_Z == pytest.approx(
+        6.5, rel=1e-15
+    )
+    assert eq.m == PAPER_PARAMS.m and eq.g == PAPER_PARAMS.g
+    # the point mass's own frequencies give it back
+    same = PAPER_PARAMS.with_frequencies(PAPER_PARAMS.omega_R, PAPER_PARAMS.omega_Z)
+    assert same.l == pytest.approx(PAPER_PARAMS.l, rel=1e-15)
+    assert same.k == pytest.approx(PAPER_PARAMS.k, rel=1e-15)
+    for bad in (0.0, -1.0, math.nan, math.inf):
+        with pytest.raises(SwingSpringError, match="swing frequency") as info:
+            PAPER_PARAMS.with_frequencies(bad, 6.0)
+        assert info.value.parameter == "omega_R"

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from swingspring_mj import cli
+from swingspring_mj import PAPER_PARAMS, PAPER_STATE, cli
 
 K = 4.0 * math.pi**2
 L0 = 0.75
@@ -171,7 +171,7 @@ def test_bad_values_exit_2_with_the_flag(capsys, argv, flag):
 def test_bad_spring_options_exit_2_before_any_run(tmp_path, capsys, command, argv, flag):
     extra = ["--out", tmp_path / "t.npz"] if command == "simulate" else []
     if command == "compare" and "--engine" in argv:
-        pytest.skip("compare runs mujoco with the options and the others as the point mass")
+        pytest.skip("compare runs mujoco with the options and the others as a point mass")
     code, _out, err = run(capsys, command, "--duration", 10, *argv, *extra)
     assert code == 2
     assert flag in err and "Traceback" not in err
@@ -212,7 +212,15 @@ def test_precession_json_of_a_real_spring(capsys):
     assert report["cycles"] >= 1
 
 
-def test_compare_runs_mujoco_real_and_the_others_as_the_point_mass(capsys):
+def test_compare_runs_mujoco_real_and_the_others_as_its_equivalent_point_mass(capsys):
+    # A 2 g coil in 2 segments at the point-mass tuning: its own frequencies detune it (the
+    # tuning of the linearised model, not 1). exact runs the point mass with those frequencies,
+    # which precesses like the coil far more closely than the point mass of the same m, l, k.
+    from swingspring_mj import simulate
+    from swingspring_mj.core._spring_options import SpringOptions
+    from swingspring_mj.core._tune import small_oscillations
+    from swingspring_mj.measure._measure import EQUIVALENT_POINT_MASS, measure_precession
+
     code, out, err = run(
         capsys, "compare", "--engines", "mujoco", "exact", "--spring-mass", 0.002,
         "--segments", 2, "--duration", 400, "--json",
@@ -220,6 +228,15 @@ def test_compare_runs_mujoco_real_and_the_others_as_the_point_mass(capsys):
     assert code == 0, err
     res = json.loads(out)
     assert res["mujoco"]["spring_options"]["spring_mass_kg"] == 0.002
-    assert res["exact"]["spring_model"] == "point mass"
-    # the coil's effect: the real spring departs from the point mass
-    assert res["exact"]["max_position_error_m"] > 1e-5
+    assert res["exact"]["spring_model"] == EQUIVALENT_POINT_MASS
+    modes = small_oscillations(PAPER_PARAMS, SpringOptions(spring_mass_kg=0.002, segments=2))
+    eq = PAPER_PARAMS.with_frequencies(modes.swing_rad_s, modes.bounce_rad_s)
+    assert res["exact"]["params"] == pytest.approx(eq.as_dict(), rel=1e-12)
+    real = res["mujoco"]["precession_per_cycle_deg"]
+    equivalent = res["exact"]["precession_per_cycle_deg"]
+    same_params = measure_precession(
+        simulate("exact", PAPER_STATE, PAPER_PARAMS, duration=400.0)
+    ).precession_per_cycle_deg
+    assert abs(equivalent - real) < 0.1 * abs(same_params - real), (real, equivalent, same_params)
+    # what is left is the coil's own effect: the motions still differ
+    assert res["exact"]["max_position_error_m"] > 1e-6

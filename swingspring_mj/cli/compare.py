@@ -62,9 +62,10 @@ def print_table(comparison: CompareResult, duration: float, sample_dt: float, op
         notes.append(f"no {ref} run: errors against {ref} are not available")
     if options is not None:
         notes.append(
-            f"mujoco runs the real spring ({options.describe()}); the other engines model the "
-            "point-mass spring of the same parameters, so their errors are the real spring's "
-            "effect"
+            f"mujoco runs the real spring ({options.describe()}); the other engines model its "
+            "equivalent point mass (the bob on a massless spring with the real spring's own "
+            "swing and bounce frequencies), so their errors are what the coil, the bob's size "
+            "and the losses do beyond the frequencies"
         )
     for note in notes:
         print(f"note: {note}")
@@ -116,8 +117,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Run the engines from one initial state (closed-form only at resonance), "
         "measure each one's precession per modulation cycle and its position and azimuth error "
         "against mujoco. With the real-spring options (--spring-mass, --bob-radius, --air, "
-        "...) mujoco runs the real spring and the other engines the point-mass spring of the "
-        "same parameters, so their errors are the real spring's effect.",
+        "...) mujoco runs the real spring and the other engines its equivalent point mass "
+        "(the real spring's own swing and bounce frequencies).",
     )
     p.add_argument(
         "--engines",

@@ -195,6 +195,20 @@ class SpringParams:
         # this order of the products is the one the sweep files were made with (bit for bit)
         return cls(m=m, l=l, g=g, k=4.0 * r**2 * m * g / l)
 
+    def with_frequencies(self, omega_R: float, omega_Z: float) -> SpringParams:
+        """The point mass ``m`` under gravity ``g`` that swings at ``omega_R`` and bounces at
+        ``omega_Z`` (rad/s): ``l = g / omega_R^2``, ``k = m omega_Z^2``.
+
+        The *equivalent point mass* of a real spring (massive coil, finite bob) whose own
+        small-oscillation frequencies these are: the paper's theory at the frequencies the
+        spring has, rather than at those its ``m, l, k`` would give a point mass.
+        """
+        from swingspring_mj.core._validate import positive_finite
+
+        w_r = positive_finite(omega_R, "swing frequency omega_R", "rad/s", parameter="omega_R")
+        w_z = positive_finite(omega_Z, "bounce frequency omega_Z", "rad/s", parameter="omega_Z")
+        return SpringParams(m=self.m, l=self.g / w_r**2, g=self.g, k=self.m * w_z**2)
+
 
 PAPER_PARAMS = SpringParams()
 """The case of Holm & Lynch's numerical section: m = 1 kg, l = 1 m, g = pi^2, k = 4 pi^2."""

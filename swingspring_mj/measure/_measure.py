@@ -413,7 +413,7 @@ def theory_params(traj: Trajectory) -> SpringParams:
     params = traj.params
     if (omega_r, omega_z) == (params.omega_R, params.omega_Z):
         return params
-    return SpringParams(m=params.m, l=params.g / omega_r**2, g=params.g, k=params.m * omega_z**2)
+    return params.with_frequencies(omega_r, omega_z)
 
 
 def theory_prediction(traj: Trajectory) -> dict[str, float | bool | None]:
