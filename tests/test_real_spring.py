@@ -154,6 +154,11 @@ def test_default_step_of_a_segmented_coil():
     assert default_real_time_step(w, 0.05) == SEGMENTED_DT == 2 * DEFAULT_DT
     # a sample interval 2.5 ms does not divide: the point-mass step, which does
     assert default_real_time_step(w, 0.00375) == DEFAULT_DT
+    # a spring faster than the paper's (T_Z = 0.5 s): 2.5 ms would be T_Z/200, so the
+    # point-mass step; T_Z = 0.75 s is the edge (T_Z/300)
+    assert default_real_time_step(w, 0.05, period_z=0.5) == DEFAULT_DT
+    assert default_real_time_step(w, 0.05, period_z=0.75) == SEGMENTED_DT
+    assert default_real_time_step(w, 0.05, period_z=0.74) == DEFAULT_DT
     # a fast coil: the largest halving of 1.25 ms with omega dt <= MAX_OMEGA_DT
     for w in (800.0, 1500.0, 6000.0, 1e5):
         dt = default_real_time_step(w, 0.05)
@@ -170,6 +175,12 @@ def test_default_step_adapts_to_a_light_coil_and_single_segments_keep_the_model_
     dt = traj.settings["dt"]
     w = fastest_mode(build_model(params, options=opts))
     assert w * dt <= MAX_OMEGA_DT < 2 * w * dt
+    # a spring twice as fast as the paper's (T_Z = 0.5 s): stepped as finely as the point mass
+    fast = run_real_spring(
+        PAPER_STATE, hanging(0.25, 0.05), SpringOptions(spring_mass_kg=0.05, segments=4),
+        duration=0.2,
+    )  # fmt: skip
+    assert fast.trajectory.settings["dt"] == DEFAULT_DT
     # one segment (finite bob, losses) is the cheap 4-dof model: the strict model step
     bob = SpringOptions(bob_radius_m=0.05, damping_ns_per_m=0.01)
     assert run_real_spring(PAPER_STATE, duration=0.2, options=bob).trajectory.settings[

@@ -118,6 +118,14 @@ ANGULAR_MOMENTUM_KIND = "total vertical angular momentum of coil and bob about t
 # imaginary axis are 2 (semi-implicit Euler) and 2.83 (RK4); keep a margin below both.
 MAX_OMEGA_DT = 1.8
 
+SEGMENTED_STEPS_PER_PERIOD_Z = 300
+"""Fewest steps per vertical period ``T_Z`` at which a segmented coil takes :data:`SEGMENTED_DT`.
+
+RK4's error goes as ``(dt / T_Z)^4``: at ``T_Z/300`` it is 3.2 times that at ``T_Z/400``, where the
+integrator study measured 1.7e-6 deg of step and 5e-8 of energy over 1000 s - still far inside
+its recommendation (0.01 deg, 1e-6). A re-tuned coil has ``T_Z`` slightly below the paper's 1 s
+(0.975 s for a 0.1 kg coil), so 2.5 ms is ``T_Z/390`` there."""
+
 SEGMENTED_DT = 2.0 * DEFAULT_DT
 """Default time step of a segmented coil, s: 2.5 ms, ``T_Z / 400`` of the paper's spring.
 
@@ -560,13 +568,19 @@ def _omega_max(model: mujoco.MjModel) -> float:
 
 
 def check_real_time_step(
-    model: mujoco.MjModel, dt: float, options: SpringOptions, *, omega_max: float | None = None
+    model: mujoco.MjModel,
+    dt: float,
+    options: SpringOptions,
+    *,
+    omega_max: float | None = None,
+    period_z: float = PAPER_PARAMS.period_Z,
 ) -> float:
     """Refuse a time step that the fastest mode of the segmented coil makes unstable.
 
     The fastest small oscillation ``omega_max`` (from the linearisation about rest; pass it,
     rad/s, when already known) must have ``omega_max dt <= 1.8`` (explicit integrators go
-    unstable at 2 to 2.83). Returns ``omega_max`` in rad/s.
+    unstable at 2 to 2.83); ``period_z`` (s) is the vertical period, for the default step the
+    message suggests. Returns ``omega_max`` in rad/s.
     """
     w = _omega_max(model) if omega_max is None else omega_max
     if w * dt > MAX_OMEGA_DT:
@@ -577,22 +591,30 @@ def check_real_time_step(
             f"time step dt = {dt:g} s is too coarse for the fastest mode of the "
             f"{options.segments}-segment coil (omega = {w:.4g} rad/s, period "
             f"{2 * math.pi / w:.3g} s): it needs dt <= {limit:.3g} s (leave dt unset for "
-            f"the default, {default_real_time_step(w, DEFAULT_SAMPLE_DT):g} s at the default "
-            "sampling), or fewer segments, or a heavier coil",
+            f"the default, {default_real_time_step(w, DEFAULT_SAMPLE_DT, period_z):g} s at "
+            "the default sampling), or fewer segments, or a heavier coil",
             parameter="dt",
         )
     return w
 
 
-def default_real_time_step(omega_max: float, sample_dt: float) -> float:
+def default_real_time_step(
+    omega_max: float, sample_dt: float, period_z: float = PAPER_PARAMS.period_Z
+) -> float:
     """The time step of a segmented-coil run when none is given, s.
 
-    :data:`SEGMENTED_DT` (2.5 ms) when it divides ``sample_dt`` and resolves the coil's fastest
-    mode (``omega_max dt <= MAX_OMEGA_DT``, ``omega_max`` in rad/s), else the point-mass
-    default 1.25 ms halved until it does (so it divides every sample interval the point-mass
-    default divides). Deterministic: a function of the model and the sample interval only.
+    :data:`SEGMENTED_DT` (2.5 ms) when it is at most ``T_Z / 300`` (``period_z``, s: the
+    vertical period, 1 s for the paper's spring), divides ``sample_dt`` and resolves the coil's
+    fastest mode (``omega_max dt <= MAX_OMEGA_DT``, ``omega_max`` in rad/s); else the
+    point-mass default 1.25 ms halved until it resolves that mode (so it divides every sample
+    interval the point-mass default divides, and a faster spring is stepped as finely as the
+    point mass is). Deterministic: a function of the model and the sample interval only.
     """
-    if _divides(SEGMENTED_DT, sample_dt) and omega_max * SEGMENTED_DT <= MAX_OMEGA_DT:
+    if (
+        SEGMENTED_DT <= period_z / SEGMENTED_STEPS_PER_PERIOD_Z
+        and _divides(SEGMENTED_DT, sample_dt)
+        and omega_max * SEGMENTED_DT <= MAX_OMEGA_DT
+    ):
         return SEGMENTED_DT
     dt = DEFAULT_DT
     while omega_max * dt > MAX_OMEGA_DT:
@@ -769,11 +791,11 @@ def _real_model(
     model.opt.integrator = INTEGRATORS[integrator]
     omega_max = None if options.is_point_mass else _omega_max(model)
     if dt is None and options.segments > 1:
-        dt = default_real_time_step(omega_max, sampling.sample_dt)
+        dt = default_real_time_step(omega_max, sampling.sample_dt, params.period_Z)
     dt = check_time_step(dt or DEFAULT_DT, params)
     model.opt.timestep = dt
     if omega_max is not None:
-        check_real_time_step(model, dt, options, omega_max=omega_max)
+        check_real_time_step(model, dt, options, omega_max=omega_max, period_z=params.period_Z)
     return model, dt
 
 
