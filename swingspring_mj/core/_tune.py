@@ -20,6 +20,7 @@ the bob mass, ``l = L0 + (m + M/2) g / k``.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 
 import numpy as np
@@ -226,6 +227,45 @@ class TuneResult:
         return asdict(self)
 
 
+def _solve_bob_mass(
+    off: Callable[[float], float], k: float, l0: float, g: float, big_m: float, xtol: float
+) -> float:
+    """The bob mass, kg, where ``off(m) = tuning - 1`` vanishes, bracketed about the
+    point-mass rule ``k l0 / (3 g)`` (stiffness ``k`` N/m, rest length ``l0`` m, gravity ``g``
+    m/s^2, coil ``big_m`` kg)."""
+    m_pm = k * l0 / (3.0 * g)
+    lo, hi = m_pm * 1e-2, m_pm * 10.0
+    f_lo, f_hi = off(lo), off(hi)
+    if f_lo < 0.0:
+        raise SwingSpringError(
+            f"no bob mass tunes this spring: with k = {k:g} N/m, L0 = {l0:g} m and a coil of "
+            f"{big_m:g} kg even a bob of {lo:.3g} kg bounces at only "
+            f"{2 * (f_lo + 1):.4g} x the swing frequency (2 needed); use a lighter or stiffer "
+            "spring"
+        )
+    if f_hi > 0.0:
+        raise SwingSpringError(
+            f"no bob mass up to {hi:.3g} kg tunes this spring (ratio {2 * (f_hi + 1):.4g}); "
+            "check the stiffness and the rest length"
+        )
+    return brentq(off, lo, hi, xtol=xtol * m_pm, rtol=1e-14)
+
+
+def _solve_stiffness(
+    off: Callable[[float], float], m: float, l0: float, g: float, big_m: float, xtol: float
+) -> float:
+    """The stiffness, N/m, where ``off(k) = tuning - 1`` vanishes, bracketed about the
+    point-mass rule ``3 m g / l0`` (bob ``m`` kg, the rest as :func:`_solve_bob_mass`)."""
+    k_pm = 3.0 * m * g / l0
+    lo, hi = k_pm * 0.1, k_pm * 100.0
+    if off(lo) > 0.0 or off(hi) < 0.0:
+        raise SwingSpringError(
+            f"no stiffness between {lo:.3g} and {hi:.3g} N/m tunes a bob of {m:g} kg on a "
+            f"coil of {big_m:g} kg and L0 = {l0:g} m; check the inputs"
+        )
+    return brentq(off, lo, hi, xtol=xtol * k_pm, rtol=1e-14)
+
+
 def tune(
     *,
     rest_length_m: float,
@@ -298,33 +338,11 @@ def tune(
 
     if stiffness_n_per_m is not None:
         k = positive_finite(stiffness_n_per_m, "stiffness k", "N/m", parameter="stiffness_n_per_m")
-        m_pm = k * l0 / (3.0 * g)
-        lo, hi = m_pm * 1e-2, m_pm * 10.0
-        f_lo, f_hi = tuning(lo, k) - 1.0, tuning(hi, k) - 1.0
-        if f_lo < 0.0:
-            raise SwingSpringError(
-                f"no bob mass tunes this spring: with k = {k:g} N/m, L0 = {l0:g} m and a coil of "
-                f"{big_m:g} kg even a bob of {lo:.3g} kg bounces at only "
-                f"{2 * (f_lo + 1):.4g} x the swing frequency (2 needed); use a lighter or stiffer "
-                "spring"
-            )
-        if f_hi > 0.0:
-            raise SwingSpringError(
-                f"no bob mass up to {hi:.3g} kg tunes this spring (ratio {2 * (f_hi + 1):.4g}); "
-                "check the stiffness and the rest length"
-            )
-        m = brentq(lambda x: tuning(x, k) - 1.0, lo, hi, xtol=xtol * m_pm, rtol=1e-14)
+        m = _solve_bob_mass(lambda x: tuning(x, k) - 1.0, k, l0, g, big_m, xtol)
         solved = "bob_mass"
     else:
         m = positive_finite(bob_mass_kg, "bob mass m", "kg", parameter="bob_mass_kg")
-        k_pm = 3.0 * m * g / l0
-        lo, hi = k_pm * 0.1, k_pm * 100.0
-        if tuning(m, lo) - 1.0 > 0.0 or tuning(m, hi) - 1.0 < 0.0:
-            raise SwingSpringError(
-                f"no stiffness between {lo:.3g} and {hi:.3g} N/m tunes a bob of {m:g} kg on a "
-                f"coil of {big_m:g} kg and L0 = {l0:g} m; check the inputs"
-            )
-        k = brentq(lambda x: tuning(m, x) - 1.0, lo, hi, xtol=xtol * k_pm, rtol=1e-14)
+        k = _solve_stiffness(lambda x: tuning(m, x) - 1.0, m, l0, g, big_m, xtol)
         solved = "stiffness"
     params = spring(m, k)
     modes = small_oscillations(params, options)
