@@ -150,10 +150,9 @@ def shortest_cycle_s(traj: Trajectory) -> float:
     so maxima of the horizontal excursion closer than ``0.4 x 2 pi / rate`` are fast ripple of
     a shallow modulation, not cycles.
     """
-    state, params = traj.initial_state, traj.params
-    omega_r, omega_z = linear_frequencies(traj)
-    n = float(invariants(envelopes_from_state(state.pos, state.vel, omega_r)).N)
-    rate = math.hypot(params.kappa * math.sqrt(n), omega_z - 2.0 * omega_r)  # sigma: detuning
+    state, params = traj.initial_state, theory_params(traj)  # a real spring's own frequencies
+    n = float(invariants(envelopes_from_state(state.pos, state.vel, params.omega_R)).N)
+    rate = math.hypot(params.kappa * math.sqrt(n), params.omega_Z - 2.0 * params.omega_R)
     if rate == 0.0:
         return 0.0
     return 0.4 * 2.0 * math.pi / rate
