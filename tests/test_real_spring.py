@@ -152,19 +152,21 @@ def test_coarse_time_step_for_a_light_coil_is_refused():
 def test_default_step_of_a_segmented_coil():
     w = 600.0  # rad/s: 2.5 ms resolves it (omega dt = 1.5)
     assert default_real_time_step(w, 0.05) == SEGMENTED_DT == 2 * DEFAULT_DT
-    # a sample interval 2.5 ms does not divide: the point-mass step, which does
-    assert default_real_time_step(w, 0.00375) == DEFAULT_DT
+    # a sample interval 2.5 ms does not divide: the largest step below that does
+    assert default_real_time_step(w, 0.00375) == pytest.approx(0.00375 / 2, rel=1e-15)
     # a spring faster than the paper's (T_Z = 0.5 s): 2.5 ms would be T_Z/200, so the
     # point-mass step; T_Z = 0.75 s is the edge (T_Z/300)
     assert default_real_time_step(w, 0.05, period_z=0.5) == DEFAULT_DT
     assert default_real_time_step(w, 0.05, period_z=0.75) == SEGMENTED_DT
     assert default_real_time_step(w, 0.05, period_z=0.74) == DEFAULT_DT
-    # a fast coil: the largest halving of 1.25 ms with omega dt <= MAX_OMEGA_DT
-    for w in (800.0, 1500.0, 6000.0, 1e5):
-        dt = default_real_time_step(w, 0.05)
-        assert w * dt <= MAX_OMEGA_DT < 2 * w * dt
-        assert math.log2(DEFAULT_DT / dt) == round(math.log2(DEFAULT_DT / dt))
-        assert (0.05 / dt) == round(0.05 / dt)
+    # a fast coil: the largest step dividing the sample interval with omega dt <= MAX_OMEGA_DT
+    for w in (800.0, 899.0, 1500.0, 6000.0, 1e5):
+        for sample_dt in (0.05, 0.01, 0.0375):
+            dt = default_real_time_step(w, sample_dt)
+            steps = round(sample_dt / dt)
+            assert sample_dt / dt == pytest.approx(steps, rel=1e-12)
+            assert w * dt <= MAX_OMEGA_DT < w * sample_dt / (steps - 1) or steps == 1
+    assert default_real_time_step(899.0, 0.05) == pytest.approx(0.002, rel=1e-15)  # not 1.25 ms
 
 
 def test_default_step_adapts_to_a_light_coil_and_single_segments_keep_the_model_step():

@@ -603,28 +603,23 @@ def default_real_time_step(
 ) -> float:
     """The time step of a segmented-coil run when none is given, s.
 
-    :data:`SEGMENTED_DT` (2.5 ms) when it is at most ``T_Z / 300`` (``period_z``, s: the
-    vertical period, 1 s for the paper's spring), divides ``sample_dt`` and resolves the coil's
-    fastest mode (``omega_max dt <= MAX_OMEGA_DT``, ``omega_max`` in rad/s); else the
-    point-mass default 1.25 ms halved until it resolves that mode (so it divides every sample
-    interval the point-mass default divides, and a faster spring is stepped as finely as the
-    point mass is). Deterministic: a function of the model and the sample interval only.
+    The largest step that divides ``sample_dt`` (s) and is at most
+
+    * :data:`SEGMENTED_DT` (2.5 ms) when that is at most ``T_Z / 300`` (``period_z``, s: the
+      vertical period, 1 s for the paper's spring), else the point-mass default 1.25 ms (a
+      faster spring is stepped as finely as the point mass is), and
+    * ``MAX_OMEGA_DT / omega_max``, what the coil's fastest mode (``omega_max``, rad/s) allows.
+
+    A light coil therefore gets, say, 2 ms rather than a halving to 1.25 ms. Deterministic: a
+    function of the model and the sample interval only.
     """
-    if (
-        SEGMENTED_DT <= period_z / SEGMENTED_STEPS_PER_PERIOD_Z
-        and _divides(SEGMENTED_DT, sample_dt)
-        and omega_max * SEGMENTED_DT <= MAX_OMEGA_DT
-    ):
-        return SEGMENTED_DT
-    dt = DEFAULT_DT
-    while omega_max * dt > MAX_OMEGA_DT:
-        dt *= 0.5
-    return dt
-
-
-def _divides(dt: float, sample_dt: float) -> bool:
-    ratio = sample_dt / dt
-    return round(ratio) >= 1 and abs(ratio - round(ratio)) <= 1e-9 * ratio
+    wanted = SEGMENTED_DT if SEGMENTED_DT <= period_z / SEGMENTED_STEPS_PER_PERIOD_Z else DEFAULT_DT
+    if omega_max > 0.0:
+        wanted = min(wanted, MAX_OMEGA_DT / omega_max)
+    steps = max(1, math.ceil(sample_dt / wanted * (1.0 - 1e-12)))  # a whole number per sample
+    if omega_max * (sample_dt / steps) > MAX_OMEGA_DT:  # the tolerance above, at the limit
+        steps += 1
+    return sample_dt / steps
 
 
 # ---------------------------------------------------------------------------------- running
