@@ -353,8 +353,9 @@ def _real_spring(
     options: SpringOptions | None, params: ss.SpringParams, dt: float | None = None
 ) -> SpringOptions | None:
     """``options`` if they describe a real spring that can hang as ``params`` says and run at
-    the time step ``dt`` (s; ``None``: MuJoCo's default), checked before any run (the coil's
-    rest length, the bob's size, the coil's fastest mode); ``None`` for the point mass."""
+    the time step ``dt`` (s; ``None``: the default, which a segmented coil fits to its fastest
+    mode), checked before any run (the coil's rest length, the bob's size, the coil's fastest
+    mode against a given ``dt``); ``None`` for the point mass."""
     if options is None:
         return None
     from swingspring_mj.core._spring_options import SpringOptions, segment_lengths
@@ -367,13 +368,13 @@ def _real_spring(
     if options.is_point_mass:
         return None
     segment_lengths(params, options)  # refuses a coil that cannot hang, a bob too large
-    if options.segments > 1:  # the fastest mode of the chain bounds the explicit step
+    if options.segments > 1 and dt is not None:  # the chain's fastest mode bounds a given step
         from swingspring_mj.core._model import build_model
-        from swingspring_mj.core._sampling import DEFAULT_DT
         from swingspring_mj.core._spring_options import check_real_time_step
 
-        step = DEFAULT_DT if dt is None else dt
-        check_real_time_step(build_model(params, options=options), step, options)
+        check_real_time_step(
+            build_model(params, options=options), dt, options, period_z=params.period_Z
+        )
     return options
 
 

@@ -115,8 +115,9 @@ def test_map_without_options_is_the_point_mass(tmp_path, capsys):
         (["--bob-radius", 0.6], "--bob-radius"),
         (["--spring-mass", 10], "cannot hang"),
         (["--bob-radius", 0.03, "--damping", "inf"], "--damping"),
-        # a 10 g coil in 16 segments: its fastest mode (2000 rad/s) needs dt <= 0.9 ms
-        (["--spring-mass", 0.01], "too coarse for the fastest mode"),
+        # a 10 g coil in 16 segments: its fastest mode (2000 rad/s) needs dt <= 0.9 ms (the
+        # default fits the step to it; a step given is checked)
+        (["--spring-mass", 0.01, "--dt", 0.00125], "too coarse for the fastest mode"),
         (["--bob-radius", 0.05, "--dt", 0.0007], "e.g. 0.000625 s (set with --dt)"),
         (["--dt", -1], "--dt"),
     ],
@@ -266,3 +267,13 @@ def test_info_refuses_bad_spring_options(capsys, argv, words):
     code, out, err = run(capsys, "info", *argv)
     assert_one_line_refusal(code, err)
     assert words in err and out == ""
+
+
+def test_map_leaves_a_light_coils_step_to_the_default():
+    # without --dt a segmented coil's step is fitted to its fastest mode when it runs, so the
+    # check before the runs refuses only a step that was given
+    coil = SpringOptions(spring_mass_kg=0.01, segments=16)
+    assert pm._real_spring(coil, ss.PAPER_PARAMS) is coil
+    with pytest.raises(ss.SwingSpringError, match="too coarse") as info:
+        pm._real_spring(coil, ss.PAPER_PARAMS, dt=0.00125)
+    assert info.value.parameter == "dt"

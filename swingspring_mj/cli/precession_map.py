@@ -141,8 +141,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=float,
         default=None,
         metavar="S",
-        help="MuJoCo RK4 step of the spot checks, s (0.00125); a light coil in many segments "
-        "needs a finer one; must divide 0.05 s",
+        help="MuJoCo RK4 step of the spot checks, s (0.00125; a segmented coil: at most "
+        "0.0025, fitted to its fastest mode); must divide 0.05 s",
     )
     add_spring_options(p)
     p.add_argument("--force", action="store_true", help="overwrite an existing output file")
