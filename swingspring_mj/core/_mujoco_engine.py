@@ -39,7 +39,13 @@ from swingspring_mj.core._trajectory import Trajectory
 mujoco = import_mujoco()  # whatever MUJOCO_GL holds: computing needs no GL
 rollout = importlib.import_module("mujoco.rollout")
 
-__all__ = ["DEFAULT_INTEGRATOR", "check_integrator", "rollout_chunks", "simulate_mujoco"]
+__all__ = [
+    "DEFAULT_INTEGRATOR",
+    "check_integrator",
+    "rollout_chunks",
+    "run_settings",
+    "simulate_mujoco",
+]
 
 DEFAULT_INTEGRATOR = "RK4"
 """The model's integrator (``models/swing_spring.xml``): the one every engine comparison uses."""
@@ -278,6 +284,18 @@ def _trajectories(
     return out
 
 
+def run_settings(dt: float, sampling: Sampling, integrator: str, nthread: int) -> dict:
+    """The ``Trajectory.settings`` every MuJoCo run records: time step and sample interval (s),
+    integrator, MuJoCo's version, threads."""
+    return {
+        "dt": dt,
+        "sample_dt": sampling.sample_dt,
+        "integrator": integrator,
+        "mujoco_version": mujoco.__version__,
+        "nthread": nthread,
+    }
+
+
 def simulate_mujoco(
     states: InitialState | Sequence[InitialState] = PAPER_STATE,
     params: SpringParams = PAPER_PARAMS,
@@ -361,12 +379,6 @@ def simulate_mujoco(
     used = params_from_model(model)
     nthread = nthread or min(os.cpu_count() or 1, len(state_list))
     samples = _step(model, used, state_list, sampling, stride, nthread, chunk_steps)
-    settings = {
-        "dt": dt,
-        "sample_dt": sampling.sample_dt,
-        "integrator": integrator,
-        "mujoco_version": mujoco.__version__,
-        "nthread": nthread,
-    }
+    settings = run_settings(dt, sampling, integrator, nthread)
     out = _trajectories(model, used, state_list, sampling.times, samples, settings)
     return out[0] if single else out

@@ -736,7 +736,7 @@ def run_real_spring(
     init = _initial_physics_states(model, params, options, state_list)
 
     # the chunked rollout loop of the point-mass engine, keeping the states at the samples
-    from swingspring_mj.core._mujoco_engine import rollout_chunks
+    from swingspring_mj.core._mujoco_engine import rollout_chunks, run_settings
 
     samples, states_kept = rollout_chunks(
         model,
@@ -750,11 +750,7 @@ def run_real_spring(
     )
     model.opt.enableflags |= energy_bit
     settings = {
-        "dt": dt,
-        "sample_dt": sampling.sample_dt,
-        "integrator": integrator,
-        "mujoco_version": mujoco.__version__,
-        "nthread": nthread,
+        **run_settings(dt, sampling, integrator, nthread),
         "spring_options": options.as_dict(),
         "angular_momentum_kind": ANGULAR_MOMENTUM_KIND,
         **_own_frequencies(model, params, options),
