@@ -226,6 +226,10 @@ def test_info_frequencies_are_tunes_and_the_continuums(capsys):
     assert real["moving_mass_kg"] == pytest.approx(m + spring_mass * (1 - 1 / 32), rel=1e-14)
     assert real["coil_mass_at_pivot_kg"] == pytest.approx(spring_mass / 32, rel=1e-15)
     assert real["spring_options"]["spring_mass_kg"] == spring_mass
+    # the equivalent point mass swings at g / l and bounces at k / m as the real spring does
+    eq = real["equivalent_point_mass"]
+    assert math.sqrt(eq["g"] / eq["l"]) == pytest.approx(real["swing_rad_s"], rel=1e-13)
+    assert math.sqrt(eq["k"] / eq["m"]) == pytest.approx(real["bounce_rad_s"], rel=1e-13)
     # the coil lowers the bounce: without it the tuned (lighter) bob would bounce too fast
     assert real["point_mass_tuning_ratio"] > 1.01
 
