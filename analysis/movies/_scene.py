@@ -29,7 +29,16 @@ from swingspring_mj.core._errors import SwingSpringError
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._trajectory import Trajectory
 
-__all__ = ["QUALITIES", "VIEWS", "Panel", "Scene", "ViewRenderer", "build_scene", "check_look"]
+__all__ = [
+    "QUALITIES",
+    "VIEWS",
+    "Panel",
+    "Scene",
+    "ViewRenderer",
+    "build_scene",
+    "check_look",
+    "set_gl_cameras",
+]
 
 VIEWS = ("both", "side", "top")
 QUALITIES = ("low", "medium", "high")
@@ -56,6 +65,7 @@ class Panel:
     reflection: bool
     decorations: bool  # equilibrium cross-hair and azimuth axis (top view)
     bob_scale: float  # the bob's sphere drawn this much larger (side: far; top: zoomed in)
+    orthographic: bool = False  # parallel projection (top view); ``fovy`` is then in metres
 
 
 @dataclass(frozen=True)
@@ -230,7 +240,49 @@ def _top_panel(
     # a pure bounce has no horizontal extent: still frame a few bob radii around it
     half = (max(scaled_r, 3.0 * bob_radius) + bob_radius) * 1.2
     view_h = 2.0 * half / min(1.0, aspect)
-    return Panel("top", width, cam, opt, view_h, False, False, True, 0.6)
+    return Panel("top", width, cam, opt, view_h, False, False, True, 0.6, orthographic=True)
+
+
+def set_gl_cameras(scn, model, panel: Panel) -> None:
+    """Set the OpenGL cameras of ``scn`` (after ``update_scene``) for the free camera of
+    ``panel``, the same on every MuJoCo.
+
+    MuJoCo 4.1 changed how ``update_scene`` turns an orthographic free camera into its OpenGL
+    camera: up to 4.0 the eye sits ``distance`` from ``lookat`` and ``fovy`` is the view height
+    in metres; from 4.1 the eye sits at a fixed point far up (above the pivot mount, which then
+    fills the view) and the view height is ``2 distance tan(fovy / 2)`` with ``fovy`` in
+    degrees. Both views are therefore set here from the panel alone, with the classic
+    convention: the eye at ``lookat - distance * forward``, forward and up from the azimuth and
+    elevation as ``mjv_cameraFrame`` defines them, the clip planes of the model's
+    ``vis.map.znear, zfar`` (times ``stat.extent``), a half height of ``fovy / 2`` m
+    (orthographic) or ``znear tan(fovy / 2)`` (perspective, ``fovy`` in degrees), and the half
+    width from the image's aspect ratio (``frustum_width = 0``). Mono rendering averages the two
+    eyes, so both get the same pose (no stereo offset).
+    """
+    cam = panel.camera
+    az, el = math.radians(float(cam.azimuth)), math.radians(float(cam.elevation))
+    forward = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+    up = np.array([-math.sin(el) * math.cos(az), -math.sin(el) * math.sin(az), math.cos(el)])
+    pos = np.asarray(cam.lookat, dtype=float) - float(cam.distance) * forward
+    extent = float(model.stat.extent)
+    near = float(model.vis.map.znear) * extent
+    far = float(model.vis.map.zfar) * extent
+    if panel.orthographic:
+        half_h = 0.5 * panel.fovy
+    else:
+        half_h = near * math.tan(math.radians(panel.fovy) / 2.0)
+    for view in range(2):
+        gl = scn.camera[view]
+        gl.pos[:] = pos
+        gl.forward[:] = forward
+        gl.up[:] = up
+        gl.frustum_center = 0.0
+        gl.frustum_width = 0.0  # 0: the half width follows the viewport's aspect ratio
+        gl.frustum_bottom = -half_h
+        gl.frustum_top = half_h
+        gl.frustum_near = near
+        gl.frustum_far = far
+        gl.orthographic = int(panel.orthographic)
 
 
 class SceneLines(Protocol):
@@ -308,6 +360,7 @@ class ViewRenderer:
         scene.model.vis.global_.fovy = panel.fovy
         renderer.update_scene(self.data, panel.camera, panel.option)
         scn = renderer.scene
+        set_gl_cameras(scn, scene.model, panel)
         if not scene.real_bob:  # a point bob is drawn at a size that suits the view
             bob_size = scene.bob_radius * panel.bob_scale
             for i in range(scn.ngeom):
