@@ -161,6 +161,70 @@ def test_top_view_trail_turns_with_the_measured_azimuth(long_run, gl):
         assert wrap180(angle - plateau) == pytest.approx(0.0, abs=1.0)
 
 
+def bob_mask(img):
+    """Pixels of the bob's red-orange sphere (rgba 0.85 0.25 0.15): red high, green and blue
+    low (its highlight reaches g = 0.53 r); not the blue coil or floor, nor grey."""
+    f = img.astype(float)
+    r, g, b = f[..., 0], f[..., 1], f[..., 2]
+    return (r > 100) & (g < 0.6 * r) & (b < 0.45 * r)
+
+
+def camera_pixel(panel, point, width, height):
+    """Pixel ``(column, row)`` (rows down) of a world ``point`` (m) in ``panel``, and the scale
+    there (pixels per metre), from the free camera's definition alone: MuJoCo's camera frame
+    (forward and up from azimuth and elevation, the eye ``distance`` behind ``lookat``) and the
+    panel's field: ``fovy`` degrees (perspective) or ``fovy`` metres of view height
+    (orthographic)."""
+    cam = panel.camera
+    az, el = math.radians(cam.azimuth), math.radians(cam.elevation)
+    fwd = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+    up = np.array([-math.sin(el) * math.cos(az), -math.sin(el) * math.sin(az), math.cos(el)])
+    right = np.cross(fwd, up)
+    d = np.asarray(point, dtype=float) - (np.asarray(cam.lookat) - cam.distance * fwd)
+    if panel.orthographic:
+        px_per_m = height / panel.fovy
+    else:
+        px_per_m = height / (2.0 * (d @ fwd) * math.tan(math.radians(panel.fovy) / 2.0))
+    return width / 2 + (d @ right) * px_per_m, height / 2 - (d @ up) * px_per_m, px_per_m
+
+
+@pytest.mark.parametrize("view", ["top", "side"])
+def test_view_shows_the_bob_where_its_camera_puts_it(gl, view):
+    """The bob is drawn as a disc of its drawn size centred on its projected position, and
+    nothing else in the view has its colour; the top view's background is the dark sky (no
+    pivot mount or floor in front of the swing). MuJoCo 4.1 put the top view's eye above the
+    pivot mount and rescaled its field: a grey panel without the bob."""
+    traj = ss.simulate("mujoco", duration=20.0)
+    t = 17.5
+    w = h = 160
+    with _render.SpringRenderer(
+        traj, width=w, height=h, view=view, trail=0.0, overlay=False, axis=False,
+        quality="low",
+    ) as r:  # fmt: skip
+        img = r.frame(t)
+        scene = r._scene
+        bob_world = scene.equilibrium + r.exaggerate * _video.interpolate_state(traj, t)[0]
+        drawn = np.array(r.data.geom_xpos[scene.bob_geom])
+    (panel,) = scene.panels
+    np.testing.assert_allclose(drawn, bob_world, atol=1e-9)  # posed where the trail says
+    col, row, px_per_m = camera_pixel(panel, bob_world, w, h)
+    radius_px = scene.bob_radius * panel.bob_scale * px_per_m
+    assert 3.0 < radius_px < 20.0  # a disc the test can measure, well inside the frame
+    assert radius_px < col < w - radius_px and radius_px < row < h - radius_px
+    mask = bob_mask(img)
+    rows, cols = np.nonzero(mask)
+    # the disc's area and centre (pixel k spans k .. k + 1)
+    assert rows.size == pytest.approx(math.pi * radius_px**2, rel=0.35)
+    assert math.hypot(cols.mean() + 0.5 - col, rows.mean() + 0.5 - row) < 0.25 * radius_px
+    assert mask[int(row), int(col)]
+    # nothing of the bob's colour beyond its disc
+    far = np.hypot(cols + 0.5 - col, rows + 0.5 - row) > radius_px + 2.0
+    assert not far.any(), f"{far.sum()} bob-coloured pixels outside the disc"
+    if view == "top":
+        outside = np.hypot(*np.mgrid[0:h, 0:w] + 0.5 - np.array([row, col])[:, None, None])
+        assert np.median(img[outside > 2.0 * radius_px]) < 20  # black, not the grey mount
+
+
 # ----------------------------------------------------------------------------- swing-plane
 def test_swing_plane_mp4_decodes(tmp_path, capsys, ffmpeg):
     out = tmp_path / "plane.mp4"
