@@ -247,17 +247,22 @@ def set_gl_cameras(scn, model, panel: Panel) -> None:
     """Set the OpenGL cameras of ``scn`` (after ``update_scene``) for the free camera of
     ``panel``, the same on every MuJoCo.
 
-    MuJoCo 4.1 changed how ``update_scene`` turns an orthographic free camera into its OpenGL
-    camera: up to 4.0 the eye sits ``distance`` from ``lookat`` and ``fovy`` is the view height
-    in metres; from 4.1 the eye sits at a fixed point far up (above the pivot mount, which then
-    fills the view) and the view height is ``2 distance tan(fovy / 2)`` with ``fovy`` in
-    degrees. Both views are therefore set here from the panel alone, with the classic
-    convention: the eye at ``lookat - distance * forward``, forward and up from the azimuth and
-    elevation as ``mjv_cameraFrame`` defines them, the clip planes of the model's
-    ``vis.map.znear, zfar`` (times ``stat.extent``), a half height of ``fovy / 2`` m
-    (orthographic) or ``znear tan(fovy / 2)`` (perspective, ``fovy`` in degrees), and the half
-    width from the image's aspect ratio (``frustum_width = 0``). Mono rendering averages the two
-    eyes, so both get the same pose (no stereo offset).
+    ``update_scene`` turns the orthographic top camera into a different OpenGL camera on each
+    MuJoCo (measured for this panel: ``lookat`` at 1 m, ``distance`` 0.9 m, ``fovy`` 0.53):
+
+    - 3.x: a free camera's ``orthographic`` is ignored (``vis.global.orthographic`` decides):
+      a perspective view of ``fovy`` degrees, 8 mm across at the bob, which is not in it;
+    - 4.0: the eye ``distance`` above ``lookat``, a view ``fovy`` metres high (as meant);
+    - 4.1: the eye at a fixed 4.5 m, above the pivot mount (which then fills the view), and a
+      view ``2 distance tan(fovy / 2)`` high with ``fovy`` in degrees.
+
+    Both views are therefore set here from the panel alone, with the 4.0 convention: the eye at
+    ``lookat - distance * forward``, forward and up from the azimuth and elevation as
+    ``mjv_cameraFrame`` defines them, the clip planes of ``vis.map.znear, zfar`` (times
+    ``stat.extent``), a half height of ``fovy / 2`` m (orthographic) or ``znear tan(fovy / 2)``
+    (perspective, ``fovy`` in degrees; what every version computes), and the half width from
+    the viewport's aspect ratio (``frustum_width = 0``). Mono rendering averages the two eyes,
+    so both get the same pose (no stereo offset).
     """
     cam = panel.camera
     az, el = math.radians(float(cam.azimuth)), math.radians(float(cam.elevation))
