@@ -317,7 +317,10 @@ def _physical_pendulum_omega(m: float, big_m: float, bob_i: float, rc: float) ->
     return math.sqrt(G * (m * params.l + big_m * first) / inertia)
 
 
-def test_rigid_bending_swing_is_the_physical_pendulum():
+# 1e10 N m/rad puts the bending modes ~1e10 above the swing's w^2, where the slow mode lives in
+# the rounding of the fast ones unless the linearisation solves for it from the inverse
+@pytest.mark.parametrize("bending", [1e8, 1e10])
+def test_rigid_bending_swing_is_the_physical_pendulum(bending):
     m, big_m, r, rc = 1.0, 0.3, 0.05, 0.02
     exact = _physical_pendulum_omega(m, big_m, 0.4 * m * r**2, rc)
     errs = []
@@ -328,7 +331,7 @@ def test_rigid_bending_swing_is_the_physical_pendulum():
             segments=n,
             bob_radius_m=r,
             coil_radius_m=rc,
-            bending_stiffness_nm_per_rad=1e8,
+            bending_stiffness_nm_per_rad=bending,
         )
         errs.append(abs(small_oscillations(hanging(m, big_m), opts).swing_rad_s / exact - 1))
     # the lumped masses integrate the coil's moments by the trapezoid rule: O(1/n^2)

@@ -89,8 +89,22 @@ def _planar_dofs(model: mujoco.MjModel) -> tuple[NDArray[np.int_], NDArray[np.in
 
 
 def _omegas(a: NDArray) -> NDArray[np.float64]:
-    w2 = np.linalg.eigvals(a).real
-    return np.sqrt(np.clip(np.sort(w2), 0.0, None))
+    """Angular frequencies (ascending, rad/s) of the linearisation ``qacc = -a dq``.
+
+    The eigenvalues of ``a`` carry an absolute rounding error of about ``eps * max(w^2)``: a
+    stiff coil (bending modes 1e10 times the swing's ``w^2``) loses its slow swing in it. The
+    eigenvalues of ``a^-1`` are accurate to ``eps * max(1/w^2)`` instead, so each mode is taken
+    from whichever of the two is accurate for it: the inverse below the geometric mean of the
+    extremes, the direct problem above.
+    """
+    w2 = np.sort(np.linalg.eigvals(a).real)
+    if w2.size > 1 and w2[-1] > 0.0:
+        inv = np.linalg.eigvals(np.linalg.inv(a)).real
+        if np.all(inv > 0.0):  # a stable rest (the hanging spring): every w^2 > 0
+            w2_slow = np.sort(1.0 / inv)
+            slow = w2_slow < math.sqrt(w2_slow[0] * w2[-1])
+            w2 = np.where(slow, w2_slow, w2)
+    return np.sqrt(np.clip(w2, 0.0, None))
 
 
 @dataclass(frozen=True)
