@@ -7,6 +7,7 @@ line (``sweeps/README.md`` has the schema).
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 from typing import Any
@@ -36,11 +37,15 @@ from swingspring_mj.core._state import PAPER_STATE
 __all__ = ["load_sweep", "parse_sweep"]
 
 
-def load_sweep(path: str | os.PathLike, *, allow_long: bool = False) -> SweepSpec:
+def load_sweep(
+    path: str | os.PathLike, *, allow_long: bool = False, duration: float | None = None
+) -> SweepSpec:
     """Read and validate a sweep file; refusals name the key and its line.
 
     The points are counted and their work estimated from the axes before any is built
     (:mod:`.budget`): a sweep beyond the limits is refused unless ``allow_long``.
+    ``duration`` (s) replaces the file's ``[base] duration`` (a quick look at a long sweep;
+    ``duration_scaling`` still applies); it is part of the sweep, so of its hash.
 
     Raises
     ------
@@ -56,10 +61,16 @@ def load_sweep(path: str | os.PathLike, *, allow_long: bool = False) -> SweepSpe
         raise SwingSpringError(f"sweep file {str(path)!r} does not exist") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise SwingSpringError(f"cannot read the sweep file {str(path)!r}: {exc}") from None
-    return parse_sweep(text, str(path), allow_long=allow_long)
+    return parse_sweep(text, str(path), allow_long=allow_long, duration=duration)
 
 
-def parse_sweep(text: str, source: str = "<sweep>", *, allow_long: bool = False) -> SweepSpec:
+def parse_sweep(
+    text: str,
+    source: str = "<sweep>",
+    *,
+    allow_long: bool = False,
+    duration: float | None = None,
+) -> SweepSpec:
     """Validate a sweep given as TOML text (see :func:`load_sweep`)."""
     f = SweepFile(text, source)
     for key in f.data:
@@ -77,6 +88,8 @@ def parse_sweep(text: str, source: str = "<sweep>", *, allow_long: bool = False)
                 f"{key!r} is not a number to sweep: fix it in [base] (one sweep file per value)",
             )
     f.unknown("axes", axes_raw, AXES)
+    if duration is not None:
+        base_raw = _override_duration(source, base_raw, axes_raw, duration)
     header = _sweep_table(f, sweep)
     _check_exclusive(f, base_raw, axes_raw)
     base = _base_values(f, base_raw, axes_raw)
@@ -128,6 +141,29 @@ def _sweep_table(f: SweepFile, sweep: dict[str, Any]) -> dict[str, Any]:
         "mode": mode,
         "chunk_size": chunk_size,
     }
+
+
+def _override_duration(
+    source: str, base_raw: dict[str, Any], axes_raw: dict[str, Any], duration: float
+) -> dict[str, Any]:
+    """``[base]`` with ``duration`` (s) in place of the file's; refused for a swept duration."""
+    if isinstance(duration, bool) or not isinstance(duration, (int, float)):
+        raise SwingSpringError(
+            f"duration {duration!r} is not allowed: give a number of seconds",
+            parameter="duration",
+        )
+    if not (math.isfinite(duration) and duration > 0):
+        raise SwingSpringError(
+            f"duration = {duration!r} s is not allowed: it must be positive and finite",
+            parameter="duration",
+        )
+    if "duration" in axes_raw:
+        raise SwingSpringError(
+            f"{source}: the duration is swept in [axes], so it cannot be replaced by one "
+            "value; run the file as it is, or edit its [axes] duration",
+            parameter="duration",
+        )
+    return {**base_raw, "duration": float(duration)}
 
 
 def _check_exclusive(f: SweepFile, base_raw: dict[str, Any], axes_raw: dict[str, Any]) -> None:

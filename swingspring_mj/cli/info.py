@@ -46,6 +46,15 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_ic(p, help="initial state (default the paper's)")
     add_spring_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--model-path",
+        nargs="?",
+        const="scene",
+        choices=("scene", "spring"),
+        help="print the path of the shipped MJCF file and exit: scene (the default: the spring "
+        "with floor, light and cameras, for python -m mujoco.viewer --mjcf PATH) or spring "
+        "(the bare model)",
+    )
     p.set_defaults(func=run)
 
 
@@ -87,6 +96,17 @@ def real_spring_info(params, options) -> dict[str, Any]:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.model_path is not None:
+        from swingspring_mj.core._errors import SwingSpringError
+        from swingspring_mj.core._model import model_path
+
+        if real_spring_asked(args):  # the shipped file is the paper's point mass
+            raise SwingSpringError(
+                "--model-path prints the shipped MJCF file, the paper's point mass; leave out "
+                "the real-spring options (a real spring's model is built by simulate and render)"
+            )
+        print(model_path(scene=args.model_path == "scene"))
+        return 0
     from swingspring_mj.core._envelopes import envelopes_from_state, invariants
 
     params = params_from(args)

@@ -29,9 +29,63 @@ def _print_plan(spec: SweepSpec) -> None:
         print(f"  estimate  {spec.estimate.describe()}")
 
 
+def _list_examples() -> None:
+    from swingspring_mj.sweeps import example_description, example_names, examples_dir
+
+    names = example_names()
+    width = max(len(n) for n in names)
+    for name in names:
+        print(f"{name:<{width}}  {example_description(name)}")
+    print(
+        f"\nin {examples_dir()} (README.md there: the sweep file's format); run one with "
+        "swingspring sweep --example NAME --out FILE.nc, print it with --show-example NAME"
+    )
+
+
+def _sweep_file(args: argparse.Namespace) -> str:
+    """The sweep file to run: the given one, or the shipped example's."""
+    if args.example is None:
+        if args.file is None:
+            raise SwingSpringError(
+                "give a sweep file (SWEEP.toml) or a shipped example with --example NAME "
+                "(swingspring sweep --list-examples lists them)"
+            )
+        return args.file
+    if args.file is not None:
+        raise SwingSpringError(
+            f"give a sweep file ({args.file!r}) or --example {args.example}, not both"
+        )
+    from swingspring_mj.sweeps import example_path
+
+    return str(example_path(args.example))
+
+
+def _print_only(args: argparse.Namespace, flag: str) -> None:
+    """``--list-examples`` / ``--show-example`` print and exit: refuse a sweep to run beside."""
+    given = {
+        "SWEEP.toml": args.file,
+        "--example": args.example,
+        "--list-examples": args.list_examples,
+        "--show-example": args.show_example,
+    }
+    others = [f for f, value in given.items() if f != flag and value not in (None, False)]
+    if others:
+        raise SwingSpringError(f"{flag} prints and exits; give it without {' or '.join(others)}")
+
+
 def run(args: argparse.Namespace) -> int:
     """The ``sweep`` command."""
-    spec = load_sweep(args.file, allow_long=args.allow_long)
+    if args.list_examples:
+        _print_only(args, "--list-examples")
+        _list_examples()
+        return 0
+    if args.show_example is not None:
+        _print_only(args, "--show-example")
+        from swingspring_mj.sweeps import example_path
+
+        sys.stdout.write(example_path(args.show_example).read_text(encoding="utf-8"))
+        return 0
+    spec = load_sweep(_sweep_file(args), allow_long=args.allow_long, duration=args.duration)
     if args.chunk_size is not None:
         spec = spec.with_chunk_size(args.chunk_size, allow_long=args.allow_long)
     for note in spec.warnings:
@@ -72,16 +126,41 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         connect_timeout="--connect-timeout",
         restart="--restart",
         allow_long="--allow-long",
+        example="--example",
+        duration="--duration",
     )
     p = subparsers.add_parser(
         "sweep",
         help="run a sweep file (engines x axes) into one NetCDF result, resumably",
-        description="Run every engine over the points of a TOML sweep file (see "
-        "sweeps/README.md); finished chunks are saved, so an interrupted sweep resumes where it "
-        "stopped; the result is one NetCDF file with a CSV table beside it. Needs the optional "
+        description="Run every engine over the points of a TOML sweep file, or of a shipped "
+        "example (--example NAME; --list-examples lists them and says where they and the "
+        "README.md of the format are; --show-example NAME prints one to copy and edit); "
+        "finished chunks are saved, so an interrupted sweep resumes where it stopped; the "
+        "result is one NetCDF file with a CSV table beside it. Needs the optional "
         f"dependencies: pip install 'swingspring-mj[{EXTRA}]'.",
     )
-    p.add_argument("file", metavar="SWEEP.toml", help="the sweep file")
+    p.add_argument("file", metavar="SWEEP.toml", nargs="?", help="the sweep file")
+    p.add_argument(
+        "--example",
+        metavar="NAME",
+        help="run the shipped example sweep NAME instead of a file (e.g. amplitude)",
+    )
+    p.add_argument(
+        "--list-examples",
+        action="store_true",
+        help="list the shipped example sweeps, one line each, and exit",
+    )
+    p.add_argument(
+        "--show-example", metavar="NAME", help="print the shipped example sweep NAME and exit"
+    )
+    p.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        metavar="S",
+        help="replace the file's [base] duration, s (a quick look at a long sweep; "
+        "duration_scaling still applies; a different sweep, so it never resumes the full one)",
+    )
     p.add_argument("--out", metavar="FILE.nc", help="result file (the .csv goes beside it)")
     p.add_argument("--check", action="store_true", help="validate the file, print the plan, exit")
     p.add_argument(
