@@ -8,8 +8,9 @@ below, nothing else changed but a shorter duration.
 Rules (the only changes to a line):
 
 1. ``--duration D`` with ``D`` above ``LONG_S`` (500 s) runs with ``--duration 500``: enough
-   for the 2.5 modulation cycles (167 s each) that ``precession`` and ``compare`` measure, at
-   half the cost of the block's 1000 s.
+   for the 2.5 modulation cycles (167 s each) that ``precession``, ``compare`` and ``measure``
+   need, at half the cost of the block's 1000 s; a movie (``render``, ``swing-plane``, whose
+   frames are the cost) runs with ``--duration 100`` (``MOVIE_S``) when it asks for more.
 2. A ``swingspring sweep`` line that runs a sweep (``--out``) without ``--duration`` gets
    ``--duration 20`` (``SWEEP_S``): it replaces the sweep file's ``[base] duration`` (the
    shipped amplitude sweep runs 22,700 simulated s per engine, ~6 min on 2 cores; at 20 s the
@@ -34,6 +35,8 @@ import sys
 from pathlib import Path
 
 LONG_S = 500.0
+MOVIE_S = 100.0
+MOVIES = ("render", "swing-plane")
 SWEEP_S = 20.0
 VIEWER = re.compile(r"^python3? -m mujoco\.viewer --mjcf (?P<path>.+)$")
 LOAD = 'python -c "import sys, mujoco; mujoco.MjModel.from_xml_path(sys.argv[1])"'
@@ -90,12 +93,13 @@ def as_checked(line: str) -> str:
     if viewer:
         return f"{LOAD} {viewer['path']}"
 
+    words = line.split()
+    limit = MOVIE_S if words[:2] in (["swingspring", m] for m in MOVIES) else LONG_S
+
     def shorter(match: re.Match[str]) -> str:
-        d = float(match["d"])
-        return f"{LONG_S:g}" if d > LONG_S else match["d"]
+        return f"{limit:g}" if float(match["d"]) > limit else match["d"]
 
     line = DURATION.sub(shorter, line)
-    words = line.split()
     if words[:2] == ["swingspring", "sweep"] and "--out" in words and "--duration" not in words:
         line = f"{line} --duration {SWEEP_S:g}"
     return line
