@@ -77,6 +77,8 @@ class SpringParams:
     k : float
         Spring constant, N/m.
 
+    Notes
+    -----
     The default values are the paper's case: ``m = 1, l = 1, g = pi^2, k = 4 pi^2``, so that
     ``omega_R = pi``, ``omega_Z = 2 pi`` and ``l0 = 0.75 m``.
     """

@@ -1,0 +1,41 @@
+site_name: swingspring-mj
+site_description: The resonant swinging spring of Holm & Lynch as a MuJoCo model, with reference engines, theory and an analysis harness
+docs_dir: docs
+strict: true
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+nav:
+  - Home: index.md
+  - API:
+      - swingspring_mj: api/index.md
+      - swingspring_mj.theory: api/theory.md
+      - swingspring_mj.measure: api/measure.md
+hooks:
+  - docs/_hooks/api_reference.py
+exclude_docs: |
+  _hooks/
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          options:
+            docstring_style: numpy
+            show_root_heading: true
+            show_root_full_path: false
+            show_source: false
+            members_order: source
+            merge_init_into_class: true
+            show_signature_annotations: true
+            separate_signature: true
+markdown_extensions:
+  - admonition
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.superfences
+  - pymdownx.snippets:
+      check_paths: true
