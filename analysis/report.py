@@ -249,6 +249,7 @@ def markdown(report: Report, figures: list[str], render_note: str) -> str:
             p = None
         cells = [_fmt(_get(r["engines"][e], path), spec) for e in engines]
         u = f" ({unit})" if unit else ""
+        label = label.replace("|", "\\|")  # a pipe inside a table cell ends the cell
         lines.append(f"| {label}{u} | {_fmt(p, 'g')} | " + " | ".join(cells) + " |")
     lines += [
         f"| largest abs(theta - Theta) (deg) | {paper['max_abs_theta_minus_Theta_deg']:g} | "
