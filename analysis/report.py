@@ -235,8 +235,8 @@ def markdown(report: Report, figures: list[str], render_note: str) -> str:
         "",
         "The paper's 'exact' solution is its cubic equations (2.2)-(2.4) (`cubic` here) and its "
         "'approximate' one the modulation equations (2.8)-(2.10) (`modulation`). `mujoco` "
-        "(the MJCF spring) and `exact` (the full nonlinear equations, no MuJoCo) are the real "
-        "spring, which the paper does not integrate. Azimuths `vartheta` come from the "
+        "(the MJCF spring) and `exact` (the full nonlinear equations, no MuJoCo) are the full "
+        "model, which the paper does not integrate. Azimuths `vartheta` come from the "
         "three-point conic fit of every engine's trajectory; `theta` is the instantaneous "
         "ellipse of the modulation solution.",
         "",
@@ -265,7 +265,7 @@ def markdown(report: Report, figures: list[str], render_note: str) -> str:
         "",
         f"Second-order theory (the normal form to quartic order, `docs/second_order.md`): "
         f"modulation period {r['second_order']['modulation_period_s']:.4f} s, precession "
-        f"{r['second_order']['precession_per_cycle_deg']:.4f} deg per cycle; the rigid body "
+        f"{r['second_order']['precession_per_cycle_deg']:.4f} deg per cycle; the full model "
         f"(`mujoco`) measures {_fmt(r['engines']['mujoco']['modulation_period_s'], '.4f')} s and "
         f"{_fmt(r['engines']['mujoco']['precession_per_cycle_deg'], '.4f')} deg.",
         "",
@@ -308,7 +308,7 @@ def _differences(r: dict) -> list[str]:
         f"{paper['max_theta_minus_vartheta_deg']} deg at the end of its run; ours is "
         f"{cub['max_theta_minus_vartheta_deg']:.3f} deg (cubic, at t = "
         f"{cub['max_theta_minus_vartheta_at_s']:.0f} s) and "
-        f"{eng['mujoco']['max_theta_minus_vartheta_deg']:.3f} deg for the rigid body. "
+        f"{eng['mujoco']['max_theta_minus_vartheta_deg']:.3f} deg for the full model. "
         + (
             "The cubic value is converged: doubling the integrator's step moves its precession "
             "per cycle by "
@@ -328,7 +328,7 @@ def _differences(r: dict) -> list[str]:
     if "mujoco" in conv:
         c = conv["mujoco"]
         out.append(
-            f"- **Rigid body.** The real spring steps {mj['precession_per_cycle_deg']:.4f} deg "
+            f"- **Full model.** The full model steps {mj['precession_per_cycle_deg']:.4f} deg "
             f"per cycle against {cub['precession_per_cycle_deg']:.4f} deg for the cubic "
             "approximation: the quartic terms the cubic Lagrangian drops slow the precession by "
             f"{cub['precession_per_cycle_deg'] - mj['precession_per_cycle_deg']:.3f} deg per "
