@@ -9,10 +9,25 @@ theme:
     - content.code.copy
 nav:
   - Home: index.md
-  - API:
+  - Getting started: getting_started.md
+  - The paper, reproduced: paper.md
+  - The report: report.md
+  - Engines and theory: engines.md
+  - Second-order theory: second_order.md
+  - The model: model.md
+  - The real spring and tune: real_spring.md
+  - Measuring a filmed spring: measuring_a_real_spring.md
+  - Sweeps and studies: sweeps.md
+  - Sweep files: sweep_files.md
+  - Movies: movies.md
+  - Failure behaviour: failure.md
+  - Performance: performance.md
+  - Architecture: architecture.md
+  - API reference:
       - swingspring_mj: api/index.md
       - swingspring_mj.theory: api/theory.md
       - swingspring_mj.measure: api/measure.md
+  - Changelog: changelog.md
 hooks:
   - docs/_hooks/api_reference.py
 exclude_docs: |
@@ -39,3 +54,8 @@ markdown_extensions:
   - pymdownx.superfences
   - pymdownx.snippets:
       check_paths: true
+validation:
+  omitted_files: warn
+  not_found: warn
+  unrecognized_links: warn
+  anchors: warn
