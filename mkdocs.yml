@@ -39,6 +39,8 @@ plugins:
         python:
           options:
             docstring_style: numpy
+            extensions:
+              - docs/_hooks/griffe_split_params.py:SplitParameterGroups
             show_root_heading: true
             show_root_full_path: false
             show_source: false
