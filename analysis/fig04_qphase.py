@@ -1,22 +1,26 @@
-"""Figure 4: the reduced phase plane (Q, dQ/dtau) for J = 0 and J = 0.25 (paper section 3.1).
+"""Figure 4: the reduced phase plane (Q, dQ/dtau) for Jc = 0 and Jc = 0.25 (paper section 3.1).
 
-Dimensionless variables of eq. (2.23), in the three-wave normalisation ``H, N, J`` (= the
-theory's ``H3, N3, J3``): ``Q = 2|Z|^2/N`` (fraction of the action in the vertical mode),
-``J = J/N`` (= ``2 J / N`` in the envelope normalisation, the theory's ``jc``; twice the
-``J_over_N`` of the sweeps), ``E = -4 H^2/N^3 <= 0`` and ``tau = sqrt(2N) s`` with
-``s = kappa t`` the rescaled time. The vertical amplitude obeys
+Dimensionless variables of eq. (2.23) in the project's notation (the envelope invariants
+``H, J, N`` of the CLI and the JSON): ``Q = 4|c|^2/N`` (fraction of the action in the vertical
+mode), ``Jc = 2J/N`` (the theory's ``jc``; twice the ``J_over_N`` of the sweeps),
+``E = -2 H^2/N^3 <= 0`` and ``tau = sqrt(N) kappa t``. The paper writes the same numbers in the
+three-wave normalisation (``N3 = N/2``, ``J3 = J``, ``H3 = H/4``, ``|Z| = |c|``):
+``Q = 2|Z|^2/N3``, ``J = J3/N3``, ``E = -4 H3^2/N3^3``, ``tau = sqrt(2 N3) kappa t``. Each is
+equal to its counterpart (to rounding, along integrated modulation solutions), so this is the
+paper's Fig. 4 with the axes named as everywhere else in the project. The vertical amplitude
+obeys
 
-    (dQ/dtau)^2 = P(Q) = Q^3 - 2 Q^2 + (1 - J^2) Q + 2 E,     i.e.  (1/2) Q'^2 + V(Q) = E,
-    V(Q) = -(1/2) [Q^3 - 2 Q^2 + (1 - J^2) Q],
+    (dQ/dtau)^2 = P(Q) = Q^3 - 2 Q^2 + (1 - Jc^2) Q + 2 E,     i.e.  (1/2) Q'^2 + V(Q) = E,
+    V(Q) = -(1/2) [Q^3 - 2 Q^2 + (1 - Jc^2) Q],
 
-with zeros of ``V`` at ``Q = 0, 1 - J, 1 + J``. The physically accessible interval is
-``0 <= Q <= 1 - |J|`` (``|A|^2, |B|^2 >= 0``). On it ``V <= 0`` with its minimum at the root of
-``V'(Q) = 0``, ``Q* = (2 - sqrt(1 + 3 J^2)) / 3``: the centre (relative equilibrium, Lynch's
+with zeros of ``V`` at ``Q = 0, 1 - Jc, 1 + Jc``. The physically accessible interval is
+``0 <= Q <= 1 - |Jc|`` (``|A|^2, |B|^2 >= 0``). On it ``V <= 0`` with its minimum at the root of
+``V'(Q) = 0``, ``Q* = (2 - sqrt(1 + 3 Jc^2)) / 3``: the centre (relative equilibrium, Lynch's
 elliptic-parabolic solution). A closed curve exists for ``V(Q*) <= E <= 0``; for ``E < V(Q*)``
 there is none. The curve for ``E`` lies between the two smallest roots ``q1 <= q2`` of ``P``
 and is traced as ``Q = q1 + (q2 - q1) sin^2(theta/2)``,
 ``dQ/dtau = ((q2 - q1)/2) sin(theta) sqrt(q3 - Q)``, ``theta`` in ``[0, 2 pi]``, which is exact at
-the turning points and closes exactly. For ``J = 0``, ``E = 0`` the roots are ``0, 1, 1``: the
+the turning points and closes exactly. For ``Jc = 0``, ``E = 0`` the roots are ``0, 1, 1``: the
 homoclinic orbit through ``Q = 0`` that reaches the saddle ``Q = 1`` (purely vertical motion).
 """
 
@@ -35,6 +39,7 @@ __all__ = [
     "E_VALUES",
     "FIGURE_NAME",
     "J_VALUES",
+    "NOTATION",
     "TITLE",
     "QPhaseData",
     "centre",
@@ -47,13 +52,22 @@ __all__ = [
 ]
 
 FIGURE_NAME = "fig04_qphase"
-TITLE = "Reduced phase plane dQ/dtau against Q for J = 0 and J = 0.25"
+TITLE = "Reduced phase plane dQ/dtau against Q for Jc = 2J/N = 0 and 0.25"
+
+NOTATION = (
+    r"$H, J, N$: the envelope invariants of the CLI and JSON, $N = |a|^2 + |b|^2 + 4|c|^2$."
+    "\n"
+    r"The paper's three-wave $\mathcal{Q} = 2|Z|^2/N_3$, $\mathcal{J} = J_3/N_3$, "
+    r"$\mathcal{E} = -4H_3^2/N_3^3$, $\tau = \sqrt{2N_3}\,\kappa t$ are the same numbers "
+    r"($N_3 = N/2$, $J_3 = J$, $H_3 = H/4$, $|Z| = |c|$)"
+)
+"""The figure's note on its notation and the paper's (the same values)."""
 
 E_VALUES = np.array([-0.0635, -0.0529, -0.0423, -0.0317, -0.0212, -0.0106, 0.0])
 """The paper's caption list of ``E`` (dimensionless)."""
 
 J_VALUES = np.array([0.0, 0.25])
-"""``J = J3/N3 = 2J/N`` (the theory's ``jc``) of the two panels."""
+"""``Jc = 2J/N`` (the theory's ``jc``; the paper's ``J3/N3``) of the two panels."""
 
 
 def cubic(Q: np.ndarray | float, J: float, E: float) -> np.ndarray:
@@ -103,12 +117,12 @@ def closed_curve(J: float, E: float, n: int = 401) -> np.ndarray | None:
 
 @dataclass(frozen=True)
 class QPhaseData:
-    """Data of Fig. 4 (all dimensionless; ``tau = sqrt(2N) kappa t``).
+    """Data of Fig. 4 (all dimensionless; ``Q = 4|c|^2/N``, ``tau = sqrt(N) kappa t``).
 
     Attributes
     ----------
     J_values : ndarray, shape (2,)
-        ``J = J/N`` of the panels (0 and 0.25).
+        ``Jc = 2J/N`` of the panels (0 and 0.25).
     E_values : ndarray, shape (7,)
         The caption's ``E`` values.
     exists : ndarray of bool, shape (2, 7)
@@ -199,7 +213,7 @@ def draw(data: QPhaseData, fig: Figure | None = None) -> Figure:
                 )
                 label = rf"$\mathcal{{E}} = {E:.4f}$" if E != 0 else r"$\mathcal{E} = 0$ ($H = 0$)"
                 if homoclinic:
-                    label = r"$\mathcal{E} = 0$, $\mathcal{J} = 0$: homoclinic"
+                    label = r"$\mathcal{E} = 0$, $J_c = 0$: homoclinic"
                 handles.setdefault(label, line)
             (mark,) = ax.plot(data.Q_centre[i], 0.0, "+", color="k", ms=9, mew=1.5, zorder=4)
             markers.setdefault(r"centre $\mathcal{Q}^*$ ($\mathcal{V}\,' = 0$)", mark)
@@ -218,7 +232,7 @@ def draw(data: QPhaseData, fig: Figure | None = None) -> Figure:
             ax.text(
                 data.Q_max[i] + 0.012,
                 0.40,
-                r"$\mathcal{Q} = 1 - |\mathcal{J}|$",
+                r"$\mathcal{Q} = 1 - |J_c|$",
                 rotation=90,
                 va="top",
                 ha="left",
@@ -228,19 +242,25 @@ def draw(data: QPhaseData, fig: Figure | None = None) -> Figure:
             ax.axhline(0.0, color="0.75", lw=0.6, zorder=1)
             ax.set_xlim(-0.03, 1.06)
             ax.set_ylim(-0.43, 0.43)
-            ax.set_xlabel(r"$\mathcal{Q} = 2|Z|^2/N$  (dimensionless)")
+            ax.set_xlabel(r"$\mathcal{Q} = 4|c|^2/N$  (dimensionless)")
             ax.set_title(
-                rf"$\mathcal{{J}} = {J:g}$: closed curves need "
+                rf"$J_c = 2J/N = {J:g}$: closed curves need "
                 rf"$\mathcal{{E}} \geq \mathcal{{V}}(\mathcal{{Q}}^*) = {data.E_min[i]:.4f}$"
             )
-        axes[0].set_ylabel(r"$d\mathcal{Q}/d\tau$  (dimensionless, $\tau = \sqrt{2N}\,\kappa t$)")
+        axes[0].set_ylabel(r"$d\mathcal{Q}/d\tau$  (dimensionless, $\tau = \sqrt{N}\,\kappa t$)")
         handles.update(markers)
         fig.legend(
-            list(handles.values()), list(handles.keys()), loc="outside right center", fontsize=8.5
+            list(handles.values()),
+            list(handles.keys()),
+            loc="outside right center",
+            fontsize=8.5,
+            title=r"$\mathcal{E} = -2H^2/N^3$",
+            title_fontsize=8.5,
         )
+        fig.supxlabel(NOTATION, fontsize=8.5, color="0.3")
         fig.suptitle(
             r"Fig. 4: $(d\mathcal{Q}/d\tau)^2 = \mathcal{Q}^3 - 2\mathcal{Q}^2 "
-            r"+ (1 - \mathcal{J}^2)\,\mathcal{Q} + 2\mathcal{E}$ on the accessible interval "
-            r"$0 \leq \mathcal{Q} \leq 1 - |\mathcal{J}|$"
+            r"+ (1 - J_c^2)\,\mathcal{Q} + 2\mathcal{E}$ on the accessible interval "
+            r"$0 \leq \mathcal{Q} \leq 1 - |J_c|$"
         )
     return fig

@@ -1,8 +1,10 @@
-"""Figure 5: the tricorn, the surface of the H = 0 motions in (J, Q, dQ/dtau) (paper section 3.2).
+"""Figure 5: the tricorn, the surface of the H = 0 motions in (Jc, Q, dQ/dtau) (paper section 3.2).
 
-Dimensionless variables as in Fig. 4 (``Q = 2|Z|^2/N``, ``J = J3/N3 = 2J/N``, the theory's ``jc``;
-``tau = sqrt(2N) kappa t``).
-``H = 0`` means ``E = 0``, so eq. (2.23) becomes
+Dimensionless variables as in Fig. 4, in the project's notation: ``Q = 4|c|^2/N``,
+``Jc = 2J/N`` (the theory's ``jc``) and ``tau = sqrt(N) kappa t`` with the envelope invariants
+``J, N``; the paper's three-wave ``Q = 2|Z|^2/N3``, ``J3/N3`` and ``tau = sqrt(2 N3) kappa t``
+are the same numbers (``N3 = N/2``, ``J3 = J``, ``|Z| = |c|``). In the formulas below ``J``
+stands for ``Jc``. ``H = 0`` means ``E = 0``, so eq. (2.23) becomes
 
     F(J, Q, P) = P^2 - Q ((1 - Q)^2 - J^2) = 0,     P = dQ/dtau,  |J| <= 1,  0 <= Q <= 1 - |J|.
 
@@ -26,12 +28,13 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from swingspring_mj.analysis._style import label_3d_axes, new_figure, style
+from swingspring_mj.analysis.fig04_qphase import NOTATION
 from swingspring_mj.theory._qcubic import q_cubic
 
 __all__ = ["FIGURE_NAME", "TITLE", "TricornData", "compute", "draw", "grad_F", "implicit_F"]
 
 FIGURE_NAME = "fig05_tricorn"
-TITLE = "Tricorn surface of the H = 0 motions in (J, Q, dQ/dtau)"
+TITLE = "Tricorn surface of the H = 0 motions in (Jc = 2J/N, Q, dQ/dtau)"
 
 
 def implicit_F(J: np.ndarray, Q: np.ndarray, P: np.ndarray) -> np.ndarray:
@@ -146,15 +149,15 @@ def draw(data: TricornData, fig: Figure | None = None) -> Figure:
         pts = data.singular_points
         ax.scatter(pts[:, 0], pts[:, 1], pts[:, 2], s=36, c="k", depthshade=False, zorder=10)
         offsets = [(0.0, 0.0, 0.07), (0.08, 0.0, -0.02), (-0.08, 0.0, -0.02)]
-        labels = ["H.P.", "cone\n" + r"$\mathcal{J} = +1$", "cone\n" + r"$\mathcal{J} = -1$"]
+        labels = ["H.P.", "cone\n" + r"$J_c = +1$", "cone\n" + r"$J_c = -1$"]
         aligns = ["center", "left", "right"]
         for p, off, text, ha in zip(pts, offsets, labels, aligns, strict=True):
             ax.text(*(p + np.array(off)), text, fontsize=10, ha=ha, va="center", zorder=11)
         label_3d_axes(
             ax,
-            r"$\mathcal{J} = J/N$",
-            r"$\mathcal{Q} = 2|Z|^2/N$",
-            r"$d\mathcal{Q}/d\tau$",
+            r"$J_c = 2J/N$",
+            r"$\mathcal{Q} = 4|c|^2/N$",
+            r"$d\mathcal{Q}/d\tau$, $\tau = \sqrt{N}\,\kappa t$",
             pad=6.0,
         )
         ax.set_xlim(-1.0, 1.0)
@@ -164,9 +167,10 @@ def draw(data: TricornData, fig: Figure | None = None) -> Figure:
         ax.view_init(elev=32.0, azim=-52.0)
         ax.set_title(
             "Fig. 5: tricorn surface of the $H = 0$ motions, "
-            r"$(d\mathcal{Q}/d\tau)^2 = \mathcal{Q}\,[(1-\mathcal{Q})^2 - \mathcal{J}^2]$"
-            "\nlines: sections of constant $\\mathcal{J}$ (the motions), thick: "
-            "$\\mathcal{J} = 0$ (homoclinic); dots: the three singular points",
+            r"$(d\mathcal{Q}/d\tau)^2 = \mathcal{Q}\,[(1-\mathcal{Q})^2 - J_c^2]$"
+            "\nlines: sections of constant $J_c$ (the motions), thick: "
+            "$J_c = 0$ (homoclinic); dots: the three singular points",
             fontsize=10.5,
         )
+        fig.supxlabel(NOTATION, fontsize=8.0, color="0.3")
     return fig

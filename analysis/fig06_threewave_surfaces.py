@@ -1,13 +1,16 @@
 """Figure 6: three-wave surfaces, surfaces of revolution about the Q axis (paper section 3.3).
 
-Reduced phase space with axes ``X = (2/N^(3/2)) Re(A B C*)`` (= the scaled ``H``),
-``Y = (2/N^(3/2)) Im(A B C*)`` and ``Q = 2|Z|^2/N`` (three-wave normalisation, all
-dimensionless). From the invariants,
+Reduced phase space with axes ``X = sqrt(2) H / N^(3/2)`` (the scaled ``H``),
+``Y = sqrt(2) Im{(a^2 + b^2) c*} / N^(3/2)`` and ``Q = 4|c|^2/N`` in the project's notation
+(envelope invariants ``H, J, N``; ``J`` below stands for ``Jc = 2J/N``; all dimensionless). The
+paper's three-wave ``X = 2 Re(A B C*)/N3^(3/2)``, ``Y = 2 Im(A B C*)/N3^(3/2)``,
+``Q = 2|Z|^2/N3`` are the same numbers (``A B C* = (a^2 + b^2) c* / 4``, ``N3 = N/2``). From
+the invariants,
 
     X^2 + Y^2 = (1/2) [Q^3 - 2 Q^2 + (1 - J^2) Q] = -V(Q),      0 <= Q <= 1 - |J|,
 
 a surface of revolution whose radius at height ``Q`` is ``sqrt(-V(Q))``. Since
-``X^2 = 4 H^2 / N^3 = -E`` is constant, a motion is the intersection of its surface with a plane
+``X^2 = 2 H^2 / N^3 = -E`` is constant, a motion is the intersection of its surface with a plane
 ``X = X0``, on which ``Y^2 = (1/2)(dQ/dtau)^2``: the closed curves of Fig. 4 scaled by
 ``1/sqrt(2)``. The surfaces for larger ``|J|`` lie inside those for smaller ``|J|`` (``-V``
 decreases with ``J^2``), so they foliate the volume inside the ``J = 0`` surface.
@@ -26,15 +29,15 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from swingspring_mj.analysis._style import label_3d_axes, new_figure, style
-from swingspring_mj.analysis.fig04_qphase import closed_curve, potential
+from swingspring_mj.analysis.fig04_qphase import NOTATION, closed_curve, potential
 
 __all__ = ["FIGURE_NAME", "J_VALUES", "TITLE", "ThreeWaveData", "compute", "draw", "radius"]
 
 FIGURE_NAME = "fig06_threewave_surfaces"
-TITLE = "Three-wave surfaces of revolution about the Q axis for J = 0, 0.1, 0.2, 0.3"
+TITLE = "Three-wave surfaces of revolution about the Q axis for Jc = 2J/N = 0, 0.1, 0.2, 0.3"
 
 J_VALUES = np.array([0.0, 0.1, 0.2, 0.3])
-"""``J = J3/N3 = 2J/N`` (the theory's ``jc``) of the surfaces (the paper's caption)."""
+"""``Jc = 2J/N`` (the theory's ``jc``; the paper's ``J3/N3``) of the surfaces (its caption)."""
 
 X_PLANE = 0.15
 """``X0`` of the drawn plane of constant ``X`` (``E = -X0^2 = -0.0225``, inside Fig. 4's range)."""
@@ -152,8 +155,8 @@ def draw(data: ThreeWaveData, fig: Figure | None = None) -> Figure:
                 axis.set_ticks([-0.2, 0.0, 0.2])
             ax.zaxis.set_ticks([0.0, 0.5, 1.0])
             label_3d_axes(ax, r"$\mathcal{X}$", r"$\mathcal{Y}$", r"$\mathcal{Q}$", pad=0.0)
-            ax.set_title(rf"$\mathcal{{J}} = {J:.1f}$", pad=-4.0)
-            label = rf"$\mathcal{{J}} = {J:.1f}$"
+            ax.set_title(rf"$J_c = {J:.1f}$", pad=-4.0)
+            label = rf"$J_c = {J:.1f}$"
             handles.append(Line2D([], [], color=colours[i], lw=2.5, label=label))
             ax2.plot(data.R[i], data.Q[i], color=colours[i], lw=1.8)
             ax2.plot(-data.R[i], data.Q[i], color=colours[i], lw=1.8)
@@ -169,9 +172,9 @@ def draw(data: ThreeWaveData, fig: Figure | None = None) -> Figure:
         ax2.set_xlim(-0.3, 0.3)
         ax2.set_ylim(0.0, 1.02)
         ax2.set_xlabel(r"radius $\pm\sqrt{-\mathcal{V}(\mathcal{Q})}$  (dimensionless)")
-        ax2.set_ylabel(r"$\mathcal{Q} = 2|Z|^2/N$  (dimensionless)")
+        ax2.set_ylabel(r"$\mathcal{Q} = 4|c|^2/N$  (dimensionless)")
         ax2.set_title(
-            "generating curves (section $\\mathcal{Y} = 0$):\nnested, the $\\mathcal{J} = 0$ "
+            "generating curves (section $\\mathcal{Y} = 0$):\nnested, the $J_c = 0$ "
             "surface outermost",
             fontsize=10,
         )
@@ -180,11 +183,17 @@ def draw(data: ThreeWaveData, fig: Figure | None = None) -> Figure:
             r"Fig. 6: three-wave surfaces "
             r"$\mathcal{X}^2 + \mathcal{Y}^2 = -\mathcal{V}(\mathcal{Q})$ "
             r"about the $\mathcal{Q}$ axis, "
-            r"$0 \leq \mathcal{Q} \leq 1 - |\mathcal{J}|$; "
-            r"$\mathcal{X} = 2\,\mathrm{Re}(ABC^*)/N^{3/2}$, "
-            r"$\mathcal{Y} = 2\,\mathrm{Im}(ABC^*)/N^{3/2}$ (dimensionless)"
+            r"$0 \leq \mathcal{Q} \leq 1 - |J_c|$; "
+            r"$\mathcal{X} = \sqrt{2}\,H/N^{3/2}$, "
+            r"$\mathcal{Y} = \sqrt{2}\,\mathrm{Im}[(a^2+b^2)c^*]/N^{3/2}$ (dimensionless)"
             "\n"
             f"red: the motion with $\\mathcal{{E}} = {-(data.X_plane**2):.4f}$, the section by "
             f"the plane $\\mathcal{{X}} = {data.X_plane:g}$"
+        )
+        fig.supxlabel(
+            NOTATION
+            + r"; $\mathcal{X}, \mathcal{Y} = 2\,(\mathrm{Re}, \mathrm{Im})(ABC^*)/N_3^{3/2}$",
+            fontsize=8.0,
+            color="0.3",
         )
     return fig

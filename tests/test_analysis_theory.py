@@ -291,6 +291,38 @@ def test_fig04_Q_equation_from_threewave_states():
     assert_close(dQ_dtau**2, rhs, rtol=1e-9, atol=ROUND)
 
 
+def test_fig04_axes_in_the_project_notation_are_the_papers_numbers():
+    """The axes drawn as ``Q = 4|c|^2/N``, ``Jc = 2J/N``, ``E = -2H^2/N^3``,
+    ``tau = sqrt(N) kappa t`` (envelope invariants) are the paper's three-wave values, and the
+    Q-equation holds in them
+    along an integrated modulation solution (physical time, the engine's equations)."""
+    from swingspring_mj.core._params import PAPER_PARAMS as p
+    from swingspring_mj.theory._modulation import integrate_envelopes, modulation_derivatives
+    from swingspring_mj.theory._scaled import realise
+
+    t = np.linspace(0.0, 400.0, 801)  # s: more than two modulation periods
+    env = integrate_envelopes(realise(0.25, 0.5, 6e-4), t, p)  # Jc = 0.25 as in the right panel
+    a, b, c = env.T
+    N = np.abs(a) ** 2 + np.abs(b) ** 2 + 4 * np.abs(c) ** 2
+    J = np.imag(a * np.conj(b))
+    H = np.real((a * a + b * b) * np.conj(c))
+    Q, Jc, E = 4 * np.abs(c) ** 2 / N, 2 * J / N, -2 * H**2 / N**3
+    H3, N3, J3 = threewave_invariants(to_threewave(env))
+    assert_close(Q, 2 * np.abs(c) ** 2 / N3, atol=ROUND)
+    assert_close(Jc, J3 / N3, atol=ROUND)
+    assert_close(E, -4 * H3**2 / N3**3, atol=ROUND)
+    assert_close(np.sqrt(N), np.sqrt(2 * N3), atol=ROUND)
+    dQ_dt = 8 * np.real(np.conj(c) * modulation_derivatives(env, p)[:, 2]) / N  # 1/s
+    dQ_dtau = dQ_dt / (np.sqrt(N) * p.kappa)
+    assert np.ptp(Q) > 0.5  # a wide orbit: the check is not near a fixed point
+    assert_close(dQ_dtau**2, fig04.cubic(Q, Jc[0], E[0]), atol=1e-10)
+    # reading the paper's formulas with the envelope N (sqrt(2N), J/N) is off by O(0.05)
+    assert (
+        np.max(np.abs((dQ_dt / (np.sqrt(2 * N) * p.kappa)) ** 2 - fig04.cubic(Q, Jc[0], E[0])))
+        > 0.01
+    )
+
+
 # --------------------------------------------------------------------------- Fig. 5
 def test_fig05_surface_is_E_zero(data):
     d = data["fig05_tricorn"]
