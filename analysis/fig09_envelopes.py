@@ -47,7 +47,8 @@ def draw(data: EnvelopeData, fig: Figure | None = None) -> Figure:
         top.plot(data.t_s, data.S_m * 1e3, color="C0", label=r"$S=\sqrt{|a|^2+|b|^2}$")
         top.plot(data.t_s, data.C_m * 1e3, color="C3", ls="--", label=r"$C=|c|$")
         top.set_ylabel("envelope amplitude (mm)")
-        top.legend(loc="upper right")
+        # legends beside the axes: the curves fill each panel, wherever the run ends
+        top.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
         top.set_ylim(bottom=0)
         bottom.plot(data.t_s, data.e2, color="C0", label=r"$e^2$ (dimensionless)")
         bottom.plot(
@@ -59,7 +60,7 @@ def draw(data: EnvelopeData, fig: Figure | None = None) -> Figure:
         )
         bottom.set_ylabel(r"$e^2$ and $50\,\Omega$")
         bottom.set_xlabel("t (s)")
-        bottom.legend(loc="center", bbox_to_anchor=(0.585, 0.45))
+        bottom.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0.0)
         bottom.set_xlim(data.t_s[0], data.t_s[-1])
         fig.suptitle(TITLE)
     return fig
