@@ -363,7 +363,17 @@ def test_auto_uses_conic_for_clean_simulations_and_windowed_for_data(spring, run
     # the two estimators agree on a clean run (the windowed one states ~0.005 deg)
     assert w.precession_per_cycle_deg == pytest.approx(clean180.precession_per_cycle_deg, abs=0.01)
     data = trajectory_from_arrays(**degrade(run600, duration=180.0, seed=9))
-    assert measure_trajectory(data, warn=False).method == "windowed"
+    d = measure_trajectory(data, warn=False)
+    assert d.method == "windowed"
+    # the per-step table: a +- column with numbers where the fit gives them, none for the conic
+    # fit (which has no error per step) - and never a "nan"
+    conic_cycles = r.table().split("cycle  plateau")[1]
+    assert "+-" not in conic_cycles.splitlines()[0] and "no error per step" in conic_cycles
+    windowed_cycles = d.table().split("cycle  plateau")[1]
+    assert "+- (deg)" in windowed_cycles.splitlines()[0]
+    assert "one standard error of the step" in windowed_cycles
+    for table in (r.table(), w.table(), d.table()):
+        assert "nan" not in table.lower()
 
 
 @pytest.mark.parametrize("sample_dt", [0.05, 0.1, 0.2, 0.4])

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from pathlib import Path
 
 from swingspring_mj.cli._common import add_flags
 from swingspring_mj.core._errors import SwingSpringError
@@ -88,7 +89,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot:
         from swingspring_mj.measure._tracked_plot import plot_tracked
 
-        plot_tracked(result, args.plot, force=args.force, title=str(args.file))
+        plot_tracked(result, args.plot, force=args.force, title=Path(args.file).name)
     if args.json:
         print(json.dumps(result.as_dict(), indent=2))
     else:

@@ -106,7 +106,9 @@ def _draw_azimuth(ax, result) -> None:
         f"{result.cycles} cycles of {result.modulation_period_s:.3f} s"
     )
     ax.set_ylabel("azimuth of the swing plane (deg)")
-    ax.legend(loc="upper left", fontsize=8)
+    # the staircase starts in one corner and leaves the other one free
+    rising = result.precession_per_cycle_deg >= 0.0 or not result.cycles
+    ax.legend(loc="upper left" if rising else "lower left", fontsize=8)
     ax.grid(alpha=0.3)
 
 
@@ -123,7 +125,11 @@ def _draw_envelope(ax, result) -> None:
         ax.axvline(b, color="0.5", ls="--", lw=0.7, label="cycle boundaries" if j == 0 else None)
     ax.set_xlabel("time (s)")
     ax.set_ylabel("S (mm)")
-    ax.legend(loc="lower right", fontsize=8, framealpha=0.9)
+    # headroom above the maxima for the legend, which then covers no curve
+    top = float(np.nanmax(result.envelope_m)) if result.envelope_m.size else math.nan
+    if math.isfinite(top) and top > 0.0:
+        ax.set_ylim(0.0, 1.3e3 * top)
+    ax.legend(loc="upper center", ncols=3, fontsize=8, framealpha=0.9)
     ax.grid(alpha=0.3)
 
 
@@ -158,4 +164,4 @@ def _draw_path(fig, ax, result) -> None:
     ax.set_xlabel("x - centre (mm)")
     ax.set_ylabel("y - centre (mm)")
     ax.set_title("horizontal path")
-    ax.legend(loc="upper right", fontsize=7)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), fontsize=7)  # under the path

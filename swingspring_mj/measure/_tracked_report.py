@@ -101,17 +101,31 @@ def _summary_rows(r: TrackedResult) -> list[tuple[str, str]]:
 
 
 def _cycle_lines(r: TrackedResult) -> list[str]:
-    """One line per plateau: time, azimuth and the step into it with its error."""
-    lines = [
-        f"{'cycle':>5}  {'plateau t (s)':>13}  {'azimuth (deg)':>13}  {'step (deg)':>10}  {'+-':>6}"
-    ]
+    """One line per plateau: time, azimuth and the step into it, with its error where known.
+
+    The ``+-`` column (one standard error of each step, from the plateau fits of the windowed
+    method) is left out when no step has one: the conic fit of a simulation or of clean data
+    gives per-step values only; the error of their mean above comes from their scatter.
+    """
+    errors = [float(e) for e in r.step_stderr_deg]
+    with_err = any(math.isfinite(e) for e in errors)
+    head = f"{'cycle':>5}  {'plateau t (s)':>13}  {'azimuth (deg)':>13}  {'step (deg)':>10}"
+    lines = [head + (f"  {'+- (deg)':>8}" if with_err else "")]
     for i, (tp, az) in enumerate(zip(r.plateau_times_s, r.plateau_azimuth_deg, strict=True)):
-        if i == 0:
-            lines.append(f"{i:>5}  {tp:>13.3f}  {az:>13.3f}")
-            continue
-        se = r.step_stderr_deg[i - 1] if r.step_stderr_deg.size else math.nan
-        step = r.precession_steps_deg[i - 1]
-        lines.append(f"{i:>5}  {tp:>13.3f}  {az:>13.3f}  {step:>+10.3f}  {se:>6.2g}")
+        line = f"{i:>5}  {tp:>13.3f}  {az:>13.3f}"
+        if i > 0:
+            line += f"  {r.precession_steps_deg[i - 1]:>+10.3f}"
+            if with_err:
+                se = errors[i - 1] if i - 1 < len(errors) else math.nan
+                line += f"  {se:>8.2g}" if math.isfinite(se) else f"  {'n/a':>8}"
+        lines.append(line)
+    if with_err:
+        lines.append("+-: one standard error of the step, from the fits of its two plateaus")
+    else:
+        lines.append(
+            f"(no error per step from the {r.method} fit; the +- of the mean is from the "
+            "steps' scatter)"
+        )
     return lines
 
 
