@@ -22,7 +22,7 @@ from swingspring_mj.core._trajectory import Trajectory
 
 __all__ = ["CUBIC_ENERGY_KIND", "cubic_energy", "simulate_cubic"]
 
-CUBIC_ENERGY_KIND = "m times the cubic energy E of section 2, J"
+CUBIC_ENERGY_KIND = "m times the cubic energy E of section 2"
 
 
 def cubic_energy(pos: ArrayLike, vel: ArrayLike, params: SpringParams) -> NDArray[np.float64]:

@@ -14,7 +14,7 @@ from swingspring_mj.core._params import SpringParams
 
 __all__ = ["FULL_ENERGY_KIND", "angular_momentum", "full_energy"]
 
-FULL_ENERGY_KIND = "full energy relative to the resting state, J"
+FULL_ENERGY_KIND = "full energy relative to the resting state"
 
 
 def full_energy(pos: ArrayLike, vel: ArrayLike, params: SpringParams) -> NDArray[np.float64]:

@@ -40,7 +40,7 @@ __all__ = [
 ]
 
 AVERAGED_ENERGY_KIND = (
-    "fast-phase averaged quadratic energy m omega_R^2 N / 2, J (angular momentum: m omega_R J)"
+    "fast-phase averaged quadratic energy m omega_R^2 N / 2; angular momentum m omega_R J"
 )
 
 MODULATION_RTOL = 1e-13

@@ -68,7 +68,7 @@ ENGINE_NAME = "modulation2"
 MODULATION2_RTOL = 1e-13
 # envelopes ~1e-2 m; 1e-17 m absolute keeps the invariants' relative error ~1e-13 (as modulation)
 MODULATION2_ATOL = 1e-17
-ENERGY_KIND = "full energy of the reconstructed motion relative to the resting state, J"
+ENERGY_KIND = "full energy of the reconstructed motion relative to the resting state"
 
 
 @dataclass(frozen=True)
