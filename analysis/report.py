@@ -235,10 +235,10 @@ def markdown(report: Report, figures: list[str], render_note: str) -> str:
         "",
         "The paper's 'exact' solution is its cubic equations (2.2)-(2.4) (`cubic` here) and its "
         "'approximate' one the modulation equations (2.8)-(2.10) (`modulation`). `mujoco` "
-        "(the MJCF spring) and `exact` (the full nonlinear equations, no MuJoCo) are the real "
-        "spring, which the paper does not integrate. Azimuths `vartheta` come from the "
-        "three-point conic fit of every engine's trajectory; `theta` is the instantaneous "
-        "ellipse of the modulation solution.",
+        "(the MJCF spring) and `exact` (the full nonlinear equations, no MuJoCo) are the full "
+        "model of the point mass on a massless spring, which the paper does not integrate. "
+        "Azimuths `vartheta` come from the three-point conic fit of every engine's trajectory; "
+        "`theta` is the instantaneous ellipse of the modulation solution.",
         "",
         "| quantity | paper | " + " | ".join(f"`{e}`" for e in engines) + " |",
         "| --- | --- |" + " --- |" * len(engines),
@@ -327,7 +327,7 @@ def _differences(r: dict) -> list[str]:
     if "mujoco" in conv:
         c = conv["mujoco"]
         out.append(
-            f"- **Rigid body.** The real spring steps {mj['precession_per_cycle_deg']:.4f} deg "
+            f"- **Rigid body.** The full model steps {mj['precession_per_cycle_deg']:.4f} deg "
             f"per cycle against {cub['precession_per_cycle_deg']:.4f} deg for the cubic "
             "approximation: the quartic terms the cubic Lagrangian drops slow the precession by "
             f"{cub['precession_per_cycle_deg'] - mj['precession_per_cycle_deg']:.3f} deg per "

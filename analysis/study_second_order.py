@@ -1,4 +1,4 @@
-"""Study: the second-order modulation theory against the rigid body (issue 12).
+"""Study: the second-order modulation theory against the rigid body.
 
 For several initial states (the paper's and two with other ``J/N`` and ``H``, on the paper's
 spring, and the paper's state on a spring detuned by 0.5 %) scaled by ``s = 0.25 .. 4``

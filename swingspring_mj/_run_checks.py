@@ -235,7 +235,7 @@ def check_budget(estimate: RunEstimate, engine: str, *, allow_long: bool = False
 SAFETY = 100.0
 """Margin of :func:`energy_bound` over each integrator's error law: large enough that no
 legitimate run is refused (large swings, detuned springs), small enough that a run through the
-pivot (energy errors of 3 % and 65 % in the cases of issue 14) never passes."""
+pivot (energy errors of 3 % and 65 % in two such runs) never passes."""
 
 ENERGY_FLOOR_IN_MGL = 1e-10
 """Absolute floor of the energy bound in units of ``m g l``: float64 round-off of positions

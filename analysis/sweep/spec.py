@@ -30,7 +30,7 @@ AXES: dict[str, str] = {
     "duration": "simulated time, s",
     "sample_dt": "output sampling interval, s",
     "dt": "MuJoCo time step, s (caps the adaptive step of exact/cubic)",
-    # the real spring (issue 13; mujoco only): SpringOptions fields, see sweeps/README.md
+    # the real spring (mujoco only): SpringOptions fields, see sweeps/README.md
     "spring_mass": "mass of the coil, kg (0: massless spring)",
     "segments": "segments of the coil model (default 16 for a massive coil; 1 when massless)",
     "bending_stiffness": "bending stiffness of the whole coil B/L, N m/rad (0: bends freely)",

@@ -1,4 +1,4 @@
-"""Sympy derivation of the second-order normal form of the swinging spring (issue 12).
+"""Sympy derivation of the second-order normal form of the swinging spring.
 
 Run ``python -m swingspring_mj.theory._derive_normal_form2`` to regenerate
 ``swingspring_mj/theory/_normal_form2_coefficients.py`` (``--check`` only compares).
@@ -204,7 +204,7 @@ def derive() -> dict:
     }
 
 
-HEADER = '''"""GENERATED FILE - do not edit. Coefficients of the second-order normal form (#12).
+HEADER = '''"""GENERATED FILE - do not edit. Coefficients of the second-order normal form.
 
 Regenerate with ``python -m swingspring_mj.theory._derive_normal_form2`` (sympy derivation in
 ``swingspring_mj/theory/_derive_normal_form2.py``; the docstring there explains every step).

@@ -1,4 +1,4 @@
-"""Second-order modulation theory of the swinging spring: the ``modulation2`` engine (issue 12).
+"""Second-order modulation theory of the swinging spring: the ``modulation2`` engine.
 
 The normal form (derived with sympy in :mod:`._derive_normal_form2`, coefficients generated into
 :mod:`._normal_form2_coefficients`) is, per unit mass, in three-wave variables

@@ -1,4 +1,4 @@
-"""GENERATED FILE - do not edit. Coefficients of the second-order normal form (#12).
+"""GENERATED FILE - do not edit. Coefficients of the second-order normal form.
 
 Regenerate with ``python -m swingspring_mj.theory._derive_normal_form2`` (sympy derivation in
 ``swingspring_mj/theory/_derive_normal_form2.py``; the docstring there explains every step).
