@@ -342,12 +342,21 @@ def comparison_figure(comparison: CompareResult):
     """
     from matplotlib.figure import Figure
 
+    from swingspring_mj._engines import ENGINES
+
     fig = Figure(figsize=(8.0, 9.0), layout="constrained")
     ax_az, ax_dr, ax_daz = fig.subplots(3, 1, sharex=True)
     ref = comparison.reference
     for name, c in comparison.engines.items():
+        # one colour per engine in every panel (and every comparison, whichever engines ran);
         # closed-form retraces modulation: dashed, so both stay visible
-        style = {"lw": 1.0, "label": name, "ls": "--" if name == "closed-form" else "-"}
+        colour = f"C{ENGINES.index(name) % 10}" if name in ENGINES else None
+        style = {
+            "lw": 1.0,
+            "label": name,
+            "color": colour,
+            "ls": "--" if name == "closed-form" else "-",
+        }
         if c.result is not None:
             ax_az.plot(c.result.azimuth_t, np.degrees(c.result.azimuth_rad), **style)
         if c.errors is not None and name != ref:
@@ -362,8 +371,17 @@ def comparison_figure(comparison: CompareResult):
     ax_daz.set_xlabel("t (s)")
     for ax in (ax_az, ax_dr, ax_daz):
         ax.grid(True, alpha=0.3)
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize="small", loc="best")
+    # one legend for the three panels, above them: it covers no curve
+    handles, labels = ax_az.get_legend_handles_labels()
+    seen = set(labels)
+    for ax in (ax_dr, ax_daz):
+        for h, lab in zip(*ax.get_legend_handles_labels(), strict=True):
+            if lab not in seen:
+                handles.append(h)
+                labels.append(lab)
+                seen.add(lab)
+    if handles:
+        fig.legend(handles, labels, loc="outside upper center", ncols=min(len(labels), 6))
     if ref not in comparison.engines or comparison.engines[ref].trajectory is None:
         for ax in (ax_dr, ax_daz):
             ax.text(0.5, 0.5, f"no {ref} run to compare with", ha="center", transform=ax.transAxes)

@@ -117,6 +117,24 @@ def test_plot_written(paper_json):
     assert not list(plot.parent.glob(".*.part"))  # atomic write left no temporary
 
 
+def test_figure_gives_each_engine_one_colour_and_one_legend():
+    from swingspring_mj.analysis.compare import comparison_figure
+
+    # two subsets in different orders: an engine keeps its colour whichever others ran
+    colours = {}
+    for engines in (("mujoco", "cubic", "modulation"), ("modulation", "exact")):
+        cmp = compare_engines(PAPER_STATE, PAPER_PARAMS, duration=420.0, engines=engines)
+        fig = comparison_figure(cmp)
+        lines = [ln for ax in fig.axes for ln in ax.get_lines() if not ln.get_label()[0] == "_"]
+        assert {ln.get_label() for ln in lines} == set(engines)
+        for ln in lines:
+            colours.setdefault(ln.get_label(), set()).add(ln.get_color())
+        assert all(ax.get_legend() is None for ax in fig.axes)  # one figure legend instead
+        assert [t.get_text() for t in fig.legends[0].get_texts()] == list(engines)
+    assert all(len(c) == 1 for c in colours.values()), colours
+    assert len({next(iter(c)) for c in colours.values()}) == len(colours)
+
+
 def test_plain_table_and_closed_form_skipped_off_resonance(capsys):
     detuned = ["--stiffness", str(4 * math.pi**2 * 1.01**2)]
     code = cli.main(
