@@ -10,16 +10,19 @@ __all__ = [
     "MAX_GRID",
     "MAX_SPOT_CHECKS",
     "QUICK_GRID",
-    "QUICK_SPOT_CHECKS",
     "SPOT_SQRT_N_M",
     "SPOT_TOLERANCE_DEG",
+    "SUGGESTED_SPOT_CHECKS",
 ]
 
 DEFAULT_GRID = 100
 QUICK_GRID = 32
 MAX_GRID = 1000
-DEFAULT_SPOT_CHECKS = 10
-QUICK_SPOT_CHECKS = 2
+DEFAULT_SPOT_CHECKS = 0
+"""The map alone by default: the spot checks are MuJoCo runs of minutes, made on request."""
+SUGGESTED_SPOT_CHECKS = 10
+"""The spot checks the help suggests (and the test runs): 4,885 s of MuJoCo time in all, 41 s
+of CPU (measured; 2-3 min of wall time on a loaded 2-core machine)."""
 MAX_SPOT_CHECKS = 50
 SPOT_SQRT_N_M = 0.015
 """Envelope scale ``sqrt(N)`` of the spot checks, m (0.6 of the paper's 0.0248 m)."""

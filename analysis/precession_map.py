@@ -85,7 +85,6 @@ from swingspring_mj.analysis._map_defaults import (
     MAX_GRID,
     MAX_SPOT_CHECKS,
     QUICK_GRID,
-    QUICK_SPOT_CHECKS,
     SPOT_SQRT_N_M,
     SPOT_TOLERANCE_DEG,
 )
@@ -274,8 +273,9 @@ def run_spot_checks(
     cycles: float = CYCLES,
     options: SpringOptions | None = None,
     dt: float | None = None,
+    progress: bool | None = None,
 ) -> tuple[SpotCheck, ...]:
-    """MuJoCo runs (one batch per group of similar durations) at ``points`` ``(Jc, h)``.
+    """MuJoCo runs at ``points`` ``(Jc, h)``, one after the other, with a progress line.
 
     ``options`` makes MuJoCo run the real spring
     (:class:`~swingspring_mj.core._spring_options.SpringOptions`: coil, finite bob, losses) from
@@ -284,7 +284,11 @@ def run_spot_checks(
     the default options: the paper's point mass. ``dt`` is MuJoCo's RK4 step, s (``None``: its
     default; a light coil in many segments needs a finer one). Every run is checked before any
     runs (:func:`~swingspring_mj.check_run`; for a real spring also its time step against the
-    coil's fastest mode).
+    coil's fastest mode). ``progress``: the progress line of the runs on stderr (``None``: only
+    on a terminal; ``True``: also elsewhere, as a line every 10 s;
+    :class:`~swingspring_mj.analysis._progress.ProgressLine`). Each run has its
+    own duration, so none shares a MuJoCo batch with another and running them one by one (to
+    count them) costs nothing; each trajectory is the same in or out of a batch.
     """
     if not (math.isfinite(sqrt_N) and 0.0 < sqrt_N <= 0.1 * params.l):
         raise SwingSpringError(
@@ -323,7 +327,15 @@ def run_spot_checks(
                 f"divides it, e.g. {finer[0]:g} s",
                 parameter="dt",
             ) from exc
-    results = run_mujoco_batch(jobs, options=options, dt=dt)
+    from swingspring_mj.analysis._progress import ProgressLine
+
+    results = []
+    simulated = sum(job[2] for job in jobs)
+    desc = f"{len(jobs)} spot checks ({simulated:.0f} s of MuJoCo)"
+    with ProgressLine(len(jobs), desc, unit="run", enabled=progress, log_every_s=10.0) as bar:
+        for job in jobs:
+            results += run_mujoco_batch([job], options=options, dt=dt)
+            bar.update()
     out = []
     for (jc, h), (state, _, dur), (th, tp), m in zip(points, jobs, theory, results, strict=True):
         diff = float(principal_deg(m.step_deg - th)) if m.ok else math.nan
@@ -468,7 +480,7 @@ def _check_counts(quick: bool, grid: int | None, spot_checks: int | None) -> tup
             f"grid = {grid!r} cells per axis: give an integer in 2..{MAX_GRID}", parameter="grid"
         )
     if spot_checks is None:
-        spot_checks = QUICK_SPOT_CHECKS if quick else DEFAULT_SPOT_CHECKS
+        spot_checks = DEFAULT_SPOT_CHECKS
     if not 0 <= spot_checks <= MAX_SPOT_CHECKS:
         raise SwingSpringError(
             f"spot checks = {spot_checks}: give 0..{MAX_SPOT_CHECKS}", parameter="spot_checks"
@@ -522,20 +534,22 @@ def compute(
     symmetric: bool = True,
     options: SpringOptions | None = None,
     dt: float | None = None,
+    progress: bool | None = None,
 ) -> PrecessionMapData:
-    """Evaluate the map (and the spot checks).
+    """Evaluate the map (and the spot checks, if asked for).
 
     Parameters
     ----------
     quick : bool
-        32 x 32 cells and 2 spot checks instead of 100 x 100 and 10.
+        32 x 32 cells instead of 100 x 100.
     grid : int, optional
         Cells per axis (cell centres, so no cell lies on ``H = 0`` or ``J = 0`` for even
         ``grid``).
     jc, h : sequence of float, optional
         Explicit axes instead of the cell centres (``|jc| < 1``, ``|h| <= 1``).
     spot_checks : int, optional
-        Number of MuJoCo spot checks (0 for none).
+        Number of MuJoCo spot checks (default 0, none: each runs ``CYCLES`` modulation periods,
+        about 490 s of MuJoCo time and 4 s of CPU).
     sqrt_N : float
         Envelope scale of the spot checks, m.
     params : SpringParams
@@ -550,6 +564,9 @@ def compute(
         point-mass closed form. ``None`` (or the default options): the paper's point mass.
     dt : float, optional
         MuJoCo's RK4 step of the spot checks, s (its default when ``None``).
+    progress : bool, optional
+        The spot checks' progress line on stderr (``None``: only on a terminal; ``True``: also
+        elsewhere, a line every 10 s; ``False``: none).
     """
     grid, spot_checks = _check_counts(quick, grid, spot_checks)
     if spot_checks:
@@ -574,7 +591,12 @@ def compute(
     t0 = time.perf_counter()
     checks = (
         run_spot_checks(
-            spot_check_points(spot_checks), sqrt_N=sqrt_N, params=params, options=options, dt=dt
+            spot_check_points(spot_checks),
+            sqrt_N=sqrt_N,
+            params=params,
+            options=options,
+            dt=dt,
+            progress=progress,
         )
         if spot_checks
         else ()

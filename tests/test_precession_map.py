@@ -2,7 +2,7 @@
 
 The map is Lynch's Theta per modulation period from the closed form over ``Jc = 2J/N`` and
 ``h = H / H_max(Jc)``; the grids here are small (a few hundred cells, < 1 s). The one MuJoCo
-test runs two spot checks (~520 s of simulated time each, one batch).
+test runs two spot checks (~520 s of simulated time each, one after the other).
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ import pytest
 import swingspring_mj as ss
 from swingspring_mj import cli
 from swingspring_mj.analysis import precession_map as pm
+from swingspring_mj.analysis._map_defaults import SUGGESTED_SPOT_CHECKS
 from swingspring_mj.theory._qcubic import q_roots_from_invariants
 
 PAPER_DEG = 29.9647  # Lynch's Theta per period of the paper's case (tests/test_rotating.py)
@@ -218,6 +219,9 @@ def test_spot_checks_against_mujoco_from_the_command_line(tmp_path):
     )
     assert code == 0, err
     data = json.loads(text)
+    # progress on stderr, one log line per run here (not a terminal; each run > 10 s apart
+    # or the last), ending with the count; stdout stays one JSON object
+    assert err.splitlines()[-1].startswith("2 spot checks (") and "2/2 runs done" in err
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert data["grid"] == [8, 8] and data["paper_point"]["theta_deg"] == pytest.approx(
         PAPER_DEG, abs=1e-4
@@ -244,6 +248,7 @@ def test_output_file_rules(tmp_path):
     )
     assert code == 0, err and out.exists()
     assert "paper's point" in text and "29.9647" in text
+    assert "spot checks" not in err  # no runs, no progress line
     before = out.read_bytes()
     code, _, err = _run(["precession-map", "--out", str(out), "--grid", "4", "--spot-checks", "0"])
     assert code != 0 and "already exists" in err and "--force" in err
@@ -264,10 +269,19 @@ def test_output_file_rules(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["map.png"]  # nothing else written
 
 
-def test_default_spot_checks_against_mujoco():
-    # the command's ten default points (~5,000 s of MuJoCo time, ~1.5-3 min): measured
+def test_default_is_the_map_alone(tmp_path):
+    # the spot checks are minutes of MuJoCo: made on request only
+    assert pm.DEFAULT_SPOT_CHECKS == 0
+    code, text, err = _run(["precession-map", "--out", str(tmp_path / "m.png"), "--grid", "4"])
+    assert code == 0, err
+    assert f"--spot-checks {SUGGESTED_SPOT_CHECKS}" in text and "spot checks" not in err
+
+
+@pytest.mark.slow  # ten MuJoCo runs, ~41 s of CPU
+def test_suggested_spot_checks_against_mujoco():
+    # the ten points the help suggests (4,885 s of MuJoCo time, 41 s of CPU): measured
     # |MuJoCo - theory| from 0.18 to 0.44 deg at sqrt(N) = 0.015 m
-    data = pm.compute(grid=8, spot_checks=pm.DEFAULT_SPOT_CHECKS)
+    data = pm.compute(grid=8, spot_checks=SUGGESTED_SPOT_CHECKS, progress=False)
     assert len(data.spot_checks) == 10
     for c in data.spot_checks:
         assert c.error is None, c

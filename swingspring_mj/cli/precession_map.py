@@ -17,6 +17,7 @@ from swingspring_mj.analysis._map_defaults import (
     MAX_SPOT_CHECKS,
     SPOT_SQRT_N_M,
     SPOT_TOLERANCE_DEG,
+    SUGGESTED_SPOT_CHECKS,
 )
 from swingspring_mj.cli._common import add_flags, dumps
 from swingspring_mj.cli._spring_options import add_spring_options, spring_options_from
@@ -34,7 +35,7 @@ def run(args: argparse.Namespace) -> int:
         raise SwingSpringError(f"--grid {args.grid}: give 2..{MAX_GRID} cells per axis")
     if not 0 <= args.spot_checks <= MAX_SPOT_CHECKS:
         raise SwingSpringError(f"--spot-checks {args.spot_checks}: give 0..{MAX_SPOT_CHECKS}")
-    if args.spot_checks and not (math.isfinite(args.amplitude) and 0.0 < args.amplitude <= 0.1):
+    if not (math.isfinite(args.amplitude) and 0.0 < args.amplitude <= 0.1):
         raise SwingSpringError(
             f"--amplitude {args.amplitude!r} m: give a spot-check envelope scale sqrt(N) in "
             "(0, 0.1] m, where the modulation theory applies on the paper's 1 m spring"
@@ -50,6 +51,7 @@ def run(args: argparse.Namespace) -> int:
         sqrt_N=args.amplitude,
         options=options,
         dt=args.dt,
+        progress=not args.quiet,
     )
     fig = draw(data)
     t0 = time.perf_counter()
@@ -98,7 +100,16 @@ def run(args: argparse.Namespace) -> int:
                 )
             else:
                 print(f"  {s.jc:+7.3f}  {s.h:+7.3f}  {s.theory_deg:+13.4f}  failed: {s.error}")
-    print(f"  time {data.timings_s['total']:.1f} s (map {data.timings_s['map']:.1f} s)")
+    if not data.spot_checks:
+        print(
+            f"  no MuJoCo spot checks (--spot-checks {SUGGESTED_SPOT_CHECKS} compares "
+            f"{SUGGESTED_SPOT_CHECKS} MuJoCo runs with the map, ~4 s of CPU each)"
+        )
+    spots = data.timings_s.get("spot checks", 0.0)
+    print(
+        f"  time {data.timings_s['total']:.1f} s (map {data.timings_s['map']:.1f} s"
+        + (f", spot checks {spots:.1f} s)" if data.spot_checks else ")")
+    )
     return 0
 
 
@@ -107,12 +118,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_flags(grid="--grid", spot_checks="--spot-checks", sqrt_N="--amplitude")
     p = subparsers.add_parser(
         "precession-map",
-        help="map of the precession per cycle over the scaled invariants, with MuJoCo checks",
+        help="map of the precession per cycle over the scaled invariants (MuJoCo checks on "
+        "request)",
         description="Lynch's Theta per modulation period (closed form) over Jc = 2J/N and "
-        "h = H/H_max(Jc), with the jumps of the rotation number marked and MuJoCo spot checks. "
+        "h = H/H_max(Jc), with the jumps of the rotation number marked; MuJoCo spot checks on "
+        "request (--spot-checks). "
         "With the real-spring options (--spring-mass, --bob-radius, --air, ...) the spot checks "
         "run the real spring; the map stays the point-mass closed form, so the differences are "
-        "the real spring's effect and no tolerance is claimed for them.",
+        "the real spring's effect and no tolerance is claimed for them (a segmented coil's "
+        "runs take several times longer).",
     )
     p.add_argument("--out", required=True, metavar="FILE", help="figure: .png, .pdf or .svg")
     p.add_argument(
@@ -127,7 +141,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         type=int,
         default=DEFAULT_SPOT_CHECKS,
         metavar="K",
-        help=f"MuJoCo runs compared with the map ({DEFAULT_SPOT_CHECKS}; 0 for none)",
+        help=f"MuJoCo runs compared with the map ({DEFAULT_SPOT_CHECKS}: the map alone); "
+        f"each runs 2.7 modulation periods, ~490 s of MuJoCo time and ~4 s of CPU: "
+        f"{SUGGESTED_SPOT_CHECKS} take under a minute on an idle core",
     )
     p.add_argument(
         "--amplitude",
@@ -147,4 +163,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_spring_options(p)
     p.add_argument("--force", action="store_true", help="overwrite an existing output file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument(
+        "--quiet",
+        action="store_true",
+        help="no progress line for the spot checks (stderr: a bar on a terminal, else a line "
+        "every 10 s)",
+    )
     p.set_defaults(func=run)
