@@ -117,9 +117,16 @@ def test_map_without_options_is_the_point_mass(tmp_path, capsys):
         (["--bob-radius", 0.03, "--damping", "inf"], "--damping"),
         # a 10 g coil in 16 segments: its fastest mode (2000 rad/s) needs dt <= 0.9 ms (the
         # default fits the step to it; a step given is checked)
-        (["--spring-mass", 0.01, "--dt", 0.00125], "too coarse for the fastest mode"),
-        (["--bob-radius", 0.05, "--dt", 0.0007], "e.g. 0.000625 s (set with --dt)"),
-        (["--dt", -1], "--dt"),
+        (
+            ["--spring-mass", 0.01, "--dt", 0.00125, "--spot-checks", 1],
+            "too coarse for the fastest",
+        ),
+        (
+            ["--bob-radius", 0.05, "--dt", 0.0007, "--spot-checks", 1],
+            "e.g. 0.000625 s (set with --dt)",
+        ),
+        (["--dt", -1, "--spot-checks", 1], "--dt"),
+        (["--dt", 0.001], "add --spot-checks N or drop --dt"),  # the map alone has no step
     ],
 )
 def test_map_refuses_bad_spring_options_before_any_run(tmp_path, capsys, argv, words):

@@ -35,6 +35,11 @@ def run(args: argparse.Namespace) -> int:
         raise SwingSpringError(f"--grid {args.grid}: give 2..{MAX_GRID} cells per axis")
     if not 0 <= args.spot_checks <= MAX_SPOT_CHECKS:
         raise SwingSpringError(f"--spot-checks {args.spot_checks}: give 0..{MAX_SPOT_CHECKS}")
+    if args.dt is not None and not args.spot_checks:
+        raise SwingSpringError(
+            f"--dt {args.dt:g} is the time step of the MuJoCo spot checks, and there are none "
+            "(the map is the closed form): add --spot-checks N or drop --dt"
+        )
     if not (math.isfinite(args.amplitude) and 0.0 < args.amplitude <= 0.1):
         raise SwingSpringError(
             f"--amplitude {args.amplitude!r} m: give a spot-check envelope scale sqrt(N) in "
@@ -100,6 +105,11 @@ def run(args: argparse.Namespace) -> int:
                 )
             else:
                 print(f"  {s.jc:+7.3f}  {s.h:+7.3f}  {s.theory_deg:+13.4f}  failed: {s.error}")
+    if not data.spot_checks and options is not None:
+        print(
+            "  the real-spring options apply to the MuJoCo spot checks only, and there are "
+            "none: add --spot-checks N"
+        )
     if not data.spot_checks:
         print(
             f"  no MuJoCo spot checks (--spot-checks {SUGGESTED_SPOT_CHECKS} compares "
