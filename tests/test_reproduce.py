@@ -48,6 +48,19 @@ def test_figure_data_functions(quick_run):
     assert np.max(np.abs(a.difference_deg("cubic"))) < 0.6
 
 
+def test_fig09_legends_cover_no_curve(quick_run):
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig = fig09_envelopes.draw(fig09_envelopes.compute(run=quick_run))
+    renderer = FigureCanvasAgg(fig).get_renderer()
+    fig.draw(renderer)  # lays the figure out
+    for ax in fig.axes:
+        legend = ax.get_legend()
+        assert legend is not None
+        # beside the panel, right of its data area: no curve can lie under it
+        assert legend.get_window_extent(renderer).x0 >= ax.get_window_extent(renderer).x1
+
+
 def test_quick_reproduce_writes_every_file(tmp_path):
     out = tmp_path / "res"
     results = reproduce(out, formats=("png", "pdf"), quick=True, log=lambda *_: None)
