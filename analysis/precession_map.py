@@ -666,11 +666,12 @@ def _draw_theta(fig: Figure, ax, data: PrecessionMapData) -> None:
         ax.clabel(cs, fmt="%d°", fontsize=7)
     _features(ax, data)
     n_masked = int(data.mask.sum())
-    spots = (
-        "spot checks: MuJoCo value (MuJoCo − theory)"
-        if data.spring_options is None
-        else "spot checks: real-spring MuJoCo value (real spring − point-mass theory)"
-    )
+    if not data.spot_checks:
+        spots = "the closed form alone (no MuJoCo spot checks)"
+    elif data.spring_options is None:
+        spots = "spot checks: MuJoCo value (MuJoCo − theory)"
+    else:
+        spots = "spot checks: real-spring MuJoCo value (real spring − point-mass theory)"
     ax.set_title(
         f"Θ per cycle; {n_masked} cells masked (jump > {data.threshold_deg:g}° to a "
         f"neighbour)\n{spots}",
