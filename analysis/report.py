@@ -236,9 +236,9 @@ def markdown(report: Report, figures: list[str], render_note: str) -> str:
         "The paper's 'exact' solution is its cubic equations (2.2)-(2.4) (`cubic` here) and its "
         "'approximate' one the modulation equations (2.8)-(2.10) (`modulation`). `mujoco` "
         "(the MJCF spring) and `exact` (the full nonlinear equations, no MuJoCo) are the full "
-        "model, which the paper does not integrate. Azimuths `vartheta` come from the "
-        "three-point conic fit of every engine's trajectory; `theta` is the instantaneous "
-        "ellipse of the modulation solution.",
+        "model of the point mass on a massless spring, which the paper does not integrate. "
+        "Azimuths `vartheta` come from the three-point conic fit of every engine's trajectory; "
+        "`theta` is the instantaneous ellipse of the modulation solution.",
         "",
         "| quantity | paper | " + " | ".join(f"`{e}`" for e in engines) + " |",
         "| --- | --- |" + " --- |" * len(engines),

@@ -65,7 +65,7 @@ def _input_of(args: argparse.Namespace) -> tuple[str | Path, str | None, str]:
             "give the trajectory file to measure, or --sample for the shipped tracked sample "
             "(--write-sample FILE.csv copies it out)"
         )
-    return args.file, args.units, str(args.file)
+    return args.file, args.units, Path(args.file).name
 
 
 def _check_params(args: argparse.Namespace) -> SpringParams | None:

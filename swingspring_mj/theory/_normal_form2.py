@@ -1,4 +1,4 @@
-"""Second-order modulation theory of the swinging spring: the ``modulation2`` engine (issue 12).
+"""Second-order modulation theory of the swinging spring: the ``modulation2`` engine.
 
 The normal form (derived with sympy in :mod:`._derive_normal_form2`, coefficients generated into
 :mod:`._normal_form2_coefficients`) is, per unit mass, in three-wave variables
@@ -68,7 +68,7 @@ ENGINE_NAME = "modulation2"
 MODULATION2_RTOL = 1e-13
 # envelopes ~1e-2 m; 1e-17 m absolute keeps the invariants' relative error ~1e-13 (as modulation)
 MODULATION2_ATOL = 1e-17
-ENERGY_KIND = "full energy of the reconstructed motion relative to the resting state, J"
+ENERGY_KIND = "full energy of the reconstructed motion relative to the resting state"
 
 
 @dataclass(frozen=True)
