@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._state import InitialState
 from swingspring_mj.core._trajectory import Trajectory
@@ -110,7 +110,7 @@ def error_series(
         # different sampling: compare on the reference times inside both runs
         t = ref.t[ref.t <= traj.t[-1]]
         if t.size == 0:
-            raise SwingSpringError(
+            raise InputError(
                 f"the {traj.engine} and {ref.engine} trajectories share no sample time"
             )
         d = np.column_stack([np.interp(t, traj.t, traj.pos[:, j]) for j in range(3)])
@@ -264,7 +264,7 @@ def compare_engines(
     names = tuple(ENGINES) if engines is None else tuple(dict.fromkeys(engines))
     unknown = [e for e in names if e not in ENGINES]
     if unknown or not names:
-        raise SwingSpringError(
+        raise InputError(
             f"unknown engine(s) {', '.join(map(repr, unknown)) or '(none given)'}; choose from "
             f"{', '.join(ENGINES)}"
         )

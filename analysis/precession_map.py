@@ -90,7 +90,7 @@ from swingspring_mj.analysis._map_defaults import (
     SPOT_TOLERANCE_DEG,
 )
 from swingspring_mj.analysis.study_amplitude import CYCLES, run_mujoco_batch, sample_dt_for
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.theory._closed_form import ClosedFormSolution
 from swingspring_mj.theory._scaled import h_max, realise, scaled_invariants
 
@@ -208,7 +208,7 @@ def spot_check_points(k: int) -> list[tuple[float, float]]:
     (a low-discrepancy sequence), quadrants taken in turn.
     """
     if k < 0:
-        raise SwingSpringError(f"the number of spot checks must be >= 0, not {k}")
+        raise InputError(f"the number of spot checks must be >= 0, not {k}")
     g = 1.32471795724474602596
     alpha = (1.0 / g, 1.0 / g**2)
     signs = ((1, 1), (-1, 1), (1, -1), (-1, -1))
@@ -287,7 +287,7 @@ def run_spot_checks(
     coil's fastest mode).
     """
     if not (math.isfinite(sqrt_N) and 0.0 < sqrt_N <= 0.1 * params.l):
-        raise SwingSpringError(
+        raise InputError(
             f"spot-check amplitude sqrt(N) = {sqrt_N!r} m must be in (0, 0.1 l] = "
             f"(0, {0.1 * params.l:g}] m, where the modulation theory applies",
             parameter="sqrt_N",
@@ -317,7 +317,7 @@ def run_spot_checks(
                 raise
             # the spot checks choose their sampling: the time step is what to change
             finer = [s for s in _ROUND_STEPS if s <= dt] or [_ROUND_STEPS[-1]]
-            raise SwingSpringError(
+            raise InputError(
                 f"time step dt = {dt:g} s does not divide the spot checks' sample interval "
                 f"{sample_dt:g} s (0.1 s for runs beyond 5000 s); give a time step that "
                 f"divides it, e.g. {finer[0]:g} s",
@@ -361,7 +361,7 @@ def _real_spring(
     from swingspring_mj.core._spring_options import SpringOptions, segment_lengths
 
     if not isinstance(options, SpringOptions):
-        raise SwingSpringError(
+        raise InputError(
             f"options = {options!r}: give a SpringOptions (or None for the point mass)",
             parameter="options",
         )
@@ -464,13 +464,13 @@ def _check_counts(quick: bool, grid: int | None, spot_checks: int | None) -> tup
         or not isinstance(grid, (int, np.integer))
         or not 2 <= grid <= MAX_GRID
     ):
-        raise SwingSpringError(
+        raise InputError(
             f"grid = {grid!r} cells per axis: give an integer in 2..{MAX_GRID}", parameter="grid"
         )
     if spot_checks is None:
         spot_checks = QUICK_SPOT_CHECKS if quick else DEFAULT_SPOT_CHECKS
     if not 0 <= spot_checks <= MAX_SPOT_CHECKS:
-        raise SwingSpringError(
+        raise InputError(
             f"spot checks = {spot_checks}: give 0..{MAX_SPOT_CHECKS}", parameter="spot_checks"
         )
     return grid, spot_checks

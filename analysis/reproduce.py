@@ -26,7 +26,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import Any
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._io import chained_os_error, remove_stale_temporaries, write_error
 
 __all__ = ["FIGURE_MODULES", "reproduce"]
@@ -51,23 +51,21 @@ FORMATS = ("png", "pdf", "svg")
 
 def _check_out(out: Path, force: bool) -> None:
     if out.exists() and not out.is_dir():
-        raise SwingSpringError(
-            f"output folder {str(out)!r} is a file; give a folder", parameter="out"
-        )
+        raise InputError(f"output folder {str(out)!r} is a file; give a folder", parameter="out")
     if out.is_dir() and any(out.iterdir()) and not force:
-        raise SwingSpringError(
+        raise InputError(
             f"output folder {str(out)!r} is not empty; allow overwriting the files reproduce "
             "writes there (force), or choose another folder",
             parameter="force",
         )
     parent = out.parent if str(out.parent) else Path(".")
     if not out.exists() and not parent.is_dir():
-        raise SwingSpringError(
+        raise InputError(
             f"cannot create {str(out)!r}: {str(parent)!r} does not exist", parameter="out"
         )
     # the staging folder is made beside the output folder, so its parent must be writable
     if not os.access(parent, os.W_OK | os.X_OK):
-        raise SwingSpringError(
+        raise InputError(
             f"cannot write {str(out)!r}: the folder {str(parent)!r} is not writable",
             parameter="out",
         )
@@ -125,7 +123,7 @@ def staged_output(out: Path):
         shutil.rmtree(stage, ignore_errors=True)
         if isinstance(exc, SwingSpringError) and str(stage) in str(exc) and not moved:
             # a write into the staging folder failed: name the file the user asked for
-            raise SwingSpringError(
+            raise type(exc)(
                 f"{str(exc).replace(str(stage), str(out))}; {str(out)!r} was left as it was",
                 parameter=exc.parameter,
             ) from exc
@@ -138,7 +136,7 @@ def staged_output(out: Path):
                 out.rmdir()
         error = write_error(target, err)
         if moved:
-            error = SwingSpringError(
+            error = InputError(
                 f"{error}; {len(moved)} of the files are already in {str(out)!r} "
                 f"({', '.join(p.name for p in moved)})"
             )
@@ -159,7 +157,7 @@ def reproduce(
     out = Path(out)
     for fmt in formats:
         if fmt not in FORMATS:
-            raise SwingSpringError(
+            raise InputError(
                 f"format {fmt!r} is not one of {', '.join(FORMATS)}", parameter="format"
             )
     _check_out(out, force)

@@ -41,7 +41,7 @@ from numpy.typing import NDArray
 
 from swingspring_mj.analysis.sweep.chunk import run_points
 from swingspring_mj.core._envelopes import envelopes_from_state, invariants
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._spring_options import SpringOptions
 from swingspring_mj.core._state import PAPER_STATE
 from swingspring_mj.core._tune import small_oscillations, tune
@@ -114,7 +114,7 @@ def compute(
     p = point(0, state, params, duration, sample_dt=SAMPLE_DT, dt=dt, options=opts)
     (run,) = run_points([p], ["mujoco"], nthread=None)
     if run.trajectory is None:
-        raise SwingSpringError(f"the air-drag study's {run.status}")
+        raise InputError(f"the air-drag study's {run.status}")
     tr = run.trajectory
     env = envelopes_from_state(tr.pos, tr.vel, modes.swing_rad_s, tr.t)
     inv = invariants(env)

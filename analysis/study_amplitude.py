@@ -66,7 +66,7 @@ from swingspring_mj.analysis.study_runs import (
     run_mujoco_batch,
     sample_dt_for,
 )
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 
 if TYPE_CHECKING:  # matplotlib is imported when drawing only (keeps the CLI start fast)
     from matplotlib.figure import Figure
@@ -305,7 +305,7 @@ def compute(
         mujoco_s_min = QUICK_MUJOCO_S_MIN if quick else FULL_MUJOCO_S_MIN
     s = np.array(sorted(float(v) for v in s_values))
     if s.size < 2 or not np.all(s > 0) or not np.all(np.isfinite(s)):
-        raise SwingSpringError("the amplitude study needs at least two positive scales s")
+        raise InputError("the amplitude study needs at least two positive scales s")
     check_cycles(cycles)
     n = s.size
     timings: dict[str, float] = {}

@@ -44,7 +44,7 @@ from swingspring_mj.analysis.study_runs import (
     run_jobs,
     run_mujoco_batch,
 )
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._state import j_over_n_limit, state_with_j_over_n
 
 __all__ = [
@@ -123,9 +123,9 @@ def compute(
     fractions = QUICK_FRACTIONS if (fractions is None and quick) else fractions
     fractions = FULL_FRACTIONS if fractions is None else tuple(fractions)
     if any(not (-1.0 <= f <= 1.0) for f in fractions):
-        raise SwingSpringError("fractions of the circular limit must lie in [-1, 1]")
+        raise InputError("fractions of the circular limit must lie in [-1, 1]")
     if not np.any(state.as_array()):
-        raise SwingSpringError("the base state is at rest: N = 0")
+        raise InputError("the base state is at rest: N = 0")
     limit = j_over_n_limit(state, params)
     env0 = ss.theory.envelopes_from_state(state.pos, state.vel, params.omega_R)
     inv0 = ss.theory.invariants(env0)

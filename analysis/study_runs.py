@@ -33,7 +33,7 @@ import numpy as np
 
 import swingspring_mj as ss
 from swingspring_mj.analysis.sweep.chunk import Run, run_points
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._sampling import DEFAULT_SAMPLE_DT, Sampling
 from swingspring_mj.measure._measure import IrregularPrecessionWarning, irregularity
 from swingspring_mj.measure._precession import RUN_CYCLES
@@ -104,7 +104,7 @@ class StudyRun:
 def check_cycles(cycles: float) -> float:
     """``cycles`` (closed-form periods per run) if a step can be measured in that many."""
     if not cycles >= RUN_CYCLES:
-        raise SwingSpringError(
+        raise InputError(
             f"cycles = {cycles:g}: at least {RUN_CYCLES:g} periods are needed",
             parameter="cycles",
         )
@@ -290,7 +290,7 @@ def run_records(
     if workers is not None and (
         isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
     ):
-        raise SwingSpringError(
+        raise InputError(
             f"workers = {workers!r} is not allowed: give a whole number >= 1 (or None: all cores)",
             parameter="workers",
         )

@@ -45,7 +45,7 @@ from swingspring_mj.analysis.study_runs import (
     run_jobs,
     run_mujoco_batch,
 )
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 from swingspring_mj.theory._closed_form_engine import RESONANCE_RTOL
 from swingspring_mj.theory._modulation import detuning
 
@@ -203,7 +203,7 @@ def compute(
     rs = np.array(sorted(tuning_values))
     ref = int(np.argmin(np.abs(rs - 1.0)))
     if abs(rs[ref] - 1.0) > RESONANCE_RTOL:
-        raise SwingSpringError("the tuning ratios must include 1 (the resonant reference)")
+        raise InputError("the tuning ratios must include 1 (the resonant reference)")
     rs[ref] = 1.0
     timings: dict[str, float] = {}
     plist = [params_for_tuning(float(r), params) for r in rs]

@@ -23,6 +23,8 @@ _EXPORTS = {
     "qpos_qvel_to_paper": "swingspring_mj.core._state",
     "Trajectory": "swingspring_mj.core._trajectory",
     "SwingSpringError": "swingspring_mj.core._errors",
+    "InputError": "swingspring_mj.core._errors",
+    "RunFailed": "swingspring_mj.core._errors",
     "SmallAmplitudeWarning": "swingspring_mj.core._envelopes",
     "full_energy": "swingspring_mj.core._physics",
     "angular_momentum": "swingspring_mj.core._physics",

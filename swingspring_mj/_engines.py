@@ -7,7 +7,7 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from swingspring_mj._run_checks import check_budget, check_result, estimate_run
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
 from swingspring_mj.core._sampling import (
     DEFAULT_DT,
@@ -67,7 +67,7 @@ def check_run(
     Returns the output sampling.
     """
     if engine not in _RUNNERS:
-        raise SwingSpringError(
+        raise InputError(
             f"unknown engine {engine!r}; choose one of {', '.join(ENGINES)}", parameter="engine"
         )
     if options.get("options") is not None:  # a real spring (SpringOptions): mujoco only
@@ -118,10 +118,12 @@ def simulate(
 
     Raises
     ------
-    SwingSpringError
-        For bad input or a run beyond the budget (before running), and for a run that is not
-        a result (:func:`~swingspring_mj._run_checks.check_result`: the bob through the pivot,
-        or an energy drift beyond what the integrator delivers).
+    InputError
+        For bad input or a run beyond the budget (before running).
+    RunFailed
+        For a run that is not a result (:func:`~swingspring_mj._run_checks.check_result`:
+        divergence, the bob through the pivot, or an energy drift beyond what the integrator
+        delivers).
     """
     run = {"duration": duration, "sample_dt": sample_dt, "dt": dt, "allow_long": allow_long}
     check_run(engine, state, params, **run, **options)
@@ -160,7 +162,7 @@ def simulate_batch(
     """
     states = list(states)
     if not states:
-        raise SwingSpringError(
+        raise InputError(
             "no initial states given; pass at least one InitialState", parameter="state"
         )
     run = {"duration": duration, "sample_dt": sample_dt, "dt": dt, "allow_long": allow_long}

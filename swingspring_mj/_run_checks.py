@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, RunFailed
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._sampling import DEFAULT_DT, Sampling
 from swingspring_mj.core._state import pivot_clearance, through_pivot_error
@@ -209,7 +209,7 @@ def check_budget(estimate: RunEstimate, engine: str, *, allow_long: bool = False
     kept = f"would keep {estimate.samples:.3g} samples ({_bytes(estimate.memory_bytes)})"
     physical = _physical_memory()
     if physical is not None and estimate.memory_bytes > physical / 2:
-        raise SwingSpringError(
+        raise InputError(
             f"the {engine} run {kept}, more than this computer's memory allows (half of "
             f"{_bytes(physical)}); shorten the duration or use a larger sample interval",
             parameter="duration",
@@ -217,13 +217,13 @@ def check_budget(estimate: RunEstimate, engine: str, *, allow_long: bool = False
     if allow_long:
         return
     if estimate.memory_bytes > MEMORY_BUDGET_BYTES:
-        raise SwingSpringError(
+        raise InputError(
             f"the {engine} run {kept}, more than the budget of {_bytes(MEMORY_BUDGET_BYTES)}; "
             "shorten the duration, use a larger sample interval, or allow a long run explicitly",
             parameter="allow_long",
         )
     if estimate.seconds > MAX_RUN_SECONDS:
-        raise SwingSpringError(
+        raise InputError(
             f"the {engine} run would take about {_duration(estimate.seconds)} on this machine "
             f"({estimate.what}), more than the limit of {_duration(MAX_RUN_SECONDS)}; shorten "
             "the duration, use a larger time step, or allow a long run explicitly",
@@ -352,7 +352,7 @@ def check_result(traj: Trajectory) -> Trajectory:
     """
     params = traj.params
     if not np.all(np.isfinite(traj.pos)) or not np.all(np.isfinite(traj.energy)):
-        raise SwingSpringError(
+        raise RunFailed(
             f"the {traj.engine} run produced non-finite values; the state is far outside the "
             "swinging spring's range: start from a smaller initial state",
             parameter="state",
@@ -378,7 +378,7 @@ def check_result(traj: Trajectory) -> Trajectory:
     if drift > bound:
         q0 = abs(float(values[0]))
         relative = f" ({drift / q0:.3g} of its initial {q0:.6g} {unit})" if q0 else ""
-        raise SwingSpringError(
+        raise RunFailed(
             f"the {traj.engine} run is not a result: its {name} drifted by {drift:.3g} {unit}"
             f"{relative}, more than the {bound:.3g} {unit} its integrator delivers ({why}); "
             "the state is far outside the swinging spring's range or the step is too coarse: "

@@ -61,7 +61,7 @@ def _fmt(v: float) -> str:
     chosen=st.fixed_dictionaries({}, optional=_OPTIONS),
     ic=st.one_of(st.none(), st.lists(_mostly(st.floats(-0.05, 0.05)), min_size=6, max_size=6)),
 )
-def test_fuzz_numeric_options_exit_0_or_2_and_leave_nothing(
+def test_fuzz_numeric_options_exit_0_1_or_2_and_leave_nothing(
     command, engine, chosen, ic, tmp_path_factory, monkeypatch
 ):
     monkeypatch.setattr(_run_checks, "MAX_RUN_SECONDS", 2.0)
@@ -89,6 +89,6 @@ def test_fuzz_numeric_options_exit_0_or_2_and_leave_nothing(
             code = main(argv)  # any other exception here is what the fuzz looks for
         except SystemExit as exc:  # argparse's own refusal (a value it cannot parse): status 2
             code = exc.code
-    assert code in (0, 2), argv
-    if code == 2:
+    assert code in (0, 1, 2), argv  # 1: a run that failed (RunFailed), 2: bad input
+    if code:
         assert os.listdir(folder) == [], argv

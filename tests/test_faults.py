@@ -12,7 +12,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from swingspring_mj import PAPER_PARAMS, PAPER_STATE, InitialState, SpringParams, SwingSpringError
+from swingspring_mj import (
+    PAPER_PARAMS,
+    PAPER_STATE,
+    InitialState,
+    RunFailed,
+    SpringParams,
+    SwingSpringError,
+)
 from swingspring_mj._engines import ENGINES, check_run, simulate
 from swingspring_mj._run_checks import (
     MAX_RUN_SECONDS,
@@ -37,8 +44,9 @@ def run(capsys, *argv):
     return code, out, err
 
 
-def assert_clean_refusal(code, err, *needles):
-    assert code == 2, err
+def assert_clean_refusal(code, err, *needles, status=2):
+    # 2: bad input (InputError); 1: a run that failed (RunFailed)
+    assert code == status, err
     assert "Traceback" not in err and "Warning" not in err
     # one error line (after the warnings and status lines the command may print first)
     lines = err.strip().splitlines()
@@ -181,6 +189,8 @@ def test_every_engine_refuses_the_bob_through_the_pivot(engine, options):
     with pytest.raises(SwingSpringError, match=THROUGH_PIVOT) as info:
         simulate(engine, UP_THROUGH, duration=10.0, **options)
     assert OUT_OF_RANGE in str(info.value) and info.value.parameter == "state"
+    # a failed run, not bad input: the CLI exits 1
+    assert isinstance(info.value, RunFailed) and not isinstance(info.value, ValueError)
 
 
 def test_the_numpy_fallback_refuses_it_too():
@@ -201,11 +211,11 @@ def test_the_numpy_fallback_refuses_it_too():
         ["compare", "--ic", "0", "0", "0", "0", "0", "50", "--duration", "20"],
     ],
 )
-def test_runs_through_the_pivot_exit_2(tmp_path, capsys, monkeypatch, argv):
+def test_runs_through_the_pivot_exit_1(tmp_path, capsys, monkeypatch, argv):
     monkeypatch.chdir(tmp_path)
     extra = ["--out", "x.npz"] if argv[0] == "simulate" else []
     code, _, err = run(capsys, *argv, *extra)
-    assert_clean_refusal(code, err, THROUGH_PIVOT, OUT_OF_RANGE)
+    assert_clean_refusal(code, err, THROUGH_PIVOT, OUT_OF_RANGE, status=1)
     assert os.listdir(tmp_path) == []  # no output, no MUJOCO_LOG.TXT
 
 

@@ -25,7 +25,7 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._trajectory import Trajectory
 
@@ -99,9 +99,9 @@ class Scene:
 def check_look(view: str, quality: str) -> None:
     """Refuse a ``view`` not in :data:`VIEWS` or a ``quality`` not in :data:`QUALITIES`."""
     if view not in VIEWS:
-        raise SwingSpringError(f"view {view!r}: choose one of {', '.join(VIEWS)}", parameter="view")
+        raise InputError(f"view {view!r}: choose one of {', '.join(VIEWS)}", parameter="view")
     if quality not in QUALITIES:
-        raise SwingSpringError(
+        raise InputError(
             f"quality {quality!r}: choose one of {', '.join(QUALITIES)}", parameter="quality"
         )
 

@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from swingspring_mj.analysis._progress import ProgressLine
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._io import atomic_output, atomic_path, check_output_path
 from swingspring_mj.core._trajectory import Trajectory
 from swingspring_mj.core._validate import non_negative_finite, positive_finite
@@ -90,12 +90,12 @@ def _check_side(value: int | None, name: str) -> None:
     if value is None:
         return
     if int(value) != value or value <= 0:
-        raise SwingSpringError(
+        raise InputError(
             f"frame {name} = {value!r} pixels: the frame size must be a positive integer",
             parameter=name,
         )
     if value > MAX_SIDE:
-        raise SwingSpringError(
+        raise InputError(
             f"frame {name} = {value} pixels: at most {MAX_SIDE} pixels", parameter=name
         )
 
@@ -112,7 +112,7 @@ def check_movie_request(
     path = Path(out)
     ext = path.suffix.lower()
     if ext not in VIDEO_EXTENSIONS:
-        raise SwingSpringError(
+        raise InputError(
             f"output file {str(path)!r} has the extension {path.suffix or '(none)'!r}; movies "
             f"are written as {' or '.join(VIDEO_EXTENSIONS)} (chosen by the extension)",
             parameter="out",
@@ -124,7 +124,7 @@ def check_movie_request(
     width, height = int(width), int(height)
     if ext == ".mp4":
         if width % 2 or height % 2:
-            raise SwingSpringError(
+            raise InputError(
                 f"MP4 (H.264, yuv420p) needs an even width and height; got {width}x{height}: "
                 f"use e.g. {width + width % 2}x{height + height % 2} pixels",
                 parameter="width" if width % 2 else "height",
@@ -140,21 +140,21 @@ def _require_ffmpeg() -> None:
     try:
         import imageio_ffmpeg
     except ImportError:
-        raise SwingSpringError(
+        raise InputError(
             "MP4 output needs the imageio-ffmpeg package (it brings its own ffmpeg): "
             "pip install 'swingspring-mj[video]', or write a .gif"
         ) from None
     try:
         imageio_ffmpeg.get_ffmpeg_exe()
     except RuntimeError as err:
-        raise SwingSpringError(f"imageio-ffmpeg found no ffmpeg executable: {err}") from None
+        raise InputError(f"imageio-ffmpeg found no ffmpeg executable: {err}") from None
 
 
 def _require_pillow() -> None:
     try:
         import PIL.GifImagePlugin  # noqa: F401
     except ImportError:
-        raise SwingSpringError("GIF output needs Pillow: pip install pillow") from None
+        raise InputError("GIF output needs Pillow: pip install pillow") from None
 
 
 # ----------------------------------------------------------------------------- timing
@@ -245,7 +245,7 @@ def plan_timing(
     else:
         fps = DEFAULT_FPS[ext]
     if ext == ".gif" and fps > MAX_GIF_FPS:
-        raise SwingSpringError(
+        raise InputError(
             f"frame rate = {fps:g} frames/s: a GIF plays at most {MAX_GIF_FPS:g} frames per "
             "second (its delays are whole hundredths of a second and browsers slow down shorter "
             f"ones); use {MAX_GIF_FPS:g} or less, or write an .mp4",
@@ -257,7 +257,7 @@ def plan_timing(
         speed = default_speed(duration)
     n_frames = math.floor(duration * fps / speed * (1.0 + 1e-12)) + 1
     if n_frames > max_frames and not force:
-        raise SwingSpringError(
+        raise InputError(
             f"{duration:g} s at speed {speed:g} (simulated s per movie s) and {fps:g} frames/s "
             f"makes {n_frames:,} frames ({n_frames / fps:.0f} s of movie), more than "
             f"{max_frames:,}: lower the frame rate, allow that many frames explicitly (force), "
@@ -453,7 +453,7 @@ class _Mp4Encoder:
             full = False
         if full:  # the atomic writer words it with the movie's path and removes the temporary
             return OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
-        return SwingSpringError(
+        return InputError(
             f"ffmpeg could not encode the movie (exit status {status}; its message is above)"
         )
 
@@ -531,7 +531,7 @@ class _GifEncoder:
 
     def finish(self) -> None:
         if self._palette_img is None:
-            raise SwingSpringError("no frame was written to the GIF")
+            raise InputError("no frame was written to the GIF")
         self._fh.write(b";")
 
     def abort(self) -> None:
@@ -624,7 +624,7 @@ class _CheckedSink:
 
     def write(self, frame: NDArray[np.uint8]) -> None:
         if frame.shape[:2] != self._shape or frame.ndim != 3 or frame.shape[2] not in (3, 4):
-            raise SwingSpringError(
+            raise InputError(
                 f"internal error: frame of shape {frame.shape} for a {self._shape[1]}x"
                 f"{self._shape[0]} movie"
             )

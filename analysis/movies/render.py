@@ -57,7 +57,7 @@ from swingspring_mj.analysis.movies._video import (
     encode_frames,
     interpolate_state,
 )
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._trajectory import Trajectory
 from swingspring_mj.core._validate import positive_finite
@@ -109,7 +109,7 @@ def ensure_rendering() -> str:
             reasons = "; ".join(_explain(b, r) for b, r in result.tried)
         except ImportError:  # pragma: no cover - older harness
             reasons = result.message
-        raise SwingSpringError(
+        raise InputError(
             f"cannot render: MuJoCo offscreen rendering is unavailable ({reasons}); "
             "swing-plane movies need no OpenGL"
         )
@@ -151,7 +151,7 @@ def _limit_exaggeration(traj: Trajectory, exaggerate: float) -> float:
     d_max = float(np.max(np.linalg.norm(traj.pos, axis=1)))
     limit = _MAX_SCALED_EXCURSION * traj.params.l
     if e * d_max > limit:
-        raise SwingSpringError(
+        raise InputError(
             f"exaggeration {e:g} draws the largest excursion {d_max:.3g} m as {e * d_max:.3g} m, "
             f"more than {_MAX_SCALED_EXCURSION:g} l = {limit:.3g} m (the bob would swing up to "
             f"the pivot); use an exaggeration of {limit / d_max:.3g} or less",
@@ -305,7 +305,7 @@ def chain_states(traj: Trajectory, options) -> NDArray[np.float64]:
         integrator=settings.get("integrator", "RK4"),
     )
     if run.qpos.shape[0] != traj.t.size:
-        raise SwingSpringError(
+        raise InputError(
             f"the re-simulated chain has {run.qpos.shape[0]} samples, the trajectory "
             f"{traj.t.size}; pass qpos= from run_real_spring"
         )

@@ -33,7 +33,7 @@ from swingspring_mj.analysis.movies._video import (
     interpolate_state,
     trail_samples,
 )
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._state import InitialState
 from swingspring_mj.core._trajectory import Trajectory
 
@@ -50,7 +50,7 @@ def check_swing_plane_state(state: InitialState) -> None:
     """Refuse an initial state without horizontal displacement or velocity: its motion stays a
     vertical bounce and has no swing plane (checked before any simulation)."""
     if not any(state.pos[:2]) and not any(state.vel[:2]):
-        raise SwingSpringError(
+        raise InputError(
             f"the initial state {(*state.pos, *state.vel)} has no horizontal displacement or "
             "velocity, so the motion stays a vertical bounce and there is no swing plane to "
             "draw; give x, y, vx or vy a non-zero value",
@@ -232,7 +232,7 @@ class SwingPlaneAnimator:
         self.trail = check_trail(trail)
         self.series: AzimuthSeries | None = azimuth_series(traj, prefer_envelopes=True)
         if self.series is None:
-            raise SwingSpringError(
+            raise InputError(
                 "the run has no horizontal motion (x = y = 0 throughout): there is no swing "
                 "plane to draw; give the initial state a horizontal displacement",
                 parameter="state",

@@ -11,7 +11,7 @@ import re
 import tomllib
 from typing import Any
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, SwingSpringError
 
 __all__ = ["SweepFile"]
 
@@ -69,7 +69,7 @@ class SweepFile:
         try:
             self.data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
-            raise SwingSpringError(
+            raise InputError(
                 f"{source}: not a valid TOML file: {exc}; see sweeps/README.md for the format"
             ) from None
 
@@ -80,7 +80,7 @@ class SweepFile:
         return f"{self.source}: line {line}: {key}" if line else f"{self.source}: {key}"
 
     def fail(self, path: KeyPath, message: str) -> SwingSpringError:
-        return SwingSpringError(f"{self.where(path)}: {message}")
+        return InputError(f"{self.where(path)}: {message}")
 
     # ------------------------------------------------------------------ types
     def number(self, path: KeyPath, value: Any, *, positive: bool = False) -> float:

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from swingspring_mj._run_checks import MUJOCO_STEP_SECONDS, mujoco_step_seconds
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._sampling import DEFAULT_DT
 
 __all__ = [
@@ -228,7 +228,7 @@ def check_budget(est: SweepEstimate, source: str, *, allow_long: bool = False) -
         (``parameter="allow_long"``).
     """
     if est.points > MAX_POINTS:
-        raise SwingSpringError(
+        raise InputError(
             f"{source}: the sweep has {est.describe()}: more than the {MAX_POINTS:,} points "
             "a sweep can hold (every point is resolved and kept before the first run); use "
             "fewer or shorter axes, or split it into several sweeps",
@@ -244,7 +244,7 @@ def check_budget(est: SweepEstimate, source: str, *, allow_long: bool = False) -
     if est.chunk_bytes > MAX_CHUNK_BYTES:
         over.append(f"{_bytes(MAX_CHUNK_BYTES)} of samples per chunk")
     if over:
-        raise SwingSpringError(
+        raise InputError(
             f"{source}: the sweep has {est.describe()}: more than the limit of "
             f"{' and '.join(over)}; use fewer points, shorter runs, a larger sample_dt or a "
             "smaller chunk_size, or allow a long sweep explicitly",

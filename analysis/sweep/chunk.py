@@ -18,7 +18,7 @@ import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, RunFailed, SwingSpringError
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._state import InitialState
 
@@ -194,7 +194,7 @@ def _simulate(engine: str, p: dict[str, Any]):
     try:
         integrator = p.get("integrator") or "RK4"
         if integrator != "RK4":
-            raise SwingSpringError(
+            raise InputError(
                 f"the {engine} engine integrates its own equations, not MuJoCo's model: the "
                 f"integrator {integrator!r} applies to the mujoco engine only",
                 parameter="integrator",
@@ -212,7 +212,7 @@ def _simulate(engine: str, p: dict[str, Any]):
     except SwingSpringError as exc:
         return exc
     except Exception as exc:  # a bug must not lose the sweep: record it
-        return SwingSpringError(f"{type(exc).__name__}: {exc}")
+        return RunFailed(f"{type(exc).__name__}: {exc}")
 
 
 def _engine_run(engine: str, p: dict[str, Any], traj, ref, ref_measured) -> Run:

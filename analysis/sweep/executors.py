@@ -19,7 +19,7 @@ from typing import Any, Protocol
 from swingspring_mj.analysis.sweep.chunk import run_chunk
 from swingspring_mj.analysis.sweep.lock import process_running, process_start_time
 from swingspring_mj.analysis.sweep.spec import EXTRA
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, RunFailed, SwingSpringError
 
 __all__ = ["DaskExecutor", "Executor", "import_extra", "local_executor"]
 
@@ -37,7 +37,7 @@ def import_extra(module: str, what: str = "the sweep command"):
     try:
         return importlib.import_module(module)
     except ImportError:
-        raise SwingSpringError(
+        raise InputError(
             f"{what} needs the optional package {module!r}, which is not installed; install the "
             f"sweep extra: pip install 'swingspring-mj[{EXTRA}]' (xarray, netCDF4, "
             "dask[distributed], tqdm)"
@@ -131,7 +131,7 @@ class PoolExecutor:
             try:
                 yield fut.result()
             except BrokenProcessPool:
-                raise SwingSpringError(
+                raise RunFailed(
                     f"a worker process died while running chunk {futures[fut]} (out of memory or "
                     "killed?); the finished chunks are saved: rerun the same command to resume"
                 ) from None
@@ -171,7 +171,7 @@ class DaskExecutor:
         self.description = f"Dask cluster at {address} ({nthreads} worker threads)"
 
     def _unreachable(self, why: str) -> SwingSpringError:
-        return SwingSpringError(
+        return InputError(
             f"cannot reach the Dask scheduler at {self.address!r} within {self.timeout:g} s "
             f"({why}); check the address (e.g. tcp://host:8786) and that the scheduler is "
             "running, or run locally without a scheduler",
@@ -225,7 +225,7 @@ class DaskExecutor:
             raise self._unreachable(silent)
         error = box.get("error")
         if isinstance(error, ValueError) and "address" in str(error).lower():
-            raise SwingSpringError(
+            raise InputError(
                 f"the scheduler address {self.address!r} is not one ({error}); give e.g. "
                 "tcp://host:8786",
                 parameter="scheduler",
@@ -307,7 +307,7 @@ def _tcp_host_port(address: str) -> tuple[str, int] | None:
         if not 0 < port < 65536:
             raise ValueError(f"port {port} is out of range")
     except (ValueError, TypeError) as exc:
-        raise SwingSpringError(
+        raise InputError(
             f"the scheduler address {address!r} is not one ({exc}); give e.g. tcp://host:8786",
             parameter="scheduler",
         ) from None

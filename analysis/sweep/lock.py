@@ -17,7 +17,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 
 __all__ = ["OutputLock", "lock_path_for", "process_running", "process_start_time"]
 
@@ -99,7 +99,7 @@ class OutputLock:
                     fh.write(json.dumps(me))
             return True
         except OSError as exc:
-            raise SwingSpringError(
+            raise InputError(
                 f"cannot create the lock file {str(self.path)!r}: {exc.strerror or exc}",
                 parameter="out",
             ) from None
@@ -126,14 +126,14 @@ class OutputLock:
             pid = holder.get("pid")
             if holder and holder.get("host") == host and isinstance(pid, int):
                 if process_running(pid, holder.get("started")):
-                    raise SwingSpringError(
+                    raise InputError(
                         f"another sweep (process {pid} on {host}) is writing this output: "
                         f"{str(self.path)!r} is its lock; wait for it to finish, or choose "
                         "another output file",
                         parameter="out",
                     )
             elif holder:
-                raise SwingSpringError(
+                raise InputError(
                     f"another sweep (process {pid} on {holder.get('host')!r}) holds the lock "
                     f"{str(self.path)!r}; it cannot be checked from this host: if that run "
                     "is gone, remove the lock file",
@@ -145,7 +145,7 @@ class OutputLock:
                 continue
             # stale: its holder is gone (killed); take it over
             self._discard_stale(holder)
-        raise SwingSpringError(
+        raise InputError(
             f"cannot take the lock {str(self.path)!r}: other sweeps keep taking it",
             parameter="out",
         )

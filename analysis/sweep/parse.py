@@ -30,7 +30,7 @@ from swingspring_mj.analysis.sweep.spec import (
     SweepSpec,
     describe,
 )
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._state import PAPER_STATE
 
 __all__ = ["load_sweep", "parse_sweep"]
@@ -53,9 +53,9 @@ def load_sweep(path: str | os.PathLike, *, allow_long: bool = False) -> SweepSpe
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise SwingSpringError(f"sweep file {str(path)!r} does not exist") from None
+        raise InputError(f"sweep file {str(path)!r} does not exist") from None
     except (OSError, UnicodeDecodeError) as exc:
-        raise SwingSpringError(f"cannot read the sweep file {str(path)!r}: {exc}") from None
+        raise InputError(f"cannot read the sweep file {str(path)!r}: {exc}") from None
     return parse_sweep(text, str(path), allow_long=allow_long)
 
 

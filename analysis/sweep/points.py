@@ -23,7 +23,7 @@ from swingspring_mj.analysis.sweep.spec import (
     describe,
 )
 from swingspring_mj.core._envelopes import envelopes_from_state, invariants
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
 from swingspring_mj.core._sampling import DEFAULT_DT, Sampling, check_time_step
 from swingspring_mj.core._state import InitialState, state_with_j_over_n
@@ -128,7 +128,7 @@ def _options(v: dict[str, Any]):
         kw.setdefault("air_viscosity_pa_s", STANDARD_AIR["viscosity_pa_s"])
     segments = v.get("segments")
     if segments is not None and not float(segments).is_integer():
-        raise SwingSpringError(
+        raise InputError(
             f"segments = {segments!r} is not allowed: give a whole number", parameter="segments"
         )
     if "spring_mass" not in v:
@@ -147,7 +147,7 @@ def _check_sampling(
     sampling = Sampling.make(duration, sample_dt)
     quarter = 0.25 * params.period_R
     if sample_dt > quarter:
-        raise SwingSpringError(
+        raise InputError(
             f"sample_dt = {sample_dt:g} s is more than a quarter pendular period "
             f"({quarter:.4g} s), too coarse to measure the precession",
             parameter="sample_dt",
@@ -158,7 +158,7 @@ def _check_sampling(
         try:
             sampling.steps_per_sample(check_time_step(DEFAULT_DT, params))
         except SwingSpringError as exc:
-            raise SwingSpringError(
+            raise InputError(
                 f"with MuJoCo's default step {DEFAULT_DT:g} s: {exc}; set dt in [base]",
                 parameter=exc.parameter,
             ) from None
@@ -175,7 +175,7 @@ def _in_range(fail: Fail, keys: tuple[str, ...]) -> Iterator[None]:
     except SwingSpringError as exc:
         raise fail(keys, exc) from None
     except (ArithmeticError, ValueError) as exc:
-        why = SwingSpringError(
+        why = InputError(
             f"the values are too large or too small to compute with ({type(exc).__name__}: "
             f"{exc}); give values of a physical size"
         )
@@ -212,7 +212,7 @@ def resolve_point(
     with _in_range(fail, _STATE_KEYS):
         inv = invariants(envelopes_from_state(state.pos, state.vel, params.omega_R))
         if not all(math.isfinite(x) for x in inv.as_dict().values()):
-            raise SwingSpringError("the invariants H, J, N of this state overflow")
+            raise InputError("the invariants H, J, N of this state overflow")
     try:
         theory = closed_form_prediction(state, params)
     except ArithmeticError:
@@ -243,7 +243,7 @@ def _check_real_spring(options, params: SpringParams) -> None:
 
     l0 = rest_length(params, options)
     if l0 <= 0.0:
-        raise SwingSpringError(
+        raise InputError(
             f"the coil's unstretched length L0 = l - (m + M/2) g / k = {l0:.6g} m is not "
             f"positive for spring mass M = {options.spring_mass_kg:g} kg: the coil cannot hang "
             "that long; use a longer length l, a stiffer spring k or a lighter coil",

@@ -25,7 +25,7 @@ from swingspring_mj.analysis.sweep.lock import OutputLock
 from swingspring_mj.analysis.sweep.results import csv_path_for, csv_text, dataset, netcdf_engine
 from swingspring_mj.analysis.sweep.spec import SweepSpec
 from swingspring_mj.analysis.sweep.store import ChunkStore
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._io import atomic_output, check_output_path, software_versions
 
 __all__ = ["SweepOutcome", "run_sweep"]
@@ -134,11 +134,9 @@ def run_sweep(
 
 def _check_options(workers: int | None, connect_timeout: float) -> None:
     if workers is not None and (isinstance(workers, bool) or workers < 1):
-        raise SwingSpringError(
-            f"workers = {workers!r}: give a whole number >= 1", parameter="workers"
-        )
+        raise InputError(f"workers = {workers!r}: give a whole number >= 1", parameter="workers")
     if not math.isfinite(connect_timeout) or connect_timeout <= 0:
-        raise SwingSpringError(
+        raise InputError(
             f"connect timeout {connect_timeout!r} s must be positive",
             parameter="connect_timeout",
         )
@@ -211,7 +209,7 @@ def _compute(
 def _check_versions(result: dict[str, Any], here: dict[str, str]) -> None:
     if result.get("versions") != here:
         # a cluster worker with other software would mix results: refuse
-        raise SwingSpringError(
+        raise InputError(
             f"chunk {result['chunk']} was computed with {result.get('versions')}, "
             f"but this client has {here}; install the same versions of "
             "swingspring-mj and mujoco on every worker"
@@ -223,7 +221,7 @@ def _saved_records(spec: SweepSpec, store: ChunkStore) -> list[dict[str, Any]]:
     for k in range(spec.n_chunks):
         data = store.load(k)
         if data is None:
-            raise SwingSpringError(
+            raise InputError(
                 f"chunk {k} is missing or damaged in {str(store.dir)!r}; rerun to recompute it"
             )
         records.extend(data["records"])

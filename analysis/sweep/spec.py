@@ -8,7 +8,7 @@ import math
 from dataclasses import dataclass, field, replace
 from typing import Any
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 
 __all__ = ["AXES", "DEFAULT_CHUNK_SIZE", "EXTRA", "INTEGRATORS", "SweepSpec"]
 
@@ -189,7 +189,7 @@ class SweepSpec:
         from swingspring_mj.analysis.sweep.budget import check_budget, estimate
 
         if isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1:
-            raise SwingSpringError(
+            raise InputError(
                 f"chunk size {chunk_size!r} is not allowed: give a whole number >= 1",
                 parameter="chunk_size",
             )

@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from swingspring_mj.analysis.sweep.spec import SweepSpec
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._io import software_versions, write_json
 
 __all__ = ["CHUNK_FORMAT", "ChunkStore"]
@@ -47,7 +47,7 @@ class ChunkStore:
         try:
             self.dir.rmdir()
         except OSError:
-            raise SwingSpringError(
+            raise InputError(
                 f"the chunk folder {str(self.dir)!r} holds files this sweep did not write; "
                 "remove them or choose another output file",
                 parameter="out",
@@ -62,12 +62,12 @@ class ChunkStore:
             try:
                 stored = json.loads(spec_file.read_text())
             except (OSError, json.JSONDecodeError) as exc:
-                raise SwingSpringError(
+                raise InputError(
                     f"cannot read {str(spec_file)!r} ({exc}); restart to discard the saved chunks",
                     parameter="restart",
                 ) from None
             if stored.get("spec_hash") != self.hash:
-                raise SwingSpringError(
+                raise InputError(
                     f"the folder {str(self.dir)!r} holds chunks of a different sweep (the sweep "
                     f"file or the chunk size changed since they were made: spec hash "
                     f"{stored.get('spec_hash', '?')[:12]} there, {self.hash[:12]} now); restart "
@@ -75,14 +75,14 @@ class ChunkStore:
                     parameter="restart",
                 )
             if stored.get("versions") != software_versions():
-                raise SwingSpringError(
+                raise InputError(
                     f"the chunks in {str(self.dir)!r} were made with {stored.get('versions')}, "
                     f"this is {software_versions()}; mixing them is refused: restart or choose "
                     "another output file",
                     parameter="restart",
                 )
         elif self.dir.exists() and any(self.dir.glob("chunk_*.json")):
-            raise SwingSpringError(
+            raise InputError(
                 f"the folder {str(self.dir)!r} holds chunks without a spec.json; restart to "
                 "discard them or choose another output file",
                 parameter="restart",

@@ -1,7 +1,8 @@
 """The ``swingspring`` command line: one module per command in this package.
 
 Every command speaks physical units (s, m, kg, N/m, degrees). Bad input exits with status 2 and
-a one-line message, never a traceback; an interrupted run exits with 130 and leaves no file.
+a one-line message, never a traceback; a run that failed (diverged, through the pivot) exits with
+1 and one line; an interrupted run exits with 130 and leaves no file.
 
 The table :data:`COMMANDS` names each command's module and one-line help. Only the module of
 the command being run is imported (``swingspring --help`` imports none of them), so start-up
@@ -20,7 +21,13 @@ import sys
 import warnings
 from collections.abc import Sequence
 
-from swingspring_mj.cli._common import EXIT_BAD_INPUT, EXIT_INTERRUPTED, describe_error, dumps
+from swingspring_mj.cli._common import (
+    EXIT_BAD_INPUT,
+    EXIT_INTERRUPTED,
+    describe_error,
+    dumps,
+    exit_status,
+)
 
 __all__ = ["COMMANDS", "EXIT_BAD_INPUT", "EXIT_INTERRUPTED", "build_parser", "dumps", "main"]
 
@@ -108,7 +115,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return int(args.func(args) or 0)
     except SwingSpringError as exc:
         print(f"swingspring: error: {describe_error(exc)}", file=sys.stderr)
-        return EXIT_BAD_INPUT
+        return exit_status(exc)
     except KeyboardInterrupt:
         print("swingspring: interrupted; no output was written", file=sys.stderr)
         return EXIT_INTERRUPTED

@@ -11,6 +11,7 @@ import json
 import math
 from typing import Any
 
+EXIT_RUN_FAILED = 1
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
 
@@ -37,6 +38,14 @@ Commands add their own entries with :func:`add_flags` when they register."""
 def add_flags(**flags: str) -> None:
     """Register ``parameter=flag`` pairs of one command (e.g. ``exaggerate="--exaggerate"``)."""
     FLAGS.update(flags)
+
+
+def exit_status(exc: Exception) -> int:
+    """The exit status of a library error: 1 for a run that failed
+    (:class:`~swingspring_mj.RunFailed`), 2 for bad input (anything else)."""
+    from swingspring_mj.core._errors import RunFailed
+
+    return EXIT_RUN_FAILED if isinstance(exc, RunFailed) else EXIT_BAD_INPUT
 
 
 def describe_error(exc: Exception) -> str:

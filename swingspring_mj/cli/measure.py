@@ -8,7 +8,7 @@ import json
 import sys
 
 from swingspring_mj.cli._common import add_flags
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.measure._units import LENGTH_UNITS, METHODS, TIME_UNITS
 
@@ -19,7 +19,7 @@ STANDARD_GRAVITY = 9.81
 def _check_params(args: argparse.Namespace) -> SpringParams | None:
     if args.length is None:
         if any(v is not None for v in (args.gravity, args.stiffness, args.mass)):
-            raise SwingSpringError(
+            raise InputError(
                 "--gravity, --stiffness and --mass check the data only together with --length "
                 "(the equilibrium length, m); add --length"
             )

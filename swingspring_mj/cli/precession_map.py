@@ -20,7 +20,7 @@ from swingspring_mj.analysis._map_defaults import (
 )
 from swingspring_mj.cli._common import add_flags, dumps
 from swingspring_mj.cli._spring_options import add_spring_options, spring_options_from
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 
 
 def run(args: argparse.Namespace) -> int:
@@ -31,11 +31,11 @@ def run(args: argparse.Namespace) -> int:
     options = None if options.is_point_mass else options
     out = check_output_path(args.out, force=args.force, extensions=FORMATS)
     if not 2 <= args.grid <= MAX_GRID:
-        raise SwingSpringError(f"--grid {args.grid}: give 2..{MAX_GRID} cells per axis")
+        raise InputError(f"--grid {args.grid}: give 2..{MAX_GRID} cells per axis")
     if not 0 <= args.spot_checks <= MAX_SPOT_CHECKS:
-        raise SwingSpringError(f"--spot-checks {args.spot_checks}: give 0..{MAX_SPOT_CHECKS}")
+        raise InputError(f"--spot-checks {args.spot_checks}: give 0..{MAX_SPOT_CHECKS}")
     if args.spot_checks and not (math.isfinite(args.amplitude) and 0.0 < args.amplitude <= 0.1):
-        raise SwingSpringError(
+        raise InputError(
             f"--amplitude {args.amplitude!r} m: give a spot-check envelope scale sqrt(N) in "
             "(0, 0.1] m, where the modulation theory applies on the paper's 1 m spring"
         )

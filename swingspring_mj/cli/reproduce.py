@@ -23,11 +23,11 @@ REFUSAL = (
 
 
 def run(args: argparse.Namespace) -> int:
-    from swingspring_mj.core._errors import SwingSpringError
+    from swingspring_mj.core._errors import InputError
 
     flags = asked_flags(args)
     if flags:  # before any work
-        raise SwingSpringError(REFUSAL.format(flags=shlex.join(flags)))
+        raise InputError(REFUSAL.format(flags=shlex.join(flags)))
     formats = ("png",) if args.format == "png" else ("png", args.format)
     reproduce(args.out, formats=formats, quick=args.quick, force=args.force)
     return 0

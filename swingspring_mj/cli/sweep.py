@@ -8,7 +8,7 @@ import sys
 
 from swingspring_mj.analysis.sweep import EXTRA, SweepSpec, load_sweep, run_sweep
 from swingspring_mj.cli._common import add_flags
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 
 
 def _print_plan(spec: SweepSpec) -> None:
@@ -40,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
         _print_plan(spec)
         return 0
     if args.out is None:
-        raise SwingSpringError("give the result file with --out FILE.nc (or --check to validate)")
+        raise InputError("give the result file with --out FILE.nc (or --check to validate)")
     outcome = run_sweep(
         spec,
         args.out,

@@ -89,11 +89,11 @@ def simulate_command(result, options) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from swingspring_mj.cli._spring_options import spring_options_from
-    from swingspring_mj.core._errors import SwingSpringError
+    from swingspring_mj.core._errors import InputError
     from swingspring_mj.core._tune import tune
 
     if (args.stiffness is None) == (args.bob_mass is None):
-        raise SwingSpringError(
+        raise InputError(
             "give exactly one of --stiffness K (to find the bob mass) and --bob-mass KG (to "
             "find the stiffness)"
         )

@@ -42,7 +42,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, RunFailed
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._sampling import DEFAULT_SAMPLE_DT, STEPS_PER_VERTICAL_PERIOD_MIN, Sampling
 from swingspring_mj.core._state import pivot_clearance, through_pivot_error
@@ -415,7 +415,7 @@ def _numpy_run(sysid, p, y0, nsamples, nsub, kick, drift, eval_after, out):
 # ----------------------------------------------------------------------------- public API
 def _check_system(system: str) -> int:
     if not isinstance(system, str) or system not in _SYSTEM_ID:
-        raise SwingSpringError(
+        raise InputError(
             f"system = {system!r} is not known; the symplectic path integrates one of "
             f"{', '.join(repr(s) for s in SYSTEMS)}"
         )
@@ -424,7 +424,7 @@ def _check_system(system: str) -> int:
 
 def _check_scheme(scheme: str) -> Scheme:
     if not isinstance(scheme, str) or scheme not in SCHEMES:
-        raise SwingSpringError(
+        raise InputError(
             f"scheme = {scheme!r} is not known; choose one of {', '.join(repr(s) for s in SCHEMES)}"
         )
     return SCHEMES[scheme]
@@ -432,9 +432,7 @@ def _check_scheme(scheme: str) -> Scheme:
 
 def _check_params(params: SpringParams) -> SpringParams:
     if not isinstance(params, SpringParams):
-        raise SwingSpringError(
-            f"params must be a SpringParams, got {type(params).__name__}: {params!r}"
-        )
+        raise InputError(f"params must be a SpringParams, got {type(params).__name__}: {params!r}")
     return params
 
 
@@ -477,7 +475,7 @@ def _steps_per_sample(step: float, sample_dt: float, params: SpringParams) -> in
     h = positive_finite(step, "step", "s", parameter="dt")
     h_max = params.period_Z / STEPS_PER_VERTICAL_PERIOD_MIN
     if h > h_max * (1.0 + 1e-12):
-        raise SwingSpringError(
+        raise InputError(
             f"step = {h:g} s is too coarse to resolve the vertical period T_Z = "
             f"{params.period_Z:.6g} s; the largest allowed is T_Z/{STEPS_PER_VERTICAL_PERIOD_MIN}"
             f" = {h_max:.6g} s",
@@ -486,7 +484,7 @@ def _steps_per_sample(step: float, sample_dt: float, params: SpringParams) -> in
     ratio = sample_dt / h
     nsub = round(ratio)
     if nsub < 1 or abs(ratio - nsub) > 1e-9 * ratio:
-        raise SwingSpringError(
+        raise InputError(
             f"step = {h:g} s does not divide the sample interval sample_dt = {sample_dt:g} s "
             f"(ratio {ratio:.9g}); use step = sample_dt / n for an integer n, e.g. "
             f"{sample_dt / max(1, math.ceil(ratio)):.9g} s",
@@ -499,18 +497,18 @@ def _check_states(states: ArrayLike, params: SpringParams, sysid: int) -> NDArra
     try:
         arr = np.array(states, dtype=float)
     except (TypeError, ValueError):
-        raise SwingSpringError(
+        raise InputError(
             "states must be numbers (x, y, z, vx, vy, vz) in m and m/s, shape (6,) or (n, 6)"
         ) from None
     if arr.ndim not in (1, 2) or arr.shape[-1] != 6 or arr.size == 0:
-        raise SwingSpringError(
+        raise InputError(
             f"states has shape {arr.shape}; give one state (6,) or a batch (n, 6) of "
             "(x, y, z, vx, vy, vz) in m and m/s"
         )
     batch = np.ascontiguousarray(arr.reshape(-1, 6))
     bad = np.nonzero(~np.all(np.isfinite(batch), axis=1))[0]
     if bad.size:
-        raise SwingSpringError(
+        raise InputError(
             f"states {bad[:5].tolist()}{'...' if bad.size > 5 else ''} are not finite; every "
             "state needs six finite numbers"
         )
@@ -518,7 +516,7 @@ def _check_states(states: ArrayLike, params: SpringParams, sysid: int) -> NDArra
         high = np.nonzero(batch[:, 2] >= params.l)[0]
         if high.size:
             i = int(high[0])
-            raise SwingSpringError(
+            raise InputError(
                 f"state {i} has z = {batch[i, 2]:g} m, at or above the pivot at z = l = "
                 f"{params.l:g} m above the equilibrium point; keep z < {params.l:g} m",
                 parameter="state",
@@ -585,7 +583,7 @@ def integrate_separable(
             _warn_slow_path()
     elif backend == "numba":
         if not _load_numba():
-            raise SwingSpringError(
+            raise InputError(
                 "backend = 'numba' but numba cannot be imported; install it "
                 "(pip install 'swingspring-mj[fast]') or use backend = None or 'numpy'"
             )
@@ -593,7 +591,7 @@ def integrate_separable(
     elif backend == "numpy":
         use_numba = False
     else:
-        raise SwingSpringError(
+        raise InputError(
             f"backend = {backend!r} is not known; use None (automatic), 'numba' or 'numpy'"
         )
 
@@ -634,7 +632,7 @@ def _check_finite(
             f"{which}seen by the exact equations between the samples at t = "
             f"{t - sample_dt:.6g} and {t:.6g} s",
         )
-    raise SwingSpringError(
+    raise RunFailed(
         f"the symplectic integration of the cubic equations diverged (non-finite values) "
         f"before t = {t:.6g} s for states {bad[:5].tolist()}{'...' if bad.size > 5 else ''}: "
         f"the cubic potential is unbounded, so large amplitudes escape (step {step:g} s); "

@@ -24,7 +24,7 @@ from typing import IO, Any
 
 import numpy as np
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._state import InitialState
 from swingspring_mj.core._trajectory import Trajectory
@@ -59,35 +59,33 @@ def check_output_path(
     file).
     """
     if not os.fspath(path).strip():  # Path("") would silently become the current folder
-        raise SwingSpringError("the output path is empty; give a file name", parameter="out")
+        raise InputError("the output path is empty; give a file name", parameter="out")
     path = Path(path)
     if path.is_dir():
-        raise SwingSpringError(
+        raise InputError(
             f"output path {str(path)!r} is a folder; give a file name", parameter="out"
         )
     if extensions is not None and path.suffix.lower() not in extensions:
-        raise SwingSpringError(
+        raise InputError(
             f"output file {str(path)!r} has the extension {path.suffix or '(none)'!r}; allowed: "
             f"{', '.join(extensions)}",
             parameter="out",
         )
     if path.exists() and not force:
-        raise SwingSpringError(
+        raise InputError(
             f"output file {str(path)!r} already exists; allow overwriting it explicitly (force) "
             "or choose another name",
             parameter="force",
         )
     parent = path.parent if str(path.parent) else Path(".")
     if not parent.is_dir():
-        raise SwingSpringError(
+        raise InputError(
             f"cannot write {str(path)!r}: the folder {str(parent)!r} does not exist; "
             "create it first",
             parameter="out",
         )
     if not os.access(parent, os.W_OK | os.X_OK):
-        raise SwingSpringError(
-            f"cannot write {str(path)!r}: the folder is not writable", parameter="out"
-        )
+        raise InputError(f"cannot write {str(path)!r}: the folder is not writable", parameter="out")
     return path
 
 
@@ -125,7 +123,7 @@ def write_error(path: str | os.PathLike, err: OSError) -> SwingSpringError:
         hint = "; free some space or choose another folder"
     elif err.errno == errno.EROFS:
         hint = "; choose a folder on a writable file system"
-    return SwingSpringError(
+    return InputError(
         f"cannot write {str(path)!r}: {cause}" + (f" (errno {code})" if code else "") + hint
     )
 
@@ -348,7 +346,7 @@ def read_trajectory(path: str | os.PathLike) -> Trajectory:
     """Read a trajectory written by :func:`write_trajectory` as ``.npz``."""
     path = Path(path)
     if path.suffix.lower() != ".npz":
-        raise SwingSpringError(f"can only read .npz trajectories, not {str(path)!r}")
+        raise InputError(f"can only read .npz trajectories, not {str(path)!r}")
     with np.load(path, allow_pickle=False) as data:
         meta = json.loads(str(data["meta"]))
         return Trajectory(

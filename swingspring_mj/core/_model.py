@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._mujoco_gl import import_mujoco
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
 from swingspring_mj.core._state import PAPER_STATE, paper_to_qpos_qvel
@@ -88,7 +88,7 @@ def bob_inertia(params: SpringParams) -> float:
 
 def _check_model_file(path: Path) -> None:
     if not path.is_file():
-        raise SwingSpringError(
+        raise InputError(
             f"model file {path} not found: the installation of swingspring_mj is incomplete "
             "(its package data swingspring_mj/models is missing); reinstall the package"
         )
@@ -107,7 +107,7 @@ def build_spec(
     path = SCENE_PATH if scene else MODEL_PATH
     _check_model_file(path)
     if params.m < _MASS_MIN:
-        raise SwingSpringError(
+        raise InputError(
             f"mass m = {params.m:g} kg is below the {_MASS_MIN:g} kg MuJoCo can simulate (its "
             f"floor mjMINVAL = {mujoco.mjMINVAL:g}, with a margin); scale the problem to larger "
             "units or use the exact engine",
@@ -116,7 +116,7 @@ def build_spec(
     try:
         spec = mujoco.MjSpec.from_file(str(path))
     except Exception as exc:  # MuJoCo's parser raises ValueError (and others) with its text
-        raise SwingSpringError(f"MuJoCo cannot read the model file {path}: {exc}") from None
+        raise InputError(f"MuJoCo cannot read the model file {path}: {exc}") from None
     spec.option.gravity = np.array([0.0, 0.0, -params.g])
     height = pivot_height(params)
     spec.site("pivot").pos = np.array([0.0, 0.0, height])
@@ -156,7 +156,7 @@ def _compiled(params: SpringParams, scene: bool, options=None) -> mujoco.MjModel
         return spec.compile()
     except Exception as exc:  # never MuJoCo's raw error: say which spring failed
         message = " ".join(str(exc).split())
-        raise SwingSpringError(
+        raise InputError(
             f"MuJoCo cannot build the spring with m = {params.m:g} kg, l = {params.l:g} m, "
             f"g = {params.g:g} m/s^2, k = {params.k:g} N/m: {message}"
         ) from None
@@ -200,7 +200,7 @@ def params_from_model(model: mujoco.MjModel) -> SpringParams:
     bob = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "bob")
     spring = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "spring")
     if bob < 0 or spring < 0:
-        raise SwingSpringError("the model has no body 'bob' or joint 'spring'; is it the spring?")
+        raise InputError("the model has no body 'bob' or joint 'spring'; is it the spring?")
     m = float(model.body_mass[bob])
     l = float(-model.body_ipos[bob][2])
     g = float(-model.opt.gravity[2])
@@ -208,7 +208,7 @@ def params_from_model(model: mujoco.MjModel) -> SpringParams:
     params = SpringParams(m=m, l=l, g=g, k=k)
     springref = float(model.qpos_spring[model.jnt_qposadr[spring]])
     if not math.isclose(springref, params.l0 - params.l, rel_tol=1e-12, abs_tol=1e-15):
-        raise SwingSpringError(
+        raise InputError(
             f"the model's springref {springref:g} m differs from l0 - l = {params.l0 - params.l:g}"
             " m; build the model with swingspring_mj.build_model(params)"
         )

@@ -21,7 +21,7 @@ from collections.abc import Callable, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, RunFailed
 from swingspring_mj.core._model import build_model, params_from_model, pivot_height
 from swingspring_mj.core._mujoco_gl import import_mujoco
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
@@ -65,7 +65,7 @@ def _sensor_slices(model: mujoco.MjModel) -> dict[str, slice]:
     for name in ("bob_pos", "bob_vel"):
         sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
         if sid < 0:
-            raise SwingSpringError(f"the model lacks the sensor {name!r}")
+            raise InputError(f"the model lacks the sensor {name!r}")
         adr, dim = int(model.sensor_adr[sid]), int(model.sensor_dim[sid])
         out[name] = slice(adr, adr + dim)
     return out
@@ -101,7 +101,7 @@ def _check_warnings(datas: Sequence[mujoco.MjData], t_reached: float, dt: float)
                 text = _warning_texts[-1] if _warning_texts else ""
                 t = _mujoco_time(text)
                 when = f"at t = {t:g} s" if t is not None else f"before t = {t_reached:g} s"
-                raise SwingSpringError(
+                raise RunFailed(
                     f"the MuJoCo run failed {when}: MuJoCo warned {name} ({w.number} times"
                     f"{': ' + text.rstrip('.') if text else ''}); the state is far outside the "
                     "swinging spring's range or the time step is too coarse: try a smaller time "
@@ -133,7 +133,7 @@ def check_integrator(name: object) -> str:
     from swingspring_mj.core._spring_options import INTEGRATORS
 
     if not isinstance(name, str) or name not in INTEGRATORS:
-        raise SwingSpringError(
+        raise InputError(
             f"integrator {name!r} is not one of MuJoCo's integrators; choose one of "
             f"{', '.join(INTEGRATORS)} (the model's default is {DEFAULT_INTEGRATOR})",
             parameter="integrator",
@@ -241,7 +241,7 @@ def _step(
         _check_slide(state_buf, slide, params, nstep)
         _check_warnings(datas, t_reached, dt)
         if not np.all(np.isfinite(block)) or np.any(np.abs(block[..., bob_pos]) > limit):
-            raise SwingSpringError(
+            raise RunFailed(
                 f"the MuJoCo run diverged before t = {t_reached:g} s (non-finite or runaway "
                 f"state); try a smaller time step dt (now {dt:g} s) or a smaller initial state",
                 parameter="dt",
@@ -363,7 +363,7 @@ def simulate_mujoco(
     single = isinstance(states, InitialState)
     state_list = [states] if single else list(states)
     if not state_list:
-        raise SwingSpringError("no initial states given", parameter="state")
+        raise InputError("no initial states given", parameter="state")
     sampling = Sampling.make(duration, sample_dt)
     dt = check_time_step(DEFAULT_DT if dt is None else dt, params)
     stride = sampling.steps_per_sample(dt)

@@ -8,7 +8,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.integrate import solve_ivp
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, RunFailed
 
 __all__ = ["integrate"]
 
@@ -30,9 +30,9 @@ def integrate(
     sampling does not restrict the step size.
     """
     if not (0.0 < rtol < 1.0) or not np.isfinite(rtol):
-        raise SwingSpringError(f"rtol = {rtol!r} must be in (0, 1)", parameter="rtol")
+        raise InputError(f"rtol = {rtol!r} must be in (0, 1)", parameter="rtol")
     if not (atol > 0.0) or not np.isfinite(atol):
-        raise SwingSpringError(f"atol = {atol!r} must be positive and finite", parameter="atol")
+        raise InputError(f"atol = {atol!r} must be positive and finite", parameter="atol")
     sol = solve_ivp(
         rhs,
         (float(t_eval[0]), float(t_eval[-1])),
@@ -44,10 +44,10 @@ def integrate(
         max_step=max_step,
     )
     if sol.status != 0 or sol.y.shape[1] != t_eval.shape[0]:
-        raise SwingSpringError(f"integration of {what} failed: {sol.message}")
+        raise RunFailed(f"integration of {what} failed: {sol.message}")
     y = sol.y.T
     if not np.all(np.isfinite(y)):
-        raise SwingSpringError(f"integration of {what} produced non-finite values (diverged)")
+        raise RunFailed(f"integration of {what} produced non-finite values (diverged)")
     return y
 
 
@@ -85,7 +85,7 @@ def solve_reference_engine(
         method = "DOP853" if adaptive_options else "symplectic"
     if method == "symplectic":
         if adaptive_options:
-            raise SwingSpringError(
+            raise InputError(
                 "rtol, atol and max_step apply to an adaptive method (method='DOP853'); the "
                 "symplectic method takes a fixed time step (step=, the time step dt of simulate)",
                 parameter="method",
@@ -110,7 +110,7 @@ def solve_reference_engine(
         }
         return y, settings
     if step is not None or scheme is not None:
-        raise SwingSpringError(
+        raise InputError(
             f"step= and scheme= belong to method='symplectic', not {method!r} (which takes "
             "rtol, atol, max_step)",
             parameter="method",

@@ -12,7 +12,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._validate import positive_finite
 
 __all__ = ["PAPER_PARAMS", "SpringParams"]
@@ -54,7 +54,7 @@ def _check_derived(params: SpringParams) -> None:
         except (OverflowError, ZeroDivisionError):
             value = math.inf
         if not (math.isfinite(value) and value > 0.0):
-            raise SwingSpringError(
+            raise InputError(
                 f"the {name} = {value:g} is not a positive finite number for m = {params.m:g} "
                 f"kg, l = {params.l:g} m, g = {params.g:g} m/s^2, k = {params.k:g} N/m: the values "
                 "are beyond the range of floating point; give values nearer to 1 in SI units",
@@ -92,7 +92,7 @@ class SpringParams:
             object.__setattr__(self, key, value)
         if self.l0 <= 0.0:
             k_min = self.m * self.g / self.l
-            raise SwingSpringError(
+            raise InputError(
                 f"the unstretched length l0 = l - m g / k = {self.l0:.6g} m is not positive for "
                 f"m = {self.m:g} kg, l = {self.l:g} m, g = {self.g:g} m/s^2, k = {self.k:g} N/m: "
                 f"the spring would have to push the bob; use a stiffness k > m g / l = {k_min:.6g} "

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._validate import positive_finite
 
@@ -50,7 +50,7 @@ def check_time_step(dt: float, params: SpringParams) -> float:
     dt = positive_finite(dt, "time step dt", "s", parameter="dt")
     dt_max = max_time_step(params)
     if dt > dt_max * (1.0 + 1e-12):
-        raise SwingSpringError(
+        raise InputError(
             f"time step dt = {dt:g} s is too coarse to resolve the vertical period "
             f"T_Z = {params.period_Z:.6g} s; the largest allowed is T_Z/"
             f"{STEPS_PER_VERTICAL_PERIOD_MIN} = {dt_max:.6g} s",
@@ -77,7 +77,7 @@ class Sampling:
             sample_dt, "sample interval sample_dt", "s", parameter="sample_dt"
         )
         if sample_dt > duration:
-            raise SwingSpringError(
+            raise InputError(
                 f"sample interval {sample_dt:g} s is longer than the duration {duration:g} s; "
                 "choose a sample interval sample_dt <= duration",
                 parameter="sample_dt",
@@ -86,7 +86,7 @@ class Sampling:
         if not intervals < MAX_SAMPLES:
             # refused here, before any array (or an int of an infinite float) is made; the run
             # budget (swingspring_mj.check_run) refuses far smaller counts with an estimate
-            raise SwingSpringError(
+            raise InputError(
                 f"a duration of {duration:g} s sampled every {sample_dt:g} s would keep "
                 f"{intervals:.3g} samples, more than any computer holds (the limit is "
                 f"{MAX_SAMPLES:.0e}); "
@@ -107,7 +107,7 @@ class Sampling:
         stride = round(ratio)
         if stride < 1 or abs(ratio - stride) > _MULTIPLE_RTOL * ratio:
             lower = max(1, math.floor(ratio)) * dt
-            raise SwingSpringError(
+            raise InputError(
                 f"sample interval {self.sample_dt:g} s is not a multiple of the time step "
                 f"{dt:g} s (ratio {ratio:.6g}); use e.g. a sample interval of {lower:g} s or a "
                 "time step dt that divides it",

@@ -62,7 +62,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numpy.typing import NDArray
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, RunFailed
 from swingspring_mj.core._model import build_model, pivot_height
 from swingspring_mj.core._mujoco_gl import import_mujoco
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
@@ -205,30 +205,30 @@ class SpringOptions:
             or not isinstance(n, (int, np.integer))
             or not 1 <= n <= MAX_SEGMENTS
         ):
-            raise SwingSpringError(
+            raise InputError(
                 f"segments = {n!r} is not allowed: give a whole number from 1 to {MAX_SEGMENTS}",
                 parameter="segments",
             )
         object.__setattr__(self, "segments", int(n))
         if self.spring_mass_kg == 0.0 and self.segments > 1:
-            raise SwingSpringError(
+            raise InputError(
                 f"segments = {self.segments} needs a massive coil: a massless spring is one "
                 "segment; give a spring mass > 0 kg or one segment",
                 parameter="spring_mass_kg",
             )
         if self.bob_shape not in BOB_SHAPES:
-            raise SwingSpringError(
+            raise InputError(
                 f"bob shape {self.bob_shape!r} is not known; choose one of {', '.join(BOB_SHAPES)}",
                 parameter="bob_shape",
             )
         if self.has_air and self.bob_radius_m == 0.0:
-            raise SwingSpringError(
+            raise InputError(
                 "air drag acts on the bob's shape, but the bob is a point (bob radius 0); give "
                 "a bob radius > 0 m together with the air",
                 parameter="bob_radius_m",
             )
         if self.spring_mass_kg > 0.0 and self.coil_radius_m == 0.0:
-            raise SwingSpringError(
+            raise InputError(
                 "a massive coil needs a coil radius > 0 m (the rotary inertia of its windings)",
                 parameter="coil_radius_m",
             )
@@ -311,7 +311,7 @@ def check_engine_options(engine: str, options: SpringOptions | None) -> None:
     """
     if engine == "mujoco" or options is None or options.is_point_mass:
         return
-    raise SwingSpringError(
+    raise InputError(
         f"the {engine} engine models the point-mass spring; the options ({options.describe()}) "
         "need the mujoco engine",
         parameter="engine",
@@ -345,14 +345,14 @@ def equilibrium_length(
 def _check_geometry(params: SpringParams, options: SpringOptions) -> float:
     l0 = rest_length(params, options)
     if l0 <= 0.0:
-        raise SwingSpringError(
+        raise InputError(
             f"the coil's unstretched length L0 = l - (m + M/2) g / k = {l0:.6g} m is not positive "
             f"for l = {params.l:g} m, m = {params.m:g} kg, M = {options.spring_mass_kg:g} kg, "
             f"k = {params.k:g} N/m: the coil cannot hang that long; use a longer length l, a "
             "stiffer spring k or a lighter coil"
         )
     if options.bob_radius_m >= 0.5 * params.l:
-        raise SwingSpringError(
+        raise InputError(
             f"bob radius {options.bob_radius_m:g} m is too large: it must be below l/2 = "
             f"{0.5 * params.l:.4g} m (l = {params.l:.4g} m, pivot to bob centre), else the bob "
             "reaches the pivot; give a smaller bob radius",
@@ -521,7 +521,7 @@ def _dof_layout(model: mujoco.MjModel, n: int) -> tuple[list[int], list[int], li
         b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"ball_{i + 1}")
         s = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"slide_{i + 1}")
         if b < 0 or s < 0:
-            raise SwingSpringError(
+            raise InputError(
                 f"the model lacks the joints ball_{i + 1}/slide_{i + 1}; build it with "
                 "build_model(params, options=...)"
             )
@@ -587,7 +587,7 @@ def check_real_time_step(
         limit = MAX_OMEGA_DT / w
         digits = 10.0 ** (math.floor(math.log10(limit)) - 2)
         limit = math.floor(limit / digits) * digits  # rounded down: the limit said is allowed
-        raise SwingSpringError(
+        raise InputError(
             f"time step dt = {dt:g} s is too coarse for the fastest mode of the "
             f"{options.segments}-segment coil (omega = {w:.4g} rad/s, period "
             f"{2 * math.pi / w:.3g} s): it needs dt <= {limit:.3g} s (leave dt unset for "
@@ -716,13 +716,13 @@ def run_real_spring(
         On bad input, a time step too coarse for the coil, any MuJoCo warning, or divergence.
     """
     if integrator not in INTEGRATORS:
-        raise SwingSpringError(
+        raise InputError(
             f"integrator {integrator!r} is not known; choose one of {', '.join(INTEGRATORS)}"
         )
     single = isinstance(states, InitialState)
     state_list = [states] if single else list(states)
     if not state_list:
-        raise SwingSpringError("no initial states given")
+        raise InputError("no initial states given")
     sampling = Sampling.make(duration, sample_dt)
     for s in state_list:
         s.check_for(params)
@@ -819,13 +819,13 @@ def _chunk_checker(params: SpringParams):
         for data in datas:
             for wi, w in enumerate(data.warning):
                 if w.number > 0:
-                    raise SwingSpringError(
+                    raise RunFailed(
                         f"MuJoCo raised warning {mujoco.mjtWarning(wi).name} before t = "
                         f"{t_reached:g} s; the run is not trustworthy (try a smaller time step dt)",
                         parameter="dt",
                     )
         if not np.all(np.isfinite(block)) or np.any(np.abs(block) > limit):
-            raise SwingSpringError(
+            raise RunFailed(
                 f"the MuJoCo run diverged before t = {t_reached:g} s (non-finite or runaway "
                 "state); try a smaller time step dt or a smaller initial state",
                 parameter="dt",

@@ -19,7 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from swingspring_mj.core._envelopes import envelopes_from_state
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, RunFailed
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._physics import full_energy
 
@@ -60,12 +60,12 @@ class InitialState:
         for name, value in (("position", self.pos), ("velocity", self.vel)):
             arr = np.asarray(value, dtype=float)
             if arr.shape != (3,):
-                raise SwingSpringError(
+                raise InputError(
                     f"initial {name} {value!r} must have exactly 3 components (x, y, z)",
                     parameter="state",
                 )
             if not np.all(np.isfinite(arr)):
-                raise SwingSpringError(
+                raise InputError(
                     f"initial {name} {tuple(arr.tolist())} is not finite; give six finite numbers "
                     "X Y Z VX VY VZ (m and m/s)",
                     parameter="state",
@@ -77,7 +77,7 @@ class InitialState:
         """Build from the six numbers ``(x, y, z, vx, vy, vz)`` (m, m/s)."""
         arr = np.asarray(ic, dtype=float).ravel()
         if arr.shape != (6,):
-            raise SwingSpringError(
+            raise InputError(
                 f"an initial state needs six numbers X Y Z VX VY VZ, got {arr.size}",
                 parameter="state",
             )
@@ -98,7 +98,7 @@ class InitialState:
         ``PIVOT_CLEARANCE_IN_L * l`` of the pivot, or so far out that its energy overflows.
         """
         if self.pos[2] >= params.l:
-            raise SwingSpringError(
+            raise InputError(
                 f"initial z = {self.pos[2]:g} m puts the bob at or above the pivot, which is at "
                 f"z = l = {params.l:g} m above the equilibrium point; the spring cannot bend, so "
                 f"keep z < {params.l:g} m",
@@ -112,14 +112,14 @@ class InitialState:
             amplitude = max(float(np.linalg.norm(pos)), float(np.linalg.norm(vel)) / params.omega_R)
             cubed = np.float64(amplitude) ** 3 * params.lam
         if r < pivot_clearance(params):
-            raise SwingSpringError(
+            raise InputError(
                 f"initial position {self.pos} m is {r:.3g} m from the pivot (0, 0, {params.l:g})"
                 f" m, closer than {PIVOT_CLEARANCE_IN_L:g} l = {pivot_clearance(params):g} m; "
                 "the swinging spring hangs about l below it",
                 parameter="state",
             )
         if not (np.isfinite(energy) and np.isfinite(cubed)):
-            raise SwingSpringError(
+            raise InputError(
                 f"initial state {self.pos} m, {self.vel} m/s is beyond the range of floating "
                 f"point (its energy or invariants overflow) for a spring of length l = "
                 f"{params.l:g} m; give positions and velocities of the size of l and l omega_R",
@@ -132,12 +132,12 @@ def pivot_clearance(params: SpringParams) -> float:
     return PIVOT_CLEARANCE_IN_L * params.l
 
 
-def through_pivot_error(t: float, params: SpringParams, detail: str) -> SwingSpringError:
+def through_pivot_error(t: float, params: SpringParams, detail: str) -> RunFailed:
     """The one message of every engine for a bob that passes through (or at) the pivot.
 
     ``t`` is the time of the passage (s), ``detail`` says how the engine saw it.
     """
-    return SwingSpringError(
+    return RunFailed(
         f"the bob passed through the pivot at t = {t:.6g} s; the state is far outside the "
         f"swinging spring's range ({detail}; the bob must stay {pivot_clearance(params):g} m = "
         f"{PIVOT_CLEARANCE_IN_L:g} l from the pivot); start from a smaller initial state",
@@ -194,7 +194,7 @@ def state_with_j_over_n(state: InitialState, params: SpringParams, j_over_n: flo
     h2, n = _horizontal_and_n(state, params)
     limit = j_over_n_limit(state, params)
     if abs(j_over_n) > limit * (1.0 + 1e-12):
-        raise SwingSpringError(
+        raise InputError(
             f"J/N = {j_over_n:g} is out of reach for this base state: at its N = {n:.6g} m^2 and "
             f"horizontal amplitude the largest |J/N| is {limit:.6g} (a circular swing); give "
             f"|J/N| <= {limit:.6g} or a base state with more horizontal motion",

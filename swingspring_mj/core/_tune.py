@@ -27,7 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._model import build_model
 from swingspring_mj.core._mujoco_gl import import_mujoco
 from swingspring_mj.core._params import SpringParams
@@ -237,14 +237,14 @@ def _solve_bob_mass(
     lo, hi = m_pm * 1e-2, m_pm * 10.0
     f_lo, f_hi = off(lo), off(hi)
     if f_lo < 0.0:
-        raise SwingSpringError(
+        raise InputError(
             f"no bob mass tunes this spring: with k = {k:g} N/m, L0 = {l0:g} m and a coil of "
             f"{big_m:g} kg even a bob of {lo:.3g} kg bounces at only "
             f"{2 * (f_lo + 1):.4g} x the swing frequency (2 needed); use a lighter or stiffer "
             "spring"
         )
     if f_hi > 0.0:
-        raise SwingSpringError(
+        raise InputError(
             f"no bob mass up to {hi:.3g} kg tunes this spring (ratio {2 * (f_hi + 1):.4g}); "
             "check the stiffness and the rest length"
         )
@@ -259,7 +259,7 @@ def _solve_stiffness(
     k_pm = 3.0 * m * g / l0
     lo, hi = k_pm * 0.1, k_pm * 100.0
     if off(lo) > 0.0 or off(hi) < 0.0:
-        raise SwingSpringError(
+        raise InputError(
             f"no stiffness between {lo:.3g} and {hi:.3g} N/m tunes a bob of {m:g} kg on a "
             f"coil of {big_m:g} kg and L0 = {l0:g} m; check the inputs"
         )
@@ -311,7 +311,7 @@ def tune(
     l0 = positive_finite(rest_length_m, "rest length L0", "m", parameter="rest_length_m")
     g = positive_finite(gravity_m_s2, "gravity g", "m/s^2", parameter="gravity_m_s2")
     if (stiffness_n_per_m is None) == (bob_mass_kg is None):
-        raise SwingSpringError(
+        raise InputError(
             "give exactly one of the stiffness k (to find the bob mass) and the bob mass m (to "
             "find the stiffness)",
             parameter="stiffness_n_per_m",

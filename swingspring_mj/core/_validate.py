@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import math
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 
 __all__ = ["finite", "non_negative_finite", "positive_finite"]
 
@@ -15,7 +15,7 @@ def _number(value: object, what: str, unit: str, parameter: str | None) -> float
     try:
         v = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError, OverflowError):
-        raise SwingSpringError(
+        raise InputError(
             f"{what} = {value!r} is not a number; give a finite value in {unit}",
             parameter=parameter,
         ) from None
@@ -26,7 +26,7 @@ def finite(value: object, what: str, unit: str, *, parameter: str | None = None)
     """``value`` as a float; refuses non-numbers, NaN and infinities."""
     v = _number(value, what, unit, parameter)
     if not math.isfinite(v):
-        raise SwingSpringError(
+        raise InputError(
             f"{what} = {value!r} {unit} is not allowed: it must be finite", parameter=parameter
         )
     return v
@@ -40,7 +40,7 @@ def positive_finite(value: object, what: str, unit: str, *, parameter: str | Non
     """
     v = _number(value, what, unit, parameter)
     if not math.isfinite(v) or v <= 0.0:
-        raise SwingSpringError(
+        raise InputError(
             f"{what} = {value!r} {unit} is not allowed: it must be positive and finite",
             parameter=parameter,
         )
@@ -53,7 +53,7 @@ def non_negative_finite(
     """``value`` as a float >= 0 (e.g. a trail length, a damping coefficient)."""
     v = _number(value, what, unit, parameter)
     if not math.isfinite(v) or v < 0.0:
-        raise SwingSpringError(
+        raise InputError(
             f"{what} = {value!r} {unit} is not allowed: it must be zero or positive and finite",
             parameter=parameter,
         )

@@ -65,7 +65,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.ndimage import maximum_filter1d, median_filter
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 from swingspring_mj.measure._ellipse import squared_eccentricity
 
 __all__ = ["ConicFit", "conic_fit"]
@@ -137,26 +137,26 @@ def _validate_series(
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
     if t.ndim != 1 or x.shape != t.shape or y.shape != t.shape:
-        raise SwingSpringError(
+        raise InputError(
             f"{who} needs 1-D arrays t, x, y of one length; got shapes {t.shape}, {x.shape}, "
             f"{y.shape}: pass Trajectory.t, Trajectory.x, Trajectory.y"
         )
     if t.size < min_samples:
-        raise SwingSpringError(
+        raise InputError(
             f"{who} needs at least {min_samples} samples; got {t.size}: use a longer run or a "
             "finer sampling interval"
         )
     for name, arr in (("t", t), ("x", x), ("y", y)):
         if not np.all(np.isfinite(arr)):
             bad = int(np.argmax(~np.isfinite(arr)))
-            raise SwingSpringError(
+            raise InputError(
                 f"{name}[{bad}] = {arr[bad]!r} passed to {who} is not finite; only finite "
                 "samples are allowed: the run probably diverged, shorten it or reduce the time "
                 "step"
             )
     if np.any(np.diff(t) <= 0.0):
         bad = int(np.argmax(np.diff(t) <= 0.0))
-        raise SwingSpringError(
+        raise InputError(
             f"the times passed to {who} must increase strictly; t[{bad}] = {t[bad]!r} s is "
             f"followed by t[{bad + 1}] = {t[bad + 1]!r} s: sort the samples and drop duplicates"
         )
@@ -166,7 +166,7 @@ def _validate_series(
 def _check_positive(name: str, value: float, hint: str) -> float:
     v = float(value)
     if not math.isfinite(v) or v <= 0.0:
-        raise SwingSpringError(
+        raise InputError(
             f"{name} = {value!r} is not allowed: it must be positive and finite ({hint})"
         )
     return v
@@ -231,7 +231,7 @@ def _normalised(
     r_all = np.hypot(x, y)
     scale = float(r_all.max())
     if scale == 0.0:
-        raise SwingSpringError(
+        raise InputError(
             "conic_fit got x = y = 0 at every sample: there is no horizontal motion, so no swing "
             "plane or azimuth exists; give the initial state a horizontal displacement"
         )
@@ -321,7 +321,7 @@ def _bridged_azimuth(
 ) -> NDArray[np.float64]:
     """Azimuth (rad) unwrapped among the ``good`` fits and interpolated across the others."""
     if not np.any(good):
-        raise SwingSpringError(
+        raise InputError(
             f"conic_fit found no acceptable fit among {good.size} triples (singular: "
             f"{counts['singular']}, not an ellipse: {counts['not_ellipse']}, too large: "
             f"{counts['too_large']}): the samples do not trace a central ellipse; check "

@@ -50,7 +50,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 
 #: Relative size of ``lambda_max - lambda_min`` (vs ``|a|^2 + |b|^2``) below which the ellipse
 #: is a circle to within rounding (``e2 < ~1e-13``) and its azimuth is reported as 0.
@@ -147,7 +147,7 @@ def instantaneous_ellipse(a: ArrayLike, b: ArrayLike) -> InstantaneousEllipse:
     a = np.asarray(a, dtype=complex)
     b = np.asarray(b, dtype=complex)
     if not (np.all(np.isfinite(a)) and np.all(np.isfinite(b))):
-        raise SwingSpringError(
+        raise InputError(
             "the envelopes a, b passed to instantaneous_ellipse contain NaN or inf; only finite "
             "values are allowed: check the engine run that produced them (divergence?)"
         )
@@ -209,7 +209,7 @@ def ellipse_from_state(
     """
     w = float(omega_R)
     if not np.isfinite(w) or w <= 0.0:
-        raise SwingSpringError(
+        raise InputError(
             f"omega_R = {omega_R!r} rad/s is not allowed: it must be positive and finite "
             "(use SpringParams.omega_R)"
         )
@@ -243,14 +243,14 @@ def unwrap_azimuth(theta: ArrayLike) -> NDArray[np.float64]:
     """
     theta = np.asarray(theta, dtype=float)
     if theta.ndim != 1:
-        raise SwingSpringError(
+        raise InputError(
             f"unwrap_azimuth needs a 1-D series; got shape {theta.shape}: pass one series, "
             "or apply it along each row"
         )
     if theta.size == 0:
         return theta.copy()
     if not np.all(np.isfinite(theta)):
-        raise SwingSpringError(
+        raise InputError(
             "the azimuth series passed to unwrap_azimuth contains NaN or inf; only finite "
             "values can be unwrapped: bridge or drop the bad samples first"
         )

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from swingspring_mj.core._envelopes import envelopes_from_state, invariants
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._state import InitialState
 from swingspring_mj.core._trajectory import Trajectory
@@ -105,14 +105,14 @@ def check_azimuth_source(engine: str, azimuth: str) -> None:
         With ``parameter="azimuth"``.
     """
     if azimuth not in _AZIMUTH_SOURCES:
-        raise SwingSpringError(
+        raise InputError(
             f"azimuth source {azimuth!r} is unknown: choose 'conic' (the three-point conic fit "
             "of x, y, any engine) or 'ellipse' (the instantaneous ellipse of the envelopes, "
             f"engines {', '.join(ENVELOPE_ENGINES)})",
             parameter="azimuth",
         )
     if azimuth == "ellipse" and engine not in ENVELOPE_ENGINES:
-        raise SwingSpringError(_no_envelopes(engine), parameter="azimuth")
+        raise InputError(_no_envelopes(engine), parameter="azimuth")
 
 
 def _no_envelopes(engine: str) -> str:
@@ -191,7 +191,7 @@ def measure_precession(traj: Trajectory, *, azimuth: str = "conic") -> Precessio
         az = None
     else:
         if traj.envelopes is None:
-            raise SwingSpringError(_no_envelopes(traj.engine), parameter="azimuth")
+            raise InputError(_no_envelopes(traj.engine), parameter="azimuth")
         az = instantaneous_ellipse(traj.envelopes[:, 0], traj.envelopes[:, 1]).azimuth_rad
     omega_r, omega_z = linear_frequencies(traj)
     result = precession(
@@ -205,7 +205,7 @@ def measure_precession(traj: Trajectory, *, azimuth: str = "conic") -> Precessio
     )
     # a run shorter than MIN_CYCLES cycles cannot show a step representative of the motion
     if traj.duration < MIN_CYCLES * result.modulation_period_s:
-        raise SwingSpringError(
+        raise InputError(
             f"no precession step can be measured: the run lasts {traj.duration:g} s, shorter "
             f"than {MIN_CYCLES} modulation cycles (cycle ~{result.modulation_period_s:.4g} s); "
             f"run for at least {RUN_CYCLES * result.modulation_period_s:.0f} s",

@@ -97,7 +97,7 @@ from scipy.integrate import cumulative_trapezoid
 from scipy.signal import find_peaks
 from scipy.stats import trim_mean
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.measure._conic import _check_positive, _validate_series, conic_fit
 from swingspring_mj.measure._ellipse import unwrap_azimuth
 
@@ -333,7 +333,7 @@ def _too_short(
 ) -> SwingSpringError:
     duration = float(t[-1] - t[0])
     if depth < _MIN_DEPTH:
-        return SwingSpringError(
+        return InputError(
             f"no precession step can be measured: the horizontal amplitude is not modulated "
             f"(relative depth {depth:.2g} over {duration:g} s, need at least {_MIN_DEPTH:g}), "
             "so there are no modulation cycles; the motion is a uniformly precessing ellipse "
@@ -359,7 +359,7 @@ def _too_short(
             "the modulation cycle could not be estimated from this run; run for at least "
             f"{RUN_CYCLES:g} modulation cycles (about 420 s in the paper's case)"
         )
-    return SwingSpringError(
+    return InputError(
         f"no precession step can be measured: the run lasts {duration:g} s and shows {found}; "
         f"a step needs two maxima with complete plateaus: {advice}"
     )
@@ -388,14 +388,14 @@ def _ripple_error(
             f"rad/s, beat period 2 pi/|sigma| = {beat:.4g} s)"
         )
         if abs(spacing_s - beat) < 0.3 * beat:
-            return SwingSpringError(
+            return InputError(
                 f"no stepwise precession to measure: {detuned}; {what}: this is the beat of a "
                 "detuned spring, which exchanges little energy between bounce and swing, not a "
                 f"modulation cycle ({floor}); tune the spring closer to omega_Z = 2 omega_R "
                 f"(within {50.0 / MIN_CYCLE_IN_PERIODS:g} %)",
                 parameter="k",
             )
-    return SwingSpringError(
+    return InputError(
         f"no stepwise precession to measure: {what}: this is the fast ripple of a nearly "
         f"unmodulated motion, not a modulation cycle ({floor})"
         + (f"; {detuned}" if detuned else "")
@@ -427,7 +427,7 @@ def _check_sampling(t: NDArray, w: float, period: float) -> None:
     """Refuse a sampling interval above a quarter pendular period (the fast swing unresolved)."""
     dt_max = float(np.max(np.diff(t)))
     if dt_max > 0.25 * period:
-        raise SwingSpringError(
+        raise InputError(
             f"the sampling interval {dt_max:g} s is too coarse for omega_R = {w:g} rad/s: it "
             f"must not exceed a quarter pendular period ({0.25 * period:g} s) so that each "
             "fast swing is resolved; sample more often (the default 0.05 s is fine)"
@@ -457,7 +457,7 @@ def _find_cycles(
     """Steps 2 and 4's cycles: prominent maxima of ``env`` at least the one floor apart."""
     top = float(env.max())
     if top == 0.0:
-        raise SwingSpringError(
+        raise InputError(
             "precession got x = y = 0 at every sample: there is no horizontal motion and no "
             "swing plane; give the initial state a horizontal displacement"
         )
@@ -500,12 +500,12 @@ def _azimuth_series(
     az = np.asarray(azimuth_rad, dtype=float)
     az_t = t if azimuth_t is None else np.asarray(azimuth_t, dtype=float)
     if az.ndim != 1 or az_t.shape != az.shape:
-        raise SwingSpringError(
+        raise InputError(
             f"azimuth_rad has shape {az.shape} but its times have shape {az_t.shape}: give "
             "one azimuth per sample of t, or pass azimuth_t with the azimuth's own times"
         )
     if az.size < 2 or np.any(np.diff(az_t) <= 0.0) or not np.all(np.isfinite(az_t)):
-        raise SwingSpringError(
+        raise InputError(
             "azimuth_t must hold at least two finite, strictly increasing times (s); sort "
             "the azimuth series and drop duplicates"
         )

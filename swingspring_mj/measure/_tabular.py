@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._params import PAPER_PARAMS
 from swingspring_mj.core._state import InitialState
 from swingspring_mj.core._trajectory import Trajectory
@@ -109,12 +109,12 @@ def _sniff(line: str) -> str | None:
 
 def _read_lines(path: Path) -> list[str]:
     if not path.exists():
-        raise SwingSpringError(f"{str(path)!r} does not exist: check the file name")
+        raise InputError(f"{str(path)!r} does not exist: check the file name")
     if path.is_dir():
-        raise SwingSpringError(f"{str(path)!r} is a folder: give a trajectory file")
+        raise InputError(f"{str(path)!r} is a folder: give a trajectory file")
     raw = path.read_bytes()
     if b"\0" in raw[:4096]:
-        raise SwingSpringError(
+        raise InputError(
             f"{str(path)!r} is not a trajectory: it is binary, not a text table; give a .npz "
             "written by swingspring or a CSV/TSV with a header such as t,x,y"
         )
@@ -134,14 +134,14 @@ def _named_column(
         i = int(want) - 1
         width = len(header) if header is not None else None
         if i < 0 or (width is not None and i >= width):
-            raise SwingSpringError(
+            raise InputError(
                 f"column number {want} for {role} is out of range: {str(path)!r} has {width} "
                 f"columns ({shown}); give a number from 1 to {width}",
                 parameter="columns",
             )
         return i
     if header is None:
-        raise SwingSpringError(
+        raise InputError(
             f"the column {want!r} for {role} is named but {str(path)!r} has no header line; "
             "give 1-based column numbers (e.g. 1,2,3) or add a header",
             parameter="columns",
@@ -150,7 +150,7 @@ def _named_column(
     loose = [j for j, (n, _) in enumerate(norm) if n == _normalise(want)[0]]
     hits = exact or loose
     if not hits:
-        raise SwingSpringError(
+        raise InputError(
             f"there is no column {want!r} for {role} in {str(path)!r}; its columns are: {shown}",
             parameter="columns",
         )
@@ -167,7 +167,7 @@ def _resolve_columns(
     if columns is not None:
         names = list(columns)
         if len(names) not in (3, 4):
-            raise SwingSpringError(
+            raise InputError(
                 f"the columns need 3 or 4 names in the order t,x,y[,z]; got {len(names)} "
                 f"({','.join(names)})",
                 parameter="columns",
@@ -178,7 +178,7 @@ def _resolve_columns(
             units[role] = norm[i][1] if i < len(norm) else None
         return roles, units
     if header is None:
-        raise SwingSpringError(
+        raise InputError(
             f"{str(path)!r} has no header line (its first line holds numbers): add a header "
             "such as t,x,y or name the columns by number (e.g. 1,2,3)",
             parameter="columns",
@@ -190,12 +190,12 @@ def _resolve_columns(
             units[role] = u
     missing = [r for r in ("t", "x", "y") if r not in roles]
     if missing and len(header) == 1:
-        raise SwingSpringError(
+        raise InputError(
             f"{str(path)!r} has a single column ({header[0]!r}): a trajectory needs a time and "
             "two positions per row; separate the columns by commas, tabs, semicolons or spaces"
         )
     if missing:
-        raise SwingSpringError(
+        raise InputError(
             f"{str(path)!r} is not a trajectory table: no column named "
             f"{' or '.join(repr(m) for m in missing)} among {', '.join(header)}; name the time "
             "and position columns (e.g. time,bob_x,bob_y)",
@@ -210,7 +210,7 @@ def _scale(kind: str, given: str | None, header_unit: str | None) -> tuple[float
     if given is not None:
         if given not in table:
             what = "position" if kind == "length" else "time"
-            raise SwingSpringError(
+            raise InputError(
                 f"the {what} unit {given!r} is not known; choose one of {', '.join(table)}",
                 parameter=parameter,
             )
@@ -245,11 +245,11 @@ def _locate_table(
             header = _split(body[k - 1][1], delim) if k > 0 else None
             return delim, decimal_comma, header, k
     if len(body) == 1:
-        raise SwingSpringError(
+        raise InputError(
             f"{str(path)!r} holds a header ({body[0][1].strip()[:60]}) but no data rows: give a "
             "table with one row of numbers per frame"
         )
-    raise SwingSpringError(
+    raise InputError(
         f"{str(path)!r} is not a trajectory: none of its {len(body)} lines is a row of "
         "numbers; give a table with a header (t,x,y) and one row of numbers per frame"
     )
@@ -277,7 +277,7 @@ def _parse_rows(
             try:
                 data[r, c] = float(tok)
             except ValueError:
-                raise SwingSpringError(
+                raise InputError(
                     f"line {lineno} of {str(path)!r}: {role} = {tok!r} is not a number; fix or "
                     "delete that row (empty cells are read as dropped frames)"
                 ) from None
@@ -289,13 +289,13 @@ def _check_times(t: np.ndarray, linenos: np.ndarray, scale: float, unit: str, pa
     d = np.diff(t)
     if np.any(d == 0.0):
         i = int(np.argmax(d == 0.0))
-        raise SwingSpringError(
+        raise InputError(
             f"duplicate time t = {t[i] / scale:g} {unit} at lines {linenos[i]} and "
             f"{linenos[i + 1]} of {str(path)!r}: remove the repeated frame"
         )
     if np.any(d < 0.0):
         i = int(np.argmax(d < 0.0))
-        raise SwingSpringError(
+        raise InputError(
             f"the time goes back at line {linenos[i + 1]} of {str(path)!r} (t = "
             f"{t[i + 1] / scale:g} {unit} after {t[i] / scale:g} {unit}): sort the rows by time"
         )
@@ -308,7 +308,7 @@ def _frames(
     t = col["t"]
     if np.any(~np.isfinite(t)):
         bad = int(np.argmax(~np.isfinite(t)))
-        raise SwingSpringError(
+        raise InputError(
             f"line {linenos[bad]} of {str(path)!r} has no time: every row needs a finite t; "
             "delete rows without a time stamp"
         )
@@ -323,7 +323,7 @@ def _frames(
         )
     if int(present.sum()) < MIN_ROWS:
         lacking = f" ({missing} rows have a time but no position)" if missing else ""
-        raise SwingSpringError(
+        raise InputError(
             f"{str(path)!r} has only {int(present.sum())} rows with a time and a position"
             f"{lacking}; the measurement needs at least {MIN_ROWS} (in practice several minutes "
             "of frames)"
@@ -360,7 +360,7 @@ def read_tabular(
         (i + 1, ln) for i, ln in enumerate(lines) if ln.strip() and not ln.lstrip().startswith("#")
     ]
     if not body:
-        raise SwingSpringError(f"{str(path)!r} is empty: it holds no header and no data rows")
+        raise InputError(f"{str(path)!r} is empty: it holds no header and no data rows")
     delim, decimal_comma, header, first = _locate_table(body, path)
     roles, header_units = _resolve_columns(header, columns, path)
     t_scale, t_unit = _scale("time", time_units, header_units.get("t"))
@@ -458,13 +458,13 @@ def read_any(
         given = {"columns": columns, "units": units, "time_units": time_units}
         named = [k for k, v in given.items() if v is not None]
         if named:
-            raise SwingSpringError(
+            raise InputError(
                 f"{str(path)!r} is a .npz trajectory in SI units: column names and units apply "
                 "to text tables only; drop them",
                 parameter=named[0],
             )
         if not path.exists():
-            raise SwingSpringError(f"{str(path)!r} does not exist: check the file name")
+            raise InputError(f"{str(path)!r} does not exist: check the file name")
         from swingspring_mj.core._io import read_trajectory
 
         try:
@@ -472,7 +472,7 @@ def read_any(
         except (zipfile.BadZipFile, KeyError, ValueError, OSError, TypeError) as exc:
             if isinstance(exc, SwingSpringError):
                 raise
-            raise SwingSpringError(
+            raise InputError(
                 f"{str(path)!r} is not a swingspring .npz trajectory ({type(exc).__name__}: "
                 f"{str(exc)[:80]}); give a trajectory the project wrote (write_trajectory) or a "
                 "CSV/TSV table"

@@ -111,7 +111,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.signal import find_peaks
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._trajectory import Trajectory
 from swingspring_mj.measure._precession import MIN_CYCLE_IN_PERIODS as _ONE_FLOOR
@@ -296,25 +296,25 @@ def _check_series(
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
     if t.ndim != 1 or x.shape != t.shape or y.shape != t.shape:
-        raise SwingSpringError(
+        raise InputError(
             f"the measurement needs 1-D arrays t, x, y of one length; got shapes {t.shape}, "
             f"{x.shape}, {y.shape}"
         )
     if z is not None:
         z = np.asarray(z, dtype=float)
         if z.shape != t.shape:
-            raise SwingSpringError(f"z has shape {z.shape} but t has shape {t.shape}")
+            raise InputError(f"z has shape {z.shape} but t has shape {t.shape}")
         if not np.any(np.isfinite(z)):
             z = None
     if t.size < MIN_SAMPLES:
-        raise SwingSpringError(
+        raise InputError(
             f"only {t.size} samples: the measurement needs at least {MIN_SAMPLES} (in practice "
             "a few modulation cycles at 15 or more samples per swing); give a longer record"
         )
     for name, arr in (("t", t), ("x", x), ("y", y), ("z", z)):
         if arr is not None and not np.all(np.isfinite(arr)):
             bad = int(np.argmax(~np.isfinite(arr)))
-            raise SwingSpringError(
+            raise InputError(
                 f"{name}[{bad}] = {float(arr[bad])!r} is not finite: drop the samples with missing "
                 "positions (dropped frames are fine) before measuring"
             )
@@ -322,7 +322,7 @@ def _check_series(
     if np.any(d <= 0.0):
         bad = int(np.argmax(d <= 0.0))
         what = "repeats" if d[bad] == 0.0 else "goes back from"
-        raise SwingSpringError(
+        raise InputError(
             f"the time {what} t[{bad}] = {float(t[bad])!r} s at t[{bad + 1}] = "
             f"{float(t[bad + 1])!r} s: times must increase strictly; sort the samples and drop "
             "duplicate frames"
@@ -400,7 +400,7 @@ def _coarse_swing(rec: _Record) -> tuple[list[float], NDArray, float, float]:
     mean_xy = [float(np.mean(rec.x)), float(np.mean(rec.y))]
     xc, yc = rec.x - mean_xy[0], rec.y - mean_xy[1]
     if math.sqrt(float(np.mean(xc * xc + yc * yc))) < 1e-7:
-        raise SwingSpringError(
+        raise InputError(
             _no_swing_message("no horizontal motion: x and y are constant to 0.1 micrometre", rec.z)
         )
     _check_gaps(rec)
@@ -408,7 +408,7 @@ def _coarse_swing(rec: _Record) -> tuple[list[float], NDArray, float, float]:
     period = 1.0 / f0
     per_period = period / rec.dt_med
     if per_period < MIN_SAMPLES_PER_PERIOD:
-        raise SwingSpringError(
+        raise InputError(
             f"the sampling ({1.0 / rec.dt_med:.3g} samples/s) resolves the swing at {f0:.3g} Hz "
             f"with only {per_period:.2g} samples per period; need at least "
             f"{MIN_SAMPLES_PER_PERIOD:g} (the fit includes the third harmonic; 15 or more "
@@ -416,13 +416,13 @@ def _coarse_swing(rec: _Record) -> tuple[list[float], NDArray, float, float]:
         )
     if rec.span < NO_SWING_IN_PERIODS * period and rec.span >= LONG_RECORD_S:
         # the spectrum peaks at the lowest frequency searched: a drift, not a swing
-        raise SwingSpringError(
+        raise InputError(
             f"x and y do not swing: over {rec.span:.3g} s their spectrum has no peak above 3 "
             "cycles per record (a drift or a jump, not an oscillation); check that x and y are "
             "the bob's positions and t its times"
         )
     if rec.span < 10.0 * period:
-        raise SwingSpringError(
+        raise InputError(
             f"the record lasts {rec.span:.3g} s, only {rec.span / period:.2g} swing periods: a "
             "modulation cycle spans many swings, so record for at least a few minutes"
         )
@@ -434,7 +434,7 @@ def _check_gaps(rec: _Record) -> None:
     d = np.diff(rec.t)
     i = int(np.argmax(d))
     if d[i] > LONGEST_GAP_FRACTION * rec.span:
-        raise SwingSpringError(
+        raise InputError(
             f"the record has a gap of {d[i]:.4g} s (from t = {rec.t[i]:.4g} s to "
             f"{rec.t[i + 1]:.4g} s), {100 * d[i] / rec.span:.0f} % of its length: measure the "
             "stretches on either side separately"
@@ -464,7 +464,7 @@ def _find_swing(rec: _Record, window_periods: float) -> _Swing:
     period = 2.0 * math.pi / omega
     good = np.isfinite(fits.env)
     if good.sum() < 10:
-        raise SwingSpringError(
+        raise InputError(
             "fewer than 10 swing windows could be fitted: the record has too many or too long "
             f"gaps (longest {rec.gaps['longest_s']:.3g} s against a swing period of "
             f"{period:.3g} s); measure a stretch without long gaps"
@@ -480,7 +480,7 @@ def _find_swing(rec: _Record, window_periods: float) -> _Swing:
     # pure noise gives S ~ noise sqrt(8 / n); a swing must stand well above that.
     env_noise = noise * math.sqrt(8.0 / float(np.median(fits.n[good])))
     if top <= 5.0 * env_noise:
-        raise SwingSpringError(
+        raise InputError(
             _no_swing_message(
                 f"no horizontal swing: its amplitude ({1e3 * top:.3g} mm) is at the noise level "
                 f"({1e3 * noise:.3g} mm per sample)",
@@ -490,7 +490,7 @@ def _find_swing(rec: _Record, window_periods: float) -> _Swing:
     bottom = float(np.min(fits.env[good]))
     depth = (top - bottom) / top
     if depth < MIN_DEPTH + 4.0 * env_noise / top:
-        raise SwingSpringError(
+        raise InputError(
             f"the swing amplitude is not modulated (it varies by only {100 * depth:.2g} % over "
             f"{rec.span:.4g} s): there are no modulation cycles and no steps to measure; the "
             "spring is far from the 2:1 tuning or started without vertical motion - check the "
@@ -514,10 +514,10 @@ def _find_maxima(
         env, prominence=prominence, distance=max(1, int(MIN_CYCLE_IN_PERIODS * sw.period / hop))
     )
     if peaks.size < 2:
-        raise SwingSpringError(_too_short_message(rec.span, env_t, env, peaks, prominence))
+        raise InputError(_too_short_message(rec.span, env_t, env, peaks, prominence))
     cycle0 = float(np.mean(np.diff(env_t[peaks])))
     if rec.span < 2.0 * cycle0:
-        raise SwingSpringError(
+        raise InputError(
             f"fewer than two modulation cycles: the record lasts {rec.span:.4g} s and the cycle "
             f"is about {cycle0:.4g} s; record at least {2.5 * cycle0:.0f} s (2.5 cycles)"
         )
@@ -543,11 +543,11 @@ def _find_cycles(
     kept, kept_err = tmax[inside], tmax_err[inside]
     if kept.size < 2:
         env_t, env = sw.fits.tc[sw.good], sw.fits.env[sw.good]
-        raise SwingSpringError(_too_short_message(rec.span, env_t, env, peaks, prominence, cycle0))
+        raise InputError(_too_short_message(rec.span, env_t, env, peaks, prominence, cycle0))
     plate = _fit_windows(rec.t, sw.xy, kept, ph, sw.omega, sw.period)
     if not np.all(np.isfinite(plate.az)):
         bad = kept[~np.isfinite(plate.az)]
-        raise SwingSpringError(
+        raise InputError(
             "the plateau fit failed at t = "
             + ", ".join(f"{v:.4g} s" for v in bad)
             + ": too few samples there (a long gap in the record); measure a stretch without "
@@ -555,7 +555,7 @@ def _find_cycles(
         )
     fin = np.isfinite(sw.unwrapped)
     if not np.any(fin):
-        raise SwingSpringError(
+        raise InputError(
             "the swing-plane azimuth is undefined in every window (its error exceeds "
             f"{math.degrees(RELIABLE_SIGMA_RAD):.0f} deg everywhere): the swing is nearly "
             "circular or lost in the noise; track more precisely or swing the spring flatter"
@@ -900,7 +900,7 @@ def measure_trajectory(
         ``window_periods``, ``plateau_fraction``, ``min_prominence`` of :func:`measure_arrays`.
     """
     if method not in METHODS:
-        raise SwingSpringError(
+        raise InputError(
             f"the method {method!r} is not known; choose one of {', '.join(METHODS)}",
             parameter="method",
         )

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 
 __all__ = ["RELIABLE_SIGMA_RAD", "swing_frequency_hz"]
 
@@ -40,7 +40,7 @@ def _peak_frequency(
     dt = float(np.median(np.diff(t)))
     grid = np.arange(t[0], t[-1], dt)
     if grid.size < 8:
-        raise SwingSpringError("the record is too short to estimate a frequency")
+        raise InputError("the record is too short to estimate a frequency")
     nfft = 1 << math.ceil(math.log2(grid.size * 4))
     power = np.zeros(nfft // 2 + 1)
     for u in us:
@@ -49,7 +49,7 @@ def _peak_frequency(
     freqs = np.fft.rfftfreq(nfft, dt)
     band = (freqs >= fmin) & (freqs <= fmax)
     if not np.any(band):
-        raise SwingSpringError("no frequency band to search: the record is too short")
+        raise InputError("no frequency band to search: the record is too short")
     i = int(np.flatnonzero(band)[np.argmax(power[band])])
     df = freqs[1] - freqs[0]
     if not refine:

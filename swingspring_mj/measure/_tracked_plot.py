@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._io import atomic_output, check_output_path
 
 __all__ = ["PLOT_EXTENSIONS", "plot_tracked"]
@@ -51,7 +51,7 @@ def plot_tracked(result, path: str | os.PathLike, *, force: bool = False, title:
         with atomic_output(path, "wb") as fh:
             fig.savefig(fh, format=fmt, dpi=120)
     except OSError as exc:
-        raise SwingSpringError(f"cannot write the plot {str(path)!r}: {exc}") from None
+        raise InputError(f"cannot write the plot {str(path)!r}: {exc}") from None
     return path
 
 

@@ -44,7 +44,7 @@ from swingspring_mj.core._envelopes import (
     threewave_invariants,
     to_threewave,
 )
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 from swingspring_mj.theory._branches import Branch, select_branch
 
 __all__ = ["ClosedFormSolution"]
@@ -54,17 +54,17 @@ def _check_env0(env0: ArrayLike) -> NDArray[np.complex128]:
     try:
         e = np.asarray(env0, dtype=complex)
     except (TypeError, ValueError):
-        raise SwingSpringError(
+        raise InputError(
             f"initial envelopes {env0!r} are not numbers; give a complex array (a0, b0, c0) in m, "
             "e.g. from swingspring_mj.envelopes_from_state"
         ) from None
     if e.shape != (3,):
-        raise SwingSpringError(
+        raise InputError(
             f"initial envelopes have shape {e.shape}; exactly (3,) is allowed: pass (a0, b0, c0) "
             "in m for one state (take env[0] of an (n, 3) array)"
         )
     if not np.all(np.isfinite(e)):
-        raise SwingSpringError(
+        raise InputError(
             f"initial envelopes {e.tolist()} contain inf or nan; only finite values (m) are "
             "allowed; check the initial state they were computed from"
         )
@@ -77,12 +77,12 @@ def _check_kappa(kappa: float) -> float:
     try:
         k = float(kappa)
     except (TypeError, ValueError):
-        raise SwingSpringError(
+        raise InputError(
             f"kappa = {kappa!r} is not a number; give a positive finite value in 1/(m s), "
             "e.g. SpringParams().kappa"
         ) from None
     if not math.isfinite(k) or k <= 0.0:
-        raise SwingSpringError(
+        raise InputError(
             f"kappa = {kappa!r} 1/(m s) is not allowed: it must be positive and finite "
             "(kappa = lam / (4 omega_R); use SpringParams(...).kappa)"
         )
@@ -93,11 +93,11 @@ def _times(t: ArrayLike) -> NDArray[np.float64]:
     try:
         tt = np.asarray(t, dtype=float)
     except (TypeError, ValueError):
-        raise SwingSpringError(
+        raise InputError(
             f"times {t!r} are not numbers; give a float or an array of times in s"
         ) from None
     if not np.all(np.isfinite(tt)):
-        raise SwingSpringError(
+        raise InputError(
             "times contain inf or nan; only finite times (s) are allowed; drop those entries"
         )
     return tt

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 
 from swingspring_mj.core._envelopes import envelopes_from_state, warn_if_large_amplitude
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
 from swingspring_mj.core._sampling import DEFAULT_SAMPLE_DT, Sampling
 from swingspring_mj.core._state import PAPER_STATE, InitialState
@@ -28,7 +28,7 @@ RESONANCE_RTOL = 1e-9
 def check_resonant(params: SpringParams, engine: str = "closed-form") -> None:
     """Refuse parameters off the 2:1:1 resonance for an engine that assumes it."""
     if not params.is_resonant(RESONANCE_RTOL):
-        raise SwingSpringError(
+        raise InputError(
             f"the {engine} engine solves the resonant modulation equations, but the tuning "
             f"ratio omega_Z / (2 omega_R) = {params.tuning:.9g} differs from 1; use the "
             "modulation engine (which carries the detuning) or choose k = 4 m g / l "

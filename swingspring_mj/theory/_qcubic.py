@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 
 __all__ = [
     "jc_from_invariants",
@@ -116,7 +116,7 @@ def q_roots(jc: float, E: float) -> tuple[float, float, float]:
     """
     E = float(E)
     if not (math.isfinite(E) and E <= 0.0):
-        raise SwingSpringError(
+        raise InputError(
             f"scaled energy E = -2 H^2 / N^3 = {E!r} is not allowed: it must be finite and <= 0",
             parameter="E",
         )
@@ -300,12 +300,12 @@ def zero_centres(
 def _check_invariants(H: float, J: float, N: float) -> tuple[float, float, float]:
     H, J, N = float(H), float(J), float(N)
     if not (math.isfinite(H) and math.isfinite(J) and math.isfinite(N)) or N <= 0.0:
-        raise SwingSpringError(
+        raise InputError(
             f"invariants H = {H!r}, J = {J!r}, N = {N!r} are not allowed: N must be positive and "
             "all three finite; compute them from envelopes with swingspring_mj.invariants"
         )
     if abs(J) > 0.5 * N * (1.0 + 1e-12):
-        raise SwingSpringError(
+        raise InputError(
             f"J = {J:.6g} m^2 is not allowed for N = {N:.6g} m^2: |J| <= N/2 holds for all real "
             "envelopes; compute H, J, N from one state with swingspring_mj.invariants"
         )
@@ -323,7 +323,7 @@ def turning_points_from_invariants(H: float, J: float, N: float) -> TurningPoint
     fs = float(q_cubic(Qs, jc))
     f0 = fs - 8.0 * H3 * H3 / N3**3
     if f0 < -1e-12 * max(fs, 1e-300):
-        raise SwingSpringError(
+        raise InputError(
             f"H = {H:.6g} m^3 is too large for J = {J:.6g} m^2 and N = {N:.6g} m^2: no real "
             "motion has these invariants (need 2 H^2 / N^3 <= f(Q*) / 2); compute them from one "
             "state with swingspring_mj.invariants"

@@ -36,7 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import CubicSpline
 
 from swingspring_mj.core._envelopes import invariants
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 from swingspring_mj.theory._branches import turns_through_circle
 from swingspring_mj.theory._closed_form import ClosedFormSolution, _check_kappa
 from swingspring_mj.theory._qcubic import turning_points_from_invariants
@@ -56,12 +56,12 @@ def _envelopes(env: ArrayLike, name: str = "env") -> NDArray[np.complex128]:
     try:
         e = np.asarray(env, dtype=complex)
     except (TypeError, ValueError):
-        raise SwingSpringError(
+        raise InputError(
             f"{name} = {env!r} is not numeric; give complex envelopes (a, b, c) in m with shape "
             "(3,) or (n, 3)"
         ) from None
     if e.ndim == 0 or e.shape[-1] != 3:
-        raise SwingSpringError(
+        raise InputError(
             f"{name} has shape {e.shape}; the last axis must hold (a, b, c) (length 3); pass an "
             "array of shape (3,) or (n, 3)"
         )
@@ -97,7 +97,7 @@ def rotating_frame_rhs(
     """
     e = _envelopes(env)
     if e.shape != (3,):
-        raise SwingSpringError(
+        raise InputError(
             f"env has shape {e.shape}; rotating_frame_rhs takes one state of shape (3,); loop "
             "over states or call omega_general/omega_lynch for arrays"
         )
@@ -284,12 +284,12 @@ def theta_lynch(
     if e.shape == (3,):
         return ClosedFormSolution(e, kappa).theta_lynch(tt)
     if e.ndim != 2 or tt.ndim != 1 or e.shape[0] != tt.shape[0]:
-        raise SwingSpringError(
+        raise InputError(
             f"env has shape {e.shape} and t has shape {tt.shape}; the sampled mode needs env of "
             "shape (n, 3) at the n times t (or pass initial envelopes of shape (3,))"
         )
     if tt.size < 7 or not np.all(np.diff(tt) > 0.0) or not np.all(np.isfinite(tt)):
-        raise SwingSpringError(
+        raise InputError(
             f"t must be finite, strictly increasing and hold at least 7 samples (got {tt.size}); "
             "sort the samples or pass initial envelopes of shape (3,) for the exact result"
         )
@@ -300,7 +300,7 @@ def theta_lynch(
         coarse = CubicSpline(tt[::2], omega[::2]).antiderivative()(tt[::2])
         est = float(np.max(np.abs(theta[::2] - (coarse - coarse[0])))) / 15.0
         if est > atol:
-            raise SwingSpringError(
+            raise InputError(
                 f"the integral of Omega_lynch on these samples is uncertain by about {est:.3g} "
                 f"rad (> atol = {atol:g} rad): the samples are too sparse for the precession "
                 "bursts; sample more finely, pass the initial envelopes (shape (3,)) for the "

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from swingspring_mj.core._envelopes import from_threewave, invariants
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 from swingspring_mj.theory._qcubic import jc_from_invariants, q_cubic, q_star
 
 __all__ = ["h_max", "realise", "scaled_invariants"]
@@ -29,7 +29,7 @@ __all__ = ["h_max", "realise", "scaled_invariants"]
 def _check_jc(jc: float) -> float:
     jc = float(jc)
     if not (math.isfinite(jc) and abs(jc) < 1.0):
-        raise SwingSpringError(
+        raise InputError(
             f"scaled angular momentum jc = 2J/N = {jc!r} is outside (-1, 1); |jc| = 1 is "
             "circular motion, where H_max = 0",
             parameter="jc",
@@ -55,14 +55,12 @@ def _check_realisation(jc: float, h: float, N: float, q: float | None) -> tuple[
     """``(h, q)`` clipped to their ranges, or a SwingSpringError naming the value at fault."""
     h = float(h)
     if not (math.isfinite(h) and abs(h) <= 1.0 + 1e-12):
-        raise SwingSpringError(
-            f"scaled energy h = H/H_max = {h!r} is outside [-1, 1]", parameter="h"
-        )
+        raise InputError(f"scaled energy h = H/H_max = {h!r} is outside [-1, 1]", parameter="h")
     if not (math.isfinite(N) and N > 0):
-        raise SwingSpringError(f"N = {N!r} m^2 must be positive and finite", parameter="N")
+        raise InputError(f"N = {N!r} m^2 must be positive and finite", parameter="N")
     q = q_star(jc) if q is None else float(q)
     if not (0.0 < q < 1.0 - abs(jc)):
-        raise SwingSpringError(f"q = {q!r} is outside (0, 1 - |jc|)", parameter="q")
+        raise InputError(f"q = {q!r} is outside (0, 1 - |jc|)", parameter="q")
     return max(-1.0, min(1.0, h)), q
 
 
@@ -94,7 +92,7 @@ def realise(
     H3 = 0.25 * h * h_max(jc, N)
     cos_phi = H3 / math.sqrt(A2 * B2 * W)
     if abs(cos_phi) > 1.0 + 1e-9:
-        raise SwingSpringError(
+        raise InputError(
             f"q = {q:g} is not between the turning points of the orbit (jc = {jc:g}, h = {h:g})",
             parameter="q",
         )
