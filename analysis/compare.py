@@ -207,6 +207,27 @@ def _equivalent_point_mass(params: SpringParams, options: Any) -> SpringParams:
     return params.with_frequencies(modes.swing_rad_s, modes.bounce_rad_s)
 
 
+def _spring_of(
+    engine: str, params: SpringParams, point_mass: SpringParams
+) -> tuple[SpringParams, bool]:
+    """The spring ``engine`` runs (the real one's parameters if it takes a real spring, else the
+    equivalent point mass) and whether it is the real spring."""
+    from swingspring_mj._engines import ENGINE_INFO
+
+    real = ENGINE_INFO[engine].real_spring
+    return (params if real else point_mass), real
+
+
+def _settings_of(engine: str, settings: dict[str, Any]) -> dict[str, Any]:
+    """The run settings of ``engine``: a time step only for an engine that has one (the
+    approximations solve their equations without one)."""
+    from swingspring_mj._engines import ENGINE_INFO
+
+    if ENGINE_INFO[engine].time_step is None:
+        return {**settings, "dt": None}
+    return settings
+
+
 def compare_engines(
     state: InitialState,
     params: SpringParams,
@@ -227,7 +248,8 @@ def compare_engines(
     duration, sample_dt : float
         Run length and sampling interval, s (the same for every engine).
     dt : float, optional
-        MuJoCo's RK4 step, s (caps the adaptive step of ``exact``/``cubic``).
+        MuJoCo's RK4 step, s (caps the adaptive step of ``exact``/``cubic``); the engines
+        without a time step (the approximations) run without it.
     engines : tuple of str, optional
         Engines to run, default :data:`~swingspring_mj.ENGINES`. ``closed-form`` off resonance
         is skipped with the reason.
@@ -254,7 +276,7 @@ def compare_engines(
     SwingSpringError
         For bad input (validated before any run), or when no engine could be measured.
     """
-    from swingspring_mj._engines import ENGINES, check_run, simulate
+    from swingspring_mj._engines import ENGINE_INFO, ENGINES, check_run, simulate
     from swingspring_mj.measure._measure import (
         EQUIVALENT_POINT_MASS,
         measure_precession,
@@ -273,7 +295,8 @@ def compare_engines(
     # validate everything, for every engine, before the first (long) run
     settings = {"duration": duration, "sample_dt": sample_dt, "dt": dt, "allow_long": allow_long}
     for name in names:
-        check_run(name, state, params if name == "mujoco" else point_mass, **settings)
+        spring, _ = _spring_of(name, params, point_mass)
+        check_run(name, state, spring, **_settings_of(name, settings))
 
     out: dict[str, EngineComparison] = {}
     runs: dict[str, tuple[Trajectory, PrecessionResult | None, dict[str, Any] | None]] = {}
@@ -286,11 +309,9 @@ def compare_engines(
                 continue
         start = time.perf_counter()
         try:
-            if name == "mujoco":
-                extra = {"options": options} if real_spring else {}
-                traj = simulate(name, state, params, **settings, **extra)
-            else:
-                traj = simulate(name, state, point_mass, **settings)
+            spring, real = _spring_of(name, params, point_mass)
+            extra = {"options": options} if real_spring and real else {}
+            traj = simulate(name, state, spring, **_settings_of(name, settings), **extra)
         except SwingSpringError as exc:
             first_error = first_error or exc
             out[name] = EngineComparison(name, error=f"run failed: {exc}")
@@ -305,7 +326,7 @@ def compare_engines(
             continue
         report["wall_time_s"] = time.perf_counter() - start
         if real_spring:
-            if name == "mujoco":
+            if ENGINE_INFO[name].real_spring:
                 report["spring_options"] = options.as_dict()
             else:
                 report["spring_model"] = EQUIVALENT_POINT_MASS

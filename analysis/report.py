@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 import swingspring_mj as ss
+from swingspring_mj._engines import ENGINE_INFO
 from swingspring_mj.analysis.paper_run import PaperRun
 from swingspring_mj.core._sampling import DEFAULT_DT
 
@@ -93,7 +94,7 @@ def _convergence(run: PaperRun, trajectories: dict, coarse_runs: dict) -> dict[s
         )
         setting = (
             {"dt": coarse.settings["dt"]}
-            if name == "mujoco"
+            if ENGINE_INFO[name].time_step == "fixed"
             else {"method": coarse.settings["method"], "step": coarse.settings["step"]}
         )
         out[name] = {

@@ -3,11 +3,21 @@
 from __future__ import annotations
 
 import importlib
-from collections.abc import Callable, Sequence
+import numbers
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any
 
-from swingspring_mj._run_checks import check_budget, check_result, estimate_run
+from swingspring_mj._run_checks import (
+    RunEstimate,
+    check_budget,
+    check_trajectory,
+    drift_bound,
+    estimate_cost,
+)
 from swingspring_mj.core._errors import InputError
+from swingspring_mj.core._options import SpringOptions
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
 from swingspring_mj.core._sampling import (
     DEFAULT_DT,
@@ -18,29 +28,288 @@ from swingspring_mj.core._sampling import (
 from swingspring_mj.core._state import PAPER_STATE, InitialState
 from swingspring_mj.core._trajectory import Trajectory
 
-__all__ = ["ENGINES", "check_result", "check_run", "estimate_run", "simulate", "simulate_batch"]
+__all__ = [
+    "ENGINES",
+    "ENGINE_INFO",
+    "Engine",
+    "check_engine_options",
+    "check_result",
+    "check_run",
+    "energy_bound",
+    "engine_info",
+    "estimate_run",
+    "simulate",
+    "simulate_batch",
+]
 
-# name -> (module, function); imported on first use, so listing the engines (the CLI's
-# choices, --help) costs nothing. A new engine is one line here plus its module.
-_RUNNERS: dict[str, tuple[str, str]] = {
-    "mujoco": ("swingspring_mj.core._mujoco_engine", "simulate_mujoco"),
-    "exact": ("swingspring_mj.core._exact", "simulate_exact"),
-    "cubic": ("swingspring_mj.core._cubic", "simulate_cubic"),
-    "modulation": ("swingspring_mj.theory._modulation", "simulate_modulation"),
-    "closed-form": ("swingspring_mj.theory._closed_form_engine", "simulate_closed_form"),
-    "modulation2": ("swingspring_mj.theory._normal_form2", "simulate_modulation2"),
-}
 
-ENGINES: tuple[str, ...] = tuple(_RUNNERS)
+@dataclass(frozen=True)
+class Engine:
+    """What one engine is: its runner, what it takes, what it returns, what it costs.
+
+    Attributes
+    ----------
+    name : str
+        The name ``simulate`` takes.
+    module, function : str
+        Where its runner ``function(state, params, *, duration, sample_dt, **options)`` lives;
+        imported on first use, so listing the engines costs nothing.
+    options : tuple of str
+        The keyword options it takes beyond ``duration``, ``sample_dt``, ``dt``, ``allow_long``;
+        any other is refused with this list.
+    time_step : {"fixed", "step_or_cap", None}
+        What ``dt`` is: the fixed step of its integrator (``mujoco``), the fixed step of the
+        symplectic integrator or the cap of the adaptive one (``exact``, ``cubic``), or
+        nothing (the approximations: a ``dt`` is refused, never ignored).
+    envelopes : bool
+        Its trajectories carry the envelopes ``A, B`` (the approximations).
+    adaptive : bool
+        It can integrate adaptively (``rtol``, ``atol``).
+    real_spring : bool
+        It takes a real spring (``options=SpringOptions(...)``); the others model the
+        paper's point mass only.
+    batched : bool
+        Its runner steps a batch of states in one call (``simulate_batch``).
+    watches_steps : bool
+        It checks the pivot at every step while it runs (the others are checked on the samples
+        and the chords between them).
+    cost : {"rk4", "splitting", "modulation", "closed_form"}
+        Its cost model in :func:`estimate_run` (:mod:`swingspring_mj._run_checks`).
+    drift_period : {"Z", "R"}
+        The period per which an adaptive run drifts by ``rtol`` (the fastest it resolves: the
+        vertical one of the rigid body, the pendular one of the envelopes).
+    conserved : {"energy", "N"}
+        What its equations conserve, which the result check watches: the energy, or the
+        envelopes' ``N`` (``modulation2``, whose energy is that of the reconstructed motion).
+    """
+
+    name: str
+    module: str
+    function: str
+    options: tuple[str, ...]
+    time_step: str | None
+    envelopes: bool
+    adaptive: bool
+    real_spring: bool
+    batched: bool
+    watches_steps: bool
+    cost: str
+    drift_period: str
+    conserved: str = "energy"
+
+    @property
+    def runner(self) -> Callable[..., Trajectory]:
+        return getattr(importlib.import_module(self.module), self.function)
+
+    def check_options(self, options: Mapping[str, Any]) -> None:
+        """Refuse an option this engine does not take, with its own list."""
+        unknown = [k for k in options if k not in self.options]
+        if unknown:
+            takes = f"its options: {', '.join(self.options)}" if self.options else "it takes none"
+            raise InputError(
+                f"the {self.name} engine takes no option {unknown[0]!r}; {takes}",
+                parameter=unknown[0],
+            )
+
+
+_ODE = ("method", "rtol", "atol", "max_step", "step", "scheme")
+_TABLE = (
+    # name, module, function, options, time step, envelopes, adaptive, real spring, batched,
+    # watches steps, cost, drift period
+    Engine(
+        "mujoco",
+        "swingspring_mj.core._mujoco_engine",
+        "simulate_mujoco",
+        ("nthread", "chunk_steps", "options", "integrator"),
+        "fixed",
+        False,
+        False,
+        True,
+        True,
+        True,
+        "rk4",
+        "Z",
+    ),
+    Engine(
+        "exact",
+        "swingspring_mj.core._exact",
+        "simulate_exact",
+        _ODE,
+        "step_or_cap",
+        False,
+        True,
+        False,
+        False,
+        True,
+        "splitting",
+        "Z",
+    ),
+    Engine(
+        "cubic",
+        "swingspring_mj.core._cubic",
+        "simulate_cubic",
+        _ODE,
+        "step_or_cap",
+        False,
+        True,
+        False,
+        False,
+        False,
+        "splitting",
+        "Z",
+    ),
+    Engine(
+        "modulation",
+        "swingspring_mj.theory._modulation",
+        "simulate_modulation",
+        ("rtol", "atol"),
+        None,
+        True,
+        True,
+        False,
+        False,
+        False,
+        "modulation",
+        "R",
+    ),
+    Engine(
+        "closed-form",
+        "swingspring_mj.theory._closed_form_engine",
+        "simulate_closed_form",
+        (),
+        None,
+        True,
+        False,
+        False,
+        False,
+        False,
+        "closed_form",
+        "R",
+    ),
+    Engine(
+        "modulation2",
+        "swingspring_mj.theory._normal_form2",
+        "simulate_modulation2",
+        ("rtol", "atol"),
+        None,
+        True,
+        True,
+        False,
+        False,
+        False,
+        "modulation",
+        "R",
+        "N",
+    ),
+)
+
+ENGINE_INFO: Mapping[str, Engine] = MappingProxyType({e.name: e for e in _TABLE})
+"""Engine name -> its :class:`Engine`. A new engine is one entry here plus its module."""
+
+ENGINES: tuple[str, ...] = tuple(ENGINE_INFO)
 """Engine names: the rigid body (``mujoco``, ``exact``) and the approximations."""
 
 
-def _runner(engine: str) -> Callable[..., Trajectory]:
-    module, function = _RUNNERS[engine]
-    return getattr(importlib.import_module(module), function)
+def engine_info(engine: object) -> Engine:
+    """The :class:`Engine` of the name ``engine``, else an :class:`InputError`."""
+    if not isinstance(engine, str) or engine not in ENGINE_INFO:
+        raise InputError(
+            f"unknown engine {engine!r}; choose one of {', '.join(ENGINES)}", parameter="engine"
+        )
+    return ENGINE_INFO[engine]
 
 
-_ADAPTIVE = ("exact", "cubic")
+def check_engine_options(engine: str, options: SpringOptions | None) -> None:
+    """Refuse a real spring (non-default ``options``) for an engine that models the point mass.
+
+    The reference and theory engines model the paper's point mass on a massless, lossless
+    spring only; running them with a coil, a finite bob or losses would silently ignore them.
+    """
+    if engine_info(engine).real_spring or options is None or options.is_point_mass:
+        return
+    takers = ", ".join(e.name for e in _TABLE if e.real_spring)
+    raise InputError(
+        f"the {engine} engine models the point-mass spring; the options ({options.describe()}) "
+        f"need the {takers} engine",
+        parameter="engine",
+    )
+
+
+def estimate_run(
+    engine: str,
+    params: SpringParams,
+    sampling: Sampling,
+    *,
+    dt: float | None = None,
+    nstates: int = 1,
+    options: Mapping[str, Any] | None = None,
+) -> RunEstimate:
+    """Samples, memory, steps and wall time of a run of ``engine`` (validated settings), by
+    its cost model (:func:`swingspring_mj._run_checks.estimate_cost`)."""
+    return estimate_cost(
+        engine_info(engine), params, sampling, dt=dt, nstates=nstates, options=options
+    )
+
+
+def check_result(traj: Trajectory) -> Trajectory:
+    """Refuse a trajectory that is not a result, with what its engine watches and delivers
+    (:func:`~swingspring_mj._run_checks.check_trajectory`); returns ``traj`` unchanged
+    otherwise."""
+    return check_trajectory(traj, engine_info(traj.engine))
+
+
+def energy_bound(traj: Trajectory) -> tuple[float, str]:
+    """The largest energy drift ``traj``'s integrator delivers, and why
+    (:func:`~swingspring_mj._run_checks.drift_bound`)."""
+    return drift_bound(traj, engine_info(traj.engine))
+
+
+def _kind(value: object) -> str:
+    name = type(value).__name__
+    return f"{value!r} ({'an' if name[0] in 'aeiou' else 'a'} {name})"
+
+
+def check_types(
+    state: object, params: object, options: object = None, allow_long: object = False
+) -> None:
+    """Refuse a value of the wrong type where a state, parameters, a real spring or a switch
+    belongs (``simulate("mujoco", "paper")``), naming the argument and what it takes."""
+    from swingspring_mj.core._options import SpringOptions
+
+    if not isinstance(state, InitialState):
+        raise InputError(
+            f"state = {_kind(state)} is not an initial state; give an InitialState (e.g. "
+            "PAPER_STATE, InitialState(pos, vel) or InitialState.from_array(six numbers))",
+            parameter="state",
+        )
+    if not isinstance(params, SpringParams):
+        raise InputError(
+            f"params = {_kind(params)} is not a spring; give SpringParams(m=, l=, g=, k=) "
+            "(e.g. PAPER_PARAMS)",
+            parameter="params",
+        )
+    if options is not None and not isinstance(options, SpringOptions):
+        raise InputError(
+            f"options = {_kind(options)} is not a real spring; give SpringOptions(...) (e.g. "
+            "SpringOptions(**fields) for a dict of its fields) or None for the point mass",
+            parameter="options",
+        )
+    if not isinstance(allow_long, bool):
+        raise InputError(
+            f"allow_long = {_kind(allow_long)} is not allowed: give True or False",
+            parameter="allow_long",
+        )
+
+
+def check_count(value: object, name: str, what: str) -> int:
+    """``value`` as a whole number >= 1 (a count of ``what``), else an :class:`InputError`."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral) or value < 1:
+        raise InputError(
+            f"{name} = {value!r} is not allowed: give a whole number of {what} >= 1 (or None "
+            "for the default)",
+            parameter=name,
+        )
+    return int(value)
 
 
 def check_run(
@@ -66,21 +335,33 @@ def check_run(
     ``options`` are the engine options of :func:`simulate` (they change the estimate).
     Returns the output sampling.
     """
-    if engine not in _RUNNERS:
-        raise InputError(
-            f"unknown engine {engine!r}; choose one of {', '.join(ENGINES)}", parameter="engine"
-        )
-    if options.get("options") is not None:  # a real spring (SpringOptions): mujoco only
-        from swingspring_mj.core._spring_options import check_engine_options
-
+    info = engine_info(engine)
+    info.check_options(options)
+    check_types(state, params, options.get("options"), allow_long)
+    for count, what in (("nthread", "threads"), ("chunk_steps", "steps")):
+        if options.get(count) is not None:
+            check_count(options[count], count, what)
+    if options.get("options") is not None:  # a real spring (SpringOptions)
         check_engine_options(engine, options["options"])
     state.check_for(params)
     sampling = Sampling.make(duration, sample_dt)
     if dt is not None:
+        if info.time_step is None:
+            stepped = ", ".join(e.name for e in _TABLE if e.time_step)
+            how = (
+                "it solves its equations with its own adaptive solver (rtol, atol)"
+                if info.adaptive
+                else "it evaluates its solution at the sample times"
+            )
+            raise InputError(
+                f"the {engine} engine takes no time step dt: {how}; leave dt unset, or use an "
+                f"engine with a time step ({stepped})",
+                parameter="dt",
+            )
         sampling.steps_per_sample(check_time_step(dt, params))
-    elif engine == "mujoco":
+    elif info.time_step == "fixed":
         sampling.steps_per_sample(DEFAULT_DT)
-    estimate = estimate_run(engine, params, sampling, dt=dt, nstates=nstates, options=options)
+    estimate = estimate_cost(info, params, sampling, dt=dt, nstates=nstates, options=options)
     check_budget(estimate, engine, allow_long=allow_long)
     return sampling
 
@@ -127,19 +408,24 @@ def simulate(
     """
     run = {"duration": duration, "sample_dt": sample_dt, "dt": dt, "allow_long": allow_long}
     check_run(engine, state, params, **run, **options)
-    if engine == "mujoco":
-        traj = _runner("mujoco")(
-            state, params, duration=duration, sample_dt=sample_dt, dt=dt, **options
-        )
-        return check_result(traj)
-    if dt is not None and engine in _ADAPTIVE:
-        # dt is the fixed step of the symplectic integrator, or caps the adaptive one
+    info = ENGINE_INFO[engine]
+    kw = _with_step(info, dt, options)
+    traj = info.runner(state, params, duration=duration, sample_dt=sample_dt, **kw)
+    return check_trajectory(traj, info)
+
+
+def _with_step(info: Engine, dt: float | None, options: dict[str, Any]) -> dict[str, Any]:
+    """The runner's keywords for the (checked) time step ``dt``: ``dt`` itself for a fixed-step
+    engine; for ``exact``/``cubic`` the fixed step of the symplectic integrator, or the cap of
+    the adaptive one; nothing for the approximations (``check_run`` refuses a given one)."""
+    if info.time_step == "fixed":
+        return {"dt": dt, **options}
+    if dt is not None and info.time_step == "step_or_cap":
         adaptive = options.get("method") not in (None, "symplectic") or bool(
             {"rtol", "atol"} & options.keys()
         )
-        options["max_step" if adaptive else "step"] = dt
-    traj = _runner(engine)(state, params, duration=duration, sample_dt=sample_dt, **options)
-    return check_result(traj)
+        return {**options, "max_step" if adaptive else "step": dt}
+    return dict(options)
 
 
 def simulate_batch(
@@ -168,9 +454,9 @@ def simulate_batch(
     run = {"duration": duration, "sample_dt": sample_dt, "dt": dt, "allow_long": allow_long}
     for state in states:
         check_run(engine, state, params, nstates=len(states), **run, **options)
-    if engine == "mujoco":
-        trajs = _runner("mujoco")(
-            states, params, duration=duration, sample_dt=sample_dt, dt=dt, **options
-        )
-        return [check_result(traj) for traj in trajs]
+    info = ENGINE_INFO[engine]
+    if info.batched:
+        kw = _with_step(info, dt, options)
+        trajs = info.runner(states, params, duration=duration, sample_dt=sample_dt, **kw)
+        return [check_trajectory(traj, info) for traj in trajs]
     return [simulate(engine, s, params, **run, **options) for s in states]

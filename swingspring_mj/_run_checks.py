@@ -1,8 +1,8 @@
 """What a run will cost before it starts, and whether its result is one after it ends.
 
-:func:`estimate_run` turns a run's settings into samples kept, memory, integrator steps and an
+:func:`estimate_cost` turns a run's settings into samples kept, memory, integrator steps and an
 estimated wall time from measured per-step costs; :func:`check_budget` refuses what cannot fit
-(unless ``allow_long``). :func:`check_result` refuses a finished trajectory whose energy drifted
+(unless ``allow_long``). :func:`check_trajectory` refuses a finished trajectory whose energy drifted
 beyond what its integrator delivers at its step, or whose bob passed through the pivot: such a
 run is not a result, whatever the engine.
 """
@@ -28,9 +28,9 @@ __all__ = [
     "MEMORY_BUDGET_BYTES",
     "RunEstimate",
     "check_budget",
-    "check_result",
-    "energy_bound",
-    "estimate_run",
+    "check_trajectory",
+    "drift_bound",
+    "estimate_cost",
     "mujoco_step_seconds",
 ]
 
@@ -133,8 +133,8 @@ def mujoco_step_seconds(segments: int = 1) -> float:
     return MUJOCO_STEP_SECONDS * bare(4 * max(1, int(segments))) / bare(4)
 
 
-def estimate_run(
-    engine: str,
+def estimate_cost(
+    engine: Any,
     params: SpringParams,
     sampling: Sampling,
     *,
@@ -151,7 +151,7 @@ def estimate_run(
     n = sampling.n
     memory = float(n) * BYTES_PER_SAMPLE * nstates
     duration = sampling.duration
-    if engine == "mujoco":
+    if engine.cost == "rk4":
         # without dt: the model's 1.25 ms (a segmented coil's default is at most 2.5 ms, so
         # this errs on the long side)
         step = dt or DEFAULT_DT
@@ -164,7 +164,7 @@ def estimate_run(
             steps * per_step,
             f"{steps:.3g} RK4 steps of {step:g} s at ~{per_step * 1e6:.3g} us each",
         )
-    if engine in ("exact", "cubic") and _adaptive(options):
+    if engine.cost == "splitting" and _adaptive(options):
         periods = duration / params.period_Z
         return RunEstimate(
             n,
@@ -174,7 +174,7 @@ def estimate_run(
             f"{periods:.3g} vertical periods of adaptive integration at "
             f"~{ADAPTIVE_PERIOD_SECONDS:g} s each",
         )
-    if engine in ("exact", "cubic"):
+    if engine.cost == "splitting":
         step, forces = _symplectic_step(params, sampling, dt, options)
         steps = duration / step
         per_step = forces * SYMPLECTIC_FORCE_SECONDS
@@ -185,7 +185,7 @@ def estimate_run(
             steps * per_step,
             f"{steps:.3g} symplectic steps of {step:g} s at ~{per_step * 1e6:.2g} us each",
         )
-    modulation = engine.startswith("modulation")  # the first- and second-order equations
+    modulation = engine.cost == "modulation"  # the first- and second-order equations
     per_sample = MODULATION_SAMPLE_SECONDS if modulation else CLOSED_FORM_SAMPLE_SECONDS
     return RunEstimate(
         n, memory, 0.0, n * per_sample, f"{n:.3g} samples at ~{per_sample * 1e6:g} us each"
@@ -233,7 +233,7 @@ def check_budget(estimate: RunEstimate, engine: str, *, allow_long: bool = False
 
 # ----------------------------------------------------------------------------- the result
 SAFETY = 100.0
-"""Margin of :func:`energy_bound` over each integrator's error law: large enough that no
+"""Margin of :func:`drift_bound` over each integrator's error law: large enough that no
 legitimate run is refused (large swings, detuned springs), small enough that a run through the
 pivot (energy errors of 3 % and 65 % in the cases of issue 14) never passes."""
 
@@ -243,16 +243,12 @@ ENERGY_FLOOR_IN_MGL = 1e-10
 ~1e-12 m g l in a long run that no integrator can avoid."""
 
 
-# engines whose ``energy`` is that of the reconstructed motion, which their equations do not
-# conserve: the result check watches the envelopes' N instead (conserved to rounding)
-_N_CONSERVING = ("modulation2",)
-
-
-def _conserved(traj: Trajectory) -> tuple[np.ndarray, str, str, float]:
-    """The quantity the engine's equations conserve: values (n,), name, unit and its
-    round-off floor (in that unit)."""
+def _conserved(traj: Trajectory, engine: Any) -> tuple[np.ndarray, str, str, float]:
+    """The quantity the engine's equations conserve (``engine.conserved``; an engine whose
+    ``energy`` is that of the reconstructed motion conserves the envelopes' N instead): values
+    (n,), name, unit and its round-off floor (in that unit)."""
     params = traj.params
-    if traj.engine in _N_CONSERVING and traj.envelopes is not None:
+    if engine.conserved == "N" and traj.envelopes is not None:
         from swingspring_mj.core._envelopes import invariants
 
         return invariants(traj.envelopes).N, "invariant N", "m^2", 1e-14 * params.l**2
@@ -260,7 +256,7 @@ def _conserved(traj: Trajectory) -> tuple[np.ndarray, str, str, float]:
     return traj.energy, "energy", "J", floor
 
 
-def energy_bound(traj: Trajectory) -> tuple[float, str]:
+def drift_bound(traj: Trajectory, engine: Any) -> tuple[float, str]:
     """Largest error ``max |E - E0|`` of the conserved quantity (the energy, J; ``N`` in m^2 for
     the second-order modulation equations) that the trajectory's integrator can deliver, and
     why, from its settings:
@@ -285,10 +281,10 @@ def energy_bound(traj: Trajectory) -> tuple[float, str]:
     (:data:`ENERGY_FLOOR_IN_MGL` ``m g l`` for the energy, ``1e-14 l^2`` for ``N``).
     """
     params, settings = traj.params, traj.settings
-    values, _, _, floor = _conserved(traj)
+    values, _, _, floor = _conserved(traj, engine)
     w = max(params.omega_Z, params.omega_R)
     duration = float(traj.t[-1]) if traj.n else 0.0
-    if traj.engine == "mujoco":
+    if engine.cost == "rk4":
         h = float(settings.get("dt", DEFAULT_DT))
         relative = SAFETY * (w * h) ** 5 * w * duration / 72.0
         why = f"RK4 at dt = {h:g} s loses ~(w dt)^5 w t / 72"
@@ -299,7 +295,7 @@ def energy_bound(traj: Trajectory) -> tuple[float, str]:
         relative = SAFETY * (w * h) ** scheme.order
         why = f"the order-{scheme.order} splitting at step {h:g} s keeps ~(w h)^{scheme.order}"
     elif "rtol" in settings:
-        period = params.period_Z if traj.engine in ("exact", "cubic") else params.period_R
+        period = params.period_Z if engine.drift_period == "Z" else params.period_R
         relative = SAFETY * float(settings["rtol"]) * max(1.0, duration / period)
         why = f"the adaptive integration at rtol = {settings['rtol']:g} drifts ~rtol per period"
     else:
@@ -341,9 +337,9 @@ def _closest_approach(traj: Trajectory, chords: bool) -> tuple[float, float]:
     return best, when
 
 
-def check_result(traj: Trajectory) -> Trajectory:
+def check_trajectory(traj: Trajectory, engine: Any) -> Trajectory:
     """Refuse a trajectory that is not a result: the bob passed within the pivot clearance,
-    or the energy drifted beyond :func:`energy_bound`. Returns ``traj`` unchanged otherwise.
+    or the energy drifted beyond :func:`drift_bound`. Returns ``traj`` unchanged otherwise.
 
     The same rule for every engine; ``mujoco`` and ``exact`` also watch every step while they
     run, the others are checked here on the samples and the straight chords between them. The
@@ -357,7 +353,7 @@ def check_result(traj: Trajectory) -> Trajectory:
             "swinging spring's range: start from a smaller initial state",
             parameter="state",
         )
-    closest, when = _closest_approach(traj, chords=traj.engine not in ("mujoco", "exact"))
+    closest, when = _closest_approach(traj, chords=not engine.watches_steps)
     if closest < pivot_clearance(params):
         raise through_pivot_error(
             when, params, f"the {traj.engine} run came within {closest:.3g} m of the pivot"
@@ -366,14 +362,14 @@ def check_result(traj: Trajectory) -> Trajectory:
         # a real spring (coil, losses): its energy may fall, and its step is checked against
         # the coil's fastest mode by the run itself (check_real_time_step)
         return traj
-    if traj.engine == "mujoco" and (traj.settings or {}).get("integrator", "RK4") != "RK4":
+    if "integrator" in engine.options and (traj.settings or {}).get("integrator", "RK4") != "RK4":
         # MuJoCo's first-order integrators (Euler, implicit, implicitfast; studied in
         # analysis/study_integrators.py) follow no energy law like RK4's: they drift or damp by
         # 0.3 % to 77 % over 1000 s of the paper's motion at 0.25 to 10 ms (docs/integrators.txt),
         # so an energy bound would either pass anything or refuse the runs under study
         return traj
-    bound, why = energy_bound(traj)
-    values, name, unit, _ = _conserved(traj)
+    bound, why = drift_bound(traj, engine)
+    values, name, unit, _ = _conserved(traj, engine)
     drift = float(np.max(np.abs(values - values[0])))
     if drift > bound:
         q0 = abs(float(values[0]))

@@ -20,13 +20,17 @@ from swingspring_mj import (
     SpringParams,
     SwingSpringError,
 )
-from swingspring_mj._engines import ENGINES, check_run, simulate
+from swingspring_mj._engines import (
+    ENGINES,
+    check_result,
+    check_run,
+    energy_bound,
+    estimate_run,
+    simulate,
+)
 from swingspring_mj._run_checks import (
     MAX_RUN_SECONDS,
     MEMORY_BUDGET_BYTES,
-    check_result,
-    energy_bound,
-    estimate_run,
     mujoco_step_seconds,
 )
 from swingspring_mj.cli import main

@@ -122,7 +122,7 @@ def test_impossible_geometry_is_refused():
 
 
 def test_other_engines_refuse_a_real_spring():
-    from swingspring_mj.core._spring_options import check_engine_options
+    from swingspring_mj._engines import check_engine_options
 
     check_engine_options("mujoco", SpringOptions(spring_mass_kg=0.1))
     check_engine_options("exact", SpringOptions())

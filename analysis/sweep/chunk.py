@@ -170,7 +170,7 @@ def _run_mujoco(points: list[dict[str, Any]], nthread: int | None) -> dict[int, 
                     out[p["index"]] = exc
     # the result check every engine gets through simulate(): an energy error beyond what RK4
     # delivers, or a pass through the pivot, is a failed run (its status says why), not data
-    from swingspring_mj._run_checks import check_result
+    from swingspring_mj._engines import check_result
 
     for index, traj in list(out.items()):
         if not isinstance(traj, Exception):
@@ -188,12 +188,13 @@ def _simulate(engine: str, p: dict[str, Any]):
     does not run: the error is :func:`check_engine_options`' refusal (a failed run); nor at a
     point that sets MuJoCo's integrator (not RK4), which the engine does not use.
     """
-    from swingspring_mj._engines import simulate
-    from swingspring_mj.core._spring_options import SpringOptions, check_engine_options
+    from swingspring_mj._engines import ENGINE_INFO, check_engine_options, simulate
+    from swingspring_mj.core._options import SpringOptions
 
+    info = ENGINE_INFO[engine]
     try:
         integrator = p.get("integrator") or "RK4"
-        if integrator != "RK4":
+        if integrator != "RK4" and "integrator" not in info.options:
             raise InputError(
                 f"the {engine} engine integrates its own equations, not MuJoCo's model: the "
                 f"integrator {integrator!r} applies to the mujoco engine only",
@@ -207,7 +208,8 @@ def _simulate(engine: str, p: dict[str, Any]):
             SpringParams(**p["params"]),
             duration=p["duration"],
             sample_dt=p["sample_dt"],
-            dt=p["dt"],
+            # a sweep's dt is the step of the engines that have one (sweeps/README.md)
+            dt=p["dt"] if info.time_step else None,
         )
     except SwingSpringError as exc:
         return exc

@@ -210,9 +210,11 @@ def _axes_values(f: SweepFile, axes_raw: dict[str, Any], mode: str):
 def _check_integrator_engines(f: SweepFile, engines: list[str], base: dict[str, Any]) -> None:
     """``integrator`` chooses MuJoCo's integrator: refused with any other engine, which steps
     its own equations with its own integrator (``dt`` is the one step setting they share)."""
+    from swingspring_mj._engines import ENGINE_INFO
+
     if "integrator" not in base:
         return
-    others = [e for e in engines if e != "mujoco"]
+    others = [e for e in engines if "integrator" not in ENGINE_INFO[e].options]
     if others:
         raise f.fail(
             ("base", "integrator"),
@@ -226,9 +228,10 @@ def _check_point_mass_engines(f: SweepFile, engines: list[str], points: list[dic
     """Refuse an engine that models the point mass only when *every* point is a real spring:
     none of its runs could succeed. (When some points are the point mass, its runs at the real
     spring's points are recorded as failed runs with the reason, and the others run.)"""
-    from swingspring_mj.core._spring_options import SpringOptions, check_engine_options
+    from swingspring_mj._engines import ENGINE_INFO, check_engine_options
+    from swingspring_mj.core._options import SpringOptions
 
-    others = [e for e in engines if e != "mujoco"]
+    others = [e for e in engines if not ENGINE_INFO[e].real_spring]
     if not others or not points or any(p.get("options") is None for p in points):
         return
     try:

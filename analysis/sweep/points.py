@@ -60,7 +60,6 @@ _PARAM_KEYS = ("tuning", "k", "m", "l", "g")
 _STATE_KEYS = ("J_over_N", "ydot0", "scale", "ic")
 _SAMPLING_KEYS = ("dt", "sample_dt", "duration", "k", "m")
 _OPTION_KEYS = (*OPTION_FIELDS, "air")
-_MASSIVE_COIL_SEGMENTS = 16  # as the command line's --segments: the default of a massive coil
 
 Fail = Callable[[tuple[str, ...], SwingSpringError], SwingSpringError]
 
@@ -116,7 +115,8 @@ def _options(v: dict[str, Any]):
     says, so a sweep over ``spring_mass`` from 0 stays valid. ``air = true`` is standard air;
     ``air_density``/``air_viscosity`` override either value.
     """
-    from swingspring_mj.core._spring_options import STANDARD_AIR, SpringOptions
+    from swingspring_mj.core._options import SpringOptions
+    from swingspring_mj.core._schema import STANDARD_AIR, default_segments
 
     if not any(key in v for key in OPTION_KEYS):
         return None
@@ -135,7 +135,7 @@ def _options(v: dict[str, Any]):
         if segments is not None:  # segments without a coil mass: SpringOptions says why
             kw["segments"] = int(segments)
     elif v["spring_mass"] != 0.0:
-        kw["segments"] = _MASSIVE_COIL_SEGMENTS if segments is None else int(segments)
+        kw["segments"] = default_segments(v["spring_mass"]) if segments is None else int(segments)
     options = SpringOptions(**kw)
     return None if options.is_point_mass else options
 

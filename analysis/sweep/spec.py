@@ -9,8 +9,25 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from swingspring_mj.core._errors import InputError
+from swingspring_mj.core._options import SpringOptions
+from swingspring_mj.core._params import SpringParams
+from swingspring_mj.core._schema import (
+    BOB_SHAPES,
+    DEFAULT_INTEGRATOR,
+    RunSettings,
+    options_of,
+)
+from swingspring_mj.core._schema import INTEGRATORS as _MUJOCO_INTEGRATORS
 
-__all__ = ["AXES", "DEFAULT_CHUNK_SIZE", "EXTRA", "INTEGRATORS", "SweepSpec"]
+__all__ = [
+    "AXES",
+    "BOB_SHAPES",
+    "DEFAULT_CHUNK_SIZE",
+    "DEFAULT_INTEGRATOR",
+    "EXTRA",
+    "INTEGRATORS",
+    "SweepSpec",
+]
 
 EXTRA = "sweep"
 """The optional dependency group of the sweep command: ``pip install 'swingspring-mj[sweep]'``."""
@@ -18,79 +35,69 @@ EXTRA = "sweep"
 DEFAULT_CHUNK_SIZE = 4
 """Points per chunk when the sweep file does not say."""
 
-AXES: dict[str, str] = {
-    "scale": "factor multiplying the base initial state (positions and velocities)",
-    "ydot0": "initial y velocity of the base state before scaling, m/s",
-    "J_over_N": "J/N of the base state at fixed N and vertical state (see sweeps/README.md)",
-    "m": "bob mass, kg",
-    "l": "equilibrium length, m",
-    "g": "gravity, m/s^2",
-    "k": "spring constant, N/m",
-    "tuning": "tuning ratio omega_Z / (2 omega_R) at fixed m, l, g (sets k = 4 tuning^2 m g / l)",
-    "duration": "simulated time, s",
-    "sample_dt": "output sampling interval, s",
-    "dt": "MuJoCo time step, s (caps the adaptive step of exact/cubic)",
-    # the real spring (issue 13; mujoco only): SpringOptions fields, see sweeps/README.md
-    "spring_mass": "mass of the coil, kg (0: massless spring)",
-    "segments": "segments of the coil model (default 16 for a massive coil; 1 when massless)",
-    "bending_stiffness": "bending stiffness of the whole coil B/L, N m/rad (0: bends freely)",
-    "bob_radius": "bob radius, m (0: point mass)",
-    "bob_height": "height of a cylindrical bob, m (0: its diameter)",
-    "coil_radius": "radius of the coil's windings, m (default 0.02)",
-    "air_density": "air density, kg/m^3 (0; 1.204 with air = true)",
-    "air_viscosity": "air dynamic viscosity, Pa s (0; 1.81e-5 with air = true)",
-    "damping": "internal damping of the whole spring (slide damping), N s/m",
+# the keys of the schema (SpringParams, RunSettings, SpringOptions): key -> (field, Option)
+_SCHEMA_KEYS = {
+    cls: {
+        opt.sweep_key: (name, opt)
+        for name, (opt, _) in options_of(cls).items()
+        if opt.sweep_key is not None
+    }
+    for cls in (SpringParams, RunSettings, SpringOptions)
 }
-"""Names that can be swept (``[axes]``) or fixed (``[base]``), with their meaning and unit."""
+# the sweep's own keys: key -> (meaning, CF unit, must be positive)
+_OWN_KEYS = {
+    "scale": ("factor multiplying the base initial state (positions and velocities)", "1", True),
+    "ydot0": ("initial y velocity of the base state before scaling, m/s", "m s-1", False),
+    "J_over_N": (
+        "J/N of the base state at fixed N and vertical state (see sweeps/README.md)",
+        "1",
+        False,
+    ),
+    "tuning": (
+        "tuning ratio omega_Z / (2 omega_R) at fixed m, l, g (sets k = 4 tuning^2 m g / l)",
+        "1",
+        True,
+    ),
+}
+_NUMERIC_OPTIONS = {
+    key: field_opt
+    for key, field_opt in _SCHEMA_KEYS[SpringOptions].items()
+    if field_opt[1].kind in ("float", "int")
+}
+_AXIS_KEYS: dict[str, tuple[str, str, bool]] = {
+    **{k: _OWN_KEYS[k] for k in ("scale", "ydot0", "J_over_N")},
+    **{
+        k: (o.help, o.cf_unit, o.bound == "positive")
+        for k, (_, o) in _SCHEMA_KEYS[SpringParams].items()
+    },
+    "tuning": _OWN_KEYS["tuning"],
+    **{
+        k: (o.help, o.cf_unit, o.bound == "positive")
+        for k, (_, o) in _SCHEMA_KEYS[RunSettings].items()
+    },
+    # the real spring (mujoco only): SpringOptions fields, see sweeps/README.md
+    **{k: (o.help, o.cf_unit, o.bound == "positive") for k, (_, o) in _NUMERIC_OPTIONS.items()},
+}
 
-UNITS: dict[str, str] = {
-    "scale": "1",
-    "ydot0": "m s-1",
-    "J_over_N": "1",
-    "m": "kg",
-    "l": "m",
-    "g": "m s-2",
-    "k": "N m-1",
-    "tuning": "1",
-    "duration": "s",
-    "sample_dt": "s",
-    "dt": "s",
-    "spring_mass": "kg",
-    "segments": "1",
-    "bending_stiffness": "N m rad-1",
-    "bob_radius": "m",
-    "bob_height": "m",
-    "coil_radius": "m",
-    "air_density": "kg m-3",
-    "air_viscosity": "Pa s",
-    "damping": "N s m-1",
-}
+AXES: dict[str, str] = {key: meaning for key, (meaning, _, _) in _AXIS_KEYS.items()}
+"""Names that can be swept (``[axes]``) or fixed (``[base]``), with their meaning and unit
+(generated from the schema, :mod:`swingspring_mj.core._schema`, and the sweep's own keys)."""
+
+UNITS: dict[str, str] = {key: unit for key, (_, unit, _) in _AXIS_KEYS.items()}
 """The unit of every axis, as the result file writes it (CF style)."""
 
-POSITIVE = {"scale", "m", "l", "g", "k", "tuning", "duration", "sample_dt", "dt"}
+POSITIVE = {key for key, (_, _, positive) in _AXIS_KEYS.items() if positive}
 SWEEP_KEYS = {"name", "description", "engines", "mode", "chunk_size"}
 BASE_ONLY = {"ic", "duration_scaling", "bob_shape", "air", "integrator"}
 OPTION_FIELDS: dict[str, str] = {
-    "spring_mass": "spring_mass_kg",
-    "segments": "segments",
-    "bending_stiffness": "bending_stiffness_nm_per_rad",
-    "bob_radius": "bob_radius_m",
-    "bob_shape": "bob_shape",
-    "bob_height": "bob_height_m",
-    "coil_radius": "coil_radius_m",
-    "air_density": "air_density_kg_m3",
-    "air_viscosity": "air_viscosity_pa_s",
-    "damping": "damping_ns_per_m",
+    key: name for key, (name, _) in _SCHEMA_KEYS[SpringOptions].items()
 }
 """Sweep-file key of a real-spring option -> its :class:`SpringOptions` field (``air`` aside:
 ``air = true`` is standard air, and ``air_density``/``air_viscosity`` override either value)."""
 OPTION_KEYS = frozenset(OPTION_FIELDS) | {"air"}
-BOB_SHAPES = ("sphere", "cylinder")
-INTEGRATORS = ("RK4", "Euler", "implicit", "implicitfast")
+INTEGRATORS = (DEFAULT_INTEGRATOR, *(n for n in _MUJOCO_INTEGRATORS if n != DEFAULT_INTEGRATOR))
 """MuJoCo's integrators by the names its XML uses (``integrator`` in ``[base]``, mujoco only;
-the model's RK4 when not given): the names of ``core._spring_options.INTEGRATORS``, kept here
-so that reading a sweep file loads no MuJoCo."""
-DEFAULT_INTEGRATOR = "RK4"
+the model's RK4, first, when not given)."""
 DURATION_SCALINGS = ("none", "inverse-scale")
 RANGE_KEYS = {"start", "stop", "num", "step", "spacing"}
 COMPONENTS = ("x", "y", "z", "vx", "vy", "vz")

@@ -114,7 +114,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except SwingSpringError as exc:
-        print(f"swingspring: error: {describe_error(exc)}", file=sys.stderr)
+        print(f"swingspring: error: {describe_error(exc, args)}", file=sys.stderr)
         return exit_status(exc)
     except KeyboardInterrupt:
         print("swingspring: interrupted; no output was written", file=sys.stderr)

@@ -9,35 +9,68 @@ from __future__ import annotations
 import argparse
 import json
 import math
+from collections.abc import Mapping, Sequence
+from types import MappingProxyType
 from typing import Any
 
 EXIT_RUN_FAILED = 1
 EXIT_BAD_INPUT = 2
 EXIT_INTERRUPTED = 130
 
-FLAGS: dict[str, str] = {
-    "m": "--mass",
-    "l": "--length",
-    "g": "--gravity",
-    "k": "--stiffness",
-    "state": "--ic",
-    "duration": "--duration",
-    "dt": "--dt",
-    "sample_dt": "--sample-dt",
-    "engine": "--engine",
-    "force": "--force",
-    "out": "--out",
-    "azimuth": "--azimuth",
-    "allow_long": "--allow-long",
-}
-"""Library parameter (``SwingSpringError.parameter``) -> the flag that sets it.
-
-Commands add their own entries with :func:`add_flags` when they register."""
+_FLAGS_DEST = "_library_flags"  # the namespace entry of a command's own parameter -> flag
 
 
-def add_flags(**flags: str) -> None:
-    """Register ``parameter=flag`` pairs of one command (e.g. ``exaggerate="--exaggerate"``)."""
-    FLAGS.update(flags)
+def _schema_flags() -> dict[str, str]:
+    """Library parameter -> flag of every schema field (spring, real spring, run)."""
+    from swingspring_mj.core._options import SpringOptions
+    from swingspring_mj.core._params import SpringParams
+    from swingspring_mj.core._schema import RunSettings, options_of
+
+    return {
+        name: opt.flag
+        for cls in (SpringParams, RunSettings, SpringOptions)
+        for name, (opt, _) in options_of(cls).items()
+        if opt.flag is not None
+    }
+
+
+FLAGS: Mapping[str, str] = MappingProxyType(
+    {
+        **_schema_flags(),
+        "state": "--ic",
+        "engine": "--engine",
+        "force": "--force",
+        "out": "--out",
+        "azimuth": "--azimuth",
+    }
+)
+"""Library parameter (``SwingSpringError.parameter``) -> the flag that sets it, for the flags
+every command shares (the schema's and a few more); read-only.
+
+A command's own flags are registered on its parser with :func:`add_flags` when it is built."""
+
+
+def add_flags(parser: argparse.ArgumentParser, **flags: str) -> None:
+    """Register ``parameter=flag`` pairs of one command on its parser (e.g.
+    ``exaggerate="--exaggerate"``); :func:`describe_error` finds them in the parsed namespace."""
+    known = dict(parser.get_default(_FLAGS_DEST) or {})
+    known.update(flags)
+    parser.set_defaults(**{_FLAGS_DEST: known})
+
+
+def command_flags(args: argparse.Namespace | None = None) -> dict[str, str]:
+    """Library parameter -> flag: :data:`FLAGS` and the flags of the command that parsed
+    ``args`` (of every command when ``args`` is None, which builds the whole parser)."""
+    if args is not None:
+        return {**FLAGS, **(getattr(args, _FLAGS_DEST, None) or {})}
+    from swingspring_mj.cli import build_parser
+
+    parser = build_parser()
+    out = dict(FLAGS)
+    for action in parser._subparsers._group_actions if parser._subparsers else ():
+        for sub in getattr(action, "choices", {}).values():
+            out.update(sub.get_default(_FLAGS_DEST) or {})
+    return out
 
 
 def exit_status(exc: Exception) -> int:
@@ -48,32 +81,66 @@ def exit_status(exc: Exception) -> int:
     return EXIT_RUN_FAILED if isinstance(exc, RunFailed) else EXIT_BAD_INPUT
 
 
-def describe_error(exc: Exception) -> str:
-    """The one-line message of a library error, with the flag of the value at fault."""
+def describe_error(exc: Exception, args: argparse.Namespace | None = None) -> str:
+    """The one-line message of a library error, with the flag of the value at fault (among the
+    flags of the command that parsed ``args``; of any command when not given)."""
     message = str(exc)
-    flag = FLAGS.get(getattr(exc, "parameter", None) or "")
+    flag = command_flags(args).get(getattr(exc, "parameter", None) or "")
     if flag and flag not in message:
         message = f"{message} (set with {flag})"
     return message
 
 
+def dest_of(flag: str) -> str:
+    """The namespace attribute of ``flag`` (as argparse makes it: ``--spring-mass`` ->
+    ``spring_mass``)."""
+    return flag.lstrip("-").replace("-", "_")
+
+
+def cli_default(opt: Any, default: Any) -> Any:
+    """The parser's default of a schema field (its own ``cli_default``, else the library's)."""
+    return default if opt.cli_default == "same" else opt.cli_default
+
+
+def add_options(
+    group: Any,
+    cls: type,
+    *,
+    names: Sequence[str] | None = None,
+    defaults: dict[str, Any] | None = None,
+    hidden: bool = False,
+) -> None:
+    """Arguments for the fields of the schema dataclass ``cls`` (``SpringParams``,
+    ``RunSettings``, ``SpringOptions``): flag, type, default, metavar and ``--help`` line from
+    each field's :class:`~swingspring_mj.core._schema.Option`.
+
+    ``names`` picks fields (in field order), ``defaults`` overrides the parser's default of some
+    (``duration=20.0``), ``hidden`` parses them without listing them in ``--help``.
+    """
+    from swingspring_mj.core._schema import format_number, options_of
+
+    for name, (opt, default) in options_of(cls).items():
+        if opt.flag is None or (names is not None and name not in names):
+            continue
+        value = (defaults or {}).get(name, cli_default(opt, default))
+        note = opt.note or (format_number(value) if isinstance(value, float) else "")
+        unit = f", {opt.unit}" if opt.unit else ""
+        text = f"{opt.description}{unit}" + (f" ({note})" if note else "")
+        kw: dict[str, Any] = {"help": argparse.SUPPRESS if hidden else text}
+        if opt.kind == "bool":
+            group.add_argument(opt.flag, action="store_true", **kw)
+        elif opt.kind == "choice":
+            group.add_argument(opt.flag, choices=opt.choices, default=value, **kw)
+        else:
+            kind = int if opt.kind == "int" else float
+            group.add_argument(opt.flag, type=kind, default=value, metavar=opt.metavar, **kw)
+
+
 def add_params(p: argparse.ArgumentParser) -> None:
     """``--mass --length --gravity --stiffness`` (default the paper's case)."""
-    g = p.add_argument_group("spring parameters (default: the paper's case)")
-    g.add_argument("--mass", type=float, default=1.0, metavar="M", help="bob mass, kg (1)")
-    g.add_argument(
-        "--length", type=float, default=1.0, metavar="L", help="equilibrium length, m (1)"
-    )
-    g.add_argument(
-        "--gravity", type=float, default=math.pi**2, metavar="G", help="gravity, m/s^2 (pi^2)"
-    )
-    g.add_argument(
-        "--stiffness",
-        type=float,
-        default=4 * math.pi**2,
-        metavar="K",
-        help="spring constant, N/m (4 pi^2)",
-    )
+    from swingspring_mj.core._params import SpringParams
+
+    add_options(p.add_argument_group("spring parameters (default: the paper's case)"), SpringParams)
 
 
 def add_ic(p: argparse.ArgumentParser | Any, help: str | None = None) -> None:
@@ -91,37 +158,12 @@ def add_ic(p: argparse.ArgumentParser | Any, help: str | None = None) -> None:
 
 def add_run(p: argparse.ArgumentParser, *, duration: float = 1000.0) -> None:
     """``--ic --duration --dt --sample-dt --allow-long``."""
+    from swingspring_mj.core._schema import RunSettings
+
     g = p.add_argument_group("run")
     add_ic(g)
-    g.add_argument(
-        "--duration",
-        type=float,
-        default=duration,
-        metavar="S",
-        help=f"simulated time, s ({duration:g})",
-    )
-    g.add_argument(
-        "--dt",
-        type=float,
-        default=None,
-        metavar="S",
-        help=(
-            "MuJoCo RK4 time step, s (0.00125; a segmented coil 0.0025 unless its fastest mode "
-            "needs less); the fixed step of exact/cubic"
-        ),
-    )
-    g.add_argument(
-        "--sample-dt",
-        type=float,
-        default=0.05,
-        metavar="S",
-        help="output sampling interval, s; a multiple of --dt (0.05)",
-    )
-    g.add_argument(
-        "--allow-long",
-        action="store_true",
-        help="run even beyond the budget (samples over 2 GiB, or an estimated hour of work)",
-    )
+    add_options(g, RunSettings, names=("duration", "dt"), defaults={"duration": duration})
+    add_options(g, RunSettings, names=("sample_dt", "allow_long"))
 
 
 def add_engine(p: argparse.ArgumentParser, *, what: str = "engine") -> None:
@@ -161,11 +203,10 @@ def run_settings(args: argparse.Namespace) -> dict[str, Any]:
 
     A duration that is not a whole number of sample intervals is not silently cut: after the
     run, :func:`note_duration` says that it ended at the last sample."""
+    from swingspring_mj.core._schema import RunSettings, options_of
+
     return {
-        "duration": args.duration,
-        "sample_dt": args.sample_dt,
-        "dt": args.dt,
-        "allow_long": args.allow_long,
+        name: getattr(args, dest_of(opt.flag)) for name, (opt, _) in options_of(RunSettings).items()
     }
 
 

@@ -26,12 +26,11 @@ from swingspring_mj.cli._common import (
 )
 from swingspring_mj.cli._spring_options import add_spring_options
 
-# the movie library's parameters (SwingSpringError.parameter) and the flags that set them
-add_flags(fps="--fps", speed="--speed", width="--width", height="--height", trail="--trail")
-
 
 def add_movie_command(p: argparse.ArgumentParser, *, trail: float, engine_help: str) -> None:
     """``--engine``, the run, the spring parameters and the movie options of a movie command."""
+    # the movie library's parameters (SwingSpringError.parameter) and the flags that set them
+    add_flags(p, fps="--fps", speed="--speed", width="--width", height="--height", trail="--trail")
     add_engine(p, what=engine_help)
     add_run(p)
     add_params(p)

@@ -32,7 +32,6 @@ def _check_params(args: argparse.Namespace) -> SpringParams | None:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``measure`` sub-command to the ``swingspring`` parser."""
-    add_flags(columns="--columns", units="--units", time_units="--time-units", method="--method")
     p = subparsers.add_parser(
         "measure",
         help="measure the precession per cycle of a stored or tracked trajectory file",
@@ -40,6 +39,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "errors of a trajectory file: the project's .npz/.csv or any CSV/TSV table with a "
         "header (e.g. a Tracker or OpenCV export of a filmed spring; x-y only is fine).",
     )
+    add_flags(p, columns="--columns", units="--units", time_units="--time-units", method="--method")
     p.add_argument("file", metavar="FILE", help=".npz, .csv, .tsv or .txt table")
     p.add_argument(
         "--columns",

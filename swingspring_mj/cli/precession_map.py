@@ -104,7 +104,6 @@ def run(args: argparse.Namespace) -> int:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``precession-map`` sub-command to the ``swingspring`` parser (once)."""
-    add_flags(grid="--grid", spot_checks="--spot-checks", sqrt_N="--amplitude")
     p = subparsers.add_parser(
         "precession-map",
         help="map of the precession per cycle over the scaled invariants, with MuJoCo checks",
@@ -114,6 +113,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "run the real spring; the map stays the point-mass closed form, so the differences are "
         "the real spring's effect and no tolerance is claimed for them.",
     )
+    add_flags(p, grid="--grid", spot_checks="--spot-checks", sqrt_N="--amplitude")
     p.add_argument("--out", required=True, metavar="FILE", help="figure: .png, .pdf or .svg")
     p.add_argument(
         "--grid",

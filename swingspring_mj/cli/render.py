@@ -20,8 +20,6 @@ from swingspring_mj.cli._movie_options import (
 )
 from swingspring_mj.cli._spring_options import check_spring_run
 
-add_flags(exaggerate="--exaggerate", view="--view", quality="--quality")
-
 
 def run(args: argparse.Namespace) -> int:
     """``swingspring render``: validate everything, simulate, render, encode."""
@@ -65,6 +63,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "side view of the stretching spring and a top view of the swing plane, a fading trail "
         "of the bob, and the time and the swing plane's azimuth (conic fit) overlaid.",
     )
+    add_flags(p, exaggerate="--exaggerate", view="--view", quality="--quality")
     add_movie_command(p, trail=8.0, engine_help="engine of the run")
     g = p.add_argument_group("scene")
     g.add_argument("--view", choices=VIEWS, default="both", help="cameras (both: side by side)")

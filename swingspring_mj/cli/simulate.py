@@ -37,7 +37,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from swingspring_mj._engines import check_run, simulate
+    from swingspring_mj._engines import ENGINE_INFO, check_run, simulate
     from swingspring_mj.core._io import TRAJECTORY_EXTENSIONS, check_output_path, write_trajectory
     from swingspring_mj.measure._measure import conservation_ratios
 
@@ -81,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
         print(f"real spring   {options.describe()}")
     print(f"samples       {traj.n} over {traj.duration:g} s (every {args.sample_dt:g} s)")
     step = (traj.settings or {}).get("dt")
-    if traj.engine == "mujoco" and step is not None:
+    if "integrator" in ENGINE_INFO[traj.engine].options and step is not None:
         given = "given" if args.dt is not None else "default"
         print(f"time step     {step:g} s ({traj.settings.get('integrator', 'RK4')}, {given})")
     print(f"energy        {e0:.10g} J ({traj.energy_kind})")

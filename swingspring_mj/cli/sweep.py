@@ -65,14 +65,6 @@ def run(args: argparse.Namespace) -> int:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``sweep`` sub-command to the ``swingspring`` parser."""
-    add_flags(
-        chunk_size="--chunk-size",
-        workers="--workers",
-        scheduler="--scheduler",
-        connect_timeout="--connect-timeout",
-        restart="--restart",
-        allow_long="--allow-long",
-    )
     p = subparsers.add_parser(
         "sweep",
         help="run a sweep file (engines x axes) into one NetCDF result, resumably",
@@ -80,6 +72,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "sweeps/README.md); finished chunks are saved, so an interrupted sweep resumes where it "
         "stopped; the result is one NetCDF file with a CSV table beside it. Needs the optional "
         f"dependencies: pip install 'swingspring-mj[{EXTRA}]'.",
+    )
+    add_flags(
+        p,
+        chunk_size="--chunk-size",
+        workers="--workers",
+        scheduler="--scheduler",
+        connect_timeout="--connect-timeout",
+        restart="--restart",
+        allow_long="--allow-long",
     )
     p.add_argument("file", metavar="SWEEP.toml", help="the sweep file")
     p.add_argument("--out", metavar="FILE.nc", help="result file (the .csv goes beside it)")

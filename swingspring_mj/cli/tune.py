@@ -9,26 +9,26 @@ import shlex
 from swingspring_mj.cli._common import add_flags, dumps
 from swingspring_mj.cli._spring_options import add_spring_options
 
-HELP = "the bob mass (or stiffness) that puts the bounce at twice the swing frequency"
-
-# tune's parameters (SwingSpringError.parameter) -> its flags
-add_flags(
-    rest_length_m="--rest-length",
-    stiffness_n_per_m="--stiffness",
-    bob_mass_kg="--bob-mass",
-    gravity_m_s2="--gravity",
-)
-
 
 def register(sub: argparse._SubParsersAction) -> None:
+    from swingspring_mj.cli import COMMANDS  # the one help line of the command
+
     p = sub.add_parser(
         "tune",
-        help=HELP,
+        help=COMMANDS["tune"][1],
         description="From what a builder can measure (the spring's stiffness, mass and "
         "unstretched length, the bob's shape), find the bob mass that makes the vertical mode "
         "twice the swing mode (or, with --bob-mass, the stiffness), from the linearised MuJoCo "
         "model. Prints the point-mass answer m = k L0 / (3 g) beside it, the sensitivity of "
         "the tuning and the simulate command of the tuned spring.",
+    )
+    # tune's parameters (SwingSpringError.parameter) -> its flags
+    add_flags(
+        p,
+        rest_length_m="--rest-length",
+        stiffness_n_per_m="--stiffness",
+        bob_mass_kg="--bob-mass",
+        gravity_m_s2="--gravity",
     )
     g = p.add_argument_group("the spring")
     g.add_argument(

@@ -27,6 +27,7 @@ from swingspring_mj.core._mujoco_gl import import_mujoco
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
 from swingspring_mj.core._physics import FULL_ENERGY_KIND, angular_momentum, full_energy
 from swingspring_mj.core._sampling import DEFAULT_DT, DEFAULT_SAMPLE_DT, Sampling, check_time_step
+from swingspring_mj.core._schema import DEFAULT_INTEGRATOR, INTEGRATORS
 from swingspring_mj.core._state import (
     PAPER_STATE,
     InitialState,
@@ -47,8 +48,6 @@ __all__ = [
     "simulate_mujoco",
 ]
 
-DEFAULT_INTEGRATOR = "RK4"
-"""The model's integrator (``models/swing_spring.xml``): the one every engine comparison uses."""
 
 _STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
 # Steps per rollout call and state: large enough that the per-call cost vanishes against the
@@ -130,8 +129,6 @@ def _check_slide(
 def check_integrator(name: object) -> str:
     """``name`` if it is one of MuJoCo's integrators (``RK4``, ``Euler``, ``implicit``,
     ``implicitfast``, spelled as MuJoCo's XML spells them), else a :class:`SwingSpringError`."""
-    from swingspring_mj.core._spring_options import INTEGRATORS
-
     if not isinstance(name, str) or name not in INTEGRATORS:
         raise InputError(
             f"integrator {name!r} is not one of MuJoCo's integrators; choose one of "
@@ -337,7 +334,7 @@ def simulate_mujoco(
     integrator : {"RK4", "Euler", "implicit", "implicitfast"}
         MuJoCo's integrator (default the model's RK4). The others are first order: they are
         there to study (``analysis/study_integrators.py``), not for results; the result check
-        of their runs watches the pivot only (see :func:`swingspring_mj._run_checks.check_result`).
+        of their runs watches the pivot only (see :func:`swingspring_mj._engines.check_result`).
 
     Returns
     -------
@@ -373,9 +370,9 @@ def simulate_mujoco(
     _install_warning_handler()
     model = build_model(params, timestep=dt)
     if integrator != DEFAULT_INTEGRATOR:
-        from swingspring_mj.core._spring_options import INTEGRATORS
+        from swingspring_mj.core._spring_options import INTEGRATORS as MJ_INTEGRATORS
 
-        model.opt.integrator = INTEGRATORS[integrator]
+        model.opt.integrator = MJ_INTEGRATORS[integrator]
     used = params_from_model(model)
     nthread = nthread or min(os.cpu_count() or 1, len(state_list))
     samples = _step(model, used, state_list, sampling, stride, nthread, chunk_steps)

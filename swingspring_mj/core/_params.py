@@ -13,17 +13,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from swingspring_mj.core._errors import InputError
-from swingspring_mj.core._validate import positive_finite
+from swingspring_mj.core._schema import check_value, option, options_of
 
 __all__ = ["PAPER_PARAMS", "SpringParams"]
 
-# (keyword, quantity in words, unit) of the four defining parameters
-_DEFINING = (
-    ("m", "mass m", "kg"),
-    ("l", "length l", "m"),
-    ("g", "gravity g", "m/s^2"),
-    ("k", "stiffness k", "N/m"),
-)
 # derived quantities that must be positive and finite (the engines divide by them and the
 # model places the pivot at 2 l): name in messages -> how to compute it
 _DERIVED: dict[str, Callable[[SpringParams], float]] = {
@@ -81,15 +74,58 @@ class SpringParams:
     ``omega_R = pi``, ``omega_Z = 2 pi`` and ``l0 = 0.75 m``.
     """
 
-    m: float = 1.0
-    l: float = 1.0
-    g: float = math.pi**2
-    k: float = 4.0 * math.pi**2
+    m: float = option(
+        1.0,
+        label="mass m",
+        unit="kg",
+        cf_unit="kg",
+        description="bob mass",
+        note="1",
+        bound="positive",
+        flag="--mass",
+        metavar="M",
+        sweep_key="m",
+    )
+    l: float = option(
+        1.0,
+        label="length l",
+        unit="m",
+        cf_unit="m",
+        description="equilibrium length",
+        note="1",
+        bound="positive",
+        flag="--length",
+        metavar="L",
+        sweep_key="l",
+    )
+    g: float = option(
+        math.pi**2,
+        label="gravity g",
+        unit="m/s^2",
+        cf_unit="m s-2",
+        description="gravity",
+        note="pi^2",
+        bound="positive",
+        flag="--gravity",
+        metavar="G",
+        sweep_key="g",
+    )
+    k: float = option(
+        4.0 * math.pi**2,
+        label="stiffness k",
+        unit="N/m",
+        cf_unit="N m-1",
+        description="spring constant",
+        note="4 pi^2",
+        bound="positive",
+        flag="--stiffness",
+        metavar="K",
+        sweep_key="k",
+    )
 
     def __post_init__(self) -> None:
-        for key, what, unit in _DEFINING:
-            value = positive_finite(getattr(self, key), what, unit, parameter=key)
-            object.__setattr__(self, key, value)
+        for key, (opt, _) in options_of(SpringParams).items():
+            object.__setattr__(self, key, check_value(key, opt, getattr(self, key)))
         if self.l0 <= 0.0:
             k_min = self.m * self.g / self.l
             raise InputError(

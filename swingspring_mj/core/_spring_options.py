@@ -57,7 +57,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
@@ -65,11 +65,13 @@ from numpy.typing import NDArray
 from swingspring_mj.core._errors import InputError, RunFailed
 from swingspring_mj.core._model import build_model, pivot_height
 from swingspring_mj.core._mujoco_gl import import_mujoco
+from swingspring_mj.core._options import POINT_MASS, SpringOptions
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
 from swingspring_mj.core._sampling import DEFAULT_DT, DEFAULT_SAMPLE_DT, Sampling, check_time_step
+from swingspring_mj.core._schema import INTEGRATORS as INTEGRATOR_NAMES
+from swingspring_mj.core._schema import MAX_SEGMENTS, STANDARD_AIR
 from swingspring_mj.core._state import PAPER_STATE, InitialState, paper_to_qpos_qvel
 from swingspring_mj.core._trajectory import Trajectory
-from swingspring_mj.core._validate import non_negative_finite
 
 mujoco = import_mujoco()  # whatever MUJOCO_GL holds: computing needs no GL
 
@@ -82,7 +84,6 @@ __all__ = [
     "RealRun",
     "SpringOptions",
     "apply_spring_options",
-    "check_engine_options",
     "check_real_time_step",
     "coil_points",
     "default_real_time_step",
@@ -95,18 +96,15 @@ __all__ = [
     "simulate_real_spring",
 ]
 
-STANDARD_AIR = {"density_kg_m3": 1.204, "viscosity_pa_s": 1.81e-5}
-"""Air at 20 degC and 1 atm: density 1.204 kg/m^3, dynamic viscosity 1.81e-5 Pa s."""
-
-MAX_SEGMENTS = 256
-BOB_SHAPES = ("sphere", "cylinder")
-INTEGRATORS = {
-    "Euler": mujoco.mjtIntegrator.mjINT_EULER,
-    "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
-    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
-    "RK4": mujoco.mjtIntegrator.mjINT_RK4,
+_ENUM_NAMES = {
+    "Euler": "mjINT_EULER",
+    "implicit": "mjINT_IMPLICIT",
+    "implicitfast": "mjINT_IMPLICITFAST",
+    "RK4": "mjINT_RK4",
 }
-"""MuJoCo's integrators by the names its XML uses."""
+INTEGRATORS = {name: getattr(mujoco.mjtIntegrator, _ENUM_NAMES[name]) for name in INTEGRATOR_NAMES}
+"""MuJoCo's integrators (the names of :data:`~swingspring_mj.core._schema.INTEGRATORS`, as its
+XML spells them) -> its enum."""
 
 ENERGY_KIND = (
     "MuJoCo's data.energy (gravity + joint springs + kinetic) of the whole model (coil, bob) "
@@ -139,183 +137,6 @@ the chain's energy falls by 3.6e-6 of itself over 1000 s at 1.25 ms, 1.9e-5 at 2
 step"."""
 _DIVERGED_IN_L = 100.0
 _STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
-
-
-@dataclass(frozen=True)
-class SpringOptions:
-    """What a real swinging spring adds to the paper's point mass on a massless spring.
-
-    Every field is in SI units and validated on construction; ``SpringOptions()`` is the paper's
-    idealisation (and builds the unchanged XML model).
-
-    Parameters
-    ----------
-    spring_mass_kg : float
-        Mass ``M`` of the coil, kg (0: massless).
-    segments : int
-        Number ``n`` of segments the coil is cut into (1 for a massless coil).
-    bending_stiffness_nm_per_rad : float
-        Bending stiffness of the whole coil ``B / L``, N m/rad (0: bends freely); each inner
-        joint gets ``n`` times it.
-    bob_radius_m : float
-        Radius of the bob, m (0: point mass).
-    bob_shape : {"sphere", "cylinder"}
-        Shape of a finite bob; a cylinder hangs with its axis vertical.
-    bob_height_m : float
-        Height of a cylindrical bob, m (0: its diameter).
-    coil_radius_m : float
-        Radius of the coil's windings, m: the rotary inertia of the coil's node masses and the
-        radius of its air-drag geoms (massive coil only).
-    air_density_kg_m3, air_viscosity_pa_s : float
-        Air density (kg/m^3) and dynamic viscosity (Pa s) for MuJoCo's ellipsoid fluid model
-        (0, 0: no air). :meth:`with_standard_air` sets :data:`STANDARD_AIR`.
-    damping_ns_per_m : float
-        Internal damping of the whole spring, N s/m (force per unit stretch rate).
-    """
-
-    spring_mass_kg: float = 0.0
-    segments: int = 1
-    bending_stiffness_nm_per_rad: float = 0.0
-    bob_radius_m: float = 0.0
-    bob_shape: str = "sphere"
-    bob_height_m: float = 0.0
-    coil_radius_m: float = 0.02
-    air_density_kg_m3: float = 0.0
-    air_viscosity_pa_s: float = 0.0
-    damping_ns_per_m: float = 0.0
-
-    def __post_init__(self) -> None:
-        # the field name is the parameter the CLI maps to its flag
-        checks = {
-            "spring_mass_kg": ("spring mass", "kg"),
-            "bending_stiffness_nm_per_rad": ("bending stiffness", "N m/rad"),
-            "bob_radius_m": ("bob radius", "m"),
-            "bob_height_m": ("bob height", "m"),
-            "coil_radius_m": ("coil radius", "m"),
-            "air_density_kg_m3": ("air density", "kg/m^3"),
-            "air_viscosity_pa_s": ("air viscosity", "Pa s"),
-            "damping_ns_per_m": ("spring damping", "N s/m"),
-        }
-        for attr, (name, unit) in checks.items():
-            value = non_negative_finite(getattr(self, attr), name, unit, parameter=attr)
-            object.__setattr__(self, attr, value)
-        n = self.segments
-        if (
-            isinstance(n, bool)
-            or not isinstance(n, (int, np.integer))
-            or not 1 <= n <= MAX_SEGMENTS
-        ):
-            raise InputError(
-                f"segments = {n!r} is not allowed: give a whole number from 1 to {MAX_SEGMENTS}",
-                parameter="segments",
-            )
-        object.__setattr__(self, "segments", int(n))
-        if self.spring_mass_kg == 0.0 and self.segments > 1:
-            raise InputError(
-                f"segments = {self.segments} needs a massive coil: a massless spring is one "
-                "segment; give a spring mass > 0 kg or one segment",
-                parameter="spring_mass_kg",
-            )
-        if self.bob_shape not in BOB_SHAPES:
-            raise InputError(
-                f"bob shape {self.bob_shape!r} is not known; choose one of {', '.join(BOB_SHAPES)}",
-                parameter="bob_shape",
-            )
-        if self.has_air and self.bob_radius_m == 0.0:
-            raise InputError(
-                "air drag acts on the bob's shape, but the bob is a point (bob radius 0); give "
-                "a bob radius > 0 m together with the air",
-                parameter="bob_radius_m",
-            )
-        if self.spring_mass_kg > 0.0 and self.coil_radius_m == 0.0:
-            raise InputError(
-                "a massive coil needs a coil radius > 0 m (the rotary inertia of its windings)",
-                parameter="coil_radius_m",
-            )
-
-    def describe(self) -> str:
-        """The non-default fields in words (``"spring mass 0.1 kg, 4 segments"``)."""
-        parts = []
-        for f in fields(self):
-            value = getattr(self, f.name)
-            if value == f.default:
-                continue
-            label, unit = _DESCRIPTIONS[f.name]
-            if f.name == "segments":
-                parts.append(f"{value} segments")
-            elif f.name == "bob_shape":
-                parts.append(f"{value} bob")
-            else:
-                parts.append(f"{label} {value:g} {unit}")
-        return ", ".join(parts) or "none (the point mass)"
-
-    # -------------------------------------------------------------------------------- helpers
-    @classmethod
-    def with_standard_air(cls, **kwargs: float) -> SpringOptions:
-        """Options with :data:`STANDARD_AIR` (other fields as keyword arguments)."""
-        return cls(
-            air_density_kg_m3=STANDARD_AIR["density_kg_m3"],
-            air_viscosity_pa_s=STANDARD_AIR["viscosity_pa_s"],
-            **kwargs,
-        )
-
-    @property
-    def is_point_mass(self) -> bool:
-        """True for the paper's idealisation (every field at its default)."""
-        return self == SpringOptions()
-
-    @property
-    def has_air(self) -> bool:
-        return self.air_density_kg_m3 > 0.0 or self.air_viscosity_pa_s > 0.0
-
-    @property
-    def bob_height(self) -> float:
-        """Height of a cylindrical bob, m (its diameter when not given)."""
-        return self.bob_height_m or 2.0 * self.bob_radius_m
-
-    def bob_inertia(self, m: float) -> NDArray[np.float64]:
-        """Principal moments of inertia of the bob about its centre (x, y, z), kg m^2."""
-        r = self.bob_radius_m
-        if self.bob_shape == "sphere":
-            return np.full(3, 0.4 * m * r**2)
-        h = self.bob_height
-        across = m * (3.0 * r**2 + h**2) / 12.0
-        return np.array([across, across, 0.5 * m * r**2])
-
-    def as_dict(self) -> dict[str, float | int | str]:
-        """The fields, JSON-serialisable."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
-
-
-POINT_MASS = SpringOptions()
-
-_DESCRIPTIONS = {
-    "spring_mass_kg": ("spring mass", "kg"),
-    "segments": ("segments", ""),
-    "bending_stiffness_nm_per_rad": ("bending stiffness", "N m/rad"),
-    "bob_radius_m": ("bob radius", "m"),
-    "bob_shape": ("bob shape", ""),
-    "bob_height_m": ("bob height", "m"),
-    "coil_radius_m": ("coil radius", "m"),
-    "air_density_kg_m3": ("air density", "kg/m^3"),
-    "air_viscosity_pa_s": ("air viscosity", "Pa s"),
-    "damping_ns_per_m": ("spring damping", "N s/m"),
-}
-
-
-def check_engine_options(engine: str, options: SpringOptions | None) -> None:
-    """Refuse a real spring (non-default ``options``) for an engine other than ``mujoco``.
-
-    The reference and theory engines model the paper's point mass on a massless, lossless
-    spring only; running them with a coil, a finite bob or losses would silently ignore them.
-    """
-    if engine == "mujoco" or options is None or options.is_point_mass:
-        return
-    raise InputError(
-        f"the {engine} engine models the point-mass spring; the options ({options.describe()}) "
-        "need the mujoco engine",
-        parameter="engine",
-    )
 
 
 # ------------------------------------------------------------------------------ the geometry

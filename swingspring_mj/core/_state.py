@@ -22,6 +22,7 @@ from swingspring_mj.core._envelopes import envelopes_from_state
 from swingspring_mj.core._errors import InputError, RunFailed
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._physics import full_energy
+from swingspring_mj.core._validate import finite
 
 __all__ = [
     "PAPER_STATE",
@@ -58,7 +59,16 @@ class InitialState:
 
     def __post_init__(self) -> None:
         for name, value in (("position", self.pos), ("velocity", self.vel)):
-            arr = np.asarray(value, dtype=float)
+            try:
+                if isinstance(value, (str, bytes, dict)):
+                    raise TypeError
+                arr = np.asarray(value, dtype=float)
+            except (TypeError, ValueError):
+                raise InputError(
+                    f"initial {name} {value!r} is not three numbers; give (x, y, z) in "
+                    f"{'m' if name == 'position' else 'm/s'}",
+                    parameter="state",
+                ) from None
             if arr.shape != (3,):
                 raise InputError(
                     f"initial {name} {value!r} must have exactly 3 components (x, y, z)",
@@ -88,7 +98,8 @@ class InitialState:
         return np.array([*self.pos, *self.vel], dtype=float)
 
     def scaled(self, factor: float) -> InitialState:
-        """The state with positions and velocities multiplied by ``factor``."""
+        """The state with positions and velocities multiplied by ``factor`` (a number)."""
+        factor = finite(factor, "scale factor", "", parameter="factor")
         return InitialState.from_array(self.as_array() * factor)
 
     def check_for(self, params: SpringParams) -> None:

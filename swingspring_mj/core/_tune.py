@@ -31,6 +31,7 @@ from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._model import build_model
 from swingspring_mj.core._mujoco_gl import import_mujoco
 from swingspring_mj.core._params import SpringParams
+from swingspring_mj.core._schema import default_segments
 from swingspring_mj.core._spring_options import (
     POINT_MASS,
     SpringOptions,
@@ -318,7 +319,7 @@ def tune(
         )
     if segments is None:
         spring_mass_kg = SpringOptions(spring_mass_kg=spring_mass_kg).spring_mass_kg  # checked
-        segments = 16 if spring_mass_kg > 0.0 else 1
+        segments = default_segments(spring_mass_kg)
     options = SpringOptions(
         spring_mass_kg=spring_mass_kg,
         segments=segments,

@@ -8,15 +8,28 @@ import math
 
 from swingspring_mj.core._errors import InputError
 
-__all__ = ["finite", "non_negative_finite", "positive_finite"]
+__all__ = ["finite", "is_number", "non_negative_finite", "positive_finite"]
+
+
+def is_number(value: object) -> bool:
+    """True for a real number (int, float, a numpy scalar or 0-d array), False for a bool, a
+    string, a container: a quantity is never ``True`` or ``"10"`` (which ``float`` accepts)."""
+    if isinstance(value, (bool, str, bytes, bytearray, dict, list, tuple, set)):
+        return False
+    if getattr(value, "dtype", None) is not None and value.dtype.kind not in "iuf":
+        return False  # a numpy bool, string or object
+    return hasattr(value, "__float__")
 
 
 def _number(value: object, what: str, unit: str, parameter: str | None) -> float:
     try:
+        if not is_number(value):
+            raise TypeError
         v = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError, OverflowError):
         raise InputError(
-            f"{what} = {value!r} is not a number; give a finite value in {unit}",
+            f"{what} = {value!r} is not a number; give a finite value"
+            + (f" in {unit}" if unit else ""),
             parameter=parameter,
         ) from None
     return v
