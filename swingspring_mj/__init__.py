@@ -1,8 +1,10 @@
 """swingspring-mj: the resonant swinging spring of Holm & Lynch in MuJoCo, with reference engines.
 
 This namespace is the core API, in physical units (s, m, kg, rad/s): parameters and states,
-``simulate`` / ``simulate_batch`` over the engines, ``Trajectory``, ``measure_precession`` and its
-result, the MJCF model, file I/O, errors and warnings. The theory (envelopes, modulation
+the real spring (``SpringOptions``, ``tune``, ``small_oscillations``, ``write_model``),
+``simulate`` / ``simulate_batch`` over the engines (``ENGINE_INFO``), ``Trajectory``,
+``measure_precession`` and its result, the MJCF model, file I/O, errors (``InputError``,
+``RunFailed``) and warnings. The theory (envelopes, modulation
 equations, closed form, rotating frame) is :mod:`swingspring_mj.theory`; the measurement's
 building blocks (conic fit, instantaneous ellipse) are :mod:`swingspring_mj.measure`.
 
@@ -34,7 +36,17 @@ _EXPORTS = {
     "build_spec": "swingspring_mj.core._model",
     "params_from_model": "swingspring_mj.core._model",
     "model_path": "swingspring_mj.core._model",
+    "SpringOptions": "swingspring_mj.core._options",
+    "RunSettings": "swingspring_mj.core._schema",
+    "tune": "swingspring_mj.core._tune",
+    "TuneResult": "swingspring_mj.core._tune",
+    "small_oscillations": "swingspring_mj.core._tune",
+    "Modes": "swingspring_mj.core._tune",
+    "model_spec": "swingspring_mj.core._mjcf",
+    "write_model": "swingspring_mj.core._mjcf",
     "ENGINES": "swingspring_mj._engines",
+    "ENGINE_INFO": "swingspring_mj._engines",
+    "Engine": "swingspring_mj._engines",
     "check_run": "swingspring_mj._engines",
     "simulate": "swingspring_mj._engines",
     "simulate_batch": "swingspring_mj._engines",

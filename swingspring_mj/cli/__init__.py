@@ -41,6 +41,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     ),
     "compare": ("compare", "run every engine from one state and compare them with mujoco"),
     "tune": ("tune", "the bob mass (or stiffness) that makes a real spring resonant"),
+    "model": ("model", "write the MJCF file of a spring (point mass or real) for MuJoCo's viewer"),
     "sweep": ("sweep", "run a sweep file (engines x axes) into one NetCDF result, resumably"),
     "precession-map": (
         "precession_map",
