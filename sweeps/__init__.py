@@ -13,7 +13,7 @@ import tomllib
 from importlib import resources
 from pathlib import Path
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 
 __all__ = ["example_description", "example_names", "example_path", "examples_dir", "readme_path"]
 
@@ -40,12 +40,12 @@ def example_path(name: str) -> Path:
 
     Raises
     ------
-    SwingSpringError
+    InputError
         For a name that is no shipped example; the message lists the known ones.
     """
     names = example_names()
     if name not in names:
-        raise SwingSpringError(
+        raise InputError(
             f"no example sweep is called {name!r}; the shipped examples are "
             f"{', '.join(names)} (swingspring sweep --list-examples describes them)",
             parameter="example",

@@ -31,7 +31,7 @@ from swingspring_mj.analysis.sweep.spec import (
     SweepSpec,
     describe,
 )
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._state import PAPER_STATE
 
 __all__ = ["load_sweep", "parse_sweep"]
@@ -58,9 +58,9 @@ def load_sweep(
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise SwingSpringError(f"sweep file {str(path)!r} does not exist") from None
+        raise InputError(f"sweep file {str(path)!r} does not exist") from None
     except (OSError, UnicodeDecodeError) as exc:
-        raise SwingSpringError(f"cannot read the sweep file {str(path)!r}: {exc}") from None
+        raise InputError(f"cannot read the sweep file {str(path)!r}: {exc}") from None
     return parse_sweep(text, str(path), allow_long=allow_long, duration=duration)
 
 
@@ -148,17 +148,17 @@ def _override_duration(
 ) -> dict[str, Any]:
     """``[base]`` with ``duration`` (s) in place of the file's; refused for a swept duration."""
     if isinstance(duration, bool) or not isinstance(duration, (int, float)):
-        raise SwingSpringError(
+        raise InputError(
             f"duration {duration!r} is not allowed: give a number of seconds",
             parameter="duration",
         )
     if not (math.isfinite(duration) and duration > 0):
-        raise SwingSpringError(
+        raise InputError(
             f"duration = {duration!r} s is not allowed: it must be positive and finite",
             parameter="duration",
         )
     if "duration" in axes_raw:
-        raise SwingSpringError(
+        raise InputError(
             f"{source}: the duration is swept in [axes], so it cannot be replaced by one "
             "value; run the file as it is, or edit its [axes] duration",
             parameter="duration",
@@ -246,9 +246,11 @@ def _axes_values(f: SweepFile, axes_raw: dict[str, Any], mode: str):
 def _check_integrator_engines(f: SweepFile, engines: list[str], base: dict[str, Any]) -> None:
     """``integrator`` chooses MuJoCo's integrator: refused with any other engine, which steps
     its own equations with its own integrator (``dt`` is the one step setting they share)."""
+    from swingspring_mj._engines import ENGINE_INFO
+
     if "integrator" not in base:
         return
-    others = [e for e in engines if e != "mujoco"]
+    others = [e for e in engines if "integrator" not in ENGINE_INFO[e].options]
     if others:
         raise f.fail(
             ("base", "integrator"),
@@ -262,9 +264,10 @@ def _check_point_mass_engines(f: SweepFile, engines: list[str], points: list[dic
     """Refuse an engine that models the point mass only when *every* point is a real spring:
     none of its runs could succeed. (When some points are the point mass, its runs at the real
     spring's points are recorded as failed runs with the reason, and the others run.)"""
-    from swingspring_mj.core._spring_options import SpringOptions, check_engine_options
+    from swingspring_mj._engines import ENGINE_INFO, check_engine_options
+    from swingspring_mj.core._options import SpringOptions
 
-    others = [e for e in engines if e != "mujoco"]
+    others = [e for e in engines if not ENGINE_INFO[e].real_spring]
     if not others or not points or any(p.get("options") is None for p in points):
         return
     try:

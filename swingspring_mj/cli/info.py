@@ -97,11 +97,11 @@ def real_spring_info(params, options) -> dict[str, Any]:
 
 def run(args: argparse.Namespace) -> int:
     if args.model_path is not None:
-        from swingspring_mj.core._errors import SwingSpringError
+        from swingspring_mj.core._errors import InputError
         from swingspring_mj.core._model import model_path
 
         if real_spring_asked(args):  # the shipped file is the paper's point mass
-            raise SwingSpringError(
+            raise InputError(
                 "--model-path prints the shipped MJCF file, the paper's point mass; leave out "
                 "the real-spring options (a real spring's model is built by simulate and render)"
             )

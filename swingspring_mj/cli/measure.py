@@ -15,7 +15,7 @@ from importlib import resources
 from pathlib import Path
 
 from swingspring_mj.cli._common import add_flags
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.measure._units import LENGTH_UNITS, METHODS, TIME_UNITS
 
@@ -51,17 +51,17 @@ def _input_of(args: argparse.Namespace) -> tuple[str | Path, str | None, str]:
     """The file to measure, its position unit and the title of its plot."""
     if args.sample:
         if args.file is not None:
-            raise SwingSpringError(
+            raise InputError(
                 f"give a file ({args.file!r}) or --sample (the shipped sample), not both"
             )
         if args.units or args.time_units or args.columns:
-            raise SwingSpringError(
+            raise InputError(
                 "--sample reads the shipped sample with its own columns and units (t s, x y "
                 f"{SAMPLE_UNITS}); leave out --columns, --units and --time-units"
             )
         return sample_path(), SAMPLE_UNITS, f"{SAMPLE_NAME} (the shipped sample)"
     if args.file is None:
-        raise SwingSpringError(
+        raise InputError(
             "give the trajectory file to measure, or --sample for the shipped tracked sample "
             "(--write-sample FILE.csv copies it out)"
         )
@@ -71,7 +71,7 @@ def _input_of(args: argparse.Namespace) -> tuple[str | Path, str | None, str]:
 def _check_params(args: argparse.Namespace) -> SpringParams | None:
     if args.length is None:
         if any(v is not None for v in (args.gravity, args.stiffness, args.mass)):
-            raise SwingSpringError(
+            raise InputError(
                 "--gravity, --stiffness and --mass check the data only together with --length "
                 "(the equilibrium length, m); add --length"
             )
@@ -84,7 +84,6 @@ def _check_params(args: argparse.Namespace) -> SpringParams | None:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``measure`` sub-command to the ``swingspring`` parser."""
-    add_flags(columns="--columns", units="--units", time_units="--time-units", method="--method")
     p = subparsers.add_parser(
         "measure",
         help="measure the precession per cycle of a stored or tracked trajectory file",
@@ -92,6 +91,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "errors of a trajectory file: the project's .npz/.csv or any CSV/TSV table with a "
         "header (e.g. a Tracker or OpenCV export of a filmed spring; x-y only is fine).",
     )
+    add_flags(p, columns="--columns", units="--units", time_units="--time-units", method="--method")
     p.add_argument("file", metavar="FILE", nargs="?", help=".npz, .csv, .tsv or .txt table")
     p.add_argument(
         "--sample",
@@ -137,7 +137,7 @@ def run(args: argparse.Namespace) -> int:
     if args.write_sample is not None:
         if args.file is not None or args.sample:
             given = repr(args.file) if args.file is not None else "--sample"
-            raise SwingSpringError(
+            raise InputError(
                 f"--write-sample writes the shipped sample and exits; give it without {given}"
             )
         _write_sample(args.write_sample, args.force)

@@ -21,7 +21,7 @@ from swingspring_mj.analysis._map_defaults import (
 )
 from swingspring_mj.cli._common import add_flags, dumps
 from swingspring_mj.cli._spring_options import add_spring_options, spring_options_from
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 
 
 def run(args: argparse.Namespace) -> int:
@@ -32,16 +32,16 @@ def run(args: argparse.Namespace) -> int:
     options = None if options.is_point_mass else options
     out = check_output_path(args.out, force=args.force, extensions=FORMATS)
     if not 2 <= args.grid <= MAX_GRID:
-        raise SwingSpringError(f"--grid {args.grid}: give 2..{MAX_GRID} cells per axis")
+        raise InputError(f"--grid {args.grid}: give 2..{MAX_GRID} cells per axis")
     if not 0 <= args.spot_checks <= MAX_SPOT_CHECKS:
-        raise SwingSpringError(f"--spot-checks {args.spot_checks}: give 0..{MAX_SPOT_CHECKS}")
+        raise InputError(f"--spot-checks {args.spot_checks}: give 0..{MAX_SPOT_CHECKS}")
     if args.dt is not None and not args.spot_checks:
-        raise SwingSpringError(
+        raise InputError(
             f"--dt {args.dt:g} is the time step of the MuJoCo spot checks, and there are none "
             "(the map is the closed form): add --spot-checks N or drop --dt"
         )
     if not (math.isfinite(args.amplitude) and 0.0 < args.amplitude <= 0.1):
-        raise SwingSpringError(
+        raise InputError(
             f"--amplitude {args.amplitude!r} m: give a spot-check envelope scale sqrt(N) in "
             "(0, 0.1] m, where the modulation theory applies on the paper's 1 m spring"
         )
@@ -125,7 +125,6 @@ def run(args: argparse.Namespace) -> int:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``precession-map`` sub-command to the ``swingspring`` parser (once)."""
-    add_flags(grid="--grid", spot_checks="--spot-checks", sqrt_N="--amplitude")
     p = subparsers.add_parser(
         "precession-map",
         help="map of the precession per cycle over the scaled invariants (MuJoCo checks on "
@@ -138,6 +137,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "the real spring's effect and no tolerance is claimed for them (a segmented coil's "
         "runs take several times longer).",
     )
+    add_flags(p, grid="--grid", spot_checks="--spot-checks", sqrt_N="--amplitude")
     p.add_argument("--out", required=True, metavar="FILE", help="figure: .png, .pdf or .svg")
     p.add_argument(
         "--grid",

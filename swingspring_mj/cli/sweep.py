@@ -8,7 +8,7 @@ import sys
 
 from swingspring_mj.analysis.sweep import EXTRA, SweepSpec, load_sweep, run_sweep
 from swingspring_mj.cli._common import add_flags
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 
 
 def _print_plan(spec: SweepSpec) -> None:
@@ -46,15 +46,13 @@ def _sweep_file(args: argparse.Namespace) -> str:
     """The sweep file to run: the given one, or the shipped example's."""
     if args.example is None:
         if args.file is None:
-            raise SwingSpringError(
+            raise InputError(
                 "give a sweep file (SWEEP.toml) or a shipped example with --example NAME "
                 "(swingspring sweep --list-examples lists them)"
             )
         return args.file
     if args.file is not None:
-        raise SwingSpringError(
-            f"give a sweep file ({args.file!r}) or --example {args.example}, not both"
-        )
+        raise InputError(f"give a sweep file ({args.file!r}) or --example {args.example}, not both")
     from swingspring_mj.sweeps import example_path
 
     return str(example_path(args.example))
@@ -70,7 +68,7 @@ def _print_only(args: argparse.Namespace, flag: str) -> None:
     }
     others = [f for f, value in given.items() if f != flag and value not in (None, False)]
     if others:
-        raise SwingSpringError(f"{flag} prints and exits; give it without {' or '.join(others)}")
+        raise InputError(f"{flag} prints and exits; give it without {' or '.join(others)}")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -94,7 +92,7 @@ def run(args: argparse.Namespace) -> int:
         _print_plan(spec)
         return 0
     if args.out is None:
-        raise SwingSpringError("give the result file with --out FILE.nc (or --check to validate)")
+        raise InputError("give the result file with --out FILE.nc (or --check to validate)")
     outcome = run_sweep(
         spec,
         args.out,
@@ -119,16 +117,6 @@ def run(args: argparse.Namespace) -> int:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``sweep`` sub-command to the ``swingspring`` parser."""
-    add_flags(
-        chunk_size="--chunk-size",
-        workers="--workers",
-        scheduler="--scheduler",
-        connect_timeout="--connect-timeout",
-        restart="--restart",
-        allow_long="--allow-long",
-        example="--example",
-        duration="--duration",
-    )
     p = subparsers.add_parser(
         "sweep",
         help="run a sweep file (engines x axes) into one NetCDF result, resumably",
@@ -138,6 +126,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "finished chunks are saved, so an interrupted sweep resumes where it stopped; the "
         "result is one NetCDF file with a CSV table beside it. Needs the optional "
         f"dependencies: pip install 'swingspring-mj[{EXTRA}]'.",
+    )
+    add_flags(
+        p,
+        chunk_size="--chunk-size",
+        workers="--workers",
+        scheduler="--scheduler",
+        connect_timeout="--connect-timeout",
+        restart="--restart",
+        allow_long="--allow-long",
+        example="--example",
+        duration="--duration",
     )
     p.add_argument("file", metavar="SWEEP.toml", nargs="?", help="the sweep file")
     p.add_argument(

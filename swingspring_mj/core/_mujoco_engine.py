@@ -21,12 +21,13 @@ from collections.abc import Callable, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError, RunFailed
 from swingspring_mj.core._model import build_model, params_from_model, pivot_height
 from swingspring_mj.core._mujoco_gl import import_mujoco
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
 from swingspring_mj.core._physics import FULL_ENERGY_KIND, angular_momentum, full_energy
 from swingspring_mj.core._sampling import DEFAULT_DT, DEFAULT_SAMPLE_DT, Sampling, check_time_step
+from swingspring_mj.core._schema import DEFAULT_INTEGRATOR, INTEGRATORS
 from swingspring_mj.core._state import (
     PAPER_STATE,
     InitialState,
@@ -47,8 +48,6 @@ __all__ = [
     "simulate_mujoco",
 ]
 
-DEFAULT_INTEGRATOR = "RK4"
-"""The model's integrator (``models/swing_spring.xml``): the one every engine comparison uses."""
 
 _STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
 # Steps per rollout call and state: large enough that the per-call cost vanishes against the
@@ -65,7 +64,7 @@ def _sensor_slices(model: mujoco.MjModel) -> dict[str, slice]:
     for name in ("bob_pos", "bob_vel"):
         sid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)
         if sid < 0:
-            raise SwingSpringError(f"the model lacks the sensor {name!r}")
+            raise InputError(f"the model lacks the sensor {name!r}")
         adr, dim = int(model.sensor_adr[sid]), int(model.sensor_dim[sid])
         out[name] = slice(adr, adr + dim)
     return out
@@ -101,7 +100,7 @@ def _check_warnings(datas: Sequence[mujoco.MjData], t_reached: float, dt: float)
                 text = _warning_texts[-1] if _warning_texts else ""
                 t = _mujoco_time(text)
                 when = f"at t = {t:g} s" if t is not None else f"before t = {t_reached:g} s"
-                raise SwingSpringError(
+                raise RunFailed(
                     f"the MuJoCo run failed {when}: MuJoCo warned {name} ({w.number} times"
                     f"{': ' + text.rstrip('.') if text else ''}); the state is far outside the "
                     "swinging spring's range or the time step is too coarse: try a smaller time "
@@ -130,10 +129,8 @@ def _check_slide(
 def check_integrator(name: object) -> str:
     """``name`` if it is one of MuJoCo's integrators (``RK4``, ``Euler``, ``implicit``,
     ``implicitfast``, spelled as MuJoCo's XML spells them), else a :class:`SwingSpringError`."""
-    from swingspring_mj.core._spring_options import INTEGRATORS
-
     if not isinstance(name, str) or name not in INTEGRATORS:
-        raise SwingSpringError(
+        raise InputError(
             f"integrator {name!r} is not one of MuJoCo's integrators; choose one of "
             f"{', '.join(INTEGRATORS)} (the model's default is {DEFAULT_INTEGRATOR})",
             parameter="integrator",
@@ -241,7 +238,7 @@ def _step(
         _check_slide(state_buf, slide, params, nstep)
         _check_warnings(datas, t_reached, dt)
         if not np.all(np.isfinite(block)) or np.any(np.abs(block[..., bob_pos]) > limit):
-            raise SwingSpringError(
+            raise RunFailed(
                 f"the MuJoCo run diverged before t = {t_reached:g} s (non-finite or runaway "
                 f"state); try a smaller time step dt (now {dt:g} s) or a smaller initial state",
                 parameter="dt",
@@ -337,7 +334,7 @@ def simulate_mujoco(
     integrator : {"RK4", "Euler", "implicit", "implicitfast"}
         MuJoCo's integrator (default the model's RK4). The others are first order: they are
         there to study (``analysis/study_integrators.py``), not for results; the result check
-        of their runs watches the pivot only (see :func:`swingspring_mj._run_checks.check_result`).
+        of their runs watches the pivot only (see :func:`swingspring_mj._engines.check_result`).
 
     Returns
     -------
@@ -363,7 +360,7 @@ def simulate_mujoco(
     single = isinstance(states, InitialState)
     state_list = [states] if single else list(states)
     if not state_list:
-        raise SwingSpringError("no initial states given", parameter="state")
+        raise InputError("no initial states given", parameter="state")
     sampling = Sampling.make(duration, sample_dt)
     dt = check_time_step(DEFAULT_DT if dt is None else dt, params)
     stride = sampling.steps_per_sample(dt)
@@ -373,9 +370,9 @@ def simulate_mujoco(
     _install_warning_handler()
     model = build_model(params, timestep=dt)
     if integrator != DEFAULT_INTEGRATOR:
-        from swingspring_mj.core._spring_options import INTEGRATORS
+        from swingspring_mj.core._spring_options import INTEGRATORS as MJ_INTEGRATORS
 
-        model.opt.integrator = INTEGRATORS[integrator]
+        model.opt.integrator = MJ_INTEGRATORS[integrator]
     used = params_from_model(model)
     nthread = nthread or min(os.cpu_count() or 1, len(state_list))
     samples = _step(model, used, state_list, sampling, stride, nthread, chunk_steps)

@@ -6,17 +6,30 @@ from __future__ import annotations
 
 import math
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj.core._errors import InputError
 
-__all__ = ["finite", "non_negative_finite", "positive_finite"]
+__all__ = ["finite", "is_number", "non_negative_finite", "positive_finite"]
+
+
+def is_number(value: object) -> bool:
+    """True for a real number (int, float, a numpy scalar or 0-d array), False for a bool, a
+    string, a container: a quantity is never ``True`` or ``"10"`` (which ``float`` accepts)."""
+    if isinstance(value, (bool, str, bytes, bytearray, dict, list, tuple, set)):
+        return False
+    if getattr(value, "dtype", None) is not None and value.dtype.kind not in "iuf":
+        return False  # a numpy bool, string or object
+    return hasattr(value, "__float__")
 
 
 def _number(value: object, what: str, unit: str, parameter: str | None) -> float:
     try:
+        if not is_number(value):
+            raise TypeError
         v = float(value)  # type: ignore[arg-type]
     except (TypeError, ValueError, OverflowError):
-        raise SwingSpringError(
-            f"{what} = {value!r} is not a number; give a finite value in {unit}",
+        raise InputError(
+            f"{what} = {value!r} is not a number; give a finite value"
+            + (f" in {unit}" if unit else ""),
             parameter=parameter,
         ) from None
     return v
@@ -26,7 +39,7 @@ def finite(value: object, what: str, unit: str, *, parameter: str | None = None)
     """``value`` as a float; refuses non-numbers, NaN and infinities."""
     v = _number(value, what, unit, parameter)
     if not math.isfinite(v):
-        raise SwingSpringError(
+        raise InputError(
             f"{what} = {value!r} {unit} is not allowed: it must be finite", parameter=parameter
         )
     return v
@@ -40,7 +53,7 @@ def positive_finite(value: object, what: str, unit: str, *, parameter: str | Non
     """
     v = _number(value, what, unit, parameter)
     if not math.isfinite(v) or v <= 0.0:
-        raise SwingSpringError(
+        raise InputError(
             f"{what} = {value!r} {unit} is not allowed: it must be positive and finite",
             parameter=parameter,
         )
@@ -53,7 +66,7 @@ def non_negative_finite(
     """``value`` as a float >= 0 (e.g. a trail length, a damping coefficient)."""
     v = _number(value, what, unit, parameter)
     if not math.isfinite(v) or v < 0.0:
-        raise SwingSpringError(
+        raise InputError(
             f"{what} = {value!r} {unit} is not allowed: it must be zero or positive and finite",
             parameter=parameter,
         )
