@@ -6,7 +6,13 @@ import importlib
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from swingspring_mj._run_checks import check_budget, check_result, estimate_run
+from swingspring_mj._run_checks import (
+    DEFAULT_BUDGET,
+    Budget,
+    check_budget,
+    check_result,
+    estimate_run,
+)
 from swingspring_mj.core._errors import SwingSpringError
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
 from swingspring_mj.core._sampling import (
@@ -52,6 +58,7 @@ def check_run(
     sample_dt: float = DEFAULT_SAMPLE_DT,
     dt: float | None = None,
     allow_long: bool = False,
+    budget: Budget = DEFAULT_BUDGET,
     nstates: int = 1,
     **options: Any,
 ) -> Sampling:
@@ -62,9 +69,9 @@ def check_run(
     ``T_Z / 20``, a sample interval that the time step (MuJoCo's default when ``dt`` is None)
     does not divide, and a run beyond the budget (:mod:`swingspring_mj._run_checks`: samples
     over 2 GiB or an estimated hour per state, unless ``allow_long``; samples beyond half the
-    machine's memory always). ``nstates`` counts the states of a batch for the memory;
-    ``options`` are the engine options of :func:`simulate` (they change the estimate).
-    Returns the output sampling.
+    machine's memory always; ``budget`` sets other limits). ``nstates`` counts the states of a
+    batch for the memory; ``options`` are the engine options of :func:`simulate` (they change
+    the estimate). Returns the output sampling.
     """
     if engine not in _RUNNERS:
         raise SwingSpringError(
@@ -81,7 +88,7 @@ def check_run(
     elif engine == "mujoco":
         sampling.steps_per_sample(DEFAULT_DT)
     estimate = estimate_run(engine, params, sampling, dt=dt, nstates=nstates, options=options)
-    check_budget(estimate, engine, allow_long=allow_long)
+    check_budget(estimate, engine, allow_long=allow_long, budget=budget)
     return sampling
 
 
@@ -94,6 +101,7 @@ def simulate(
     sample_dt: float = DEFAULT_SAMPLE_DT,
     dt: float | None = None,
     allow_long: bool = False,
+    budget: Budget = DEFAULT_BUDGET,
     **options: Any,
 ) -> Trajectory:
     """Run ``engine`` from ``state`` for ``duration`` seconds, sampled every ``sample_dt``.
@@ -113,6 +121,8 @@ def simulate(
         Validated for every engine: at most ``T_Z / 20`` and dividing ``sample_dt``.
     allow_long : bool
         Run even beyond the budget of :func:`check_run` (2 GiB of samples, an estimated hour).
+    budget : swingspring_mj._run_checks.Budget
+        The limits of that budget (default :data:`~swingspring_mj._run_checks.DEFAULT_BUDGET`).
     **options
         Engine-specific options (``rtol``, ``atol``, ``nthread``, ...).
 
@@ -123,7 +133,13 @@ def simulate(
         a result (:func:`~swingspring_mj._run_checks.check_result`: the bob through the pivot,
         or an energy drift beyond what the integrator delivers).
     """
-    run = {"duration": duration, "sample_dt": sample_dt, "dt": dt, "allow_long": allow_long}
+    run = {
+        "duration": duration,
+        "sample_dt": sample_dt,
+        "dt": dt,
+        "allow_long": allow_long,
+        "budget": budget,
+    }
     check_run(engine, state, params, **run, **options)
     if engine == "mujoco":
         traj = _runner("mujoco")(
@@ -149,6 +165,7 @@ def simulate_batch(
     sample_dt: float = DEFAULT_SAMPLE_DT,
     dt: float | None = None,
     allow_long: bool = False,
+    budget: Budget = DEFAULT_BUDGET,
     **options: Any,
 ) -> list[Trajectory]:
     """Run ``engine`` from each of ``states`` (same parameters and settings); one
@@ -163,7 +180,13 @@ def simulate_batch(
         raise SwingSpringError(
             "no initial states given; pass at least one InitialState", parameter="state"
         )
-    run = {"duration": duration, "sample_dt": sample_dt, "dt": dt, "allow_long": allow_long}
+    run = {
+        "duration": duration,
+        "sample_dt": sample_dt,
+        "dt": dt,
+        "allow_long": allow_long,
+        "budget": budget,
+    }
     for state in states:
         check_run(engine, state, params, nstates=len(states), **run, **options)
     if engine == "mujoco":

@@ -2,7 +2,8 @@
 
 :func:`estimate_run` turns a run's settings into samples kept, memory, integrator steps and an
 estimated wall time from measured per-step costs; :func:`check_budget` refuses what cannot fit
-(unless ``allow_long``). :func:`check_result` refuses a finished trajectory whose energy drifted
+(unless ``allow_long``; the limits are a :class:`Budget`, :data:`DEFAULT_BUDGET` unless the
+caller passes another). :func:`check_result` refuses a finished trajectory whose energy drifted
 beyond what its integrator delivers at its step, or whose bob passed through the pivot: such a
 run is not a result, whatever the engine.
 """
@@ -24,8 +25,10 @@ from swingspring_mj.core._state import pivot_clearance, through_pivot_error
 from swingspring_mj.core._trajectory import Trajectory
 
 __all__ = [
+    "DEFAULT_BUDGET",
     "MAX_RUN_SECONDS",
     "MEMORY_BUDGET_BYTES",
+    "Budget",
     "RunEstimate",
     "check_budget",
     "check_result",
@@ -40,6 +43,37 @@ MEMORY_BUDGET_BYTES = 2 * 1024**3
 
 MAX_RUN_SECONDS = 3600.0
 """Runs estimated to take longer than one hour (per state) are refused unless ``allow_long``."""
+
+
+@dataclass(frozen=True)
+class Budget:
+    """The limits a run's estimate must stay within unless ``allow_long``.
+
+    Attributes
+    ----------
+    memory_bytes : float
+        Samples kept by one run (or batch), bytes (default :data:`MEMORY_BUDGET_BYTES`).
+    seconds : float
+        Estimated wall time per state, s (default :data:`MAX_RUN_SECONDS`).
+    """
+
+    memory_bytes: float = MEMORY_BUDGET_BYTES
+    seconds: float = MAX_RUN_SECONDS
+
+    def __post_init__(self) -> None:
+        for name in ("memory_bytes", "seconds"):
+            value = getattr(self, name)
+            ok = isinstance(value, int | float) and not isinstance(value, bool)
+            if not ok or not value > 0:
+                raise SwingSpringError(
+                    f"Budget.{name} = {value!r} is not a positive number; give the limit "
+                    "in bytes (memory_bytes) or seconds (seconds)",
+                    parameter="budget",
+                )
+
+
+DEFAULT_BUDGET = Budget()
+"""2 GiB of samples and an hour per state: what :func:`check_budget` holds a run to by default."""
 
 BYTES_PER_SAMPLE = 15 * 8
 """Memory kept per sample, bytes: t, pos (3), vel (3), energy, angular momentum and the three
@@ -199,13 +233,24 @@ def _physical_memory() -> float | None:
         return None
 
 
-def check_budget(estimate: RunEstimate, engine: str, *, allow_long: bool = False) -> None:
+def check_budget(
+    estimate: RunEstimate,
+    engine: str,
+    *,
+    allow_long: bool = False,
+    budget: Budget = DEFAULT_BUDGET,
+) -> None:
     """Refuse a run beyond the memory budget or the time limit, with the estimate.
 
-    Beyond :data:`MEMORY_BUDGET_BYTES` or :data:`MAX_RUN_SECONDS` a run needs ``allow_long``;
-    samples that would not fit in half the machine's memory are refused even then (the engines
-    hold working copies besides).
+    Beyond ``budget.memory_bytes`` or ``budget.seconds`` (:data:`DEFAULT_BUDGET`: 2 GiB, an
+    hour) a run needs ``allow_long``; samples that would not fit in half the machine's memory
+    are refused even then (the engines hold working copies besides).
     """
+    if not isinstance(budget, Budget):
+        raise SwingSpringError(
+            f"budget = {budget!r} is not a Budget; pass swingspring_mj._run_checks.Budget(...)",
+            parameter="budget",
+        )
     kept = f"would keep {estimate.samples:.3g} samples ({_bytes(estimate.memory_bytes)})"
     physical = _physical_memory()
     if physical is not None and estimate.memory_bytes > physical / 2:
@@ -216,16 +261,16 @@ def check_budget(estimate: RunEstimate, engine: str, *, allow_long: bool = False
         )
     if allow_long:
         return
-    if estimate.memory_bytes > MEMORY_BUDGET_BYTES:
+    if estimate.memory_bytes > budget.memory_bytes:
         raise SwingSpringError(
-            f"the {engine} run {kept}, more than the budget of {_bytes(MEMORY_BUDGET_BYTES)}; "
+            f"the {engine} run {kept}, more than the budget of {_bytes(budget.memory_bytes)}; "
             "shorten the duration, use a larger sample interval, or allow a long run explicitly",
             parameter="allow_long",
         )
-    if estimate.seconds > MAX_RUN_SECONDS:
+    if estimate.seconds > budget.seconds:
         raise SwingSpringError(
             f"the {engine} run would take about {_duration(estimate.seconds)} on this machine "
-            f"({estimate.what}), more than the limit of {_duration(MAX_RUN_SECONDS)}; shorten "
+            f"({estimate.what}), more than the limit of {_duration(budget.seconds)}; shorten "
             "the duration, use a larger time step, or allow a long run explicitly",
             parameter="allow_long",
         )

@@ -2,8 +2,8 @@
 
 Every run ends with exit status 0 or 2, never a traceback (an exception escaping ``main``);
 on exit 2 nothing is left in the output folder; and the run budget refuses what would run away:
-the budget is lowered here to 2 s and 50 MB (the defaults are an hour and 2 GB), so a run the
-fuzz starts is short, and anything longer must be refused before it starts.
+the budget passed to ``main`` here is 2 s and 50 MB (the defaults are an hour and 2 GB), so a
+run the fuzz starts is short, and anything longer must be refused before it starts.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ import warnings
 
 import pytest
 
-from swingspring_mj import _run_checks
+from swingspring_mj._run_checks import Budget
 from swingspring_mj.cli import main
 
 hypothesis = pytest.importorskip("hypothesis")
@@ -32,6 +32,9 @@ def _mostly(plausible):
     return st.tuples(st.integers(0, 3), plausible, _WEIRD).map(
         lambda c: c[2] if c[0] == 0 else c[1]
     )
+
+
+FUZZ_BUDGET = Budget(memory_bytes=50e6, seconds=2.0)
 
 
 _OPTIONS = {
@@ -53,7 +56,6 @@ def _fmt(v: float) -> str:
     max_examples=40,
     deadline=None,
     derandomize=True,
-    suppress_health_check=[hypothesis.HealthCheck.function_scoped_fixture],
 )
 @hypothesis.given(
     command=st.sampled_from(["info", "simulate", "precession"]),
@@ -62,10 +64,8 @@ def _fmt(v: float) -> str:
     ic=st.one_of(st.none(), st.lists(_mostly(st.floats(-0.05, 0.05)), min_size=6, max_size=6)),
 )
 def test_fuzz_numeric_options_exit_0_or_2_and_leave_nothing(
-    command, engine, chosen, ic, tmp_path_factory, monkeypatch
+    command, engine, chosen, ic, tmp_path_factory
 ):
-    monkeypatch.setattr(_run_checks, "MAX_RUN_SECONDS", 2.0)
-    monkeypatch.setattr(_run_checks, "MEMORY_BUDGET_BYTES", 50e6)
     folder = tmp_path_factory.mktemp("fuzz")
     argv = [command]
     options = dict(chosen)
@@ -86,7 +86,9 @@ def test_fuzz_numeric_options_exit_0_or_2_and_leave_nothing(
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
-            code = main(argv)  # any other exception here is what the fuzz looks for
+            code = main(
+                argv, budget=FUZZ_BUDGET
+            )  # any other exception here is what the fuzz looks for
         except SystemExit as exc:  # argparse's own refusal (a value it cannot parse): status 2
             code = exc.code
     assert code in (0, 2), argv

@@ -6,7 +6,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-import time
 
 import mujoco
 import numpy as np
@@ -15,8 +14,10 @@ import pytest
 from swingspring_mj import PAPER_PARAMS, PAPER_STATE, InitialState, SpringParams, SwingSpringError
 from swingspring_mj._engines import ENGINES, check_run, simulate
 from swingspring_mj._run_checks import (
+    DEFAULT_BUDGET,
     MAX_RUN_SECONDS,
     MEMORY_BUDGET_BYTES,
+    Budget,
     check_result,
     energy_bound,
     estimate_run,
@@ -61,11 +62,17 @@ def assert_clean_refusal(code, err, *needles):
         (["--duration", "1e6", "--sample-dt", "1"], ["would take about 3.", "--allow-long"]),
     ],
 )
-def test_runaway_runs_are_refused_up_front_with_the_estimate(tmp_path, capsys, argv, needles):
+def test_runaway_runs_are_refused_up_front_with_the_estimate(
+    tmp_path, capsys, monkeypatch, argv, needles
+):
+    from swingspring_mj import _engines
+
+    def no_run(engine):
+        raise AssertionError(f"the {engine} engine was started: not refused up front")
+
+    monkeypatch.setattr(_engines, "_runner", no_run)  # refused before any work
     out_file = tmp_path / "x.npz"
-    start = time.perf_counter()
     code, _, err = run(capsys, "simulate", *argv, "--out", str(out_file))
-    assert time.perf_counter() - start < 5.0  # refused before any work
     assert_clean_refusal(code, err, *needles)
     assert os.listdir(tmp_path) == []
 
@@ -111,6 +118,30 @@ def test_the_estimate_of_a_segmented_coil_counts_its_dearer_steps():
     # 20,000 s: ~5 minutes for the point mass, over an hour for the coil at 1.25 ms
     assert point.seconds < MAX_RUN_SECONDS < chain.seconds
     assert "260 us each" in chain.what
+
+
+def test_the_budget_is_an_argument_with_the_default_limits(tmp_path, capsys):
+    assert DEFAULT_BUDGET == Budget(MEMORY_BUDGET_BYTES, MAX_RUN_SECONDS)
+    # the paper's 1000 s run: ~10 s of MuJoCo and 2.4 MB of samples (the estimate above)
+    run = {"duration": 1000.0, "sample_dt": 0.05}
+    check_run("mujoco", PAPER_STATE, PAPER_PARAMS, **run)
+    with pytest.raises(SwingSpringError, match=r"more than the limit of 1 s") as err:
+        check_run("mujoco", PAPER_STATE, PAPER_PARAMS, **run, budget=Budget(seconds=1.0))
+    assert err.value.parameter == "allow_long"
+    with pytest.raises(SwingSpringError, match=r"more than the budget of 1 MiB"):
+        simulate("exact", duration=1000.0, budget=Budget(memory_bytes=2**20))
+    one_second = Budget(seconds=1.0)
+    check_run("mujoco", PAPER_STATE, PAPER_PARAMS, **run, budget=one_second, allow_long=True)
+    # the command line passes it on (main's keyword, for tests and embedding programs)
+    argv = ["simulate", "--duration", "1000", "--out", str(tmp_path / "r.npz")]
+    assert main(argv, budget=Budget(seconds=1.0)) == 2
+    assert "more than the limit of 1 s" in capsys.readouterr().err
+    assert os.listdir(tmp_path) == []
+    for bad in (0.0, -1.0, math.nan, "1", True):
+        with pytest.raises(SwingSpringError, match="is not a positive number"):
+            Budget(seconds=bad)
+    with pytest.raises(SwingSpringError, match="is not a Budget"):
+        check_run("exact", PAPER_STATE, PAPER_PARAMS, **run, budget=3600.0)
 
 
 def test_overflowing_sample_counts_are_refused_not_raised():

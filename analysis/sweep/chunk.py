@@ -285,7 +285,9 @@ def run_chunk(payload: dict[str, Any]) -> dict[str, Any]:
     import socket
 
     from swingspring_mj.core._io import software_versions
+    from swingspring_mj.core._mujoco_gl import prepare_mujoco_import
 
+    prepare_mujoco_import()  # a worker computes whatever MUJOCO_GL it inherited
     wall0, cpu0 = time.perf_counter(), time.process_time()
     records = [run.record() for run in run_points(payload["points"], list(payload["engines"]))]
     # timing is kept in the chunk file for throughput studies; it is not part of the result

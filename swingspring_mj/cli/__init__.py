@@ -3,6 +3,12 @@
 Every command speaks physical units (s, m, kg, N/m, degrees). Bad input exits with status 2 and
 a one-line message, never a traceback; an interrupted run exits with 130 and leaves no file.
 
+Two entry points: :func:`main` runs one command line and returns its exit status, changing no
+process-wide state (for tests and for programs that embed the command line);
+:func:`console_main`, the ``swingspring`` console script and ``python -m swingspring_mj``, first
+installs the process's hooks (SIGTERM ends a run like Ctrl-C, warnings print as one
+``swingspring: warning:`` line) and then runs :func:`main`.
+
 The table :data:`COMMANDS` names each command's module and one-line help. Only the module of
 the command being run is imported (``swingspring --help`` imports none of them), so start-up
 stays fast whatever the heavy commands need. A new command is one module with
@@ -14,15 +20,28 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import re
 import signal
 import sys
 import warnings
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 from swingspring_mj.cli._common import EXIT_BAD_INPUT, EXIT_INTERRUPTED, describe_error, dumps
 
-__all__ = ["COMMANDS", "EXIT_BAD_INPUT", "EXIT_INTERRUPTED", "build_parser", "dumps", "main"]
+if TYPE_CHECKING:
+    from swingspring_mj._run_checks import Budget
+
+__all__ = [
+    "COMMANDS",
+    "EXIT_BAD_INPUT",
+    "EXIT_INTERRUPTED",
+    "build_parser",
+    "console_main",
+    "dumps",
+    "main",
+]
 
 COMMANDS: dict[str, tuple[str, str]] = {
     "info": ("info", "parameters, derived quantities and invariants"),
@@ -94,16 +113,73 @@ def _terminate(signum, frame) -> None:
     raise KeyboardInterrupt
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``swingspring`` console script; returns the exit status."""
+def install_process_hooks() -> None:
+    """The console script's process-wide hooks (never installed by :func:`main`).
+
+    SIGTERM raises :class:`KeyboardInterrupt`, so a terminated run cleans up like an
+    interrupted one (no half-written output); SIGINT keeps Python's own handler, installed
+    before any of our code runs (an inherited ``SIG_IGN``, as in a background job, stays). A
+    warning prints as one ``swingspring: warning: ...`` line on stderr. MuJoCo is made
+    importable whatever ``MUJOCO_GL`` holds (the commands that draw nothing need no GL;
+    :func:`swingspring_mj.core._mujoco_gl.prepare_mujoco_import`).
+    """
+    from swingspring_mj.core._mujoco_gl import prepare_mujoco_import
+
+    signal.signal(signal.SIGTERM, _terminate)
+    warnings.showwarning = _show_warning
+    prepare_mujoco_import()
+
+
+def console_main() -> int:
+    """Entry point of the ``swingspring`` console script and of ``python -m swingspring_mj``.
+
+    Installs the process's hooks (:func:`install_process_hooks`) before anything else, runs
+    :func:`main` on ``sys.argv`` and returns its exit status. An interrupted run (Ctrl-C or
+    SIGTERM: status 130, its output already removed by the command) ends the process at once
+    with ``os._exit(130)`` after flushing stdout and stderr: the interpreter's own exit would
+    wait for worker threads still computing, and under ``python -m`` CPython turns a caught
+    Ctrl-C into death by SIGINT (return code -2) when the signal landed in code run by
+    ``exec`` of a string (a dataclass or namedtuple being created, for example).
+    """
+    install_process_hooks()
+    code = main()
+    if code == EXIT_INTERRUPTED:
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):  # a closed pipe: nothing more can be said
+                pass
+        os._exit(code)
+    return code
+
+
+def main(argv: Sequence[str] | None = None, *, budget: Budget | None = None) -> int:
+    """Run one ``swingspring`` command line; returns the exit status.
+
+    Changes no process-wide state (signal handlers, warning display): the console script
+    (:func:`console_main`) installs those. Warnings reach Python's ``warnings`` machinery as
+    they are (a test sees them with ``pytest.warns``).
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after ``swingspring`` (default ``sys.argv[1:]``).
+    budget : swingspring_mj._run_checks.Budget, optional
+        The limits a run's estimate must stay within unless ``--allow-long`` (default
+        :data:`swingspring_mj._run_checks.DEFAULT_BUDGET`: 2 GiB of samples, an hour).
+
+    Returns
+    -------
+    int
+        0 on success, 2 for bad input, 130 when interrupted (``KeyboardInterrupt``).
+    """
     from swingspring_mj.core._errors import SwingSpringError
 
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser(_command_in(argv) or "")
     args = parser.parse_args(argv)
-    warnings.showwarning = _show_warning
-    # a terminated run cleans up like an interrupted one (no half-written output)
-    signal.signal(signal.SIGTERM, _terminate)
+    if budget is not None:
+        args.budget = budget
     try:
         return int(args.func(args) or 0)
     except SwingSpringError as exc:
@@ -133,4 +209,4 @@ def _describe_os_error(exc: OSError) -> str:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    sys.exit(console_main())

@@ -2,6 +2,6 @@
 
 import sys
 
-from swingspring_mj.cli import main
+from swingspring_mj.cli import console_main
 
-sys.exit(main())
+sys.exit(console_main())

@@ -148,16 +148,20 @@ def checked_run(args: argparse.Namespace):
 
 def run_settings(args: argparse.Namespace) -> dict[str, Any]:
     """The run options as keywords of :func:`~swingspring_mj.simulate` (and ``check_run``):
-    ``duration``, ``sample_dt``, ``dt``, ``allow_long``.
+    ``duration``, ``sample_dt``, ``dt``, ``allow_long`` (and ``budget`` when
+    :func:`swingspring_mj.cli.main` was given one).
 
     A duration that is not a whole number of sample intervals is not silently cut: after the
     run, :func:`note_duration` says that it ended at the last sample."""
-    return {
+    settings = {
         "duration": args.duration,
         "sample_dt": args.sample_dt,
         "dt": args.dt,
         "allow_long": args.allow_long,
     }
+    if getattr(args, "budget", None) is not None:
+        settings["budget"] = args.budget
+    return settings
 
 
 def note_duration(args: argparse.Namespace) -> None:
