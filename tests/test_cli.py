@@ -229,10 +229,9 @@ def test_every_command_is_in_the_top_level_help():
 def test_a_duration_between_samples_is_said_not_silently_cut(tmp_path, capsys):
     out = tmp_path / "cut.npz"
     run = ["simulate", "--engine", "exact", "--duration", "10.03", "--sample-dt", "0.05"]
-    code = main([*run, "--out", str(out)])
-    err = capsys.readouterr().err
+    with pytest.warns(UserWarning, match=r"not a multiple of --sample-dt.*t = 10 s"):
+        code = main([*run, "--out", str(out)])
     assert code == 0
-    assert "not a multiple of --sample-dt" in err and "t = 10 s" in err
 
 
 def test_negative_numbers_in_any_notation_are_values(tmp_path):

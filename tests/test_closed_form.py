@@ -13,6 +13,7 @@ from functools import cache
 
 import numpy as np
 import pytest
+from reference import FIRST_ORDER_PERIOD_S, PAPER_PERIOD_S, PAPER_STEP_DEG
 from scipy.integrate import solve_ivp
 
 from swingspring_mj import SwingSpringError
@@ -135,9 +136,10 @@ def test_paper_case_invariants_period_and_precession():
     assert sol.J == pytest.approx(9.34e-6, rel=2e-3)
     assert sol.N == pytest.approx(6.14e-4, rel=2e-3)
     # "the modulation period is approximately 167 seconds" (ours: 167.20 s)
-    assert sol.period_s == pytest.approx(167.2, abs=0.05)
+    assert sol.period_s == pytest.approx(PAPER_PERIOD_S, abs=0.25)
+    assert sol.period_s == pytest.approx(FIRST_ORDER_PERIOD_S, rel=1e-9)
     # "the precession angle between horizontal excursions is close to 30 degrees" (29.965)
-    assert math.degrees(sol.precession_per_period) == pytest.approx(30.0, abs=0.05)
+    assert math.degrees(sol.precession_per_period) == pytest.approx(PAPER_STEP_DEG, abs=0.05)
     # "six cycles and 180 degrees in 1000 seconds"
     assert T_RUN / sol.period_s == pytest.approx(6.0, abs=0.05)
 

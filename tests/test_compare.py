@@ -12,6 +12,7 @@ import math
 
 import numpy as np
 import pytest
+from reference import STEP_DEG
 
 from swingspring_mj import ENGINES, PAPER_PARAMS, PAPER_STATE, SpringParams, cli
 from swingspring_mj.analysis.compare import compare_engines, error_series
@@ -21,13 +22,10 @@ from swingspring_mj.analysis.compare import compare_engines, error_series
 # Lynch's Theta, the cubic equations add their O(eps^2) correction, and the full nonlinear
 # motion (MuJoCo and the independent exact ODE, equal to 1e-8 m) precesses 0.22 deg less.
 EXPECTED_STEP_DEG = {
-    "mujoco": 29.7444,
-    "exact": 29.7444,
-    "cubic": 29.9649,
-    "modulation": 29.9647,
-    "closed-form": 29.9647,
+    e: STEP_DEG[e] for e in ("mujoco", "exact", "cubic", "modulation", "closed-form")
 }
-# the quoted values are rounded to 1e-4 deg; the measurement is repeatable to < 1e-5 deg
+# the rigid body's and the cubic's values are rounded to 1e-4 deg; the measurement is repeatable
+# to < 1e-5 deg
 STEP_TOL_DEG = 1e-3
 
 PRECESSION_KEYS = {

@@ -340,3 +340,44 @@ def test_cubic_allows_any_height_and_reports_divergence():
     fast.integrate_separable("cubic", PAPER_PARAMS, [0, 0, 1.5, 0, 0, 0], duration=1.0)
     with pytest.raises(SwingSpringError, match="diverged"):
         fast.integrate_separable("cubic", PAPER_PARAMS, [0.1, 0, 2.0, 0, 0, 0], duration=200.0)
+
+
+# ----------------------------------------------------------------------------- time reversal
+@pytest.mark.parametrize(
+    "scheme, dt",
+    [("blanes-moan-6", None), ("kahan-li-8", None), ("leapfrog", 0.01)],
+    ids=["default", "kahan-li-8", "coarse-leapfrog"],
+)
+@pytest.mark.parametrize("state", [PAPER_STATE, GENERIC_STATE], ids=["paper", "generic"])
+def test_exact_engine_runs_back_to_its_initial_state(scheme, dt, state):
+    """Forward 1000 s, reverse the velocity, 1000 s again: back at the start, reversed.
+
+    A palindromic splitting of ``H = |v|^2 / 2 + V(q)`` is time-reversible: with ``R`` the
+    velocity flip, ``R Phi_h R = Phi_h^-1`` holds exactly in exact arithmetic, at any step (the
+    coarse leapfrog, cm away from the true motion, is as reversible as the 6th-order default).
+    What remains is rounding. Its bound: every one of the ``2 n m`` drifts (``m`` per step,
+    ``n`` steps each way) rounds each coordinate by at most ``eps / 2 * max|q|``, and each kick
+    its velocity by ``eps / 2 * max|v|``; summed with no cancellation and no dynamical growth
+    (the motion is near-integrable), that is ``2 n m eps / 2 * max|q|`` (2.3e-12 m for the
+    default at the paper's state). Measured: 1.5e-15 m and 6e-15 m/s, the random walk of those
+    roundings (their square root sum); a scheme that is not symmetric misses by its truncation
+    error instead (DOP853 at rtol 1e-12: 1.3e-12 m and 2.4e-11 m/s).
+    """
+    import swingspring_mj as ss
+    from swingspring_mj import InitialState
+
+    run = {"duration": DURATION, "sample_dt": SAMPLE_DT, "scheme": scheme, "dt": dt}
+    forward = ss.simulate("exact", state, PAPER_PARAMS, **run)
+    turned = InitialState(tuple(forward.pos[-1]), tuple(-forward.vel[-1]))
+    back = ss.simulate("exact", turned, PAPER_PARAMS, **run)
+
+    n = round(DURATION / forward.settings["step"])
+    m = len(fast.SCHEMES[scheme].drift)
+    eps = np.finfo(float).eps
+    q_tol = 2 * n * m * eps / 2 * np.abs(forward.pos).max()
+    v_tol = 2 * n * (m + 1) * eps / 2 * np.abs(forward.vel).max()
+    assert np.abs(back.pos[-1] - state.pos).max() < q_tol
+    assert np.abs(back.vel[-1] + np.asarray(state.vel)).max() < v_tol
+    # and the whole way back retraces the way out, sample by sample
+    assert np.abs(back.pos[::-1] - forward.pos).max() < q_tol
+    assert np.abs(back.vel[::-1] + forward.vel).max() < v_tol

@@ -369,12 +369,25 @@ def test_refused_backends_mirror_mujoco():
 
 _IMPORT_CHECK = """
 import os, sys
-from swingspring_mj.core._mujoco_gl import import_mujoco
+from swingspring_mj.core._mujoco_gl import import_mujoco, prepare_mujoco_import
+before = dict(os.environ)
+assert prepare_mujoco_import() is (sys.argv[1] == "nonsense")  # imports only when needed
+assert dict(os.environ) == before  # the user's value is back, for a renderer to report
 mujoco = import_mujoco()
-assert os.environ["MUJOCO_GL"] == sys.argv[1], os.environ["MUJOCO_GL"]
+assert os.environ["MUJOCO_GL"] == sys.argv[1]  # (mujoco's EGL module sets PYOPENGL_PLATFORM)
 m = mujoco.MjModel.from_xml_string("<mujoco><worldbody><geom size='0.1'/></worldbody></mujoco>")
 assert import_mujoco() is mujoco
 print("imported", mujoco.__version__)
+"""
+
+_UNASKED_IMPORT = """
+import os
+from swingspring_mj.core._mujoco_gl import import_mujoco
+try:
+    import_mujoco()
+except RuntimeError as err:
+    assert os.environ["MUJOCO_GL"] == "nonsense"
+    print(err)
 """
 
 
@@ -391,6 +404,19 @@ def test_import_mujoco_whatever_mujoco_gl_holds(value):
     )
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.startswith("imported")
+
+
+def test_import_mujoco_changes_no_environment_unless_asked():
+    """Without prepare_mujoco_import (a program's own choice), nothing edits os.environ: a
+    refused MUJOCO_GL is one clear error naming the value, the accepted ones and the fixes."""
+    env = {**os.environ, "MUJOCO_GL": "nonsense"}
+    proc = subprocess.run(
+        [sys.executable, "-c", _UNASKED_IMPORT], env=env, capture_output=True, text=True
+    )
+    assert proc.returncode == 0, proc.stderr
+    message = proc.stdout.strip()
+    assert message.startswith("MUJOCO_GL='nonsense' is not a rendering backend MuJoCo knows")
+    assert "egl" in message and "unset it" in message and "prepare_mujoco_import()" in message
 
 
 @pytest.fixture

@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from reference import FIRST_ORDER_STEP_DEG
 
 from swingspring_mj import PAPER_PARAMS, PAPER_STATE, SwingSpringError, simulate
 from swingspring_mj.cli import main
@@ -135,7 +136,7 @@ def test_cli_precession_json_keys(capsys):
 def test_cli_precession_table_and_short_error(capsys):
     assert main(["precession", "--engine", "closed-form"]) == 0
     out, _ = capsys.readouterr()
-    assert "precession per cycle   +29.9647" in out
+    assert f"precession per cycle   {FIRST_ORDER_STEP_DEG:+.4f}" in out
     assert main(["precession", "--engine", "modulation", "--duration", "200"]) == 2
     _, err = capsys.readouterr()
     assert "no precession step can be measured" in err and "Traceback" not in err

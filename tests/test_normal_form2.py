@@ -9,6 +9,7 @@ import math
 
 import numpy as np
 import pytest
+from reference import FIRST_ORDER_STEP_DEG, SECOND_ORDER_PERIOD_S, SECOND_ORDER_STEP_DEG
 from scipy.optimize import brentq
 
 import swingspring_mj as ss
@@ -361,8 +362,10 @@ def test_precession_report_has_both_theories():
     m = ss.measure_precession(tr)
     rep = precession_report(tr, m)
     th = rep["theory"]
-    assert th["precession_per_cycle_deg"] == pytest.approx(29.9647, abs=1e-3)  # first order
-    assert th["second_order_precession_per_cycle_deg"] == pytest.approx(29.7448, abs=1e-3)
+    assert th["precession_per_cycle_deg"] == pytest.approx(FIRST_ORDER_STEP_DEG, abs=1e-3)
+    assert th["second_order_precession_per_cycle_deg"] == pytest.approx(
+        SECOND_ORDER_STEP_DEG, abs=1e-3
+    )
     # the reduction without the shifts is the first-order closed form (an independent solution)
     p1 = nf2.first_order_prediction(ss.PAPER_STATE, PAPER)
     assert p1.precession_per_cycle_deg == pytest.approx(th["precession_per_cycle_deg"], abs=1e-9)
@@ -376,8 +379,10 @@ def test_precession_report_has_both_theories():
 def test_theory_entries():
     tr = nf2.simulate_modulation2(ss.PAPER_STATE, PAPER, duration=10.0)
     d = theory_prediction(tr)
-    assert d["second_order_precession_per_cycle_deg"] == pytest.approx(29.7448, abs=1e-3)
-    assert d["second_order_modulation_period_s"] == pytest.approx(167.004, abs=1e-2)
+    assert d["second_order_precession_per_cycle_deg"] == pytest.approx(
+        SECOND_ORDER_STEP_DEG, abs=1e-3
+    )
+    assert d["second_order_modulation_period_s"] == pytest.approx(SECOND_ORDER_PERIOD_S, abs=1e-2)
 
 
 # ------------------------------------------------------------------------- the rigid body

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose
+from reference import FIRST_ORDER_PERIOD_S, FIRST_ORDER_STEP_DEG
 from scipy.integrate import solve_ivp
 from scipy.special import erf
 
@@ -120,12 +121,13 @@ def test_paper_case(paper_signal: tuple) -> None:
     t, x, y, a, b = paper_signal
     res = precession(t, x, y, omega_R=W)
     # Paper: "close to 30 degrees" per cycle, cycle "approximately 167 seconds", six cycles
-    # and 180 degrees in 1000 s. Measured here 29.9647 deg and 167.20 s (5 complete steps
-    # between the 6 maxima); the amplitudes are periodic, so the steps agree to 1e-6 deg.
+    # and 180 degrees in 1000 s. Measured here the first-order theory's 29.9647 deg and
+    # 167.20 s (5 complete steps between the 6 maxima); the amplitudes are periodic, so the
+    # steps agree to 1e-6 deg.
     assert res.n_cycles == 5 and res.n_bridged == 0
-    assert_allclose(res.precession_per_cycle_deg, 29.9647, atol=1e-3)
+    assert_allclose(res.precession_per_cycle_deg, FIRST_ORDER_STEP_DEG, atol=1e-3)
     assert res.step_std_deg < 1e-4
-    assert_allclose(res.modulation_period_s, 167.2, atol=0.05)
+    assert_allclose(res.modulation_period_s, FIRST_ORDER_PERIOD_S, atol=0.05)
     assert_allclose(res.total_change_deg, 5 * res.precession_per_cycle_deg, rtol=1e-12)
     assert 170.0 < res.series_change_deg < 185.0  # ~180 deg over 1000 s, as in the paper
     # The envelope is the paper's S = sqrt(|a|^2 + |b|^2) (Fig. 9), up to the one-period mean
@@ -161,7 +163,7 @@ def test_given_azimuth_on_its_own_times(paper_signal: tuple) -> None:
 def test_negative_J_precesses_the_other_way() -> None:
     t, x, y, _, _ = modulation(b0=-PAPER_B0)  # the mirror image: J -> -J
     res = precession(t, x, y, omega_R=W)
-    assert_allclose(res.precession_per_cycle_deg, -29.9647, atol=1e-3)  # mirror of the paper case
+    assert_allclose(res.precession_per_cycle_deg, -FIRST_ORDER_STEP_DEG, atol=1e-3)  # the mirror
 
 
 def test_planar_swing_does_not_precess() -> None:

@@ -14,13 +14,14 @@ import math
 
 import numpy as np
 import pytest
+from reference import FIRST_ORDER_PERIOD_S, FIRST_ORDER_STEP_DEG
 
 import swingspring_mj as ss
 from swingspring_mj import cli
 from swingspring_mj.analysis import precession_map as pm
 from swingspring_mj.theory._qcubic import q_roots_from_invariants
 
-PAPER_DEG = 29.9647  # Lynch's Theta per period of the paper's case (tests/test_rotating.py)
+PAPER_DEG = FIRST_ORDER_STEP_DEG  # Lynch's Theta per period of the paper's case
 
 
 def _run(argv: list[str]) -> tuple[int, str, str]:
@@ -49,7 +50,7 @@ def test_paper_point_value():
     # and the scaled period gives the paper's 167.2 s: T = tau_T / (kappa sqrt(N))
     p = ss.PAPER_PARAMS
     assert data.period_scaled[1, 1] / (p.kappa * math.sqrt(6.14422803e-4)) == pytest.approx(
-        167.2009, abs=1e-3
+        FIRST_ORDER_PERIOD_S, abs=1e-3
     )
 
 
@@ -243,7 +244,7 @@ def test_output_file_rules(tmp_path):
         ["precession-map", "--out", str(out), "--grid", "4", "--spot-checks", "0"]
     )
     assert code == 0, err and out.exists()
-    assert "paper's point" in text and "29.9647" in text
+    assert "paper's point" in text and f"{FIRST_ORDER_STEP_DEG:.4f}" in text
     before = out.read_bytes()
     code, _, err = _run(["precession-map", "--out", str(out), "--grid", "4", "--spot-checks", "0"])
     assert code != 0 and "already exists" in err and "--force" in err

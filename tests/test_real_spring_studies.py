@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 import pytest
+from reference import RIGID_BODY_STEP_DEG
 
 import swingspring_mj as ss
 from swingspring_mj.analysis import study_air_drag, study_integrators, study_spring_mass
@@ -155,7 +156,7 @@ def test_a_retuned_coil_stays_resonant_and_an_untuned_one_does_not(spring_mass_r
     assert retuned.bob_mass_kg < point_mass.bob_mass_kg  # the coil carries part of M/3
     # the paper's point mass: 29.744 deg, 167.0 s (tests/test_studies.py); a re-tuned 5 g coil
     # moves it by < 0.05 deg (docs/spring_mass.txt: 0.008 deg), the untuned one by > 2 deg
-    assert point_mass.step_deg == pytest.approx(29.7444, abs=1e-3)
+    assert point_mass.step_deg == pytest.approx(RIGID_BODY_STEP_DEG, abs=1e-3)
     assert abs(retuned.step_deg - point_mass.step_deg) < 0.05
     assert untuned.tuning < 0.9995 and abs(untuned.step_deg - point_mass.step_deg) > 2.0
 

@@ -8,6 +8,7 @@ import matplotlib.image as mpimg
 import numpy as np
 import pytest
 from conftest import default_sigint, sigint_state
+from reference import FIRST_ORDER_PERIOD_S, FIRST_ORDER_STEP_DEG, STEP_DEG
 
 from swingspring_mj import SwingSpringError
 from swingspring_mj.analysis import fig07_horizontal, fig08_vertical, fig09_envelopes, fig10_azimuth
@@ -24,9 +25,9 @@ def quick_run():
 def test_shared_run_data_match_the_engine_tests(quick_run):
     run = quick_run
     # the same numbers as tests/test_measure.py, on the 420 s run (two whole steps)
-    assert run.precession["modulation"].precession_per_cycle_deg == pytest.approx(29.9647, abs=1e-3)
-    assert run.precession["cubic"].precession_per_cycle_deg == pytest.approx(29.9649, abs=1e-3)
-    assert run.precession["mujoco"].precession_per_cycle_deg == pytest.approx(29.7444, abs=1e-3)
+    for engine in ("modulation", "cubic", "mujoco"):
+        step = run.precession[engine].precession_per_cycle_deg
+        assert step == pytest.approx(STEP_DEG[engine], abs=1e-3), engine
     # Lynch's Theta equals the ellipse azimuth (exact identity, rounding only)
     assert np.max(np.abs(run.theta_rad - run.Theta_rad)) < 1e-9
 
@@ -36,7 +37,7 @@ def test_figure_data_functions(quick_run):
     assert set(h.xy_m) == {"mujoco", "cubic", "modulation"}
     assert np.max(np.abs(h.xy_m["mujoco"])) == pytest.approx(0.0247, abs=0.001)  # max S
     v = fig08_vertical.compute(run=quick_run)
-    assert v.t_s[-1] == pytest.approx(167.2, abs=0.1)  # first modulation cycle
+    assert v.t_s[-1] == pytest.approx(FIRST_ORDER_PERIOD_S, abs=0.1)  # first modulation cycle
     assert np.max(np.abs(v.z_m["modulation"])) <= np.max(v.envelope_m) + 1e-12
     e = fig09_envelopes.compute(run=quick_run)
     # N = S^2 + 4 C^2 is the invariant of the envelopes
@@ -83,11 +84,13 @@ def test_full_scale_results_hold_the_paper_case(tmp_path):
     results = reproduce(tmp_path / "full", quick=False, log=lambda *_: None)
     eng = results["engines"]
     # the theory issue's values and tolerances
-    assert results["closed_form"]["modulation_period_s"] == pytest.approx(167.2009, abs=1e-3)
+    assert results["closed_form"]["modulation_period_s"] == pytest.approx(
+        FIRST_ORDER_PERIOD_S, abs=1e-3
+    )
     for e in ("modulation", "closed-form"):
         for k in "HJN":
             assert eng[e]["conservation"][k] == pytest.approx(1.0, abs=1e-10)
-        assert eng[e]["precession_per_cycle_deg"] == pytest.approx(29.9647, abs=1e-3)
+        assert eng[e]["precession_per_cycle_deg"] == pytest.approx(FIRST_ORDER_STEP_DEG, abs=1e-3)
         assert eng[e]["cycles"] == 5
     assert eng["cubic"]["precession_per_cycle_deg"] == pytest.approx(
         eng["modulation"]["precession_per_cycle_deg"], abs=0.02
@@ -116,10 +119,12 @@ def test_interrupted_reproduce_leaves_nothing(tmp_path):
         env={**os.environ, "PYTHONUNBUFFERED": "1"},
         preexec_fn=default_sigint,
     )
-    # an observable event, not a fixed sleep: the first figure has been written (into staging)
-    for line in proc.stdout:
-        if "wrote fig01" in line:
-            break
+    # an observable event, not a fixed sleep: the first figure has been written (into staging),
+    # long after console_main installed the hooks, with the other figures still to come
+    seen = next((line for line in iter(proc.stdout.readline, "") if "wrote fig01" in line), None)
+    if seen is None:  # the run ended before its first figure: say why
+        proc.wait(timeout=120)
+        pytest.fail(f"no figure was written (exit {proc.returncode}): {proc.stderr.read()}")
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 130, f"{err} ({sigint_state()})"
@@ -147,9 +152,10 @@ def test_a_figure_that_cannot_be_rendered_is_said_on_stderr(tmp_path, monkeypatc
     monkeypatch.setattr(_headless, "configure_headless", lambda **kw: down)
     monkeypatch.setattr(fig01_model, "configure_headless", lambda **kw: down)
     out = tmp_path / "res"
-    assert main(["reproduce", "--quick", "--out", str(out)]) == 0
-    err = capsys.readouterr().err
-    assert "swingspring: warning: Fig. 1 not rendered: MuJoCo offscreen rendering is" in err
+    # main() leaves the warning to Python's warnings (the console script prints it on stderr
+    # as "swingspring: warning: ..."; tests/test_cli.py checks that format)
+    with pytest.warns(UserWarning, match="Fig. 1 not rendered: MuJoCo offscreen rendering is"):
+        assert main(["reproduce", "--quick", "--out", str(out)]) == 0
     assert (out / "fig01_model.png").is_file()
     assert "Fig. 1 not rendered" in (out / "report.md").read_text()
 

@@ -14,6 +14,7 @@ from functools import cache
 
 import numpy as np
 import pytest
+from reference import FIRST_ORDER_STEP_DEG
 from scipy.integrate import solve_ivp
 
 from swingspring_mj import SwingSpringError
@@ -164,7 +165,7 @@ def test_theta_per_period_paper_case():
     sol = ClosedFormSolution(PAPER_ENV, KAPPA)
     th = theta_per_period_exact(sol.H, sol.J, sol.N, KAPPA)
     # "the precession angle between horizontal excursions is close to 30 degrees": 29.9647
-    assert math.degrees(th) == pytest.approx(29.9647, abs=1e-4)
+    assert math.degrees(th) == pytest.approx(FIRST_ORDER_STEP_DEG, abs=1e-4)
     # two independent exact routes (Q-quadrature here, Carlson R_J in the closed form) agree
     # to rounding (measured 5e-14 deg)
     assert math.degrees(th - sol.precession_per_period) == pytest.approx(0.0, abs=1e-10)

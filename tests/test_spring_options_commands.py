@@ -13,6 +13,7 @@ import json
 import math
 
 import pytest
+from reference import FIRST_ORDER_STEP_DEG
 from scipy.optimize import brentq
 
 import swingspring_mj as ss
@@ -102,7 +103,7 @@ def test_map_without_options_is_the_point_mass(tmp_path, capsys):
     assert data["spring_options"] is None
     assert data["spot_tolerance_deg"] == pm.SPOT_TOLERANCE_DEG
     assert "point mass" in data["spot_model"]
-    assert data["paper_point"]["theta_deg"] == pytest.approx(29.9647, abs=1e-4)
+    assert data["paper_point"]["theta_deg"] == pytest.approx(FIRST_ORDER_STEP_DEG, abs=1e-4)
 
 
 @pytest.mark.parametrize(

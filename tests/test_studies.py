@@ -2,7 +2,7 @@
 
 Each quick study runs MuJoCo on a few states only (the paper's own state is run once and
 shared through the studies' cache); the three together take ~20-30 s on the project machine.
-The reference numbers are those of the engine tests (``tests/test_compare.py``): for the
+The reference numbers are those of ``tests/reference.py`` (with their sources): for the
 paper's case the conic-fit step per cycle is 29.9647 deg (modulation), 29.9649 deg (cubic) and
 29.7444 deg (mujoco), and the modulation period 167.2 s.
 """
@@ -14,16 +14,17 @@ import math
 import numpy as np
 import pytest
 from matplotlib.figure import Figure
+from reference import FIRST_ORDER_PERIOD_S, FIRST_ORDER_STEP_DEG, RIGID_BODY_STEP_DEG, STEP_DEG
 
 import swingspring_mj as ss
 from swingspring_mj.analysis import study_amplitude, study_angular_momentum, study_tuning
 from swingspring_mj.theory._modulation import integrate_envelopes
 
-PAPER_STEP_DEG = {"modulation": 29.9647, "cubic": 29.9649, "mujoco": 29.7444}
+PAPER_STEP_DEG = {e: STEP_DEG[e] for e in ("modulation", "cubic", "mujoco")}
 # quoted to 1e-4 deg; the runs here last 2.7 periods instead of the engine tests' 1000 s, which
 # changes the mean step by < 2e-5 deg (each step of these runs is the same to 1e-4 deg)
 STEP_TOL_DEG = 1e-3
-PAPER_PERIOD_S = 167.2
+PAPER_PERIOD_S = FIRST_ORDER_PERIOD_S
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +57,7 @@ def test_amplitude_paper_case(amplitude):
     for engine, expected in PAPER_STEP_DEG.items():
         assert amplitude.step_deg[engine][i] == pytest.approx(expected, abs=STEP_TOL_DEG), engine
         assert amplitude.errors[engine][i] is None
-    assert amplitude.closed_form_step_deg[i] == pytest.approx(29.9647, abs=1e-4)
+    assert amplitude.closed_form_step_deg[i] == pytest.approx(FIRST_ORDER_STEP_DEG, abs=1e-4)
     assert amplitude.closed_form_period_s[i] == pytest.approx(PAPER_PERIOD_S, abs=0.05)
     assert amplitude.period_s["modulation"][i] == pytest.approx(PAPER_PERIOD_S, abs=0.05)
     # the full motion's cycle is 0.1 % shorter (167.01 s, swingspring_mj/_precession.py)
@@ -206,9 +207,9 @@ def test_state_with_j_over_n_reproduces_paper_state():
 def test_tuning_resonant_point_is_the_paper_case(tuning):
     i = int(np.flatnonzero(tuning.tuning == 1.0)[0])
     assert tuning.sigma_rad_s[i] == 0.0
-    assert tuning.step_deg["modulation"][i] == pytest.approx(29.9647, abs=STEP_TOL_DEG)
-    assert tuning.step_deg["mujoco"][i] == pytest.approx(29.7444, abs=STEP_TOL_DEG)
-    assert tuning.resonant_step_deg == pytest.approx(29.9647, abs=1e-4)
+    assert tuning.step_deg["modulation"][i] == pytest.approx(FIRST_ORDER_STEP_DEG, abs=STEP_TOL_DEG)
+    assert tuning.step_deg["mujoco"][i] == pytest.approx(RIGID_BODY_STEP_DEG, abs=STEP_TOL_DEG)
+    assert tuning.resonant_step_deg == pytest.approx(FIRST_ORDER_STEP_DEG, abs=1e-4)
     assert tuning.period_s["modulation"][i] == pytest.approx(PAPER_PERIOD_S, abs=0.05)
 
 

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import default_sigint
+from reference import FIRST_ORDER_STEP_DEG
 
 from swingspring_mj import PAPER_PARAMS, PAPER_STATE, SwingSpringError, cli
 from swingspring_mj.analysis.sweep import load_sweep, parse_sweep, run_sweep
@@ -247,9 +248,11 @@ def test_result_file_describes_itself(fast_result, xr):
     # the paper's point: the averaged equations' Theta (table of _precession.py)
     mid = ds.sel(point=1)
     assert float(mid.precession_per_cycle_deg.sel(engine="modulation")) == pytest.approx(
-        29.9647, abs=1e-3
+        FIRST_ORDER_STEP_DEG, abs=1e-3
     )
-    assert float(mid.theory_precession_per_cycle_deg) == pytest.approx(29.9647, abs=1e-3)
+    assert float(mid.theory_precession_per_cycle_deg) == pytest.approx(
+        FIRST_ORDER_STEP_DEG, abs=1e-3
+    )
     # J and N of the averaged equations are conserved to ~1e-12
     assert np.all(np.abs(ds.N_ratio.sel(engine="modulation") - 1) < 1e-9)
     assert np.all(np.isnan(ds.N_ratio.sel(engine="cubic")))  # no envelopes
@@ -369,12 +372,16 @@ def _start(args: list[str], cwd: Path) -> subprocess.Popen:
 
 
 def _interrupt_after_new_chunk(proc: subprocess.Popen, chunks: Path, before: int, sig) -> None:
-    """Send ``sig`` once more than ``before`` chunk files exist; wait for the exit."""
-    deadline = time.monotonic() + 120.0
-    while time.monotonic() < deadline and proc.poll() is None:
-        if len(list(chunks.glob("chunk_*.json"))) > before:
-            break
-        time.sleep(0.02)
+    """Send ``sig`` once more than ``before`` chunk files exist; wait for the exit.
+
+    The chunk file is the definite point (the sweep writes it long after its hooks are
+    installed, with chunks still to run); the deadline only guards against a hang.
+    """
+    deadline = time.monotonic() + 600.0
+    while len(list(chunks.glob("chunk_*.json"))) <= before:
+        assert proc.poll() is None, f"the sweep exited ({proc.returncode}) before a new chunk"
+        assert time.monotonic() < deadline, "no new chunk file in 600 s"
+        time.sleep(0.02)  # a poll for the file, not a wait for the run
     assert proc.poll() is None, "the sweep finished before it could be interrupted"
     if sig == signal.SIGKILL:
         os.killpg(proc.pid, sig)
