@@ -450,7 +450,7 @@ def test_error_scales_like_s_squared():
 
 @pytest.mark.slow
 def test_generated_coefficients_are_up_to_date():
-    # the committed module is what the sympy derivation writes (~10 s of sympy)
+    # the committed module is what the sympy derivation writes (28 s of CPU, sympy: slow)
     from swingspring_mj.theory import _derive_normal_form2 as der
 
     assert der.main(["--check"]) == 0

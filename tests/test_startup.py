@@ -30,6 +30,11 @@ CASES = {
     # the lazy public names resolve on first use only, not on import
     "import swingspring_mj and list its names": "import swingspring_mj\ndir(swingspring_mj)",
     "swingspring --help": "from swingspring_mj.cli import main\nmain(['--help'])",
+    # the console entry point's hooks import nothing heavy (MuJoCo only for a refused MUJOCO_GL)
+    "console script: swingspring info": (
+        "import sys\nsys.argv = ['swingspring', 'info']\n"
+        "from swingspring_mj.cli import console_main\nconsole_main()"
+    ),
     "swingspring info": "from swingspring_mj.cli import main\nmain(['info'])",
     "swingspring info --json": "from swingspring_mj.cli import main\nmain(['info', '--json'])",
     # the point mass's values of the real-spring options need no model either
