@@ -265,9 +265,11 @@ def test_output_file_rules(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["map.png"]  # nothing else written
 
 
+@pytest.mark.slow
 def test_default_spot_checks_against_mujoco():
-    # the command's ten default points (~5,000 s of MuJoCo time, ~1.5-3 min): measured
-    # |MuJoCo - theory| from 0.18 to 0.44 deg at sqrt(N) = 0.015 m
+    # the command's ten default points (~5,000 s of MuJoCo time, 31 s of CPU: slow; the
+    # command-line test above runs two of them): measured |MuJoCo - theory| from 0.18 to
+    # 0.44 deg at sqrt(N) = 0.015 m
     data = pm.compute(grid=8, spot_checks=pm.DEFAULT_SPOT_CHECKS)
     assert len(data.spot_checks) == 10
     for c in data.spot_checks:
