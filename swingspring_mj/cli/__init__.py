@@ -40,6 +40,7 @@ __all__ = [
     "build_parser",
     "console_main",
     "dumps",
+    "install_process_hooks",
     "main",
 ]
 
