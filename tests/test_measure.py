@@ -11,7 +11,11 @@ from reference import FIRST_ORDER_STEP_DEG
 
 from swingspring_mj import PAPER_PARAMS, PAPER_STATE, SwingSpringError, simulate
 from swingspring_mj.cli import main
-from swingspring_mj.measure._measure import measure_precession, theory_prediction
+from swingspring_mj.measure._measure import (
+    AmbiguousSenseWarning,
+    measure_precession,
+    theory_prediction,
+)
 
 ENGINES = ("mujoco", "exact", "cubic", "modulation", "closed-form")
 
@@ -267,13 +271,14 @@ def test_resolved_turn_near_ninety_degrees_is_not_flagged():
 
 def test_h_zero_theory_reports_the_limit(capsys):
     argv = ["precession", "--engine", "modulation", "--ic", *map(str, H0_STATE), "--json"]
-    assert main(argv) == 0
-    out, err = capsys.readouterr()
+    with pytest.warns(AmbiguousSenseWarning, match="sense is undefined"):
+        assert main(argv) == 0
+    out, _ = capsys.readouterr()
     theory = json.loads(out)["theory"]
     assert theory["precession_per_cycle_deg"] == 90.0
     assert theory["precession_per_cycle_sense_defined"] is False
-    assert "sense is undefined" in err
-    assert main(["precession", "--engine", "modulation", "--ic", *map(str, H0_STATE)]) == 0
+    with pytest.warns(AmbiguousSenseWarning, match="sense is undefined"):
+        assert main(["precession", "--engine", "modulation", "--ic", *map(str, H0_STATE)]) == 0
     out, _ = capsys.readouterr()
     assert "+90.00000 deg per cycle" in out and "undefined at H = 0" in out
 
