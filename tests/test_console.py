@@ -78,14 +78,15 @@ sys.exit(console_main())
 """
 
 # A Ctrl-C that lands in code run by exec of a string (a dataclass or namedtuple being made,
-# numba compiling): CPython's -m then marks the interrupt as unhandled even though main()
-# handled it, and the interpreter's exit kills itself with SIGINT.
+# numba compiling): under -m, CPython marked such an interrupt as unhandled even though main()
+# handled it, and the interpreter's exit killed itself with SIGINT (return code -2, issue 18).
+# The signal is sent from inside the exec'd code, so it lands there every time.
 _INTERRUPTED_IN_EXEC = """
 import sys
 from swingspring_mj.cli import console_main, info
 
 def run(args):
-    exec("raise KeyboardInterrupt")
+    exec("import os, signal, time\\nos.kill(os.getpid(), signal.SIGINT)\\ntime.sleep(60)")
 
 info.run = run
 sys.argv = ["swingspring", "info"]
@@ -127,6 +128,7 @@ def test_an_interrupt_inside_exec_code_still_exits_130(tmp_path):
         capture_output=True,
         text=True,
         timeout=120,
+        preexec_fn=default_sigint,
     )
     assert res.stderr == "swingspring: interrupted; no output was written\n"
-    assert res.returncode == 130  # -2 before console_main ended the process itself
+    assert res.returncode == 130  # -2 when the handler raised KeyboardInterrupt itself

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import os
 import re
 import signal
 import sys
@@ -37,6 +36,7 @@ __all__ = [
     "COMMANDS",
     "EXIT_BAD_INPUT",
     "EXIT_INTERRUPTED",
+    "Interrupted",
     "build_parser",
     "console_main",
     "dumps",
@@ -110,23 +110,36 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
     print(f"swingspring: warning: {message}", file=sys.stderr)
 
 
-def _terminate(signum, frame) -> None:
-    raise KeyboardInterrupt
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C or SIGTERM, raised by the console script's signal handlers.
+
+    A subclass, not :class:`KeyboardInterrupt` itself: under ``python -m``, CPython marks a
+    ``KeyboardInterrupt`` that leaves code run by ``exec`` of a string (a dataclass or
+    namedtuple being created, for example) as unhandled even when :func:`main` catches it
+    later, and then ends the process by SIGINT (return code -2) instead of with the exit
+    status 130. It checks the exact type only.
+    """
+
+
+def _interrupt(signum: int, frame) -> None:
+    raise Interrupted(signal.Signals(signum).name)
 
 
 def install_process_hooks() -> None:
     """The console script's process-wide hooks (never installed by :func:`main`).
 
-    SIGTERM raises :class:`KeyboardInterrupt`, so a terminated run cleans up like an
-    interrupted one (no half-written output); SIGINT keeps Python's own handler, installed
-    before any of our code runs (an inherited ``SIG_IGN``, as in a background job, stays). A
-    warning prints as one ``swingspring: warning: ...`` line on stderr. MuJoCo is made
+    SIGINT and SIGTERM raise :class:`Interrupted` (a :class:`KeyboardInterrupt`), so a
+    terminated run cleans up like an interrupted one (no half-written output) and exits with
+    130 wherever the signal landed; an inherited ``SIG_IGN`` for SIGINT (a background job)
+    stays. A warning prints as one ``swingspring: warning: ...`` line on stderr. MuJoCo is made
     importable whatever ``MUJOCO_GL`` holds (the commands that draw nothing need no GL;
     :func:`swingspring_mj.core._mujoco_gl.prepare_mujoco_import`).
     """
     from swingspring_mj.core._mujoco_gl import prepare_mujoco_import
 
-    signal.signal(signal.SIGTERM, _terminate)
+    signal.signal(signal.SIGTERM, _interrupt)
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, _interrupt)
     warnings.showwarning = _show_warning
     prepare_mujoco_import()
 
@@ -134,24 +147,11 @@ def install_process_hooks() -> None:
 def console_main() -> int:
     """Entry point of the ``swingspring`` console script and of ``python -m swingspring_mj``.
 
-    Installs the process's hooks (:func:`install_process_hooks`) before anything else, runs
-    :func:`main` on ``sys.argv`` and returns its exit status. An interrupted run (Ctrl-C or
-    SIGTERM: status 130, its output already removed by the command) ends the process at once
-    with ``os._exit(130)`` after flushing stdout and stderr: the interpreter's own exit would
-    wait for worker threads still computing, and under ``python -m`` CPython turns a caught
-    Ctrl-C into death by SIGINT (return code -2) when the signal landed in code run by
-    ``exec`` of a string (a dataclass or namedtuple being created, for example).
+    Installs the process's hooks (:func:`install_process_hooks`) before anything else, then
+    runs :func:`main` on ``sys.argv``; returns its exit status.
     """
     install_process_hooks()
-    code = main()
-    if code == EXIT_INTERRUPTED:
-        for stream in (sys.stdout, sys.stderr):
-            try:
-                stream.flush()
-            except (OSError, ValueError):  # a closed pipe: nothing more can be said
-                pass
-        os._exit(code)
-    return code
+    return main()
 
 
 def main(argv: Sequence[str] | None = None, *, budget: Budget | None = None) -> int:
