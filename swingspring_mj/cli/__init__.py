@@ -6,8 +6,9 @@ a one-line message, never a traceback; an interrupted run exits with 130 and lea
 Two entry points: :func:`main` runs one command line and returns its exit status, changing no
 process-wide state (for tests and for programs that embed the command line);
 :func:`console_main`, the ``swingspring`` console script and ``python -m swingspring_mj``, first
-installs the process's hooks (SIGTERM ends a run like Ctrl-C, warnings print as one
-``swingspring: warning:`` line) and then runs :func:`main`.
+installs the process's hooks (SIGINT and SIGTERM raise :class:`Interrupted`, so a terminated
+run cleans up like an interrupted one; warnings print as one ``swingspring: warning:`` line;
+MuJoCo imports whatever ``MUJOCO_GL`` holds) and then runs :func:`main`.
 
 The table :data:`COMMANDS` names each command's module and one-line help. Only the module of
 the command being run is imported (``swingspring --help`` imports none of them), so start-up
