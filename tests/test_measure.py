@@ -7,10 +7,15 @@ import math
 
 import numpy as np
 import pytest
+from reference import FIRST_ORDER_STEP_DEG
 
 from swingspring_mj import PAPER_PARAMS, PAPER_STATE, SwingSpringError, simulate
 from swingspring_mj.cli import main
-from swingspring_mj.measure._measure import measure_precession, theory_prediction
+from swingspring_mj.measure._measure import (
+    AmbiguousSenseWarning,
+    measure_precession,
+    theory_prediction,
+)
 
 ENGINES = ("mujoco", "exact", "cubic", "modulation", "closed-form")
 
@@ -135,7 +140,7 @@ def test_cli_precession_json_keys(capsys):
 def test_cli_precession_table_and_short_error(capsys):
     assert main(["precession", "--engine", "closed-form"]) == 0
     out, _ = capsys.readouterr()
-    assert "precession per cycle   +29.9647" in out
+    assert f"precession per cycle   {FIRST_ORDER_STEP_DEG:+.4f}" in out
     assert main(["precession", "--engine", "modulation", "--duration", "200"]) == 2
     _, err = capsys.readouterr()
     assert "no precession step can be measured" in err and "Traceback" not in err
@@ -266,13 +271,14 @@ def test_resolved_turn_near_ninety_degrees_is_not_flagged():
 
 def test_h_zero_theory_reports_the_limit(capsys):
     argv = ["precession", "--engine", "modulation", "--ic", *map(str, H0_STATE), "--json"]
-    assert main(argv) == 0
-    out, err = capsys.readouterr()
+    with pytest.warns(AmbiguousSenseWarning, match="sense is undefined"):
+        assert main(argv) == 0
+    out, _ = capsys.readouterr()
     theory = json.loads(out)["theory"]
     assert theory["precession_per_cycle_deg"] == 90.0
     assert theory["precession_per_cycle_sense_defined"] is False
-    assert "sense is undefined" in err
-    assert main(["precession", "--engine", "modulation", "--ic", *map(str, H0_STATE)]) == 0
+    with pytest.warns(AmbiguousSenseWarning, match="sense is undefined"):
+        assert main(["precession", "--engine", "modulation", "--ic", *map(str, H0_STATE)]) == 0
     out, _ = capsys.readouterr()
     assert "+90.00000 deg per cycle" in out and "undefined at H = 0" in out
 

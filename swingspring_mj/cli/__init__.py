@@ -4,6 +4,13 @@ Every command speaks physical units (s, m, kg, N/m, degrees). Bad input exits wi
 a one-line message, never a traceback; a run that failed (diverged, through the pivot) exits with
 1 and one line; an interrupted run exits with 130 and leaves no file.
 
+Two entry points: :func:`main` runs one command line and returns its exit status, changing no
+process-wide state (for tests and for programs that embed the command line);
+:func:`console_main`, the ``swingspring`` console script and ``python -m swingspring_mj``, first
+installs the process's hooks (SIGINT and SIGTERM raise :class:`Interrupted`, so a terminated
+run cleans up like an interrupted one; warnings print as one ``swingspring: warning:`` line;
+MuJoCo imports whatever ``MUJOCO_GL`` holds) and then runs :func:`main`.
+
 The table :data:`COMMANDS` names each command's module and one-line help. Only the module of
 the command being run is imported (``swingspring --help`` imports none of them), so start-up
 stays fast whatever the heavy commands need. A new command is one module with
@@ -20,6 +27,7 @@ import signal
 import sys
 import warnings
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 from swingspring_mj.cli._common import (
     EXIT_BAD_INPUT,
@@ -29,7 +37,20 @@ from swingspring_mj.cli._common import (
     exit_status,
 )
 
-__all__ = ["COMMANDS", "EXIT_BAD_INPUT", "EXIT_INTERRUPTED", "build_parser", "dumps", "main"]
+if TYPE_CHECKING:
+    from swingspring_mj._run_checks import Budget
+
+__all__ = [
+    "COMMANDS",
+    "EXIT_BAD_INPUT",
+    "EXIT_INTERRUPTED",
+    "Interrupted",
+    "build_parser",
+    "console_main",
+    "dumps",
+    "install_process_hooks",
+    "main",
+]
 
 COMMANDS: dict[str, tuple[str, str]] = {
     "info": ("info", "parameters, derived quantities and invariants"),
@@ -98,20 +119,77 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
     print(f"swingspring: warning: {message}", file=sys.stderr)
 
 
-def _terminate(signum, frame) -> None:
-    raise KeyboardInterrupt
+class Interrupted(KeyboardInterrupt):
+    """Ctrl-C or SIGTERM, raised by the console script's signal handlers.
+
+    A subclass, not :class:`KeyboardInterrupt` itself: under ``python -m``, CPython marks a
+    ``KeyboardInterrupt`` that leaves code run by ``exec`` of a string (a dataclass or
+    namedtuple being created, for example) as unhandled even when :func:`main` catches it
+    later, and then ends the process by SIGINT (return code -2) instead of with the exit
+    status 130. It checks the exact type only.
+    """
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``swingspring`` console script; returns the exit status."""
+def _interrupt(signum: int, frame) -> None:
+    raise Interrupted(signal.Signals(signum).name)
+
+
+def install_process_hooks() -> None:
+    """The console script's process-wide hooks (never installed by :func:`main`).
+
+    SIGINT and SIGTERM raise :class:`Interrupted` (a :class:`KeyboardInterrupt`), so a
+    terminated run cleans up like an interrupted one (no half-written output) and exits with
+    130 wherever the signal landed; an inherited ``SIG_IGN`` for SIGINT (a background job)
+    stays. A warning prints as one ``swingspring: warning: ...`` line on stderr. MuJoCo is made
+    importable whatever ``MUJOCO_GL`` holds (the commands that draw nothing need no GL;
+    :func:`swingspring_mj.core._mujoco_gl.prepare_mujoco_import`).
+    """
+    from swingspring_mj.core._mujoco_gl import prepare_mujoco_import
+
+    signal.signal(signal.SIGTERM, _interrupt)
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, _interrupt)
+    warnings.showwarning = _show_warning
+    prepare_mujoco_import()
+
+
+def console_main() -> int:
+    """Entry point of the ``swingspring`` console script and of ``python -m swingspring_mj``.
+
+    Installs the process's hooks (:func:`install_process_hooks`) before anything else, then
+    runs :func:`main` on ``sys.argv``; returns its exit status.
+    """
+    install_process_hooks()
+    return main()
+
+
+def main(argv: Sequence[str] | None = None, *, budget: Budget | None = None) -> int:
+    """Run one ``swingspring`` command line; returns the exit status.
+
+    Changes no process-wide state (signal handlers, warning display): the console script
+    (:func:`console_main`) installs those. Warnings reach Python's ``warnings`` machinery as
+    they are (a test sees them with ``pytest.warns``).
+
+    Parameters
+    ----------
+    argv : sequence of str, optional
+        The arguments after ``swingspring`` (default ``sys.argv[1:]``).
+    budget : swingspring_mj._run_checks.Budget, optional
+        The limits a run's estimate must stay within unless ``--allow-long`` (default
+        :data:`swingspring_mj._run_checks.DEFAULT_BUDGET`: 2 GiB of samples, an hour).
+
+    Returns
+    -------
+    int
+        0 on success, 2 for bad input, 130 when interrupted (``KeyboardInterrupt``).
+    """
     from swingspring_mj.core._errors import SwingSpringError
 
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser(_command_in(argv) or "")
     args = parser.parse_args(argv)
-    warnings.showwarning = _show_warning
-    # a terminated run cleans up like an interrupted one (no half-written output)
-    signal.signal(signal.SIGTERM, _terminate)
+    if budget is not None:
+        args.budget = budget
     try:
         return int(args.func(args) or 0)
     except SwingSpringError as exc:
@@ -141,4 +219,4 @@ def _describe_os_error(exc: OSError) -> str:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    sys.exit(console_main())
