@@ -200,7 +200,7 @@ def _closed_form_skip_reason(params: SpringParams) -> str | None:
 
 
 def _equivalent_point_mass(params: SpringParams, options: Any) -> SpringParams:
-    """The point mass with the real spring's own small-oscillation frequencies."""
+    """The point mass at the real spring's length with its own small-oscillation frequencies."""
     from swingspring_mj.core._tune import small_oscillations
 
     modes = small_oscillations(params, options)
@@ -258,8 +258,9 @@ def compare_engines(
     options : SpringOptions, optional
         A real spring (massive coil, finite bob, losses) for the ``mujoco`` run. The other
         engines model the paper's point mass only: they run its *equivalent point mass*, the
-        bob on a massless spring with the real spring's own swing and bounce frequencies
-        (:meth:`SpringParams.with_frequencies` of the linearised MuJoCo model; the point mass of
+        bob on a massless spring at the real spring's length ``l`` with its own swing and bounce
+        frequencies (:meth:`SpringParams.with_frequencies` of the linearised MuJoCo model,
+        effective gravity ``omega_R^2 l``; the point mass of
         the same ``params`` would be detuned by the coil), so their errors against ``mujoco``
         are what the coil, the bob's size and the losses do beyond setting the frequencies.
         The ``mujoco`` report gets the key ``spring_options``, every other engine's

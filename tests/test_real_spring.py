@@ -632,7 +632,7 @@ def test_the_theory_beside_a_real_spring_is_its_equivalent_point_mass():
     swing, bounce = traj.settings["swing_rad_s"], traj.settings["bounce_rad_s"]
     assert eq.omega_R == pytest.approx(swing, rel=1e-12)
     assert eq.omega_Z == pytest.approx(bounce, rel=1e-12)
-    assert eq.m == params.m and eq.g == params.g
+    assert eq.m == params.m and eq.l == params.l  # the true length, an effective gravity
     measured = measure_precession(traj)
     report = precession_report(traj, measured)
     assert report["theory_model"] == EQUIVALENT_POINT_MASS
@@ -652,11 +652,11 @@ def test_with_frequencies_is_the_point_mass_with_those_frequencies():
     assert eq.omega_R == pytest.approx(3.1, rel=1e-15) and eq.omega_Z == pytest.approx(
         6.5, rel=1e-15
     )
-    assert eq.m == PAPER_PARAMS.m and eq.g == PAPER_PARAMS.g
+    # the same bob at the same length: the frequencies set the effective gravity
+    assert eq.m == PAPER_PARAMS.m and eq.l == PAPER_PARAMS.l
+    assert eq.g == pytest.approx(3.1**2 * PAPER_PARAMS.l, rel=1e-15)
     # the point mass's own frequencies give it back
-    same = PAPER_PARAMS.with_frequencies(PAPER_PARAMS.omega_R, PAPER_PARAMS.omega_Z)
-    assert same.l == pytest.approx(PAPER_PARAMS.l, rel=1e-15)
-    assert same.k == pytest.approx(PAPER_PARAMS.k, rel=1e-15)
+    assert PAPER_PARAMS.with_frequencies(PAPER_PARAMS.omega_R, PAPER_PARAMS.omega_Z) is PAPER_PARAMS
     for bad in (0.0, -1.0, math.nan, math.inf):
         with pytest.raises(SwingSpringError, match="swing frequency") as info:
             PAPER_PARAMS.with_frequencies(bad, 6.0)

@@ -238,5 +238,6 @@ def test_compare_runs_mujoco_real_and_the_others_as_its_equivalent_point_mass(ca
         simulate("exact", PAPER_STATE, PAPER_PARAMS, duration=400.0)
     ).precession_per_cycle_deg
     assert abs(equivalent - real) < 0.1 * abs(same_params - real), (real, equivalent, same_params)
-    # what is left is the coil's own effect: the motions still differ
-    assert res["exact"]["max_position_error_m"] > 1e-6
+    # what is left is the coil's own effect: small for a 2 g coil at the true length (1.4e-8 m
+    # over 400 s; the point mass of length g / omega_R^2 drifted by more than 1e-6 m)
+    assert 0.0 < res["exact"]["max_position_error_m"] < 1e-7

@@ -63,9 +63,9 @@ def print_table(comparison: CompareResult, duration: float, sample_dt: float, op
     if options is not None:
         notes.append(
             f"mujoco runs the real spring ({options.describe()}); the other engines model its "
-            "equivalent point mass (the bob on a massless spring with the real spring's own "
-            "swing and bounce frequencies), so their errors are what the coil, the bob's size "
-            "and the losses do beyond the frequencies"
+            "equivalent point mass (the bob on a massless spring at the real spring's length "
+            "with its own swing and bounce frequencies), so their errors are what the coil, the "
+            "bob's size and the losses do beyond the frequencies"
         )
     for note in notes:
         print(f"note: {note}")
@@ -118,7 +118,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "measure each one's precession per modulation cycle and its position and azimuth error "
         "against mujoco. With the real-spring options (--spring-mass, --bob-radius, --air, "
         "...) mujoco runs the real spring and the other engines its equivalent point mass "
-        "(the real spring's own swing and bounce frequencies).",
+        "(at the real spring's length, with its own swing and bounce frequencies).",
     )
     p.add_argument(
         "--engines",

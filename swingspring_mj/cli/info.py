@@ -88,7 +88,8 @@ def real_spring_info(params, options) -> dict[str, Any]:
         "node_mass_bob_kg": float(masses[-1]),
         "moving_mass_kg": float(masses.sum()),
         "coil_mass_at_pivot_kg": options.spring_mass_kg / (2 * n),
-        # the point mass with these frequencies: the theory `precession` and `compare` set beside it
+        # the point mass at this l with these frequencies: the theory `precession` and
+        # `compare` set beside it
         "equivalent_point_mass": params.with_frequencies(
             modes.swing_rad_s, modes.bounce_rad_s
         ).as_dict(),
@@ -162,8 +163,9 @@ def print_real_spring(real: dict[str, Any], derived: dict[str, float]) -> None:
     )
     eq = real["equivalent_point_mass"]
     print(
-        f"  equivalent point mass: l = {eq['l']:.10g} m, k = {eq['k']:.10g} N/m (the same "
-        "frequencies; the theory precession and compare set beside it)"
+        f"  equivalent point mass: l = {eq['l']:.10g} m, g = {eq['g']:.10g} m/s^2, k = "
+        f"{eq['k']:.10g} N/m (the same length and frequencies; the theory precession and "
+        "compare set beside it)"
     )
     print(
         f"  L0        = {real['rest_length_m']:.10g} m (the coil unstretched, "

@@ -79,8 +79,8 @@ def run(args: argparse.Namespace) -> int:
         print(
             f"real spring            swing {real['swing_rad_s']:.6g} rad/s, bounce "
             f"{real['bounce_rad_s']:.6g} rad/s, tuning {real['tuning']:.6g} (linearised "
-            "MuJoCo model); the theory below is the equivalent point mass (l = g/omega_R^2, "
-            "k = m omega_Z^2)"
+            "MuJoCo model); the theory below is the equivalent point mass (the true l, "
+            "g = omega_R^2 l, k = m omega_Z^2)"
         )
     print(f"modulation period      {result.modulation_period_s:.4f} s (measured)")
     print(f"precession per cycle   {result.precession_per_cycle_deg:+.5f} deg (measured)")

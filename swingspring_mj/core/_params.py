@@ -234,18 +234,30 @@ class SpringParams:
         return cls(m=m, l=l, g=g, k=4.0 * r**2 * m * g / l)
 
     def with_frequencies(self, omega_R: float, omega_Z: float) -> SpringParams:
-        """The point mass ``m`` under gravity ``g`` that swings at ``omega_R`` and bounces at
-        ``omega_Z`` (rad/s): ``l = g / omega_R^2``, ``k = m omega_Z^2``.
+        """The point mass ``m`` at this length ``l`` that swings at ``omega_R`` and bounces at
+        ``omega_Z`` (rad/s): ``g = omega_R^2 l`` (an effective gravity), ``k = m omega_Z^2``.
 
         The *equivalent point mass* of a real spring (massive coil, finite bob) whose own
-        small-oscillation frequencies these are: the paper's theory at the frequencies the
-        spring has, rather than at those its ``m, l, k`` would give a point mass.
+        small-oscillation frequencies these are and whose bob hangs ``l`` below the pivot (to
+        its centre, at rest): the paper's theory at the frequencies the spring has and at its
+        true length. The point-mass motion depends on ``omega_R``, ``omega_Z`` and ``l`` only
+        (``l0 = l (1 - omega_R^2 / omega_Z^2)``, ``kappa = (omega_Z^2 - omega_R^2) / (4 l
+        omega_R)``), and the length is what the coupling scales with: the bob's excursion in
+        metres is a swing angle ``x / l`` and a relative stretch ``z / l`` whatever the coil's
+        mass does to the frequencies. (The Rayleigh picture of a uniform coil of mass ``M``:
+        about a third of it moves with the bob, all of it feels gravity, so the swing has
+        ``omega_R^2 = g (m + M/2) / ((m + M/3) l)`` - a larger effective gravity, not a
+        shorter pendulum. A point mass at ``g / omega_R^2 < l`` gets the step right but the
+        modulation period short by 1.5-5.8 % at ``M/m`` = 0.1-0.5; at the true ``l`` it is
+        within 0.03-0.42 %.) For the point mass's own frequencies it is the point mass itself.
         """
         from swingspring_mj.core._validate import positive_finite
 
         w_r = positive_finite(omega_R, "swing frequency omega_R", "rad/s", parameter="omega_R")
         w_z = positive_finite(omega_Z, "bounce frequency omega_Z", "rad/s", parameter="omega_Z")
-        return SpringParams(m=self.m, l=self.g / w_r**2, g=self.g, k=self.m * w_z**2)
+        if w_r == self.omega_R and w_z == self.omega_Z:
+            return self
+        return SpringParams(m=self.m, l=self.l, g=w_r**2 * self.l, k=self.m * w_z**2)
 
 
 PAPER_PARAMS = SpringParams()

@@ -393,8 +393,9 @@ def second_order_entries(state: InitialState, params: SpringParams) -> dict[str,
 
 
 EQUIVALENT_POINT_MASS = (
-    "equivalent point mass: the bob's mass m on a massless spring with the real spring's own "
-    "swing and bounce frequencies (l = g / omega_R^2, k = m omega_Z^2)"
+    "equivalent point mass: the bob's mass m on a massless spring at the real spring's length l "
+    "(pivot to bob centre at rest) with its own swing and bounce frequencies (effective gravity "
+    "g = omega_R^2 l, k = m omega_Z^2)"
 )
 """What the theory beside a real spring is (``precession --json`` ``theory_model``)."""
 
@@ -406,7 +407,10 @@ def theory_params(traj: Trajectory) -> SpringParams:
     small-oscillation frequencies, :func:`linear_frequencies`), the :data:`EQUIVALENT_POINT_MASS`:
     the paper's theory has no coil, no finite bob and no losses, and the point mass of the same
     ``m, l, k`` swings and bounces at other frequencies (a re-tuned massive coil would look
-    detuned by several per cent), so the theory is taken at the frequencies the spring has.
+    detuned by several per cent), so the theory is taken at the frequencies the spring has and
+    at its true length (:meth:`SpringParams.with_frequencies`: the coupling scales as ``1 / l``;
+    a point mass of length ``g / omega_R^2`` would get the modulation period 1.5-5.8 % short
+    for a coil of 0.1-0.5 times the bob's mass).
     """
     omega_r, omega_z = linear_frequencies(traj)
     params = traj.params
