@@ -202,9 +202,12 @@ def _closed_form_skip_reason(params: SpringParams) -> str | None:
 def _equivalent_point_mass(params: SpringParams, options: Any) -> SpringParams:
     """The point mass at the real spring's length with its own small-oscillation frequencies."""
     from swingspring_mj.core._tune import small_oscillations
+    from swingspring_mj.measure._measure import swing_length
 
     modes = small_oscillations(params, options)
-    return params.with_frequencies(modes.swing_rad_s, modes.bounce_rad_s)
+    return params.with_frequencies(
+        modes.swing_rad_s, modes.bounce_rad_s, length=swing_length(params, options)
+    )
 
 
 def _spring_of(

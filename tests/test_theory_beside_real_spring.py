@@ -52,3 +52,23 @@ def test_the_theory_at_the_true_length_gets_the_chains_period_and_step(spring_ma
     short = SpringParams(m=params.m, l=params.g / eq.omega_R**2, g=params.g, k=eq.k)
     naive = second_order_prediction(PAPER_STATE, short).modulation_period_s
     assert naive < 0.99 * measured.modulation_period_s
+
+
+def test_a_finite_bob_takes_the_length_of_its_swing_inertia():
+    # A tuned 0.2 m sphere on a massless coil, 600 s: the chain's period is within 0.1 % of the
+    # theory at sqrt(l^2 + 2 r^2 / 5) (measured +0.089 %); at l itself it is -0.70 % off.
+    r = 0.2
+    res = tune(stiffness_n_per_m=K, rest_length_m=L0, bob_radius_m=r, gravity_m_s2=G)
+    params, opts = res.params(), SpringOptions(bob_radius_m=r)
+    traj = run_real_spring(PAPER_STATE, params, opts, duration=600.0).trajectory
+    measured = measure_precession(traj)
+    eq = theory_params(traj)
+    assert eq.l == pytest.approx(math.sqrt(params.l**2 + 0.4 * r**2), rel=1e-15)
+    theory = precession_report(traj, measured)["theory"]
+    period = theory["second_order_modulation_period_s"]
+    assert period == pytest.approx(measured.modulation_period_s, rel=1.5e-3)
+    step = theory["second_order_precession_per_cycle_deg"]
+    assert step == pytest.approx(measured.precession_per_cycle_deg, abs=0.05)
+    at_l = params.with_frequencies(eq.omega_R, eq.omega_Z)
+    naive = second_order_prediction(PAPER_STATE, at_l).modulation_period_s
+    assert naive < 0.995 * measured.modulation_period_s

@@ -67,6 +67,7 @@ def real_spring_info(params, options) -> dict[str, Any]:
     """
     from swingspring_mj.core._spring_options import node_masses, rest_length, segment_lengths
     from swingspring_mj.core._tune import small_oscillations
+    from swingspring_mj.measure._measure import swing_length
 
     segment_lengths(params, options)  # refuses a coil that cannot hang, a bob too large
     modes = small_oscillations(params, options)
@@ -91,7 +92,7 @@ def real_spring_info(params, options) -> dict[str, Any]:
         # the point mass at this l with these frequencies: the theory `precession` and
         # `compare` set beside it
         "equivalent_point_mass": params.with_frequencies(
-            modes.swing_rad_s, modes.bounce_rad_s
+            modes.swing_rad_s, modes.bounce_rad_s, length=swing_length(params, options)
         ).as_dict(),
     }
 

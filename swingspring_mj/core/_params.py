@@ -233,9 +233,12 @@ class SpringParams:
         # this order of the products is the one the sweep files were made with (bit for bit)
         return cls(m=m, l=l, g=g, k=4.0 * r**2 * m * g / l)
 
-    def with_frequencies(self, omega_R: float, omega_Z: float) -> SpringParams:
-        """The point mass ``m`` at this length ``l`` that swings at ``omega_R`` and bounces at
-        ``omega_Z`` (rad/s): ``g = omega_R^2 l`` (an effective gravity), ``k = m omega_Z^2``.
+    def with_frequencies(
+        self, omega_R: float, omega_Z: float, *, length: float | None = None
+    ) -> SpringParams:
+        """The point mass ``m`` at this length ``l`` (or ``length``, m) that swings at
+        ``omega_R`` and bounces at ``omega_Z`` (rad/s): ``g = omega_R^2 l`` (an effective
+        gravity), ``k = m omega_Z^2``.
 
         The *equivalent point mass* of a real spring (massive coil, finite bob) whose own
         small-oscillation frequencies these are and whose bob hangs ``l`` below the pivot (to
@@ -249,15 +252,20 @@ class SpringParams:
         ``omega_R^2 = g (m + M/2) / ((m + M/3) l)`` - a larger effective gravity, not a
         shorter pendulum. A point mass at ``g / omega_R^2 < l`` gets the step right but the
         modulation period short by 1.5-5.8 % at ``M/m`` = 0.1-0.5; at the true ``l`` it is
-        within 0.03-0.42 %.) For the point mass's own frequencies it is the point mass itself.
+        within 0.03-0.42 %.) A finite bob's own rotational inertia ``m rho^2`` enters the
+        swing's inertia but not the pull on the spring: its coupling is that of the length
+        ``sqrt(l^2 + rho^2)``, which the caller passes as ``length``
+        (:func:`~swingspring_mj.measure._measure.swing_length`). For the point mass's own
+        frequencies and length it is the point mass itself.
         """
         from swingspring_mj.core._validate import positive_finite
 
         w_r = positive_finite(omega_R, "swing frequency omega_R", "rad/s", parameter="omega_R")
         w_z = positive_finite(omega_Z, "bounce frequency omega_Z", "rad/s", parameter="omega_Z")
-        if w_r == self.omega_R and w_z == self.omega_Z:
+        l = self.l if length is None else positive_finite(length, "length", "m", parameter="l")
+        if w_r == self.omega_R and w_z == self.omega_Z and l == self.l:
             return self
-        return SpringParams(m=self.m, l=self.l, g=w_r**2 * self.l, k=self.m * w_z**2)
+        return SpringParams(m=self.m, l=l, g=w_r**2 * l, k=self.m * w_z**2)
 
 
 PAPER_PARAMS = SpringParams()

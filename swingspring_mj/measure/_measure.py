@@ -400,6 +400,23 @@ EQUIVALENT_POINT_MASS = (
 """What the theory beside a real spring is (``precession --json`` ``theory_model``)."""
 
 
+def swing_length(params: SpringParams, options: Any = None) -> float:
+    """The length the theory beside a real spring takes, m: ``sqrt(l^2 + rho^2)``.
+
+    ``l`` is the true pivot-to-bob-centre distance at rest and ``rho^2 = I / m`` the bob's own
+    rotational inertia about a horizontal axis through its centre per unit mass (0 for a point
+    bob: then exactly ``l``). The bob's rotation adds ``m rho^2`` to the swing's inertia but not
+    to the centrifugal pull on the spring, so the swing-to-bounce coupling is that of the length
+    ``l`` and the bounce-to-swing coupling that of ``(l^2 + rho^2) / l``; the modulation rate
+    goes with their geometric mean. (Tuned bobs on a massless coil, 600 s: 0.1 and 0.2 m
+    spheres, period +0.021 % and +0.089 % off the chain; at ``l`` itself -0.18 % and -0.70 %.)
+    """
+    if options is None or getattr(options, "bob_radius_m", 0.0) == 0.0:
+        return params.l
+    rho2 = float(options.bob_inertia(params.m)[0]) / params.m
+    return math.sqrt(params.l**2 + rho2)
+
+
 def theory_params(traj: Trajectory) -> SpringParams:
     """The point-mass spring the theory beside ``traj`` describes.
 
@@ -416,7 +433,13 @@ def theory_params(traj: Trajectory) -> SpringParams:
     params = traj.params
     if (omega_r, omega_z) == (params.omega_R, params.omega_Z):
         return params
-    return params.with_frequencies(omega_r, omega_z)
+    spring = (traj.settings or {}).get("spring_options")
+    options = None
+    if spring is not None:
+        from swingspring_mj.core._options import SpringOptions
+
+        options = SpringOptions(**spring)
+    return params.with_frequencies(omega_r, omega_z, length=swing_length(params, options))
 
 
 def theory_prediction(traj: Trajectory) -> dict[str, float | bool | None]:
