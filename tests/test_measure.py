@@ -141,17 +141,18 @@ def test_cli_precession_table_and_short_error(capsys):
     assert "no precession step can be measured" in err and "Traceback" not in err
 
 
-def test_shallow_detuned_modulation_is_refused_not_trusted():
-    # omega_Z = 0.99 * 2 omega_R: the full motion's modulation is only a few per cent deep and
-    # its "steps" scattered by ~10 deg; the envelope's prominent maxima come every ~1 s, half a
-    # pendular period, far below the one floor of MIN_CYCLE_IN_PERIODS periods: ripple, refused
+def test_shallow_detuned_modulation_is_measured():
+    # omega_Z = 0.99 * 2 omega_R: the full motion's modulation is only 3.8 % deep, and the fast
+    # ripple of the envelope (12 % of its range) used to outnumber its maxima (refused as
+    # "ripple"); the smoothed envelope finds the 178.87 s cycle (issue 20). Steps within
+    # 0.002 deg of each other; tests/test_shallow_modulation.py checks them against a reference.
     from swingspring_mj import SpringParams
 
     params = SpringParams(k=4 * np.pi**2 * 0.99**2)
     traj = simulate("exact", PAPER_STATE, params, duration=600.0)
-    with pytest.raises(SwingSpringError, match="fast ripple of a nearly unmodulated") as info:
-        measure_precession(traj)
-    assert "tuning omega_Z/(2 omega_R) = 0.99" in str(info.value)
+    res = measure_precession(traj)
+    assert res.n_cycles >= 2 and res.step_std_deg < 0.005
+    assert res.modulation_period_s == pytest.approx(178.87, abs=0.05)
 
 
 # ------------------------------------------------------------------ issue 14: physics edges
@@ -198,15 +199,22 @@ def test_irregularity_is_relative_with_an_absolute_floor(results):
     assert irregularity(replace(base, n_cycles=1, step_std_deg=float("nan")), "x") is None
 
 
-def test_detuned_by_ten_percent_warns_irregular():
-    # tuning 0.9: the beat (10.0 s) just passes the floor, but its steps, -0.014 +- 0.015 deg,
-    # scatter by more than their mean: warned by the relative rule (never by the old 1 deg)
+def test_detuned_by_ten_percent_is_a_regular_beat():
+    # tuning 0.9: the beat (10.0 s) just passes the floor. Its steps used to scatter by more
+    # than their mean (-0.014 +- 0.015 deg: the plateaus were read up to half a sample from the
+    # maxima); read at the maxima they are regular, -0.0133 +- 0.0014 deg over 58 cycles, so
+    # no "irregular" warning (issue 20: irregular only for irregular cycles)
+    import warnings
+
     from swingspring_mj import SpringParams
     from swingspring_mj.measure._measure import IrregularPrecessionWarning
 
     traj = simulate("modulation", PAPER_STATE, SpringParams.with_tuning(0.9), duration=600.0)
-    with pytest.warns(IrregularPrecessionWarning, match="more than 0.25 of the mean turn"):
-        measure_precession(traj)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", IrregularPrecessionWarning)
+        res = measure_precession(traj)
+    assert res.step_std_deg < 0.25 * abs(res.precession_per_cycle_deg)
+    assert res.modulation_period_s == pytest.approx(10.02, abs=0.01)
 
 
 H0_STATE = (0.006, 0.0, 0.0, 0.0, 0.00489, 0.0754)  # a0 real, b0 and c0 imaginary: H = 0

@@ -12,14 +12,18 @@ Algorithm
    half a period of either end, where no full window fits, the nearest full-window value is
    held, so the ends cannot fake a maximum). For envelope motion ``S = sqrt(|a|^2 + |b|^2)``, the
    paper's ``S`` of Fig. 9.
-2. **Modulation cycles**: the maxima of ``S`` with a prominence of at least
+2. **Modulation cycles**: the maxima of ``S``, averaged once more over one pendular period
+   (a triangular window of two periods: the fast ripple of ``S``, which outnumbers the maxima
+   of a shallow modulation, goes down by another order), with a prominence of at least
    ``min_prominence`` times the range of ``S`` (this ignores the residual ripple at the fast
    frequency), each refined by a least-squares parabola over +-5 % of a cycle (at least one
    pendular period). The cycle length is the mean spacing of the maxima that are kept (step 4).
    **One floor**: a cycle spans at least ``MIN_CYCLE_IN_PERIODS`` pendular periods. If the
    prominent maxima come closer than that on average, the motion is refused (the beat of a
-   detuned spring, ``2 pi / |sigma|``, or the fast ripple of a nearly unmodulated motion, which
-   exchange little energy between bounce and swing: no stepwise precession); maxima closer than
+   detuned spring, ``2 pi / |sigma|``, or noise, which exchange little energy between bounce
+   and swing: no stepwise precession). A modulation of any depth above ``_MIN_DEPTH`` (0.1 %)
+   whose smoothed maxima are periodic is measured (the paper's state at ``omega_Z / omega_R =
+   1.98``: 3.8 % deep, 178.87 s); a shallower one is refused with its depth. Maxima closer than
    the floor, or than a caller's longer ``min_cycle_s``, are not separate cycles.
 3. **Azimuth series**: the three-point conic fit of :func:`swingspring_mj.measure._conic.conic_fit`
    (degenerate triples bridged), unless an azimuth series is given; either way it is unwrapped
@@ -28,7 +32,9 @@ Algorithm
    bursts near the *minima* of ``S``). The plateau azimuth is the 10 %-trimmed mean of the
    unwrapped azimuth over a window centred on the maximum, of width ``2 plateau_fraction``
    cycles rounded to a whole number of pendular periods (at least one), so the fast wobble of
-   the conic fit averages out. **Edges**: a maximum whose window does not fit inside the
+   the conic fit averages out, moved from the mean time of the window's samples to the
+   maximum itself along the azimuth's local slope (a cubic's, least squares): a plateau that
+   still turns, as in a shallow modulation, is read at its maximum. **Edges**: a maximum whose window does not fit inside the
    azimuth series (a partial cycle at the start or the end) is discarded, and maxima that are
    not interior (the run starting or ending at a maximum) are not detected at all; only
    complete plateaus enter the steps.
@@ -295,6 +301,26 @@ def horizontal_envelope(
     return np.sqrt(2.0 * np.maximum(mean, 0.0))
 
 
+def _smoothed(t: NDArray, env: NDArray, w: float) -> NDArray[np.float64]:
+    """``env`` averaged once more over one pendular period (held at the ends as in
+    :func:`horizontal_envelope`): the maxima of the modulation, without the fast ripple.
+
+    ``S`` keeps a ripple at about twice the swing frequency, since the swing's own period is not
+    exactly ``2 pi / omega_R`` (detuning, amplitude): 0.3 % of the modulation's range in the
+    paper's case, 1-2 % at ``omega_Z / omega_R`` = 2.03-2.05, 12 % at 1.98, where the
+    modulation is only 4 % deep. The ripple's maxima shift the parabola of each maximum
+    (quantised plateau times, steps scattered by 0.12 deg at 2.05) or outnumber the
+    modulation's (the motion at 1.98 was refused as ripple); a second running mean, a
+    triangular window of two periods, takes the ripple down by another order.
+    """
+    half = math.pi / w
+    if t[-1] - t[0] <= 4.0 * half:
+        return env
+    F = cumulative_trapezoid(env, t, initial=0.0)
+    tc = np.clip(t, t[0] + 2.0 * half, t[-1] - 2.0 * half)
+    return (np.interp(tc + half, t, F) - np.interp(tc - half, t, F)) / (2.0 * half)
+
+
 def _refine_peak(t: NDArray, s: NDArray, i: int, half: float) -> float:
     """Time of the vertex of a least-squares parabola through ``s`` within ``+-half`` of t[i]."""
     sel = np.abs(t - t[i]) <= half
@@ -366,7 +392,7 @@ def _too_short(
 
 
 def _ripple_error(
-    spacing_s: float, period: float, depth_about_mean: float, omega_Z: float | None, w: float
+    spacing_s: float, period: float, depth: float, omega_Z: float | None, w: float
 ) -> SwingSpringError:
     """The refusal of maxima of the horizontal amplitude closer than the one floor."""
     floor = (
@@ -374,8 +400,8 @@ def _ripple_error(
     )
     what = (
         f"the maxima of the horizontal amplitude come every {spacing_s:.4g} s "
-        f"({spacing_s / period:.3g} pendular periods), and the amplitude varies by only "
-        f"{100.0 * depth_about_mean:.3g} % about its mean"
+        f"({spacing_s / period:.3g} pendular periods; modulation depth (max - min) / max "
+        f"{100.0 * depth:.3g} %)"
     )
     detuned = ""
     if omega_Z is not None and abs(omega_Z / (2.0 * w) - 1.0) > 1e-9:
@@ -396,8 +422,8 @@ def _ripple_error(
                 parameter="k",
             )
     return InputError(
-        f"no stepwise precession to measure: {what}: this is the fast ripple of a nearly "
-        f"unmodulated motion, not a modulation cycle ({floor})"
+        f"no stepwise precession to measure: {what}: these maxima are not periodic "
+        f"modulation cycles ({floor}) but fast ripple or noise on the swing amplitude"
         + (f"; {detuned}" if detuned else "")
         + "; start farther from a uniformly precessing ellipse (e.g. closer to vertical "
         "springing)" + (" or tune the spring closer to omega_Z = 2 omega_R" if detuned else ""),
@@ -454,7 +480,9 @@ def _find_cycles(
     omega_Z: float | None,
     w: float,
 ) -> _Cycles:
-    """Steps 2 and 4's cycles: prominent maxima of ``env`` at least the one floor apart."""
+    """Steps 2 and 4's cycles: prominent maxima of ``env`` (smoothed, :func:`_smoothed`) at
+    least the one floor apart."""
+    env = _smoothed(t, env, w)
     top = float(env.max())
     if top == 0.0:
         raise InputError(
@@ -472,8 +500,7 @@ def _find_cycles(
     if every.size >= 2:
         spacing = float(t[every[-1]] - t[every[0]]) / (every.size - 1)
         if spacing < floor:
-            spread = (top - float(env.min())) / float(env.mean())
-            raise _ripple_error(spacing, period, spread, omega_Z, w)
+            raise _ripple_error(spacing, period, depth, omega_Z, w)
     shortest = floor if min_cycle_s is None else max(floor, float(min_cycle_s))
     min_distance = max(1, int(shortest / float(np.median(np.diff(t)))))
     peaks, _ = find_peaks(env, prominence=prominence, distance=min_distance)
@@ -513,11 +540,20 @@ def _azimuth_series(
 
 
 def _plateau_azimuths(az_t: NDArray, az: NDArray, kept: NDArray, half: float) -> NDArray:
-    """Step 4: the trimmed mean of the azimuth over each plateau window, rad."""
+    """Step 4: the azimuth at each maximum ``tp``, rad: the trimmed mean over the plateau window,
+    moved from the mean time of its samples to ``tp`` along the azimuth's straight-line trend.
+
+    Without the trend a plateau that still turns (a shallow modulation: the paper's state at
+    ``omega_Z / omega_R = 1.98`` turns by 0.9 deg/s at its maxima) is read at the mean time of
+    its samples, up to half a sampling interval from ``tp`` (0.02 deg there); with it the
+    reading is at ``tp`` itself, and a flat plateau is unchanged but for round-off.
+    """
     plateau = np.empty(kept.size)
     for j, tp in enumerate(kept):
         sel = (az_t >= tp - half) & (az_t < tp + half)  # half-open: whole periods
-        plateau[j] = trim_mean(az[sel], _TRIM)
+        dt = az_t[sel] - tp
+        slope = np.polyfit(dt, az[sel], 3)[2] if dt.size >= 5 else 0.0
+        plateau[j] = trim_mean(az[sel], _TRIM) - slope * float(dt.mean())
     return plateau
 
 
