@@ -35,9 +35,9 @@ Algorithm
    the conic fit averages out, moved from the mean time of the window's samples to the
    maximum itself along the azimuth's local slope (a cubic's, least squares): a plateau that
    still turns, as in a shallow modulation, is read at its maximum. **Edges**: a maximum
-   whose window does not fit inside the azimuth series (a partial cycle at the start or the end) is discarded, and maxima that are
-   not interior (the run starting or ending at a maximum) are not detected at all; only
-   complete plateaus enter the steps.
+   whose window does not fit inside the azimuth series (a partial cycle at the start or the
+   end) is discarded, and maxima that are not interior (the run starting or ending at a
+   maximum) are not detected at all; only complete plateaus enter the steps.
 5. **Steps**: differences of consecutive plateau azimuths (degrees, signed: positive means the
    swing plane turned from +x towards +y). ``precession_per_cycle_deg`` and its spread (sample
    standard deviation, NaN for a single step), the number of cycles (steps), the cycle length,
