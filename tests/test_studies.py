@@ -244,11 +244,11 @@ def test_unwrap_branch_follows_steps_modulo_180():
 
 
 def test_unmeasurable_run_is_recorded_not_raised():
-    # r = 0.99: the modulation of the full motion is too shallow (S max/min ~ 1.04) to show a
-    # regular stepwise precession (the steps scatter by ~11 deg); recorded as a failure
+    # r = 0.99: the modulation of the full motion is shallow (S max/min ~ 1.04) but regular; it
+    # used to be refused as ripple and is measured since issue 20 (164.07 deg per 178.87 s)
     traj = ss.simulate("exact", ss.PAPER_STATE, study_tuning.params_for_tuning(0.99), duration=400)
     m = study_amplitude.measure(traj)
-    assert not m.ok and math.isnan(m.step_deg)
+    assert m.ok and abs(m.step_deg - 164.07) < 0.05
     # and a run shorter than two cycles (the paper's case, cut to 250 s) likewise
     paper = ss.simulate("modulation", ss.PAPER_STATE, ss.PAPER_PARAMS, duration=500.0)
     assert study_amplitude.measure(paper).ok
