@@ -82,8 +82,10 @@ def run(args: argparse.Namespace) -> int:
             "MuJoCo model); the theory below is the equivalent point mass (the true l, "
             "g = omega_R^2 l, k = m omega_Z^2)"
         )
-    print(f"modulation period      {result.modulation_period_s:.4f} s (measured)")
-    print(f"precession per cycle   {result.precession_per_cycle_deg:+.5f} deg (measured)")
+    decay = report["decay"]
+    mean = " (measured; record mean of a decaying run)" if decay["decaying"] else " (measured)"
+    print(f"modulation period      {result.modulation_period_s:.4f} s{mean}")
+    print(f"precession per cycle   {result.precession_per_cycle_deg:+.5f} deg{mean}")
     for label, prefix in (("first-order theory", ""), ("second-order theory", "second_order_")):
         period = theory[f"{prefix}modulation_period_s"]
         step = theory[f"{prefix}precession_per_cycle_deg"]
@@ -96,6 +98,19 @@ def run(args: argparse.Namespace) -> int:
                 "undefined at H = 0: +-90 deg)"
             )
     print(f"cycles                 {result.n_cycles}")
+    if decay["decaying"]:
+        tau, tau_err = decay["decay_time_s"], decay["decay_time_stderr_s"]
+
+        def trend(key: str, unit: str) -> str:
+            value, err = decay[f"{key}_slope_{unit}"], decay[f"{key}_slope_stderr_{unit}"]
+            return "n/a" if value is None else f"{value:+.3g} +- {err:.2g}"
+
+        print(
+            f"decay                  swing amplitude to {decay['amplitude_ratio']:.3g} of its "
+            f"first maximum, decay time {tau:.4g} +- {tau_err:.2g} s; cycle length "
+            f"{trend('cycle', 's_per_cycle')} s per cycle, step {trend('step', 'deg_per_cycle')} "
+            "deg per cycle"
+        )
     print(
         f"azimuth change         {result.total_change_deg:+.4f} deg between the first and "
         f"last plateau ({result.series_change_deg:+.4f} deg over the whole run)"

@@ -19,6 +19,7 @@ from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._state import InitialState
 from swingspring_mj.core._trajectory import Trajectory
+from swingspring_mj.measure._decay import DecayTrend, decay_note, decay_trend, residual_scatter
 from swingspring_mj.measure._ellipse import instantaneous_ellipse
 from swingspring_mj.measure._precession import (
     AMBIGUOUS_JUMP_DEG,
@@ -39,6 +40,7 @@ __all__ = [
     "IRREGULAR_STEP_REL",
     "MIN_CYCLES",
     "AmbiguousSenseWarning",
+    "DecayingMotionWarning",
     "IrregularPrecessionWarning",
     "check_azimuth_source",
     "closed_form_prediction",
@@ -46,6 +48,7 @@ __all__ = [
     "irregularity",
     "linear_frequencies",
     "measure_precession",
+    "precession_decay",
     "precession_report",
     "sense_ambiguity",
     "shortest_cycle_s",
@@ -69,6 +72,11 @@ steps near zero (planar motion, ``J -> 0``), where a relative spread means nothi
 azimuth carries the conic fit's residual wobble, below 1e-3 deg (the sampling table of
 :mod:`swingspring_mj.measure._precession`), so a step, the difference of two, below 2e-3 deg;
 regular runs scatter by at most 2e-4 deg. Five times the worst step error is noise, not motion."""
+
+
+class DecayingMotionWarning(UserWarning):
+    """The swing amplitude decays over the run: the step and the cycle are record means of a
+    trend (:func:`precession_decay`, :mod:`swingspring_mj.measure._decay`)."""
 
 
 class IrregularPrecessionWarning(UserWarning):
@@ -180,8 +188,11 @@ def measure_precession(traj: Trajectory, *, azimuth: str = "conic") -> Precessio
 
     Warns
     -----
+    DecayingMotionWarning
+        The swing amplitude decays (:func:`precession_decay`): the step and cycle are record
+        means of a trend.
     IrregularPrecessionWarning
-        The steps scatter (:func:`irregularity`).
+        The steps scatter (:func:`irregularity`; for a decaying run, about their trend).
     AmbiguousSenseWarning
         The sampling did not follow a burst, so a step's sense is a guess
         (:func:`sense_ambiguity`).
@@ -212,12 +223,38 @@ def measure_precession(traj: Trajectory, *, azimuth: str = "conic") -> Precessio
             parameter="duration",
         )
     irregular = irregularity(result, traj.engine)
+    trend = precession_decay(traj, result)
+    if trend.decaying:
+        # a drift is not a scatter: irregular only if the steps scatter about their trend
+        if irregular is not None and not _irregular_about_trend(result):
+            irregular = None
+        warnings.warn(
+            decay_note(trend, result.precession_per_cycle_deg, result.modulation_period_s),
+            DecayingMotionWarning,
+            stacklevel=2,
+        )
     if irregular is not None:
         warnings.warn(irregular, IrregularPrecessionWarning, stacklevel=2)
     ambiguous = sense_ambiguity(result, traj)
     if ambiguous is not None:
         warnings.warn(ambiguous, AmbiguousSenseWarning, stacklevel=2)
     return result
+
+
+def precession_decay(traj: Trajectory, result: PrecessionResult) -> DecayTrend:
+    """The decay of ``traj``'s swing amplitude and the trends of its steps and cycles
+    (:func:`~swingspring_mj.measure._decay.decay_trend` at the plateau maxima of ``result``)."""
+    amplitude = np.interp(result.plateau_times_s, traj.t, result.envelope)
+    return decay_trend(result.plateau_times_s, amplitude, result.steps_deg)
+
+
+def _irregular_about_trend(result: PrecessionResult) -> bool:
+    """Whether the steps scatter about their straight-line trend by more than
+    :func:`irregularity` allows about their mean."""
+    turn = abs(_principal_deg(result.precession_per_cycle_deg))
+    allowed = max(IRREGULAR_STEP_REL * turn, IRREGULAR_STEP_FLOOR_DEG)
+    scatter = residual_scatter(result.steps_deg)
+    return not math.isnan(scatter) and scatter > allowed
 
 
 def _principal_deg(angle_deg: float) -> float:
@@ -555,5 +592,8 @@ def precession_report(traj: Trajectory, result: PrecessionResult) -> dict[str, A
             "energy_kind": traj.energy_kind,
         },
         "theory": theory_prediction(traj),
+        # the swing amplitude's decay and the trends of step and cycle (issue 20): with decay,
+        # the period and step above are record means
+        "decay": precession_decay(traj, result).as_dict(),
         **extra,
     }
