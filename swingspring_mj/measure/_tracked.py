@@ -114,6 +114,7 @@ from scipy.signal import find_peaks
 from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._trajectory import Trajectory
+from swingspring_mj.measure._decay import DecayTrend, decay_note, decay_trend, residual_scatter
 from swingspring_mj.measure._precession import MIN_CYCLE_IN_PERIODS as _ONE_FLOOR
 from swingspring_mj.measure._tracked_fits import (
     _NCOL_NOISE,
@@ -197,7 +198,7 @@ class TrackedMeasurementWarning(UserWarning):
 class TrackedResult:
     """Precession per modulation cycle measured on a trajectory, with its uncertainties.
 
-    The first 17 attributes are the ``measure --json`` keys (:data:`JSON_KEYS`), SI units and
+    The first 18 attributes are the ``measure --json`` keys (:data:`JSON_KEYS`), SI units and
     degrees; the rest carry the series behind them (for the plot and for checks).
 
     Attributes
@@ -234,6 +235,12 @@ class TrackedResult:
         ``"windowed"`` or ``"conic"``.
     warnings : list of str
         Everything that limits trust in the numbers, one line each.
+    decay : dict or None
+        The swing amplitude's decay and the trends of step and cycle
+        (:meth:`~swingspring_mj.measure._decay.DecayTrend.as_dict`: ``decaying``,
+        ``amplitude_ratio``, ``decay_time_s`` and its stderr, ``step_slope_deg_per_cycle``,
+        ``cycle_slope_s_per_cycle`` and their stderrs); with ``decaying`` the period and step
+        are record means of a trend. None where no windowed cycles were measured.
     """
 
     precession_per_cycle_deg: float
@@ -253,6 +260,7 @@ class TrackedResult:
     gaps: dict[str, Any]
     method: str
     warnings: list[str]
+    decay: dict[str, Any] | None = None
     # ---- series and details (not in the JSON object by default)
     step_stderr_deg: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     plateau_azimuth_stderr_deg: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
@@ -566,7 +574,13 @@ def _find_cycles(
 
 
 def _precession_warnings(
-    sw: _Swing, cy: _Cycles, steps: NDArray, step_err: NDArray, mean: float, stderr: float | None
+    sw: _Swing,
+    cy: _Cycles,
+    steps: NDArray,
+    step_err: NDArray,
+    mean: float,
+    stderr: float | None,
+    trend: DecayTrend | None = None,
 ) -> list[str]:
     """Warnings about the steps themselves: uncertain, poorly defined, irregular, planar."""
     out: list[str] = []
@@ -579,11 +593,18 @@ def _precession_warnings(
             or (abs(mean) > 0 and stderr > UNTRUSTWORTHY_STDERR_FRACTION * abs(mean))
         )
         and not planar
+        and not (trend is not None and trend.decaying)
     ):
         out.append(
             f"the precession per cycle is uncertain: {mean:+.3g} +- {stderr:.2g} deg; the noise "
             f"({1e3 * sw.noise:.2g} mm) is large against the swing ({1e3 * sw.top:.3g} mm) or "
             "there are too few cycles - film more cycles or track more precisely"
+        )
+    if trend is not None and trend.decaying and stderr is not None and not planar:
+        out.append(
+            f"the precession per cycle's record mean is {mean:+.4g} +- {stderr:.2g} deg: its "
+            "error is that of a drifting step (the decay), not only of the noise; the step's "
+            "trend is the decay's step slope"
         )
     if np.any(p_sig_deg > PLATEAU_SIGMA_WARN_DEG):
         out.append(
@@ -600,6 +621,8 @@ def _precession_warnings(
     elif stderr is not None and n >= 3:
         expected = _expected_step_variance(step_err, p_sig_deg[0], p_sig_deg[-1])
         observed = float(np.var(steps, ddof=1))
+        if trend is not None and trend.decaying:  # a drift is not a scatter
+            observed = residual_scatter(steps) ** 2
         if observed > 9.0 * max(expected, 1e-12) and math.sqrt(observed) > 1.0:
             out.append(
                 f"the steps scatter by {math.sqrt(observed):.2g} deg, more than their errors "
@@ -615,8 +638,11 @@ def _precession_warnings(
     return out
 
 
-def _record_warnings(rec: _Record, sw: _Swing, cy: _Cycles, period_mean: float) -> list[str]:
-    """Warnings about the cycles and the record: short or irregular cycles, gaps, noise."""
+def _record_warnings(
+    rec: _Record, sw: _Swing, cy: _Cycles, period_mean: float, trend: DecayTrend | None = None
+) -> list[str]:
+    """Warnings about the cycles and the record: short or irregular cycles, gaps, noise; for a
+    decaying record the cycles' scatter is taken about their trend (a drift is not noise)."""
     out: list[str] = []
     period = sw.period
     if cy.cycle0 < SHORT_CYCLE_IN_PERIODS * period:
@@ -626,10 +652,15 @@ def _record_warnings(rec: _Record, sw: _Swing, cy: _Cycles, period_mean: float) 
             "precession; the spring is probably far from the 2:1 tuning"
         )
     spacing = np.diff(cy.kept)
-    if spacing.size >= 2 and float(np.std(spacing, ddof=1)) > CYCLE_SCATTER_WARN * period_mean:
+    scatter = float(np.std(spacing, ddof=1)) if spacing.size >= 2 else 0.0
+    if trend is not None and trend.decaying and spacing.size >= 3:
+        scatter = residual_scatter(spacing)
+    if spacing.size >= 2 and scatter > CYCLE_SCATTER_WARN * period_mean:
         out.append(
             f"the modulation cycles are irregular (their lengths scatter by "
-            f"{100 * float(np.std(spacing, ddof=1)) / period_mean:.0f} %): some maxima of the "
+            f"{100 * scatter / period_mean:.0f} %"
+            + (" about their trend" if trend is not None and trend.decaying else "")
+            + "): some maxima of the "
             "swing amplitude may be noise, so the cycles and steps are unreliable"
         )
     if rec.gaps["longest_s"] > 0.25 * period:
@@ -742,10 +773,13 @@ def _windowed_result(
     """Steps, period and their errors (step 7), the warnings, and the result."""
     steps, step_err, mean, stderr = _mean_and_error(np.degrees(cy.azimuth), np.degrees(cy.sigma))
     _, _, period_mean, period_err = _mean_and_error(cy.kept, cy.kept_err)
+    env_t, env = sw.fits.tc[sw.good], sw.fits.env[sw.good]
+    trend = decay_trend(cy.kept, np.interp(cy.kept, env_t, env), steps)
     warn_list = [
         *notes,
-        *_precession_warnings(sw, cy, steps, step_err, mean, stderr),
-        *_record_warnings(rec, sw, cy, period_mean),
+        *([decay_note(trend, mean, period_mean)] if trend.decaying else []),
+        *_precession_warnings(sw, cy, steps, step_err, mean, stderr, trend),
+        *_record_warnings(rec, sw, cy, period_mean, trend),
         *_params_warnings(params, sw.omega),
     ]
     f_bounce, tuning, centre_z = _vertical(rec, sw)
@@ -767,6 +801,7 @@ def _windowed_result(
         gaps=rec.gaps,
         method="windowed",
         warnings=warn_list,
+        decay=trend.as_dict(),
         step_stderr_deg=step_err,
         plateau_azimuth_stderr_deg=np.degrees(cy.sigma),
         plateau_halfwidth_s=float(cy.halfwidth),

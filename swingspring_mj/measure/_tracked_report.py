@@ -29,6 +29,7 @@ JSON_KEYS = (
     "gaps",
     "method",
     "warnings",
+    "decay",
 )
 """The keys of :meth:`TrackedResult.as_dict`, in order (the ``measure --json`` object)."""
 

@@ -1,0 +1,102 @@
+"""Decay detected and named (issue 20, deliverable 3): the swing amplitude's decay time, the
+trends of step and cycle per cycle, the record means labelled as such, and "irregular" only
+for cycles that scatter about their trend.
+
+The clips: the lab spring of ``analysis/make_tracked_sample.py`` (l = 0.4 m, 1 % detuned) with
+internal damping 0.003 N s/m on MuJoCo, 240 s: the swing amplitude falls to 0.53 of its first
+maximum (decay time 314 +- 9 s), the cycle lengthens from 20.5 to 24.2 s (+0.467 s per cycle)
+and the step drifts by -0.69 deg per cycle; noiseless, and as a 30 fps clip with 0.5 mm noise,
+3 % dropped frames and 0.1-frame jitter. Without damping: 20.05 s cycles, no decay.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+from analysis.make_tracked_sample import degrade, lab_spring, lab_state
+from swingspring_mj.cli import main
+from swingspring_mj.core._options import SpringOptions
+from swingspring_mj.core._spring_options import run_real_spring
+from swingspring_mj.measure._decay import decay_trend
+from swingspring_mj.measure._tracked import measure_arrays
+
+
+def test_decay_trend_of_an_exponential():
+    t = np.arange(6) * 20.0 + np.cumsum(np.arange(6) * 0.5)
+    amplitude = 0.04 * np.exp(-t / 300.0)
+    steps = 16.0 - 0.7 * np.arange(5)
+    trend = decay_trend(t, amplitude, steps)
+    assert trend.decaying
+    assert trend.decay_time_s == pytest.approx(300.0, rel=1e-12)
+    assert trend.decay_time_stderr_s == pytest.approx(0.0, abs=1e-6)
+    assert trend.step_slope_deg_per_cycle == pytest.approx(-0.7, rel=1e-12)
+    assert trend.cycle_slope_s_per_cycle == pytest.approx(0.5, rel=1e-12)
+    # a constant amplitude, and one that falls by less than 1 %: no decay
+    assert not decay_trend(t, np.full(6, 0.04), steps).decaying
+    assert not decay_trend(t, 0.04 * np.exp(-t / 1e5), steps).decaying
+
+
+def _clip(damping: float, noise_m: float) -> dict[str, np.ndarray]:
+    params = lab_spring()
+    options = SpringOptions(damping_ns_per_m=damping)
+    traj = run_real_spring(
+        lab_state(params), params, options, duration=240.0, sample_dt=0.01
+    ).trajectory
+    noisy = noise_m > 0.0
+    return degrade(traj, noise_m=noise_m, drop=0.03 if noisy else 0.0, jitter=0.1 if noisy else 0.0)
+
+
+@pytest.mark.parametrize("noise_m", [0.0, 5e-4])
+def test_a_decaying_clip_is_named_decaying_not_irregular(noise_m):
+    clip = _clip(0.003, noise_m)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = measure_arrays(clip["t"], clip["x"], clip["y"])
+    decay = res.decay
+    assert decay["decaying"]
+    assert decay["amplitude_ratio"] == pytest.approx(0.53, abs=0.02)
+    assert decay["decay_time_s"] == pytest.approx(314.0, rel=0.05)
+    assert 0.0 < decay["decay_time_stderr_s"] < 0.1 * decay["decay_time_s"]
+    # the cycle lengthens and the step drifts, each well beyond its error
+    assert decay["cycle_slope_s_per_cycle"] == pytest.approx(0.46, abs=0.03)
+    assert decay["cycle_slope_s_per_cycle"] > 10 * decay["cycle_slope_stderr_s_per_cycle"]
+    assert decay["step_slope_deg_per_cycle"] == pytest.approx(-0.7, abs=0.1)
+    assert abs(decay["step_slope_deg_per_cycle"]) > 3 * decay["step_slope_stderr_deg_per_cycle"]
+    text = " | ".join(res.warnings)
+    assert "the swing amplitude decays" in text and "record means of a trend" in text
+    assert "irregular" not in text and "not regular" not in text
+    assert "noise" not in text.split("record means")[0]
+    obj = json.loads(res.to_json())
+    assert obj["decay"] == pytest.approx(decay)
+
+
+def test_an_undamped_clip_has_no_decay():
+    clip = _clip(0.0, 5e-4)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = measure_arrays(clip["t"], clip["x"], clip["y"])
+    assert not res.decay["decaying"] and res.decay["decay_time_s"] is None
+    assert not any("decays" in w for w in res.warnings)
+    assert abs(res.decay["cycle_slope_s_per_cycle"]) < 0.01
+
+
+def test_a_damping_run_reports_its_decay(capsys):
+    argv = ["precession", "--damping", "0.003", "--duration", "1000"]
+    assert main([*argv, "--json"]) == 0
+    out = capsys.readouterr()
+    decay = json.loads(out.out)["decay"]
+    assert decay["decaying"] and decay["amplitude_ratio"] < 0.7
+    assert math.isfinite(decay["decay_time_s"]) and decay["decay_time_stderr_s"] > 0
+    assert decay["cycle_slope_s_per_cycle"] > 3 * decay["cycle_slope_stderr_s_per_cycle"]
+    assert "the swing amplitude decays" in out.err
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert "record mean of a decaying run" in text and "decay time" in text
+    # the undamped point mass: no decay
+    assert main(["precession", "--engine", "exact", "--duration", "420", "--json"]) == 0
+    assert not json.loads(capsys.readouterr().out)["decay"]["decaying"]
