@@ -85,6 +85,7 @@ def test_an_undamped_clip_has_no_decay():
     assert abs(res.decay["cycle_slope_s_per_cycle"]) < 0.01
 
 
+@pytest.mark.slow  # three runs: 1000 s of MuJoCo twice and 420 s of exact (~30 s)
 def test_a_damping_run_reports_its_decay(capsys):
     argv = ["precession", "--damping", "0.003", "--duration", "1000"]
     assert main([*argv, "--json"]) == 0
