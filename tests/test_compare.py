@@ -53,6 +53,7 @@ PRECESSION_KEYS = {
     "conservation",
     "energy_conservation",
     "theory",
+    "decay",
     "wall_time_s",
 }
 ERROR_KEYS = {"max_position_error_m", "final_position_error_m", "max_azimuth_error_deg"}
