@@ -54,6 +54,9 @@ PRECESSION_KEYS = {
     "energy_conservation",
     "theory",
     "decay",
+    "step_branch",
+    "precession_per_cycle_principal_deg",
+    "precession_per_cycle_alternative_deg",
     "wall_time_s",
 }
 ERROR_KEYS = {"max_position_error_m", "final_position_error_m", "max_azimuth_error_deg"}

@@ -101,3 +101,15 @@ def test_a_damping_run_reports_its_decay(capsys):
     # the undamped point mass: no decay
     assert main(["precession", "--engine", "exact", "--duration", "420", "--json"]) == 0
     assert not json.loads(capsys.readouterr().out)["decay"]["decaying"]
+
+
+def test_one_branch_convention_for_steps():
+    # the principal value modulo 180 deg and, near +-90 deg, both senses (issue 20)
+    from swingspring_mj.measure._measure import STEP_BRANCH, step_branches
+
+    assert step_branches(164.07) == (pytest.approx(-15.93), None)
+    assert step_branches(29.7) == (pytest.approx(29.7), None)
+    assert step_branches(85.0) == (pytest.approx(85.0), pytest.approx(-95.0))
+    assert step_branches(-95.0) == (pytest.approx(85.0), pytest.approx(-95.0))
+    assert step_branches(90.0) == (pytest.approx(90.0), pytest.approx(-90.0))
+    assert "continuous" in STEP_BRANCH

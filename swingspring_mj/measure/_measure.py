@@ -39,6 +39,7 @@ __all__ = [
     "IRREGULAR_STEP_FLOOR_DEG",
     "IRREGULAR_STEP_REL",
     "MIN_CYCLES",
+    "STEP_BRANCH",
     "AmbiguousSenseWarning",
     "DecayingMotionWarning",
     "IrregularPrecessionWarning",
@@ -52,6 +53,7 @@ __all__ = [
     "precession_report",
     "sense_ambiguity",
     "shortest_cycle_s",
+    "step_branches",
     "theory_params",
     "theory_prediction",
 ]
@@ -239,6 +241,27 @@ def measure_precession(traj: Trajectory, *, azimuth: str = "conic") -> Precessio
     if ambiguous is not None:
         warnings.warn(ambiguous, AmbiguousSenseWarning, stacklevel=2)
     return result
+
+
+STEP_BRANCH = (
+    "continuous: a step is the swing plane's whole turn between two plateaus (the azimuth, "
+    "defined modulo 180 deg, unwrapped sample by sample), of any size and signed (+ from +x "
+    "towards +y); the theory's steps are on the same branch; *_principal_deg is the step "
+    "reduced modulo 180 deg into (-90, 90]; within 10 deg of +-90 deg the sense can be lost "
+    "and *_alternative_deg gives the other sense (the principal value -+ 180 deg)"
+)
+"""The one branch convention of every step (``precession --json`` key ``step_branch``)."""
+
+
+def step_branches(step_deg: float) -> tuple[float, float | None]:
+    """The principal value of ``step_deg`` (modulo 180 deg, in ``(-90, 90]``) and, within
+    ``AMBIGUOUS_STEP_MARGIN_DEG`` of +-90 deg, the turn of the other sense (``principal -+
+    180``; else None): the :data:`STEP_BRANCH` convention. Near +-90 deg the two are the two
+    candidate senses of the step (e.g. 85 and -95 deg)."""
+    principal = _principal_deg(step_deg)
+    if abs(abs(principal) - 90.0) > AMBIGUOUS_STEP_MARGIN_DEG:
+        return principal, None
+    return principal, principal - math.copysign(180.0, principal)
 
 
 def precession_decay(traj: Trajectory, result: PrecessionResult) -> DecayTrend:
@@ -554,6 +577,7 @@ def precession_report(traj: Trajectory, result: PrecessionResult) -> dict[str, A
     elif traj.envelopes is not None:
         conservation = {q: _or_none(ratios[f"{q}_ratio"]) for q in ("H", "J", "N")}
     real = theory is not params  # a real spring: the theory is its equivalent point mass
+    principal, alternative = step_branches(result.precession_per_cycle_deg)
     extra = {}
     if real:
         extra = {
@@ -595,5 +619,9 @@ def precession_report(traj: Trajectory, result: PrecessionResult) -> dict[str, A
         # the swing amplitude's decay and the trends of step and cycle (issue 20): with decay,
         # the period and step above are record means
         "decay": precession_decay(traj, result).as_dict(),
+        # one branch convention for every step (issue 20)
+        "step_branch": STEP_BRANCH,
+        "precession_per_cycle_principal_deg": principal,
+        "precession_per_cycle_alternative_deg": alternative,
         **extra,
     }
