@@ -86,6 +86,14 @@ def run(args: argparse.Namespace) -> int:
     mean = " (measured; record mean of a decaying run)" if decay["decaying"] else " (measured)"
     print(f"modulation period      {result.modulation_period_s:.4f} s{mean}")
     print(f"precession per cycle   {result.precession_per_cycle_deg:+.5f} deg{mean}")
+    principal = report["precession_per_cycle_principal_deg"]
+    other = report["precession_per_cycle_alternative_deg"]
+    if other is not None or abs(principal - result.precession_per_cycle_deg) > 1e-9:
+        both = "" if other is None else f", or {other:+.5f} deg in the other sense"
+        print(
+            f"{'':<22} (the whole turn; modulo 180 deg {principal:+.5f} deg{both}; theory on "
+            "the same branch)"
+        )
     for label, prefix in (("first-order theory", ""), ("second-order theory", "second_order_")):
         period = theory[f"{prefix}modulation_period_s"]
         step = theory[f"{prefix}precession_per_cycle_deg"]
