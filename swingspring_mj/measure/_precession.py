@@ -74,7 +74,11 @@ sample_dt (s)  synthetic    max dev   modulation conic  modulation ellipse  cubi
 
 On the full nonlinear ``mujoco`` engine (paper case, default settings) the mean step is
 29.74438, 29.74438 and 29.74438 degrees at 0.02, 0.05 and 0.2 s (spread < 1e-5 degrees),
-cycle 167.01 s, with no bridged triple.
+cycle 167.01 s, with no bridged triple. (The table and this paragraph predate the smoothed
+maxima and the plateaus read at the maxima, issue 20: on ``exact``, 1000 s, the step is now
+29.7443978, 29.7443973, 29.7443963 and 29.7443964 deg at 0.01, 0.02, 0.05 and 0.1 s, where it
+was 29.7443945 to 29.7443785; the reference, 10000 s at rtol 1e-13, is 29.7443969 deg and
+167.00696 s; the 1000-s cycle is 167.0074 s, 167.0068 s before.)
 
 The synthetic signal is ``x + i y = S(t) e^{i Theta(t)} (A cos w t + i B sin w t)`` with
 ``Theta`` stepping by exactly 30 degrees in smooth bursts at the minima of ``S``. The cycle
