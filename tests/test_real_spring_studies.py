@@ -185,7 +185,10 @@ def test_air_drag_run_is_the_library_run(air):
         ss.PAPER_STATE.scaled(5.0), res.params(), opts, duration=200.0, dt=0.00125
     )
     np.testing.assert_array_equal(air.energy, run.trajectory.energy)
-    prec = ss.measure_precession(run.trajectory)
+    from swingspring_mj.measure._measure import DecayingMotionWarning
+
+    with pytest.warns(DecayingMotionWarning, match="record means of a trend"):  # issue 20
+        prec = ss.measure_precession(run.trajectory)
     np.testing.assert_array_equal(air.steps_deg, prec.steps_deg)
     np.testing.assert_array_equal(air.plateau_times_s, prec.plateau_times_s)
     # the energy the runs lose is what the drag and the damping dissipate (power >= 0): the
