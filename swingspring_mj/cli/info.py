@@ -67,6 +67,7 @@ def real_spring_info(params, options) -> dict[str, Any]:
     """
     from swingspring_mj.core._spring_options import node_masses, rest_length, segment_lengths
     from swingspring_mj.core._tune import small_oscillations
+    from swingspring_mj.measure._measure import swing_length
 
     segment_lengths(params, options)  # refuses a coil that cannot hang, a bob too large
     modes = small_oscillations(params, options)
@@ -88,9 +89,10 @@ def real_spring_info(params, options) -> dict[str, Any]:
         "node_mass_bob_kg": float(masses[-1]),
         "moving_mass_kg": float(masses.sum()),
         "coil_mass_at_pivot_kg": options.spring_mass_kg / (2 * n),
-        # the point mass with these frequencies: the theory `precession` and `compare` set beside it
+        # the point mass at this l with these frequencies: the theory `precession` and
+        # `compare` set beside it
         "equivalent_point_mass": params.with_frequencies(
-            modes.swing_rad_s, modes.bounce_rad_s
+            modes.swing_rad_s, modes.bounce_rad_s, length=swing_length(params, options)
         ).as_dict(),
     }
 
@@ -162,8 +164,9 @@ def print_real_spring(real: dict[str, Any], derived: dict[str, float]) -> None:
     )
     eq = real["equivalent_point_mass"]
     print(
-        f"  equivalent point mass: l = {eq['l']:.10g} m, k = {eq['k']:.10g} N/m (the same "
-        "frequencies; the theory precession and compare set beside it)"
+        f"  equivalent point mass: l = {eq['l']:.10g} m, g = {eq['g']:.10g} m/s^2, k = "
+        f"{eq['k']:.10g} N/m (the same length and frequencies; the theory precession and "
+        "compare set beside it)"
     )
     print(
         f"  L0        = {real['rest_length_m']:.10g} m (the coil unstretched, "

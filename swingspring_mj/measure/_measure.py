@@ -19,6 +19,7 @@ from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._state import InitialState
 from swingspring_mj.core._trajectory import Trajectory
+from swingspring_mj.measure._decay import DecayTrend, decay_note, decay_trend, residual_scatter
 from swingspring_mj.measure._ellipse import instantaneous_ellipse
 from swingspring_mj.measure._precession import (
     AMBIGUOUS_JUMP_DEG,
@@ -38,7 +39,9 @@ __all__ = [
     "IRREGULAR_STEP_FLOOR_DEG",
     "IRREGULAR_STEP_REL",
     "MIN_CYCLES",
+    "STEP_BRANCH",
     "AmbiguousSenseWarning",
+    "DecayingMotionWarning",
     "IrregularPrecessionWarning",
     "check_azimuth_source",
     "closed_form_prediction",
@@ -46,9 +49,11 @@ __all__ = [
     "irregularity",
     "linear_frequencies",
     "measure_precession",
+    "precession_decay",
     "precession_report",
     "sense_ambiguity",
     "shortest_cycle_s",
+    "step_branches",
     "theory_params",
     "theory_prediction",
 ]
@@ -69,6 +74,11 @@ steps near zero (planar motion, ``J -> 0``), where a relative spread means nothi
 azimuth carries the conic fit's residual wobble, below 1e-3 deg (the sampling table of
 :mod:`swingspring_mj.measure._precession`), so a step, the difference of two, below 2e-3 deg;
 regular runs scatter by at most 2e-4 deg. Five times the worst step error is noise, not motion."""
+
+
+class DecayingMotionWarning(UserWarning):
+    """The swing amplitude decays over the run: the step and the cycle are record means of a
+    trend (:func:`precession_decay`, :mod:`swingspring_mj.measure._decay`)."""
 
 
 class IrregularPrecessionWarning(UserWarning):
@@ -180,8 +190,11 @@ def measure_precession(traj: Trajectory, *, azimuth: str = "conic") -> Precessio
 
     Warns
     -----
+    DecayingMotionWarning
+        The swing amplitude decays (:func:`precession_decay`): the step and cycle are record
+        means of a trend.
     IrregularPrecessionWarning
-        The steps scatter (:func:`irregularity`).
+        The steps scatter (:func:`irregularity`; for a decaying run, about their trend).
     AmbiguousSenseWarning
         The sampling did not follow a burst, so a step's sense is a guess
         (:func:`sense_ambiguity`).
@@ -212,12 +225,59 @@ def measure_precession(traj: Trajectory, *, azimuth: str = "conic") -> Precessio
             parameter="duration",
         )
     irregular = irregularity(result, traj.engine)
+    trend = precession_decay(traj, result)
+    if trend.decaying:
+        # a drift is not a scatter: irregular only if the steps scatter about their trend
+        if irregular is not None and not _irregular_about_trend(result):
+            irregular = None
+        warnings.warn(
+            decay_note(trend, result.precession_per_cycle_deg, result.modulation_period_s),
+            DecayingMotionWarning,
+            stacklevel=2,
+        )
     if irregular is not None:
         warnings.warn(irregular, IrregularPrecessionWarning, stacklevel=2)
     ambiguous = sense_ambiguity(result, traj)
     if ambiguous is not None:
         warnings.warn(ambiguous, AmbiguousSenseWarning, stacklevel=2)
     return result
+
+
+STEP_BRANCH = (
+    "continuous: a step is the swing plane's whole turn between two plateaus (the azimuth, "
+    "defined modulo 180 deg, unwrapped sample by sample), of any size and signed (+ from +x "
+    "towards +y); the theory's steps are on the same branch; *_principal_deg is the step "
+    "reduced modulo 180 deg into (-90, 90]; within 10 deg of +-90 deg the sense can be lost "
+    "and *_alternative_deg gives the other sense (the principal value -+ 180 deg)"
+)
+"""The one branch convention of every step (``precession --json`` key ``step_branch``)."""
+
+
+def step_branches(step_deg: float) -> tuple[float, float | None]:
+    """The principal value of ``step_deg`` (modulo 180 deg, in ``(-90, 90]``) and, within
+    ``AMBIGUOUS_STEP_MARGIN_DEG`` of +-90 deg, the turn of the other sense (``principal -+
+    180``; else None): the :data:`STEP_BRANCH` convention. Near +-90 deg the two are the two
+    candidate senses of the step (e.g. 85 and -95 deg)."""
+    principal = _principal_deg(step_deg)
+    if abs(abs(principal) - 90.0) > AMBIGUOUS_STEP_MARGIN_DEG:
+        return principal, None
+    return principal, principal - math.copysign(180.0, principal)
+
+
+def precession_decay(traj: Trajectory, result: PrecessionResult) -> DecayTrend:
+    """The decay of ``traj``'s swing amplitude and the trends of its steps and cycles
+    (:func:`~swingspring_mj.measure._decay.decay_trend` at the plateau maxima of ``result``)."""
+    amplitude = np.interp(result.plateau_times_s, traj.t, result.envelope)
+    return decay_trend(result.plateau_times_s, amplitude, result.steps_deg)
+
+
+def _irregular_about_trend(result: PrecessionResult) -> bool:
+    """Whether the steps scatter about their straight-line trend by more than
+    :func:`irregularity` allows about their mean."""
+    turn = abs(_principal_deg(result.precession_per_cycle_deg))
+    allowed = max(IRREGULAR_STEP_REL * turn, IRREGULAR_STEP_FLOOR_DEG)
+    scatter = residual_scatter(result.steps_deg)
+    return not math.isnan(scatter) and scatter > allowed
 
 
 def _principal_deg(angle_deg: float) -> float:
@@ -393,10 +453,28 @@ def second_order_entries(state: InitialState, params: SpringParams) -> dict[str,
 
 
 EQUIVALENT_POINT_MASS = (
-    "equivalent point mass: the bob's mass m on a massless spring with the real spring's own "
-    "swing and bounce frequencies (l = g / omega_R^2, k = m omega_Z^2)"
+    "equivalent point mass: the bob's mass m on a massless spring at the real spring's length l "
+    "(pivot to bob centre at rest) with its own swing and bounce frequencies (effective gravity "
+    "g = omega_R^2 l, k = m omega_Z^2)"
 )
 """What the theory beside a real spring is (``precession --json`` ``theory_model``)."""
+
+
+def swing_length(params: SpringParams, options: Any = None) -> float:
+    """The length the theory beside a real spring takes, m: ``sqrt(l^2 + rho^2)``.
+
+    ``l`` is the true pivot-to-bob-centre distance at rest and ``rho^2 = I / m`` the bob's own
+    rotational inertia about a horizontal axis through its centre per unit mass (0 for a point
+    bob: then exactly ``l``). The bob's rotation adds ``m rho^2`` to the swing's inertia but not
+    to the centrifugal pull on the spring, so the swing-to-bounce coupling is that of the length
+    ``l`` and the bounce-to-swing coupling that of ``(l^2 + rho^2) / l``; the modulation rate
+    goes with their geometric mean. (Tuned bobs on a massless coil, 600 s: 0.1 and 0.2 m
+    spheres, period +0.021 % and +0.089 % off the chain; at ``l`` itself -0.18 % and -0.70 %.)
+    """
+    if options is None or getattr(options, "bob_radius_m", 0.0) == 0.0:
+        return params.l
+    rho2 = float(options.bob_inertia(params.m)[0]) / params.m
+    return math.sqrt(params.l**2 + rho2)
 
 
 def theory_params(traj: Trajectory) -> SpringParams:
@@ -406,13 +484,22 @@ def theory_params(traj: Trajectory) -> SpringParams:
     small-oscillation frequencies, :func:`linear_frequencies`), the :data:`EQUIVALENT_POINT_MASS`:
     the paper's theory has no coil, no finite bob and no losses, and the point mass of the same
     ``m, l, k`` swings and bounces at other frequencies (a re-tuned massive coil would look
-    detuned by several per cent), so the theory is taken at the frequencies the spring has.
+    detuned by several per cent), so the theory is taken at the frequencies the spring has and
+    at its true length (:meth:`SpringParams.with_frequencies`: the coupling scales as ``1 / l``;
+    a point mass of length ``g / omega_R^2`` would get the modulation period 1.5-5.8 % short
+    for a coil of 0.1-0.5 times the bob's mass).
     """
     omega_r, omega_z = linear_frequencies(traj)
     params = traj.params
     if (omega_r, omega_z) == (params.omega_R, params.omega_Z):
         return params
-    return params.with_frequencies(omega_r, omega_z)
+    spring = (traj.settings or {}).get("spring_options")
+    options = None
+    if spring is not None:
+        from swingspring_mj.core._options import SpringOptions
+
+        options = SpringOptions(**spring)
+    return params.with_frequencies(omega_r, omega_z, length=swing_length(params, options))
 
 
 def theory_prediction(traj: Trajectory) -> dict[str, float | bool | None]:
@@ -490,6 +577,7 @@ def precession_report(traj: Trajectory, result: PrecessionResult) -> dict[str, A
     elif traj.envelopes is not None:
         conservation = {q: _or_none(ratios[f"{q}_ratio"]) for q in ("H", "J", "N")}
     real = theory is not params  # a real spring: the theory is its equivalent point mass
+    principal, alternative = step_branches(result.precession_per_cycle_deg)
     extra = {}
     if real:
         extra = {
@@ -528,5 +616,12 @@ def precession_report(traj: Trajectory, result: PrecessionResult) -> dict[str, A
             "energy_kind": traj.energy_kind,
         },
         "theory": theory_prediction(traj),
+        # the swing amplitude's decay and the trends of step and cycle (issue 20): with decay,
+        # the period and step above are record means
+        "decay": precession_decay(traj, result).as_dict(),
+        # one branch convention for every step (issue 20)
+        "step_branch": STEP_BRANCH,
+        "precession_per_cycle_principal_deg": principal,
+        "precession_per_cycle_alternative_deg": alternative,
         **extra,
     }
