@@ -1,0 +1,773 @@
+"""Monodromy of the stepwise precession: the step followed round two loops of the invariants.
+
+Dullin, Giacobbe & Cushman (Physica D 190, 2004) showed that the precession per modulation cycle
+is a rotation number of the integrable (averaged) motion and, because of Hamiltonian monodromy,
+not a single-valued function of the constants of motion: followed continuously round a loop
+that encircles the critical value of the pure vertical bounce (the pinched torus, ``J = H = 0``)
+it does not come back to its start, but changes by ``-360 deg`` (counter-clockwise). This
+module runs that loop, and one beside it, on an engine and compares it with the theory.
+
+The plane
+---------
+The loops lie in the plane of the constants of motion at the paper's ``N`` (the ``N`` of
+:data:`~swingspring_mj.PAPER_STATE`, ``sqrt(N) = 0.02479 m``), in the coordinates
+
+* ``jc = 2 J / N`` (the paper's scaled angular momentum, ``J3/N3``), and
+* ``eta = H / N^{3/2}`` (the modulation Hamiltonian scaled by the only scale-free factor;
+  ``|eta| <= H_max(jc, 1) = sqrt(f(Q*)/4)``, ``1/sqrt(27) = 0.19245`` at ``jc = 0``).
+
+Both are invariant under the scaling ``a -> s a, t -> t/s`` of the modulation equations, so the
+step depends on ``(jc, eta)`` alone. The critical value is the origin.
+
+* **around**: the circle of radius ``R`` about the origin, ``(jc, eta) = R (cos a, sin a)``;
+* **beside**: the same circle about ``(3 R, 0)``: it crosses ``H = 0`` twice but encircles no
+  critical value.
+
+Both are run counter-clockwise, ``a_k = 2 pi (k + 1/2) / n`` (``k = 0 .. n-1``), so no point
+lies on ``H = 0`` (the rigid-body orbits through a circular swing, where the step's sense is
+undefined) and the first point sits just above the positive ``jc`` axis.
+
+The state of a loop point
+-------------------------
+Every ``(jc, eta)`` is realised by :func:`~swingspring_mj.theory._scaled.realise` with its
+defaults: at ``t = 0`` the bounce holds the fraction ``Q = 4 |c|^2 / N = Q*(jc)`` of ``N`` (the
+maximum of ``f``, inside every orbit), the two circular components of the swing
+``A = (a + i b)/2``, ``B = (a - i b)/2`` are real and positive (equal swing phases: the swing
+ellipse has its major axis on ``x`` and the bob is at its end), ``Q`` is increasing, and the
+relative phase ``phi = arg A + arg B - arg C`` is carried by the bounce alone: ``C = |C|
+e^{-i phi}`` with ``cos(phi) = H / H_max(jc, N) = eta / H_max(jc, 1)``. The physical state is
+``x = Re a``, ``xdot = -omega_R Im a`` (and ``2 omega_R`` for ``c``),
+:func:`~swingspring_mj.analysis.precession_map.state_from_envelopes`. The constants of motion
+printed for each point are computed back from that state
+(:func:`~swingspring_mj.theory.envelopes_from_state`).
+
+Runs and measurement
+--------------------
+Each point runs ``duration_cycles`` of its own closed-form modulation period (default 2.7: two
+complete steps and the plateau windows) on the chosen engine, on the sweep's runner
+(:func:`~swingspring_mj.analysis.sweep.chunk.run_chunk`, one chunk per point, in a process
+pool of ``workers``; each finished point is saved in ``<out>.runs/`` so an interrupted run
+resumes where it stopped). The step is :func:`~swingspring_mj.measure_precession`'s mean step,
+its error the standard error ``std / sqrt(cycles)`` of the per-cycle steps.
+
+The unwrapping rule
+-------------------
+A step is an angle of the swing ellipse's axis: defined modulo 180 deg. Along a loop the steps
+are lifted one after the other: each lifted value is the representative, modulo 180, nearest to
+the previous lifted value (``np.unwrap`` with period 180), starting from the principal value at
+the first point; closing the loop lifts the first point's step once more, and the change round
+the loop is that last lift minus the first. This is unambiguous when consecutive steps differ by
+well under 90 deg; the points are refused if the theory's steps of consecutive points differ by
+more than :data:`MAX_THEORY_GAP_DEG`. Points that could not be measured are skipped (the next
+one is lifted against the last measured one) and listed.
+
+The theory
+----------
+The closed form (first order, Lynch's Theta of the modulation equations,
+:func:`~swingspring_mj.theory.closed_form_solution`) and the second-order theory
+(:func:`~swingspring_mj.theory.second_order_prediction`) at every point and on a dense loop
+(:data:`DENSE_FACTOR` times as many points), lifted by the same rule; the monodromy number is
+their change round the loop over 360 deg (``-1`` counter-clockwise round the critical value,
+``0`` beside it).
+
+Command line: ``swingspring monodromy`` (:mod:`swingspring_mj.cli.monodromy`).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+import swingspring_mj as ss
+from swingspring_mj.analysis.precession_map import principal_deg, state_from_envelopes
+from swingspring_mj.analysis.study_runs import point as sweep_point
+from swingspring_mj.analysis.study_runs import sample_dt_for
+from swingspring_mj.core._errors import InputError
+from swingspring_mj.theory._scaled import h_max, realise
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from swingspring_mj.core._spring_options import SpringOptions
+
+__all__ = [
+    "BESIDE_CENTRE",
+    "DEFAULT_CYCLES",
+    "DEFAULT_POINTS",
+    "DEFAULT_RADIUS",
+    "DENSE_FACTOR",
+    "ENGINES",
+    "H_LIMIT",
+    "MAX_THEORY_GAP_DEG",
+    "MIN_CYCLES",
+    "MIN_POINTS",
+    "LoopPoint",
+    "LoopResult",
+    "MonodromyResult",
+    "check_inputs",
+    "compute",
+    "constants_of_motion",
+    "draw",
+    "lift",
+    "loop_plane_points",
+    "paper_N",
+    "state_at",
+]
+
+DEFAULT_POINTS = 24
+MIN_POINTS = 12
+"""Fewest points per loop: with fewer, consecutive steps differ by tens of degrees near the
+critical value and the unwrapping (modulo 180) is no longer safe against measurement errors."""
+DEFAULT_RADIUS = 0.08
+"""Radius of the loops in the ``(jc, eta)`` plane: periods 135-157 s at the paper's ``N``."""
+BESIDE_CENTRE = 3.0
+"""Centre of the loop beside the critical value, ``(BESIDE_CENTRE * R, 0)``."""
+DEFAULT_CYCLES = 2.7
+MIN_CYCLES = 2.5
+"""Shortest run per point, in its closed-form modulation periods (two steps need 2.5)."""
+MAX_CYCLES = 40.0
+H_LIMIT = 0.95
+"""Largest ``|H| / H_max`` of a loop point: nearer to 1 the motion is a relative equilibrium
+(no modulation to measure)."""
+MAX_THEORY_GAP_DEG = 60.0
+"""Largest change of the theory's step between consecutive loop points: a measured step would
+have to be off by 30 deg for the unwrapping (modulo 180) to pick the wrong neighbour."""
+DENSE_FACTOR = 8
+ENGINES = ("mujoco", "exact", "cubic", "modulation", "modulation2", "closed-form")
+LOOPS = ("around", "beside")
+PATH_POINTS = 4
+
+
+# ----------------------------------------------------------------------------- the loops
+def paper_N() -> float:
+    """``N`` (m^2) of the paper's state (``sqrt(N) = 0.02479 m``)."""
+    p = ss.PAPER_PARAMS
+    env = ss.theory.envelopes_from_state(ss.PAPER_STATE.pos, ss.PAPER_STATE.vel, p.omega_R)
+    return float(ss.theory.invariants(env).N)
+
+
+def loop_plane_points(loop: str, radius: float, n: int) -> np.ndarray:
+    """The ``n`` points ``(jc, eta)`` of a loop, shape (n, 2), counter-clockwise from
+    ``a = pi / n`` (module docstring)."""
+    a = 2.0 * math.pi * (np.arange(n) + 0.5) / n
+    cx = 0.0 if loop == "around" else BESIDE_CENTRE * radius
+    return np.column_stack([cx + radius * np.cos(a), radius * np.sin(a)])
+
+
+def state_at(jc: float, eta: float, N: float, params: ss.SpringParams) -> ss.InitialState:
+    """The physical state (paper coordinates) realising ``(jc, eta = H / N^{3/2})`` at ``N``
+    (m^2) by the module's rule."""
+    h = eta / h_max(jc, 1.0)
+    return state_from_envelopes(realise(jc, h, N), params)
+
+
+def constants_of_motion(state: ss.InitialState, params: ss.SpringParams) -> dict[str, float]:
+    """``N`` (m^2), ``J`` (m^2), ``H`` (m^3), ``jc = 2J/N``, ``eta = H/N^{3/2}`` and
+    ``h = H/H_max`` of ``state``, computed from the state itself (its envelopes)."""
+    env = ss.theory.envelopes_from_state(state.pos, state.vel, params.omega_R)
+    inv = ss.theory.invariants(env)
+    N, J, H = float(inv.N), float(inv.J), float(inv.H)
+    jc = float(ss.theory.jc_from_invariants(J, N))
+    return {
+        "N": N,
+        "J": J,
+        "H": H,
+        "jc": jc,
+        "eta": H / N**1.5,
+        "h": H / h_max(jc, N),
+    }
+
+
+def lift(values_deg: Sequence[float], close: bool = True) -> np.ndarray:
+    """The unwrapping rule: ``values`` (deg, modulo 180) lifted in order, each the
+    representative nearest the previous lift; ``close`` appends the first value lifted once
+    more (so ``out[-1] - out[0]`` is the change round the loop). NaN entries stay NaN and are
+    skipped."""
+    v = np.asarray(values_deg, dtype=float)
+    if close:
+        v = np.append(v, v[0])
+    out = np.full(v.shape, np.nan)
+    prev = None
+    for i, x in enumerate(v):
+        if not math.isfinite(x):
+            continue
+        if prev is None:
+            out[i] = float(principal_deg(x))
+        else:
+            out[i] = prev + float(principal_deg(x - prev))
+        prev = out[i]
+    return out
+
+
+def _change(lifted: np.ndarray) -> float:
+    return float(lifted[-1] - lifted[0]) if np.isfinite(lifted[[0, -1]]).all() else math.nan
+
+
+# ----------------------------------------------------------------------------- checks
+def _theory_step(state: ss.InitialState, params: ss.SpringParams) -> tuple[float, float, float]:
+    """Closed-form step (deg), its period (s) and the second-order step (deg) at ``state``."""
+    sol = ss.theory.closed_form_solution(state, params)
+    second = ss.theory.second_order_prediction(state, params)
+    return (
+        math.degrees(sol.precession_per_period),
+        float(sol.period_s),
+        float(second.precession_per_cycle_deg),
+    )
+
+
+def _max_radius(n: int) -> float:
+    """Largest radius whose loops stay where the modulation is measurable (bisection)."""
+    lo, hi = 1e-4, 1.0 / (BESIDE_CENTRE + 1.0)
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if _inside(mid, n) else (lo, mid)
+    return lo
+
+
+def _inside(radius: float, n: int) -> bool:
+    for loop in LOOPS:
+        for jc, eta in loop_plane_points(loop, radius, n):
+            if abs(jc) >= 1.0 or abs(eta) > H_LIMIT * h_max(jc, 1.0):
+                return False
+    return True
+
+
+def check_inputs(points: int, radius: float, duration_cycles: float, engine: str) -> None:
+    """Refuse the loops that cannot be run or followed (each refusal one line, InputError)."""
+    if isinstance(points, bool) or not isinstance(points, (int, np.integer)) or points < MIN_POINTS:
+        raise InputError(
+            f"points = {points!r} per loop is too few to follow the step round it: give a whole "
+            f"number >= {MIN_POINTS}",
+            parameter="points",
+        )
+    if not (isinstance(radius, (int, float)) and math.isfinite(radius) and radius > 0.0):
+        raise InputError(
+            f"radius = {radius!r} reaches the critical value J = H = 0 (the pinched torus), "
+            "where the modulation period is infinite: give a radius > 0 (default "
+            f"{DEFAULT_RADIUS:g})",
+            parameter="radius",
+        )
+    if not _inside(radius, points):
+        raise InputError(
+            f"radius = {radius:g} takes a loop point outside the physical region (|jc| < 1, "
+            f"|H| <= {H_LIMIT:g} H_max): give a radius <= {_max_radius(points):.4f}",
+            parameter="radius",
+        )
+    if not (math.isfinite(duration_cycles) and MIN_CYCLES <= duration_cycles <= MAX_CYCLES):
+        raise InputError(
+            f"duration cycles = {duration_cycles!r}: each point's modulation cycle would be "
+            f"longer than the run can measure; give {MIN_CYCLES:g}..{MAX_CYCLES:g} of its "
+            "periods (two steps need 2.5)",
+            parameter="duration_cycles",
+        )
+    if engine not in ENGINES:
+        raise InputError(
+            f"engine = {engine!r} is not known: give one of {', '.join(ENGINES)}",
+            parameter="engine",
+        )
+
+
+def _check_gaps(loop: str, steps: np.ndarray, points: int) -> None:
+    gaps = np.abs(np.diff(lift(steps)))
+    if gaps.max() > MAX_THEORY_GAP_DEG:
+        raise InputError(
+            f"points = {points} on the {loop} loop: the theory's step changes by "
+            f"{gaps.max():.0f} deg between neighbours, more than {MAX_THEORY_GAP_DEG:g} deg, so "
+            "the step cannot be followed modulo 180 deg: give more points",
+            parameter="points",
+        )
+
+
+# ----------------------------------------------------------------------------- results
+@dataclass(frozen=True)
+class LoopPoint:
+    """One loop point: its plane position, state (m, m/s), constants of motion, theory and
+    measured step (deg; NaN and ``error`` set when not measured)."""
+
+    angle: float
+    jc: float
+    eta: float
+    state: tuple[float, ...]
+    constants: dict[str, float]
+    period_s: float
+    duration_s: float
+    theory_step_deg: float
+    second_order_step_deg: float
+    step_deg: float = math.nan
+    step_stderr_deg: float = math.nan
+    cycles: int = -1
+    error: str | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        def num(x: float) -> float | None:
+            return None if not math.isfinite(x) else float(x)
+
+        return {
+            "state": list(self.state),
+            "jc": self.jc,
+            "h": self.eta,
+            "h_over_hmax": self.constants["h"],
+            "constants": self.constants,
+            "period_s": self.period_s,
+            "duration_s": self.duration_s,
+            "step_deg": num(self.step_deg),
+            "step_stderr_deg": num(self.step_stderr_deg),
+            "cycles": self.cycles,
+            "theory_step_deg": self.theory_step_deg,
+            "second_order_step_deg": self.second_order_step_deg,
+            "error": self.error,
+        }
+
+
+@dataclass(frozen=True)
+class LoopResult:
+    """One loop: its points, the lifted steps (deg; the last entry the first point lifted once
+    more), the changes round it and the dense theory curves (angle (m,), steps (m,))."""
+
+    name: str
+    points: tuple[LoopPoint, ...]
+    lifted_deg: np.ndarray
+    theory_lifted_deg: np.ndarray
+    second_lifted_deg: np.ndarray
+    change_deg: float
+    theory_change_deg: float
+    second_order_change_deg: float
+    monodromy_number: int
+    dense_angle: np.ndarray
+    dense_theory_deg: np.ndarray
+    dense_second_deg: np.ndarray
+
+    @property
+    def deviations_deg(self) -> np.ndarray:
+        """Measured minus second-order step at each point, reduced into (-90, 90], deg."""
+        return np.array(
+            [float(principal_deg(p.step_deg - p.second_order_step_deg)) for p in self.points]
+        )
+
+    def as_dict(self) -> dict[str, Any]:
+        dev = self.deviations_deg
+        ok = np.isfinite(dev)
+        return {
+            "change_deg": None if not math.isfinite(self.change_deg) else self.change_deg,
+            "theory_change_deg": self.theory_change_deg,
+            "second_order_change_deg": self.second_order_change_deg,
+            "monodromy_number": self.monodromy_number,
+            "max_abs_step_deviation_deg": float(np.max(np.abs(dev[ok]))) if ok.any() else None,
+            "excluded": [
+                {"index": i, "error": p.error} for i, p in enumerate(self.points) if p.error
+            ],
+            "points": [p.as_dict() for p in self.points],
+        }
+
+
+@dataclass
+class MonodromyResult:
+    """Both loops, their parameters and timings (s), and the swing-plane paths
+    (``paths``: list of ``(loop, index, x (k,), y (k,))`` in m)."""
+
+    params: dict[str, Any]
+    loops: dict[str, LoopResult]
+    paths: list[tuple[str, int, np.ndarray, np.ndarray]] = field(default_factory=list)
+    timings_s: dict[str, float] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "params": self.params,
+            "loops": {k: v.as_dict() for k, v in self.loops.items()},
+            "timings_s": self.timings_s,
+        }
+
+
+# ----------------------------------------------------------------------------- running
+def _store_key(p: dict[str, Any], engine: str) -> str:
+    from swingspring_mj.core._io import software_versions
+
+    blob = json.dumps({"p": p, "e": engine, "v": software_versions()}, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:20]
+
+
+def _run(
+    tasks: list[dict[str, Any]], engine: str, workers: int | None, store: Path | None
+) -> list[dict[str, Any]]:
+    """The record of every point (run on the sweep's executor; saved and reused from
+    ``store``)."""
+    from swingspring_mj.analysis.sweep.executors import local_executor
+    from swingspring_mj.core._io import write_json
+
+    records: list[dict[str, Any] | None] = [None] * len(tasks)
+    keys = [_store_key(p, engine) for p in tasks]
+    if store is not None:
+        store.mkdir(exist_ok=True)
+        for i, key in enumerate(keys):
+            f = store / f"{key}.json"
+            if f.exists():
+                try:
+                    records[i] = json.loads(f.read_text())["record"]
+                except (OSError, ValueError, KeyError):
+                    records[i] = None
+    todo = [i for i, r in enumerate(records) if r is None]
+    # slowest first, so the pool's last chunk is a short one
+    todo.sort(key=lambda i: -tasks[i]["duration"])
+    payloads = [
+        {"chunk": i, "engines": [engine], "points": [dict(tasks[i], index=i)]} for i in todo
+    ]
+    if payloads:
+        executor = local_executor(len(payloads), workers)
+        try:
+            for result in executor.run(payloads):
+                k = result["chunk"]
+                records[k] = result["records"][0]
+                if store is not None:
+                    write_json(store / f"{keys[k]}.json", {"record": records[k]})
+        except BaseException:
+            executor.close(interrupted=True)
+            raise
+        executor.close()
+    return [r for r in records if r is not None]
+
+
+def _measured(record: dict[str, Any]) -> tuple[float, float, int, str | None]:
+    v = record["values"]
+    step = float(v["precession_per_cycle_deg"])
+    cycles = int(v["cycles"])
+    if record["status"] != "ok" or not math.isfinite(step):
+        return math.nan, math.nan, cycles, record["status"]
+    std = float(v["precession_step_std_deg"])
+    stderr = std / math.sqrt(cycles) if cycles >= 2 and math.isfinite(std) else math.nan
+    return step, stderr, cycles, None
+
+
+def _dense(loop: str, radius: float, n: int, N: float, params: ss.SpringParams):
+    m = n * DENSE_FACTOR
+    pts = loop_plane_points(loop, radius, m)
+    th, so = np.empty(m), np.empty(m)
+    for i, (jc, eta) in enumerate(pts):
+        st = state_at(jc, eta, N, params)
+        th[i], _, so[i] = _theory_step(st, params)
+    angle = 2.0 * math.pi * (np.arange(m) + 0.5) / m
+    return angle, lift(th)[:-1], lift(so)[:-1]
+
+
+def compute(
+    *,
+    points: int = DEFAULT_POINTS,
+    radius: float = DEFAULT_RADIUS,
+    engine: str = "mujoco",
+    duration_cycles: float = DEFAULT_CYCLES,
+    params: ss.SpringParams = ss.PAPER_PARAMS,
+    options: SpringOptions | None = None,
+    dt: float | None = None,
+    workers: int | None = None,
+    store: Path | None = None,
+    paths: bool = True,
+) -> MonodromyResult:
+    """Run both loops on ``engine`` and compare them with the theory.
+
+    Parameters
+    ----------
+    points : int
+        Points per loop (>= :data:`MIN_POINTS`).
+    radius : float
+        Radius ``R`` of both loops in the ``(jc, eta)`` plane (dimensionless).
+    engine : str
+        One of :data:`ENGINES`.
+    duration_cycles : float
+        Run length of each point in its closed-form modulation periods.
+    params : SpringParams
+        The (resonant) spring; the loops are at the paper's ``N``.
+    options : SpringOptions, optional
+        A real spring for MuJoCo (the theory stays the point mass's).
+    dt : float, optional
+        The engine's time step, s (None: its default).
+    workers : int, optional
+        Processes of the pool (None: all cores).
+    store : Path, optional
+        Folder where each finished point is saved and from which a rerun takes it.
+    paths : bool
+        Rerun :data:`PATH_POINTS` points of the encircling loop for their swing-plane paths.
+    """
+    check_inputs(points, radius, duration_cycles, engine)
+    if options is not None and not options.is_point_mass and engine != "mujoco":
+        raise InputError(
+            f"the real-spring options run on the mujoco engine only, not {engine!r}: drop them "
+            "or give --engine mujoco",
+            parameter="engine",
+        )
+    t_start = time.perf_counter()
+    N = paper_N()
+    built: dict[str, list[dict[str, Any]]] = {}
+    tasks: list[dict[str, Any]] = []
+    for loop in LOOPS:
+        rows = []
+        for k, (jc, eta) in enumerate(loop_plane_points(loop, radius, points)):
+            st = state_at(float(jc), float(eta), N, params)
+            th, period, so = _theory_step(st, params)
+            duration = duration_cycles * period
+            rows.append(
+                {
+                    "angle": 2.0 * math.pi * (k + 0.5) / points,
+                    "jc": float(jc),
+                    "eta": float(eta),
+                    "state": st,
+                    "theory": th,
+                    "second": so,
+                    "period": period,
+                    "duration": duration,
+                }
+            )
+            tasks.append(
+                sweep_point(
+                    len(tasks),
+                    st,
+                    params,
+                    duration,
+                    sample_dt=sample_dt_for(duration),
+                    dt=dt,
+                    options=options,
+                )
+            )
+        _check_gaps(loop, np.array([r["theory"] for r in rows]), points)
+        built[loop] = rows
+    timings = {"theory": time.perf_counter() - t_start}
+
+    t0 = time.perf_counter()
+    records = _run(tasks, engine, workers, store)
+    timings["runs"] = time.perf_counter() - t0
+
+    t0 = time.perf_counter()
+    loops: dict[str, LoopResult] = {}
+    i = 0
+    for loop in LOOPS:
+        pts = []
+        for r in built[loop]:
+            step, stderr, cycles, error = _measured(records[i])
+            i += 1
+            pts.append(
+                LoopPoint(
+                    angle=r["angle"],
+                    jc=r["jc"],
+                    eta=r["eta"],
+                    state=tuple(float(x) for x in r["state"].as_array()),
+                    constants=constants_of_motion(r["state"], params),
+                    period_s=r["period"],
+                    duration_s=r["duration"],
+                    theory_step_deg=r["theory"],
+                    second_order_step_deg=r["second"],
+                    step_deg=step,
+                    step_stderr_deg=stderr,
+                    cycles=cycles,
+                    error=error,
+                )
+            )
+        lifted = lift([p.step_deg for p in pts])
+        th = lift([p.theory_step_deg for p in pts])
+        so = lift([p.second_order_step_deg for p in pts])
+        # lift the measured steps onto the theory's branch at the first point (a multiple of 180)
+        first = next((j for j in range(len(pts)) if math.isfinite(lifted[j])), None)
+        if first is not None:
+            lifted = lifted + 180.0 * round((so[first] - lifted[first]) / 180.0)
+        angle, dth, dso = _dense(loop, radius, points, N, params)
+        theory_change = _change(th)
+        loops[loop] = LoopResult(
+            name=loop,
+            points=tuple(pts),
+            lifted_deg=lifted,
+            theory_lifted_deg=th,
+            second_lifted_deg=so,
+            change_deg=_change(lifted),
+            theory_change_deg=theory_change,
+            second_order_change_deg=_change(so),
+            monodromy_number=int(round(theory_change / 360.0)),
+            dense_angle=angle,
+            dense_theory_deg=dth + 180.0 * round((th[0] - dth[0]) / 180.0),
+            dense_second_deg=dso + 180.0 * round((so[0] - dso[0]) / 180.0),
+        )
+    timings["theory curves"] = time.perf_counter() - t0
+
+    path_list = []
+    if paths:
+        t0 = time.perf_counter()
+        path_list = _paths(loops["around"], engine, params, options, dt)
+        timings["paths"] = time.perf_counter() - t0
+    timings["total"] = time.perf_counter() - t_start
+    run_params = {
+        "points": points,
+        "radius": radius,
+        "engine": engine,
+        "duration_cycles": duration_cycles,
+        "N_m2": N,
+        "sqrt_N_m": math.sqrt(N),
+        "spring": params.as_dict(),
+        "spring_options": None if options is None else options.as_dict(),
+        "dt": dt,
+        "plane": "jc = 2J/N, h = H/N^(3/2) (eta in the docs), at the paper's N",
+        "loops": {
+            "around": f"circle of radius {radius:g} about (0, 0), counter-clockwise",
+            "beside": f"circle of radius {radius:g} about ({BESIDE_CENTRE * radius:g}, 0), "
+            "counter-clockwise",
+        },
+        "angles": "a_k = 2 pi (k + 1/2) / points",
+        "state_rule": "realise(jc, H/H_max, N): Q = Q*(jc), A and B real positive (equal "
+        "swing phases, ellipse axis on x), Q increasing, cos(phi) = H/H_max",
+        "unwrapping": "each step lifted to the representative mod 180 deg nearest the "
+        "previous lift; the change is the first point lifted again minus the first",
+        "step_error": "std of the per-cycle steps / sqrt(cycles)",
+    }
+    return MonodromyResult(run_params, loops, path_list, timings)
+
+
+def _paths(
+    loop: LoopResult,
+    engine: str,
+    params: ss.SpringParams,
+    options: SpringOptions | None,
+    dt: float | None,
+) -> list[tuple[str, int, np.ndarray, np.ndarray]]:
+    """Swing-plane paths ``x, y`` (m) of :data:`PATH_POINTS` points spread round ``loop``,
+    over the same run as their step (the runner keeps numbers only, so these are rerun)."""
+    n = len(loop.points)
+    out = []
+    for k in (round(j * n / PATH_POINTS) for j in range(PATH_POINTS)):
+        p = loop.points[k]
+        kw: dict[str, Any] = {"duration": p.duration_s, "sample_dt": 0.05}
+        if dt is not None:
+            kw["dt"] = dt
+        if options is not None and not options.is_point_mass:
+            kw["options"] = options
+        try:
+            traj = ss.simulate(engine, ss.InitialState.from_array(p.state), params, **kw)
+        except ss.SwingSpringError:
+            continue
+        out.append((loop.name, k, traj.pos[:, 0].copy(), traj.pos[:, 1].copy()))
+    return out
+
+
+# ----------------------------------------------------------------------------- drawing
+def _map_panel(fig, ax, res: MonodromyResult) -> None:
+    from swingspring_mj.analysis.precession_map import jump_mask, precession_at
+
+    R = float(res.params["radius"])
+    xs = np.linspace(-1.6 * R, (BESIDE_CENTRE + 1.6) * R, 90)
+    ys = np.linspace(-1.6 * R, 1.6 * R, 44)
+    theta = np.full((ys.size, xs.size), np.nan)
+    for i, eta in enumerate(ys):
+        for j, jc in enumerate(xs):
+            hm = h_max(jc, 1.0)
+            if abs(eta) < hm:
+                theta[i, j] = precession_at(float(jc), float(eta / hm))[0]
+    mask = jump_mask(theta)
+    mesh = ax.pcolormesh(
+        xs, ys, np.ma.array(theta, mask=mask), cmap="twilight_shifted", vmin=-90, vmax=90
+    )
+    cb = fig.colorbar(mesh, ax=ax, ticks=np.arange(-90, 91, 30))
+    cb.set_label("closed-form step Θ (deg, mod 180)")
+    ax.axhline(0.0, color="k", ls="--", lw=0.8)
+    ax.plot([0], [0], "*", color="gold", mec="k", ms=14, zorder=6)
+    colours = {"around": "tab:red", "beside": "tab:blue"}
+    for name, loop in res.loops.items():
+        a = np.linspace(0, 2 * math.pi, 200)
+        cx = 0.0 if name == "around" else BESIDE_CENTRE * R
+        ax.plot(cx + R * np.cos(a), R * np.sin(a), color=colours[name], lw=1.5, label=name)
+        ax.plot(
+            [p.jc for p in loop.points],
+            [p.eta for p in loop.points],
+            "o",
+            color=colours[name],
+            mec="k",
+            ms=4,
+        )
+        p0 = loop.points[0]
+        ax.annotate(
+            "",
+            (loop.points[2].jc, loop.points[2].eta),
+            xytext=(p0.jc, p0.eta),
+            arrowprops={"arrowstyle": "->", "color": colours[name], "lw": 1.5},
+        )
+    for _name, k, _, _ in res.paths:
+        p = res.loops["around"].points[k]
+        ax.annotate(f"#{k}", (p.jc, p.eta), xytext=(5, 5), textcoords="offset points", fontsize=8)
+    ax.set_xlabel("jc = 2J/N")
+    ax.set_ylabel("h = H / N^{3/2}")
+    ax.set_title("the loops on the precession map\n★ J = H = 0: pinched torus", fontsize=10)
+    ax.legend(loc="lower left", fontsize=8)
+    ax.set_aspect("equal")
+
+
+def _step_panel(ax, loop: LoopResult, engine: str) -> None:
+    deg = np.degrees
+    a = np.array([p.angle for p in loop.points])
+    ax.plot(deg(loop.dense_angle), loop.dense_theory_deg, "-", color="0.55", lw=1.2,
+            label="first order (closed form)")
+    ax.plot(deg(loop.dense_angle), loop.dense_second_deg, "--", color="k", lw=1.0,
+            label="second order")
+    meas = loop.lifted_deg[:-1]
+    err = np.array([p.step_stderr_deg for p in loop.points])
+    ok = np.isfinite(meas)
+    ax.errorbar(deg(a[ok]), meas[ok], yerr=np.nan_to_num(err[ok]), fmt="o", ms=4, color="tab:red",
+                capsize=2, label=f"{engine} (± std. error)")
+    if math.isfinite(loop.lifted_deg[-1]):
+        ax.plot([360.0], [loop.lifted_deg[-1]], "s", mfc="none", mec="tab:red", ms=7,
+                label="first point, lifted again")
+    dev = np.abs(loop.deviations_deg)
+    devtxt = f"max |{engine} − 2nd order| {np.nanmax(dev):.3f}°" if np.isfinite(dev).any() else ""
+    ax.set_title(
+        f"{loop.name}: change {loop.change_deg:+.2f}° measured, {loop.theory_change_deg:+.2f}° "
+        f"closed form,\n{loop.second_order_change_deg:+.2f}° second order (monodromy number "
+        f"{loop.monodromy_number:+d}); {devtxt}",
+        fontsize=9,
+    )
+    ax.set_xlabel("loop angle a (deg, counter-clockwise)")
+    ax.set_ylabel("step, followed continuously (deg)")
+    ax.set_xlim(0, 370)
+    ax.set_xticks(np.arange(0, 361, 90))
+    ax.legend(fontsize=7.5, loc="best")
+    ax.grid(alpha=0.3)
+
+
+def _paths_panel(fig, cell, res: MonodromyResult) -> None:
+    sub = cell.subgridspec(2, 2, wspace=0.05, hspace=0.25)
+    for j, (name, k, x, y) in enumerate(res.paths[:4]):
+        ax = fig.add_subplot(sub[j // 2, j % 2])
+        ax.plot(x * 100, y * 100, lw=0.3, color="tab:purple")
+        lim = 1.05 * max(np.abs(x).max(), np.abs(y).max()) * 100
+        ax.set_xlim(-lim, lim)
+        ax.set_ylim(-lim, lim)
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        p = res.loops[name].points[k]
+        ax.set_title(
+            f"#{k}: jc {p.jc:+.3f}, h {p.eta:+.3f}\nstep {p.step_deg:+.1f}°", fontsize=7.5
+        )
+    if res.paths:
+        fig.text(
+            0.70, 0.015, "swing-plane paths (x, y) of four points of the encircling loop",
+            ha="center", fontsize=9,
+        )
+
+
+def draw(res: MonodromyResult, fig: Figure | None = None) -> Figure:
+    """The figure: the map with both loops, the step along each loop, four swing-plane paths."""
+    from swingspring_mj.analysis._style import new_figure, style
+
+    with style():
+        fig = new_figure(15.0, 10.0, fig)
+        gs = fig.add_gridspec(2, 2, hspace=0.32, wspace=0.22)
+        _map_panel(fig, fig.add_subplot(gs[0, 0]), res)
+        _step_panel(fig.add_subplot(gs[0, 1]), res.loops["around"], res.params["engine"])
+        _step_panel(fig.add_subplot(gs[1, 0]), res.loops["beside"], res.params["engine"])
+        _paths_panel(fig, gs[1, 1], res)
+        fig.suptitle(
+            f"Monodromy of the stepwise precession: {res.params['points']} points per loop, "
+            f"radius {res.params['radius']:g}, {res.params['engine']}, sqrt(N) = "
+            f"{res.params['sqrt_N_m'] * 100:.3f} cm"
+        )
+    return fig
