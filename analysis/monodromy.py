@@ -130,7 +130,7 @@ DEFAULT_RADIUS = 0.08
 """Radius of the loops in the ``(jc, eta)`` plane: periods 135-157 s at the paper's ``N``."""
 BESIDE_CENTRE = 3.0
 """Centre of the loop beside the critical value, ``(BESIDE_CENTRE * R, 0)``."""
-DEFAULT_CYCLES = 2.7
+DEFAULT_CYCLES = 3.7
 MIN_CYCLES = 2.5
 """Shortest run per point, in its closed-form modulation periods (two steps need 2.5)."""
 MAX_CYCLES = 40.0
@@ -585,7 +585,7 @@ def compute(
             change_deg=_change(lifted),
             theory_change_deg=theory_change,
             second_order_change_deg=_change(so),
-            monodromy_number=int(round(theory_change / 360.0)),
+            monodromy_number=round(theory_change / 360.0),
             dense_angle=angle,
             dense_theory_deg=dth + 180.0 * round((th[0] - dth[0]) / 180.0),
             dense_second_deg=dso + 180.0 * round((so[0] - dso[0]) / 180.0),
@@ -704,18 +704,40 @@ def _map_panel(fig, ax, res: MonodromyResult) -> None:
 def _step_panel(ax, loop: LoopResult, engine: str) -> None:
     deg = np.degrees
     a = np.array([p.angle for p in loop.points])
-    ax.plot(deg(loop.dense_angle), loop.dense_theory_deg, "-", color="0.55", lw=1.2,
-            label="first order (closed form)")
-    ax.plot(deg(loop.dense_angle), loop.dense_second_deg, "--", color="k", lw=1.0,
-            label="second order")
+    ax.plot(
+        deg(loop.dense_angle),
+        loop.dense_theory_deg,
+        "-",
+        color="0.55",
+        lw=1.2,
+        label="first order (closed form)",
+    )
+    ax.plot(
+        deg(loop.dense_angle), loop.dense_second_deg, "--", color="k", lw=1.0, label="second order"
+    )
     meas = loop.lifted_deg[:-1]
     err = np.array([p.step_stderr_deg for p in loop.points])
     ok = np.isfinite(meas)
-    ax.errorbar(deg(a[ok]), meas[ok], yerr=np.nan_to_num(err[ok]), fmt="o", ms=4, color="tab:red",
-                capsize=2, label=f"{engine} (± std. error)")
+    ax.errorbar(
+        deg(a[ok]),
+        meas[ok],
+        yerr=np.nan_to_num(err[ok]),
+        fmt="o",
+        ms=4,
+        color="tab:red",
+        capsize=2,
+        label=f"{engine} (± std. error)",
+    )
     if math.isfinite(loop.lifted_deg[-1]):
-        ax.plot([360.0], [loop.lifted_deg[-1]], "s", mfc="none", mec="tab:red", ms=7,
-                label="first point, lifted again")
+        ax.plot(
+            [360.0],
+            [loop.lifted_deg[-1]],
+            "s",
+            mfc="none",
+            mec="tab:red",
+            ms=7,
+            label="first point, lifted again",
+        )
     dev = np.abs(loop.deviations_deg)
     devtxt = f"max |{engine} − 2nd order| {np.nanmax(dev):.3f}°" if np.isfinite(dev).any() else ""
     ax.set_title(
@@ -744,13 +766,14 @@ def _paths_panel(fig, cell, res: MonodromyResult) -> None:
         ax.set_xticks([])
         ax.set_yticks([])
         p = res.loops[name].points[k]
-        ax.set_title(
-            f"#{k}: jc {p.jc:+.3f}, h {p.eta:+.3f}\nstep {p.step_deg:+.1f}°", fontsize=7.5
-        )
+        ax.set_title(f"#{k}: jc {p.jc:+.3f}, h {p.eta:+.3f}\nstep {p.step_deg:+.1f}°", fontsize=7.5)
     if res.paths:
         fig.text(
-            0.70, 0.015, "swing-plane paths (x, y) of four points of the encircling loop",
-            ha="center", fontsize=9,
+            0.70,
+            0.015,
+            "swing-plane paths (x, y) of four points of the encircling loop",
+            ha="center",
+            fontsize=9,
         )
 
 

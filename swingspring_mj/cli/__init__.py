@@ -56,6 +56,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "swing_plane",
         "animated top view (MP4 or GIF): path, instantaneous ellipse, azimuth trace",
     ),
+    "monodromy": ("monodromy", "the precession step followed round the pinched torus (monodromy)"),
 }
 """Command name -> (module in this package, one-line help)."""
 

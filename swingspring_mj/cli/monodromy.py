@@ -1,0 +1,158 @@
+"""The ``swingspring monodromy`` command: the stepwise precession followed round a loop about
+the critical value ``J = H = 0`` (the pinched torus) and one beside it, measured on an engine
+and compared with the first- and second-order theory (:mod:`swingspring_mj.analysis.monodromy`)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+from swingspring_mj.cli._common import add_flags, dumps
+from swingspring_mj.cli._spring_options import add_spring_options, spring_options_from
+
+# the defaults are repeated here so that --help does not import the analysis (numpy, mujoco);
+# tests/test_monodromy.py checks they agree with swingspring_mj.analysis.monodromy
+DEFAULT_POINTS = 24
+DEFAULT_RADIUS = 0.08
+DEFAULT_CYCLES = 3.7
+FORMATS = (".png", ".pdf", ".svg")
+
+
+def _fmt(x: float, spec: str = "+9.3f") -> str:
+    return format(x, spec) if math.isfinite(x) else "      n/a"
+
+
+def _print_table(res) -> None:
+    print(
+        f"plane: jc = 2J/N, h = H/N^(3/2) at the paper's N (sqrt(N) = "
+        f"{res.params['sqrt_N_m']:.5f} m); critical value (0, 0)"
+    )
+    print(f"state of each point: {res.params['state_rule']}")
+    print(f"unwrapping: {res.params['unwrapping']}")
+    for name, loop in res.loops.items():
+        print(f"\n{name} loop ({res.params['loops'][name]}):")
+        print(
+            "   k      jc        h    from the state: 2J/N     H/N^1.5  period(s)  "
+            "step(deg) +-stderr   lifted  1st order  2nd order  meas-2nd"
+        )
+        dev = loop.deviations_deg
+        for k, p in enumerate(loop.points):
+            c = p.constants
+            line = (
+                f"  {k:2d} {p.jc:+7.4f} {p.eta:+8.4f}        {c['jc']:+9.5f} {c['eta']:+11.5f}"
+                f" {p.period_s:9.1f}  {_fmt(p.step_deg)} {_fmt(p.step_stderr_deg, '7.3f')}"
+                f" {_fmt(loop.lifted_deg[k], '+8.2f')} {p.theory_step_deg:+10.3f} "
+                f"{p.second_order_step_deg:+10.3f} {_fmt(dev[k], '+9.4f')}"
+            )
+            print(line + (f"  excluded: {p.error}" if p.error else ""))
+        finite = [abs(d) for d in dev if math.isfinite(d)]
+        print(
+            f"  change round the loop: measured {_fmt(loop.change_deg, '+.2f')} deg; theory "
+            f"{loop.theory_change_deg:+.2f} deg (closed form), "
+            f"{loop.second_order_change_deg:+.2f} deg (second order); monodromy number "
+            f"{loop.monodromy_number:+d}"
+        )
+        if finite:
+            print(
+                f"  max |measured - second order| = {max(finite):.4f} deg over "
+                f"{len(finite)} of {len(dev)} points"
+            )
+
+
+def run(args: argparse.Namespace) -> int:
+    """``swingspring monodromy``: run both loops, draw and write the figure, print the table."""
+    from swingspring_mj.core._io import atomic_output, check_output_path
+
+    options = spring_options_from(args)  # every value checked, with its flag
+    options = None if options.is_point_mass else options
+    out = check_output_path(args.out, force=args.force, extensions=FORMATS)
+    from swingspring_mj.analysis import monodromy as mono
+
+    mono.check_inputs(args.points, args.radius, args.duration_cycles, args.engine)
+    from swingspring_mj.analysis._headless import configure_headless
+
+    configure_headless()
+    store = None if args.no_resume else out.with_name(out.name + ".runs")
+    res = mono.compute(
+        points=args.points,
+        radius=args.radius,
+        engine=args.engine,
+        duration_cycles=args.duration_cycles,
+        options=options,
+        dt=args.dt,
+        workers=args.workers,
+        store=store,
+    )
+    fig = mono.draw(res)
+    with atomic_output(out) as fh:
+        fig.savefig(fh, format=out.suffix.lower().lstrip("."), dpi=130)
+    summary = {"figure": str(Path(out)), **res.as_dict()}
+    if args.json:
+        print(dumps(summary))
+        return 0
+    _print_table(res)
+    print(f"\nfigure written to {out}; time {res.timings_s['total']:.1f} s")
+    return 0
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``monodromy`` sub-command to the ``swingspring`` parser."""
+    p = subparsers.add_parser(
+        "monodromy",
+        help="the precession step followed round the pinched torus J = H = 0 (monodromy)",
+        description="Run a loop of initial states about the critical value J = H = 0 of the "
+        "pure vertical bounce, and one beside it, in the plane (jc = 2J/N, h = H/N^(3/2)) at "
+        "the paper's N; measure each point's step, follow it round each loop (modulo 180 deg) "
+        "and compare the change round each loop with the closed form and the second-order "
+        "theory (monodromy number -1 round the critical value, 0 beside it).",
+    )
+    add_flags(
+        p,
+        points="--points",
+        radius="--radius",
+        engine="--engine",
+        duration_cycles="--duration-cycles",
+    )
+    p.add_argument("--out", required=True, metavar="FILE", help="figure: .png, .pdf or .svg")
+    p.add_argument(
+        "--points", type=int, default=DEFAULT_POINTS, metavar="N", help="points per loop (24)"
+    )
+    p.add_argument(
+        "--radius",
+        type=float,
+        default=DEFAULT_RADIUS,
+        metavar="R",
+        help=f"radius of both loops in the (jc, h) plane ({DEFAULT_RADIUS:g}); the loop beside "
+        "is centred at (3R, 0)",
+    )
+    p.add_argument(
+        "--engine",
+        default="mujoco",
+        help="mujoco (default), exact, cubic, modulation, modulation2 or closed-form",
+    )
+    p.add_argument(
+        "--duration-cycles",
+        type=float,
+        default=DEFAULT_CYCLES,
+        metavar="C",
+        help=f"run length of each point in its closed-form modulation periods "
+        f"({DEFAULT_CYCLES:g}: three plateaus, two steps and their spread)",
+    )
+    p.add_argument("--dt", type=float, default=None, metavar="S", help="the engine's time step, s")
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        metavar="N",
+        help="processes running the points (default: all cores)",
+    )
+    add_spring_options(p)
+    p.add_argument(
+        "--no-resume",
+        action="store_true",
+        help="do not keep or reuse the finished points in FILE.runs/",
+    )
+    p.add_argument("--force", action="store_true", help="overwrite an existing figure")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=run)
