@@ -31,6 +31,7 @@ BENCHMARKS = {
     "tracked": "bench_tracked.py",
     "normal_form2": "bench_normal_form2.py",
     "real_spring": "bench_real_spring.py",
+    "monodromy": "bench_monodromy.py",
 }
 
 
