@@ -695,8 +695,12 @@ def _map_panel(fig, ax, res: MonodromyResult) -> None:
         p = res.loops["around"].points[k]
         ax.annotate(f"#{k}", (p.jc, p.eta), xytext=(5, 5), textcoords="offset points", fontsize=8)
     ax.set_xlabel("jc = 2J/N")
-    ax.set_ylabel("h = H / N^{3/2}")
-    ax.set_title("the loops on the precession map\n★ J = H = 0: pinched torus", fontsize=10)
+    ax.set_ylabel("h = H / N$^{3/2}$")
+    ax.set_title(
+        "the loops on the closed-form precession map (white band: the jump of Θ at H = 0)\n"
+        "★ J = H = 0: the pure vertical bounce, the pinched torus",
+        fontsize=10,
+    )
     ax.legend(loc="lower left", fontsize=8)
     ax.set_aspect("equal")
 
@@ -730,7 +734,7 @@ def _step_panel(ax, loop: LoopResult, engine: str) -> None:
     )
     if math.isfinite(loop.lifted_deg[-1]):
         ax.plot(
-            [360.0],
+            [360.0 + deg(a[0])],
             [loop.lifted_deg[-1]],
             "s",
             mfc="none",
@@ -739,7 +743,9 @@ def _step_panel(ax, loop: LoopResult, engine: str) -> None:
             label="first point, lifted again",
         )
     dev = np.abs(loop.deviations_deg)
-    devtxt = f"max |{engine} − 2nd order| {np.nanmax(dev):.3f}°" if np.isfinite(dev).any() else ""
+    devtxt = ""
+    if np.isfinite(dev).any():
+        devtxt = f"max deviation from 2nd order {np.nanmax(dev):.3f}°"
     ax.set_title(
         f"{loop.name}: change {loop.change_deg:+.2f}° measured, {loop.theory_change_deg:+.2f}° "
         f"closed form,\n{loop.second_order_change_deg:+.2f}° second order (monodromy number "
@@ -754,8 +760,46 @@ def _step_panel(ax, loop: LoopResult, engine: str) -> None:
     ax.grid(alpha=0.3)
 
 
+def _deviation_panel(ax, res: MonodromyResult) -> None:
+    """Measured minus second-order step along both loops, with the standard errors."""
+    colours = {"around": "tab:red", "beside": "tab:blue"}
+    offset = {"around": -1.5, "beside": 1.5}  # deg of loop angle, so the bars do not overlap
+    for name, loop in res.loops.items():
+        a = np.degrees([p.angle for p in loop.points]) + offset[name]
+        err = np.array([p.step_stderr_deg for p in loop.points])
+        dev = loop.deviations_deg
+        ok = np.isfinite(dev)
+        ax.errorbar(
+            a[ok],
+            dev[ok],
+            yerr=np.nan_to_num(err[ok]),
+            fmt="o-",
+            ms=3.5,
+            lw=0.8,
+            capsize=2,
+            color=colours[name],
+            label=f"{name}: largest {np.max(np.abs(dev[ok])):.4f}°" if ok.any() else name,
+        )
+        bad = np.flatnonzero(~ok)
+        if bad.size:
+            ax.plot(a[bad], np.zeros(bad.size), "x", color=colours[name], ms=7)
+    ax.axhline(0.0, color="k", lw=0.8)
+    for lim in (-0.05, 0.05):
+        ax.axhline(lim, color="0.5", ls=":", lw=0.9)
+    ax.set_xlim(0, 360)
+    ax.set_xticks(np.arange(0, 361, 90))
+    ax.set_xlabel("loop angle a (deg, counter-clockwise)")
+    ax.set_ylabel(f"{res.params['engine']} step − second order (deg)")
+    ax.set_title(
+        "measured step − second-order theory (± std. error; dotted: ±0.05° target)", fontsize=9
+    )
+    ax.legend(fontsize=7.5, loc="best")
+    ax.grid(alpha=0.3)
+
+
 def _paths_panel(fig, cell, res: MonodromyResult) -> None:
-    sub = cell.subgridspec(2, 2, wspace=0.05, hspace=0.25)
+    """Swing-plane paths (top view, cm) of the rerun points."""
+    sub = cell.subgridspec(2, 2, wspace=0.08, hspace=0.35)
     for j, (name, k, x, y) in enumerate(res.paths[:4]):
         ax = fig.add_subplot(sub[j // 2, j % 2])
         ax.plot(x * 100, y * 100, lw=0.3, color="tab:purple")
@@ -763,34 +807,41 @@ def _paths_panel(fig, cell, res: MonodromyResult) -> None:
         ax.set_xlim(-lim, lim)
         ax.set_ylim(-lim, lim)
         ax.set_aspect("equal")
-        ax.set_xticks([])
-        ax.set_yticks([])
+        ax.tick_params(labelsize=6.5)
         p = res.loops[name].points[k]
-        ax.set_title(f"#{k}: jc {p.jc:+.3f}, h {p.eta:+.3f}\nstep {p.step_deg:+.1f}°", fontsize=7.5)
-    if res.paths:
-        fig.text(
-            0.70,
-            0.015,
-            "swing-plane paths (x, y) of four points of the encircling loop",
-            ha="center",
-            fontsize=9,
+        ax.set_title(
+            f"{name} #{k}: jc {p.jc:+.3f}, h {p.eta:+.3f}\nstep {p.step_deg:+.2f}° "
+            f"({p.duration_s:.0f} s)",
+            fontsize=7.5,
         )
+        if j == 0:
+            ax.text(
+                0.0,
+                1.45,
+                "swing-plane paths x, y (cm) seen from above",
+                transform=ax.transAxes,
+                fontsize=9,
+            )
 
 
 def draw(res: MonodromyResult, fig: Figure | None = None) -> Figure:
-    """The figure: the map with both loops, the step along each loop, four swing-plane paths."""
+    """The figure: the map with both loops, the step along each loop, the deviations from the
+    second order, four swing-plane paths."""
     from swingspring_mj.analysis._style import new_figure, style
 
     with style():
-        fig = new_figure(15.0, 10.0, fig)
-        gs = fig.add_gridspec(2, 2, hspace=0.32, wspace=0.22)
-        _map_panel(fig, fig.add_subplot(gs[0, 0]), res)
-        _step_panel(fig.add_subplot(gs[0, 1]), res.loops["around"], res.params["engine"])
-        _step_panel(fig.add_subplot(gs[1, 0]), res.loops["beside"], res.params["engine"])
-        _paths_panel(fig, gs[1, 1], res)
+        fig = new_figure(17.0, 10.0, fig)
+        gs = fig.add_gridspec(
+            2, 3, hspace=0.28, wspace=0.25, width_ratios=[1.0, 1.0, 0.9], height_ratios=[1.3, 1.0]
+        )
+        _map_panel(fig, fig.add_subplot(gs[0, 0:2]), res)
+        _paths_panel(fig, gs[0, 2], res)
+        _step_panel(fig.add_subplot(gs[1, 0]), res.loops["around"], res.params["engine"])
+        _step_panel(fig.add_subplot(gs[1, 1]), res.loops["beside"], res.params["engine"])
+        _deviation_panel(fig.add_subplot(gs[1, 2]), res)
         fig.suptitle(
             f"Monodromy of the stepwise precession: {res.params['points']} points per loop, "
             f"radius {res.params['radius']:g}, {res.params['engine']}, sqrt(N) = "
-            f"{res.params['sqrt_N_m'] * 100:.3f} cm"
+            f"{res.params['sqrt_N_m'] * 100:.3f} cm (the paper's)"
         )
     return fig
