@@ -163,3 +163,18 @@ def test_mujoco_loops_follow_the_second_order_theory(tmp_path):
         assert np.nanmax(np.abs(loop.deviations_deg)) < 0.05
     assert res.loops["around"].change_deg == pytest.approx(-360.0, abs=1.0)
     assert res.loops["beside"].change_deg == pytest.approx(0.0, abs=1.0)
+
+
+def test_a_real_spring_on_an_engine_without_one_is_refused(tmp_path, capsys):
+    argv = [
+        "monodromy",
+        "--engine",
+        "exact",
+        "--bob-radius",
+        "0.03",
+        "--out",
+        str(tmp_path / "m.png"),
+    ]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "mujoco engine only" in err and len(err.strip().splitlines()) == 1
