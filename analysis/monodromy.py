@@ -395,10 +395,14 @@ def _store_key(p: dict[str, Any], engine: str) -> str:
 
 
 def _run(
-    tasks: list[dict[str, Any]], engine: str, workers: int | None, store: Path | None
+    tasks: list[dict[str, Any]],
+    engine: str,
+    workers: int | None,
+    store: Path | None,
+    cpu: list[float],
 ) -> list[dict[str, Any]]:
     """The record of every point (run on the sweep's executor; saved and reused from
-    ``store``)."""
+    ``store``); ``cpu[0]`` gains the CPU time (s) of the chunks run, wherever they ran."""
     from swingspring_mj.analysis.sweep.executors import local_executor
     from swingspring_mj.core._io import write_json
 
@@ -425,6 +429,7 @@ def _run(
             for result in executor.run(payloads):
                 k = result["chunk"]
                 records[k] = result["records"][0]
+                cpu[0] += float(result.get("timing", {}).get("cpu_s", 0.0))
                 if store is not None:
                     write_json(store / f"{keys[k]}.json", {"record": records[k]})
         except BaseException:
@@ -539,8 +544,10 @@ def compute(
     timings = {"theory": time.perf_counter() - t_start}
 
     t0 = time.perf_counter()
-    records = _run(tasks, engine, workers, store)
+    cpu = [0.0]
+    records = _run(tasks, engine, workers, store, cpu)
     timings["runs"] = time.perf_counter() - t0
+    timings["runs_cpu"] = cpu[0]
 
     t0 = time.perf_counter()
     loops: dict[str, LoopResult] = {}

@@ -3,9 +3,10 @@
 Run: ``python benchmarks/bench_monodromy.py [--points N] [--engine E] [--workers W] [--out FILE]
 [--json FILE]``.
 
-Prints the wall time of each stage and the CPU time of this process and of its worker processes
-(the pool of the sweep executor); on a shared machine the CPU time is the honest measure: the
-figure's cost on 2 idle cores is about (CPU time) / 2 plus the serial stages. Target: the
+Prints the wall time of each stage and the CPU time of this process and of the runs' chunks
+(each chunk times itself in the pool's worker; ``getrusage`` of the children does not see the
+forkserver's workers); on a shared machine the CPU time is the honest measure: the figure's cost
+on 2 idle cores is the runs' CPU time / 2 plus this process's CPU time. Target: the
 default figure in under 5 minutes on 2 cores. Figures, not asserts: timings belong here, never
 in tests. Every point is recomputed (no resume store).
 """
@@ -19,9 +20,9 @@ import time
 
 
 def _cpu() -> float:
+    """CPU time of this process, s (the pool's workers are counted by their chunks)."""
     own = resource.getrusage(resource.RUSAGE_SELF)
-    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return own.ru_utime + own.ru_stime + kids.ru_utime + kids.ru_stime
+    return own.ru_utime + own.ru_stime
 
 
 def main() -> None:
@@ -49,17 +50,22 @@ def main() -> None:
     if args.out:
         fig.savefig(args.out, dpi=130)
     t_draw = time.perf_counter() - t0
-    wall, cpu = time.perf_counter() - wall0, _cpu() - cpu0
+    wall = time.perf_counter() - wall0
+    own_cpu = _cpu() - cpu0
+    cpu = own_cpu + res.timings_s["runs_cpu"]
     simulated = sum(p.duration_s for loop in res.loops.values() for p in loop.points)
     print(f"monodromy figure: {args.points} points per loop, {args.engine}, {args.workers} workers")
     for stage, t in res.timings_s.items():
         print(f"  {stage:<16s} {t:8.1f} s wall")
     print(f"  {'draw + save':<16s} {t_draw:8.1f} s wall")
-    print(f"  total            {wall:8.1f} s wall, {cpu:.1f} s CPU (this process + workers)")
+    print(
+        f"  total            {wall:8.1f} s wall, {cpu:.1f} s CPU ({own_cpu:.1f} s this "
+        f"process, {res.timings_s['runs_cpu']:.1f} s the runs' chunks)"
+    )
     print(f"  simulated        {simulated:8.0f} s of motion over {2 * args.points} points")
     print(
-        f"  estimate on 2 idle cores: {cpu / 2:.0f}-{cpu:.0f} s (CPU/2 if every stage ran in "
-        "parallel, CPU if none did); target < 300 s"
+        f"  estimate on 2 idle cores: {own_cpu + res.timings_s['runs_cpu'] / 2:.0f} s (the "
+        "runs' CPU shared by 2 workers, the rest serial); target < 300 s"
     )
     for name, loop in res.loops.items():
         dev = [abs(d) for d in loop.deviations_deg if d == d]
