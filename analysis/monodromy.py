@@ -119,6 +119,7 @@ __all__ = [
     "lift",
     "loop_plane_points",
     "paper_N",
+    "retuned",
     "state_at",
 ]
 
@@ -468,6 +469,7 @@ def compute(
     engine: str = "mujoco",
     duration_cycles: float = DEFAULT_CYCLES,
     params: ss.SpringParams = ss.PAPER_PARAMS,
+    run_params: ss.SpringParams | None = None,
     options: SpringOptions | None = None,
     dt: float | None = None,
     workers: int | None = None,
@@ -487,7 +489,12 @@ def compute(
     duration_cycles : float
         Run length of each point in its closed-form modulation periods.
     params : SpringParams
-        The (resonant) spring; the loops are at the paper's ``N``.
+        The (resonant) point-mass spring of the theory and of the states; the loops are at the
+        paper's ``N``.
+    run_params : SpringParams, optional
+        The spring the engine runs (default ``params``): a real spring re-tuned to resonance
+        (:func:`~swingspring_mj.tune`) with ``options``. The states and the theory stay those
+        of ``params``; the differences then hold the real spring's effect.
     options : SpringOptions, optional
         A real spring for MuJoCo (the theory stays the point mass's).
     dt : float, optional
@@ -506,6 +513,7 @@ def compute(
             "or give --engine mujoco",
             parameter="engine",
         )
+    run_params = params if run_params is None else run_params
     t_start = time.perf_counter()
     N = paper_N()
     built: dict[str, list[dict[str, Any]]] = {}
@@ -532,7 +540,7 @@ def compute(
                 sweep_point(
                     len(tasks),
                     st,
-                    params,
+                    run_params,
                     duration,
                     sample_dt=sample_dt_for(duration),
                     dt=dt,
@@ -602,7 +610,7 @@ def compute(
     path_list = []
     if paths:
         t0 = time.perf_counter()
-        path_list = _paths(loops["around"], engine, params, options, dt)
+        path_list = _paths(loops["around"], engine, run_params, options, dt)
         timings["paths"] = time.perf_counter() - t0
     timings["total"] = time.perf_counter() - t_start
     run_params = {
@@ -613,6 +621,7 @@ def compute(
         "N_m2": N,
         "sqrt_N_m": math.sqrt(N),
         "spring": params.as_dict(),
+        "run_spring": run_params.as_dict(),
         "spring_options": None if options is None else options.as_dict(),
         "dt": dt,
         "plane": "jc = 2J/N, h = H/N^(3/2) (eta in the docs), at the paper's N",
@@ -852,3 +861,24 @@ def draw(res: MonodromyResult, fig: Figure | None = None) -> Figure:
             f"{res.params['sqrt_N_m'] * 100:.3f} cm (the paper's)"
         )
     return fig
+
+
+def retuned(options: SpringOptions):
+    """The paper's coil (``k = 4 pi^2`` N/m, rest length 0.75 m, ``g = pi^2``) with the real
+    spring of ``options`` (coil mass, segments, bob, ...), its bob mass re-tuned to the 2:1
+    resonance (:func:`~swingspring_mj.core._tune.tune`); a ``TuneResult``."""
+    from swingspring_mj.core._tune import tune
+
+    p = ss.PAPER_PARAMS
+    return tune(
+        rest_length_m=p.l - p.m * p.g / p.k,
+        stiffness_n_per_m=p.k,
+        spring_mass_kg=options.spring_mass_kg,
+        segments=options.segments,
+        bob_radius_m=options.bob_radius_m,
+        bob_shape=options.bob_shape,
+        bob_height_m=options.bob_height_m,
+        coil_radius_m=options.coil_radius_m,
+        bending_stiffness_nm_per_rad=options.bending_stiffness_nm_per_rad,
+        gravity_m_s2=p.g,
+    )

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from swingspring_mj.cli._common import add_flags, dumps
 from swingspring_mj.cli._spring_options import add_spring_options, spring_options_from
+from swingspring_mj.core._errors import InputError
 
 # the defaults are repeated here so that --help does not import the analysis (numpy, mujoco);
 # tests/test_monodromy.py checks they agree with swingspring_mj.analysis.monodromy
@@ -74,7 +75,16 @@ def run(args: argparse.Namespace) -> int:
 
     configure_headless()
     store = None if args.no_resume else out.with_name(out.name + ".runs")
+    run_params = None
+    if args.retune:
+        if options is None:
+            raise InputError(
+                "--retune re-tunes a real spring's bob mass, and no real-spring option is given: "
+                "add --spring-mass, --bob-radius, ... or drop --retune"
+            )
+        run_params = mono.retuned(options).params()
     res = mono.compute(
+        run_params=run_params,
         points=args.points,
         radius=args.radius,
         engine=args.engine,
@@ -148,6 +158,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="processes running the points (default: all cores)",
     )
     add_spring_options(p)
+    p.add_argument(
+        "--retune",
+        action="store_true",
+        help="re-tune the bob mass of the real spring (the paper's coil: k = 4 pi^2 N/m, "
+        "L0 = 0.75 m) to the 2:1 resonance; the states and the theory stay the paper's",
+    )
     p.add_argument(
         "--no-resume",
         action="store_true",
