@@ -671,7 +671,8 @@ def _map_panel(fig, ax, res: MonodromyResult) -> None:
     from swingspring_mj.analysis.precession_map import jump_mask, precession_at
 
     R = float(res.params["radius"])
-    xs = np.linspace(-1.6 * R, (BESIDE_CENTRE + 1.6) * R, 90)
+    # wide enough in jc that the map fills its panel with circles drawn round
+    xs = np.linspace(-3.2 * R, (BESIDE_CENTRE + 3.2) * R, 120)
     ys = np.linspace(-1.6 * R, 1.6 * R, 44)
     theta = np.full((ys.size, xs.size), np.nan)
     for i, eta in enumerate(ys):
@@ -718,6 +719,8 @@ def _map_panel(fig, ax, res: MonodromyResult) -> None:
         fontsize=10,
     )
     ax.legend(loc="lower left", fontsize=8)
+    ax.set_xlim(xs[0], xs[-1])
+    ax.set_ylim(ys[0], ys[-1])
     ax.set_aspect("equal")
 
 
@@ -846,9 +849,9 @@ def draw(res: MonodromyResult, fig: Figure | None = None) -> Figure:
     from swingspring_mj.analysis._style import new_figure, style
 
     with style():
-        fig = new_figure(17.0, 10.0, fig)
+        fig = new_figure(17.0, 8.8, fig)
         gs = fig.add_gridspec(
-            2, 3, hspace=0.28, wspace=0.25, width_ratios=[1.0, 1.0, 0.9], height_ratios=[1.3, 1.0]
+            2, 3, hspace=0.28, wspace=0.25, width_ratios=[1.0, 1.0, 0.9], height_ratios=[1.15, 1.0]
         )
         _map_panel(fig, fig.add_subplot(gs[0, 0:2]), res)
         _paths_panel(fig, gs[0, 2], res)

@@ -56,7 +56,8 @@ def main() -> None:
     simulated = sum(p.duration_s for loop in res.loops.values() for p in loop.points)
     print(f"monodromy figure: {args.points} points per loop, {args.engine}, {args.workers} workers")
     for stage, t in res.timings_s.items():
-        print(f"  {stage:<16s} {t:8.1f} s wall")
+        kind = "CPU (the runs' chunks)" if stage == "runs_cpu" else "wall"
+        print(f"  {stage:<16s} {t:8.1f} s {kind}")
     print(f"  {'draw + save':<16s} {t_draw:8.1f} s wall")
     print(
         f"  total            {wall:8.1f} s wall, {cpu:.1f} s CPU ({own_cpu:.1f} s this "
