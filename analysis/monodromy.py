@@ -623,6 +623,11 @@ def compute(
         "spring": params.as_dict(),
         "run_spring": run_params.as_dict(),
         "spring_options": None if options is None else options.as_dict(),
+        "spring_model": (
+            "the paper's point mass on a massless, lossless spring"
+            if options is None or options.is_point_mass
+            else f"real spring: {options.describe()}; bob {run_params.m:.5g} kg"
+        ),
         "dt": dt,
         "plane": "jc = 2J/N, h = H/N^(3/2) (eta in the docs), at the paper's N",
         "loops": {
@@ -861,7 +866,8 @@ def draw(res: MonodromyResult, fig: Figure | None = None) -> Figure:
         fig.suptitle(
             f"Monodromy of the stepwise precession: {res.params['points']} points per loop, "
             f"radius {res.params['radius']:g}, {res.params['engine']}, sqrt(N) = "
-            f"{res.params['sqrt_N_m'] * 100:.3f} cm (the paper's)"
+            f"{res.params['sqrt_N_m'] * 100:.3f} cm (the paper's)\n{res.params['spring_model']}",
+            fontsize=11,
         )
     return fig
 

@@ -29,6 +29,7 @@ def _print_table(res) -> None:
         f"plane: jc = 2J/N, h = H/N^(3/2) at the paper's N (sqrt(N) = "
         f"{res.params['sqrt_N_m']:.5f} m); critical value (0, 0)"
     )
+    print(f"engine: {res.params['engine']}, {res.params['spring_model']}")
     print(f"state of each point: {res.params['state_rule']}")
     print(f"unwrapping: {res.params['unwrapping']}")
     for name, loop in res.loops.items():
