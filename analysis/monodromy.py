@@ -841,7 +841,7 @@ def _paths_panel(fig, cell, res: MonodromyResult) -> None:
         if j == 0:
             ax.text(
                 0.0,
-                1.45,
+                1.36,
                 "swing-plane paths x, y (cm) seen from above",
                 transform=ax.transAxes,
                 fontsize=9,
@@ -854,7 +854,7 @@ def draw(res: MonodromyResult, fig: Figure | None = None) -> Figure:
     from swingspring_mj.analysis._style import new_figure, style
 
     with style():
-        fig = new_figure(17.0, 8.8, fig)
+        fig = new_figure(17.0, 9.0, fig)
         gs = fig.add_gridspec(
             2, 3, hspace=0.28, wspace=0.25, width_ratios=[1.0, 1.0, 0.9], height_ratios=[1.15, 1.0]
         )
