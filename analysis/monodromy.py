@@ -838,14 +838,15 @@ def _paths_panel(fig, cell, res: MonodromyResult) -> None:
             f"({p.duration_s:.0f} s)",
             fontsize=7.5,
         )
-        if j == 0:
-            ax.text(
-                0.0,
-                1.36,
-                "swing-plane paths x, y (cm) seen from above",
-                transform=ax.transAxes,
-                fontsize=9,
-            )
+    if res.paths:
+        box = cell.get_position(fig)
+        fig.text(
+            0.5 * (box.x0 + box.x1),
+            box.y0 - 0.085,
+            "swing-plane paths x, y (cm) seen from above",
+            ha="center",
+            fontsize=9.5,
+        )
 
 
 def draw(res: MonodromyResult, fig: Figure | None = None) -> Figure:
@@ -856,7 +857,13 @@ def draw(res: MonodromyResult, fig: Figure | None = None) -> Figure:
     with style():
         fig = new_figure(17.0, 9.0, fig)
         gs = fig.add_gridspec(
-            2, 3, hspace=0.28, wspace=0.25, width_ratios=[1.0, 1.0, 0.9], height_ratios=[1.15, 1.0]
+            2,
+            3,
+            top=0.86,
+            hspace=0.28,
+            wspace=0.25,
+            width_ratios=[1.0, 1.0, 0.9],
+            height_ratios=[1.15, 1.0],
         )
         _map_panel(fig, fig.add_subplot(gs[0, 0:2]), res)
         _paths_panel(fig, gs[0, 2], res)
