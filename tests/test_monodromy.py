@@ -178,3 +178,17 @@ def test_a_real_spring_on_an_engine_without_one_is_refused(tmp_path, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert "mujoco engine only" in err and len(err.strip().splitlines()) == 1
+
+
+def test_retune_without_a_real_spring_is_refused(tmp_path, capsys):
+    assert main(["monodromy", "--retune", "--out", str(tmp_path / "m.png")]) == 2
+    err = capsys.readouterr().err
+    assert "no real-spring option" in err and len(err.strip().splitlines()) == 1
+
+
+def test_the_retuned_real_spring_is_resonant():
+    opts = ss.SpringOptions(spring_mass_kg=0.02, segments=2, bob_radius_m=0.03)
+    tuned = mono.retuned(opts)
+    assert tuned.tuning_ratio == pytest.approx(1.0, abs=1e-9)
+    assert tuned.stiffness_n_per_m == ss.PAPER_PARAMS.k
+    assert tuned.bob_mass_kg == pytest.approx(0.99048, abs=1e-5)
