@@ -14,6 +14,7 @@ nav:
   - The report: report.md
   - Engines and theory: engines.md
   - Second-order theory: second_order.md
+  - Monodromy: monodromy.md
   - The model: model.md
   - The real spring and tune: real_spring.md
   - Measuring a filmed spring: measuring_a_real_spring.md
