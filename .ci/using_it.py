@@ -12,9 +12,9 @@ Rules (the only changes to a line):
    need, at half the cost of the block's 1000 s; a movie (``render``, ``swing-plane``, whose
    frames are the cost) runs with ``--duration 100`` (``MOVIE_S``) when it asks for more.
 2. A ``swingspring sweep`` line that runs a sweep (``--out``) without ``--duration`` gets
-   ``--duration 20`` (``SWEEP_S``): it replaces the sweep file's ``[base] duration`` (the
-   shipped amplitude sweep runs 22,700 simulated s per engine, ~6 min on 2 cores; at 20 s the
-   pipeline runs the same 27 runs in seconds, and records why each is too short to measure).
+   ``--duration 500`` (``SWEEP_S``, the same limit as rule 1): it replaces the sweep file's
+   ``[base] duration`` (the README's tuning sweep: 1000 s, 18 runs), long enough for every run
+   to be measured (the check requires every run's status to be ``ok``).
 3. The viewer line (``python -m mujoco.viewer --mjcf PATH``) needs a display: it is replaced by
    loading the same ``PATH`` (the same shell words, so ``"$(swingspring info --model-path)"``
    is evaluated as in the block) with ``mujoco.MjModel.from_xml_path``.
@@ -37,7 +37,7 @@ from pathlib import Path
 LONG_S = 500.0
 MOVIE_S = 100.0
 MOVIES = ("render", "swing-plane")
-SWEEP_S = 20.0
+SWEEP_S = 500.0
 VIEWER = re.compile(r"^python3? -m mujoco\.viewer --mjcf (?P<path>.+)$")
 LOAD = 'python -c "import sys, mujoco; mujoco.MjModel.from_xml_path(sys.argv[1])"'
 DURATION = re.compile(r"(?<=--duration )(?P<d>[0-9.eE+-]+)\b")

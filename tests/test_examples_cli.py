@@ -246,7 +246,7 @@ def test_using_it_block_lines_and_rules():
         "swingspring simulate --duration 500 --out run.npz",
         "swingspring precession --duration 300",
         "swingspring render --duration 100 --speed 40 --out s.mp4",
-        "swingspring sweep --example amplitude --out amp.nc --duration 20",
+        "swingspring sweep --example amplitude --out amp.nc --duration 500",
         "swingspring sweep --list-examples",
         "echo \"a # b\" 'c#d' e#f",
         'python -c "import sys, mujoco; mujoco.MjModel.from_xml_path(sys.argv[1])" '
