@@ -36,7 +36,7 @@ _EXPORTS = {
     "build_spec": "swingspring_mj.core._model",
     "params_from_model": "swingspring_mj.core._model",
     "model_path": "swingspring_mj.core._model",
-    "SpringOptions": "swingspring_mj.core._options",
+    "SpringOptions": "swingspring_mj.core.real_spring.options",
     "RunSettings": "swingspring_mj.core._schema",
     "tune": "swingspring_mj.core._tune",
     "TuneResult": "swingspring_mj.core._tune",

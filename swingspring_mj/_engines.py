@@ -19,7 +19,6 @@ from swingspring_mj._run_checks import (
     estimate_cost,
 )
 from swingspring_mj.core._errors import InputError
-from swingspring_mj.core._options import SpringOptions
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
 from swingspring_mj.core._sampling import (
     DEFAULT_DT,
@@ -29,6 +28,7 @@ from swingspring_mj.core._sampling import (
 )
 from swingspring_mj.core._state import PAPER_STATE, InitialState
 from swingspring_mj.core._trajectory import Trajectory
+from swingspring_mj.core.real_spring.options import SpringOptions
 
 __all__ = [
     "ENGINES",
@@ -276,7 +276,7 @@ def check_types(
 ) -> None:
     """Refuse a value of the wrong type where a state, parameters, a real spring or a switch
     belongs (``simulate("mujoco", "paper")``), naming the argument and what it takes."""
-    from swingspring_mj.core._options import SpringOptions
+    from swingspring_mj.core.real_spring.options import SpringOptions
 
     if not isinstance(state, InitialState):
         raise InputError(

@@ -12,7 +12,7 @@ import pytest
 
 import swingspring_mj as ss
 from swingspring_mj._engines import ENGINE_INFO, ENGINES, check_engine_options
-from swingspring_mj.core._options import SpringOptions
+from swingspring_mj.core.real_spring.options import SpringOptions
 
 RUN = {"state", "states", "params", "duration", "sample_dt", "dt"}
 

@@ -192,3 +192,75 @@ def test_the_check_sees_an_upward_import(tmp_path, module, source, upward):
     path = tmp_path / "x.py"
     path.write_text(source)
     assert bool(violations({module: path})) is upward
+
+
+def import_graph(modules: dict[str, Path]) -> dict[str, set[str]]:
+    """Module -> the project modules it imports (anywhere in it, inside functions too), without
+    its own ancestor packages (importing a module imports them first: that is no cycle)."""
+    graph: dict[str, set[str]] = {}
+    for module, path in modules.items():
+        refs = references(path.read_text(), module, path.stem == "__init__")
+        graph[module] = {
+            r.module
+            for r in refs
+            if r.module in modules and r.module != module and not module.startswith(r.module + ".")
+        }
+    return graph
+
+
+def import_cycles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The import cycles of ``graph``: one path ``a -> b -> ... -> a`` per strongly connected
+    component of more than one module (Tarjan's algorithm)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    components: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                components.append(sorted(component))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return components
+
+
+def test_no_import_cycle_anywhere():
+    cycles = import_cycles(import_graph(project_modules()))
+    assert not cycles, "modules that import each other (in a circle):\n" + "\n".join(
+        " <-> ".join(c) for c in cycles
+    )
+
+
+def test_the_cycle_check_sees_a_cycle_hidden_in_a_function(tmp_path):
+    a, b = tmp_path / "a.py", tmp_path / "b.py"
+    a.write_text("from swingspring_mj.core._b import f\n")
+    b.write_text("def f():\n    from swingspring_mj.core._a import g\n")
+    modules = {"swingspring_mj.core._a": a, "swingspring_mj.core._b": b}
+    global _KNOWN
+    known, _KNOWN = _KNOWN, _KNOWN | set(modules)
+    try:
+        assert import_cycles(import_graph(modules)) == [sorted(modules)]
+        b.write_text("def f():\n    pass\n")
+        assert import_cycles(import_graph(modules)) == []
+    finally:
+        _KNOWN = known

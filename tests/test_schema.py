@@ -13,7 +13,6 @@ import pytest
 import swingspring_mj as ss
 from swingspring_mj.analysis.sweep import spec
 from swingspring_mj.cli._common import FLAGS, add_options, add_params, command_flags
-from swingspring_mj.core._options import SpringOptions
 from swingspring_mj.core._schema import (
     MASSIVE_COIL_SEGMENTS,
     STANDARD_AIR,
@@ -22,6 +21,7 @@ from swingspring_mj.core._schema import (
     option_table,
     options_of,
 )
+from swingspring_mj.core.real_spring.options import SpringOptions
 
 
 @pytest.mark.parametrize(

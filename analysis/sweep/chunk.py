@@ -189,7 +189,7 @@ def _simulate(engine: str, p: dict[str, Any]):
     point that sets MuJoCo's integrator (not RK4), which the engine does not use.
     """
     from swingspring_mj._engines import ENGINE_INFO, check_engine_options, simulate
-    from swingspring_mj.core._options import SpringOptions
+    from swingspring_mj.core.real_spring.options import SpringOptions
 
     info = ENGINE_INFO[engine]
     try:

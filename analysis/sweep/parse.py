@@ -265,7 +265,7 @@ def _check_point_mass_engines(f: SweepFile, engines: list[str], points: list[dic
     none of its runs could succeed. (When some points are the point mass, its runs at the real
     spring's points are recorded as failed runs with the reason, and the others run.)"""
     from swingspring_mj._engines import ENGINE_INFO, check_engine_options
-    from swingspring_mj.core._options import SpringOptions
+    from swingspring_mj.core.real_spring.options import SpringOptions
 
     others = [e for e in engines if not ENGINE_INFO[e].real_spring]
     if not others or not points or any(p.get("options") is None for p in points):

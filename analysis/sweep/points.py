@@ -115,8 +115,8 @@ def _options(v: dict[str, Any]):
     says, so a sweep over ``spring_mass`` from 0 stays valid. ``air = true`` is standard air;
     ``air_density``/``air_viscosity`` override either value.
     """
-    from swingspring_mj.core._options import SpringOptions
     from swingspring_mj.core._schema import STANDARD_AIR, default_segments
+    from swingspring_mj.core.real_spring.options import SpringOptions
 
     if not any(key in v for key in OPTION_KEYS):
         return None

@@ -9,7 +9,6 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from swingspring_mj.core._errors import InputError
-from swingspring_mj.core._options import SpringOptions
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._schema import (
     BOB_SHAPES,
@@ -18,6 +17,7 @@ from swingspring_mj.core._schema import (
     options_of,
 )
 from swingspring_mj.core._schema import INTEGRATORS as _MUJOCO_INTEGRATORS
+from swingspring_mj.core.real_spring.options import SpringOptions
 
 __all__ = [
     "AXES",

@@ -22,9 +22,9 @@ _FLAGS_DEST = "_library_flags"  # the namespace entry of a command's own paramet
 
 def _schema_flags() -> dict[str, str]:
     """Library parameter -> flag of every schema field (spring, real spring, run)."""
-    from swingspring_mj.core._options import SpringOptions
     from swingspring_mj.core._params import SpringParams
     from swingspring_mj.core._schema import RunSettings, options_of
+    from swingspring_mj.core.real_spring.options import SpringOptions
 
     return {
         name: opt.flag

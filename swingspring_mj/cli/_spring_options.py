@@ -4,7 +4,7 @@ finite bob and losses (:class:`~swingspring_mj.core._spring_options.SpringOption
 The options group, :func:`spring_options_from` (the parsed flags -> ``SpringOptions``, checked
 by the library) and :func:`check_spring_run` (refuses the options for an engine that models the
 point mass only, before any run). Flags, types, defaults and ``--help`` come from the schema
-(:class:`~swingspring_mj.core._options.SpringOptions` and its field metadata).
+(:class:`~swingspring_mj.core.real_spring.options.SpringOptions` and its field metadata).
 """
 
 from __future__ import annotations
@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 
 from swingspring_mj.cli._common import add_options, cli_default, dest_of
-from swingspring_mj.core._options import SpringOptions
 from swingspring_mj.core._schema import (
     STANDARD_AIR_DENSITY,
     STANDARD_AIR_VISCOSITY,
@@ -20,6 +19,7 @@ from swingspring_mj.core._schema import (
     format_number,
     options_of,
 )
+from swingspring_mj.core.real_spring.options import SpringOptions
 
 _SHAPE = ("spring_mass_kg", "segments", "bending_stiffness_nm_per_rad", "bob_radius_m")
 _SHAPE += ("bob_shape", "bob_height_m", "coil_radius_m")
@@ -31,7 +31,7 @@ def add_spring_options(
     p: argparse.ArgumentParser, *, air: bool = True, hidden: bool = False
 ) -> None:
     """The real-spring options group (all default to the paper's point mass), generated from
-    the :class:`~swingspring_mj.core._options.SpringOptions` schema.
+    the :class:`~swingspring_mj.core.real_spring.options.SpringOptions` schema.
 
     ``air=False`` leaves out the loss options (``tune``: losses do not move the modes);
     ``hidden=True`` parses them without listing them in ``--help`` (a command that refuses them

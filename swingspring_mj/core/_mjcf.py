@@ -19,10 +19,10 @@ import numpy as np
 
 from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._mujoco_gl import import_mujoco
-from swingspring_mj.core._options import POINT_MASS, SpringOptions
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
 from swingspring_mj.core._sampling import DEFAULT_SAMPLE_DT, Sampling
 from swingspring_mj.core._state import PAPER_STATE
+from swingspring_mj.core.real_spring.options import POINT_MASS, SpringOptions
 
 mujoco = import_mujoco()  # whatever MUJOCO_GL holds: writing a model needs no GL
 
@@ -79,7 +79,7 @@ def model_spec(
         The time step, s.
     """
     from swingspring_mj.core._model import build_spec
-    from swingspring_mj.core._spring_options import _real_model, real_state_to_qpos_qvel
+    from swingspring_mj.core.real_spring.engine import _real_model, real_state_to_qpos_qvel
 
     if not isinstance(options, SpringOptions):
         raise InputError(

@@ -20,6 +20,8 @@ from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._mujoco_gl import import_mujoco
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
 from swingspring_mj.core._state import PAPER_STATE, paper_to_qpos_qvel
+from swingspring_mj.core.real_spring.build import apply_spring_options
+from swingspring_mj.core.real_spring.geometry import PIVOT_HEIGHT_IN_L, pivot_height
 
 mujoco = import_mujoco()  # whatever MUJOCO_GL holds: computing needs no GL
 
@@ -29,6 +31,7 @@ __all__ = [
     "BOB_INERTIA_MIN",
     "MODEL_DIR",
     "MODEL_PATH",
+    "PIVOT_HEIGHT_IN_L",
     "SCENE_PATH",
     "bob_inertia",
     "build_model",
@@ -58,16 +61,6 @@ def model_path(*, scene: bool = False) -> Path:
 
 # MuJoCo refuses moving bodies lighter than mjMINVAL; keep the same margin as for the inertia
 _MASS_MIN = 100.0 * mujoco.mjMINVAL
-
-# The pivot hangs at 2 l above the world origin (the floor in scene.xml), so the bob swings
-# at mid height whatever the length.
-PIVOT_HEIGHT_IN_L = 2.0
-
-
-def pivot_height(params: SpringParams) -> float:
-    """World height of the pivot, m."""
-    return PIVOT_HEIGHT_IN_L * params.l
-
 
 BOB_INERTIA_IN_ML2 = 1e-12
 """The bob is a point mass; MuJoCo needs a non-zero inertia, which is set to this fraction of
@@ -143,8 +136,6 @@ def build_spec(
         spec.camera("side").pos = np.array([0.0, -3.2 * params.l, 1.25 * params.l])
         spec.camera("top").pos = np.array([0.0, 0.0, 4.2 * params.l])
     if options is not None and not options.is_point_mass:  # a real spring (SpringOptions)
-        from swingspring_mj.core._spring_options import apply_spring_options
-
         apply_spring_options(spec, params, options)
     return spec
 

@@ -1,7 +1,7 @@
 """Small-oscillation modes of the MuJoCo swinging spring and the tuning to build one.
 
 :func:`small_oscillations` linearises the compiled MuJoCo model (point mass or real spring,
-:class:`~swingspring_mj.core._spring_options.SpringOptions`) about its resting state: at zero
+:class:`~swingspring_mj.core.real_spring.options.SpringOptions`) about its resting state: at zero
 velocity the accelerations are ``qacc = -M^{-1} K dq`` to first order, so central finite
 differences of MuJoCo's own ``qacc`` (``mj_forward``) in every degree of freedom give
 ``A = M^{-1} K`` and its eigenvalues are the squared angular frequencies. The hanging chain is
@@ -32,12 +32,9 @@ from swingspring_mj.core._model import build_model
 from swingspring_mj.core._mujoco_gl import import_mujoco
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._schema import default_segments
-from swingspring_mj.core._spring_options import (
-    POINT_MASS,
-    SpringOptions,
-    equilibrium_length,
-)
 from swingspring_mj.core._validate import positive_finite
+from swingspring_mj.core.real_spring.geometry import equilibrium_length
+from swingspring_mj.core.real_spring.options import POINT_MASS, SpringOptions
 
 mujoco = import_mujoco()  # whatever MUJOCO_GL holds: computing needs no GL
 

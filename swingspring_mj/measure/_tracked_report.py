@@ -4,10 +4,11 @@ one-line summary and the table that ``swingspring measure`` prints."""
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-if TYPE_CHECKING:  # the result class imports this module
-    from swingspring_mj.measure._tracked import TrackedResult
+# the result is a TrackedResult (measure/_tracked.py), which imports this module: it is typed
+# by what it has here, not imported (no import cycle, not even for the type checker)
+TrackedResult = Any
 
 __all__ = ["JSON_KEYS", "result_dict", "result_summary", "result_table"]
 

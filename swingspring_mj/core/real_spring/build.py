@@ -1,0 +1,180 @@
+"""The real spring as ``MjSpec`` edits: the chain that replaces the point mass of the XML.
+
+See :mod:`swingspring_mj.core._spring_options` for the model (segments, masses, joints, the bob,
+air and damping); :func:`apply_spring_options` edits a spec of
+:func:`swingspring_mj.core._model.build_spec` in place, :func:`coil_points` draws the coil.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from swingspring_mj.core._mujoco_gl import import_mujoco
+from swingspring_mj.core._params import SpringParams
+from swingspring_mj.core._schema import INTEGRATORS as INTEGRATOR_NAMES
+from swingspring_mj.core.real_spring.geometry import (
+    node_masses,
+    pivot_height,
+    rest_length,
+    segment_lengths,
+)
+from swingspring_mj.core.real_spring.options import SpringOptions
+
+mujoco = import_mujoco()  # whatever MUJOCO_GL holds: building needs no GL
+
+__all__ = ["INTEGRATORS", "apply_spring_options", "coil_points"]
+
+_ENUM_NAMES = {
+    "Euler": "mjINT_EULER",
+    "implicit": "mjINT_IMPLICIT",
+    "implicitfast": "mjINT_IMPLICITFAST",
+    "RK4": "mjINT_RK4",
+}
+INTEGRATORS = {name: getattr(mujoco.mjtIntegrator, _ENUM_NAMES[name]) for name in INTEGRATOR_NAMES}
+"""MuJoCo's integrators (the names of :data:`~swingspring_mj.core._schema.INTEGRATORS`, as its
+XML spells them) -> its enum."""
+
+
+def _first(current, value: float):
+    """``value`` in the form of the spec attribute ``current`` (a scalar, or a vector whose
+    first entry is the linear coefficient and the rest zero)."""
+    arr = np.zeros_like(np.asarray(current, dtype=float))
+    if arr.ndim == 0:
+        return float(value)
+    arr.flat[0] = value
+    return arr
+
+
+def apply_spring_options(spec: mujoco.MjSpec, params: SpringParams, options: SpringOptions) -> None:
+    """Replace the point mass of a swinging-spring ``spec`` by the real spring of ``options``.
+
+    ``spec`` must come from :func:`swingspring_mj.core._model.build_spec` for ``params`` (pivot at
+    ``2 l``); it is edited in place: the body ``bob`` and the tendon ``spring_coil`` are
+    replaced by the segmented chain (bodies ``coil_1..coil_{n-1}`` and ``bob``, joints
+    ``ball_i``/``slide_i``, node sites ``node_i``, the last one ``bob_site``), the tendon
+    ``spring_coil`` from the pivot to the bob again, and the sensors ``bob_pos``/``bob_vel``
+    on the new ``bob_site``. :func:`coil_points` gives the polyline of the segmented coil for
+    a renderer.
+    """
+    lengths = segment_lengths(params, options)
+    mu = node_masses(params, options)
+    n = options.segments
+    height = pivot_height(params)
+    rc = options.coil_radius_m
+    spec.delete(spec.tendon("spring_coil"))
+    spec.delete(spec.body("bob"))
+    if options.has_air:
+        spec.option.density = options.air_density_kg_m3
+        spec.option.viscosity = options.air_viscosity_pa_s
+    parent = spec.worldbody
+    for i in range(n):
+        last = i == n - 1
+        body = parent.add_body(
+            name="bob" if last else f"coil_{i + 1}",
+            pos=[0.0, 0.0, height] if i == 0 else [0.0, 0.0, -lengths[i - 1]],
+            childclass="swinging_spring",
+        )
+        ball = body.add_joint(name=f"ball_{i + 1}", type=mujoco.mjtJoint.mjJNT_BALL)
+        if i > 0:
+            ball.stiffness = _first(ball.stiffness, n * options.bending_stiffness_nm_per_rad)
+        slide = body.add_joint(
+            name=f"slide_{i + 1}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0.0, 0.0, -1.0]
+        )
+        slide.stiffness = _first(slide.stiffness, n * params.k)
+        slide.springref = rest_length(params, options) / n - lengths[i]
+        slide.damping = _first(slide.damping, n * options.damping_ns_per_m)
+        node = np.array([0.0, 0.0, -lengths[i]])
+        coil_mu = options.spring_mass_kg / (2 * n if last else n)
+        ring = coil_mu * rc**2 * np.array([0.5, 0.5, 1.0])
+        if last:
+            if options.bob_radius_m > 0.0:
+                inertia = options.bob_inertia(params.m) + ring
+            else:
+                inertia = np.full(3, 1e-12 * params.m * params.l**2) + ring
+        else:
+            inertia = ring
+        body.explicitinertial = True
+        body.mass = float(mu[i])
+        body.ipos = node
+        body.inertia = inertia
+        body.add_site(
+            name="bob_site" if last else f"node_{i + 1}",
+            pos=node,
+            size=[0.01 if last else 0.005, 0, 0],
+            rgba=[1, 1, 1, 1] if last else [0.2, 0.45, 0.85, 1],
+        )
+        if last:
+            _add_bob_geom(body, node, params, options)
+        elif options.has_air:
+            # the coil between the midpoints of the segments above and below this node
+            half = 0.25 * (lengths[i] + lengths[i + 1])
+            coil = body.add_geom(
+                name=f"coil_drag_{i + 1}",
+                type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                pos=node,
+                size=[rc, half, 0.0],
+                rgba=[0.2, 0.45, 0.85, 0.25],
+            )
+            coil.fluid_ellipsoid = 1.0
+        parent = body
+    # The drawn spring stays the pivot-to-bob tendon of the XML: a tendon through every node
+    # would cost ~20 % of each step (its moment arms span all dofs). The segmented coil is
+    # drawn from the node sites instead (coil_points).
+    tendon = spec.add_tendon(name="spring_coil", width=0.008, rgba=[0.2, 0.45, 0.85, 1])
+    tendon.wrap_site("pivot")
+    tendon.wrap_site("bob_site")
+    # deleting the bob deleted the sensors on its site: the same two again, on the new one
+    for name, kind in (
+        ("bob_pos", mujoco.mjtSensor.mjSENS_FRAMEPOS),
+        ("bob_vel", mujoco.mjtSensor.mjSENS_FRAMELINVEL),
+    ):
+        old = spec.sensor(name)
+        if old is not None:
+            spec.delete(old)
+        spec.add_sensor(name=name, type=kind, objtype=mujoco.mjtObj.mjOBJ_SITE, objname="bob_site")
+
+
+def _add_bob_geom(
+    body: mujoco.MjsBody, node: NDArray, params: SpringParams, options: SpringOptions
+) -> None:
+    r = options.bob_radius_m
+    if r == 0.0:
+        body.add_geom(
+            name="bob_sphere",
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            pos=node,
+            size=[0.05 * params.l, 0, 0],
+            rgba=[0.85, 0.25, 0.15, 1],
+        )
+        return
+    if options.bob_shape == "sphere":
+        geom = body.add_geom(
+            name="bob_sphere", type=mujoco.mjtGeom.mjGEOM_SPHERE, pos=node, size=[r, 0, 0]
+        )
+    else:
+        geom = body.add_geom(
+            name="bob_sphere",
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            pos=node,
+            size=[r, 0.5 * options.bob_height, 0],
+        )
+    geom.rgba = [0.85, 0.25, 0.15, 1]
+    if options.has_air:
+        geom.fluid_ellipsoid = 1.0
+
+
+def coil_points(model: mujoco.MjModel, data: mujoco.MjData) -> NDArray[np.float64]:
+    """World positions of the pivot, the coil's nodes and the bob, m, shape (n + 1, 3).
+
+    The polyline of the segmented coil after ``mj_kinematics``/``mj_forward`` (for a renderer);
+    for the point-mass model it is the pivot and the bob.
+    """
+    names = ["pivot"]
+    i = 1
+    while mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, f"node_{i}") >= 0:
+        names.append(f"node_{i}")
+        i += 1
+    names.append("bob_site")
+    ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, name) for name in names]
+    return np.array([data.site_xpos[j] for j in ids])

@@ -1,0 +1,84 @@
+"""The geometry of a hanging real spring: node masses, segment lengths, the pivot height.
+
+Segment ``i`` (from the top) carries the weight below it, ``T_i = g sum_{j >= i} mu_j``, so its
+equilibrium length is ``L0/n + T_i/(n k)``: the hanging coil is stretched non-uniformly. The
+total stretch sums exactly to ``(m + M/2) g / k``, so the equilibrium distance pivot-to-bob-centre
+is ``l = L0 + (m + M/2) g / k``. No MuJoCo here.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from swingspring_mj.core._errors import InputError
+from swingspring_mj.core._params import SpringParams
+from swingspring_mj.core.real_spring.options import SpringOptions
+
+__all__ = [
+    "PIVOT_HEIGHT_IN_L",
+    "equilibrium_length",
+    "node_masses",
+    "pivot_height",
+    "rest_length",
+    "segment_lengths",
+]
+
+# The pivot hangs at 2 l above the world origin (the floor in scene.xml), so the bob swings
+# at mid height whatever the length.
+PIVOT_HEIGHT_IN_L = 2.0
+
+
+def pivot_height(params: SpringParams) -> float:
+    """World height of the pivot, m."""
+    return PIVOT_HEIGHT_IN_L * params.l
+
+
+def node_masses(params: SpringParams, options: SpringOptions) -> NDArray[np.float64]:
+    """Mass at nodes ``1..n`` (node ``n`` carries the bob), kg, shape (n,).
+
+    The trapezoid (lumped-mass) rule of a uniform coil: ``M/n`` inside, ``M/(2n)`` at the end.
+    """
+    n = options.segments
+    mu = np.full(n, options.spring_mass_kg / n)
+    mu[-1] = params.m + options.spring_mass_kg / (2 * n)
+    return mu
+
+
+def rest_length(params: SpringParams, options: SpringOptions) -> float:
+    """Unstretched length of the coil ``L0 = l - (m + M/2) g / k``, m."""
+    return params.l - (params.m + 0.5 * options.spring_mass_kg) * params.g / params.k
+
+
+def equilibrium_length(
+    rest_length_m: float, m: float, g: float, k: float, spring_mass_kg: float = 0.0
+) -> float:
+    """Equilibrium distance pivot-to-bob ``l = L0 + (m + M/2) g / k`` of a hanging coil, m."""
+    return rest_length_m + (m + 0.5 * spring_mass_kg) * g / k
+
+
+def _check_geometry(params: SpringParams, options: SpringOptions) -> float:
+    l0 = rest_length(params, options)
+    if l0 <= 0.0:
+        raise InputError(
+            f"the coil's unstretched length L0 = l - (m + M/2) g / k = {l0:.6g} m is not positive "
+            f"for l = {params.l:g} m, m = {params.m:g} kg, M = {options.spring_mass_kg:g} kg, "
+            f"k = {params.k:g} N/m: the coil cannot hang that long; use a longer length l, a "
+            "stiffer spring k or a lighter coil"
+        )
+    if options.bob_radius_m >= 0.5 * params.l:
+        raise InputError(
+            f"bob radius {options.bob_radius_m:g} m is too large: it must be below l/2 = "
+            f"{0.5 * params.l:.4g} m (l = {params.l:.4g} m, pivot to bob centre), else the bob "
+            "reaches the pivot; give a smaller bob radius",
+            parameter="bob_radius_m",
+        )
+    return l0
+
+
+def segment_lengths(params: SpringParams, options: SpringOptions) -> NDArray[np.float64]:
+    """Equilibrium lengths of the segments from the top, m, shape (n,); they sum to ``l``."""
+    l0 = _check_geometry(params, options)
+    n = options.segments
+    tension = params.g * np.cumsum(node_masses(params, options)[::-1])[::-1]
+    return l0 / n + tension / (n * params.k)
