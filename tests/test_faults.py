@@ -15,6 +15,7 @@ from swingspring_mj import (
     PAPER_PARAMS,
     PAPER_STATE,
     InitialState,
+    InputError,
     RunFailed,
     SpringParams,
     SwingSpringError,
@@ -35,7 +36,7 @@ from swingspring_mj._run_checks import (
     mujoco_step_seconds,
 )
 from swingspring_mj.cli import main
-from swingspring_mj.core import _model
+from swingspring_mj.core import _model, _ode
 from swingspring_mj.core._fast import integrate_separable
 from swingspring_mj.core._sampling import Sampling
 
@@ -333,6 +334,36 @@ def test_a_mujoco_divergence_leaves_no_log_file(tmp_path, monkeypatch):
     with pytest.raises(SwingSpringError, match="MuJoCo warned mjWARN_BADQACC"):
         simulate("mujoco", InitialState((0.0, 0.0, 0.0), (1e10, 0.0, 0.0)), duration=1.0)
     assert os.listdir(tmp_path) == []
+
+
+# ----------------------------------------------------------------------------- 17. beyond a theory
+# found by the fuzz below: velocities of 300-1000 m/s made the second-order normal form's
+# near-identity map diverge to NaN (a raw ValueError from scipy), and its neighbours, tried
+# while shrinking, made the envelope equations so stiff that DOP853 stepped for minutes
+_FAR_BEYOND = (
+    SpringParams(m=14.5, l=1.5, g=52.8, k=6.7 * 14.5 * 52.8 / 1.5),
+    InitialState((0.081, 305.6, 0.0), (0.0, 0.0, 977.6)),
+)
+
+
+def test_an_amplitude_beyond_the_normal_form_is_refused_naming_it():
+    params, state = _FAR_BEYOND
+    with pytest.raises(InputError, match=r"envelope amplitude 306 m .*beyond the second-order"):
+        simulate("modulation2", state, params, duration=389.2, sample_dt=0.05)
+
+
+def test_a_solver_that_grows_stiff_is_stopped_with_run_failed():
+    calls = []
+    with pytest.raises(RunFailed, match="stopped after 100 evaluations"):
+        _ode.integrate(
+            lambda t, y: (calls.append(t), -1e6 * y)[1],  # steps of ~1e-6 s over 1000 s
+            np.ones(2),
+            np.linspace(0.0, 1e3, 3),
+            rtol=1e-12,
+            atol=1e-17,
+            max_evaluations=100,
+        )
+    assert len(calls) == 100
 
 
 # ----------------------------------------------------------------------------- fuzz

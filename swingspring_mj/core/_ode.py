@@ -10,7 +10,17 @@ from scipy.integrate import solve_ivp
 
 from swingspring_mj.core._errors import InputError, RunFailed
 
-__all__ = ["integrate"]
+__all__ = ["integrate", "max_evaluations"]
+
+
+def max_evaluations(samples: int) -> int:
+    """Right-hand-side calls allowed to the modulation equations for ``samples`` output samples.
+
+    The run budget prices them at 200 us per sample (measured: 1-40 evaluations of ~4 us per
+    sample up to 30 times the paper's amplitude); 100 per sample and 1e5 at least keep a run
+    within about twice that estimate plus 0.5 s, and stop one that grows stiff.
+    """
+    return 100 * int(samples) + 100_000
 
 
 def integrate(
@@ -22,17 +32,22 @@ def integrate(
     atol: float,
     method: str = "DOP853",
     max_step: float = np.inf,
+    max_evaluations: int | None = None,
     what: str = "the ODE",
 ) -> NDArray[np.float64]:
     """Integrate ``y' = rhs(t, y)`` from ``t_eval[0]`` and return ``y`` at ``t_eval``, (n, dim).
 
     Sample values come from the method's dense output (DOP853's is 7th order), so the output
-    sampling does not restrict the step size.
+    sampling does not restrict the step size. ``max_evaluations`` bounds the calls of ``rhs``:
+    beyond it the run fails with :class:`RunFailed` (an adaptive solver facing equations that
+    grow stiff shrinks its step without end; the budget's estimate does not cover that).
     """
     if not (0.0 < rtol < 1.0) or not np.isfinite(rtol):
         raise InputError(f"rtol = {rtol!r} must be in (0, 1)", parameter="rtol")
     if not (atol > 0.0) or not np.isfinite(atol):
         raise InputError(f"atol = {atol!r} must be positive and finite", parameter="atol")
+    if max_evaluations is not None:
+        rhs = _bounded(rhs, max_evaluations, what)
     sol = solve_ivp(
         rhs,
         (float(t_eval[0]), float(t_eval[-1])),
@@ -49,6 +64,26 @@ def integrate(
     if not np.all(np.isfinite(y)):
         raise RunFailed(f"integration of {what} produced non-finite values (diverged)")
     return y
+
+
+def _bounded(
+    rhs: Callable[[float, NDArray[np.float64]], NDArray[np.float64]], limit: int, what: str
+) -> Callable[[float, NDArray[np.float64]], NDArray[np.float64]]:
+    """``rhs`` that raises :class:`RunFailed` on its call number ``limit + 1``."""
+    calls = 0
+
+    def counted(t: float, y: NDArray[np.float64]) -> NDArray[np.float64]:
+        nonlocal calls
+        calls += 1
+        if calls > limit:
+            raise RunFailed(
+                f"integration of {what} stopped after {limit} evaluations at t = {t:.6g} s: "
+                "the equations grew too stiff for the step (an amplitude far beyond the "
+                "theory's domain); use a smaller amplitude or the exact engine"
+            )
+        return rhs(t, y)
+
+    return counted
 
 
 def solve_reference_engine(

@@ -25,7 +25,7 @@ from swingspring_mj.core._envelopes import (
     reconstruct,
     warn_if_large_amplitude,
 )
-from swingspring_mj.core._ode import integrate
+from swingspring_mj.core._ode import integrate, max_evaluations
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
 from swingspring_mj.core._sampling import DEFAULT_SAMPLE_DT, Sampling
 from swingspring_mj.core._state import PAPER_STATE, InitialState
@@ -104,7 +104,15 @@ def integrate_envelopes(
     """
     env0 = np.asarray(env0, dtype=complex)
     y0 = np.column_stack([env0.real, env0.imag]).ravel()
-    y = integrate(_rhs(params, sigma), y0, t, rtol=rtol, atol=atol, what="the modulation equations")
+    y = integrate(
+        _rhs(params, sigma),
+        y0,
+        t,
+        rtol=rtol,
+        atol=atol,
+        max_evaluations=max_evaluations(t.shape[0]),
+        what="the modulation equations",
+    )
     return y[:, 0::2] + 1j * y[:, 1::2]
 
 

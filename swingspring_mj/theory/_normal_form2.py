@@ -39,7 +39,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from swingspring_mj.core._ode import integrate
+from swingspring_mj.core._errors import InputError
+from swingspring_mj.core._ode import integrate, max_evaluations
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
 from swingspring_mj.core._physics import full_energy
 from swingspring_mj.core._sampling import DEFAULT_SAMPLE_DT, Sampling
@@ -216,13 +217,27 @@ def to_normal_form(zeta: ArrayLike, params: SpringParams, *, iterations: int = 6
     zeta = np.asarray(zeta, dtype=complex)
     nf = normal_form(params)
     out = zeta.copy()
-    tol = 2.0 * np.finfo(float).eps * max(float(np.max(np.abs(zeta), initial=0.0)), 1e-300)
-    for _ in range(iterations):
-        new = zeta - _bracket_w3(out, nf)
-        done = float(np.max(np.abs(new - out), initial=0.0)) <= tol
-        out = new
-        if done:
-            break
+    scale = float(np.max(np.abs(zeta), initial=0.0))
+    tol = 2.0 * np.finfo(float).eps * max(scale, 1e-300)
+    change = 0.0
+    with np.errstate(over="ignore", invalid="ignore"):  # a diverging pass is refused below
+        for _ in range(iterations):
+            new = zeta - _bracket_w3(out, nf)
+            change = float(np.max(np.abs(new - out), initial=0.0))
+            done = change <= tol
+            out = new
+            if done:
+                break
+    # Beyond the theory's domain (relative amplitude ~1) the passes diverge instead of
+    # shrinking; a last change above sqrt(eps) of the amplitude is no inverse.
+    if not (np.all(np.isfinite(out)) and change <= math.sqrt(np.finfo(float).eps) * scale):
+        raise InputError(
+            f"the state's envelope amplitude {scale:.3g} m (relative {scale / params.l:.3g} of "
+            f"the length {params.l:g} m) is beyond the second-order normal form's domain: the "
+            "near-identity map does not invert there; give a smaller amplitude (below ~0.1 of "
+            "the length) or use the exact engine",
+            parameter="state",
+        )
     return out
 
 
@@ -325,7 +340,15 @@ def integrate_envelopes2(
         nf = nf.truncated()
     A, B, C = _threewave(np.asarray(env0, dtype=complex))
     y0 = np.array([A.real, A.imag, B.real, B.imag, C.real, C.imag], dtype=float)
-    y = integrate(_rhs(nf), y0, t, rtol=rtol, atol=atol, what="the second-order modulation eqs")
+    y = integrate(
+        _rhs(nf),
+        y0,
+        t,
+        rtol=rtol,
+        atol=atol,
+        max_evaluations=max_evaluations(t.shape[0]),
+        what="the second-order modulation eqs",
+    )
     A, B, C = y[:, 0] + 1j * y[:, 1], y[:, 2] + 1j * y[:, 3], y[:, 4] + 1j * y[:, 5]
     return np.stack([A + B, -1j * (A - B), C], axis=-1)
 
