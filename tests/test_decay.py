@@ -18,11 +18,12 @@ import warnings
 import numpy as np
 import pytest
 
-from analysis.make_tracked_sample import degrade, lab_spring, lab_state
+from swingspring_mj import SpringOptions
+from swingspring_mj.analysis.make_tracked_sample import degrade, lab_spring, lab_state
 from swingspring_mj.cli import main
-from swingspring_mj.core._options import SpringOptions
 from swingspring_mj.core._spring_options import run_real_spring
 from swingspring_mj.measure._decay import decay_trend
+from swingspring_mj.measure._measure import DecayingMotionWarning
 from swingspring_mj.measure._tracked import measure_arrays
 
 
@@ -88,14 +89,16 @@ def test_an_undamped_clip_has_no_decay():
 @pytest.mark.slow  # three runs: 1000 s of MuJoCo twice and 420 s of exact (~30 s)
 def test_a_damping_run_reports_its_decay(capsys):
     argv = ["precession", "--damping", "0.003", "--duration", "1000"]
-    assert main([*argv, "--json"]) == 0
+    # in-process main() installs no warning display (the console script does): catch it here
+    with pytest.warns(DecayingMotionWarning, match="the swing amplitude decays"):
+        assert main([*argv, "--json"]) == 0
     out = capsys.readouterr()
     decay = json.loads(out.out)["decay"]
     assert decay["decaying"] and decay["amplitude_ratio"] < 0.7
     assert math.isfinite(decay["decay_time_s"]) and decay["decay_time_stderr_s"] > 0
     assert decay["cycle_slope_s_per_cycle"] > 3 * decay["cycle_slope_stderr_s_per_cycle"]
-    assert "the swing amplitude decays" in out.err
-    assert main(argv) == 0
+    with pytest.warns(DecayingMotionWarning):
+        assert main(argv) == 0
     text = capsys.readouterr().out
     assert "record mean of a decaying run" in text and "decay time" in text
     # the undamped point mass: no decay
