@@ -109,7 +109,7 @@ def test_target_10_minutes_30fps(run600, clean600):
     assert abs(err) < 3.0 * r.precession_per_cycle_stderr_deg
     # target: the modulation period within 0.5 % (measured: ~0.01 %)
     assert abs(r.modulation_period_s / clean600.modulation_period_s - 1.0) < 0.005
-    assert r.cycles == clean600.n_cycles
+    assert r.n_cycles == clean600.n_cycles
     # the origin was moved to (83.2, -41.7) mm: the centre is found to well under the noise
     assert r.centre_m == pytest.approx([0.0832, -0.0417], abs=1e-4)
     # the noise estimate recovers the 0.5 mm of the degradation (residual model error ~0.02 mm)
@@ -125,7 +125,7 @@ def test_target_3_minutes_15fps(run600, clean180):
     assert abs(err) < 0.5  # target (measured ~0.03 deg, stated ~0.045 deg)
     assert abs(err) < 2.0 * r.precession_per_cycle_stderr_deg  # within the stated uncertainty
     assert abs(r.modulation_period_s / clean180.modulation_period_s - 1.0) < 0.005
-    assert r.cycles == clean180.n_cycles >= 7
+    assert r.n_cycles == clean180.n_cycles >= 7
 
 
 # --------------------------------------------------------------------------- calibration
@@ -239,7 +239,7 @@ def test_long_gap_and_outliers(run600, clean180):
     assert any("gaps up to 2" in w for w in r.warnings)
     # outliers inflate the noise estimate of their windows, so the tolerance is loose
     assert r.precession_per_cycle_deg == pytest.approx(clean180.precession_per_cycle_deg, abs=0.5)
-    steps = np.asarray(r.precession_steps_deg)
+    steps = np.asarray(r.steps_deg)
     assert np.all(np.abs(steps - clean180.precession_per_cycle_deg) < 5.0)  # no 180-degree slip
 
 
@@ -339,11 +339,11 @@ def test_plateau_at_plus_minus_90_degrees(target_deg):
     traj = read_any(SAMPLE_PATH, units="mm")
     t, x, y = traj.t, traj.x, traj.y
     base = measure_arrays(t, x, y)
-    for k in (0, 7, base.cycles):  # the first, a middle and the last plateau
+    for k in (0, 7, base.n_cycles):  # the first, a middle and the last plateau
         a = math.radians(target_deg - base.plateau_azimuth_deg[k])
         r = measure_arrays(t, x * math.cos(a) - y * math.sin(a), x * math.sin(a) + y * math.cos(a))
-        assert r.cycles == base.cycles and r.warnings == base.warnings
-        np.testing.assert_allclose(r.precession_steps_deg, base.precession_steps_deg, atol=1e-9)
+        assert r.n_cycles == base.n_cycles and r.warnings == base.warnings
+        np.testing.assert_allclose(r.steps_deg, base.steps_deg, atol=1e-9)
         turned = r.plateau_azimuth_deg - base.plateau_azimuth_deg - math.degrees(a)
         np.testing.assert_allclose((turned + 90.0) % 180.0 - 90.0, 0.0, atol=1e-9)
 
@@ -501,7 +501,7 @@ def test_shipped_sample_is_reproducible_and_measurable(tmp_path):
     again = make_sample(tmp_path / "again.csv")
     assert again.read_bytes() == SAMPLE_PATH.read_bytes()
     r = measure_trajectory(read_any(SAMPLE_PATH, units="mm"), warn=False)
-    assert r.method == "windowed" and r.cycles == 14 and r.warnings == []
+    assert r.method == "windowed" and r.n_cycles == 14 and r.warnings == []
     assert r.precession_per_cycle_deg == pytest.approx(23.07, abs=0.05)
 
 
@@ -509,7 +509,7 @@ def test_from_arrays_python_api(run600):
     d = degrade(run600, duration=180.0, seed=13)
     traj = trajectory_from_arrays(d["t"], d["x"], d["y"])
     r = measure_trajectory(traj, warn=False)
-    assert r.as_dict()["cycles"] == r.cycles
+    assert r.as_dict()["cycles"] == r.n_cycles
     assert json.loads(r.to_json())["method"] == "windowed"
     assert "precession per cycle" in r.table()
 

@@ -15,6 +15,7 @@ _EXPORTS = {
     "InstantaneousEllipse": "swingspring_mj.measure._ellipse",
     "instantaneous_ellipse": "swingspring_mj.measure._ellipse",
     "unwrap_azimuth": "swingspring_mj.measure._ellipse",
+    "PrecessionMeasurement": "swingspring_mj.measure._result",
     "PrecessionResult": "swingspring_mj.measure._precession",
     "horizontal_envelope": "swingspring_mj.measure._precession",
     "precession": "swingspring_mj.measure._precession",

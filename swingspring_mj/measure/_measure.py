@@ -138,16 +138,15 @@ def linear_frequencies(traj: Trajectory) -> tuple[float, float]:
     """``(omega_R, omega_Z)`` of ``traj``'s spring, rad/s: the pendular and vertical frequencies
     the measurement uses (the running mean over one pendular period, the detuning).
 
-    A real spring's run records its own small-oscillation frequencies (``settings``
-    ``swing_rad_s``, ``bounce_rad_s``, from the linearised MuJoCo model): a massive coil or a
-    finite bob swings and bounces at neither ``sqrt(g/l)`` nor ``sqrt(k/m)``. Otherwise the
-    parameters' ``omega_R``, ``omega_Z``.
+    A real spring's run records its own small-oscillation frequencies
+    (:attr:`~swingspring_mj.Trajectory.own_frequencies`, from the linearised MuJoCo model): a
+    massive coil or a finite bob swings and bounces at neither ``sqrt(g/l)`` nor ``sqrt(k/m)``.
+    Otherwise the parameters' ``omega_R``, ``omega_Z``.
     """
-    settings = traj.settings or {}
-    swing, bounce = settings.get("swing_rad_s"), settings.get("bounce_rad_s")
-    if swing is None or bounce is None:
+    own = traj.own_frequencies
+    if own is None:
         return traj.params.omega_R, traj.params.omega_Z
-    return float(swing), float(bounce)
+    return float(own.swing_rad_s), float(own.bounce_rad_s)
 
 
 def shortest_cycle_s(traj: Trajectory) -> float:

@@ -110,6 +110,7 @@ from scipy.stats import trim_mean
 from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.measure._conic import _check_positive, _validate_series, conic_fit
 from swingspring_mj.measure._ellipse import unwrap_azimuth
+from swingspring_mj.measure._result import deprecated_alias
 
 __all__ = [
     "AMBIGUOUS_JUMP_DEG",
@@ -164,6 +165,12 @@ MIN_BURST_IN_PERIODS = 1.0 / 3.0
 @dataclass(frozen=True, eq=False)
 class PrecessionResult:
     """Precession of the swing plane per modulation cycle.
+
+    Implements :class:`~swingspring_mj.measure.PrecessionMeasurement` (the names a
+    :class:`~swingspring_mj.TrackedResult` has too): ``precession_per_cycle_deg``,
+    ``precession_per_cycle_stderr_deg`` (None: the conic fit gives no standard error),
+    ``modulation_period_s``, ``steps_deg``, ``n_cycles``, ``plateau_times_s``,
+    ``plateau_azimuth_deg``.
 
     Attributes
     ----------
@@ -235,18 +242,24 @@ class PrecessionResult:
 
     @property
     def plateau_azimuth_deg(self) -> NDArray[np.float64]:
-        """Plateau azimuths, degrees."""
+        """Plateau azimuths, degrees (``plateau_azimuth_rad`` in degrees)."""
         return np.degrees(self.plateau_azimuth_rad)
+
+    @property
+    def precession_per_cycle_stderr_deg(self) -> None:
+        """Standard error of :attr:`precession_per_cycle_deg`: None, the conic fit of a
+        simulation gives none (:attr:`step_std_deg` is the steps' spread)."""
+        return None
 
     @property
     def mean_step_deg(self) -> float:
         """Deprecated name of :attr:`precession_per_cycle_deg` (the first release's)."""
-        return _deprecated(self, "mean_step_deg", "precession_per_cycle_deg")
+        return deprecated_alias(self, "mean_step_deg", "precession_per_cycle_deg")
 
     @property
     def cycle_length_s(self) -> float:
         """Deprecated name of :attr:`modulation_period_s` (the first release's)."""
-        return _deprecated(self, "cycle_length_s", "modulation_period_s")
+        return deprecated_alias(self, "cycle_length_s", "modulation_period_s")
 
     def summary(self) -> str:
         """One line: mean step, spread, cycles, cycle length, total."""
@@ -256,18 +269,6 @@ class PrecessionResult:
             f"{self.n_cycles} cycles of {self.modulation_period_s:.4g} s; total "
             f"{self.total_change_deg:+.3f} deg"
         )
-
-
-def _deprecated(result: PrecessionResult, old: str, new: str) -> float:
-    import warnings
-
-    warnings.warn(
-        f"PrecessionResult.{old} is now PrecessionResult.{new} (one name per quantity, the same "
-        "as in the JSON reports)",
-        DeprecationWarning,
-        stacklevel=3,
-    )
-    return getattr(result, new)
 
 
 def horizontal_envelope(

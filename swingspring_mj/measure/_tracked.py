@@ -116,6 +116,7 @@ from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._trajectory import Trajectory
 from swingspring_mj.measure._decay import DecayTrend, decay_note, decay_trend, residual_scatter
 from swingspring_mj.measure._precession import MIN_CYCLE_IN_PERIODS as _ONE_FLOOR
+from swingspring_mj.measure._result import deprecated_alias
 from swingspring_mj.measure._tracked_fits import (
     _NCOL_NOISE,
     RELIABLE_SIGMA_RAD,
@@ -198,8 +199,13 @@ class TrackedMeasurementWarning(UserWarning):
 class TrackedResult:
     """Precession per modulation cycle measured on a trajectory, with its uncertainties.
 
-    The first 18 attributes are the ``measure --json`` keys (:data:`JSON_KEYS`), SI units and
-    degrees; the rest carry the series behind them (for the plot and for checks).
+    The first 18 attributes are the ``measure --json`` keys (:data:`JSON_KEYS`; ``steps_deg``
+    and ``n_cycles`` under the keys ``precession_steps_deg`` and ``cycles``), SI units and
+    degrees; the rest carry the series behind them (for the plot and for checks). Implements
+    :class:`~swingspring_mj.measure.PrecessionMeasurement`, the names a simulation's
+    :class:`~swingspring_mj.measure._precession.PrecessionResult` has too; the first names of
+    the steps and the count, ``precession_steps_deg`` and ``cycles``, still work with a
+    :class:`DeprecationWarning`.
 
     Attributes
     ----------
@@ -208,11 +214,11 @@ class TrackedResult:
         towards +y).
     precession_per_cycle_stderr_deg : float or None
         Its standard error, degrees (see the module docstring, step 7).
-    precession_steps_deg : ndarray, shape (n,)
+    steps_deg : ndarray, shape (n,)
         The individual steps, degrees.
     modulation_period_s, modulation_period_stderr_s : float
         Mean spacing of the plateau maxima and its standard error, s.
-    cycles : int
+    n_cycles : int
         Number of steps ``n``.
     swing_frequency_hz : float
         Frequency of the horizontal swing, Hz.
@@ -245,10 +251,10 @@ class TrackedResult:
 
     precession_per_cycle_deg: float
     precession_per_cycle_stderr_deg: float | None
-    precession_steps_deg: NDArray[np.float64]
+    steps_deg: NDArray[np.float64]
     modulation_period_s: float
     modulation_period_stderr_s: float | None
-    cycles: int
+    n_cycles: int
     swing_frequency_hz: float
     bounce_frequency_hz: float | None
     tuning: float | None
@@ -274,6 +280,16 @@ class TrackedResult:
     path_t: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
     path_xy: NDArray[np.float64] = field(default_factory=lambda: np.zeros((0, 2)))
     settings: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def precession_steps_deg(self) -> NDArray[np.float64]:
+        """Deprecated name of :attr:`steps_deg`."""
+        return deprecated_alias(self, "precession_steps_deg", "steps_deg")
+
+    @property
+    def cycles(self) -> int:
+        """Deprecated name of :attr:`n_cycles`."""
+        return deprecated_alias(self, "cycles", "n_cycles")
 
     def as_dict(self, *, details: bool = False) -> dict[str, Any]:
         """The JSON object: exactly :data:`JSON_KEYS`; ``details=True`` adds the error arrays."""
@@ -786,10 +802,10 @@ def _windowed_result(
     return TrackedResult(
         precession_per_cycle_deg=mean,
         precession_per_cycle_stderr_deg=stderr,
-        precession_steps_deg=steps,
+        steps_deg=steps,
         modulation_period_s=period_mean,
         modulation_period_stderr_s=period_err,
-        cycles=int(steps.size),
+        n_cycles=int(steps.size),
         swing_frequency_hz=sw.omega / (2.0 * math.pi),
         bounce_frequency_hz=f_bounce,
         tuning=tuning,
@@ -927,7 +943,7 @@ def measure_trajectory(
         rule") and ``"windowed"`` otherwise.
     params : SpringParams, optional
         Parameters to check the data against. Default: ``traj.params`` when the trajectory is a
-        simulation (``traj.settings["params_known"]`` not False), else none.
+        simulation (:attr:`~swingspring_mj.Trajectory.params_known`), else none.
     warn : bool
         Also issue each warning as a :class:`TrackedMeasurementWarning` (default True; the CLI
         passes False and prints ``result.warnings``).
@@ -939,7 +955,7 @@ def measure_trajectory(
             f"the method {method!r} is not known; choose one of {', '.join(METHODS)}",
             parameter="method",
         )
-    known = bool(traj.settings.get("params_known", True))
+    known = traj.params_known
     if params is None and known:
         params = traj.params
     notes = list(traj.settings.get("reader_warnings", []))
@@ -990,10 +1006,10 @@ def _stub_result(traj: Trajectory, notes: list[str], why: str) -> TrackedResult:
     return TrackedResult(
         precession_per_cycle_deg=math.nan,
         precession_per_cycle_stderr_deg=None,
-        precession_steps_deg=np.zeros(0),
+        steps_deg=np.zeros(0),
         modulation_period_s=math.nan,
         modulation_period_stderr_s=None,
-        cycles=0,
+        n_cycles=0,
         swing_frequency_hz=f,
         bounce_frequency_hz=None,
         tuning=None,
@@ -1057,10 +1073,10 @@ def _conic_result(traj: Trajectory, w: TrackedResult, known: bool) -> TrackedRes
     return TrackedResult(
         precession_per_cycle_deg=float(r.precession_per_cycle_deg),
         precession_per_cycle_stderr_deg=stderr,
-        precession_steps_deg=np.asarray(r.steps_deg),
+        steps_deg=np.asarray(r.steps_deg),
         modulation_period_s=float(r.modulation_period_s),
         modulation_period_stderr_s=perr,
-        cycles=int(n),
+        n_cycles=int(n),
         swing_frequency_hz=w.swing_frequency_hz,
         bounce_frequency_hz=w.bounce_frequency_hz,
         tuning=w.tuning,

@@ -80,7 +80,7 @@ def _draw_azimuth(ax, result) -> None:
         ax.hlines(pa, tp - h, tp + h, color="C0", lw=3.0, label="plateaus" if i == 0 else None)
         if pe.size and np.isfinite(pe[i]):
             ax.errorbar(tp, pa, yerr=pe[i], color="C0", capsize=2, lw=1.0)
-    for i, step in enumerate(result.precession_steps_deg):
+    for i, step in enumerate(result.steps_deg):
         t0, t1 = result.plateau_times_s[i], result.plateau_times_s[i + 1]
         a0, a1 = result.plateau_azimuth_deg[i], result.plateau_azimuth_deg[i + 1]
         ax.annotate(
@@ -89,7 +89,7 @@ def _draw_azimuth(ax, result) -> None:
             xytext=(t0, a0),
             arrowprops={"arrowstyle": "->", "color": "C3", "lw": 0.8},
         )
-        if result.cycles <= 30:
+        if result.n_cycles <= 30:
             ax.text(
                 0.5 * (t0 + t1),
                 0.5 * (a0 + a1),
@@ -103,11 +103,11 @@ def _draw_azimuth(ax, result) -> None:
     pm = "" if stderr is None else f" $\\pm$ {stderr:.2g}"
     ax.set_title(
         f"precession {result.precession_per_cycle_deg:+.3f}{pm} deg per cycle, "
-        f"{result.cycles} cycles of {result.modulation_period_s:.3f} s"
+        f"{result.n_cycles} cycles of {result.modulation_period_s:.3f} s"
     )
     ax.set_ylabel("azimuth of the swing plane (deg)")
     # the staircase starts in one corner and leaves the other one free
-    rising = result.precession_per_cycle_deg >= 0.0 or not result.cycles
+    rising = result.precession_per_cycle_deg >= 0.0 or not result.n_cycles
     ax.legend(loc="upper left" if rising else "lower left", fontsize=8)
     ax.grid(alpha=0.3)
 

@@ -6,6 +6,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from swingspring_mj.measure._result import MEASUREMENT_JSON_KEYS
+
 # the result is a TrackedResult (measure/_tracked.py), which imports this module: it is typed
 # by what it has here, not imported (no import cycle, not even for the type checker)
 TrackedResult = Any
@@ -34,6 +36,10 @@ JSON_KEYS = (
 )
 """The keys of :meth:`TrackedResult.as_dict`, in order (the ``measure --json`` object)."""
 
+#: The attribute behind each JSON key where the two differ (two keys predate the names that
+#: every precession measurement shares, :mod:`swingspring_mj.measure._result`).
+_ATTRIBUTE = {key: name for name, key in MEASUREMENT_JSON_KEYS.items() if key != name}
+
 
 def _plain(value: Any) -> Any:
     """A JSON value: arrays as lists of floats, a non-finite float as None."""
@@ -48,7 +54,9 @@ def _plain(value: Any) -> Any:
 
 def result_dict(result: TrackedResult, *, details: bool = False) -> dict[str, Any]:
     """The JSON object: exactly :data:`JSON_KEYS`; ``details=True`` adds the error arrays."""
-    out: dict[str, Any] = {key: _plain(getattr(result, key)) for key in JSON_KEYS}
+    out: dict[str, Any] = {
+        key: _plain(getattr(result, _ATTRIBUTE.get(key, key))) for key in JSON_KEYS
+    }
     if details:
         out["details"] = {
             "step_stderr_deg": _plain(result.step_stderr_deg),
@@ -65,7 +73,7 @@ def result_summary(result: TrackedResult) -> str:
     err = result.precession_per_cycle_stderr_deg
     pm = f" +- {err:.2g}" if err is not None else ""
     return (
-        f"{result.precession_per_cycle_deg:+.4f}{pm} deg/cycle over {result.cycles} cycles of "
+        f"{result.precession_per_cycle_deg:+.4f}{pm} deg/cycle over {result.n_cycles} cycles of "
         f"{result.modulation_period_s:.4g} s ({result.method})"
     )
 
@@ -93,7 +101,7 @@ def _summary_rows(r: TrackedResult) -> list[tuple[str, str]]:
             "modulation period",
             _value(r.modulation_period_s, ".4f", " s") + _pm(r.modulation_period_stderr_s, " s"),
         ),
-        ("cycles", str(r.cycles)),
+        ("cycles", str(r.n_cycles)),
         (
             "precession per cycle",
             _value(r.precession_per_cycle_deg, "+.4f", " deg")
@@ -116,7 +124,7 @@ def _cycle_lines(r: TrackedResult) -> list[str]:
     for i, (tp, az) in enumerate(zip(r.plateau_times_s, r.plateau_azimuth_deg, strict=True)):
         line = f"{i:>5}  {tp:>13.3f}  {az:>13.3f}"
         if i > 0:
-            line += f"  {r.precession_steps_deg[i - 1]:>+10.3f}"
+            line += f"  {r.steps_deg[i - 1]:>+10.3f}"
             if with_err:
                 se = errors[i - 1] if i - 1 < len(errors) else math.nan
                 line += f"  {se:>8.2g}" if math.isfinite(se) else f"  {'n/a':>8}"

@@ -32,7 +32,7 @@ from swingspring_mj.core._mujoco_runner import (
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
 from swingspring_mj.core._sampling import DEFAULT_DT, DEFAULT_SAMPLE_DT, Sampling, check_time_step
 from swingspring_mj.core._state import PAPER_STATE, InitialState, paper_to_qpos_qvel
-from swingspring_mj.core._trajectory import Trajectory
+from swingspring_mj.core._trajectory import OwnFrequencies, Trajectory
 from swingspring_mj.core._tune import fastest_mode, small_oscillations
 from swingspring_mj.core.real_spring.build import INTEGRATORS
 from swingspring_mj.core.real_spring.geometry import pivot_height, segment_lengths
@@ -310,10 +310,10 @@ def run_real_spring(
         **run_settings(dt, sampling, integrator, nthread),
         "spring_options": options.as_dict(),
         "angular_momentum_kind": ANGULAR_MOMENTUM_KIND,
-        **_own_frequencies(model, params, options),
     }
+    own = _own_frequencies(model, params, options)
     out = [
-        _real_run(model, params, s, sampling.times, samples[i], states_kept[i], settings)
+        _real_run(model, params, s, sampling.times, samples[i], states_kept[i], settings, own)
         for i, s in enumerate(state_list)
     ]
     return out[0] if single else out
@@ -363,14 +363,14 @@ def _initial_physics_states(
 
 def _own_frequencies(
     model: mujoco.MjModel, params: SpringParams, options: SpringOptions
-) -> dict[str, float]:
-    """The real spring's own swing and bounce frequencies, rad/s (``swing_rad_s``,
-    ``bounce_rad_s``; not ``sqrt(g/l)``, ``sqrt(k/m)``): the measurement's pendular period and
-    tuning. Empty for the point mass, whose parameters give them exactly."""
+) -> OwnFrequencies | None:
+    """The real spring's own swing and bounce frequencies, rad/s (not ``sqrt(g/l)``,
+    ``sqrt(k/m)``): the measurement's pendular period and tuning. None for the point mass,
+    whose parameters give them exactly."""
     if options.is_point_mass:
-        return {}
+        return None
     modes = small_oscillations(params, options, model=model)
-    return {"swing_rad_s": modes.swing_rad_s, "bounce_rad_s": modes.bounce_rad_s}
+    return OwnFrequencies(swing_rad_s=modes.swing_rad_s, bounce_rad_s=modes.bounce_rad_s)
 
 
 def _real_run(
@@ -381,6 +381,7 @@ def _real_run(
     samples: NDArray[np.float64],
     states_kept: NDArray[np.float64],
     settings: dict,
+    own: OwnFrequencies | None,
 ) -> RealRun:
     """One state's :class:`RealRun` from its sensor samples (n, nsensordata) and kept
     full-physics states (n, nstate)."""
@@ -402,6 +403,7 @@ def _real_run(
         initial_state=state,
         settings=settings,
         energy_kind=ENERGY_KIND,
+        own_frequencies=own,
     )
     return RealRun(trajectory=traj, qpos=qpos.copy(), qvel=qvel.copy(), power=power)
 
