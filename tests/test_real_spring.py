@@ -18,7 +18,7 @@ import pytest
 from conftest import zero_crossing_frequency
 from scipy.integrate import cumulative_trapezoid, quad, solve_ivp
 
-from swingspring_mj import PAPER_PARAMS, PAPER_STATE, InitialState, SpringParams
+from swingspring_mj import PAPER_PARAMS, PAPER_STATE, InitialState, OwnFrequencies, SpringParams
 from swingspring_mj.core._errors import SwingSpringError
 from swingspring_mj.core._model import build_model
 from swingspring_mj.core._mujoco_engine import simulate_mujoco
@@ -600,6 +600,7 @@ def test_a_real_spring_is_measured_at_its_own_frequencies():
     traj = run_real_spring(PAPER_STATE, params, opts, duration=1.0).trajectory
     modes = small_oscillations(params, opts)
     assert linear_frequencies(traj) == (modes.swing_rad_s, modes.bounce_rad_s)
+    assert traj.own_frequencies == OwnFrequencies(modes.swing_rad_s, modes.bounce_rad_s)
     swing, bounce = linear_frequencies(traj)
     assert swing == pytest.approx(2 * math.pi * res.swing_frequency_hz, rel=1e-12)
     assert bounce / (2 * swing) == pytest.approx(1.0, abs=1e-8)  # tuned, as tune says
@@ -607,6 +608,7 @@ def test_a_real_spring_is_measured_at_its_own_frequencies():
     # the point mass keeps the parameters' frequencies (and its numbers, bit for bit)
     point = simulate_mujoco(PAPER_STATE, duration=1.0)
     assert linear_frequencies(point) == (PAPER_PARAMS.omega_R, PAPER_PARAMS.omega_Z)
+    assert point.own_frequencies is None and point.params_known
 
 
 def test_the_theory_beside_a_real_spring_is_its_equivalent_point_mass():
@@ -629,7 +631,7 @@ def test_the_theory_beside_a_real_spring_is_its_equivalent_point_mass():
     params, opts = res.params(), SpringOptions(spring_mass_kg=0.1, segments=4)
     traj = run_real_spring(PAPER_STATE, params, opts, duration=600.0).trajectory
     eq = theory_params(traj)
-    swing, bounce = traj.settings["swing_rad_s"], traj.settings["bounce_rad_s"]
+    swing, bounce = traj.own_frequencies.swing_rad_s, traj.own_frequencies.bounce_rad_s
     assert eq.omega_R == pytest.approx(swing, rel=1e-12)
     assert eq.omega_Z == pytest.approx(bounce, rel=1e-12)
     assert eq.m == params.m and eq.l == params.l  # the true length, an effective gravity

@@ -46,7 +46,7 @@ def test_the_theory_at_the_true_length_gets_the_chains_period_and_step(spring_ma
     # the theory's spring: the chain's length and frequencies, an effective gravity
     eq = theory_params(traj)
     assert eq.l == params.l and eq.m == params.m
-    assert eq.g == pytest.approx(traj.settings["swing_rad_s"] ** 2 * params.l, rel=1e-15)
+    assert eq.g == pytest.approx(traj.own_frequencies.swing_rad_s**2 * params.l, rel=1e-15)
     assert eq.g > params.g  # all of the coil feels gravity, a third of it moves with the bob
     # the point mass of length g / omega_R^2 misses the period by more than 1 %
     short = SpringParams(m=params.m, l=params.g / eq.omega_R**2, g=params.g, k=eq.k)

@@ -495,7 +495,7 @@ def theory_params(traj: Trajectory) -> SpringParams:
     spring = (traj.settings or {}).get("spring_options")
     options = None
     if spring is not None:
-        from swingspring_mj.core._options import SpringOptions
+        from swingspring_mj.core.real_spring.options import SpringOptions
 
         options = SpringOptions(**spring)
     return params.with_frequencies(omega_r, omega_z, length=swing_length(params, options))
