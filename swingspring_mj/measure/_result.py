@@ -12,10 +12,11 @@ seven numbers the JSON reports share. Code that only needs the measurement takes
 from __future__ import annotations
 
 import warnings
-from typing import Any, Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
-import numpy as np
-from numpy.typing import NDArray
+if TYPE_CHECKING:  # no numpy at import: the JSON report module imports this one
+    import numpy as np
+    from numpy.typing import NDArray
 
 __all__ = ["MEASUREMENT_ATTRIBUTES", "MEASUREMENT_JSON_KEYS", "PrecessionMeasurement"]
 
