@@ -7,7 +7,7 @@ import pytest
 from numpy.testing import assert_allclose
 from scipy.ndimage import uniform_filter1d
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj import SwingSpringError
 from swingspring_mj.measure._conic import conic_fit
 from swingspring_mj.measure._ellipse import wrap_azimuth
 

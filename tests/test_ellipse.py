@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from numpy.testing import assert_allclose
 
+from swingspring_mj import SwingSpringError
 from swingspring_mj.core._envelopes import reconstruct
-from swingspring_mj.core._errors import SwingSpringError
 from swingspring_mj.measure._ellipse import (
     ellipse_from_state,
     instantaneous_ellipse,

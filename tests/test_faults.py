@@ -118,7 +118,7 @@ def test_the_estimate_counts_samples_memory_and_steps():
 
 
 def test_the_estimate_of_a_segmented_coil_counts_its_dearer_steps():
-    from swingspring_mj.core._spring_options import SpringOptions
+    from swingspring_mj import SpringOptions
 
     # benchmarks/bench_real_spring.py measured the bare RK4 step of a 16-segment coil at 17.1
     # times the point mass's (95.3 against 5.58 us); the cost model must follow within 10 %

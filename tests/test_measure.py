@@ -235,7 +235,7 @@ def _state(z0: float):
 def test_sense_near_ninety_degrees_is_flagged():
     import warnings
 
-    from swingspring_mj.measure._measure import AmbiguousSenseWarning
+    from swingspring_mj.measure import AmbiguousSenseWarning
     from swingspring_mj.theory import closed_form_solution
 
     # H ~ 3e-11: the closed form turns by +89.992 deg in a 0.005 s burst, far shorter than a
@@ -265,7 +265,7 @@ def test_sense_near_ninety_degrees_is_flagged():
 def test_resolved_turn_near_ninety_degrees_is_not_flagged():
     import warnings
 
-    from swingspring_mj.measure._measure import AmbiguousSenseWarning
+    from swingspring_mj.measure import AmbiguousSenseWarning
 
     # the full motion from the H = 0 state turns by 86.25 deg in bursts it resolves (3.3 deg per
     # 0.05 s sample): a step near 90 deg whose sense is known

@@ -9,7 +9,7 @@ from reference import FIRST_ORDER_PERIOD_S, FIRST_ORDER_STEP_DEG
 from scipy.integrate import solve_ivp
 from scipy.special import erf
 
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj import SwingSpringError
 from swingspring_mj.measure._ellipse import instantaneous_ellipse
 from swingspring_mj.measure._precession import horizontal_envelope, precession
 

@@ -18,8 +18,14 @@ import pytest
 from conftest import zero_crossing_frequency
 from scipy.integrate import cumulative_trapezoid, quad, solve_ivp
 
-from swingspring_mj import PAPER_PARAMS, PAPER_STATE, InitialState, OwnFrequencies, SpringParams
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj import (
+    PAPER_PARAMS,
+    PAPER_STATE,
+    InitialState,
+    OwnFrequencies,
+    SpringParams,
+    SwingSpringError,
+)
 from swingspring_mj.core._model import build_model
 from swingspring_mj.core._mujoco_engine import simulate_mujoco
 from swingspring_mj.core._sampling import DEFAULT_DT
@@ -517,7 +523,7 @@ def test_tune_refuses_an_untunable_coil_and_bad_input():
 # --------------------------------------------------------------- every measurement works
 @pytest.mark.slow
 def test_tuned_massive_spring_precesses_like_the_point_mass():
-    from swingspring_mj.measure._measure import measure_precession
+    from swingspring_mj import measure_precession
 
     res = tune(
         stiffness_n_per_m=K, rest_length_m=L0, spring_mass_kg=0.05, segments=8, gravity_m_s2=G

@@ -16,10 +16,10 @@ import pytest
 from reference import RIGID_BODY_STEP_DEG
 
 import swingspring_mj as ss
+from swingspring_mj import tune
 from swingspring_mj.analysis import study_air_drag, study_integrators, study_spring_mass
 from swingspring_mj.analysis.study_runs import point, run_records, workers_arg
 from swingspring_mj.core._spring_options import SpringOptions, run_real_spring
-from swingspring_mj.core._tune import tune
 
 
 def _measured(traj: ss.Trajectory) -> tuple[float, float]:

@@ -17,8 +17,7 @@ import math
 import numpy as np
 import pytest
 
-from swingspring_mj import PAPER_STATE, SpringParams, measure_precession, simulate
-from swingspring_mj.core._errors import SwingSpringError
+from swingspring_mj import PAPER_STATE, SpringParams, SwingSpringError, measure_precession, simulate
 from swingspring_mj.measure._precession import precession
 
 # ratio omega_Z / omega_R -> (reference period s, reference step deg)

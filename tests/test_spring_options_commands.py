@@ -17,9 +17,8 @@ from reference import FIRST_ORDER_STEP_DEG
 from scipy.optimize import brentq
 
 import swingspring_mj as ss
-from swingspring_mj import cli
+from swingspring_mj import SpringOptions, cli
 from swingspring_mj.analysis import precession_map as pm
-from swingspring_mj.core._spring_options import SpringOptions
 
 K = 4.0 * math.pi**2
 G = math.pi**2

@@ -13,12 +13,11 @@ import numpy as np
 import pytest
 
 import swingspring_mj as ss
-from swingspring_mj import PAPER_PARAMS, PAPER_STATE, SwingSpringError
+from swingspring_mj import PAPER_PARAMS, PAPER_STATE, SpringOptions, SwingSpringError
 from swingspring_mj.analysis.sweep import parse_sweep, run_sweep
 from swingspring_mj.analysis.sweep.budget import segment_cost
 from swingspring_mj.analysis.sweep.chunk import run_points
 from swingspring_mj.analysis.sweep.store import ChunkStore
-from swingspring_mj.core._spring_options import SpringOptions
 
 MASSIVE = """
 [sweep]

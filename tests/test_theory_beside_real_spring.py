@@ -14,10 +14,9 @@ import math
 
 import pytest
 
-from swingspring_mj import PAPER_STATE, measure_precession
+from swingspring_mj import PAPER_STATE, measure_precession, tune
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._spring_options import SpringOptions, run_real_spring
-from swingspring_mj.core._tune import tune
 from swingspring_mj.measure._measure import precession_report, theory_params
 from swingspring_mj.theory import second_order_prediction
 

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from swingspring_mj import SwingSpringError, measure_precession
 from swingspring_mj._engines import simulate
 from swingspring_mj.analysis.make_tracked_sample import (
     SAMPLE_PATH,
@@ -35,10 +36,8 @@ from swingspring_mj.analysis.make_tracked_sample import (
 )
 from swingspring_mj.cli import main as cli_main
 from swingspring_mj.cli._common import describe_error
-from swingspring_mj.core._errors import SwingSpringError
 from swingspring_mj.core._io import write_trajectory
 from swingspring_mj.core._state import InitialState
-from swingspring_mj.measure._measure import measure_precession
 from swingspring_mj.measure._tabular import read_any, read_tabular, trajectory_from_arrays
 from swingspring_mj.measure._tracked import (
     JSON_KEYS,

@@ -216,8 +216,7 @@ def test_compare_runs_mujoco_real_and_the_others_as_its_equivalent_point_mass(ca
     # A 2 g coil in 2 segments at the point-mass tuning: its own frequencies detune it (the
     # tuning of the linearised model, not 1). exact runs the point mass with those frequencies,
     # which precesses like the coil far more closely than the point mass of the same m, l, k.
-    from swingspring_mj import simulate
-    from swingspring_mj.core._spring_options import SpringOptions
+    from swingspring_mj import SpringOptions, simulate
     from swingspring_mj.core._tune import small_oscillations
     from swingspring_mj.measure._measure import EQUIVALENT_POINT_MASS, measure_precession
 
