@@ -76,10 +76,19 @@ def _check_params(args: argparse.Namespace) -> SpringParams | None:
                 "(the equilibrium length, m); add --length"
             )
         return None
+    from swingspring_mj.core._validate import positive_finite
+
+    # checked before the resonant stiffness 4 m g / l is formed from them (--length 0)
+    length = positive_finite(args.length, "--length (the equilibrium length)", "m")
     g = STANDARD_GRAVITY if args.gravity is None else args.gravity
     m = 1.0 if args.mass is None else args.mass
-    k = 4.0 * m * g / args.length if args.stiffness is None else args.stiffness
-    return SpringParams(m=m, l=args.length, g=g, k=k)
+    if args.stiffness is None:
+        g = positive_finite(g, "--gravity", "m/s^2")
+        m = positive_finite(m, "--mass", "kg")
+        k = 4.0 * m * g / length
+    else:
+        k = args.stiffness
+    return SpringParams(m=m, l=length, g=g, k=k)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:

@@ -32,8 +32,7 @@ PLOT_EXTENSIONS = (".png", ".pdf", ".svg")
 def plot_tracked(result, path: str | os.PathLike, *, force: bool = False, title: str = "") -> Path:
     """Draw the three panels of ``result`` (a ``TrackedResult``) to ``path`` (.png/.pdf/.svg)."""
     path = check_output_path(path, force=force, extensions=PLOT_EXTENSIONS)
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
+    FigureCanvasAgg, Figure = _agg_classes()
 
     fig = Figure(figsize=(12.0, 6.5), layout="constrained")
     FigureCanvasAgg(fig)
@@ -53,6 +52,28 @@ def plot_tracked(result, path: str | os.PathLike, *, force: bool = False, title:
     except OSError as exc:
         raise InputError(f"cannot write the plot {str(path)!r}: {exc}") from None
     return path
+
+
+def _agg_classes():
+    """Matplotlib's Agg canvas and ``Figure``, whatever ``MPLBACKEND`` holds.
+
+    The figure is drawn on Agg directly, so the default backend is never used; but matplotlib
+    validates ``MPLBACKEND`` when it is first imported and raises on an unknown name
+    (``MPLBACKEND=bogus``). That first import is made without the variable, which is then
+    put back as it was.
+    """
+    import sys
+
+    saved = os.environ.get("MPLBACKEND")
+    if "matplotlib" not in sys.modules and saved is not None:
+        del os.environ["MPLBACKEND"]
+    try:
+        from matplotlib.backends.backend_agg import FigureCanvasAgg
+        from matplotlib.figure import Figure
+    finally:
+        if saved is not None:
+            os.environ["MPLBACKEND"] = saved
+    return FigureCanvasAgg, Figure
 
 
 def _draw_azimuth(ax, result) -> None:
