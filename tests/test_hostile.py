@@ -59,3 +59,49 @@ def test_measure_plot_ignores_a_bogus_mplbackend(tmp_path):
     assert res.returncode == 0, res.stderr
     assert "Traceback" not in res.stderr
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+# ------------------------------------------------------------- 2. header units against --units
+
+
+def _clip_with_header(tmp_path, header: str, sep: str = ","):
+    """A short clean swing whose columns carry ``header`` (times s, positions in mm)."""
+    import numpy as np
+
+    t = np.arange(0.0, 40.0, 1.0 / 25.0)
+    x = 80.0 * np.cos(2 * np.pi * 0.7 * t)
+    y = 30.0 * np.sin(2 * np.pi * 0.7 * t)
+    path = tmp_path / "clip.csv"
+    body = "\n".join(f"{a:.4f}{sep}{b:.4f}{sep}{c:.4f}" for a, b, c in zip(t, x, y, strict=True))
+    path.write_text(header + "\n" + body + "\n")
+    return path
+
+
+@pytest.mark.parametrize(
+    ("header", "flags", "stated", "given"),
+    [
+        ("time,x (mm),y (mm)", ["--units", "cm"], "'mm'", "'cm'"),
+        ("time,X [cm],Y [cm]", ["--units", "m"], "'cm'", "'m'"),
+        ("t_ms,x,y", ["--time-units", "s"], "'ms'", "'s'"),
+    ],
+)
+def test_a_unit_flag_that_contradicts_the_header_is_refused(
+    capsys, tmp_path, header, flags, stated, given
+):
+    path = _clip_with_header(tmp_path, header)
+    code, out, err = run(capsys, "measure", str(path), *flags)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1
+    assert "states the" in err and stated in err and given in err
+    assert flags[0] in err
+
+
+def test_a_unit_flag_that_agrees_with_the_header_is_accepted(tmp_path):
+    from swingspring_mj.measure._tabular import read_tabular
+
+    path = _clip_with_header(tmp_path, "time,x (mm),y (mm)")
+    got = read_tabular(path, units="mm")
+    plain = read_tabular(path)
+    assert got.settings["units"]["x"] == "mm"
+    assert float(got.pos[0, 0]) == pytest.approx(0.08)
+    assert (got.pos[:, :2] == plain.pos[:, :2]).all()

@@ -18,6 +18,7 @@ Text tables
   file needs no header.
 * **Units**: ``units`` (``mm``, ``cm``, ``m``) for positions and ``time_units`` (``s``, ``ms``);
   when not given, a unit written in the header (``x (mm)``) is used, else metres and seconds.
+  A unit given that contradicts the header's (``x (mm)`` with ``units="cm"``) is refused.
 * **Missing positions** (empty cells, ``nan``, ``NA``): the row is a dropped frame and is left
   out, with a note carried into the measurement's warnings. A missing *time* is an error.
 * **Times** must increase strictly: a duplicate or a step back is an error naming both lines.
@@ -204,14 +205,32 @@ def _resolve_columns(
     return roles, units
 
 
-def _scale(kind: str, given: str | None, header_unit: str | None) -> tuple[float, str]:
-    """Factor to SI and the unit's name of the positions (``kind="length"``) or times."""
+def _scale(
+    kind: str,
+    given: str | None,
+    header_unit: str | None,
+    column: str | None = None,
+    path: Path | None = None,
+) -> tuple[float, str]:
+    """Factor to SI and the unit's name of the positions (``kind="length"``) or times.
+
+    A unit given that contradicts the unit the header states for ``column`` (``x (mm)`` read
+    with ``units="cm"``) is refused: one of the two is wrong, and which one only the user knows.
+    """
     table, parameter = (LENGTH_UNITS, "units") if kind == "length" else (TIME_UNITS, "time_units")
+    what = "position" if kind == "length" else "time"
     if given is not None:
         if given not in table:
-            what = "position" if kind == "length" else "time"
             raise InputError(
                 f"the {what} unit {given!r} is not known; choose one of {', '.join(table)}",
+                parameter=parameter,
+            )
+        if header_unit in table and header_unit != given:
+            where = f" of {str(path)!r}" if path is not None else ""
+            raise InputError(
+                f"the header{where} states the {what} unit {header_unit!r} (column "
+                f"{column!r}) but the {what} unit {given!r} was given: leave the unit out to "
+                f"use the header's {header_unit!r}, or correct the header",
                 parameter=parameter,
             )
         return table[given], given
@@ -363,7 +382,10 @@ def read_tabular(
         raise InputError(f"{str(path)!r} is empty: it holds no header and no data rows")
     delim, decimal_comma, header, first = _locate_table(body, path)
     roles, header_units = _resolve_columns(header, columns, path)
-    t_scale, t_unit = _scale("time", time_units, header_units.get("t"))
+    names = {
+        r: (header[i] if header is not None and i < len(header) else None) for r, i in roles.items()
+    }
+    t_scale, t_unit = _scale("time", time_units, header_units.get("t"), names.get("t"), path)
     if units is not None:
         _scale("length", units, None)
     rows = body[first:]
@@ -375,7 +397,7 @@ def read_tabular(
     used_units: dict[str, str] = {"t": t_unit}
     for k, role in enumerate(("x", "y", "z")):
         if role in pos_roles:
-            s, u = _scale("length", units, header_units.get(role))
+            s, u = _scale("length", units, header_units.get(role), names.get(role), path)
             pos[:, k] = col[role][present] * s
             used_units[role] = u
     vel = np.full((n, 3), np.nan)
