@@ -105,3 +105,58 @@ def test_a_unit_flag_that_agrees_with_the_header_is_accepted(tmp_path):
     assert got.settings["units"]["x"] == "mm"
     assert float(got.pos[0, 0]) == pytest.approx(0.08)
     assert (got.pos[:, :2] == plain.pos[:, :2]).all()
+
+
+# ------------------------------------------------------------- 3. devices, FIFOs, huge, deep
+
+
+def _fifo(tmp_path, name):
+    path = tmp_path / name
+    os.mkfifo(path)
+    return path
+
+
+@pytest.mark.parametrize("command", ["measure", "sweep"])
+@pytest.mark.parametrize("kind", ["device", "symlink", "fifo"])
+def test_a_file_that_is_not_regular_is_refused_before_reading(capsys, tmp_path, command, kind):
+    """/dev/zero has no end and a FIFO without a writer blocks: both refused, neither read."""
+    ext = ".csv" if command == "measure" else ".toml"
+    if kind == "device":
+        path, named = "/dev/zero", "a character device"
+    elif kind == "symlink":
+        path = tmp_path / f"zero{ext}"
+        path.symlink_to("/dev/zero")
+        named = "a character device"
+    else:
+        path, named = _fifo(tmp_path, f"pipe{ext}"), "a pipe (FIFO)"
+    code, out, err = run(capsys, command, str(path))
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and named in err and "not a regular file" in err
+
+
+def test_a_npz_that_is_a_fifo_is_refused(capsys, tmp_path):
+    path = _fifo(tmp_path, "run.npz")
+    code, _, err = run(capsys, "measure", str(path))
+    assert code == 2 and "a pipe (FIFO)" in err
+
+
+def test_files_over_the_size_limits_are_refused_unread(capsys, tmp_path):
+    from swingspring_mj.core import _io
+
+    table = tmp_path / "huge.csv"
+    with open(table, "wb") as fh:  # sparse: its size without its bytes
+        fh.truncate(_io.MAX_TABLE_BYTES + 1)
+    code, _, err = run(capsys, "measure", str(table))
+    assert code == 2 and "256 MiB" in err and "more than" in err
+    sweep = tmp_path / "huge.toml"
+    sweep.write_text("# padding\n" * (_io.MAX_SWEEP_BYTES // 10 + 10))
+    code, _, err = run(capsys, "sweep", str(sweep))
+    assert code == 2 and "1 MiB" in err and "sweep file" in err
+
+
+def test_a_sweep_nested_too_deeply_is_refused(capsys, tmp_path):
+    path = tmp_path / "deep.toml"
+    path.write_text("[sweep]\nname = " + "[" * 600 + "]" * 600 + "\n")
+    code, out, err = run(capsys, "sweep", str(path))
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and "nested too deeply" in err

@@ -72,6 +72,11 @@ class SweepFile:
             raise InputError(
                 f"{source}: not a valid TOML file: {exc}; see sweeps/README.md for the format"
             ) from None
+        except RecursionError:  # tomllib parses nested arrays and tables recursively
+            raise InputError(
+                f"{source}: its arrays or inline tables are nested too deeply to parse (far "
+                "deeper than a sweep file needs; see sweeps/README.md for the format)"
+            ) from None
 
     # ------------------------------------------------------------------ messages
     def where(self, path: KeyPath) -> str:

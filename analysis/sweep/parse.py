@@ -54,12 +54,16 @@ def load_sweep(
         sweep beyond the budget, or any point whose parameters, state or sampling an engine
         would refuse.
     """
+    from swingspring_mj.core._io import MAX_SWEEP_BYTES, read_input_bytes
+
     path = Path(path)
+    if not os.path.lexists(path):
+        raise InputError(f"sweep file {str(path)!r} does not exist")
+    # a device, a FIFO or a huge file is refused before it is read (/dev/zero has no end)
+    raw = read_input_bytes(path, "sweep file", MAX_SWEEP_BYTES)
     try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise InputError(f"sweep file {str(path)!r} does not exist") from None
-    except (OSError, UnicodeDecodeError) as exc:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
         raise InputError(f"cannot read the sweep file {str(path)!r}: {exc}") from None
     return parse_sweep(text, str(path), allow_long=allow_long, duration=duration)
 

@@ -18,6 +18,7 @@ import os
 import re
 import secrets
 import shutil
+import stat
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
@@ -342,11 +343,93 @@ def write_trajectory(traj: Trajectory, path: str | os.PathLike, *, force: bool =
     return path
 
 
+# ----------------------------------------------------------------------------- input files
+#: Largest text table ``measure`` reads (a one-hour 1000 fps clip of four columns is ~150 MB).
+MAX_TABLE_BYTES = 256 * 2**20
+#: Largest ``.npz`` trajectory read (a run's samples are limited to 2 GiB by its budget).
+MAX_NPZ_BYTES = 4 * 2**30
+#: Largest sweep file (a TOML file of a few tables; the shipped ones are under 4 kB).
+MAX_SWEEP_BYTES = 2**20
+
+_KINDS = (
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISFIFO, "a pipe (FIFO)"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def _size_text(n: int) -> str:
+    return f"{n / 2**20:.4g} MiB" if n >= 2**20 else f"{n} bytes"
+
+
+def _check_regular(st: os.stat_result, path: Path, what: str, max_bytes: int) -> None:
+    if stat.S_ISDIR(st.st_mode):
+        raise InputError(f"{str(path)!r} is a folder: give a {what}")
+    if not stat.S_ISREG(st.st_mode):
+        kind = next((name for test, name in _KINDS if test(st.st_mode)), "not a regular file")
+        raise InputError(
+            f"{str(path)!r} is {kind}, not a regular file: give a {what} stored on disk "
+            "(a device or pipe has no end to read to)"
+        )
+    if st.st_size > max_bytes:
+        raise InputError(
+            f"{str(path)!r} holds {_size_text(st.st_size)}, more than the {_size_text(max_bytes)} "
+            f"a {what} may hold: give a smaller file (shorten or subsample the record)"
+        )
+
+
+def check_input_file(path: str | os.PathLike, what: str, max_bytes: int) -> Path:
+    """``path`` as a :class:`Path` if it is an existing regular file of at most ``max_bytes``.
+
+    Symbolic links are followed; a device (``/dev/zero``), a FIFO, a socket or a folder is
+    refused before anything is opened, so nothing reads without end or waits for a writer.
+    ``what`` names the file in the messages (``"trajectory file"``).
+
+    Raises
+    ------
+    SwingSpringError
+        For a missing file, a folder, a file that is not regular, or one over ``max_bytes``.
+    """
+    path = Path(path)
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        raise InputError(f"{str(path)!r} does not exist: check the file name") from None
+    except OSError as exc:
+        raise InputError(f"cannot read {str(path)!r}: {exc.strerror or exc}") from None
+    _check_regular(st, path, what, max_bytes)
+    return path
+
+
+def read_input_bytes(path: str | os.PathLike, what: str, max_bytes: int) -> bytes:
+    """The bytes of the regular file ``path`` (at most ``max_bytes``; see :func:`check_input_file`).
+
+    Checked again on the open file (opened without blocking, so a FIFO put in its place after
+    the first check cannot hang the read), and never more than ``max_bytes + 1`` bytes read.
+    """
+    path = check_input_file(path, what, max_bytes)
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except OSError as exc:
+        raise InputError(f"cannot read {str(path)!r}: {exc.strerror or exc}") from None
+    with os.fdopen(fd, "rb") as fh:
+        _check_regular(os.fstat(fd), path, what, max_bytes)
+        data = fh.read(max_bytes + 1)
+    if len(data) > max_bytes:  # it grew while being read
+        raise InputError(
+            f"{str(path)!r} holds more than the {_size_text(max_bytes)} a {what} may hold: "
+            "give a smaller file (shorten or subsample the record)"
+        )
+    return data
+
+
 def read_trajectory(path: str | os.PathLike) -> Trajectory:
     """Read a trajectory written by :func:`write_trajectory` as ``.npz``."""
     path = Path(path)
     if path.suffix.lower() != ".npz":
         raise InputError(f"can only read .npz trajectories, not {str(path)!r}")
+    check_input_file(path, ".npz trajectory", MAX_NPZ_BYTES)
     with np.load(path, allow_pickle=False) as data:
         meta = json.loads(str(data["meta"]))
         return Trajectory(

@@ -44,6 +44,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from swingspring_mj.core._errors import InputError, SwingSpringError
+from swingspring_mj.core._io import (
+    MAX_NPZ_BYTES,
+    MAX_TABLE_BYTES,
+    check_input_file,
+    read_input_bytes,
+)
 from swingspring_mj.core._params import PAPER_PARAMS
 from swingspring_mj.core._state import InitialState
 from swingspring_mj.core._trajectory import Trajectory
@@ -109,11 +115,7 @@ def _sniff(line: str) -> str | None:
 
 
 def _read_lines(path: Path) -> list[str]:
-    if not path.exists():
-        raise InputError(f"{str(path)!r} does not exist: check the file name")
-    if path.is_dir():
-        raise InputError(f"{str(path)!r} is a folder: give a trajectory file")
-    raw = path.read_bytes()
+    raw = read_input_bytes(path, "trajectory file", MAX_TABLE_BYTES)
     if b"\0" in raw[:4096]:
         raise InputError(
             f"{str(path)!r} is not a trajectory: it is binary, not a text table; give a .npz "
@@ -485,8 +487,7 @@ def read_any(
                 "to text tables only; drop them",
                 parameter=named[0],
             )
-        if not path.exists():
-            raise InputError(f"{str(path)!r} does not exist: check the file name")
+        check_input_file(path, ".npz trajectory", MAX_NPZ_BYTES)
         from swingspring_mj.core._io import read_trajectory
 
         try:
