@@ -160,3 +160,41 @@ def test_a_sweep_nested_too_deeply_is_refused(capsys, tmp_path):
     code, out, err = run(capsys, "sweep", str(path))
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and "nested too deeply" in err
+
+
+# ------------------------------------------------------------- 4. long names, failing sweeps
+
+
+@pytest.mark.parametrize("keep_suffix", [False, True])
+def test_a_255_byte_output_name_is_written(tmp_path, keep_suffix):
+    """Only the temporary's name was too long: it is cut to fit NAME_MAX, the output is not."""
+    from swingspring_mj.core._io import NAME_MAX, atomic_path
+
+    name = "\u00e9" * 60 + "b" * (NAME_MAX - 120 - 4) + ".mp4"  # 2-byte characters too
+    assert len(os.fsencode(name)) == NAME_MAX
+    target = tmp_path / name
+    with atomic_path(target, keep_suffix=keep_suffix) as tmp:
+        assert len(os.fsencode(tmp.name)) <= NAME_MAX
+        assert tmp.name.endswith(".mp4") == keep_suffix
+        tmp.write_bytes(b"frames")
+    assert target.read_bytes() == b"frames"
+    assert os.listdir(tmp_path) == [name]
+
+
+def test_the_cut_temporary_of_a_killed_run_is_cleaned_up(tmp_path):
+    from swingspring_mj.core._io import NAME_MAX, _temp_stem, atomic_output
+
+    name = "c" * (NAME_MAX - 4) + ".csv"
+    dead = 2**31 - 7  # no such process
+    stale = tmp_path / f".{_temp_stem(name, '')}.{dead}.0123abcd.part"
+    stale.write_bytes(b"half")
+    with atomic_output(tmp_path / name, "w") as fh:
+        fh.write("t,x,y\n")
+    assert sorted(os.listdir(tmp_path)) == [name]
+
+
+def test_a_long_name_through_the_command_line(capsys, tmp_path):
+    out = tmp_path / ("r" * 251 + ".npz")
+    code, _, err = run(capsys, "simulate", "--duration", "0.5", "--out", str(out))
+    assert code == 0, err
+    assert out.stat().st_size > 0

@@ -131,6 +131,20 @@ def write_error(path: str | os.PathLike, err: OSError) -> SwingSpringError:
 
 # ----------------------------------------------------------------------------- temporaries
 _TEMP_MARK = ".part"
+#: Longest file name (bytes) the temporaries are made to fit (NAME_MAX of Linux, macOS, ext4).
+NAME_MAX = 255
+#: Bytes a temporary's name adds to its stem: two dots, a pid of up to 10 digits, a dot,
+#: 8 hex digits and the mark.
+_TEMP_EXTRA = 2 + 10 + 1 + 8 + len(_TEMP_MARK)
+
+
+def _temp_stem(stem: str, suffix: str) -> str:
+    """``stem`` cut (at a byte) so the temporary ``.<stem>.<pid>.<token>.part<suffix>`` fits
+    :data:`NAME_MAX`: a legal output name of 255 bytes must not fail on its temporary's name.
+    The cut depends on the names only, so the clean-up finds the temporaries of a killed run."""
+    raw = os.fsencode(stem)
+    room = max(1, NAME_MAX - _TEMP_EXTRA - len(os.fsencode(suffix)))
+    return stem if len(raw) <= room else os.fsdecode(raw[:room])
 
 
 def pid_alive(pid: int) -> bool:
@@ -184,9 +198,10 @@ def remove_stale_temporaries(folder: str | os.PathLike, pattern: re.Pattern[str]
 def _temporary_patterns(path: Path) -> tuple[re.Pattern[str], ...]:
     """The names :func:`_reserve_temporary` gives temporaries of ``path`` (either flavour)."""
     pid_and_token = r"\.(?P<pid>\d+)\.[0-9a-f]{8}" + re.escape(_TEMP_MARK)
+    name, stem = _temp_stem(path.name, ""), _temp_stem(path.stem, path.suffix)
     return (
-        re.compile(r"\." + re.escape(path.name) + pid_and_token),
-        re.compile(r"\." + re.escape(path.stem) + pid_and_token + re.escape(path.suffix)),
+        re.compile(r"\." + re.escape(name) + pid_and_token),
+        re.compile(r"\." + re.escape(stem) + pid_and_token + re.escape(path.suffix)),
     )
 
 
@@ -210,6 +225,7 @@ def _reserve_temporary(path: Path, keep_suffix: bool) -> Path:
     for pattern in _temporary_patterns(path):
         remove_stale_temporaries(folder, pattern)
     stem, suffix = (path.stem, path.suffix) if keep_suffix else (path.name, "")
+    stem = _temp_stem(stem, suffix)
     while True:
         tmp = folder / f".{stem}.{os.getpid()}.{secrets.token_hex(4)}{_TEMP_MARK}{suffix}"
         try:
