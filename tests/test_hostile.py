@@ -198,3 +198,59 @@ def test_a_long_name_through_the_command_line(capsys, tmp_path):
     code, _, err = run(capsys, "simulate", "--duration", "0.5", "--out", str(out))
     assert code == 0, err
     assert out.stat().st_size > 0
+
+
+_BIG_BOB_SWEEP = """
+[sweep]
+name = "big_bob"
+engines = ["mujoco"]
+
+[base]
+duration = 5.0
+sample_dt = 0.05
+{option}
+
+[axes]
+scale = [0.5, 1.0]
+"""
+
+
+@pytest.mark.parametrize(
+    ("option", "key"),
+    [
+        ("bob_radius = 0.7", "[base] bob_radius"),
+        ('bob_shape = "cylinder"\nbob_radius = 0.02\nbob_height = 1.2', "[base] bob_height"),
+    ],
+)
+def test_a_sweep_with_a_bob_too_large_is_refused_up_front(capsys, tmp_path, option, key):
+    """As simulate refuses it: before any run, at the key that sets it (l = 1 m here)."""
+    path = tmp_path / "big.toml"
+    path.write_text(_BIG_BOB_SWEEP.format(option=option))
+    code, out, err = run(capsys, "sweep", str(path), "--check")
+    assert code == 2 and out == ""
+    assert key in err and "too large" in err and err.count("\n") == 1
+
+
+def test_a_sweep_whose_every_run_failed_exits_1(capsys, tmp_path, monkeypatch):
+    from swingspring_mj.analysis.sweep.runner import SweepOutcome
+    from swingspring_mj.cli import sweep as sweep_cli
+
+    path = tmp_path / "ok.toml"
+    path.write_text(_BIG_BOB_SWEEP.format(option=""))
+
+    def outcome(runs_ok):
+        def fake(spec, out, **kw):
+            return SweepOutcome(
+                tmp_path / "r.nc", tmp_path / "r.csv", 2, runs_ok, 2, (0, 1), 0.1, "x"
+            )
+
+        return fake
+
+    monkeypatch.setattr(sweep_cli, "run_sweep", outcome(0))
+    code, out, err = run(capsys, "sweep", str(path), "--out", str(tmp_path / "r.nc"))
+    assert code == 1
+    assert "2 runs, 0 ok, 2 failed" in out
+    assert "every one of the 2 runs failed" in err and "status" in err
+    monkeypatch.setattr(sweep_cli, "run_sweep", outcome(1))
+    code, out, err = run(capsys, "sweep", str(path), "--out", str(tmp_path / "r.nc"))
+    assert code == 0 and "1 ok, 1 failed" in out and "runs failed" not in err

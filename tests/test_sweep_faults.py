@@ -369,7 +369,8 @@ def test_a_run_through_the_pivot_is_a_failed_point_not_data(tmp_path):
         "ic = [0.0, 0.0, 0.0, 0.0, 0.0, 20.0]\n[axes]\nscale = [1.0]\n"
     )
     out = tmp_path / "pv.nc"
-    assert main(["sweep", str(f), "--out", str(out), "--workers", "1", "--quiet"]) == 0
+    # its only run failed, so the sweep failed (exit 1), but the result is written
+    assert main(["sweep", str(f), "--out", str(out), "--workers", "1", "--quiet"]) == 1
     (row,) = list(csv.DictReader(open(tmp_path / "pv.csv")))
     assert row["status"].startswith("run failed: the bob passed through the pivot")
     assert row["precession_per_cycle_deg"] == ""

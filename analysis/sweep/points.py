@@ -237,9 +237,11 @@ def resolve_point(
 
 
 def _check_real_spring(options, params: SpringParams) -> None:
-    """The coil's geometry (its unstretched length must be positive), as the model build
-    checks it, so a point the mujoco engine would refuse is refused here, at its key."""
+    """The coil's geometry (its unstretched length must be positive, the bob must hang clear
+    of the pivot), as the model build checks it, so a point the mujoco engine would refuse
+    is refused here, at its key."""
     from swingspring_mj.core._spring_options import rest_length
+    from swingspring_mj.core.real_spring.geometry import check_bob_size
 
     l0 = rest_length(params, options)
     if l0 <= 0.0:
@@ -249,3 +251,5 @@ def _check_real_spring(options, params: SpringParams) -> None:
             "that long; use a longer length l, a stiffer spring k or a lighter coil",
             parameter="spring_mass_kg",
         )
+    # a bob too large to hang clear of the pivot fails every run: refused here, at its key
+    check_bob_size(params, options)

@@ -7,7 +7,7 @@ import os
 import sys
 
 from swingspring_mj.analysis.sweep import EXTRA, SweepSpec, load_sweep, run_sweep
-from swingspring_mj.cli._common import add_flags
+from swingspring_mj.cli._common import EXIT_RUN_FAILED, add_flags
 from swingspring_mj.core._errors import InputError
 
 
@@ -112,6 +112,14 @@ def run(args: argparse.Namespace) -> int:
     )
     print(f"wrote {outcome.netcdf}")
     print(f"wrote {outcome.csv}")
+    if outcome.runs > 0 and outcome.runs_ok == 0:
+        # a result with no successful run is a failed sweep, not a success with notes
+        print(
+            f"swingspring: error: every one of the {outcome.runs} runs failed; their reasons "
+            f"are in the status variable of {outcome.netcdf} (and column of {outcome.csv})",
+            file=sys.stderr,
+        )
+        return EXIT_RUN_FAILED
     return 0
 
 

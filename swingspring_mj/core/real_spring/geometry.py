@@ -17,6 +17,7 @@ from swingspring_mj.core.real_spring.options import SpringOptions
 
 __all__ = [
     "PIVOT_HEIGHT_IN_L",
+    "check_bob_size",
     "equilibrium_length",
     "node_masses",
     "pivot_height",
@@ -57,6 +58,32 @@ def equilibrium_length(
     return rest_length_m + (m + 0.5 * spring_mass_kg) * g / k
 
 
+def check_bob_size(params: SpringParams, options: SpringOptions) -> None:
+    """Refuse a bob whose top would reach the pivot's half of the length.
+
+    The bob reaches ``bob_radius`` (a sphere) or half its height (a cylinder, axis vertical)
+    above its centre, which hangs ``l`` below the pivot; either must stay below ``l/2`` so the
+    swinging bob stays clear of the pivot and of the coil above it.
+    """
+    if options.bob_shape == "cylinder" and options.bob_radius_m > 0.0:
+        half = 0.5 * options.bob_height
+        if half >= 0.5 * params.l:
+            raise InputError(
+                f"bob height {options.bob_height:g} m is too large: a cylinder whose centre "
+                f"hangs l = {params.l:.4g} m below the pivot must be shorter than l, else its "
+                "top comes closer to the pivot than l/2; give a shorter bob height or a "
+                "longer spring",
+                parameter="bob_height_m",
+            )
+    if options.bob_radius_m >= 0.5 * params.l:
+        raise InputError(
+            f"bob radius {options.bob_radius_m:g} m is too large: it must be below l/2 = "
+            f"{0.5 * params.l:.4g} m (l = {params.l:.4g} m, pivot to bob centre), else the bob "
+            "reaches the pivot; give a smaller bob radius",
+            parameter="bob_radius_m",
+        )
+
+
 def _check_geometry(params: SpringParams, options: SpringOptions) -> float:
     l0 = rest_length(params, options)
     if l0 <= 0.0:
@@ -66,13 +93,7 @@ def _check_geometry(params: SpringParams, options: SpringOptions) -> float:
             f"k = {params.k:g} N/m: the coil cannot hang that long; use a longer length l, a "
             "stiffer spring k or a lighter coil"
         )
-    if options.bob_radius_m >= 0.5 * params.l:
-        raise InputError(
-            f"bob radius {options.bob_radius_m:g} m is too large: it must be below l/2 = "
-            f"{0.5 * params.l:.4g} m (l = {params.l:.4g} m, pivot to bob centre), else the bob "
-            "reaches the pivot; give a smaller bob radius",
-            parameter="bob_radius_m",
-        )
+    check_bob_size(params, options)
     return l0
 
 
