@@ -254,3 +254,55 @@ def test_a_sweep_whose_every_run_failed_exits_1(capsys, tmp_path, monkeypatch):
     monkeypatch.setattr(sweep_cli, "run_sweep", outcome(1))
     code, out, err = run(capsys, "sweep", str(path), "--out", str(tmp_path / "r.nc"))
     assert code == 0 and "1 ok, 1 failed" in out and "runs failed" not in err
+
+
+# ------------------------------------------------------------- 5. geometry, coil mass, air
+
+
+def test_tune_refuses_a_cylinder_taller_than_its_length(capsys):
+    """A 5 m cylinder 0.75 m below the pivot: refused like a sphere of radius l/2."""
+    base = ["tune", "--rest-length", "0.75", "--stiffness", "20", "--bob-radius", "0.05"]
+    code, out, err = run(capsys, *base, "--bob-shape", "cylinder", "--bob-height", "5")
+    assert code == 2 and out == ""
+    assert "bob height 5 m is too large" in err and "--bob-height" in err
+    code, out, err = run(capsys, *base, "--bob-shape", "cylinder", "--bob-height", "0.2")
+    assert code == 0 and "tuning" in out, err
+
+
+def test_the_cylinder_check_is_the_sphere_check_on_its_half_height():
+    from swingspring_mj.core._errors import InputError
+    from swingspring_mj.core._params import SpringParams
+    from swingspring_mj.core.real_spring.geometry import check_bob_size
+    from swingspring_mj.core.real_spring.options import SpringOptions
+
+    params = SpringParams(m=0.4, l=0.6, g=9.81, k=30.0)
+
+    def cyl(h):
+        return SpringOptions(bob_radius_m=0.01, bob_shape="cylinder", bob_height_m=h)
+
+    check_bob_size(params, cyl(0.599))
+    with pytest.raises(InputError, match=r"bob height 0\.6 m"):
+        check_bob_size(params, cyl(0.6))
+    check_bob_size(params, SpringOptions(bob_radius_m=0.299))
+    with pytest.raises(InputError, match=r"bob radius 0\.3 m"):
+        check_bob_size(params, SpringOptions(bob_radius_m=0.3))
+
+
+@pytest.mark.parametrize("mass", ["1e-15", "3e-9"])
+def test_a_coil_too_light_for_mujoco_is_refused_with_the_least_mass(capsys, mass):
+    code, out, err = run(capsys, "info", "--spring-mass", mass)
+    assert code == 2 and out == ""
+    assert "too light" in err and "at least 8.1e-09 kg" in err and "--spring-mass" in err
+    assert "mjMINVAL" not in err and err.count("\n") == 1
+
+
+def test_the_least_coil_mass_builds(capsys):
+    from swingspring_mj.core.real_spring.options import SpringOptions
+
+    code, out, err = run(capsys, "info", "--spring-mass", "8.1e-9")
+    assert code == 0 and "spring mass 8.1e-09 kg" in out, err
+
+    # the bound scales with the segments and the coil radius: 4 segments of radius 0.05 m
+    SpringOptions(spring_mass_kg=1.01 * 4 * 1e-13 * 2 / 0.05**2, segments=4, coil_radius_m=0.05)
+    with pytest.raises(Exception, match="at least"):
+        SpringOptions(spring_mass_kg=0.99 * 4 * 1e-13 * 2 / 0.05**2, segments=4, coil_radius_m=0.05)

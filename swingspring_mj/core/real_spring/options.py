@@ -27,6 +27,10 @@ from swingspring_mj.core._schema import (
 __all__ = ["POINT_MASS", "SpringOptions"]
 
 
+#: Least mass (kg) and rotary inertia (kg m^2) of one coil node: 100x MuJoCo's mjMINVAL.
+MIN_COIL_NODE = 1e-13
+
+
 @dataclass(frozen=True)
 class SpringOptions:
     """What a real swinging spring adds to the paper's point mass on a massless spring.
@@ -199,6 +203,30 @@ class SpringOptions:
                 "a massive coil needs a coil radius > 0 m (the rotary inertia of its windings)",
                 parameter="coil_radius_m",
             )
+        if self.spring_mass_kg > 0.0:
+            self._check_coil_not_too_light()
+
+    def _check_coil_not_too_light(self) -> None:
+        """Refuse a coil so light that MuJoCo cannot integrate its nodes.
+
+        Each of the ``n`` nodes above the bob carries ``M/n`` and the rotary inertia
+        ``(M/n) rc^2 / 2`` of its windings; MuJoCo refuses a moving body whose mass or inertia
+        is below its ``mjMINVAL`` (1e-15). Both must be at least :data:`MIN_COIL_NODE` (100x
+        that): such a coil is refused, not silently treated as massless (give 0 for that).
+        """
+        n, rc = self.segments, self.coil_radius_m
+        node = self.spring_mass_kg / n
+        if node >= MIN_COIL_NODE and 0.5 * node * rc**2 >= MIN_COIL_NODE:
+            return
+        least = 1.01 * MIN_COIL_NODE * n * max(1.0, 2.0 / rc**2)  # 1 % up: shown rounded
+        raise InputError(
+            f"spring mass {self.spring_mass_kg:g} kg is too light for {n} segments and coil "
+            f"radius {rc:g} m: each node would carry {node:.3g} kg and {0.5 * node * rc**2:.3g} "
+            f"kg m^2, below the least {MIN_COIL_NODE:g} of the model (MuJoCo refuses a moving "
+            "body under 1e-15); give a spring mass of "
+            f"at least {least:.2g} kg, or 0 kg for a massless spring",
+            parameter="spring_mass_kg",
+        )
 
     def describe(self) -> str:
         """The non-default fields in words (``"spring mass 0.1 kg, 4 segments"``)."""
