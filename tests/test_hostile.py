@@ -306,3 +306,23 @@ def test_the_least_coil_mass_builds(capsys):
     SpringOptions(spring_mass_kg=1.01 * 4 * 1e-13 * 2 / 0.05**2, segments=4, coil_radius_m=0.05)
     with pytest.raises(Exception, match="at least"):
         SpringOptions(spring_mass_kg=0.99 * 4 * 1e-13 * 2 / 0.05**2, segments=4, coil_radius_m=0.05)
+
+
+@pytest.mark.parametrize("density", ["1e9", "2e4", "9000"])
+def test_an_air_denser_than_the_bob_is_refused_by_name(capsys, tmp_path, density):
+    """A 1 kg sphere of radius 0.03 m has a density 8842 kg/m^3: a denser fluid floats it."""
+    out = tmp_path / "a.npz"
+    argv = ["simulate", "--bob-radius", "0.03", "--air-density", density, "--duration", "1"]
+    code, _, err = run(capsys, *argv, "--out", str(out))
+    assert code == 2 and not out.exists()
+    assert "air density" in err and "8842 kg/m^3" in err and "--air-density" in err
+    assert "Nan, Inf" not in err and "time step" not in err
+    assert not (tmp_path / "MUJOCO_LOG.TXT").exists() and not os.path.exists("MUJOCO_LOG.TXT")
+
+
+def test_a_dense_fluid_lighter_than_the_bob_runs(capsys, tmp_path):
+    out = tmp_path / "w.npz"
+    argv = ["simulate", "--bob-radius", "0.03", "--air-density", "1000", "--duration", "2"]
+    code, _, err = run(capsys, *argv, "--out", str(out))
+    assert code == 0, err
+    assert out.stat().st_size > 0

@@ -58,12 +58,20 @@ def equilibrium_length(
     return rest_length_m + (m + 0.5 * spring_mass_kg) * g / k
 
 
+#: Densest fluid the air drag may be given, kg/m^3: above every liquid at room temperature
+#: (mercury: 13 534 kg/m^3); standard air is 1.204.
+MAX_FLUID_DENSITY = 1.5e4
+
+
 def check_bob_size(params: SpringParams, options: SpringOptions) -> None:
-    """Refuse a bob whose top would reach the pivot's half of the length.
+    """Refuse a bob whose top would reach the pivot's half of the length, and a fluid that the
+    bob would float in.
 
     The bob reaches ``bob_radius`` (a sphere) or half its height (a cylinder, axis vertical)
     above its centre, which hangs ``l`` below the pivot; either must stay below ``l/2`` so the
-    swinging bob stays clear of the pivot and of the coil above it.
+    swinging bob stays clear of the pivot and of the coil above it. The air (or fluid) must be
+    less dense than the bob (``m`` over its volume) and at most :data:`MAX_FLUID_DENSITY`:
+    denser, the bob floats and MuJoCo's drag drives the run to NaN in its first steps.
     """
     if options.bob_shape == "cylinder" and options.bob_radius_m > 0.0:
         half = 0.5 * options.bob_height
@@ -82,6 +90,18 @@ def check_bob_size(params: SpringParams, options: SpringOptions) -> None:
             "reaches the pivot; give a smaller bob radius",
             parameter="bob_radius_m",
         )
+    rho = options.air_density_kg_m3
+    if rho > 0.0 and options.bob_radius_m > 0.0:
+        bob = params.m / options.bob_volume
+        if rho > MAX_FLUID_DENSITY or rho >= bob:
+            raise InputError(
+                f"air density {rho:g} kg/m^3 is not physical for this bob: it must be below "
+                f"the bob's own density {bob:.4g} kg/m^3 (m = {params.m:g} kg in "
+                f"{options.bob_volume:.4g} m^3), which a bob that does not float needs, and at "
+                f"most {MAX_FLUID_DENSITY:g} kg/m^3 (denser than any liquid); standard air is "
+                "1.204 kg/m^3",
+                parameter="air_density_kg_m3",
+            )
 
 
 def _check_geometry(params: SpringParams, options: SpringOptions) -> float:

@@ -8,6 +8,7 @@ and every field's unit, bounds, flag and sweep key are its schema metadata
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -266,6 +267,14 @@ class SpringOptions:
     def bob_height(self) -> float:
         """Height of a cylindrical bob, m (its diameter when not given)."""
         return self.bob_height_m or 2.0 * self.bob_radius_m
+
+    @property
+    def bob_volume(self) -> float:
+        """Volume of the finite bob, m^3 (0 for a point)."""
+        r = self.bob_radius_m
+        if self.bob_shape == "cylinder":
+            return math.pi * r**2 * self.bob_height
+        return 4.0 / 3.0 * math.pi * r**3
 
     def bob_inertia(self, m: float):
         """Principal moments of inertia of the bob about its centre (x, y, z), kg m^2, shape
