@@ -7,6 +7,7 @@ import os
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from swingspring_mj.cli import main as cli_main
@@ -326,3 +327,68 @@ def test_a_dense_fluid_lighter_than_the_bob_runs(capsys, tmp_path):
     code, _, err = run(capsys, *argv, "--out", str(out))
     assert code == 0, err
     assert out.stat().st_size > 0
+
+
+# ------------------------------------------------------------- 6. a z without a bounce
+
+
+def _sample_xy():
+    from swingspring_mj.cli.measure import sample_path
+    from swingspring_mj.measure._tabular import read_any
+
+    tr = read_any(sample_path(), units="mm")
+    return tr.t, tr.pos[:, 0], tr.pos[:, 1]
+
+
+def _measure_with_z(z):
+    import warnings
+
+    from swingspring_mj.measure._tracked import measure_arrays
+
+    t, x, y = _sample_xy()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return measure_arrays(t, x, y, z(t))
+
+
+@pytest.mark.parametrize(
+    ("name", "z", "says"),
+    [
+        ("time", lambda t: t.copy(), "constant or a straight line"),
+        ("constant", lambda t: np.full(t.size, 0.31), "constant or a straight line"),
+        ("drift", lambda t: 0.2 + 1e-4 * t + 1e-9 * t**2, "% of its variation"),
+        ("noise", lambda t: 2e-3 * np.random.default_rng(7).standard_normal(t.size), "% of"),
+    ],
+)
+def test_a_z_without_a_bounce_gets_no_bounce_frequency(name, z, says):
+    r = _measure_with_z(z)
+    assert r.bounce_frequency_hz is None and r.tuning is None
+    (note,) = [w for w in r.warnings if "no bounce" in w]
+    assert says in note and f"{r.swing_frequency_hz:.4g} Hz" in note
+    assert r.cycles >= 2  # the swing is still measured
+
+
+def test_a_real_bounce_at_twice_the_swing_is_still_measured():
+    f_swing = _measure_with_z(lambda t: np.zeros(t.size)).swing_frequency_hz
+    fb = 2.0 * f_swing * 1.02
+    rng = np.random.default_rng(11)
+    r = _measure_with_z(
+        lambda t: 0.6 + 4e-3 * np.cos(2 * np.pi * fb * t) + 5e-4 * rng.standard_normal(t.size)
+    )
+    assert not [w for w in r.warnings if "no bounce" in w]
+    assert r.bounce_frequency_hz == pytest.approx(fb, rel=2e-3)
+    assert r.tuning == pytest.approx(1.02, abs=3e-3)
+
+
+def test_measure_cli_with_a_time_column_as_z(capsys, tmp_path):
+    import json
+
+    t, x, y = _sample_xy()
+    path = tmp_path / "tz.csv"
+    rows = "\n".join(f"{a:.4f},{b:.6f},{c:.6f},{a:.4f}" for a, b, c in zip(t, x, y, strict=True))
+    path.write_text("t,x,y,z\n" + rows + "\n")
+    code, out, err = run(capsys, "measure", str(path), "--json")
+    assert code == 0 and "Traceback" not in err
+    obj = json.loads(out)
+    assert obj["bounce_frequency_hz"] is None and obj["tuning"] is None
+    assert "no bounce" in err

@@ -127,6 +127,7 @@ from swingspring_mj.measure._tracked_fits import (
     _refine_frequency,
     _refine_max,
     _unwrap_robust,
+    no_bounce_reason,
     swing_frequency_hz,
 )
 from swingspring_mj.measure._tracked_report import (
@@ -699,13 +700,21 @@ def _params_warnings(params: SpringParams | None, omega: float) -> list[str]:
     ]
 
 
-def _vertical(rec: _Record, sw: _Swing) -> tuple[float | None, float | None, list[float]]:
-    """Bounce frequency (Hz), tuning ``f_b / 2 f_s`` and the ``z`` of the centre (if any)."""
+def _vertical(
+    rec: _Record, sw: _Swing, notes: list[str]
+) -> tuple[float | None, float | None, list[float]]:
+    """Bounce frequency (Hz), tuning ``f_b / 2 f_s`` and the ``z`` of the centre (if any);
+    a ``z`` without a bounce near ``2 f_s`` gets None for both and a note in ``notes``."""
     if rec.z is None:
         return None, None, []
-    zc = rec.z - float(np.mean(rec.z))
+    centre = [float(np.mean(rec.z))]
+    reason = no_bounce_reason(rec.t, rec.z, sw.omega / (2.0 * math.pi))
+    if reason is not None:
+        notes.append(reason)
+        return None, None, centre
+    zc = rec.z - centre[0]
     f_bounce = _bounce_frequency(rec.t, zc, sw.omega, sw.period, rec.dt_med)
-    return f_bounce, f_bounce / (2.0 * (sw.omega / (2.0 * math.pi))), [float(np.mean(rec.z))]
+    return f_bounce, f_bounce / (2.0 * (sw.omega / (2.0 * math.pi))), centre
 
 
 def measure_arrays(
@@ -782,7 +791,7 @@ def _windowed_result(
         *_record_warnings(rec, sw, cy, period_mean, trend),
         *_params_warnings(params, sw.omega),
     ]
-    f_bounce, tuning, centre_z = _vertical(rec, sw)
+    f_bounce, tuning, centre_z = _vertical(rec, sw, warn_list)
     return TrackedResult(
         precession_per_cycle_deg=mean,
         precession_per_cycle_stderr_deg=stderr,

@@ -14,13 +14,64 @@ from numpy.typing import ArrayLike, NDArray
 
 from swingspring_mj.core._errors import InputError
 
-__all__ = ["RELIABLE_SIGMA_RAD", "swing_frequency_hz"]
+__all__ = [
+    "BOUNCE_BAND",
+    "BOUNCE_BAND_FRACTION",
+    "RELIABLE_SIGMA_RAD",
+    "no_bounce_reason",
+    "swing_frequency_hz",
+]
 
 #: Azimuth standard error (rad) below which a window may move the unwrapping reference.
 RELIABLE_SIGMA_RAD = math.radians(15.0)
 
 
+#: Band (in units of the swing frequency) where the bounce of a swinging spring must lie.
+BOUNCE_BAND = (1.5, 2.5)
+#: Least part of the variance of ``z`` (its trend removed) that lies in :data:`BOUNCE_BAND`
+#: for ``z`` to count as bouncing (white noise puts only ``f_swing / f_Nyquist`` there).
+BOUNCE_BAND_FRACTION = 0.5
+
+
 # --------------------------------------------------------------------------- frequency
+
+
+def no_bounce_reason(t: NDArray, z: NDArray, f_swing: float) -> str | None:
+    """Why ``z`` (m, shape (n,), at the times ``t``, s) shows no bounce near ``2 f_swing``
+    (Hz), or None when it does.
+
+    The trend (a straight line in time: a drifting camera, or a column that is the time
+    itself) is removed; what is left must vary and hold at least
+    :data:`BOUNCE_BAND_FRACTION` of its variance within :data:`BOUNCE_BAND` of the swing
+    frequency (on the samples interpolated to their median interval). Pure noise, a constant
+    and a slow drift do not: a bounce frequency fitted to them would be invented.
+    """
+    scale = max(float(np.max(np.abs(z))), 1e-300)
+    resid = z - np.polyval(np.polyfit(t - t[0], z, 1), t - t[0]) if np.ptp(z) > 0 else z * 0.0
+    rms = float(np.sqrt(np.mean(resid**2)))
+    lo, hi = BOUNCE_BAND[0] * f_swing, BOUNCE_BAND[1] * f_swing
+    where = f"near twice the swing frequency (2 x {f_swing:.4g} Hz)"
+    if not np.all(np.isfinite(resid)) or rms <= 1e-9 * scale:
+        return (
+            f"z has no bounce {where}: it is constant or a straight line in time (rms "
+            f"{1e3 * rms:.3g} mm about its trend); no bounce frequency or tuning is reported"
+        )
+    dt = float(np.median(np.diff(t)))
+    grid = np.arange(t[0], t[-1], dt)
+    zg = np.interp(grid, t, resid)
+    power = np.abs(np.fft.rfft(zg - zg.mean())) ** 2
+    freqs = np.fft.rfftfreq(grid.size, dt)
+    total = float(np.sum(power[1:]))
+    band = (freqs >= lo) & (freqs <= hi)
+    fraction = float(np.sum(power[band])) / total if total > 0 else 0.0
+    if fraction >= BOUNCE_BAND_FRACTION:
+        return None
+    return (
+        f"z has no bounce {where}: only {100 * fraction:.3g} % of its variation (rms "
+        f"{1e3 * rms:.3g} mm about its trend) lies within {lo:.3g}-{hi:.3g} Hz, where a bounce "
+        f"puts at least {100 * BOUNCE_BAND_FRACTION:.0f} %; no bounce frequency or tuning is "
+        "reported (check that the z column is the bob's height)"
+    )
 
 
 def _dft_power(t: NDArray, us: list[NDArray], f: float) -> float:
