@@ -18,6 +18,7 @@ import os
 import re
 import secrets
 import shutil
+import stat
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO, Any
@@ -130,6 +131,20 @@ def write_error(path: str | os.PathLike, err: OSError) -> SwingSpringError:
 
 # ----------------------------------------------------------------------------- temporaries
 _TEMP_MARK = ".part"
+#: Longest file name (bytes) the temporaries are made to fit (NAME_MAX of Linux, macOS, ext4).
+NAME_MAX = 255
+#: Bytes a temporary's name adds to its stem: two dots, a pid of up to 10 digits, a dot,
+#: 8 hex digits and the mark.
+_TEMP_EXTRA = 2 + 10 + 1 + 8 + len(_TEMP_MARK)
+
+
+def _temp_stem(stem: str, suffix: str) -> str:
+    """``stem`` cut (at a byte) so the temporary ``.<stem>.<pid>.<token>.part<suffix>`` fits
+    :data:`NAME_MAX`: a legal output name of 255 bytes must not fail on its temporary's name.
+    The cut depends on the names only, so the clean-up finds the temporaries of a killed run."""
+    raw = os.fsencode(stem)
+    room = max(1, NAME_MAX - _TEMP_EXTRA - len(os.fsencode(suffix)))
+    return stem if len(raw) <= room else os.fsdecode(raw[:room])
 
 
 def pid_alive(pid: int) -> bool:
@@ -183,9 +198,10 @@ def remove_stale_temporaries(folder: str | os.PathLike, pattern: re.Pattern[str]
 def _temporary_patterns(path: Path) -> tuple[re.Pattern[str], ...]:
     """The names :func:`_reserve_temporary` gives temporaries of ``path`` (either flavour)."""
     pid_and_token = r"\.(?P<pid>\d+)\.[0-9a-f]{8}" + re.escape(_TEMP_MARK)
+    name, stem = _temp_stem(path.name, ""), _temp_stem(path.stem, path.suffix)
     return (
-        re.compile(r"\." + re.escape(path.name) + pid_and_token),
-        re.compile(r"\." + re.escape(path.stem) + pid_and_token + re.escape(path.suffix)),
+        re.compile(r"\." + re.escape(name) + pid_and_token),
+        re.compile(r"\." + re.escape(stem) + pid_and_token + re.escape(path.suffix)),
     )
 
 
@@ -209,6 +225,7 @@ def _reserve_temporary(path: Path, keep_suffix: bool) -> Path:
     for pattern in _temporary_patterns(path):
         remove_stale_temporaries(folder, pattern)
     stem, suffix = (path.stem, path.suffix) if keep_suffix else (path.name, "")
+    stem = _temp_stem(stem, suffix)
     while True:
         tmp = folder / f".{stem}.{os.getpid()}.{secrets.token_hex(4)}{_TEMP_MARK}{suffix}"
         try:
@@ -342,11 +359,93 @@ def write_trajectory(traj: Trajectory, path: str | os.PathLike, *, force: bool =
     return path
 
 
+# ----------------------------------------------------------------------------- input files
+#: Largest text table ``measure`` reads (a one-hour 1000 fps clip of four columns is ~150 MB).
+MAX_TABLE_BYTES = 256 * 2**20
+#: Largest ``.npz`` trajectory read (a run's samples are limited to 2 GiB by its budget).
+MAX_NPZ_BYTES = 4 * 2**30
+#: Largest sweep file (a TOML file of a few tables; the shipped ones are under 4 kB).
+MAX_SWEEP_BYTES = 2**20
+
+_KINDS = (
+    (stat.S_ISCHR, "a character device"),
+    (stat.S_ISBLK, "a block device"),
+    (stat.S_ISFIFO, "a pipe (FIFO)"),
+    (stat.S_ISSOCK, "a socket"),
+)
+
+
+def _size_text(n: int) -> str:
+    return f"{n / 2**20:.4g} MiB" if n >= 2**20 else f"{n} bytes"
+
+
+def _check_regular(st: os.stat_result, path: Path, what: str, max_bytes: int) -> None:
+    if stat.S_ISDIR(st.st_mode):
+        raise InputError(f"{str(path)!r} is a folder: give a {what}")
+    if not stat.S_ISREG(st.st_mode):
+        kind = next((name for test, name in _KINDS if test(st.st_mode)), "not a regular file")
+        raise InputError(
+            f"{str(path)!r} is {kind}, not a regular file: give a {what} stored on disk "
+            "(a device or pipe has no end to read to)"
+        )
+    if st.st_size > max_bytes:
+        raise InputError(
+            f"{str(path)!r} holds {_size_text(st.st_size)}, more than the {_size_text(max_bytes)} "
+            f"a {what} may hold: give a smaller file (shorten or subsample the record)"
+        )
+
+
+def check_input_file(path: str | os.PathLike, what: str, max_bytes: int) -> Path:
+    """``path`` as a :class:`Path` if it is an existing regular file of at most ``max_bytes``.
+
+    Symbolic links are followed; a device (``/dev/zero``), a FIFO, a socket or a folder is
+    refused before anything is opened, so nothing reads without end or waits for a writer.
+    ``what`` names the file in the messages (``"trajectory file"``).
+
+    Raises
+    ------
+    SwingSpringError
+        For a missing file, a folder, a file that is not regular, or one over ``max_bytes``.
+    """
+    path = Path(path)
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        raise InputError(f"{str(path)!r} does not exist: check the file name") from None
+    except OSError as exc:
+        raise InputError(f"cannot read {str(path)!r}: {exc.strerror or exc}") from None
+    _check_regular(st, path, what, max_bytes)
+    return path
+
+
+def read_input_bytes(path: str | os.PathLike, what: str, max_bytes: int) -> bytes:
+    """The bytes of the regular file ``path`` (at most ``max_bytes``; see :func:`check_input_file`).
+
+    Checked again on the open file (opened without blocking, so a FIFO put in its place after
+    the first check cannot hang the read), and never more than ``max_bytes + 1`` bytes read.
+    """
+    path = check_input_file(path, what, max_bytes)
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except OSError as exc:
+        raise InputError(f"cannot read {str(path)!r}: {exc.strerror or exc}") from None
+    with os.fdopen(fd, "rb") as fh:
+        _check_regular(os.fstat(fd), path, what, max_bytes)
+        data = fh.read(max_bytes + 1)
+    if len(data) > max_bytes:  # it grew while being read
+        raise InputError(
+            f"{str(path)!r} holds more than the {_size_text(max_bytes)} a {what} may hold: "
+            "give a smaller file (shorten or subsample the record)"
+        )
+    return data
+
+
 def read_trajectory(path: str | os.PathLike) -> Trajectory:
     """Read a trajectory written by :func:`write_trajectory` as ``.npz``."""
     path = Path(path)
     if path.suffix.lower() != ".npz":
         raise InputError(f"can only read .npz trajectories, not {str(path)!r}")
+    check_input_file(path, ".npz trajectory", MAX_NPZ_BYTES)
     with np.load(path, allow_pickle=False) as data:
         meta = json.loads(str(data["meta"]))
         return Trajectory(
