@@ -141,14 +141,17 @@ def test_a_shortened_example_runs(tmp_path, capsys):
     import xarray as xr
 
     out = tmp_path / "t.nc"
-    code, _, _ = run(
+    code, _, err = run(
         capsys, "sweep", "--example", "tuning", "--duration", "5", "--workers", "1",
         "--quiet", "--out", str(out),
     )  # fmt: skip
-    assert code == 0
+    # 5 s is too short to measure any point: every run is made and recorded, none measured,
+    # so the sweep gave no result and says so (exit 1), with the files written
+    assert code == 1 and "none of the 18 runs gave a result" in err
     ds = xr.load_dataset(out)
     assert set(ds.duration_s.values.ravel()) == {5.0}
-    assert not [s for s in ds.status.values.ravel() if str(s).startswith("run failed")]
+    status = [str(s) for s in ds.status.values.ravel()]
+    assert status and all(s.startswith("measurement failed") for s in status), status[:3]
 
 
 # --------------------------------------------------------------------------- the tracked sample

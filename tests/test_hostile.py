@@ -251,7 +251,7 @@ def test_a_sweep_whose_every_run_failed_exits_1(capsys, tmp_path, monkeypatch):
     code, out, err = run(capsys, "sweep", str(path), "--out", str(tmp_path / "r.nc"))
     assert code == 1
     assert "2 runs, 0 ok, 2 failed" in out
-    assert "every one of the 2 runs failed" in err and "status" in err
+    assert "none of the 2 runs gave a result" in err and "status" in err
     monkeypatch.setattr(sweep_cli, "run_sweep", outcome(1))
     code, out, err = run(capsys, "sweep", str(path), "--out", str(tmp_path / "r.nc"))
     assert code == 0 and "1 ok, 1 failed" in out and "runs failed" not in err

@@ -115,8 +115,9 @@ def run(args: argparse.Namespace) -> int:
     if outcome.runs > 0 and outcome.runs_ok == 0:
         # a result with no successful run is a failed sweep, not a success with notes
         print(
-            f"swingspring: error: every one of the {outcome.runs} runs failed; their reasons "
-            f"are in the status variable of {outcome.netcdf} (and column of {outcome.csv})",
+            f"swingspring: error: none of the {outcome.runs} runs gave a result (failed or "
+            f"not measurable); their reasons are in the status variable of {outcome.netcdf} "
+            f"(and column of {outcome.csv})",
             file=sys.stderr,
         )
         return EXIT_RUN_FAILED
