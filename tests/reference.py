@@ -65,9 +65,10 @@ RIGID_BODY_PERIOD_S = 167.0069
 """Modulation period of the full point mass, s: the ``exact`` engine (MuJoCo: 167.007)."""
 
 # ----------------------------------------------------------------------------- the cubic engine
-CUBIC_STEP_DEG = 29.9649
+CUBIC_STEP_DEG = 29.9648
 """Precession per cycle of the cubic Lagrangian (``cubic`` engine, conic fit over 1000 s), deg:
-a measured regression value, within 2e-4 deg of :data:`FIRST_ORDER_STEP_DEG`."""
+a measured regression value (29.96485 with the shallow-modulation measurement; 29.96486 before),
+within 2e-4 deg of :data:`FIRST_ORDER_STEP_DEG`."""
 
 STEP_DEG = {
     "mujoco": RIGID_BODY_STEP_DEG,
