@@ -883,18 +883,12 @@ def retuned(options: SpringOptions):
     """The paper's coil (``k = 4 pi^2`` N/m, rest length 0.75 m, ``g = pi^2``) with the real
     spring of ``options`` (coil mass, segments, bob, ...), its bob mass re-tuned to the 2:1
     resonance (:func:`~swingspring_mj.core._tune.tune`); a ``TuneResult``."""
-    from swingspring_mj.core._tune import tune
+    from swingspring_mj.core._tune import tune, tune_keywords
 
     p = ss.PAPER_PARAMS
     return tune(
         rest_length_m=p.l - p.m * p.g / p.k,
         stiffness_n_per_m=p.k,
-        spring_mass_kg=options.spring_mass_kg,
-        segments=options.segments,
-        bob_radius_m=options.bob_radius_m,
-        bob_shape=options.bob_shape,
-        bob_height_m=options.bob_height_m,
-        coil_radius_m=options.coil_radius_m,
-        bending_stiffness_nm_per_rad=options.bending_stiffness_nm_per_rad,
         gravity_m_s2=p.g,
+        **tune_keywords(options),
     )

@@ -192,3 +192,27 @@ def test_the_retuned_real_spring_is_resonant():
     assert tuned.tuning_ratio == pytest.approx(1.0, abs=1e-9)
     assert tuned.stiffness_n_per_m == ss.PAPER_PARAMS.k
     assert tuned.bob_mass_kg == pytest.approx(0.99048, abs=1e-5)
+
+
+def test_one_helper_maps_the_spring_options_to_the_tune_keywords():
+    import dataclasses
+    import inspect
+
+    from swingspring_mj.core._tune import tune, tune_keywords
+
+    opts = ss.SpringOptions(
+        spring_mass_kg=0.05,
+        segments=3,
+        bob_radius_m=0.02,
+        bob_shape="cylinder",
+        bob_height_m=0.04,
+        coil_radius_m=0.015,
+        bending_stiffness_nm_per_rad=0.001,
+    )
+    kw = tune_keywords(opts)
+    # every option that tune() takes, and only those, with the option's own value
+    shared = {f.name for f in dataclasses.fields(ss.SpringOptions)} & set(
+        inspect.signature(tune).parameters
+    )
+    assert set(kw) == shared
+    assert all(kw[name] == getattr(opts, name) for name in kw)

@@ -90,7 +90,7 @@ def simulate_command(result, options) -> str:
 def run(args: argparse.Namespace) -> int:
     from swingspring_mj.cli._spring_options import spring_options_from
     from swingspring_mj.core._errors import InputError
-    from swingspring_mj.core._tune import tune
+    from swingspring_mj.core._tune import tune, tune_keywords
 
     if (args.stiffness is None) == (args.bob_mass is None):
         raise InputError(
@@ -102,14 +102,8 @@ def run(args: argparse.Namespace) -> int:
         rest_length_m=args.rest_length,
         stiffness_n_per_m=args.stiffness,
         bob_mass_kg=args.bob_mass,
-        spring_mass_kg=options.spring_mass_kg,
-        segments=options.segments,
-        bob_radius_m=options.bob_radius_m,
-        bob_shape=options.bob_shape,
-        bob_height_m=options.bob_height_m,
-        coil_radius_m=options.coil_radius_m,
-        bending_stiffness_nm_per_rad=options.bending_stiffness_nm_per_rad,
         gravity_m_s2=args.gravity,
+        **tune_keywords(options),
     )
     command = simulate_command(result, options)
     if args.json:

@@ -45,6 +45,7 @@ __all__ = [
     "fastest_mode",
     "small_oscillations",
     "tune",
+    "tune_keywords",
 ]
 
 # Relative finite-difference step: the accelerations are smooth; central differences at 1e-6
@@ -276,6 +277,25 @@ def _solve_stiffness(
             f"coil of {big_m:g} kg and L0 = {l0:g} m; check the inputs"
         )
     return brentq(off, lo, hi, xtol=xtol * k_pm, rtol=1e-14)
+
+
+def tune_keywords(options: SpringOptions) -> dict[str, float | int | str]:
+    """The keywords of :func:`tune` that a :class:`SpringOptions` sets: the coil (mass,
+    segments, radius, bending stiffness) and the bob (radius, shape, height).
+
+    The losses (air, damping) are not among them: the tuning is of the linearised, lossless
+    model. The one place that maps options to ``tune`` (``swingspring tune``, ``swingspring
+    monodromy --retune``), so a new option reaches every caller.
+    """
+    return {
+        "spring_mass_kg": options.spring_mass_kg,
+        "segments": options.segments,
+        "bob_radius_m": options.bob_radius_m,
+        "bob_shape": options.bob_shape,
+        "bob_height_m": options.bob_height_m,
+        "coil_radius_m": options.coil_radius_m,
+        "bending_stiffness_nm_per_rad": options.bending_stiffness_nm_per_rad,
+    }
 
 
 def tune(
