@@ -105,14 +105,18 @@ __all__ = [
     "DEFAULT_RADIUS",
     "DENSE_FACTOR",
     "ENGINES",
+    "ERROR_SCALE_FACTOR",
     "H_LIMIT",
+    "MAX_SCALE",
     "MAX_THEORY_GAP_DEG",
     "MIN_CYCLES",
     "MIN_POINTS",
+    "STATED_ERROR_K",
     "LoopPoint",
     "LoopResult",
     "MonodromyResult",
     "check_inputs",
+    "check_scale",
     "compute",
     "constants_of_motion",
     "draw",
@@ -121,6 +125,7 @@ __all__ = [
     "paper_N",
     "retuned",
     "state_at",
+    "theory_errors",
 ]
 
 DEFAULT_POINTS = 24
@@ -135,6 +140,8 @@ DEFAULT_CYCLES = 3.7
 MIN_CYCLES = 2.5
 """Shortest run per point, in its closed-form modulation periods (two steps need 2.5)."""
 MAX_CYCLES = 40.0
+MAX_SCALE = 8.0
+"""Largest amplitude of the loops in units of the paper's (``sqrt(N) = 0.198 l``)."""
 H_LIMIT = 0.95
 """Largest ``|H| / H_max`` of a loop point: nearer to 1 the motion is a relative equilibrium
 (no modulation to measure)."""
@@ -142,6 +149,11 @@ MAX_THEORY_GAP_DEG = 60.0
 """Largest change of the theory's step between consecutive loop points: a measured step would
 have to be off by 30 deg for the unwrapping (modulo 180) to pick the wrong neighbour."""
 DENSE_FACTOR = 8
+ERROR_SCALE_FACTOR = math.sqrt(2.0)
+"""The theory's own error is measured with the exact engine at ``scale / f`` and ``scale * f``
+(``f`` this factor): module docstring, "Within stated errors"."""
+STATED_ERROR_K = 2.0
+"""The rule ``|step - second order| <= k sqrt(stderr^2 + theory_error^2)`` with this ``k``."""
 ENGINES = ("mujoco", "exact", "cubic", "modulation", "modulation2", "closed-form")
 LOOPS = ("around", "beside")
 PATH_POINTS = 4
@@ -276,6 +288,17 @@ def check_inputs(points: int, radius: float, duration_cycles: float, engine: str
         )
 
 
+def check_scale(scale: float) -> None:
+    """Refuse an amplitude scale outside ``0 < scale <= MAX_SCALE`` (InputError)."""
+    if not (isinstance(scale, (int, float)) and math.isfinite(scale) and 0 < scale <= MAX_SCALE):
+        raise InputError(
+            f"scale = {scale!r}: the loops' amplitude in units of the paper's must be > 0 and "
+            f"<= {MAX_SCALE:g} (sqrt(N)/l <= {MAX_SCALE * 0.0248:.2f}, where the expansion in "
+            "the amplitude behind the theory still holds); give a smaller scale",
+            parameter="scale",
+        )
+
+
 def _check_gaps(loop: str, steps: np.ndarray, points: int) -> None:
     gaps = np.abs(np.diff(lift(steps)))
     if gaps.max() > MAX_THEORY_GAP_DEG:
@@ -306,10 +329,20 @@ class LoopPoint:
     step_stderr_deg: float = math.nan
     cycles: int = -1
     error: str | None = None
+    next_order_deg: float = math.nan
+    theory_step_error_deg: float = math.nan
+
+    @property
+    def stated_error_ratio(self) -> float:
+        """``|step - second order| / sqrt(stderr^2 + theory_error^2)`` (NaN when unmeasured)."""
+        dev = abs(float(principal_deg(self.step_deg - self.second_order_step_deg)))
+        return dev / math.hypot(self.step_stderr_deg, self.theory_step_error_deg)
 
     def as_dict(self) -> dict[str, Any]:
         def num(x: float) -> float | None:
             return None if not math.isfinite(x) else float(x)
+
+        ratio = self.stated_error_ratio
 
         return {
             "state": list(self.state),
@@ -324,6 +357,10 @@ class LoopPoint:
             "cycles": self.cycles,
             "theory_step_deg": self.theory_step_deg,
             "second_order_step_deg": self.second_order_step_deg,
+            "next_order_estimate_deg": num(self.next_order_deg),
+            "theory_step_error_deg": num(self.theory_step_error_deg),
+            "stated_error_ratio": num(ratio),
+            "within_stated_error": None if not math.isfinite(ratio) else ratio <= STATED_ERROR_K,
             "error": self.error,
         }
 
@@ -353,6 +390,32 @@ class LoopResult:
             [float(principal_deg(p.step_deg - p.second_order_step_deg)) for p in self.points]
         )
 
+    def stated_error(self) -> dict[str, Any]:
+        """The check of the rule (module docstring, "Within stated errors") over the measured
+        points: how many meet it, the largest ratio, and the largest residual once the estimated
+        next-order term is added to the second order (deg)."""
+        ratios = np.array([p.stated_error_ratio for p in self.points])
+        ok = np.isfinite(ratios)
+        resid = np.array(
+            [
+                float(principal_deg(p.step_deg - p.second_order_step_deg - p.next_order_deg))
+                for p in self.points
+            ]
+        )
+        fin = np.isfinite(resid)
+        return {
+            "rule": f"|step - second order| <= {STATED_ERROR_K:g} sqrt(step_stderr^2 + "
+            "theory_step_error^2)",
+            "k": STATED_ERROR_K,
+            "met": int(np.sum(ratios[ok] <= STATED_ERROR_K)),
+            "of": int(ok.sum()),
+            "all_met": bool(ok.any() and np.all(ratios[ok] <= STATED_ERROR_K)),
+            "max_ratio": float(ratios[ok].max()) if ok.any() else None,
+            "max_abs_residual_after_next_order_deg": (
+                float(np.max(np.abs(resid[fin]))) if fin.any() else None
+            ),
+        }
+
     def as_dict(self) -> dict[str, Any]:
         dev = self.deviations_deg
         ok = np.isfinite(dev)
@@ -362,6 +425,7 @@ class LoopResult:
             "second_order_change_deg": self.second_order_change_deg,
             "monodromy_number": self.monodromy_number,
             "max_abs_step_deviation_deg": float(np.max(np.abs(dev[ok]))) if ok.any() else None,
+            "stated_error": self.stated_error(),
             "excluded": [
                 {"index": i, "error": p.error} for i, p in enumerate(self.points) if p.error
             ],
@@ -451,6 +515,71 @@ def _measured(record: dict[str, Any]) -> tuple[float, float, int, str | None]:
     return step, stderr, cycles, None
 
 
+def theory_errors(
+    *,
+    points: int,
+    radius: float,
+    duration_cycles: float,
+    scale: float,
+    params: ss.SpringParams = ss.PAPER_PARAMS,
+    workers: int | None = None,
+    store: Path | None = None,
+    cpu: list[float] | None = None,
+    length_m: float = 1.0,
+) -> dict[str, Any]:
+    """The second-order theory's own error at every loop point (module docstring, "Within
+    stated errors").
+
+    The exact engine (the point mass's full equations) runs both loops at the amplitudes
+    ``scale / f`` and ``scale * f`` (``f`` = :data:`ERROR_SCALE_FACTOR`); its step minus the
+    second order is the theory's error there, ``e_lo`` and ``e_hi`` (deg, shape (points,) per
+    loop). The error grows as a power ``q`` of the amplitude (the median over the points of
+    ``log(e_hi / e_lo) / log(f^2)``; 2.0 measured: an ``O(N)`` term), so at ``scale`` it is
+    ``e_lo f^q`` or ``e_hi f^-q``: their mean is the **next-order estimate** and half their
+    difference its uncertainty; the **theory error** is ``|estimate| + uncertainty``. The loops'
+    ``N`` is ``(scale sqrt(N_paper) length_m)^2``: ``length_m`` (m) carries the paper's
+    ``sqrt(N) / l`` to a spring of another length (1 for the paper's ``l = 1 m``).
+
+    Returns
+    -------
+    dict
+        ``scales`` (lo, hi), ``exponent`` ``q``, and per loop name ``estimate_deg``,
+        ``error_deg``, ``lo_deg``, ``hi_deg`` (arrays of shape (points,), NaN where a reference
+        run could not be measured).
+    """
+    cpu = [0.0] if cpu is None else cpu
+    f = ERROR_SCALE_FACTOR
+    scales = (scale / f, scale * f)
+    tasks, seconds = [], []
+    for s in scales:
+        N = s**2 * paper_N() * length_m**2
+        for loop in LOOPS:
+            for jc, eta in loop_plane_points(loop, radius, points):
+                st = state_at(float(jc), float(eta), N, params)
+                _, period, so = _theory_step(st, params)
+                duration = duration_cycles * period
+                tasks.append(
+                    sweep_point(len(tasks), st, params, duration, sample_dt=sample_dt_for(duration))
+                )
+                seconds.append(so)
+    records = _run(tasks, "exact", workers, store, cpu)
+    dev = np.array(
+        [float(principal_deg(_measured(r)[0] - so)) for r, so in zip(records, seconds, strict=True)]
+    ).reshape(2, len(LOOPS), points)
+    lo, hi = dev[0], dev[1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q_all = np.log(np.abs(hi / lo)) / math.log(f**2)
+    same = np.isfinite(q_all) & (np.sign(lo) == np.sign(hi))
+    q = float(np.median(q_all[same])) if same.any() else 2.0
+    from_lo, from_hi = lo * f**q, hi * f**-q
+    est = 0.5 * (from_lo + from_hi)
+    err = np.abs(est) + 0.5 * np.abs(from_lo - from_hi)
+    out: dict[str, Any] = {"scales": scales, "exponent": q}
+    for i, loop in enumerate(LOOPS):
+        out[loop] = {"estimate_deg": est[i], "error_deg": err[i], "lo_deg": lo[i], "hi_deg": hi[i]}
+    return out
+
+
 def _dense(loop: str, radius: float, n: int, N: float, params: ss.SpringParams):
     m = n * DENSE_FACTOR
     pts = loop_plane_points(loop, radius, m)
@@ -475,6 +604,7 @@ def compute(
     workers: int | None = None,
     store: Path | None = None,
     paths: bool = True,
+    scale: float = 1.0,
 ) -> MonodromyResult:
     """Run both loops on ``engine`` and compare them with the theory.
 
@@ -505,8 +635,12 @@ def compute(
         Folder where each finished point is saved and from which a rerun takes it.
     paths : bool
         Rerun :data:`PATH_POINTS` points of the encircling loop for their swing-plane paths.
+    scale : float
+        Amplitude of the loops in units of the paper's: ``N = scale^2`` times the paper's
+        ``N`` (the plane coordinates do not change; 0 < scale <= :data:`MAX_SCALE`).
     """
     check_inputs(points, radius, duration_cycles, engine)
+    check_scale(scale)
     if options is not None and not options.is_point_mass and engine != "mujoco":
         raise InputError(
             f"the real-spring options run on the mujoco engine only, not {engine!r}: drop them "
@@ -515,7 +649,7 @@ def compute(
         )
     run_params = params if run_params is None else run_params
     t_start = time.perf_counter()
-    N = paper_N()
+    N = scale**2 * paper_N()
     built: dict[str, list[dict[str, Any]]] = {}
     tasks: list[dict[str, Any]] = []
     for loop in LOOPS:
@@ -556,13 +690,25 @@ def compute(
     records = _run(tasks, engine, workers, store, cpu)
     timings["runs"] = time.perf_counter() - t0
     timings["runs_cpu"] = cpu[0]
+    t0 = time.perf_counter()
+    terr = theory_errors(
+        points=points,
+        radius=radius,
+        duration_cycles=duration_cycles,
+        scale=scale,
+        params=params,
+        workers=workers,
+        store=store,
+        cpu=cpu,
+    )
+    timings["theory error"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
     loops: dict[str, LoopResult] = {}
     i = 0
     for loop in LOOPS:
         pts = []
-        for r in built[loop]:
+        for k, r in enumerate(built[loop]):
             step, stderr, cycles, error = _measured(records[i])
             i += 1
             pts.append(
@@ -580,6 +726,8 @@ def compute(
                     step_stderr_deg=stderr,
                     cycles=cycles,
                     error=error,
+                    next_order_deg=float(terr[loop]["estimate_deg"][k]),
+                    theory_step_error_deg=float(terr[loop]["error_deg"][k]),
                 )
             )
         lifted = lift([p.step_deg for p in pts])
@@ -618,6 +766,7 @@ def compute(
         "radius": radius,
         "engine": engine,
         "duration_cycles": duration_cycles,
+        "scale": scale,
         "N_m2": N,
         "sqrt_N_m": math.sqrt(N),
         "spring": params.as_dict(),
@@ -629,7 +778,7 @@ def compute(
             else f"real spring: {options.describe()}; bob {run_params.m:.5g} kg"
         ),
         "dt": dt,
-        "plane": "jc = 2J/N, h = H/N^(3/2) (eta in the docs), at the paper's N",
+        "plane": "jc = 2J/N, h = H/N^(3/2) (eta in the docs), at N = scale^2 x the paper's N",
         "loops": {
             "around": f"circle of radius {radius:g} about (0, 0), counter-clockwise",
             "beside": f"circle of radius {radius:g} about ({BESIDE_CENTRE * radius:g}, 0), "
@@ -641,6 +790,17 @@ def compute(
         "unwrapping": "each step lifted to the representative mod 180 deg nearest the "
         "previous lift; the change is the first point lifted again minus the first",
         "step_error": "std of the per-cycle steps / sqrt(cycles)",
+        "theory_error": {
+            "rule": f"|step - second order| <= {STATED_ERROR_K:g} sqrt(step_stderr^2 + "
+            "theory_step_error^2) at every measured point",
+            "theory_step_error": "the exact engine's step minus the second order, measured at "
+            f"the amplitudes scale/{ERROR_SCALE_FACTOR:.4g} and scale*{ERROR_SCALE_FACTOR:.4g} "
+            "and carried to scale as amplitude^q: |mean of the two| + half their difference",
+            "reference_scales": list(terr["scales"]),
+            "exponent_q": terr["exponent"],
+            "applies": options is None or options.is_point_mass,
+            "note": "the point mass's theory: for a real spring the rule is reported, not claimed",
+        },
     }
     return MonodromyResult(run_params, loops, path_list, timings)
 

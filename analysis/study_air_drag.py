@@ -49,7 +49,7 @@ from swingspring_mj.core._tune import small_oscillations, tune
 from ._style import DPI, new_figure, style
 from .study_runs import point
 
-__all__ = ["FIGURE_NAME", "AirDragData", "compute", "draw", "main"]
+__all__ = ["FIGURE_NAME", "AirDragData", "compute", "draw", "half_time_s", "main"]
 
 FIGURE_NAME = "air_drag.png"
 K, L0, G = 4.0 * math.pi**2, 0.75, 9.81
@@ -89,24 +89,37 @@ def _smooth(u: NDArray, width: int) -> NDArray:
 
 
 def compute(
-    *, scale: float = 5.0, damping: float = 0.0, duration: float = 3000.0, dt: float = 0.00125
+    *,
+    scale: float = 5.0,
+    damping: float = 0.0,
+    duration: float = 3000.0,
+    dt: float = 0.00125,
+    stiffness: float = K,
+    rest_length: float = L0,
+    spring_mass: float = SPRING_MASS,
+    segments: int = SEGMENTS,
+    bob_radius: float = BOB_RADIUS,
+    gravity: float = G,
 ) -> AirDragData:
     """One run of the tuned demonstration spring in standard air (coil damping ``damping``
     N s/m), the paper's state times ``scale``, for ``duration`` s at MuJoCo's step ``dt`` s;
-    its invariants over time (two-period means) and its steps."""
+    its invariants over time (two-period means) and its steps. The spring (stiffness N/m,
+    rest length m, coil mass kg and segments, sphere bob radius m, gravity m/s^2) defaults to
+    the study's demonstration spring; another coil (``analysis/monodromy_lab.py``) gets its
+    own bob mass tuned the same way."""
     res = tune(
-        stiffness_n_per_m=K,
-        rest_length_m=L0,
-        spring_mass_kg=SPRING_MASS,
-        segments=SEGMENTS,
-        bob_radius_m=BOB_RADIUS,
-        gravity_m_s2=G,
+        stiffness_n_per_m=stiffness,
+        rest_length_m=rest_length,
+        spring_mass_kg=spring_mass,
+        segments=segments,
+        bob_radius_m=bob_radius,
+        gravity_m_s2=gravity,
     )
     params = res.params()
     opts = SpringOptions.with_standard_air(
-        spring_mass_kg=SPRING_MASS,
-        segments=SEGMENTS,
-        bob_radius_m=BOB_RADIUS,
+        spring_mass_kg=spring_mass,
+        segments=segments,
+        bob_radius_m=bob_radius,
         damping_ns_per_m=damping,
     )
     modes = small_oscillations(params, opts)
@@ -141,6 +154,17 @@ def compute(
         scale=scale,
         damping=damping,
     )
+
+
+def half_time_s(data: AirDragData) -> float:
+    """When the swing energy ``N`` (the two-period mean of the envelopes') has fallen to half
+    its start, s (linear interpolation; NaN if it never does within the run)."""
+    n = data.n_scaled
+    below = np.flatnonzero(np.isfinite(n) & (n <= 0.5))
+    if below.size == 0:
+        return math.nan
+    i = int(below[0])
+    return float(np.interp(0.5, [n[i], n[i - 1]], [data.t[i], data.t[i - 1]]))
 
 
 def summary(data: AirDragData) -> str:

@@ -15,8 +15,9 @@ from swingspring_mj.cli import main
 from swingspring_mj.cli import monodromy as cli_mono
 from swingspring_mj.core._errors import InputError
 
-# a fast configuration: the fewest points, the exact point-mass equations, 2.7 cycles per point
-FAST = {"points": mono.MIN_POINTS, "engine": "exact", "duration_cycles": 2.7, "workers": 1}
+# a fast configuration: the fewest points, the exact point-mass equations, 3.7 cycles per point
+# (two steps: a stated error)
+FAST = {"points": mono.MIN_POINTS, "engine": "exact", "duration_cycles": 3.7, "workers": 1}
 #: The exact engine follows the second-order theory to 0.013 deg at every point of both loops
 #: (measured); the stated tolerance leaves a margin of 4.
 STEP_TOLERANCE_DEG = 0.05
@@ -77,6 +78,41 @@ def test_the_exact_engine_shows_the_monodromy_and_follows_the_second_order_theor
         assert np.max(np.abs(loop.deviations_deg)) < STEP_TOLERANCE_DEG
         # the lifted measured steps lie on the second-order lift, point by point
         np.testing.assert_allclose(loop.lifted_deg, loop.second_lifted_deg, atol=STEP_TOLERANCE_DEG)
+
+
+def test_the_steps_are_within_their_stated_errors_including_the_theorys(fast_result):
+    # the second order's own error, measured at other amplitudes and carried over as N^1
+    te = fast_result.params["theory_error"]
+    assert te["applies"] and 1.9 < te["exponent_q"] < 2.1
+    for loop in fast_result.loops.values():
+        se = loop.stated_error()
+        assert se["of"] == mono.MIN_POINTS and se["all_met"]
+        # the sharp check: once the next-order estimate is added the residual is 1e-4 deg
+        assert se["max_abs_residual_after_next_order_deg"] < 1e-3
+        for p in loop.points:
+            # the theory's error is the deviation's size here (the exact engine has no other)
+            assert p.theory_step_error_deg == pytest.approx(
+                abs(p.step_deg - p.second_order_step_deg), abs=1e-3
+            )
+            assert p.as_dict()["within_stated_error"] is True
+
+
+def test_a_rule_that_ignores_the_theorys_error_would_fail(fast_result):
+    # without theory_step_error the 0.01 deg deviations are tens of step errors: the check
+    # above is not empty
+    ratios = [
+        abs(p.step_deg - p.second_order_step_deg) / p.step_stderr_deg
+        for loop in fast_result.loops.values()
+        for p in loop.points
+        if p.step_stderr_deg > 0
+    ]
+    assert max(ratios) > 10 * mono.STATED_ERROR_K
+
+
+@pytest.mark.parametrize("scale", [0.0, -1.0, math.nan, 9.0])
+def test_a_bad_amplitude_scale_is_refused(scale):
+    with pytest.raises(InputError, match="scale"):
+        mono.check_scale(scale)
 
 
 @pytest.mark.parametrize(
@@ -146,10 +182,12 @@ def test_cli_json_schema_and_resume(tmp_path, capsys):
             for key in ("jc", "h", "step_deg", "step_stderr_deg", "theory_step_deg"):
                 assert key in p
             assert "second_order_step_deg" in p
+            assert p["theory_step_error_deg"] > 0 and "within_stated_error" in p
+    assert "rule" in data["params"]["theory_error"]
     assert data["loops"]["around"]["change_deg"] == pytest.approx(-360.0, abs=1.0)
     assert data["loops"]["beside"]["change_deg"] == pytest.approx(0.0, abs=1.0)
     saved = sorted((tmp_path / "m.png.runs").glob("*.json"))
-    assert len(saved) == 24
+    assert len(saved) == 24 + 2 * 24  # the points, and the theory error's exact runs at 2 scales
     # a rerun takes every point from the store (same numbers)
     assert main([*argv, "--force"]) == 0
     again = json.loads(capsys.readouterr().out)

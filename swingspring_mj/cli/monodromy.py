@@ -36,7 +36,7 @@ def _print_table(res) -> None:
         print(f"\n{name} loop ({res.params['loops'][name]}):")
         print(
             "   k      jc        h    from the state: 2J/N     H/N^1.5  period(s)  "
-            "step(deg) +-stderr   lifted  1st order  2nd order  meas-2nd"
+            "step(deg) +-stderr   lifted  1st order  2nd order  meas-2nd  theory-err  ratio"
         )
         dev = loop.deviations_deg
         for k, p in enumerate(loop.points):
@@ -46,6 +46,7 @@ def _print_table(res) -> None:
                 f" {p.period_s:9.1f}  {_fmt(p.step_deg)} {_fmt(p.step_stderr_deg, '7.3f')}"
                 f" {_fmt(loop.lifted_deg[k], '+8.2f')} {p.theory_step_deg:+10.3f} "
                 f"{p.second_order_step_deg:+10.3f} {_fmt(dev[k], '+9.4f')}"
+                f"  {_fmt(p.theory_step_error_deg, '10.4f')} {_fmt(p.stated_error_ratio, '6.2f')}"
             )
             print(line + (f"  excluded: {p.error}" if p.error else ""))
         finite = [abs(d) for d in dev if math.isfinite(d)]
@@ -60,6 +61,16 @@ def _print_table(res) -> None:
                 f"  max |measured - second order| = {max(finite):.4f} deg over "
                 f"{len(finite)} of {len(dev)} points"
             )
+        se = loop.stated_error()
+        if se["of"]:
+            resid = se["max_abs_residual_after_next_order_deg"]
+            print(
+                f"  within stated errors ({se['rule']}): {se['met']} of {se['of']} points, "
+                f"largest ratio {se['max_ratio']:.2f} (k = {se['k']:g}); after the next-order "
+                f"estimate the largest residual is {resid:.4f} deg"
+            )
+        else:
+            print("  within stated errors: not checked (one step per point has no stated error)")
 
 
 def run(args: argparse.Namespace) -> int:
