@@ -70,7 +70,19 @@ The closed form (first order, Lynch's Theta of the modulation equations,
 their change round the loop over 360 deg (``-1`` counter-clockwise round the critical value,
 ``0`` beside it).
 
-Command line: ``swingspring monodromy`` (:mod:`swingspring_mj.cli.monodromy`).
+Within stated errors
+--------------------
+A measured step is compared with the second order within the errors of both: ``|step - second
+order| <= k sqrt(stderr^2 + theory_error^2)`` (``k`` = :data:`STATED_ERROR_K`). The theory's
+error is measured on the exact point-mass equations at two other amplitudes and carried to the
+run's by the power of the amplitude it is seen to grow with (:func:`theory_errors`; 2.0: an
+``O(N)`` next order). Each point carries ``theory_step_error_deg``, ``next_order_estimate_deg``,
+``stated_error_ratio`` and ``within_stated_error``; each loop its ``stated_error`` check and the
+largest residual once the next-order estimate is added to the second order. The rule is the
+point mass's: for a real spring it is reported, not claimed.
+
+Command line: ``swingspring monodromy`` (:mod:`swingspring_mj.cli.monodromy`); the camera
+experiment on real springs: :mod:`swingspring_mj.analysis.monodromy_lab`.
 """
 
 from __future__ import annotations
