@@ -15,6 +15,7 @@ nav:
   - Engines and theory: engines.md
   - Second-order theory: second_order.md
   - Monodromy: monodromy.md
+  - "Monodromy: the lab experiment": monodromy_lab.md
   - The model: model.md
   - The real spring and tune: real_spring.md
   - Measuring a filmed spring: measuring_a_real_spring.md

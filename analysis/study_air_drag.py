@@ -182,7 +182,7 @@ def summary(data: AirDragData) -> str:
             f"{i + 1:>4}{t_end:>10.1f}{step:>10.2f}{times[i + 1] - times[i]:>10.1f}{n_at:>8.3f}"
         )
     in_demo = int(np.sum(times[1:] <= DEMO_S)) if times.size > 1 else 0
-    half = float(np.interp(0.5, data.n_scaled[::-1], data.t[::-1]))
+    half = half_time_s(data)
     lines.append(
         f"{data.steps_deg.size} steps in {data.duration:g} s; {in_demo} within a {DEMO_S:g} s "
         f"demonstration; N (swing energy) halves after ~{half:.0f} s; energy "
