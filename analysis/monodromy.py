@@ -119,6 +119,7 @@ __all__ = [
     "ENGINES",
     "ERROR_SCALE_FACTOR",
     "H_LIMIT",
+    "MAX_REFERENCE_DEV_DEG",
     "MAX_SCALE",
     "MAX_THEORY_GAP_DEG",
     "MIN_CYCLES",
@@ -164,6 +165,9 @@ DENSE_FACTOR = 8
 ERROR_SCALE_FACTOR = math.sqrt(2.0)
 """The theory's own error is measured with the exact engine at ``scale / f`` and ``scale * f``
 (``f`` this factor): module docstring, "Within stated errors"."""
+MAX_REFERENCE_DEV_DEG = 5.0
+"""A reference run of :func:`theory_errors` whose step is further than this from the second
+order (deg) has failed: the theory's error is 1.3 deg at the largest reference amplitude (11.3x)."""
 STATED_ERROR_K = 2.0
 """The rule ``|step - second order| <= k sqrt(stderr^2 + theory_error^2)`` with this ``k``."""
 ENGINES = ("mujoco", "exact", "cubic", "modulation", "modulation2", "closed-form")
@@ -548,7 +552,10 @@ def theory_errors(
     loop). The error grows as a power ``q`` of the amplitude (the median over the points of
     ``log(e_hi / e_lo) / log(f^2)``; 2.0 measured: an ``O(N)`` term), so at ``scale`` it is
     ``e_lo f^q`` or ``e_hi f^-q``: their mean is the **next-order estimate** and half their
-    difference its uncertainty; the **theory error** is ``|estimate| + uncertainty``. The loops'
+    difference its uncertainty; the **theory error** is ``|estimate| + uncertainty``. A reference
+    deviation above :data:`MAX_REFERENCE_DEV_DEG` is a failed measurement (a step near ``+-90``
+    deg read with the other sense): the estimate is then the other reference's alone, with an
+    uncertainty as large as itself (NaN when both failed). The loops'
     ``N`` is ``(scale sqrt(N_paper) length_m)^2``: ``length_m`` (m) carries the paper's
     ``sqrt(N) / l`` to a spring of another length (1 for the paper's ``l = 1 m``).
 
@@ -586,6 +593,14 @@ def theory_errors(
     from_lo, from_hi = lo * f**q, hi * f**-q
     est = 0.5 * (from_lo + from_hi)
     err = np.abs(est) + 0.5 * np.abs(from_lo - from_hi)
+    # a failed reference (a step near +-90 deg read with the other sense): the other alone,
+    # with an uncertainty as large as itself
+    bad_lo, bad_hi = np.abs(lo) > MAX_REFERENCE_DEV_DEG, np.abs(hi) > MAX_REFERENCE_DEV_DEG
+    only_lo, only_hi = bad_hi & ~bad_lo, bad_lo & ~bad_hi
+    est = np.where(only_lo, from_lo, np.where(only_hi, from_hi, est))
+    err = np.where(only_lo | only_hi, 2.0 * np.abs(est), err)
+    both = bad_lo & bad_hi
+    est[both], err[both] = math.nan, math.nan
     out: dict[str, Any] = {"scales": scales, "exponent": q}
     for i, loop in enumerate(LOOPS):
         out[loop] = {"estimate_deg": est[i], "error_deg": err[i], "lo_deg": lo[i], "hi_deg": hi[i]}

@@ -329,16 +329,7 @@ def compute(
         f"{T:.0f} s"
     )
     N = (scale * math.sqrt(mono.paper_N()) * length) ** 2
-    # the point-mass theory's own next-order error at these points (exact engine, cheap)
-    terr = mono.theory_errors(
-        points=points,
-        radius=mono.DEFAULT_RADIUS,
-        duration_cycles=mono.DEFAULT_CYCLES,
-        scale=scale,
-        params=theory,
-        workers=1,
-        length_m=length,
-    )
+    terr = _theory_errors(points, scale, theory, length)
     loops: dict[str, Any] = {}
     seed = SEED
     for loop in mono.LOOPS:
@@ -410,6 +401,46 @@ def compute(
     }
 
 
+def _theory_errors(points: int, scale: float, theory: ss.SpringParams, length: float):
+    """The point-mass theory's own next-order error at the loop points (exact engine, cheap):
+    :func:`~swingspring_mj.analysis.monodromy.theory_errors`."""
+    return mono.theory_errors(
+        points=points,
+        radius=mono.DEFAULT_RADIUS,
+        duration_cycles=mono.DEFAULT_CYCLES,
+        scale=scale,
+        params=theory,
+        workers=1,
+        length_m=length,
+    )
+
+
+def resummarise(cases: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The loops' summaries (and the next-order estimates) of saved ``cases`` (the JSON this
+    module writes) recomputed by the current code, the runs and clips kept as they are."""
+    out = []
+    for case in cases:
+        case = dict(case)
+        theory = ss.SpringParams(**case["coil"]["theory_params"])
+        loops = case["loops"]
+        points = len(loops["around"]["points"])
+        terr = _theory_errors(points, case["scale"], theory, case["coil"]["equilibrium_length_m"])
+        case["theory_error_exponent"] = terr["exponent"]
+        new = {}
+        for name in mono.LOOPS:
+            rows = [dict(r) for r in loops[name]["points"]]
+            for k, r in enumerate(rows):
+                r["next_order_estimate_deg"] = float(terr[name]["estimate_deg"][k])
+                r["theory_step_error_deg"] = float(terr[name]["error_deg"][k])
+                for key in ("camera_step_deg", "camera_stderr_deg", "clean_step_deg"):
+                    if key in r and r[key] is None:
+                        r[key] = math.nan
+            new[name] = _loop_summary(rows)
+        case["loops"] = new
+        out.append(case)
+    return out
+
+
 def _lifted(steps: list[float], reference: list[float]) -> np.ndarray:
     """The unwrapping rule on ``steps``, put on the branch of ``reference`` at the first
     measured point (as :func:`~swingspring_mj.analysis.monodromy.compute` does)."""
@@ -425,7 +456,13 @@ def _loop_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
     cam = [r.get("camera_step_deg", math.nan) for r in rows]
     se = np.array([r.get("camera_stderr_deg", math.nan) for r in rows])
     second = [r["second_order_step_deg"] for r in rows]
-    needed = [r.get("step_at_needed_deg", math.nan) for r in rows]
+    # each point's step at its cycles needed; the whole clip's where it never got there
+    needed = [
+        r["step_at_needed_deg"]
+        if r.get("cycles_needed") is not None
+        else r.get("camera_step_deg", math.nan)
+        for r in rows
+    ]
     lifted = _lifted(cam, second)
     lifted_needed = _lifted(needed, second)
     so = mono.lift(second)
@@ -660,6 +697,13 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--duration", type=float, default=None, help="run each point this long, s (a check)"
     )
+    parser.add_argument(
+        "--from-json",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="recompute the summaries and the figure of a saved monodromy_lab.json (no runs)",
+    )
     parser.add_argument("--out", type=Path, default=Path("docs"), help="output folder")
     args = parser.parse_args(argv)
     configure_headless()
@@ -685,9 +729,12 @@ def main(argv: list[str] | None = None) -> int:
         )
     mono.check_scale(args.scale)
     t0 = time.perf_counter()
-    cases = [
-        compute(c, points=args.points, scale=args.scale, duration=args.duration) for c in coils
-    ]
+    if args.from_json is not None:
+        cases = resummarise(json.loads(args.from_json.read_text()))
+    else:
+        cases = [
+            compute(c, points=args.points, scale=args.scale, duration=args.duration) for c in coils
+        ]
     text = "\n".join(summary(c) for c in cases)
     print(text)
     args.out.mkdir(parents=True, exist_ok=True)
