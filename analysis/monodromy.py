@@ -586,6 +586,17 @@ def theory_errors(
         [float(principal_deg(_measured(r)[0] - so)) for r, so in zip(records, seconds, strict=True)]
     ).reshape(2, len(LOOPS), points)
     lo, hi = dev[0], dev[1]
+    est, err, q = _carry(lo, hi, f)
+    out: dict[str, Any] = {"scales": scales, "exponent": q}
+    for i, loop in enumerate(LOOPS):
+        out[loop] = {"estimate_deg": est[i], "error_deg": err[i], "lo_deg": lo[i], "hi_deg": hi[i]}
+    return out
+
+
+def _carry(lo: np.ndarray, hi: np.ndarray, f: float) -> tuple[np.ndarray, np.ndarray, float]:
+    """The next-order estimate and the theory error (deg, the shape of ``lo``) at the geometric
+    mean of two amplitudes a factor ``f^2`` apart, from the deviations ``lo`` and ``hi`` there,
+    and the exponent ``q`` (:func:`theory_errors`)."""
     with np.errstate(divide="ignore", invalid="ignore"):
         q_all = np.log(np.abs(hi / lo)) / math.log(f**2)
     same = np.isfinite(q_all) & (np.sign(lo) == np.sign(hi))
@@ -601,10 +612,7 @@ def theory_errors(
     err = np.where(only_lo | only_hi, 2.0 * np.abs(est), err)
     both = bad_lo & bad_hi
     est[both], err[both] = math.nan, math.nan
-    out: dict[str, Any] = {"scales": scales, "exponent": q}
-    for i, loop in enumerate(LOOPS):
-        out[loop] = {"estimate_deg": est[i], "error_deg": err[i], "lo_deg": lo[i], "hi_deg": hi[i]}
-    return out
+    return est, err, q
 
 
 def _dense(loop: str, radius: float, n: int, N: float, params: ss.SpringParams):

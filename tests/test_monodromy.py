@@ -109,6 +109,18 @@ def test_a_rule_that_ignores_the_theorys_error_would_fail(fast_result):
     assert max(ratios) > 10 * mono.STATED_ERROR_K
 
 
+def test_the_theory_error_is_carried_by_the_measured_power_and_a_failed_reference_dropped():
+    f = mono.ERROR_SCALE_FACTOR
+    c = np.array([0.01, -0.004, 0.002, 0.008])
+    lo, hi = c / f**2, c * f**2  # an O(N) error seen at N/2 and 2N
+    hi[3] = -89.9  # a step near 90 deg read with the other sense
+    est, err, q = mono._carry(lo, hi, f)
+    assert q == pytest.approx(2.0)
+    np.testing.assert_allclose(est, c)
+    np.testing.assert_allclose(err[:3], np.abs(c[:3]))
+    assert err[3] == pytest.approx(2 * abs(c[3]))  # the other reference alone, doubled
+
+
 @pytest.mark.parametrize("scale", [0.0, -1.0, math.nan, 9.0])
 def test_a_bad_amplitude_scale_is_refused(scale):
     with pytest.raises(InputError, match="scale"):
