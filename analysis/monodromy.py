@@ -724,7 +724,6 @@ def compute(
     cpu = [0.0]
     records = _run(tasks, engine, workers, store, cpu)
     timings["runs"] = time.perf_counter() - t0
-    timings["runs_cpu"] = cpu[0]
     t0 = time.perf_counter()
     terr = theory_errors(
         points=points,
@@ -737,6 +736,7 @@ def compute(
         cpu=cpu,
     )
     timings["theory error"] = time.perf_counter() - t0
+    timings["runs_cpu"] = cpu[0]  # the chunks of both: the points and the theory error's
 
     t0 = time.perf_counter()
     loops: dict[str, LoopResult] = {}
