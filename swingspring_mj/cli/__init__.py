@@ -78,6 +78,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "animated top view (MP4 or GIF): path, instantaneous ellipse, azimuth trace",
     ),
     "monodromy": ("monodromy", "the precession step followed round the pinched torus (monodromy)"),
+    "track": ("track", "track the bob in a video (MP4/MOV/AVI/MKV) into a t,x,y CSV for measure"),
+    "calibrate": ("calibrate", "camera intrinsics and lens distortion from chessboard images"),
 }
 """Command name -> (module in this package, one-line help)."""
 
