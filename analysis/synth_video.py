@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 from scipy.interpolate import CubicHermiteSpline
 
 from swingspring_mj.core._trajectory import Trajectory
+from swingspring_mj.video._calibration import undistort_points
 
 __all__ = [
     "Ball",
@@ -46,6 +47,7 @@ __all__ = [
     "floor_camera",
     "frame_times",
     "oblique_camera",
+    "render_chessboard",
     "render_clip",
 ]
 
@@ -392,3 +394,44 @@ def render_clip(
         encoder=writer.encoder,
         visible=~hide,
     )
+
+
+def render_chessboard(
+    camera: PinholeCamera,
+    board: tuple[int, int],
+    square_m: float,
+    rvec: NDArray,
+    tvec: NDArray,
+    *,
+    noise_dn: float = 2.0,
+    supersample: int = 2,
+    seed: int = 0,
+) -> NDArray[np.uint8]:
+    """A grey image of a chessboard (``board`` inner corners, squares of ``square_m`` m, a white
+    margin of one square) at the pose ``rvec, tvec`` (board frame -> camera frame), seen by
+    ``camera`` with its distortion: every (supersampled) pixel is undistorted into a ray and
+    intersected with the board's plane."""
+    w, h = camera.width, camera.height
+    s = supersample
+    grid = (np.stack(np.meshgrid(np.arange(w * s), np.arange(h * s)), -1) + 0.5) / s - 0.5
+    rays = undistort_points(grid.reshape(-1, 2), camera.K, camera.dist, None)
+    d = np.column_stack([rays, np.ones(len(rays))])
+    R, _ = cv2.Rodrigues(np.asarray(rvec, float))
+    t = np.asarray(tvec, float).ravel()
+    n = R[:, 2]  # the board's normal in the camera frame
+    lam = (n @ t) / (d @ n)
+    p = lam[:, None] * d - t  # camera frame, relative to the board's origin
+    q = p @ R  # board frame
+    cols, rows = board
+    i = np.floor(q[:, 0] / square_m) + 1  # the board's first corner is one square in
+    j = np.floor(q[:, 1] / square_m) + 1
+    inside = (i >= 0) & (i <= cols) & (j >= 0) & (j <= rows) & (lam > 0)
+    margin = (i >= -1) & (i <= cols + 1) & (j >= -1) & (j <= rows + 1) & (lam > 0)
+    val = np.full(len(q), 90.0)  # the room behind the board
+    val[margin] = 235.0
+    val[inside & ((i + j) % 2 == 0)] = 25.0
+    img = val.reshape(h * s, w * s)
+    img = cv2.resize(img, (w, h), interpolation=cv2.INTER_AREA)
+    rng = np.random.default_rng(seed)
+    img = img + rng.normal(0.0, noise_dn, img.shape)
+    return np.clip(img, 0, 255).astype(np.uint8)

@@ -36,6 +36,7 @@ __all__ = [
     "calibrate_images",
     "load_calibration",
     "parse_board",
+    "undistort_points",
 ]
 
 FORMAT = "swingspring-camera-calibration"
@@ -89,15 +90,7 @@ class CameraCalibration:
         pts = np.asarray(uv, np.float64).reshape(-1, 1, 2)
         if pts.shape[0] == 0:
             return pts.reshape(0, 2)
-        out = cv2.undistortPointsIter(
-            pts,
-            self.camera_matrix,
-            self.dist_coeffs,
-            None,
-            self.camera_matrix,
-            (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 40, 1e-10),
-        )
-        return out.reshape(-1, 2)
+        return undistort_points(pts, self.camera_matrix, self.dist_coeffs, self.camera_matrix)
 
     def distort(self, uv: NDArray) -> NDArray[np.float64]:
         """Undistorted pixel points ``(n, 2)`` back to the camera's distorted image."""
@@ -109,6 +102,23 @@ class CameraCalibration:
         obj = np.column_stack([xn, np.ones(len(xn))]).reshape(-1, 1, 3)
         out, _ = cv2.projectPoints(obj, np.zeros(3), np.zeros(3), K, self.dist_coeffs)
         return out.reshape(-1, 2)
+
+
+def undistort_points(
+    pts: NDArray, K: NDArray, dist: NDArray, P: NDArray | None
+) -> NDArray[np.float64]:
+    """``cv2.undistortPoints`` iterated to convergence (40 iterations or 1e-10), ``(n, 2)``:
+    pixels of the undistorted image with ``P``, normalised coordinates without. OpenCV 4 names
+    this overload ``undistortPointsIter``; OpenCV 5 takes the criteria in ``undistortPoints``."""
+    import cv2
+
+    pts = np.asarray(pts, np.float64).reshape(-1, 1, 2)
+    crit = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 40, 1e-10)
+    if hasattr(cv2, "undistortPointsIter"):
+        out = cv2.undistortPointsIter(pts, K, dist, None, P, crit)
+    else:
+        out = cv2.undistortPoints(pts, K, dist, None, None, P, crit)
+    return np.asarray(out, float).reshape(-1, 2)
 
 
 def parse_board(text: str) -> tuple[int, int]:
