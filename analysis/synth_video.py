@@ -266,8 +266,11 @@ class RenderedClip:
     visible: NDArray[np.bool_]
 
 
+_NOISE_BANK = 12
+
+
 def _ball_patch(
-    bg: NDArray[np.float32], centres: NDArray, radii: NDArray, ball: Ball
+    bg: NDArray[np.uint8], centres: NDArray, radii: NDArray, ball: Ball
 ) -> tuple[NDArray[np.float32], int, int]:
     """The background patch with the ball drawn at each sub-frame centre, averaged."""
     h, w = bg.shape[:2]
@@ -276,7 +279,7 @@ def _ball_patch(
     y0 = max(int(np.floor(np.min(centres[:, 1]) - margin)), 0)
     x1 = min(int(np.ceil(np.max(centres[:, 0]) + margin)) + 1, w)
     y1 = min(int(np.ceil(np.max(centres[:, 1]) + margin)) + 1, h)
-    base = bg[y0:y1, x0:x1]
+    base = bg[y0:y1, x0:x1].astype(np.float32)
     if base.size == 0:
         return base, x0, y0
     yy, xx = np.mgrid[y0:y1, x0:x1].astype(np.float32)
@@ -344,41 +347,47 @@ def render_clip(
     ball = ball or Ball()
     path = Path(path)
     times = frame_times(duration, fps, jitter)
-    cv2.setRNGSeed(seed)  # the sensor noise (cv2.randn) is reproducible
-    bg = _texture(camera.width, camera.height, seed, background).astype(np.float32)
+    rng = np.random.default_rng(seed)
+    bg = _texture(camera.width, camera.height, seed, background)
     if plane_marks is not None:
         for u, v in camera.project(plane_marks):
-            cv2.drawMarker(bg, (int(round(u)), int(round(v))), (235.0, 235.0, 235.0),
+            cv2.drawMarker(bg, (int(round(u)), int(round(v))), (235, 235, 235),
                            cv2.MARKER_CROSS, 9, 1)  # fmt: skip
     spline = CubicHermiteSpline(traj.t, traj.pos, traj.vel)
     pivot = np.array([[0.0, 0.0, traj.params.l]])
     pivot_uv = camera.project(pivot)[0]
     offsets = (np.arange(subframes) + 0.5) / subframes - 0.5
+    hide = np.zeros(times.size, bool) if hide is None else np.asarray(hide, bool)
+    # sensor noise: a bank of Gaussian fields, one drawn at random per frame, added with
+    # saturation as its positive and negative parts (uint8 arithmetic keeps 960x720 cheap)
+    bank = []
+    for _ in range(_NOISE_BANK):
+        n = rng.normal(0.0, noise_dn, bg.shape)
+        bank.append((np.clip(n, 0, 255).astype(np.uint8), np.clip(-n, 0, 255).astype(np.uint8)))
     writer = _Writer(path, camera.width, camera.height, fps, jitter, crf)
     uv_all, world_all, rad_all = [], [], []
-    hide = np.zeros(times.size, bool) if hide is None else np.asarray(hide, bool)
-    noise = np.empty((camera.height, camera.width, 3), np.float32)
     try:
         for i, t in enumerate(times):
             sub_t = start + t + offsets * exposure / fps
             pos = spline(sub_t)
-            centres = camera.project(pos)
-            radii = camera.K[0, 0] * ball.radius / camera.depth(pos)
             mid = spline(start + t)[None, :]
             uv_all.append(camera.project(mid)[0])
             world_all.append(mid[0])
             rad_all.append(float(camera.K[0, 0] * ball.radius / camera.depth(mid)[0]))
             frame = bg.copy()
             if not hide[i]:
-                a = pivot_uv
-                b = uv_all[-1]
+                centres = camera.project(pos)
+                radii = camera.K[0, 0] * ball.radius / camera.depth(pos)
+                a, b = pivot_uv, uv_all[-1]
                 cv2.line(frame, (int(a[0] * 16), int(a[1] * 16)), (int(b[0] * 16), int(b[1] * 16)),
-                         (45.0, 45.0, 50.0), 2, cv2.LINE_AA, 4)  # fmt: skip
+                         (45, 45, 50), 2, cv2.LINE_AA, 4)  # fmt: skip
                 patch, x0, y0 = _ball_patch(frame, centres, radii, ball)
-                frame[y0 : y0 + patch.shape[0], x0 : x0 + patch.shape[1]] = patch
-            cv2.randn(noise, 0.0, noise_dn)
-            frame += noise
-            writer.write(np.clip(frame, 0, 255).astype(np.uint8))
+                frame[y0 : y0 + patch.shape[0], x0 : x0 + patch.shape[1]] = np.clip(
+                    patch + 0.5, 0, 255
+                ).astype(np.uint8)
+            pos_n, neg_n = bank[int(rng.integers(_NOISE_BANK))]
+            frame = cv2.subtract(cv2.add(frame, pos_n), neg_n)
+            writer.write(frame)
     except BaseException:
         writer.close()
         path.unlink(missing_ok=True)
