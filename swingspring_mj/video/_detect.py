@@ -153,10 +153,12 @@ def choose_colour(frames: list[NDArray[np.uint8]]) -> ColourModel:
     allpx = np.concatenate(pixels).reshape(-1, 1, 3)
     lab = cv2.cvtColor(allpx, cv2.COLOR_BGR2Lab).reshape(-1, 3).astype(float)
     mean = np.median(lab, axis=0)
-    # a robust covariance: the central 80 % of the pixels by distance from the median
-    d = np.sum(((lab - mean) / (np.std(lab, axis=0) + 1.0)) ** 2, axis=1)
-    core = lab[d <= np.quantile(d, 0.8)]
-    cov = np.cov(core.T) + np.diag([16.0, 4.0, 4.0])
+    # a robust covariance: the central half of the pixels by distance from the median (the
+    # rest are the blob's edge, mixed with the background and the spring), doubled for the
+    # trimmed tails
+    d = np.sum(((lab - mean) / (1.4826 * np.median(np.abs(lab - mean), axis=0) + 1.0)) ** 2, axis=1)
+    core = lab[d <= np.quantile(d, 0.5)]
+    cov = 2.0 * np.cov(core.T) + np.diag([16.0, 4.0, 4.0])
     return ColourModel(mean, np.linalg.inv(cov), "auto")
 
 
@@ -240,7 +242,7 @@ class BobDetector:
         img = frame[ry : ry + rh, rx : rx + rw]
         if k > 1:
             img = cv2.resize(img, None, fx=1 / k, fy=1 / k, interpolation=cv2.INTER_AREA)
-        mask = (self.colour.d2(img) < D2_NONE).astype(np.uint8)
+        mask = (self.colour.d2(img) < D2_FULL).astype(np.uint8)
         n, _, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
         if n < 2:
             return None
@@ -286,7 +288,7 @@ class BobDetector:
             return None
         crop = frame[y0:y1, x0:x1]
         d2 = self.colour.d2(crop)
-        mask = (d2 < 0.5 * (D2_FULL + D2_NONE)).astype(np.uint8)
+        mask = (d2 < D2_FULL).astype(np.uint8)  # the core: a dark spring next to a shaded limb stays out
         n, labels, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
         if n < 2:
             return None
