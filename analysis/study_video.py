@@ -91,10 +91,20 @@ def main(argv: list[str] | None = None) -> int:
         video = out / f"{name}.mp4"
         t0 = time.perf_counter()
         ball = sv.Ball() if name == "oblique" else sv.Ball(colour=(60, 210, 235))
-        clip = sv.render_clip(run, cam, video, duration=args.duration, fps=30.0, jitter=0.1,
-                              ball=ball, plane_marks=grid if name == "oblique" else None)  # fmt: skip
-        print(f"{name}: rendered {clip.t.size} frames in {time.perf_counter() - t0:.0f} s "
-              f"({clip.encoder}), ball radius {clip.radius_px.mean():.1f} px")  # fmt: skip
+        clip = sv.render_clip(
+            run,
+            cam,
+            video,
+            duration=args.duration,
+            fps=30.0,
+            jitter=0.1,
+            ball=ball,
+            plane_marks=grid if name == "oblique" else None,
+        )
+        print(
+            f"{name}: rendered {clip.t.size} frames in {time.perf_counter() - t0:.0f} s "
+            f"({clip.encoder}), ball radius {clip.radius_px.mean():.1f} px"
+        )
         if name == "floor":
             # the scale in the rest plane: its distance from the camera over the focal length
             depth = float(cam.depth(np.zeros((1, 3)))[0])
@@ -102,9 +112,13 @@ def main(argv: list[str] | None = None) -> int:
         else:
             uv = cam.project(grid) + rng.normal(0.0, 0.5, (len(grid), 2))
             pts = out / "plane_points.csv"
-            pts.write_text("u,v,x,y\n" + "".join(
-                f"{a:.2f},{b:.2f},{p[0]:g},{p[1]:g}\n" for (a, b), p in zip(uv, grid, strict=True)
-            ))  # fmt: skip
+            pts.write_text(
+                "u,v,x,y\n"
+                + "".join(
+                    f"{a:.2f},{b:.2f},{p[0]:g},{p[1]:g}\n"
+                    for (a, b), p in zip(uv, grid, strict=True)
+                )
+            )
             opts = ["--plane-points", str(pts)]
         for end in (None, 120.0):
             label = name if end is None else f"{name}_2min"
@@ -116,14 +130,19 @@ def main(argv: list[str] | None = None) -> int:
                 raise SystemExit(f"track failed on {label}")
             rows.append(_row(label, csv, clip, end, time.perf_counter() - t0))
     print(f"\nengine (exact), conic fit over the whole run: {conic:.4f} deg per cycle\n")
-    print(f"{'case':14s} {'measured':>10s} {'+-':>7s} {'truth':>10s} {'error':>8s} "
-          f"{'err/se':>7s} {'cycles':>6s} {'noise mm':>8s}")  # fmt: skip
+    print(
+        f"{'case':14s} {'measured':>10s} {'+-':>7s} {'truth':>10s} {'error':>8s} "
+        f"{'err/se':>7s} {'cycles':>6s} {'noise mm':>8s}"
+    )
     for r in rows:
-        print(f"{r['case']:14s} {r['measured_deg']:10.4f} {r['stated_stderr_deg']:7.4f} "
-              f"{r['truth_deg']:10.4f} {r['error_deg']:+8.4f} {r['error_in_stderr']:+7.2f} "
-              f"{r['cycles']:6d} {r['noise_mm']:8.3f}")  # fmt: skip
-    (out / "results.json").write_text(json.dumps({"engine_conic_deg": conic, "cases": rows},
-                                                 indent=2))  # fmt: skip
+        print(
+            f"{r['case']:14s} {r['measured_deg']:10.4f} {r['stated_stderr_deg']:7.4f} "
+            f"{r['truth_deg']:10.4f} {r['error_deg']:+8.4f} {r['error_in_stderr']:+7.2f} "
+            f"{r['cycles']:6d} {r['noise_mm']:8.3f}"
+        )
+    (out / "results.json").write_text(
+        json.dumps({"engine_conic_deg": conic, "cases": rows}, indent=2)
+    )
     return 0
 
 

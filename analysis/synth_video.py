@@ -152,7 +152,9 @@ def oblique_camera(
     """A camera ``distance`` m from the rest position, ``elevation_deg`` above its horizontal
     plane, in the horizontal direction ``azimuth_deg`` from ``+x`` (default ``-y``), aimed at it."""
     el, az = math.radians(elevation_deg), math.radians(azimuth_deg)
-    eye = distance * np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+    eye = distance * np.array(
+        [math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)]
+    )
     rvec, tvec = _look_at(eye, np.zeros(3), np.array([0.0, 0.0, 1.0]))
     return PinholeCamera(
         width, height, _intrinsics(width, height, hfov_deg), np.array(dist, float), rvec, tvec
@@ -172,8 +174,11 @@ def _texture(width: int, height: int, seed: int, tone: tuple[int, int, int]) -> 
     """A lab background: blurred noise at two scales, tiles and a few pale stripes."""
     rng = np.random.default_rng(seed)
     img = np.empty((height, width, 3), np.float32)
-    coarse = cv2.resize(rng.random((height // 40 + 2, width // 40 + 2)).astype(np.float32),
-                        (width, height), interpolation=cv2.INTER_CUBIC)
+    coarse = cv2.resize(
+        rng.random((height // 40 + 2, width // 40 + 2)).astype(np.float32),
+        (width, height),
+        interpolation=cv2.INTER_CUBIC,
+    )
     fine = cv2.GaussianBlur(rng.random((height, width)).astype(np.float32), (0, 0), 1.5)
     for c in range(3):
         img[:, :, c] = tone[c] * (0.75 + 0.35 * coarse) + 40.0 * (fine - 0.5)
@@ -182,8 +187,13 @@ def _texture(width: int, height: int, seed: int, tone: tuple[int, int, int]) -> 
     img[:, ::step, :] *= 0.8
     for _ in range(3):
         x0 = int(rng.integers(0, width))
-        cv2.line(img, (x0, 0), (x0 + int(rng.integers(-width // 3, width // 3)), height - 1),
-                 (200.0, 205.0, 210.0), int(rng.integers(2, 6)))
+        cv2.line(
+            img,
+            (x0, 0),
+            (x0 + int(rng.integers(-width // 3, width // 3)), height - 1),
+            (200.0, 205.0, 210.0),
+            int(rng.integers(2, 6)),
+        )
     return np.clip(img, 0, 255).astype(np.uint8)
 
 
@@ -191,7 +201,7 @@ def frame_times(duration: float, fps: float, jitter: float = 0.0) -> NDArray[np.
     """Frame times, s: ``(k + jitter sin(1.7 k)) / fps`` for ``k = 0, 1, ...`` (a phone's uneven
     frame times; strictly increasing for ``jitter < 0.5``). ffmpeg evaluates the same formula
     to write them as the container's timestamps."""
-    k = np.arange(int(round(duration * fps)), dtype=float)
+    k = np.arange(round(duration * fps), dtype=float)
     return (k + jitter * np.sin(1.7 * k)) / fps
 
 
@@ -227,14 +237,40 @@ class _Writer:
 
         pts = f"(N+{jitter!r}*sin(1.7*N))/({fps!r}*TB)"
         cmd = [
-            imageio_ffmpeg.get_ffmpeg_exe(), "-loglevel", "error", "-y",
-            "-f", "rawvideo", "-pix_fmt", "bgr24", "-s", f"{width}x{height}", "-r", f"{fps!r}",
-            "-i", "-",
-            "-vf", f"settb=1/90000,setpts='{pts}'", "-fps_mode", "passthrough",
-            "-enc_time_base", "1/90000", "-c:v", "libx264", "-preset", "veryfast",
-            "-crf", str(crf), "-pix_fmt", "yuv420p", "-threads", "1",
-            "-video_track_timescale", "90000", str(path),
-        ]  # fmt: skip
+            imageio_ffmpeg.get_ffmpeg_exe(),
+            "-loglevel",
+            "error",
+            "-y",
+            "-f",
+            "rawvideo",
+            "-pix_fmt",
+            "bgr24",
+            "-s",
+            f"{width}x{height}",
+            "-r",
+            f"{fps!r}",
+            "-i",
+            "-",
+            "-vf",
+            f"settb=1/90000,setpts='{pts}'",
+            "-fps_mode",
+            "passthrough",
+            "-enc_time_base",
+            "1/90000",
+            "-c:v",
+            "libx264",
+            "-preset",
+            "veryfast",
+            "-crf",
+            str(crf),
+            "-pix_fmt",
+            "yuv420p",
+            "-threads",
+            "1",
+            "-video_track_timescale",
+            "90000",
+            str(path),
+        ]
         self._proc = subprocess.Popen(cmd, stdin=subprocess.PIPE)
 
     def write(self, frame: NDArray[np.uint8]) -> None:
@@ -351,8 +387,7 @@ def render_clip(
     bg = _texture(camera.width, camera.height, seed, background)
     if plane_marks is not None:
         for u, v in camera.project(plane_marks):
-            cv2.drawMarker(bg, (int(round(u)), int(round(v))), (235, 235, 235),
-                           cv2.MARKER_CROSS, 9, 1)  # fmt: skip
+            cv2.drawMarker(bg, (round(u), round(v)), (235, 235, 235), cv2.MARKER_CROSS, 9, 1)
     spline = CubicHermiteSpline(traj.t, traj.pos, traj.vel)
     pivot = np.array([[0.0, 0.0, traj.params.l]])
     pivot_uv = camera.project(pivot)[0]
@@ -379,8 +414,15 @@ def render_clip(
                 centres = camera.project(pos)
                 radii = camera.K[0, 0] * ball.radius / camera.depth(pos)
                 a, b = pivot_uv, uv_all[-1]
-                cv2.line(frame, (int(a[0] * 16), int(a[1] * 16)), (int(b[0] * 16), int(b[1] * 16)),
-                         (45, 45, 50), 2, cv2.LINE_AA, 4)  # fmt: skip
+                cv2.line(
+                    frame,
+                    (int(a[0] * 16), int(a[1] * 16)),
+                    (int(b[0] * 16), int(b[1] * 16)),
+                    (45, 45, 50),
+                    2,
+                    cv2.LINE_AA,
+                    4,
+                )
                 patch, x0, y0 = _ball_patch(frame, centres, radii, ball)
                 frame[y0 : y0 + patch.shape[0], x0 : x0 + patch.shape[1]] = np.clip(
                     patch + 0.5, 0, 255

@@ -86,15 +86,19 @@ def test_refusals(boards, tmp_path, capsys):
     assert "already exists" in capsys.readouterr().err
     # the wrong board (squares counted instead of inner corners): not found, nothing written
     new = tmp_path / "d.json"
-    assert main(["calibrate", *paths, "--board", "10x7", "--square", "0.02", "--out", str(new)]) == 2
+    assert (
+        main(["calibrate", *paths, "--board", "10x7", "--square", "0.02", "--out", str(new)]) == 2
+    )
     err = capsys.readouterr().err
     assert "found in 0 of 8" in err and "Traceback" not in err and not new.exists()
     assert main(["calibrate", *paths, "--board", "9", "--square", "0.02", "--out", str(new)]) == 2
     assert main(["calibrate", *paths, "--board", "9x6", "--square", "-1", "--out", str(new)]) == 2
     not_image = tmp_path / "x.png"
     not_image.write_text("no")
-    assert main(["calibrate", str(not_image), "--board", "9x6", "--square", "0.02",
-                 "--out", str(new)]) == 2  # fmt: skip
+    assert (
+        main(["calibrate", str(not_image), "--board", "9x6", "--square", "0.02", "--out", str(new)])
+        == 2
+    )
     assert not new.exists()
 
 

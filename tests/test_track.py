@@ -34,8 +34,9 @@ def run():
 def floor(run, tmp_path_factory):
     cam = sv.floor_camera(320, 240, distance=0.9, hfov_deg=32.0)
     path = tmp_path_factory.mktemp("floor") / "floor.mp4"
-    clip = sv.render_clip(run, cam, path, duration=DURATION, jitter=0.1,
-                          ball=sv.Ball(colour=(60, 210, 235)))  # fmt: skip
+    clip = sv.render_clip(
+        run, cam, path, duration=DURATION, jitter=0.1, ball=sv.Ball(colour=(60, 210, 235))
+    )
     scale = float(cam.depth(np.zeros((1, 3)))[0]) / float(cam.K[0, 0])
     return clip, scale
 
@@ -43,15 +44,20 @@ def floor(run, tmp_path_factory):
 @pytest.fixture(scope="module")
 def oblique(run, tmp_path_factory):
     folder = tmp_path_factory.mktemp("oblique")
-    cam = sv.oblique_camera(320, 240, elevation_deg=50.0, distance=0.9, hfov_deg=40.0,
-                            dist=(-0.1, 0.0, 0.0, 0.0, 0.0))  # fmt: skip
-    clip = sv.render_clip(run, cam, folder / "oblique.mp4", duration=DURATION, jitter=0.1,
-                          plane_marks=GRID)  # fmt: skip
+    cam = sv.oblique_camera(
+        320, 240, elevation_deg=50.0, distance=0.9, hfov_deg=40.0, dist=(-0.1, 0.0, 0.0, 0.0, 0.0)
+    )
+    clip = sv.render_clip(
+        run, cam, folder / "oblique.mp4", duration=DURATION, jitter=0.1, plane_marks=GRID
+    )
     uv = cam.project(GRID) + np.random.default_rng(2).normal(0.0, 0.5, (len(GRID), 2))
     pts = folder / "points.csv"
-    pts.write_text("u,v,x,y\n" + "".join(
-        f"{a:.3f},{b:.3f},{p[0]:g},{p[1]:g}\n" for (a, b), p in zip(uv, GRID, strict=True)
-    ))  # fmt: skip
+    pts.write_text(
+        "u,v,x,y\n"
+        + "".join(
+            f"{a:.3f},{b:.3f},{p[0]:g},{p[1]:g}\n" for (a, b), p in zip(uv, GRID, strict=True)
+        )
+    )
     calib = folder / "calib.json"
     calib.write_text(json.dumps(cam.calibration()))
     return clip, pts, calib
@@ -115,8 +121,24 @@ def test_floor_camera_up(floor, tmp_path, capsys):
 def test_oblique_camera_plane_points(oblique, tmp_path, capsys):
     clip, pts, calib = oblique
     out, movie = tmp_path / "obl.csv", tmp_path / "overlay.mp4"
-    assert main(["track", str(clip.path), "--out", str(out), "--plane-points", str(pts),
-                 "--camera", str(calib), "--measure", "--overlay", str(movie)]) == 0  # fmt: skip
+    assert (
+        main(
+            [
+                "track",
+                str(clip.path),
+                "--out",
+                str(out),
+                "--plane-points",
+                str(pts),
+                "--camera",
+                str(calib),
+                "--measure",
+                "--overlay",
+                str(movie),
+            ]
+        )
+        == 0
+    )
     text = capsys.readouterr().out
     assert "reprojection error" in text and "precession per cycle" in text
     _check_path(clip, _read(out))
@@ -139,8 +161,14 @@ def short(run, tmp_path_factory):
     n = 90
     clips = {}
     for name, hide in (("ok", None), ("rare", np.arange(n) % 5 >= 2), ("none", np.ones(n, bool))):
-        clips[name] = sv.render_clip(run, cam, folder / f"{name}.mp4", duration=n / 30, hide=hide,
-                                     ball=sv.Ball(colour=(60, 210, 235)))  # fmt: skip
+        clips[name] = sv.render_clip(
+            run,
+            cam,
+            folder / f"{name}.mp4",
+            duration=n / 30,
+            hide=hide,
+            ball=sv.Ball(colour=(60, 210, 235)),
+        )
     return clips
 
 
@@ -176,25 +204,51 @@ def test_not_a_video_bad_codec_zero_frames(tmp_path, capsys):
     import subprocess
 
     zero = tmp_path / "zero.mp4"
-    subprocess.run([imageio_ffmpeg.get_ffmpeg_exe(), "-loglevel", "error", "-y", "-f", "lavfi",
-                    "-i", "color=c=black:s=64x48:r=30", "-frames:v", "0", "-c:v", "libx264",
-                    str(zero)], check=True)  # fmt: skip
+    subprocess.run(
+        [
+            imageio_ffmpeg.get_ffmpeg_exe(),
+            "-loglevel",
+            "error",
+            "-y",
+            "-f",
+            "lavfi",
+            "-i",
+            "color=c=black:s=64x48:r=30",
+            "-frames:v",
+            "0",
+            "-c:v",
+            "libx264",
+            str(zero),
+        ],
+        check=True,
+    )
     _refused(capsys, ["track", str(zero), "--out", str(out)], "zero frames", out=out)
 
 
 def test_bob_never_found_or_rarely(short, tmp_path, capsys):
     out = tmp_path / "o.csv"
-    _refused(capsys, ["track", str(short["none"].path), "--out", str(out)], "no moving bob",
-             out=out)  # fmt: skip
-    _refused(capsys, ["track", str(short["none"].path), "--out", str(out), "--bob-color",
-                      "235,210,60"], "found in none of the 90 frames", out=out)  # fmt: skip
+    _refused(
+        capsys, ["track", str(short["none"].path), "--out", str(out)], "no moving bob", out=out
+    )
+    _refused(
+        capsys,
+        ["track", str(short["none"].path), "--out", str(out), "--bob-color", "235,210,60"],
+        "found in none of the 90 frames",
+        out=out,
+    )
     with pytest.warns(UserWarning, match=r"found in only 36 of 90 frames \(40 %"):
-        assert main(["track", str(short["rare"].path), "--out", str(out), "--bob-color",
-                     "235,210,60"]) == 0  # fmt: skip
+        assert (
+            main(["track", str(short["rare"].path), "--out", str(out), "--bob-color", "235,210,60"])
+            == 0
+        )
     assert _read(out).size == 36
     # an empty time range: zero frames to track
-    _refused(capsys, ["track", str(short["ok"].path), "--out", str(tmp_path / "p.csv"),
-                      "--start", "50"], "no frame lies between", out=tmp_path / "p.csv")  # fmt: skip
+    _refused(
+        capsys,
+        ["track", str(short["ok"].path), "--out", str(tmp_path / "p.csv"), "--start", "50"],
+        "no frame lies between",
+        out=tmp_path / "p.csv",
+    )
 
 
 def test_plane_points_and_calibration_refused(short, tmp_path, capsys):
@@ -212,14 +266,19 @@ def test_plane_points_and_calibration_refused(short, tmp_path, capsys):
     _refused(capsys, points(line), "lie on one line", out=out)
     off = [*square, (80, 60, 0.05, 0.05), (80, 10, 0.05, 0.0)]
     off[4] = (95, 75, 0.05, 0.05)  # 20 px from where the others put it
-    _refused(capsys, points(off), "reprojection error", "--max-reprojection" if False else "px",
-             out=out)  # fmt: skip
+    _refused(
+        capsys, points(off), "reprojection error", "--max-reprojection" if False else "px", out=out
+    )
     assert main([*points(square), "--bob-color", "235,210,60"]) == 0  # four points: a warning
     out.unlink()
     calib = tmp_path / "c.json"
     calib.write_text('{"format": "something else"}')
-    _refused(capsys, ["track", video, "--out", str(out), "--camera", str(calib)],
-             "is not a camera calibration", out=out)  # fmt: skip
+    _refused(
+        capsys,
+        ["track", video, "--out", str(out), "--camera", str(calib)],
+        "is not a camera calibration",
+        out=out,
+    )
     _refused(capsys, ["track", video, "--out", str(out), "--scale", "0.001"], "--view", out=out)
 
 

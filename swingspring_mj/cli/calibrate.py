@@ -21,10 +21,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     add_flags(p, board="--board", square="--square", camera="--out")
     p.add_argument("images", nargs="+", metavar="IMAGES", help="chessboard images (PNG, JPEG)")
-    p.add_argument("--board", required=True, metavar="COLSxROWS",
-                   help="inner corners per row and per column (a board of 10x7 squares: 9x6)")
-    p.add_argument("--square", required=True, type=float, metavar="M",
-                   help="side of one square, m")  # fmt: skip
+    p.add_argument(
+        "--board",
+        required=True,
+        metavar="COLSxROWS",
+        help="inner corners per row and per column (a board of 10x7 squares: 9x6)",
+    )
+    p.add_argument("--square", required=True, type=float, metavar="M", help="side of one square, m")
     p.add_argument("--out", required=True, metavar="CALIB.json", help="the calibration file")
     p.add_argument("--force", action="store_true", help="overwrite an existing --out")
     p.add_argument("--json", action="store_true", help="print the calibration as JSON")
@@ -50,9 +53,11 @@ def run(args: argparse.Namespace) -> int:
         print(dumps(calib.as_dict()))
         return 0
     K = calib.camera_matrix
-    print(f"images        {calib.images_used} of {len(args.images)} used "
-          f"({calib.image_size[0]}x{calib.image_size[1]} px, board {board[0]}x{board[1]} "
-          f"inner corners, squares {args.square:g} m)")  # fmt: skip
+    print(
+        f"images        {calib.images_used} of {len(args.images)} used "
+        f"({calib.image_size[0]}x{calib.image_size[1]} px, board {board[0]}x{board[1]} "
+        f"inner corners, squares {args.square:g} m)"
+    )
     print(f"focal length  fx {K[0, 0]:.2f} px, fy {K[1, 1]:.2f} px")
     print(f"centre        cx {K[0, 2]:.2f} px, cy {K[1, 2]:.2f} px")
     print("distortion    k1 k2 p1 p2 k3 = " + " ".join(f"{v:.5g}" for v in calib.dist_coeffs))

@@ -22,8 +22,9 @@ def _ints(text: str, n: int, what: str, parameter: str) -> tuple[int, ...]:
     except ValueError:
         vals = ()
     if len(vals) != n:
-        raise InputError(f"{what} = {text!r}: give {n} integers separated by commas",
-                         parameter=parameter)  # fmt: skip
+        raise InputError(
+            f"{what} = {text!r}: give {n} integers separated by commas", parameter=parameter
+        )
     return vals
 
 
@@ -67,31 +68,57 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, metavar="FILE.csv", help="the tracked path (CSV)")
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
     g = p.add_argument_group("pixels to metres (default: image pixels, with a warning)")
-    g.add_argument("--plane-points", metavar="FILE",
-                   help="CSV u,v,x,y: four or more image points (px) and their coordinates in "
-                   "the bob's rest plane (m, seen from above); a homography")  # fmt: skip
-    g.add_argument("--camera", metavar="CALIB.json",
-                   help="camera calibration from swingspring calibrate: points are undistorted "
-                   "first")  # fmt: skip
-    g.add_argument("--scale", type=float, metavar="M_PER_PX",
-                   help="size of a pixel in the rest plane, m, for a vertical camera axis")
-    g.add_argument("--view", choices=("up", "down"),
-                   help="with --scale: the camera looks up at the bob (mirror image, corrected) "
-                   "or down on it")  # fmt: skip
-    g.add_argument("--max-reprojection", type=float, default=2.0, metavar="PX",
-                   help="largest RMS reprojection error of the plane points accepted, px (2)")
+    g.add_argument(
+        "--plane-points",
+        metavar="FILE",
+        help="CSV u,v,x,y: four or more image points (px) and their coordinates in "
+        "the bob's rest plane (m, seen from above); a homography",
+    )
+    g.add_argument(
+        "--camera",
+        metavar="CALIB.json",
+        help="camera calibration from swingspring calibrate: points are undistorted first",
+    )
+    g.add_argument(
+        "--scale",
+        type=float,
+        metavar="M_PER_PX",
+        help="size of a pixel in the rest plane, m, for a vertical camera axis",
+    )
+    g.add_argument(
+        "--view",
+        choices=("up", "down"),
+        help="with --scale: the camera looks up at the bob (mirror image, corrected) or down on it",
+    )
+    g.add_argument(
+        "--max-reprojection",
+        type=float,
+        default=2.0,
+        metavar="PX",
+        help="largest RMS reprojection error of the plane points accepted, px (2)",
+    )
     g = p.add_argument_group("finding the bob")
-    g.add_argument("--bob-color", default="auto", metavar="auto|R,G,B",
-                   help="the bob's colour (auto: the moving blob of the first seconds)")
+    g.add_argument(
+        "--bob-color",
+        default="auto",
+        metavar="auto|R,G,B",
+        help="the bob's colour (auto: the moving blob of the first seconds)",
+    )
     g.add_argument("--roi", metavar="X,Y,W,H", help="search only this rectangle, px")
     g.add_argument("--start", type=float, metavar="S", help="first time to track, s")
     g.add_argument("--end", type=float, metavar="S", help="last time to track, s")
     g.add_argument("--threads", type=int, metavar="N", help="decoder threads (OpenCV's choice)")
     g = p.add_argument_group("results")
-    g.add_argument("--measure", action="store_true",
-                   help="measure the precession of the tracked path and print it too")
-    g.add_argument("--overlay", metavar="FILE.mp4",
-                   help="the video with the detected centre, swing plane and azimuth drawn")
+    g.add_argument(
+        "--measure",
+        action="store_true",
+        help="measure the precession of the tracked path and print it too",
+    )
+    g.add_argument(
+        "--overlay",
+        metavar="FILE.mp4",
+        help="the video with the detected centre, swing plane and azimuth drawn",
+    )
     g.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -170,17 +197,25 @@ def run(args: argparse.Namespace) -> int:
 
 def _print_summary(s: dict, result, out, args: argparse.Namespace) -> None:
     ft = s["frame_times"]
-    print(f"video         {s['video']['path']} ({s['video']['width']}x{s['video']['height']}, "
-          f"codec {s['video']['codec']})")  # fmt: skip
-    print(f"frames        {s['frames_read']} read, {s['frames_found']} found, "
-          f"{s['frames_missing']} without the bob, {s['frames_rejected']} rejected")  # fmt: skip
+    print(
+        f"video         {s['video']['path']} ({s['video']['width']}x{s['video']['height']}, "
+        f"codec {s['video']['codec']})"
+    )
+    print(
+        f"frames        {s['frames_read']} read, {s['frames_found']} found, "
+        f"{s['frames_missing']} without the bob, {s['frames_rejected']} rejected"
+    )
     if ft["fps_median"]:
-        print(f"frame rate    {ft['fps_median']:.3f}/s median, {ft['fps_mean']:.3f}/s mean; "
-              f"intervals {1e3 * ft['interval_min_s']:.2f}-{1e3 * ft['interval_max_s']:.2f} ms "
-              "(container timestamps)")  # fmt: skip
+        print(
+            f"frame rate    {ft['fps_median']:.3f}/s median, {ft['fps_mean']:.3f}/s mean; "
+            f"intervals {1e3 * ft['interval_min_s']:.2f}-{1e3 * ft['interval_max_s']:.2f} ms "
+            "(container timestamps)"
+        )
     rgb = ",".join(map(str, s["bob_colour_rgb"]))
-    print(f"bob           colour RGB {rgb} ({s['bob_colour_source']}), median quality "
-          f"{s['quality_median']:.2f}")  # fmt: skip
+    print(
+        f"bob           colour RGB {rgb} ({s['bob_colour_source']}), median quality "
+        f"{s['quality_median']:.2f}"
+    )
     if s["pixel_noise_px"] is not None:
         print(f"pixel noise   {s['pixel_noise_px']:.3g} px per coordinate (estimated)")
     for note in result.pixel_map.notes:

@@ -85,7 +85,6 @@ class CameraCalibration:
 
     def undistort(self, uv: NDArray) -> NDArray[np.float64]:
         """Pixel points ``(n, 2)`` with the lens distortion removed (same camera matrix)."""
-        import cv2
 
         pts = np.asarray(uv, np.float64).reshape(-1, 1, 2)
         if pts.shape[0] == 0:
@@ -245,7 +244,7 @@ def load_calibration(path: str | os.PathLike) -> CameraCalibration:
     except (UnicodeDecodeError, json.JSONDecodeError):
         raise _bad(path, "it is not JSON") from None
     if not isinstance(obj, dict) or obj.get("format") != FORMAT:
-        raise _bad(path, f"no \"format\": \"{FORMAT}\"")
+        raise _bad(path, f'no "format": "{FORMAT}"')
     if obj.get("version") != VERSION:
         raise _bad(path, f"version {obj.get('version')!r}; this version reads {VERSION}")
     missing = [k for k in _KEYS if k not in obj]
@@ -255,18 +254,14 @@ def load_calibration(path: str | os.PathLike) -> CameraCalibration:
     if np.any(size < 1) or np.any(size != np.round(size)):
         raise _bad(path, "'image_size' must be two positive integers")
     K = _matrix(obj["camera_matrix"], (3, 3), path, "camera_matrix")
-    if (
-        K[0, 0] <= 0
-        or K[1, 1] <= 0
-        or np.any(K[1:, 0] != 0)
-        or K[2, 1] != 0
-        or K[2, 2] != 1
-    ):
+    if K[0, 0] <= 0 or K[1, 1] <= 0 or np.any(K[1:, 0] != 0) or K[2, 1] != 0 or K[2, 2] != 1:
         raise _bad(path, "'camera_matrix' must be [[fx,0,cx],[0,fy,cy],[0,0,1]] with fx, fy > 0")
     dist = _matrix(obj["dist_coeffs"], (5,), path, "dist_coeffs")
     board = _matrix(obj["board"], (2,), path, "board")
     scalars = _matrix(
-        [obj["rms_reprojection_px"], obj["images_used"], obj["square_m"]], (3,), path,
+        [obj["rms_reprojection_px"], obj["images_used"], obj["square_m"]],
+        (3,),
+        path,
         "rms_reprojection_px, images_used, square_m",
     )
     del scalars

@@ -100,7 +100,7 @@ _DISC3 = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], np.uint8)
 
 
 def _scale_for(width: int) -> int:
-    return max(1, int(round(width / 320)))
+    return max(1, round(width / 320))
 
 
 def reduced(frame: NDArray[np.uint8], roi: tuple[int, int, int, int] | None) -> NDArray[np.uint8]:
@@ -229,8 +229,8 @@ class BobDetector:
         return (
             max(int(x0), rx),
             max(int(y0), ry),
-            min(int(math.ceil(x1)), rx + rw),
-            min(int(math.ceil(y1)), ry + rh),
+            min(math.ceil(x1), rx + rw),
+            min(math.ceil(y1), ry + rh),
         )
 
     def _coarse(self, frame: NDArray[np.uint8]) -> tuple[float, float] | None:
@@ -288,7 +288,9 @@ class BobDetector:
             return None
         crop = frame[y0:y1, x0:x1]
         d2 = self.colour.d2(crop)
-        mask = (d2 < D2_FULL).astype(np.uint8)  # the core: a dark spring next to a shaded limb stays out
+        mask = (d2 < D2_FULL).astype(
+            np.uint8
+        )  # the core: a dark spring next to a shaded limb stays out
         n, labels, stats, cents = cv2.connectedComponentsWithStats(mask, connectivity=8)
         if n < 2:
             return None

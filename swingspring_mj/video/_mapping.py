@@ -230,7 +230,9 @@ def pixel_map(
                 "--view goes with --scale; plane points carry the orientation themselves",
                 parameter="view",
             )
-        return _homography(np.asarray(plane_points, float), camera, max_reprojection_px, plane_source)
+        return _homography(
+            np.asarray(plane_points, float), camera, max_reprojection_px, plane_source
+        )
     if scale is not None:
         if not (math.isfinite(scale) and scale > 0):
             raise InputError(

@@ -65,8 +65,15 @@ def write_overlay(
             lo = k if k is not None else int(np.searchsorted(track.frame_index, i))
             trail = np.column_stack([track.u, track.v])[max(0, lo - _TRAIL) : lo + 1]
             if len(trail) >= 2:
-                cv2.polylines(img, [np.round(trail * 4).astype(np.int32)], False,
-                              (0, 200, 255), 1, cv2.LINE_AA, 2)  # fmt: skip
+                cv2.polylines(
+                    img,
+                    [np.round(trail * 4).astype(np.int32)],
+                    False,
+                    (0, 200, 255),
+                    1,
+                    cv2.LINE_AA,
+                    2,
+                )
             if k is not None:
                 c = (round(track.u[k] * 4), round(track.v[k] * 4))
                 cv2.drawMarker(img, (c[0] // 4, c[1] // 4), colour, cv2.MARKER_CROSS, 15, 1)
@@ -82,8 +89,9 @@ def write_overlay(
                         p = np.round(ends * 4).astype(np.int32)
                         cv2.line(img, tuple(p[0]), tuple(p[2]), (60, 255, 60), 2, cv2.LINE_AA, 2)
                     text += f"   swing plane azimuth {math.degrees(theta):7.2f} deg"
-            cv2.putText(img, text, (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1,
-                        cv2.LINE_AA)  # fmt: skip
+            cv2.putText(
+                img, text, (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA
+            )
             sink.write(img[:, :, ::-1])  # the writer takes RGB
             written += 1
     return written

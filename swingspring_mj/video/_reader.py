@@ -151,9 +151,14 @@ class FrameTimes:
         """Frame-rate statistics: mean and median rate (1/s), interval min/max/std (s)."""
         d = np.asarray(self.intervals)
         if d.size == 0:
-            return {"fps_mean": None, "fps_median": None, "interval_min_s": None,
-                    "interval_max_s": None, "interval_std_s": None,
-                    "non_increasing_timestamps": self.skipped_timestamps}  # fmt: skip
+            return {
+                "fps_mean": None,
+                "fps_median": None,
+                "interval_min_s": None,
+                "interval_max_s": None,
+                "interval_std_s": None,
+                "non_increasing_timestamps": self.skipped_timestamps,
+            }
         return {
             "fps_mean": float(1.0 / d.mean()),
             "fps_median": float(1.0 / np.median(d)),

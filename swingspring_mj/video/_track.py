@@ -116,7 +116,7 @@ def pixel_noise(t: NDArray, u: NDArray, v: NDArray) -> float | None:
             continue  # a gap inside the block
         A = np.vander(tt / max(abs(tt[0]), abs(tt[-1]), 1e-9), deg + 1)
         for c in (u, v):
-            coef, res, *_ = np.linalg.lstsq(A, c[i0 : i0 + n], rcond=None)
+            _coef, res, *_ = np.linalg.lstsq(A, c[i0 : i0 + n], rcond=None)
             if res.size:
                 blocks.append(math.sqrt(float(res[0]) / (n - deg - 1)))
     if len(blocks) < 6:
@@ -128,7 +128,7 @@ def _parse_colour_sample(reader: VideoReader, roi) -> list[NDArray[np.uint8]]:
     """Reduced frames spread over the first seconds of the range, for the colour choice."""
     frames = []
     t0 = None
-    every = max(1, int(round(AUTO_SECONDS * max(reader.nominal_fps, 1.0) / AUTO_SAMPLES)))
+    every = max(1, round(AUTO_SECONDS * max(reader.nominal_fps, 1.0) / AUTO_SAMPLES))
     for i, (t, frame) in enumerate(reader):
         t0 = t if t0 is None else t0
         if t - t0 > AUTO_SECONDS:

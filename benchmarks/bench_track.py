@@ -1,0 +1,146 @@
+"""Benchmark of ``swingspring track``: frames per second on one core for a 960x720 H.264 clip
+(issue 21 target: at least 300) and the peak memory for a 10-minute clip (target: under 300 MB).
+
+    nice -n 5 python benchmarks/bench_track.py [--seconds 20] [--minutes 10] [--json out.json]
+
+1. Draws a ``--seconds`` clip (default 20 s, 600 frames) of the lab spring with the OpenCV
+   renderer (:mod:`swingspring_mj.analysis.synth_video`: floor camera, 30 fps, H.264 crf 23,
+   motion blur, noise) in a temporary folder.
+2. Tracks it in this process with one decoder thread and ``cv2.setNumThreads(1)`` (one core),
+   twice; prints the better rate, frames/s (decoding included, the colour choice's extra
+   decoding of the first 3 s included).
+3. Loops the clip into a ``--minutes`` clip (ffmpeg stream copy, no re-encoding) and tracks it
+   with ``swingspring track`` in a fresh process; prints that process's peak resident memory
+   (``ru_maxrss`` of the child) and its rate.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+
+def _render(folder: Path, seconds: float) -> Path:
+    from swingspring_mj.analysis import synth_video as sv
+    from swingspring_mj.analysis.make_tracked_sample import clean_run, lab_spring, lab_state
+
+    params = lab_spring()
+    run = clean_run(params, lab_state(params), seconds + 2.0)
+    cam = sv.floor_camera(960, 720, distance=0.9, hfov_deg=40.0)
+    path = folder / "clip.mp4"
+    sv.render_clip(
+        run, cam, path, duration=seconds, jitter=0.1, ball=sv.Ball(colour=(60, 210, 235))
+    )
+    return path
+
+
+def _track_rate(path: Path) -> tuple[float, int]:
+    import cv2
+
+    from swingspring_mj.video._mapping import pixel_map
+    from swingspring_mj.video._reader import VideoReader
+    from swingspring_mj.video._track import track_video
+
+    cv2.setNumThreads(1)
+    reader = VideoReader(path, threads=1)
+    pm = pixel_map(width=reader.width, height=reader.height, scale=6.8e-4, view="up")
+    start = time.perf_counter()
+    result = track_video(reader, pm)
+    wall = time.perf_counter() - start
+    return result.frames_read / wall, result.frames_found
+
+
+def _loop(path: Path, minutes: float) -> Path:
+    import imageio_ffmpeg
+
+    out = path.with_name("long.mp4")
+    clip_s = 0.0
+    import cv2
+
+    cap = cv2.VideoCapture(str(path))
+    clip_s = cap.get(cv2.CAP_PROP_FRAME_COUNT) / cap.get(cv2.CAP_PROP_FPS)
+    cap.release()
+    loops = max(0, math.ceil(60.0 * minutes / clip_s) - 1)
+    subprocess.run(
+        [
+            imageio_ffmpeg.get_ffmpeg_exe(),
+            "-loglevel",
+            "error",
+            "-y",
+            "-stream_loop",
+            str(loops),
+            "-i",
+            str(path),
+            "-c",
+            "copy",
+            "-t",
+            f"{60.0 * minutes:g}",
+            str(out),
+        ],
+        check=True,
+    )
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=20.0, help="clip for the rate, s (20)")
+    ap.add_argument("--minutes", type=float, default=10.0, help="clip for the memory, min (10)")
+    ap.add_argument("--json", metavar="FILE", help="write the figures as JSON")
+    args = ap.parse_args(argv)
+    out: dict[str, float] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        folder = Path(tmp)
+        t0 = time.perf_counter()
+        clip = _render(folder, args.seconds)
+        print(f"rendered {args.seconds:g} s of 960x720 in {time.perf_counter() - t0:.1f} s")
+        rates = [_track_rate(clip) for _ in range(2)]
+        out["frames_per_s_one_core"] = max(r for r, _ in rates)
+        print(
+            f"tracking      {out['frames_per_s_one_core']:.0f} frames/s (one core, 960x720, "
+            f"H.264 decoding included; {rates[0][1]} frames found)"
+        )
+        long = _loop(clip, args.minutes)
+        before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+        t0 = time.perf_counter()
+        subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "swingspring_mj",
+                "track",
+                str(long),
+                "--out",
+                str(folder / "long.csv"),
+                "--scale",
+                "6.8e-4",
+                "--view",
+                "up",
+                "--threads",
+                "1",
+            ],
+            check=True,
+            stdout=subprocess.DEVNULL,
+        )
+        wall = time.perf_counter() - t0
+        peak_kib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+        out["peak_memory_mb_10min"] = max(peak_kib, before) / 1024.0
+        out["wall_s_10min"] = wall
+        print(
+            f"{args.minutes:g}-minute clip: peak memory {out['peak_memory_mb_10min']:.0f} MB "
+            f"(swingspring track process), {wall:.0f} s wall"
+        )
+    if args.json:
+        Path(args.json).write_text(json.dumps(out, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
