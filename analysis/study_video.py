@@ -68,11 +68,59 @@ def _row(name: str, csv: Path, clip: sv.RenderedClip, end: float | None, seconds
     }
 
 
+def bounce_leak(duration: float = 300.0, noise_m: float = 1e-4, seed: int = 3) -> list[dict]:
+    """What the windowed measurement does with the bounce seen by an oblique camera.
+
+    A camera at elevation ``e`` sees the bob's height ``z`` as a horizontal shift ``z cot e``
+    away from it (in the rest plane, along the camera's horizontal direction). The true
+    ``x, y`` (30 fps, ``noise_m`` Gaussian noise) are measured as they are and with that shift
+    added for ``e`` = 50 and 30 deg along ``y`` and along the diagonal; returns one row each.
+    """
+    params = lab_spring()
+    run = clean_run(params, lab_state(params), duration + 1.0)
+    from scipy.interpolate import CubicHermiteSpline
+
+    t = np.arange(0.0, duration, 1.0 / 30.0)
+    x, y, z = CubicHermiteSpline(run.t, run.pos, run.vel)(t).T
+    rng = np.random.default_rng(seed)
+    nx, ny = rng.normal(0.0, noise_m, (2, t.size))
+    rows = []
+    for label, elev, direction in (
+        ("none", None, (0.0, 0.0)),
+        ("50 deg, along y", 50.0, (0.0, 1.0)),
+        ("50 deg, diagonal", 50.0, (math.sqrt(0.5), math.sqrt(0.5))),
+        ("30 deg, along y", 30.0, (0.0, 1.0)),
+    ):
+        k = 0.0 if elev is None else 1.0 / math.tan(math.radians(elev))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            r = measure_arrays(t, x + k * direction[0] * z + nx, y + k * direction[1] * z + ny)
+        rows.append(
+            {
+                "leak": label,
+                "measured_deg": r.precession_per_cycle_deg,
+                "stated_stderr_deg": r.precession_per_cycle_stderr_deg,
+                "noise_mm": 1e3 * r.noise_m,
+                "cycles": r.n_cycles,
+            }
+        )
+    return rows
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", required=True, help="folder for the clips, CSVs and results.json")
     ap.add_argument("--duration", type=float, default=300.0, help="clip length, s (300)")
+    ap.add_argument("--leak-only", action="store_true", help="only the bounce-leak check")
     args = ap.parse_args(argv)
+    print("bounce leak of an oblique camera (true x, y + z cot(elevation), 0.1 mm noise):")
+    leak = bounce_leak(args.duration)
+    base = leak[0]["measured_deg"]
+    for r in leak:
+        print(f"  {r['leak']:18s} {r['measured_deg']:9.4f} +- {r['stated_stderr_deg']:.4f} deg "
+              f"(change {r['measured_deg'] - base:+.4f}), noise estimate {r['noise_mm']:.3f} mm")
+    if args.leak_only:
+        return 0
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     params = lab_spring()
@@ -141,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{r['cycles']:6d} {r['noise_mm']:8.3f}"
         )
     (out / "results.json").write_text(
-        json.dumps({"engine_conic_deg": conic, "cases": rows}, indent=2)
+        json.dumps({"engine_conic_deg": conic, "cases": rows, "bounce_leak": leak}, indent=2)
     )
     return 0
 

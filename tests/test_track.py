@@ -269,7 +269,8 @@ def test_plane_points_and_calibration_refused(short, tmp_path, capsys):
     _refused(
         capsys, points(off), "reprojection error", "--max-reprojection" if False else "px", out=out
     )
-    assert main([*points(square), "--bob-color", "235,210,60"]) == 0  # four points: a warning
+    with pytest.warns(UserWarning, match="four plane points fix the homography exactly"):
+        assert main([*points(square), "--bob-color", "235,210,60"]) == 0
     out.unlink()
     calib = tmp_path / "c.json"
     calib.write_text('{"format": "something else"}')
@@ -287,5 +288,6 @@ def test_out_exists_without_force(short, tmp_path, capsys):
     out.write_text("keep")
     _refused(capsys, ["track", str(short["ok"].path), "--out", str(out)], "already exists")
     assert out.read_text() == "keep"
-    assert main(["track", str(short["ok"].path), "--out", str(out), "--force"]) == 0
+    with pytest.warns(UserWarning, match="x, y are image pixels"):
+        assert main(["track", str(short["ok"].path), "--out", str(out), "--force"]) == 0
     assert out.read_text().startswith("# swingspring track")

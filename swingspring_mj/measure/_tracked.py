@@ -67,6 +67,25 @@ Algorithm (``method="windowed"``)
    ``(t_last - t_first) / n`` over the same plateaus (the definition of the conic method), its
    standard error built the same way from the maxima's time errors.
 
+Bounce seen in x, y
+-------------------
+A spring's horizontal motion holds only odd harmonics of the swing, but a camera that does
+not look along the vertical sees the bob's height too: an oblique camera at elevation ``e``
+moves the apparent position by ``z cot e`` away from itself, a component at twice the swing
+frequency as large as the swing (``cot 50 deg = 0.84``). Step 3's model leaves it in the
+residual: the azimuth is not biased (it is orthogonal to the swing terms over the window),
+but the stated errors and the noise estimate grow twenty-fold, and at low elevations the
+spectral peak of step 2 is the bounce, not the swing. So (a) when the spectrum at half the
+peak frequency holds at least ``HALF_PEAK_FRACTION`` of the peak's power, the swing is taken
+there (a true swing has nothing below its frequency); (b) the windows are fitted once more
+with ``cos 2 phi, sin 2 phi`` and their linear change added; when that component's median
+amplitude exceeds ``EVEN_NOISE_FACTOR`` times its noise level and ``EVEN_FRACTION`` of the
+envelope, every fit keeps those four columns, and a note says so. A record without such a
+component (a camera looking along the vertical, any simulation) is measured exactly as
+before. On the lab spring with 0.1 mm noise (``analysis/study_video.py --leak-only``): no
+leak 23.0647 +- 0.0078 deg; 50 deg along y 23.0639 +- 0.0111 (without the terms 23.0777 +-
+0.19); 30 deg 23.0660 +- 0.0192 (without them -0.12: the bounce taken for the swing).
+
 Method rule (``method="auto"``)
 -------------------------------
 The three-point conic fit of :func:`swingspring_mj.measure._measure.measure_precession` stays the
@@ -190,6 +209,13 @@ SHORT_CYCLE_IN_PERIODS = 10.0
 CYCLE_SCATTER_WARN = 0.1
 #: Relative frequency mismatch against given parameters that is flagged.
 PARAMS_FREQ_RTOL = 0.05
+#: A component of x, y at twice the swing frequency is fitted when its median windowed
+#: amplitude exceeds this many times its noise level and this fraction of the swing envelope.
+EVEN_NOISE_FACTOR = 5.0
+EVEN_FRACTION = 0.02
+#: The coarse swing frequency is halved when the spectrum at half of it holds at least this
+#: fraction of the peak's power (the peak was a bounce seen in x, y, not the swing).
+HALF_PEAK_FRACTION = 0.1
 
 
 class TrackedMeasurementWarning(UserWarning):
@@ -393,6 +419,8 @@ class _Swing:
     good: NDArray  # bool mask of the fitted windows
     noise: float  # tracking noise per coordinate, m
     top: float  # largest windowed envelope S, m
+    even: bool = False  # the 2 omega terms are fitted (a bounce seen in x, y)
+    even_m: float = 0.0  # median amplitude of that component, m
 
 
 @dataclass(frozen=True)
@@ -429,7 +457,7 @@ def _coarse_swing(rec: _Record) -> tuple[list[float], NDArray, float, float]:
             _no_swing_message("no horizontal motion: x and y are constant to 0.1 micrometre", rec.z)
         )
     _check_gaps(rec)
-    f0 = swing_frequency_hz(rec.t, xc, yc)
+    f0 = _swing_not_bounce(rec, xc, yc, swing_frequency_hz(rec.t, xc, yc))
     period = 1.0 / f0
     per_period = period / rec.dt_med
     if per_period < MIN_SAMPLES_PER_PERIOD:
@@ -454,6 +482,25 @@ def _coarse_swing(rec: _Record) -> tuple[list[float], NDArray, float, float]:
     return mean_xy, np.column_stack([xc, yc]), f0, per_period
 
 
+def _swing_not_bounce(rec: _Record, xc: NDArray, yc: NDArray, f0: float) -> float:
+    """``f0``, or the peak near ``f0 / 2`` when that holds at least :data:`HALF_PEAK_FRACTION`
+    of the power at ``f0``: a bounce seen in x, y (an oblique camera at a low elevation) can
+    outweigh the swing, whose horizontal motion has no component below its own frequency."""
+    from swingspring_mj.measure._tracked_fits import _dft_power, _peak_frequency
+
+    lo = max(0.4 * f0, 3.0 / rec.span)
+    if lo >= 0.6 * f0:
+        return f0
+    try:
+        f_half = _peak_frequency(rec.t, [xc, yc], lo, 0.6 * f0, refine=False)
+    except InputError:
+        return f0
+    p0 = _dft_power(rec.t, [xc, yc], f0)
+    if _dft_power(rec.t, [xc, yc], f_half) >= HALF_PEAK_FRACTION * p0:
+        return f_half
+    return f0
+
+
 def _check_gaps(rec: _Record) -> None:
     """Refuse a record with a hole of a quarter of its length: two records, not one."""
     d = np.diff(rec.t)
@@ -467,14 +514,31 @@ def _check_gaps(rec: _Record) -> None:
 
 
 def _windowed_series(
-    t: NDArray, xy: NDArray, omega: float, window_periods: float
+    t: NDArray, xy: NDArray, omega: float, window_periods: float, even: bool = False
 ) -> tuple[_Fits, NDArray]:
     """The short windows' fits at ``omega`` (rad/s), every half period, and their unwrapping."""
     per = 2.0 * math.pi / omega
     h = 0.5 * window_periods * per
     centres = np.arange(t[0] + h, t[-1] - h + 1e-12, 0.5 * per)
-    fits = _fit_windows(t, xy, centres, h, omega, per)
+    fits = _fit_windows(t, xy, centres, h, omega, per, even)
     return fits, _unwrap_robust(fits.az, fits.sigma)
+
+
+def _even_component(
+    t: NDArray, xy: NDArray, omega: float, window_periods: float, fits: _Fits
+) -> float | None:
+    """Median amplitude (m) of a component of ``x, y`` at twice the swing frequency, when it
+    stands out (module docstring, "Bounce seen in x, y"); None when there is none."""
+    even, _ = _windowed_series(t, xy, omega, window_periods, even=True)
+    good = np.isfinite(even.env) & np.isfinite(fits.env)
+    if good.sum() < 10 or even.even is None:
+        return None
+    amp = float(np.median(even.even[good]))
+    noise = float(np.nanmedian(fits.rms))
+    floor = EVEN_NOISE_FACTOR * noise * math.sqrt(8.0 / float(np.median(fits.n[good])))
+    if amp > max(floor, EVEN_FRACTION * float(np.median(fits.env[good]))):
+        return amp
+    return None
 
 
 def _find_swing(rec: _Record, window_periods: float) -> _Swing:
@@ -484,8 +548,13 @@ def _find_swing(rec: _Record, window_periods: float) -> _Swing:
     window_periods = max(window_periods, SAMPLES_PER_COLUMN * _NCOL_NOISE / per_period)
     omega = 2.0 * math.pi * f0
     fits, unwrapped = _windowed_series(rec.t, xy, omega, window_periods)
+    even_m = _even_component(rec.t, xy, omega, window_periods, fits)
+    even = even_m is not None
+    if even:
+        window_periods = max(window_periods, SAMPLES_PER_COLUMN * (_NCOL_NOISE + 4) / per_period)
+        fits, unwrapped = _windowed_series(rec.t, xy, omega, window_periods, even)
     omega = _refine_frequency(fits, unwrapped, omega)
-    fits, unwrapped = _windowed_series(rec.t, xy, omega, window_periods)
+    fits, unwrapped = _windowed_series(rec.t, xy, omega, window_periods, even)
     period = 2.0 * math.pi / omega
     good = np.isfinite(fits.env)
     if good.sum() < 10:
@@ -522,7 +591,19 @@ def _find_swing(rec: _Record, window_periods: float) -> _Swing:
             "tuning (f_bounce = 2 f_swing) or start it bouncing as well as swinging"
         )
     return _Swing(
-        xy, centre, omega, period, per_period, window_periods, fits, unwrapped, good, noise, top
+        xy,
+        centre,
+        omega,
+        period,
+        per_period,
+        window_periods,
+        fits,
+        unwrapped,
+        good,
+        noise,
+        top,
+        even,
+        even_m or 0.0,
     )
 
 
@@ -569,7 +650,7 @@ def _find_cycles(
     if kept.size < 2:
         env_t, env = sw.fits.tc[sw.good], sw.fits.env[sw.good]
         raise InputError(_too_short_message(rec.span, env_t, env, peaks, prominence, cycle0))
-    plate = _fit_windows(rec.t, sw.xy, kept, ph, sw.omega, sw.period)
+    plate = _fit_windows(rec.t, sw.xy, kept, ph, sw.omega, sw.period, sw.even)
     if not np.all(np.isfinite(plate.az)):
         bad = kept[~np.isfinite(plate.az)]
         raise InputError(
@@ -802,6 +883,7 @@ def _windowed_result(
     trend = decay_trend(cy.kept, np.interp(cy.kept, env_t, env), steps)
     warn_list = [
         *notes,
+        *([_even_note(sw)] if sw.even else []),
         *([decay_note(trend, mean, period_mean)] if trend.decaying else []),
         *_precession_warnings(sw, cy, steps, step_err, mean, stderr, trend),
         *_record_warnings(rec, sw, cy, period_mean, trend),
@@ -845,6 +927,15 @@ def _windowed_result(
             "noise_to_swing": sw.noise / sw.top,
             "swing_amplitude_m": sw.top,
         },
+    )
+
+
+def _even_note(sw: _Swing) -> str:
+    return (
+        f"x and y hold a component at twice the swing frequency ({1e3 * sw.even_m:.3g} mm, "
+        f"{100 * sw.even_m / sw.top:.2g} % of the largest swing): the bounce seen by an oblique "
+        "camera; it is fitted with the swing (2 f terms), so it neither turns the azimuth nor "
+        "counts as noise"
     )
 
 

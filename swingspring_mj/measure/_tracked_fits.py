@@ -145,14 +145,23 @@ def swing_frequency_hz(t: ArrayLike, x: ArrayLike, y: ArrayLike) -> float:
 # --------------------------------------------------------------------------- window fits
 
 
-def _basis(tt: NDArray, omega: float, width: float) -> NDArray:
-    """Design matrix of the windowed model (module docstring, step 3); ``tt = t - t_c``."""
+def _basis(tt: NDArray, omega: float, width: float, even: bool = False) -> NDArray:
+    """Design matrix of the windowed model (module docstring, step 3); ``tt = t - t_c``.
+
+    With ``even``, ``cos 2 phi, sin 2 phi`` and their linear change in the window follow the
+    third harmonic (columns 7-10): the bounce that an oblique camera adds to the apparent
+    horizontal motion (a spring's own horizontal motion has only odd harmonics of the swing).
+    """
     ph = omega * tt
     c, s = np.cos(ph), np.sin(ph)
     r = tt / width
     c3 = c * (4.0 * c * c - 3.0)  # cos 3 phi
     s3 = s * (3.0 - 4.0 * s * s)  # sin 3 phi
-    return np.column_stack([np.ones_like(tt), c, s, r * c, r * s, c3, s3, r * r * c, r * r * s])
+    cols = [np.ones_like(tt), c, s, r * c, r * s, c3, s3]
+    if even:
+        c2, s2 = 2.0 * c * c - 1.0, 2.0 * s * c  # cos 2 phi, sin 2 phi
+        cols += [c2, s2, r * c2, r * s2]
+    return np.column_stack([*cols, r * r * c, r * r * s])
 
 
 #: Columns of the azimuth model (the first 7 of :func:`_basis`).
@@ -161,6 +170,8 @@ _NCOL = 7
 #: so the residual is the tracking noise and not the motion's curvature (0.12 mm -> 0.015 mm RMS
 #: on a noiseless 5 cm lab swing); not used for the azimuth, whose variance it would raise.
 _NCOL_NOISE = 9
+#: Columns the ``even`` model adds (cos 2 phi, sin 2 phi and their linear change).
+_NEVEN = 4
 
 
 @dataclass
@@ -173,6 +184,7 @@ class _Fits:
     env: NDArray  # S = |M|_F, m
     rms: NDArray  # residual RMS of the noise model per coordinate (k, 2), m
     n: NDArray  # samples per window
+    even: NDArray | None = None  # amplitude of the 2 omega terms per window (k,), m (with even)
 
 
 def _azimuth_and_error(M: NDArray, covAB: NDArray, s2: NDArray) -> tuple[NDArray, NDArray]:
@@ -204,19 +216,27 @@ def _azimuth_and_error(M: NDArray, covAB: NDArray, s2: NDArray) -> tuple[NDArray
 
 
 def _fit_windows(
-    t: NDArray, xy: NDArray, centres: NDArray, half: float, omega: float, period: float
+    t: NDArray,
+    xy: NDArray,
+    centres: NDArray,
+    half: float,
+    omega: float,
+    period: float,
+    even: bool = False,
 ) -> _Fits:
     """Fit every window at once (padded to the longest window, padding weighted 0).
 
-    A window is skipped (NaN) when it has fewer than ``max(3 x 7, half its nominal samples)``
-    samples or a hole longer than a third of a period (its phase would not be covered).
+    A window is skipped (NaN) when it has fewer than ``max(3 x 9, half its nominal samples)``
+    samples (``3 x 13`` with ``even``) or a hole longer than a third of a period (its phase
+    would not be covered). ``even`` adds the ``2 omega`` terms of :func:`_basis` to both models.
     """
+    ncol, nnoise = _NCOL + _NEVEN * even, _NCOL_NOISE + _NEVEN * even
     k = centres.size
     lo = np.searchsorted(t, centres - half, side="left")
     hi = np.searchsorted(t, centres + half, side="left")
     nn = hi - lo
     dt_med = float(np.median(np.diff(t)))
-    need = max(3 * _NCOL_NOISE, int(0.5 * 2.0 * half / dt_med))
+    need = max(3 * nnoise, int(0.5 * 2.0 * half / dt_med))
     L = max(int(nn.max()) if k else 0, 1)
     idx = lo[:, None] + np.arange(L)[None, :]
     mask = idx < hi[:, None]
@@ -229,23 +249,23 @@ def _fit_windows(
     hole = np.maximum(inner, np.maximum(first, last))
     ok = (nn >= need) & (hole <= period / 3.0)
     w = mask & ok[:, None]
-    F = _basis(tt.ravel(), omega, 2.0 * half).reshape(k, L, _NCOL_NOISE) * w[..., None]
+    F = _basis(tt.ravel(), omega, 2.0 * half, even).reshape(k, L, nnoise) * w[..., None]
     seg = xy[idx] * w[..., None]  # (k, L, 2)
     G9 = np.einsum("kli,klj->kij", F, F)
     b9 = np.einsum("kli,klc->kic", F, seg)
     yy = np.einsum("klc,klc->kc", seg, seg)
-    eye = np.eye(_NCOL_NOISE)
+    eye = np.eye(nnoise)
     G9[~ok] = eye  # keep the batched solves regular; these windows are discarded
-    G7 = G9[:, :_NCOL, :_NCOL]
+    G7 = G9[:, :ncol, :ncol]
     inv7 = np.linalg.inv(G7)
-    coef7 = inv7 @ b9[:, :_NCOL, :]
+    coef7 = inv7 @ b9[:, :ncol, :]
     coef9 = np.linalg.solve(G9, b9)
     # residual sums of squares of least-squares fits: y.y - coef.b
-    rss7 = np.maximum(yy - np.einsum("kic,kic->kc", coef7, b9[:, :_NCOL, :]), 0.0)
+    rss7 = np.maximum(yy - np.einsum("kic,kic->kc", coef7, b9[:, :ncol, :]), 0.0)
     rss9 = np.maximum(yy - np.einsum("kic,kic->kc", coef9, b9), 0.0)
     with np.errstate(divide="ignore", invalid="ignore"):
-        s2 = rss7 / (nn - _NCOL)[:, None]
-        noise2 = rss9 / (nn - _NCOL_NOISE)[:, None]
+        s2 = rss7 / (nn - ncol)[:, None]
+        noise2 = rss9 / (nn - nnoise)[:, None]
     M = np.transpose(coef7[:, 1:3, :], (0, 2, 1)).copy()  # rows x, y; columns A (cos), B (sin)
     off = coef7[:, 0, :].copy()
     cov = inv7[:, 1:3, 1:3]
@@ -258,7 +278,11 @@ def _fit_windows(
     az[~ok] = np.nan
     env = np.sqrt(np.sum(np.where(ok[:, None, None], M, 0.0) ** 2, axis=(1, 2)))
     env[~ok] = np.nan
-    return _Fits(centres, M, off, az, sigma, env, np.sqrt(noise2), nn)
+    amp2 = None
+    if even:
+        amp2 = np.sqrt(np.sum(coef7[:, _NCOL : _NCOL + 2, :] ** 2, axis=(1, 2)))  # at t_c
+        amp2[~ok] = np.nan
+    return _Fits(centres, M, off, az, sigma, env, np.sqrt(noise2), nn, amp2)
 
 
 def _unwrap_robust(az: NDArray, sigma: NDArray) -> NDArray:
