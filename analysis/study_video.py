@@ -40,6 +40,17 @@ from swingspring_mj.measure._files import measure_file
 from swingspring_mj.measure._tracked import measure_arrays
 
 
+def _truth_only(run, cam, video: Path, duration: float) -> sv.RenderedClip:
+    """The truth of a clip rendered earlier (same times and trajectory), without drawing it."""
+    from scipy.interpolate import CubicHermiteSpline
+
+    t = sv.frame_times(duration, 30.0, 0.1)
+    world = CubicHermiteSpline(run.t, run.pos, run.vel)(t)
+    radius = cam.K[0, 0] * 0.012 / cam.depth(world)
+    ok = np.ones(t.size, bool)
+    return sv.RenderedClip(video, t, cam.project(world), world, radius, cam, "reused", ok)
+
+
 def _truth(clip: sv.RenderedClip, end: float | None):
     sel = np.ones(clip.t.size, bool) if end is None else clip.t <= end
     with warnings.catch_warnings():
@@ -112,13 +123,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", required=True, help="folder for the clips, CSVs and results.json")
     ap.add_argument("--duration", type=float, default=300.0, help="clip length, s (300)")
     ap.add_argument("--leak-only", action="store_true", help="only the bounce-leak check")
+    ap.add_argument("--reuse", action="store_true", help="track the clips already in --out")
     args = ap.parse_args(argv)
     print("bounce leak of an oblique camera (true x, y + z cot(elevation), 0.1 mm noise):")
     leak = bounce_leak(args.duration)
     base = leak[0]["measured_deg"]
     for r in leak:
-        print(f"  {r['leak']:18s} {r['measured_deg']:9.4f} +- {r['stated_stderr_deg']:.4f} deg "
-              f"(change {r['measured_deg'] - base:+.4f}), noise estimate {r['noise_mm']:.3f} mm")
+        print(
+            f"  {r['leak']:18s} {r['measured_deg']:9.4f} +- {r['stated_stderr_deg']:.4f} deg "
+            f"(change {r['measured_deg'] - base:+.4f}), noise estimate {r['noise_mm']:.3f} mm"
+        )
     if args.leak_only:
         return 0
     out = Path(args.out)
@@ -139,16 +153,19 @@ def main(argv: list[str] | None = None) -> int:
         video = out / f"{name}.mp4"
         t0 = time.perf_counter()
         ball = sv.Ball() if name == "oblique" else sv.Ball(colour=(60, 210, 235))
-        clip = sv.render_clip(
-            run,
-            cam,
-            video,
-            duration=args.duration,
-            fps=30.0,
-            jitter=0.1,
-            ball=ball,
-            plane_marks=grid if name == "oblique" else None,
-        )
+        if args.reuse and video.exists():
+            clip = _truth_only(run, cam, video, args.duration)
+        else:
+            clip = sv.render_clip(
+                run,
+                cam,
+                video,
+                duration=args.duration,
+                fps=30.0,
+                jitter=0.1,
+                ball=ball,
+                plane_marks=grid if name == "oblique" else None,
+            )
         print(
             f"{name}: rendered {clip.t.size} frames in {time.perf_counter() - t0:.0f} s "
             f"({clip.encoder}), ball radius {clip.radius_px.mean():.1f} px"

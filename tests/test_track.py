@@ -291,3 +291,27 @@ def test_out_exists_without_force(short, tmp_path, capsys):
     with pytest.warns(UserWarning, match="x, y are image pixels"):
         assert main(["track", str(short["ok"].path), "--out", str(out), "--force"]) == 0
     assert out.read_text().startswith("# swingspring track")
+
+
+def test_bounce_seen_by_an_oblique_camera_is_fitted():
+    """An oblique camera adds z cot(elevation) to the apparent horizontal motion: the swing is
+    still found (not the bounce), the azimuth unbiased, the errors and noise not inflated."""
+    from scipy.interpolate import CubicHermiteSpline
+
+    params = lab_spring()
+    run = clean_run(params, lab_state(params), 151.0)
+    t = np.arange(0.0, 150.0, 1.0 / 30.0)
+    x, y, z = CubicHermiteSpline(run.t, run.pos, run.vel)(t).T
+    rng = np.random.default_rng(4)
+    x, y = x + rng.normal(0, 1e-4, t.size), y + rng.normal(0, 1e-4, t.size)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        plain = measure_arrays(t, x, y)
+        leak = measure_arrays(t, x, y + z / np.tan(np.radians(30.0)))
+    assert not any("twice the swing frequency" in w for w in plain.warnings)
+    assert any("twice the swing frequency" in w for w in leak.warnings)
+    assert leak.swing_frequency_hz == pytest.approx(plain.swing_frequency_hz, rel=1e-3)
+    err = leak.precession_per_cycle_deg - plain.precession_per_cycle_deg
+    assert abs(err) < 3 * leak.precession_per_cycle_stderr_deg
+    assert leak.precession_per_cycle_stderr_deg < 4 * plain.precession_per_cycle_stderr_deg
+    assert leak.noise_m < 2 * plain.noise_m
