@@ -140,6 +140,8 @@ def run(args: argparse.Namespace) -> int:
     roi = _ints(args.roi, 4, "roi", "roi") if args.roi is not None else None
     if not (math.isfinite(args.max_reprojection) and args.max_reprojection > 0):
         raise InputError(f"--max-reprojection {args.max_reprojection!r}: give a number of px > 0")
+    if args.threads is not None and not 1 <= args.threads <= 64:
+        raise InputError(f"--threads {args.threads}: give 1 to 64 decoder threads")
     points = read_plane_points(args.plane_points) if args.plane_points else None
     camera = load_calibration(args.camera) if args.camera else None
     reader = VideoReader(args.video, start=args.start, end=args.end, threads=args.threads)
