@@ -7,8 +7,9 @@
    renderer (:mod:`swingspring_mj.analysis.synth_video`: floor camera, 30 fps, H.264 crf 23,
    motion blur, noise) in a temporary folder.
 2. Tracks it in this process with one decoder thread and ``cv2.setNumThreads(1)`` (one core),
-   twice; prints the better rate, frames/s (decoding included, the colour choice's extra
-   decoding of the first 3 s included).
+   twice; prints the better rate in frames per CPU second (decoding included, the colour
+   choice's extra decoding of the first 3 s included). CPU time, not wall time, so a shared
+   machine gives the figure of one free core.
 3. Loops the clip into a ``--minutes`` clip (ffmpeg stream copy, no re-encoding) and tracks it
    with ``swingspring track`` in a fresh process; prints that process's peak resident memory
    (``ru_maxrss`` of the child) and its rate.
@@ -51,10 +52,10 @@ def _track_rate(path: Path) -> tuple[float, int]:
     cv2.setNumThreads(1)
     reader = VideoReader(path, threads=1)
     pm = pixel_map(width=reader.width, height=reader.height, scale=6.8e-4, view="up")
-    start = time.perf_counter()
+    start = time.process_time()  # CPU time of this one thread: the rate of one free core
     result = track_video(reader, pm)
-    wall = time.perf_counter() - start
-    return result.frames_read / wall, result.frames_found
+    cpu = time.process_time() - start
+    return result.frames_read / cpu, result.frames_found
 
 
 def _loop(path: Path, minutes: float) -> Path:
@@ -104,8 +105,8 @@ def main(argv: list[str] | None = None) -> int:
         rates = [_track_rate(clip) for _ in range(2)]
         out["frames_per_s_one_core"] = max(r for r, _ in rates)
         print(
-            f"tracking      {out['frames_per_s_one_core']:.0f} frames/s (one core, 960x720, "
-            f"H.264 decoding included; {rates[0][1]} frames found)"
+            f"tracking      {out['frames_per_s_one_core']:.0f} frames per CPU second (one core, "
+            f"960x720, H.264 decoding included; {rates[0][1]} frames found)"
         )
         long = _loop(clip, args.minutes)
         before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss

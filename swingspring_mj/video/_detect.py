@@ -76,12 +76,25 @@ class ColourModel:
 
     def d2(self, bgr: NDArray[np.uint8]) -> NDArray[np.float32]:
         """Squared Mahalanobis distance of each pixel of a BGR image ``(h, w, 3)``."""
+        return self.d2_and_lab(bgr)[0]
+
+    def d2_and_lab(self, bgr: NDArray[np.uint8]) -> tuple[NDArray[np.float32], NDArray]:
+        """:meth:`d2` and the image in Lab (``uint8``, for the contrast)."""
         import cv2
 
-        lab = cv2.cvtColor(bgr, cv2.COLOR_BGR2Lab).astype(np.float32)
-        lab -= self.mean.astype(np.float32)
-        q = lab @ self.inv_cov.astype(np.float32)
-        return np.einsum("hwc,hwc->hw", q, lab)
+        lab8 = cv2.cvtColor(bgr, cv2.COLOR_BGR2Lab)
+        # whitened: z = L^T (lab - mean) with inv_cov = L L^T, so d2 = |z|^2
+        z = cv2.transform(lab8.astype(np.float32), self._whiten, None)
+        return cv2.multiply(z, z).sum(axis=2), lab8
+
+    @property
+    def _whiten(self) -> NDArray[np.float32]:
+        w = self.__dict__.get("_w")
+        if w is None:
+            L = np.linalg.cholesky(self.inv_cov)
+            w = np.hstack([L.T, -(L.T @ self.mean)[:, None]]).astype(np.float32)
+            object.__setattr__(self, "_w", w)
+        return w
 
     @classmethod
     def from_rgb(cls, rgb: tuple[int, int, int]) -> ColourModel:
@@ -221,7 +234,8 @@ class BobDetector:
             return None
         area = self._median_area() or 400.0
         radius = math.sqrt(area / math.pi)
-        half = 3.0 * radius + 12.0 + 0.5 * math.hypot(vu, vv) * h
+        # the prediction errs by the change of velocity over one frame (a few px for a lab swing)
+        half = 2.0 * radius + 8.0 + 0.25 * math.hypot(vu, vv) * h
         return ua + vu * h, va + vv * h, half
 
     def _clip_box(self, x0: float, y0: float, x1: float, y1: float) -> tuple[int, int, int, int]:
@@ -287,7 +301,7 @@ class BobDetector:
         if x1 - x0 < 3 or y1 - y0 < 3:
             return None
         crop = frame[y0:y1, x0:x1]
-        d2 = self.colour.d2(crop)
+        d2, lab = self.colour.d2_and_lab(crop)
         mask = (d2 < D2_FULL).astype(
             np.uint8
         )  # the core: a dark spring next to a shaded limb stays out
@@ -322,7 +336,7 @@ class BobDetector:
         lmax, lmin = tr / 2.0 + disc, max(tr / 2.0 - disc, 0.0)
         roundness = math.sqrt(lmin / lmax) if lmax > 0 else 0.0
         area = float(m["m00"])
-        contrast = self._contrast(crop, labels == i)
+        contrast = self._contrast(lab, labels == i, stats[i, :4])
         med = self._median_area()
         area_ok = med is None or (med / AREA_FACTOR <= area <= med * AREA_FACTOR)
         size_q = 1.0 if med is None else min(area / med, med / area)
@@ -339,15 +353,18 @@ class BobDetector:
         )
 
     @staticmethod
-    def _contrast(crop: NDArray[np.uint8], inside: NDArray[np.bool_]) -> float:
-        """Lab distance between the blob's mean colour and a ring around it."""
+    def _contrast(lab: NDArray[np.uint8], inside: NDArray[np.bool_], box: NDArray) -> float:
+        """Lab distance between the blob's mean colour and a ring 2-3 px around it."""
         import cv2
 
-        ins = inside.astype(np.uint8)
+        bx, by, bw, bh = (int(v) for v in box)
+        x0, y0 = max(bx - 4, 0), max(by - 4, 0)
+        x1, y1 = min(bx + bw + 4, lab.shape[1]), min(by + bh + 4, lab.shape[0])
+        ins = inside[y0:y1, x0:x1].astype(np.uint8)
         ring = cv2.dilate(ins, np.ones((7, 7), np.uint8)) - cv2.dilate(ins, np.ones((3, 3)))
-        if ring.sum() == 0 or ins.sum() == 0:
+        if not ring.any() or not ins.any():
             return 0.0
-        lab = cv2.cvtColor(crop, cv2.COLOR_BGR2Lab).astype(np.float32)
-        a = lab[ins.astype(bool)].mean(axis=0)
-        b = lab[ring.astype(bool)].mean(axis=0)
+        sub = lab[y0:y1, x0:x1].astype(np.float32)
+        a = sub[ins.astype(bool)].mean(axis=0)
+        b = sub[ring.astype(bool)].mean(axis=0)
         return float(np.linalg.norm(a - b))
