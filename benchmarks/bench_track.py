@@ -12,7 +12,7 @@
    machine gives the figure of one free core.
 3. Loops the clip into a ``--minutes`` clip (ffmpeg stream copy, no re-encoding) and tracks it
    with ``swingspring track`` in a fresh process; prints that process's peak resident memory
-   (``ru_maxrss`` of the child) and its rate.
+   (its own ``ru_maxrss``).
 """
 
 from __future__ import annotations
@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import resource
 import subprocess
 import sys
 import tempfile
@@ -109,30 +108,21 @@ def main(argv: list[str] | None = None) -> int:
             f"960x720, H.264 decoding included; {rates[0][1]} frames found)"
         )
         long = _loop(clip, args.minutes)
-        before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-        t0 = time.perf_counter()
-        subprocess.run(
-            [
-                sys.executable,
-                "-m",
-                "swingspring_mj",
-                "track",
-                str(long),
-                "--out",
-                str(folder / "long.csv"),
-                "--scale",
-                "6.8e-4",
-                "--view",
-                "up",
-                "--threads",
-                "1",
-            ],
-            check=True,
-            stdout=subprocess.DEVNULL,
+        # the child reports its own peak (RUSAGE_CHILDREN would include the ffmpeg encoder's)
+        code = (
+            "import resource, sys; from swingspring_mj.cli import main; "
+            "status = main(sys.argv[1:]); "
+            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr); "
+            "sys.exit(status)"
         )
+        t0 = time.perf_counter()
+        proc = subprocess.run(
+            [sys.executable, "-c", code, "track", str(long), "--out", str(folder / "long.csv"),
+             "--scale", "6.8e-4", "--view", "up", "--threads", "1"],
+            check=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+        )  # fmt: skip
         wall = time.perf_counter() - t0
-        peak_kib = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-        out["peak_memory_mb_10min"] = max(peak_kib, before) / 1024.0
+        out["peak_memory_mb_10min"] = int(proc.stderr.strip().splitlines()[-1]) / 1024.0
         out["wall_s_10min"] = wall
         print(
             f"{args.minutes:g}-minute clip: peak memory {out['peak_memory_mb_10min']:.0f} MB "
