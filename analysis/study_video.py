@@ -27,6 +27,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import subprocess
+import sys
 import time
 import warnings
 from pathlib import Path
@@ -35,7 +37,6 @@ import numpy as np
 
 from swingspring_mj.analysis import synth_video as sv
 from swingspring_mj.analysis.make_tracked_sample import clean_run, lab_spring, lab_state
-from swingspring_mj.cli import main as cli_main
 from swingspring_mj.measure._files import measure_file
 from swingspring_mj.measure._tracked import measure_arrays
 
@@ -190,7 +191,22 @@ def main(argv: list[str] | None = None) -> int:
             csv = out / f"{label}.csv"
             extra = [] if end is None else ["--end", f"{end:g}"]
             t0 = time.perf_counter()
-            status = cli_main(["track", str(video), "--out", str(csv), "--force", *opts, *extra])
+            # the command as a user runs it (a fresh process: its memory and time are its own)
+            status = subprocess.run(
+                [
+                    sys.executable,
+                    "-m",
+                    "swingspring_mj",
+                    "track",
+                    str(video),
+                    "--out",
+                    str(csv),
+                    "--force",
+                    *opts,
+                    *extra,
+                ],
+                check=False,
+            ).returncode
             if status != 0:
                 raise SystemExit(f"track failed on {label}")
             rows.append(_row(label, csv, clip, end, time.perf_counter() - t0))

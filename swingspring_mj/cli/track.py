@@ -176,7 +176,7 @@ def run(args: argparse.Namespace) -> int:
                     ) from None
                 summary["overlay_note"] = f"no swing plane drawn: {exc}"
         if args.overlay:
-            from swingspring_mj.video._overlay import write_overlay
+            from swingspring_mj.analysis.movies.track_overlay import write_overlay
 
             write_overlay(reader, args.overlay, result, measured, force=args.force)
     for w in result.warnings:

@@ -1,5 +1,6 @@
-"""The ``--overlay`` movie: the video with the detected centre, the fitted swing plane and its
-azimuth drawn on every frame.
+"""The ``swingspring track --overlay`` movie: the video with the detected centre, the fitted
+swing plane and its azimuth drawn on every frame (in the harness, beside the other movies: it
+uses their writer).
 
 The swing plane is the measurement's windowed ellipse (``series_azimuth_deg`` at
 ``series_t``, centred on the estimated rest position, half-length the swing envelope),
@@ -15,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from swingspring_mj.analysis.movies._video import check_movie_request, open_video_writer
 from swingspring_mj.video._reader import VideoReader
 from swingspring_mj.video._track import TrackResult
 
@@ -33,8 +35,6 @@ def write_overlay(
 ) -> int:
     """Write the overlay movie to ``path`` (``.mp4``); returns the frames written."""
     import cv2
-
-    from swingspring_mj.analysis.movies._video import check_movie_request, open_video_writer
 
     w, h = reader.width + reader.width % 2, reader.height + reader.height % 2
     request = check_movie_request(path, width=w, height=h, force=force)
