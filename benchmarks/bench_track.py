@@ -12,7 +12,7 @@
    machine gives the figure of one free core.
 3. Loops the clip into a ``--minutes`` clip (ffmpeg stream copy, no re-encoding) and tracks it
    with ``swingspring track`` in a fresh process; prints that process's peak resident memory
-   (its own ``ru_maxrss``).
+   (``VmHWM``, Linux).
 """
 
 from __future__ import annotations
@@ -108,11 +108,14 @@ def main(argv: list[str] | None = None) -> int:
             f"960x720, H.264 decoding included; {rates[0][1]} frames found)"
         )
         long = _loop(clip, args.minutes)
-        # the child reports its own peak (RUSAGE_CHILDREN would include the ffmpeg encoder's)
+        # the child reports its own peak, VmHWM of its address space: ru_maxrss would count the
+        # ffmpeg encoder (RUSAGE_CHILDREN) or this process's memory at the fork (Linux keeps it
+        # across exec)
         code = (
-            "import resource, sys; from swingspring_mj.cli import main; "
+            "import sys; from swingspring_mj.cli import main; "
             "status = main(sys.argv[1:]); "
-            "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss, file=sys.stderr); "
+            "hwm = [ln for ln in open('/proc/self/status') if ln.startswith('VmHWM')]; "
+            "print(hwm[0].split()[1], file=sys.stderr); "
             "sys.exit(status)"
         )
         t0 = time.perf_counter()
