@@ -529,14 +529,17 @@ def _even_component(
 ) -> float | None:
     """Median amplitude (m) of a component of ``x, y`` at twice the swing frequency, when it
     stands out (module docstring, "Bounce seen in x, y"); None when there is none."""
-    even, _ = _windowed_series(t, xy, omega, window_periods, even=True)
-    good = np.isfinite(even.env) & np.isfinite(fits.env)
+    # every fourth window (two swing periods apart) is enough to see it, at a quarter the cost
+    per = 2.0 * math.pi / omega
+    centres = fits.tc[::4]
+    even = _fit_windows(t, xy, centres, 0.5 * window_periods * per, omega, per, True)
+    good = np.isfinite(even.env) & np.isfinite(fits.env[::4])
     if good.sum() < 10 or even.even is None:
         return None
     amp = float(np.median(even.even[good]))
     noise = float(np.nanmedian(fits.rms))
-    floor = EVEN_NOISE_FACTOR * noise * math.sqrt(8.0 / float(np.median(fits.n[good])))
-    if amp > max(floor, EVEN_FRACTION * float(np.median(fits.env[good]))):
+    floor = EVEN_NOISE_FACTOR * noise * math.sqrt(8.0 / float(np.median(fits.n[::4][good])))
+    if amp > max(floor, EVEN_FRACTION * float(np.median(fits.env[::4][good]))):
         return amp
     return None
 
