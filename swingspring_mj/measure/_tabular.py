@@ -33,6 +33,9 @@ placeholder (the paper's) that the measurement does not use.
 
 from __future__ import annotations
 
+import codecs
+import io
+import itertools
 import os
 import re
 import zipfile
@@ -114,18 +117,61 @@ def _sniff(line: str) -> str | None:
     return None
 
 
-def _read_lines(path: Path) -> list[str]:
+def _read_text(path: Path) -> tuple[bytes, str, str]:
+    """The file's bytes, their text and its encoding (UTF-8, a BOM dropped, else Latin-1);
+    binary refused."""
     raw = read_input_bytes(path, "trajectory file", MAX_TABLE_BYTES)
     if b"\0" in raw[:4096]:
         raise InputError(
             f"{str(path)!r} is not a trajectory: it is binary, not a text table; give a .npz "
             "written by swingspring or a CSV/TSV with a header such as t,x,y"
         )
+    return raw, *_decode(raw)
+
+
+def _decode(raw: bytes) -> tuple[str, str]:
     try:
-        text = raw.decode("utf-8-sig")
+        return raw.decode("utf-8-sig"), "utf-8"
     except UnicodeDecodeError:
-        text = raw.decode("latin-1")
-    return text.splitlines()
+        return raw.decode("latin-1"), "latin-1"
+
+
+def _body(lines: list[str], start: int = 0) -> list[tuple[int, str]]:
+    """``(line number, line)`` of the lines that are neither blank nor ``#`` comments."""
+    return [
+        (start + i + 1, ln)
+        for i, ln in enumerate(lines)
+        if ln.strip() and not ln.lstrip().startswith("#")
+    ]
+
+
+#: Line breaks of :meth:`str.splitlines` that the C reader does not take (``\r`` and ``\r\n``
+#: it is given as ``\n``), encoded: a table holding one is read line by line.
+_OTHER_BREAKS = "\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029"
+_OTHER_BREAKS_UTF8 = tuple(c.encode("utf-8") for c in _OTHER_BREAKS)
+_OTHER_BREAKS_LATIN1 = tuple(c.encode("latin-1") for c in _OTHER_BREAKS[:6])
+#: First chunk of the text searched for the header and the first data row (doubled as needed).
+_HEAD_CHARS = 1 << 16
+
+
+def _head(text: str) -> tuple[list[tuple[int, str]], list[int]]:
+    """The body lines (:func:`_body`) of the start of ``text``: up to its first row of numbers
+    and at least three lines (what :func:`_locate_table` reads; all lines when that is not
+    found earlier), and their offsets in ``text``.
+
+    The start is cut after a ``\n``, so its lines are the first lines of ``text.splitlines()``.
+    """
+    size = _HEAD_CHARS
+    while True:
+        end = text.rfind("\n", 0, size) + 1 if size < len(text) else len(text)
+        whole = end <= 0 or end >= len(text)
+        start = text if whole else text[:end]
+        lines = start.splitlines()
+        offsets = [0, *itertools.accumulate(len(pc) for pc in start.splitlines(keepends=True))]
+        body = _body(lines)
+        if whole or (len(body) >= 3 and _scan(body)[2] is not None):
+            return body, [offsets[i - 1] for i, _ in body]
+        size *= 2
 
 
 def _named_column(
@@ -250,10 +296,8 @@ def _is_row(toks: list[str]) -> bool:
     )
 
 
-def _locate_table(
-    body: list[tuple[int, str]], path: Path
-) -> tuple[str | None, bool, list[str] | None, int]:
-    """Delimiter, decimal comma, header (or None) and index in ``body`` of the first data row."""
+def _scan(body: list[tuple[int, str]]) -> tuple[str | None, bool, int | None]:
+    """Delimiter, decimal comma and index in ``body`` of the first data row (None if none)."""
     # from a line that is data in any layout (a title line above the header has no delimiter)
     delim = _sniff(body[min(2, len(body) - 1)][1])
     decimal_comma = False
@@ -263,8 +307,18 @@ def _locate_table(
             decimal_comma = True
             toks = [tok.replace(",", ".") for tok in toks]
         if _is_row(toks):
-            header = _split(body[k - 1][1], delim) if k > 0 else None
-            return delim, decimal_comma, header, k
+            return delim, decimal_comma, k
+    return delim, decimal_comma, None
+
+
+def _locate_table(
+    body: list[tuple[int, str]], path: Path
+) -> tuple[str | None, bool, list[str] | None, int]:
+    """Delimiter, decimal comma, header (or None) and index in ``body`` of the first data row."""
+    delim, decimal_comma, k = _scan(body)
+    if k is not None:
+        header = _split(body[k - 1][1], delim) if k > 0 else None
+        return delim, decimal_comma, header, k
     if len(body) == 1:
         raise InputError(
             f"{str(path)!r} holds a header ({body[0][1].strip()[:60]}) but no data rows: give a "
@@ -305,9 +359,19 @@ def _parse_rows(
     return {role: data[:, c] for c, role in enumerate(order)}
 
 
-def _check_times(t: np.ndarray, linenos: np.ndarray, scale: float, unit: str, path: Path) -> None:
-    """Enough rows, and times that increase strictly (``t`` in s, shown in the file's unit)."""
+class _NeedLines(Exception):
+    """A row must be named by its line number, which the C reader does not keep: the table is
+    read again line by line (:func:`_parse_rows`), which raises the error with the lines."""
+
+
+def _check_times(
+    t: np.ndarray, linenos: np.ndarray | None, scale: float, unit: str, path: Path
+) -> None:
+    """Times that increase strictly (``t`` in s, shown in the file's unit); ``linenos`` the
+    rows' line numbers (None: :class:`_NeedLines` instead of an error)."""
     d = np.diff(t)
+    if np.any(d <= 0.0) and linenos is None:
+        raise _NeedLines
     if np.any(d == 0.0):
         i = int(np.argmax(d == 0.0))
         raise InputError(
@@ -323,11 +387,14 @@ def _check_times(t: np.ndarray, linenos: np.ndarray, scale: float, unit: str, pa
 
 
 def _frames(
-    col: dict[str, np.ndarray], linenos: np.ndarray, t_scale: float, path: Path
+    col: dict[str, np.ndarray], linenos: np.ndarray | None, t_scale: float, path: Path
 ) -> tuple[np.ndarray, list[str], np.ndarray, list[str]]:
-    """Rows with a time and every position: their mask, the position roles, times (s), notes."""
+    """Rows with a time and every position: their mask, the position roles, times (s), notes
+    (``linenos`` as in :func:`_check_times`)."""
     t = col["t"]
-    if np.any(~np.isfinite(t)):
+    if not np.all(np.isfinite(t)):
+        if linenos is None:
+            raise _NeedLines
         bad = int(np.argmax(~np.isfinite(t)))
         raise InputError(
             f"line {linenos[bad]} of {str(path)!r} has no time: every row needs a finite t; "
@@ -374,15 +441,14 @@ def read_tabular(
         Unit of the times (default: from the header, else s).
     """
     path = Path(path)
-    lines = _read_lines(path)
+    raw, text, encoding = _read_text(path)
     if isinstance(columns, str):
         columns = [c for c in columns.split(",") if c.strip()]
-    body = [
-        (i + 1, ln) for i, ln in enumerate(lines) if ln.strip() and not ln.lstrip().startswith("#")
-    ]
-    if not body:
+    # the header and the first data row from the start of the text (all of it if need be)
+    head, offsets = _head(text)
+    if not head:
         raise InputError(f"{str(path)!r} is empty: it holds no header and no data rows")
-    delim, decimal_comma, header, first = _locate_table(body, path)
+    delim, decimal_comma, header, first = _locate_table(head, path)
     roles, header_units = _resolve_columns(header, columns, path)
     names = {
         r: (header[i] if header is not None and i < len(header) else None) for r, i in roles.items()
@@ -390,10 +456,87 @@ def read_tabular(
     t_scale, t_unit = _scale("time", time_units, header_units.get("t"), names.get("t"), path)
     if units is not None:
         _scale("length", units, None)
-    rows = body[first:]
+    fast = _parse_fast(raw, text, encoding, offsets[first], roles, delim, decimal_comma)
+    del text
+    if fast is not None:
+        del raw  # the columns are all that is needed now (2M rows: 50 MB of text)
+        try:
+            return _assemble(
+                path, fast, None, roles, columns, header, header_units, units, t_scale, t_unit
+            )
+        except _NeedLines:
+            raw = read_input_bytes(path, "trajectory file", MAX_TABLE_BYTES)
+    # line by line: every cell checked, empty cells read as missing, bad rows named by line
+    rows = _body(_decode(raw)[0].splitlines())[first:]
+    del raw
     col = _parse_rows(rows, roles, delim, decimal_comma, path)
-    present, pos_roles, t, notes = _frames(col, np.array([ln for ln, _ in rows]), t_scale, path)
-    _check_times(t, np.array([ln for ln, _ in rows])[present], t_scale, t_unit, path)
+    linenos = np.array([ln for ln, _ in rows])
+    return _assemble(
+        path, col, linenos, roles, columns, header, header_units, units, t_scale, t_unit
+    )
+
+
+def _parse_fast(
+    raw: bytes,
+    text: str,
+    encoding: str,
+    start: int,
+    roles: dict[str, int],
+    delim: str | None,
+    decimal_comma: bool,
+) -> dict[str, np.ndarray] | None:
+    """The chosen columns from the first data row on (``text[start:]``) by numpy's C reader,
+    or None when it cannot read them exactly as :func:`_parse_rows` would.
+
+    The C reader converts numbers as ``float()`` does (correctly rounded, ``nan``/``inf``) but
+    refuses every cell it cannot convert: empty or ``NA`` cells, quotes, comments and blank
+    lines inside the table, short rows. Those tables, rarer and smaller, are read line by line.
+    """
+    # the bytes from the first data row: the encoding's length of the text before it
+    skip = len(text[:start].encode(encoding))
+    if encoding == "utf-8" and raw.startswith(codecs.BOM_UTF8):
+        skip += len(codecs.BOM_UTF8)
+    breaks = _OTHER_BREAKS_UTF8 if encoding == "utf-8" else _OTHER_BREAKS_LATIN1
+    if any(raw.find(b, skip) >= 0 for b in breaks):
+        return None
+    data = raw[skip:].replace(b",", b".") if decimal_comma else raw
+    stream = io.BytesIO(data)
+    if not decimal_comma:
+        stream.seek(skip)
+    used = sorted(set(roles.values()))
+    try:
+        # universal newlines: \r\n and \r end a line, as for str.splitlines
+        arr = np.loadtxt(
+            io.TextIOWrapper(stream, encoding=encoding, newline=None),
+            delimiter=delim,
+            comments=None,
+            usecols=used,
+            ndmin=2,
+            dtype=np.float64,
+        )
+    except (ValueError, TypeError, IndexError):
+        return None
+    return {role: arr[:, used.index(i)] for role, i in roles.items()}
+
+
+def _assemble(
+    path: Path,
+    col: dict[str, np.ndarray],
+    linenos: np.ndarray | None,
+    roles: dict[str, int],
+    columns: Sequence[str] | None,
+    header: list[str] | None,
+    header_units: dict[str, str | None],
+    units: str | None,
+    t_scale: float,
+    t_unit: str,
+) -> Trajectory:
+    """The :class:`Trajectory` of the parsed columns (``linenos``: as in :func:`_check_times`)."""
+    names = {
+        r: (header[i] if header is not None and i < len(header) else None) for r, i in roles.items()
+    }
+    present, pos_roles, t, notes = _frames(col, linenos, t_scale, path)
+    _check_times(t, None if linenos is None else linenos[present], t_scale, t_unit, path)
     n = t.size
     pos = np.full((n, 3), np.nan)
     used_units: dict[str, str] = {"t": t_unit}

@@ -145,16 +145,6 @@ def swing_frequency_hz(t: ArrayLike, x: ArrayLike, y: ArrayLike) -> float:
 # --------------------------------------------------------------------------- window fits
 
 
-def _basis(tt: NDArray, omega: float, width: float) -> NDArray:
-    """Design matrix of the windowed model (module docstring, step 3); ``tt = t - t_c``."""
-    ph = omega * tt
-    c, s = np.cos(ph), np.sin(ph)
-    r = tt / width
-    c3 = c * (4.0 * c * c - 3.0)  # cos 3 phi
-    s3 = s * (3.0 - 4.0 * s * s)  # sin 3 phi
-    return np.column_stack([np.ones_like(tt), c, s, r * c, r * s, c3, s3, r * r * c, r * r * s])
-
-
 #: Columns of the azimuth model (the first 7 of :func:`_basis`).
 _NCOL = 7
 #: Columns of the noise model: adds a quadratic change of amplitude and phase within the window,
@@ -203,37 +193,69 @@ def _azimuth_and_error(M: NDArray, covAB: NDArray, s2: NDArray) -> tuple[NDArray
     return az, sigma
 
 
+#: Samples (window x padded length) per block of :func:`_fit_windows`: the blocks' design
+#: matrices stay a few MB whatever the record's length (2M samples: 8M window samples).
+_BLOCK_ROWS = 1 << 17
+
+
+def _basis(tt: NDArray, omega: float, width: float) -> NDArray:
+    """Design matrices of the windowed model (module docstring, step 3), transposed: ``tt =
+    t - t_c`` (s) of a block of windows, shape (k, L) -> (k, 9, L)."""
+    ph = omega * tt
+    c, s = np.cos(ph), np.sin(ph)
+    r = tt / width
+    c3 = c * (4.0 * c * c - 3.0)  # cos 3 phi
+    s3 = s * (3.0 - 4.0 * s * s)  # sin 3 phi
+    return np.stack([np.ones_like(tt), c, s, r * c, r * s, c3, s3, r * r * c, r * r * s], axis=1)
+
+
 def _fit_windows(
-    t: NDArray, xy: NDArray, centres: NDArray, half: float, omega: float, period: float
+    t: NDArray,
+    xy: NDArray,
+    centres: NDArray,
+    half: float,
+    omega: float,
+    period: float,
+    dt_med: float | None = None,
 ) -> _Fits:
-    """Fit every window at once (padded to the longest window, padding weighted 0).
+    """Fit every window (the normal equations of all windows, a block of them at a time,
+    each padded to the longest window with the padding weighted 0).
 
     A window is skipped (NaN) when it has fewer than ``max(3 x 7, half its nominal samples)``
     samples or a hole longer than a third of a period (its phase would not be covered).
+    ``dt_med``: the median sampling interval (s), when the caller has it.
     """
     k = centres.size
     lo = np.searchsorted(t, centres - half, side="left")
     hi = np.searchsorted(t, centres + half, side="left")
     nn = hi - lo
-    dt_med = float(np.median(np.diff(t)))
+    if dt_med is None:
+        dt_med = float(np.median(np.diff(t)))
     need = max(3 * _NCOL_NOISE, int(0.5 * 2.0 * half / dt_med))
     L = max(int(nn.max()) if k else 0, 1)
-    idx = lo[:, None] + np.arange(L)[None, :]
-    mask = idx < hi[:, None]
-    idx = np.minimum(idx, t.size - 1)
-    tt = np.where(mask, t[idx] - centres[:, None], 0.0)
-    # largest hole: between samples inside the window, and from the window's edges
-    inner = np.where(mask[:, 1:], tt[:, 1:] - tt[:, :-1], 0.0).max(axis=1) if L > 1 else 0.0
     first = np.where(nn > 0, t[np.minimum(lo, t.size - 1)] - (centres - half), 2.0 * half)
     last = np.where(nn > 0, (centres + half) - t[np.maximum(hi - 1, 0)], 2.0 * half)
-    hole = np.maximum(inner, np.maximum(first, last))
-    ok = (nn >= need) & (hole <= period / 3.0)
-    w = mask & ok[:, None]
-    F = _basis(tt.ravel(), omega, 2.0 * half).reshape(k, L, _NCOL_NOISE) * w[..., None]
-    seg = xy[idx] * w[..., None]  # (k, L, 2)
-    G9 = np.einsum("kli,klj->kij", F, F)
-    b9 = np.einsum("kli,klc->kic", F, seg)
-    yy = np.einsum("klc,klc->kc", seg, seg)
+    G9 = np.empty((k, _NCOL_NOISE, _NCOL_NOISE))
+    b9 = np.empty((k, _NCOL_NOISE, 2))
+    yy = np.empty((k, 2))
+    ok = np.empty(k, dtype=bool)
+    step = max(1, _BLOCK_ROWS // L)
+    for j0 in range(0, k, step):
+        j = slice(j0, min(j0 + step, k))
+        idx = lo[j, None] + np.arange(L)[None, :]
+        mask = idx < hi[j, None]
+        idx = np.minimum(idx, t.size - 1)
+        tt = np.where(mask, t[idx] - centres[j, None], 0.0)
+        # largest hole: between samples inside the window, and from the window's edges
+        inner = np.where(mask[:, 1:], tt[:, 1:] - tt[:, :-1], 0.0).max(axis=1) if L > 1 else 0.0
+        hole = np.maximum(inner, np.maximum(first[j], last[j]))
+        ok[j] = (nn[j] >= need) & (hole <= period / 3.0)
+        w = mask & ok[j, None]
+        Ft = _basis(tt, omega, 2.0 * half) * w[:, None, :]  # (block, 9, L)
+        seg = xy[idx] * w[..., None]  # (block, L, 2)
+        G9[j] = Ft @ np.swapaxes(Ft, 1, 2)
+        b9[j] = Ft @ seg
+        yy[j] = np.einsum("klc,klc->kc", seg, seg)
     eye = np.eye(_NCOL_NOISE)
     G9[~ok] = eye  # keep the batched solves regular; these windows are discarded
     G7 = G9[:, :_NCOL, :_NCOL]
