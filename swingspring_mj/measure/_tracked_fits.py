@@ -198,15 +198,56 @@ def _azimuth_and_error(M: NDArray, covAB: NDArray, s2: NDArray) -> tuple[NDArray
 _BLOCK_ROWS = 1 << 17
 
 
-def _basis(tt: NDArray, omega: float, width: float) -> NDArray:
-    """Design matrices of the windowed model (module docstring, step 3), transposed: ``tt =
-    t - t_c`` (s) of a block of windows, shape (k, L) -> (k, 9, L)."""
-    ph = omega * tt
-    c, s = np.cos(ph), np.sin(ph)
-    r = tt / width
-    c3 = c * (4.0 * c * c - 3.0)  # cos 3 phi
-    s3 = s * (3.0 - 4.0 * s * s)  # sin 3 phi
-    return np.stack([np.ones_like(tt), c, s, r * c, r * s, c3, s3, r * r * c, r * r * s], axis=1)
+class _Block:
+    """Work arrays of one block of windows (:func:`_fit_windows`), allocated once and reused:
+    fresh arrays of this size cost more in page faults than the arithmetic done in them."""
+
+    def __init__(self, rows: int, length: int) -> None:
+        shape = (rows, length)
+        self.idx = np.empty(shape, dtype=np.intp)
+        self.off = np.empty(shape, dtype=bool)
+        self.tt = np.empty(shape)
+        self.tmp = np.empty(shape)
+        self.r = np.empty(shape)
+        self.dtt = np.empty((rows, max(length - 1, 1)))
+        # the design matrices (transposed) and the two coordinates below them
+        self.A = np.empty((rows, _NCOL_NOISE + 2, length))
+        self.AAt = np.empty((rows, _NCOL_NOISE + 2, _NCOL_NOISE + 2))
+
+    def view(self, rows: int) -> _Block:
+        """The first ``rows`` windows' part of every array (the last, shorter block)."""
+        out = object.__new__(_Block)
+        for name, arr in vars(self).items():
+            setattr(out, name, arr[:rows])
+        return out
+
+
+def _basis(tt: NDArray, off: NDArray, omega: float, width: float, wk: _Block) -> NDArray:
+    """Design matrices of the windowed model (module docstring, step 3), transposed, in
+    ``wk.A[:, :9]``: ``tt = t - t_c`` (s) of a block of windows, shape (k, L) -> (k, 9, L);
+    zero where ``off`` (the padding, where ``tt`` is 0)."""
+    F, tmp, r = wk.A[:, :_NCOL_NOISE], wk.tmp, wk.r
+    c, s = F[:, 1], F[:, 2]
+    np.multiply(tt, omega, out=tmp)  # phi
+    np.cos(tmp, out=c)
+    np.copyto(c, 0.0, where=off)  # every other column is then 0 there too (sin 0 = 0, r = 0)
+    np.sin(tmp, out=s)
+    np.logical_not(off, out=F[:, 0])  # the constant, 1 in the window, 0 in its padding
+    np.divide(tt, width, out=r)
+    np.multiply(r, c, out=F[:, 3])
+    np.multiply(r, s, out=F[:, 4])
+    np.multiply(c, 4.0, out=tmp)  # cos 3 phi = c (4 c c - 3)
+    np.multiply(tmp, c, out=tmp)
+    np.subtract(tmp, 3.0, out=tmp)
+    np.multiply(c, tmp, out=F[:, 5])
+    np.multiply(s, 4.0, out=tmp)  # sin 3 phi = s (3 - 4 s s)
+    np.multiply(tmp, s, out=tmp)
+    np.subtract(3.0, tmp, out=tmp)
+    np.multiply(s, tmp, out=F[:, 6])
+    np.multiply(r, r, out=tmp)
+    np.multiply(tmp, c, out=F[:, 7])
+    np.multiply(tmp, s, out=F[:, 8])
+    return F
 
 
 def _fit_windows(
@@ -238,24 +279,37 @@ def _fit_windows(
     G9 = np.empty((k, _NCOL_NOISE, _NCOL_NOISE))
     b9 = np.empty((k, _NCOL_NOISE, 2))
     yy = np.empty((k, 2))
-    ok = np.empty(k, dtype=bool)
+    ok = (nn >= need) & (first <= period / 3.0) & (last <= period / 3.0)
+    # the padding of every window points one past the samples, at zero positions
+    n = t.size
+    xs = [np.append(xy[:, c], 0.0) for c in range(2)]
+    tx = np.append(t, t[-1])
     step = max(1, _BLOCK_ROWS // L)
+    work = _Block(min(step, k), L)
+    ar = np.arange(L)
     for j0 in range(0, k, step):
         j = slice(j0, min(j0 + step, k))
-        idx = lo[j, None] + np.arange(L)[None, :]
-        mask = idx < hi[j, None]
-        idx = np.minimum(idx, t.size - 1)
-        tt = np.where(mask, t[idx] - centres[j, None], 0.0)
-        # largest hole: between samples inside the window, and from the window's edges
-        inner = np.where(mask[:, 1:], tt[:, 1:] - tt[:, :-1], 0.0).max(axis=1) if L > 1 else 0.0
-        hole = np.maximum(inner, np.maximum(first[j], last[j]))
-        ok[j] = (nn[j] >= need) & (hole <= period / 3.0)
-        w = mask & ok[j, None]
-        Ft = _basis(tt, omega, 2.0 * half) * w[:, None, :]  # (block, 9, L)
-        seg = xy[idx] * w[..., None]  # (block, L, 2)
-        G9[j] = Ft @ np.swapaxes(Ft, 1, 2)
-        b9[j] = Ft @ seg
-        yy[j] = np.einsum("klc,klc->kc", seg, seg)
+        wk = work if j.stop - j0 == step else work.view(j.stop - j0)
+        idx, off, tt, A = wk.idx, wk.off, wk.tt, wk.A
+        np.add(lo[j, None], ar[None, :], out=idx)
+        np.greater_equal(idx, hi[j, None], out=off)
+        np.copyto(idx, n, where=off)
+        np.take(tx, idx, out=tt)
+        np.subtract(tt, centres[j, None], out=tt)
+        np.copyto(tt, 0.0, where=off)
+        # the largest hole between samples inside the window (the edges' holes: above)
+        if L > 1:
+            np.subtract(tt[:, 1:], tt[:, :-1], out=wk.dtt)
+            np.copyto(wk.dtt, 0.0, where=off[:, 1:])
+            ok[j] &= wk.dtt.max(axis=1) <= period / 3.0
+        _basis(tt, off, omega, 2.0 * half, wk)
+        np.take(xs[0], idx, out=A[:, _NCOL_NOISE])
+        np.take(xs[1], idx, out=A[:, _NCOL_NOISE + 1])
+        # one product gives the normal matrix F^T F, the right-hand sides F^T u and u.u
+        np.matmul(A, np.swapaxes(A, 1, 2), out=wk.AAt)
+        G9[j] = wk.AAt[:, :_NCOL_NOISE, :_NCOL_NOISE]
+        b9[j] = wk.AAt[:, :_NCOL_NOISE, _NCOL_NOISE:]
+        yy[j] = np.diagonal(wk.AAt[:, _NCOL_NOISE:, _NCOL_NOISE:], axis1=1, axis2=2)
     eye = np.eye(_NCOL_NOISE)
     G9[~ok] = eye  # keep the batched solves regular; these windows are discarded
     G7 = G9[:, :_NCOL, :_NCOL]
