@@ -52,6 +52,10 @@ class OwnFrequencies:
 def _frozen(a: NDArray | None) -> NDArray | None:
     if a is None:
         return None
+    if isinstance(a, np.ndarray) and a.ndim and a.size and not any(a.strides):
+        # a constant (measured data's NaN velocities): a read-only broadcast of a copy of its
+        # value, not n copies (2M samples: 48 MB)
+        return np.broadcast_to(np.array(a.flat[0], dtype=a.dtype), a.shape)
     a = np.array(a, copy=True)
     a.setflags(write=False)
     return a

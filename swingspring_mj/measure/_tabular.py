@@ -146,10 +146,23 @@ def _body(lines: list[str], start: int = 0) -> list[tuple[int, str]]:
 
 
 #: Line breaks of :meth:`str.splitlines` that the C reader does not take (``\r`` and ``\r\n``
-#: it is given as ``\n``), encoded: a table holding one is read line by line.
+#: it is given as ``\n``): a table holding one is read line by line.
 _OTHER_BREAKS = "\x0b\x0c\x1c\x1d\x1e\x85\u2028\u2029"
-_OTHER_BREAKS_UTF8 = tuple(c.encode("utf-8") for c in _OTHER_BREAKS)
-_OTHER_BREAKS_LATIN1 = tuple(c.encode("latin-1") for c in _OTHER_BREAKS[:6])
+
+
+def _other_breaks(raw: bytes, skip: int, encoding: str) -> bool:
+    """Whether ``raw[skip:]`` holds one of :data:`_OTHER_BREAKS` (single bytes searched
+    first: a search for one byte is many times faster than for a sequence)."""
+    if encoding != "utf-8":
+        return any(raw.find(c.encode("latin-1"), skip) >= 0 for c in _OTHER_BREAKS[:6])
+    if any(raw.find(c.encode(), skip) >= 0 for c in _OTHER_BREAKS[:5]):
+        return True
+    return any(
+        raw.find(c.encode()[:1], skip) >= 0 and raw.find(c.encode(), skip) >= 0
+        for c in _OTHER_BREAKS[5:]
+    )
+
+
 #: First chunk of the text searched for the header and the first data row (doubled as needed).
 _HEAD_CHARS = 1 << 16
 
@@ -456,8 +469,12 @@ def read_tabular(
     t_scale, t_unit = _scale("time", time_units, header_units.get("t"), names.get("t"), path)
     if units is not None:
         _scale("length", units, None)
-    fast = _parse_fast(raw, text, encoding, offsets[first], roles, delim, decimal_comma)
+    # the bytes from the first data row: the encoding's length of the text before it
+    skip = len(text[: offsets[first]].encode(encoding))
+    if encoding == "utf-8" and raw.startswith(codecs.BOM_UTF8):
+        skip += len(codecs.BOM_UTF8)
     del text
+    fast = _parse_fast(raw, skip, encoding, roles, delim, decimal_comma)
     if fast is not None:
         del raw  # the columns are all that is needed now (2M rows: 50 MB of text)
         try:
@@ -478,26 +495,21 @@ def read_tabular(
 
 def _parse_fast(
     raw: bytes,
-    text: str,
+    skip: int,
     encoding: str,
-    start: int,
     roles: dict[str, int],
     delim: str | None,
     decimal_comma: bool,
 ) -> dict[str, np.ndarray] | None:
-    """The chosen columns from the first data row on (``text[start:]``) by numpy's C reader,
-    or None when it cannot read them exactly as :func:`_parse_rows` would.
+    """The chosen columns from the first data row on (``raw[skip:]``, text in ``encoding``) by
+    numpy's C reader, or None when it cannot read them exactly as :func:`_parse_rows` would.
 
     The C reader converts numbers as ``float()`` does (correctly rounded, ``nan``/``inf``) but
-    refuses every cell it cannot convert: empty or ``NA`` cells, quotes, comments and blank
-    lines inside the table, short rows. Those tables, rarer and smaller, are read line by line.
+    refuses every cell it cannot convert: empty or ``NA`` cells, quotes, comments and lines of
+    blanks inside the table (it skips empty lines, as :func:`_body` does), short rows. Those
+    tables, rarer and smaller, are read line by line.
     """
-    # the bytes from the first data row: the encoding's length of the text before it
-    skip = len(text[:start].encode(encoding))
-    if encoding == "utf-8" and raw.startswith(codecs.BOM_UTF8):
-        skip += len(codecs.BOM_UTF8)
-    breaks = _OTHER_BREAKS_UTF8 if encoding == "utf-8" else _OTHER_BREAKS_LATIN1
-    if any(raw.find(b, skip) >= 0 for b in breaks):
+    if _other_breaks(raw, skip, encoding):
         return None
     data = raw[skip:].replace(b",", b".") if decimal_comma else raw
     stream = io.BytesIO(data)
@@ -545,7 +557,7 @@ def _assemble(
             s, u = _scale("length", units, header_units.get(role), names.get(role), path)
             pos[:, k] = col[role][present] * s
             used_units[role] = u
-    vel = np.full((n, 3), np.nan)
+    vel = _nan((n, 3))
     if all(r in col for r in ("vx", "vy", "vz")) and columns is None:
         s, _ = _scale("length", units, header_units.get("x"))
         v = np.column_stack([col["vx"], col["vy"], col["vz"]])[present] * s / t_scale
@@ -565,6 +577,7 @@ def _assemble(
         "units": used_units,
         "reader_warnings": notes,
     }
+    col.clear()  # the parsed table (2M rows: 48 MB) is not needed beside the trajectory
     return _data_trajectory(t, pos, vel, settings)
 
 
@@ -589,7 +602,12 @@ def trajectory_from_arrays(
     if z is not None:
         pos[:, 2] = np.asarray(z, dtype=float)
     settings = {"source": source, "params_known": False, "has_z": z is not None}
-    return _data_trajectory(t, pos, np.full((n, 3), np.nan), settings)
+    return _data_trajectory(t, pos, _nan((n, 3)), settings)
+
+
+def _nan(shape: tuple[int, ...]) -> np.ndarray:
+    """NaN of ``shape``, read-only and without memory per sample (what data do not have)."""
+    return np.broadcast_to(np.nan, shape)
 
 
 def _data_trajectory(
@@ -602,8 +620,8 @@ def _data_trajectory(
         t=t,
         pos=pos,
         vel=vel,
-        energy=np.full(n, np.nan),
-        angular_momentum=np.full(n, np.nan),
+        energy=_nan((n,)),
+        angular_momentum=_nan((n,)),
         engine=DATA_ENGINE,
         params=PAPER_PARAMS,
         initial_state=InitialState(p0, (0.0, 0.0, 0.0)),

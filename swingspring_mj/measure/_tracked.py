@@ -423,13 +423,16 @@ def _coarse_swing(rec: _Record) -> tuple[list[float], NDArray, float, float]:
     record spans too few swings.
     """
     mean_xy = [float(np.mean(rec.x)), float(np.mean(rec.y))]
-    xc, yc = rec.x - mean_xy[0], rec.y - mean_xy[1]
+    xy = np.empty((rec.t.size, 2))  # the centred positions, made once (2M samples: 32 MB)
+    xc, yc = xy[:, 0], xy[:, 1]
+    np.subtract(rec.x, mean_xy[0], out=xc)
+    np.subtract(rec.y, mean_xy[1], out=yc)
     if math.sqrt(float(np.mean(xc * xc + yc * yc))) < 1e-7:
         raise InputError(
             _no_swing_message("no horizontal motion: x and y are constant to 0.1 micrometre", rec.z)
         )
     _check_gaps(rec)
-    f0 = swing_frequency_hz(rec.t, xc, yc)
+    f0 = swing_frequency_hz(rec.t, xc, yc, dt=rec.dt_med)
     period = 1.0 / f0
     per_period = period / rec.dt_med
     if per_period < MIN_SAMPLES_PER_PERIOD:
@@ -451,7 +454,7 @@ def _coarse_swing(rec: _Record) -> tuple[list[float], NDArray, float, float]:
             f"the record lasts {rec.span:.3g} s, only {rec.span / period:.2g} swing periods: a "
             "modulation cycle spans many swings, so record for at least a few minutes"
         )
-    return mean_xy, np.column_stack([xc, yc]), f0, per_period
+    return mean_xy, xy, f0, per_period
 
 
 def _check_gaps(rec: _Record) -> None:
@@ -467,13 +470,14 @@ def _check_gaps(rec: _Record) -> None:
 
 
 def _windowed_series(
-    t: NDArray, xy: NDArray, omega: float, window_periods: float
+    t: NDArray, xy: NDArray, omega: float, window_periods: float, dt_med: float | None = None
 ) -> tuple[_Fits, NDArray]:
-    """The short windows' fits at ``omega`` (rad/s), every half period, and their unwrapping."""
+    """The short windows' fits at ``omega`` (rad/s), every half period, and their unwrapping
+    (``dt_med``: the median sampling interval, s, when known)."""
     per = 2.0 * math.pi / omega
     h = 0.5 * window_periods * per
     centres = np.arange(t[0] + h, t[-1] - h + 1e-12, 0.5 * per)
-    fits = _fit_windows(t, xy, centres, h, omega, per)
+    fits = _fit_windows(t, xy, centres, h, omega, per, dt_med)
     return fits, _unwrap_robust(fits.az, fits.sigma)
 
 
@@ -483,9 +487,9 @@ def _find_swing(rec: _Record, window_periods: float) -> _Swing:
     # at low frame rates a window must span more periods to hold enough samples
     window_periods = max(window_periods, SAMPLES_PER_COLUMN * _NCOL_NOISE / per_period)
     omega = 2.0 * math.pi * f0
-    fits, unwrapped = _windowed_series(rec.t, xy, omega, window_periods)
+    fits, unwrapped = _windowed_series(rec.t, xy, omega, window_periods, rec.dt_med)
     omega = _refine_frequency(fits, unwrapped, omega)
-    fits, unwrapped = _windowed_series(rec.t, xy, omega, window_periods)
+    fits, unwrapped = _windowed_series(rec.t, xy, omega, window_periods, rec.dt_med)
     period = 2.0 * math.pi / omega
     good = np.isfinite(fits.env)
     if good.sum() < 10:
@@ -569,7 +573,7 @@ def _find_cycles(
     if kept.size < 2:
         env_t, env = sw.fits.tc[sw.good], sw.fits.env[sw.good]
         raise InputError(_too_short_message(rec.span, env_t, env, peaks, prominence, cycle0))
-    plate = _fit_windows(rec.t, sw.xy, kept, ph, sw.omega, sw.period)
+    plate = _fit_windows(rec.t, sw.xy, kept, ph, sw.omega, sw.period, rec.dt_med)
     if not np.all(np.isfinite(plate.az)):
         bad = kept[~np.isfinite(plate.az)]
         raise InputError(
@@ -924,9 +928,11 @@ def _too_short_message(
 # --------------------------------------------------------------------------- method choice
 
 
-def _uniform(t: NDArray) -> bool:
-    d = np.diff(t)
-    med = float(np.median(d))
+def _uniform(t: NDArray, d: NDArray | None = None, med: float | None = None) -> bool:
+    """Every interval of ``t`` within ``1e-6`` of the median (``d``, ``med``: the intervals
+    and their median, when known)."""
+    d = np.diff(t) if d is None else d
+    med = float(np.median(d)) if med is None else med
     return bool(np.all(np.abs(d - med) <= 1e-6 * med))
 
 
@@ -994,9 +1000,11 @@ def _issued(result: TrackedResult, warn: bool) -> TrackedResult:
 def _auto_method(traj: Trajectory, windowed: TrackedResult, simulation: bool) -> str:
     """The method rule (module docstring): ``"conic"`` for clean uniformly sampled series that
     are the project's own simulations or densely sampled, else ``"windowed"``."""
-    per_period = (1.0 / windowed.swing_frequency_hz) / float(np.median(np.diff(traj.t)))
+    d = np.diff(traj.t)
+    med = float(np.median(d))
+    per_period = (1.0 / windowed.swing_frequency_hz) / med
     clean = (
-        _uniform(np.asarray(traj.t))
+        _uniform(np.asarray(traj.t), d, med)
         and windowed.settings["noise_to_swing"] < AUTO_CONIC_NOISE
         and (simulation or per_period >= AUTO_CONIC_SAMPLES_PER_PERIOD)
     )

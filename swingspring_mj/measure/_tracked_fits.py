@@ -79,66 +79,97 @@ def _dft_power(t: NDArray, us: list[NDArray], f: float) -> float:
     return float(sum(abs(np.dot(u, e)) ** 2 for u in us))
 
 
+#: Frequency bins whose power is formed at a time in :func:`_peak_frequency`.
+_POWER_CHUNK = 1 << 18
+
+
 def _peak_frequency(
-    t: NDArray, us: list[NDArray], fmin: float, fmax: float, *, refine: bool = True
+    t: NDArray,
+    us: list[NDArray],
+    fmin: float,
+    fmax: float,
+    *,
+    refine: bool = True,
+    dt: float | None = None,
 ) -> float:
     """Frequency (Hz) of the largest spectral peak of ``us`` in ``[fmin, fmax]``.
 
-    The peak of the zero-padded FFT of the data interpolated onto the median interval
-    (parabolic interpolation between bins); with ``refine``, then maximised on the
-    non-uniform DFT of the samples themselves (golden section within +-1 bin).
+    The peak of the zero-padded FFT of the data interpolated onto the median interval ``dt``
+    (s; computed when not given) (parabolic interpolation between bins); with ``refine``, then
+    maximised on the non-uniform DFT of the samples themselves (golden section within +-1 bin).
+    One spectrum buffer is reused for every series and the power formed a chunk at a time
+    (2M samples: an FFT of 2^23 points, 134 MB a spectrum).
     """
-    dt = float(np.median(np.diff(t)))
+    if dt is None:
+        dt = float(np.median(np.diff(t)))
     grid = np.arange(t[0], t[-1], dt)
     if grid.size < 8:
         raise InputError("the record is too short to estimate a frequency")
     nfft = 1 << math.ceil(math.log2(grid.size * 4))
-    power = np.zeros(nfft // 2 + 1)
+    nbin = nfft // 2 + 1
+    power = np.zeros(nbin)
+    spectrum = np.empty(nbin, dtype=complex)
     for u in us:
         ug = np.interp(grid, t, u)
-        power += np.abs(np.fft.rfft(ug - ug.mean(), nfft)) ** 2
-    freqs = np.fft.rfftfreq(nfft, dt)
-    band = (freqs >= fmin) & (freqs <= fmax)
-    if not np.any(band):
+        ug -= ug.mean()
+        np.fft.rfft(ug, nfft, out=spectrum)
+        del ug
+        for a in range(0, nbin, _POWER_CHUNK):
+            part = np.abs(spectrum[a : a + _POWER_CHUNK])
+            part **= 2
+            power[a : a + _POWER_CHUNK] += part
+    del spectrum
+    # the bins' frequencies are i * df (numpy.fft.rfftfreq); the band as a range of bins
+    df = 1.0 / (nfft * dt)
+    lo = max(0, math.ceil(fmin / df) - 1)
+    while lo * df < fmin:
+        lo += 1
+    hi = min(nbin - 1, math.floor(fmax / df) + 1)
+    while hi >= 0 and hi * df > fmax:
+        hi -= 1
+    if lo > hi:
         raise InputError("no frequency band to search: the record is too short")
-    i = int(np.flatnonzero(band)[np.argmax(power[band])])
-    df = freqs[1] - freqs[0]
+    i = lo + int(np.argmax(power[lo : hi + 1]))
     if not refine:
         if 0 < i < power.size - 1:
             a, b, c = np.log(power[i - 1 : i + 2] + 1e-300)
             den = a - 2.0 * b + c
             shift = 0.5 * (a - c) / den if den < 0 else 0.0
-            return float(freqs[i] + np.clip(shift, -0.5, 0.5) * df)
-        return float(freqs[i])
+            return float(i * df + np.clip(shift, -0.5, 0.5) * df)
+        return float(i * df)
     # Golden-section refinement on the samples themselves (no resampling), +-1 bin.
-    lo, hi = max(freqs[i] - df, 1e-9), freqs[i] + df
+    lo_f, hi_f = max(i * df - df, 1e-9), i * df + df
     gr = (math.sqrt(5.0) - 1.0) / 2.0
     uc = [u - u.mean() for u in us]
-    a, b = hi - gr * (hi - lo), lo + gr * (hi - lo)
+    a, b = hi_f - gr * (hi_f - lo_f), lo_f + gr * (hi_f - lo_f)
     pa, pb = _dft_power(t, uc, a), _dft_power(t, uc, b)
     for _ in range(20):
         if pa > pb:
-            hi, b, pb = b, a, pa
-            a = hi - gr * (hi - lo)
+            hi_f, b, pb = b, a, pa
+            a = hi_f - gr * (hi_f - lo_f)
             pa = _dft_power(t, uc, a)
         else:
-            lo, a, pa = a, b, pb
-            b = lo + gr * (hi - lo)
+            lo_f, a, pa = a, b, pb
+            b = lo_f + gr * (hi_f - lo_f)
             pb = _dft_power(t, uc, b)
-    return 0.5 * (lo + hi)
+    return 0.5 * (lo_f + hi_f)
 
 
-def swing_frequency_hz(t: ArrayLike, x: ArrayLike, y: ArrayLike) -> float:
+def swing_frequency_hz(
+    t: ArrayLike, x: ArrayLike, y: ArrayLike, *, dt: float | None = None
+) -> float:
     """Coarse swing frequency of the horizontal motion, Hz (spectral peak of ``x`` and ``y``).
 
-    Searches between 3 cycles per record and the Nyquist frequency of the median interval.
-    :func:`measure_arrays` refines it from the phase of the fitted swing.
+    Searches between 3 cycles per record and the Nyquist frequency of the median interval
+    ``dt`` (s; computed from ``t`` when not given). :func:`measure_arrays` refines it from the
+    phase of the fitted swing.
     """
     t = np.asarray(t, dtype=float)
-    dt = float(np.median(np.diff(t)))
+    if dt is None:
+        dt = float(np.median(np.diff(t)))
     span = float(t[-1] - t[0])
     return _peak_frequency(
-        t, [np.asarray(x, float), np.asarray(y, float)], 3.0 / span, 0.5 / dt, refine=False
+        t, [np.asarray(x, float), np.asarray(y, float)], 3.0 / span, 0.5 / dt, refine=False, dt=dt
     )
 
 
