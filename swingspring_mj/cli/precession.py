@@ -33,11 +33,83 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="azimuth from the three-point conic fit of x, y (any engine; default) "
         "or the instantaneous ellipse of the envelopes (modulation, closed-form)",
     )
+    p.add_argument(
+        "--trajectory",
+        action="store_true",
+        help="closed-form: evaluate its motion over --duration s and measure it like the other "
+        "engines (default: the period and the step from the invariants, no trajectory)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
 
+def _formula(args: argparse.Namespace, start: float) -> int:
+    """``--engine closed-form`` without ``--trajectory``: the modulation period and the step
+    from the invariants of the initial state (complete elliptic integrals), and the
+    second-order theory beside them; microseconds of work, no trajectory and no fit."""
+    from swingspring_mj.core._envelopes import (
+        envelopes_from_state,
+        invariants,
+        warn_if_large_amplitude,
+    )
+    from swingspring_mj.theory._closed_form_engine import check_resonant
+    from swingspring_mj.theory._prediction import closed_form_prediction, second_order_entries
+
+    check_spring_run(args)
+    state, params = state_from(args), params_from(args)
+    check_resonant(params)  # the refusals of the closed-form engine, before any work
+    state.check_for(params)
+    env0 = envelopes_from_state(state.pos, state.vel, params.omega_R)
+    warn_if_large_amplitude(env0, params, "closed-form")
+    first = closed_form_prediction(state, params)
+    theory = {**first, **second_order_entries(state, params)}
+    inv = invariants(env0).as_dict()
+    report = {
+        "engine": "closed-form",
+        "method": "formula",
+        "ic": [*state.pos, *state.vel],
+        "params": params.as_dict(),
+        "derived": params.derived(),
+        "invariants": inv,
+        "modulation_period_s": first["modulation_period_s"],
+        "precession_per_cycle_deg": first["precession_per_cycle_deg"],
+        "precession_per_cycle_sense_defined": first["precession_per_cycle_sense_defined"],
+        "theory": theory,
+        "wall_time_s": time.perf_counter() - start,
+    }
+    if args.json:
+        print(dumps(report))
+        return 0
+    print(
+        "engine                 closed-form  (the formula: period and step from the invariants; "
+        "--trajectory evaluates the motion and measures it)"
+    )
+    print(
+        f"invariants             H = {inv['H']:.4g} m^3, J = {inv['J']:.4g} m^2, "
+        f"N = {inv['N']:.4g} m^2"
+    )
+    period, step = first["modulation_period_s"], first["precession_per_cycle_deg"]
+    if period is None or step is None:
+        print("modulation period      infinite (no modulation cycle: no step to report)")
+    else:
+        print(f"modulation period      {period:.4f} s (closed form)")
+        print(f"precession per cycle   {step:+.5f} deg (closed form, Lynch's Theta)")
+    if first["precession_per_cycle_sense_defined"] is False:
+        print(
+            f"{'':<22} (H = 0: the orbit passes through a circular swing once per cycle and "
+            "turns there by a right angle; its sense, the sign of J H as H -> 0, is "
+            "undefined at H = 0: +-90 deg)"
+        )
+    period2 = theory["second_order_modulation_period_s"]
+    step2 = theory["second_order_precession_per_cycle_deg"]
+    if period2 is not None and step2 is not None:
+        print(f"{'second-order theory':<22} {period2:.4f} s, {step2:+.5f} deg per cycle")
+    return 0
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.engine == "closed-form" and not args.trajectory:
+        return _formula(args, time.perf_counter())
     from swingspring_mj._engines import simulate
     from swingspring_mj.measure._measure import (
         check_azimuth_source,

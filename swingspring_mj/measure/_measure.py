@@ -17,7 +17,6 @@ import numpy as np
 from swingspring_mj.core._envelopes import envelopes_from_state, invariants
 from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._params import SpringParams
-from swingspring_mj.core._state import InitialState
 from swingspring_mj.core._trajectory import Trajectory
 from swingspring_mj.measure._decay import DecayTrend, decay_note, decay_trend, residual_scatter
 from swingspring_mj.measure._ellipse import instantaneous_ellipse
@@ -32,6 +31,7 @@ from swingspring_mj.measure._precession import (
 )
 from swingspring_mj.theory._closed_form_engine import RESONANCE_RTOL, closed_form_solution
 from swingspring_mj.theory._modulation import effective_H
+from swingspring_mj.theory._prediction import closed_form_prediction, second_order_entries
 
 __all__ = [
     "ENVELOPE_ENGINES",
@@ -401,54 +401,6 @@ def sense_ambiguity(result: PrecessionResult, traj: Trajectory) -> str | None:
         f"to {jumps[bad].max():.3g} deg between accepted samples): sample {advice}, until it "
         f"turns by less than {AMBIGUOUS_JUMP_DEG:g} deg between samples"
     )
-
-
-def closed_form_prediction(
-    state: InitialState, params: SpringParams
-) -> dict[str, float | bool | None]:
-    """Closed-form modulation period (s) and Lynch's Theta per period (deg) from ``state``.
-
-    ``precession_per_cycle_sense_defined`` is False where the sense of the step is undefined:
-    ``H = 0`` with ``0 < |J| < N/2``, where the orbit passes through a circular swing once per
-    cycle and the swing plane turns there by a right angle; the step is then reported as
-    ``+90`` deg, the limit ``sign(J H) 90`` deg of ``H -> 0`` without its sign (alike modulo 180).
-
-    ``None`` for all three off resonance (the closed form assumes it), for a state the closed
-    form refuses and for an infinite period: the theory is an estimate beside a measurement,
-    never a reason to fail one.
-    """
-    unknown: dict[str, float | bool | None] = {
-        "modulation_period_s": None,
-        "precession_per_cycle_deg": None,
-        "precession_per_cycle_sense_defined": None,
-    }
-    if not params.is_resonant(RESONANCE_RTOL):
-        return unknown
-    try:
-        sol = closed_form_solution(state, params)
-    except SwingSpringError:
-        return unknown
-    if not math.isfinite(sol.period_s):
-        return unknown
-    return {
-        "modulation_period_s": float(sol.period_s),
-        "precession_per_cycle_deg": math.degrees(sol.precession_per_period),
-        "precession_per_cycle_sense_defined": bool(sol.precession_sense_defined),
-    }
-
-
-def second_order_entries(state: InitialState, params: SpringParams) -> dict[str, float | None]:
-    """The second-order theory's modulation period (s) and precession per cycle (deg) from
-    ``state`` (:func:`~swingspring_mj.theory.second_order_prediction`), None where the reduced
-    motion has no finite period; detuned springs included."""
-    from swingspring_mj.theory._normal_form2 import second_order_prediction
-
-    p = second_order_prediction(state, params)
-    finite = math.isfinite(p.modulation_period_s)
-    return {
-        "second_order_modulation_period_s": p.modulation_period_s if finite else None,
-        "second_order_precession_per_cycle_deg": p.precession_per_cycle_deg if finite else None,
-    }
 
 
 EQUIVALENT_POINT_MASS = (

@@ -17,7 +17,6 @@ from swingspring_mj.core._sampling import DEFAULT_SAMPLE_DT, Sampling
 from swingspring_mj.core._state import PAPER_STATE, InitialState
 from swingspring_mj.core._trajectory import Trajectory
 from swingspring_mj.theory._closed_form import ClosedFormSolution
-from swingspring_mj.theory._modulation import envelope_trajectory
 
 __all__ = ["RESONANCE_RTOL", "check_resonant", "closed_form_solution", "simulate_closed_form"]
 
@@ -53,6 +52,9 @@ def simulate_closed_form(
     sample_dt: float = DEFAULT_SAMPLE_DT,
 ) -> Trajectory:
     """Evaluate the closed-form envelopes at the sample times and reconstruct the motion."""
+    # the trajectory's module (and scipy's integrators) only when a trajectory is asked for
+    from swingspring_mj.theory._modulation import envelope_trajectory
+
     solution = closed_form_solution(state, params)
     warn_if_large_amplitude(solution.env0, params, "closed-form")
     sampling = Sampling.make(duration, sample_dt)

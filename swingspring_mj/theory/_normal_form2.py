@@ -40,7 +40,6 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from swingspring_mj.core._errors import InputError
-from swingspring_mj.core._ode import integrate, max_evaluations
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
 from swingspring_mj.core._physics import full_energy
 from swingspring_mj.core._sampling import DEFAULT_SAMPLE_DT, Sampling
@@ -335,6 +334,9 @@ def integrate_envelopes2(
     first_order: bool = False,
 ) -> NDArray:
     """Normal-form envelopes at the times ``t`` (s) from ``env0`` at ``t[0]``; complex (n, 3)."""
+    # scipy's integrators only here: the reduced solution (the theory lines) is quadrature
+    from swingspring_mj.core._ode import integrate, max_evaluations
+
     nf = normal_form(params)
     if first_order:
         nf = nf.truncated()

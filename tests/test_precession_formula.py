@@ -1,0 +1,57 @@
+"""``precession --engine closed-form`` is the formula (issue 24.4): the period and the step from
+the invariants, no trajectory; ``--trajectory`` evaluates the motion and measures it."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from swingspring_mj.cli import main
+from swingspring_mj.core._params import PAPER_PARAMS
+from swingspring_mj.core._state import PAPER_STATE
+from swingspring_mj.theory._closed_form_engine import closed_form_solution
+
+
+def _json(capsys, *argv: str) -> dict:
+    assert main(["precession", "--engine", "closed-form", *argv, "--json"]) == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_the_formula_is_the_closed_form_and_agrees_with_the_measured_trajectory(capsys):
+    rep = _json(capsys)
+    sol = closed_form_solution(PAPER_STATE, PAPER_PARAMS)
+    assert rep["method"] == "formula"
+    assert rep["modulation_period_s"] == sol.period_s
+    assert rep["precession_per_cycle_deg"] == pytest.approx(
+        sol.precession_per_period * 180.0 / 3.141592653589793, rel=1e-15
+    )
+    assert "cycles" not in rep  # nothing measured
+    measured = _json(capsys, "--trajectory")
+    assert measured["cycles"] == 5
+    # today's output measured 1000 s of the closed-form motion: the same numbers to the
+    # measurement's resolution (0.0006 s of 167.2 s, 1e-5 deg)
+    assert measured["modulation_period_s"] == pytest.approx(rep["modulation_period_s"], abs=2e-3)
+    assert measured["precession_per_cycle_deg"] == pytest.approx(
+        rep["precession_per_cycle_deg"], abs=1e-4
+    )
+    assert measured["theory"] == rep["theory"]
+
+
+def test_the_formula_refuses_what_the_engine_refuses(capsys):
+    code = main(["precession", "--engine", "closed-form", "--stiffness", "40"])
+    assert code == 2
+    assert "differs from 1" in capsys.readouterr().err
+
+
+def test_the_formula_does_not_import_the_integrators():
+    code = (
+        "import sys; from swingspring_mj.cli import main; "
+        "main(['precession', '--engine', 'closed-form']); "
+        "print(sorted(m for m in ('scipy.integrate', 'scipy.signal', 'mujoco') "
+        "if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip().splitlines()[-1] == "[]"
