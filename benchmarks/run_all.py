@@ -32,6 +32,9 @@ BENCHMARKS = {
     "normal_form2": "bench_normal_form2.py",
     "real_spring": "bench_real_spring.py",
     "monodromy": "bench_monodromy.py",
+    # every path of issue 24 as a ratio against its floor (benchmarks/perf_table.py writes
+    # docs/performance.md's table from it)
+    "floors": "bench_floors.py",
 }
 
 

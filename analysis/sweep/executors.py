@@ -107,13 +107,8 @@ class PoolExecutor:
         from concurrent.futures import ProcessPoolExecutor
 
         ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(
-            [
-                "swingspring_mj.analysis.sweep.chunk",
-                "swingspring_mj._engines",
-                "swingspring_mj.measure._measure",
-            ]
-        )
+        # everything a chunk imports, once in the forkserver rather than in every worker
+        ctx.set_forkserver_preload(["swingspring_mj.analysis.sweep._preload"])
         self.pool = ProcessPoolExecutor(
             workers,
             mp_context=ctx,

@@ -1,0 +1,332 @@
+"""Every path of issue 24 against its floor, measured in the same run, as a ratio.
+
+    python benchmarks/bench_floors.py [--quick] [--json FILE] [--only NAME ...]
+
+Each figure is the project's path and a floor timed side by side in this process (CPU time,
+best of a few, interleaved), so the ratio does not depend on the machine's load as much as
+either time does:
+
+* ``point_mass_step``: 1000 s of the paper's spring by ``simulate("mujoco")`` against MuJoCo's
+  bare ``rollout`` of the same model (``bench_mujoco.bare_rollout_seconds``), per step.
+* ``read_csv``: :func:`read_any` of a tracked CSV (``--rows``: 2M; 200k with ``--quick``)
+  against ``np.loadtxt`` of the same file (target: within 2x).
+* ``measure``: :func:`measure_trajectory` on the same samples against the arithmetic it
+  cannot avoid, the two zero-padded FFTs of the coarse swing frequency; also its peak memory
+  above the read trajectory (``tracemalloc``; target for 2M samples: the whole command under
+  5 s and 400 MB).
+* ``closed_form_command``: ``swingspring precession --engine closed-form`` (a fresh
+  interpreter, wall time, best of N) against ``python -c "import numpy"`` (target 0.3 s).
+* ``sweep``: the CPU time of ``swingspring sweep --workers 1`` (one process, so every cost
+  is counted: start-up, imports, parsing, measuring, writing) against the bare simulations of
+  its points (target: overhead under 5 % at 9+ points); ``sweeps/tuning.toml`` (9 x 1000 s;
+  ``--quick``: 200 s, too short to measure the precession, so that part is left out).
+* coil figures (issue 24.1-2): taken from ``bench_real_spring.floor_figures()`` and
+  ``bench_mujoco.floor_figures()`` when those functions exist (each returns
+  ``{name: {"project_s": .., "floor_s": .., "ratio": .., "floor": "what"}}``); else listed as
+  ``not measured``.
+
+``python benchmarks/perf_table.py FILE.json`` writes the table of ``docs/performance.md``
+from this output (and prints the README's short table).
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import math
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+import tracemalloc
+import warnings
+from collections.abc import Callable
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+
+def _cpu_best(fn: Callable[[], object], repeat: int) -> float:
+    best = math.inf
+    for _ in range(repeat):
+        c0 = time.process_time()
+        fn()
+        best = min(best, time.process_time() - c0)
+    return best
+
+
+def _pair(project: Callable, floor: Callable, repeat: int) -> tuple[float, float]:
+    """Best CPU times of ``project`` and ``floor``, interleaved."""
+    p = f = math.inf
+    for _ in range(repeat):
+        p = min(p, _cpu_best(project, 1))
+        f = min(f, _cpu_best(floor, 1))
+    return p, f
+
+
+def _entry(project: float, floor: float, what: str, **extra) -> dict:
+    return {
+        "project_s": project,
+        "floor_s": floor,
+        "ratio": project / floor,
+        "floor": what,
+        **extra,
+    }
+
+
+# --------------------------------------------------------------------------- point mass
+
+
+def point_mass_step(quick: bool) -> dict:
+    from bench_mujoco import bare_rollout_seconds
+
+    from swingspring_mj import simulate
+
+    duration = 100.0 if quick else 1000.0
+    nstep = duration / 0.00125
+
+    def project():
+        simulate("mujoco", duration=duration)
+
+    p, f = _pair(project, lambda: bare_rollout_seconds(duration), 2 if quick else 3)
+    return _entry(
+        p / nstep, f / nstep, "bare mujoco rollout of the same model", unit="s per RK4 step"
+    )
+
+
+# --------------------------------------------------------------------------- measurement
+
+
+def _tracked_csv(rows: int, folder: Path) -> Path:
+    from swingspring_mj.analysis.make_tracked_sample import (
+        clean_run,
+        degrade,
+        lab_spring,
+        lab_state,
+        write_csv,
+    )
+
+    fps, drop = 200.0, 0.03
+    duration = rows / (fps * (1.0 - drop)) + 2.0
+    params = lab_spring()
+    run = clean_run(params, lab_state(params), duration + 1.0, sample_dt=0.02)
+    data = degrade(run, duration=duration, fps=fps, noise_m=5e-4, drop=drop)
+    return write_csv(folder / "tracked.csv", {k: v[:rows] for k, v in data.items()})
+
+
+def measurement(quick: bool, rows: int | None) -> dict:
+    import numpy as np
+
+    from swingspring_mj.measure._tabular import read_any
+    from swingspring_mj.measure._tracked import measure_trajectory
+
+    rows = rows or (200_000 if quick else 2_000_000)
+    repeat = 2 if quick or rows > 500_000 else 3
+    with tempfile.TemporaryDirectory() as tmp:
+        path = _tracked_csv(rows, Path(tmp))
+        p, f = _pair(
+            lambda: read_any(path, units="mm"),
+            lambda: np.loadtxt(path, delimiter=",", skiprows=2),
+            repeat,
+        )
+        read = _entry(p, f, "np.loadtxt of the same file", rows=rows, target_ratio=2.0)
+        traj = read_any(path, units="mm")
+    t = np.asarray(traj.t)
+    xy = [traj.x - np.mean(traj.x), traj.y - np.mean(traj.y)]
+
+    def ffts():
+        dt = float(np.median(np.diff(t)))
+        grid = np.arange(t[0], t[-1], dt)
+        nfft = 1 << math.ceil(math.log2(grid.size * 4))
+        for u in xy:
+            np.fft.rfft(np.interp(grid, t, u), nfft)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        p, f = _pair(lambda: measure_trajectory(traj, warn=False), ffts, repeat)
+        tracemalloc.start()
+        base = tracemalloc.get_traced_memory()[0]
+        measure_trajectory(traj, warn=False)
+        peak = tracemalloc.get_traced_memory()[1] - base
+        tracemalloc.stop()
+    meas = _entry(
+        p,
+        f,
+        "the two zero-padded FFTs of its coarse swing frequency",
+        samples=rows,
+        us_per_sample=1e6 * p / rows,
+        peak_mb_above_data=peak / 2**20,
+    )
+    return {"read_csv": read, "measure": meas}
+
+
+def measure_command(rows: int) -> dict:
+    """``swingspring measure FILE`` end to end in a fresh interpreter: wall, CPU and peak RSS."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = _tracked_csv(rows, Path(tmp))
+        cmd = [sys.executable, "-m", "swingspring_mj.cli", "measure", str(path), "--units", "mm"]
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        w0 = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True)
+        wall = time.perf_counter() - w0
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+    return {
+        "rows": rows,
+        "wall_s": wall,
+        "cpu_s": cpu,
+        "peak_rss_mb": r1.ru_maxrss / 1024,
+        "target_s": 5.0,
+        "target_mb": 400.0,
+    }
+
+
+# --------------------------------------------------------------------------- closed form
+
+
+def _wall_best(cmd: list[str], repeat: int) -> float:
+    best = math.inf
+    for _ in range(repeat):
+        w0 = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True)
+        best = min(best, time.perf_counter() - w0)
+    return best
+
+
+def closed_form_command(quick: bool) -> dict:
+    repeat = 3 if quick else 7
+    cli = [sys.executable, "-m", "swingspring_mj.cli", "precession", "--engine", "closed-form"]
+    p = f = math.inf
+    for _ in range(repeat):  # interleaved
+        p = min(p, _wall_best(cli, 1))
+        f = min(f, _wall_best([sys.executable, "-c", "import numpy"], 1))
+    return _entry(p, f, "python -c 'import numpy' (start-up)", target_s=0.3, unit="s wall")
+
+
+# --------------------------------------------------------------------------- sweep
+
+
+def sweep_overhead(quick: bool) -> dict:
+    """CPU of ``swingspring sweep --workers 1`` (one process: every cost counted) against the
+    bare simulations of its points (``simulate`` of each engine, in this warm process)."""
+    from swingspring_mj import InitialState, SpringParams, simulate
+    from swingspring_mj.analysis.sweep.parse import load_sweep
+
+    toml = HERE.parent / "sweeps" / "tuning.toml"
+    duration = 200.0 if quick else None
+    spec = load_sweep(toml, duration=duration) if duration else load_sweep(toml)
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-m", "swingspring_mj.cli", "sweep", str(toml), "--workers", "1"]
+        cmd += ["--out", str(Path(tmp) / "sweep.nc"), "--quiet"]
+        cmd += ["--duration", str(duration)] if duration else []
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        w0 = time.perf_counter()
+        res = subprocess.run(cmd, capture_output=True, text=True)
+        wall = time.perf_counter() - w0
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if res.returncode not in (0, 1):
+        raise RuntimeError(res.stderr.strip()[-300:])
+    total = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+
+    def bare() -> None:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            for pt in spec.points:
+                for engine in spec.engines:
+                    simulate(
+                        engine,
+                        InitialState.from_array(pt["ic"]),
+                        SpringParams(**pt["params"]),
+                        duration=pt["duration"],
+                        sample_dt=pt["sample_dt"],
+                    )
+
+    bare()  # warm: imports and caches are the sweep's overhead, not the floor's
+    floor = _cpu_best(bare, 1)
+    return _entry(
+        total,
+        floor,
+        "the bare simulations of its points",
+        points=len(spec.points),
+        wall_s=wall,
+        overhead_percent=100.0 * (total - floor) / floor,
+        target_percent=5.0,
+    )
+
+
+# --------------------------------------------------------------------------- the coil helper's
+
+
+def coil_figures(quick: bool) -> dict:
+    """The coil paths (issue 24.1-2), where their benchmark modules provide them."""
+    out: dict = {}
+    for module in ("bench_real_spring", "bench_mujoco"):
+        fn = getattr(importlib.import_module(module), "floor_figures", None)
+        if fn is None:
+            out[f"{module}.floor_figures"] = {"status": "not measured (no floor_figures())"}
+            continue
+        out.update(fn(quick=quick))
+    return out
+
+
+PATHS = {
+    "point_mass_step": point_mass_step,
+    "measurement": None,  # read_csv and measure
+    "closed_form_command": closed_form_command,
+    "sweep": sweep_overhead,
+    "coil": coil_figures,
+}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="short runs (for run_all.py --quick)")
+    ap.add_argument("--json", metavar="FILE", help="write the figures here")
+    ap.add_argument("--rows", type=int, default=None, help="rows of the tracked CSV")
+    ap.add_argument("--only", nargs="*", choices=[*PATHS, "measure_command"])
+    args = ap.parse_args(argv)
+    names = args.only or [*PATHS, "measure_command"]
+    figures: dict = {}
+    for name in names:
+        print(f"measuring {name} ...", file=sys.stderr, flush=True)
+        try:
+            if name == "measurement":
+                figures.update(measurement(args.quick, args.rows))
+            elif name == "measure_command":
+                figures["measure_command"] = measure_command(
+                    args.rows or (200_000 if args.quick else 2_000_000)
+                )
+            elif name == "coil":
+                figures.update(coil_figures(args.quick))
+            else:
+                figures[name] = PATHS[name](args.quick)
+        except Exception as exc:  # one failing path must not hide the others
+            figures[name] = {"status": f"failed: {type(exc).__name__}: {exc}"[:200]}
+    figures["machine"] = {
+        "load_average": os.getloadavg()[0],
+        "cores": os.cpu_count(),
+        "quick": args.quick,
+        "date": time.strftime("%Y-%m-%d"),
+    }
+    for name, entry in figures.items():
+        if "ratio" in entry:
+            print(
+                f"{name:<22} {entry['project_s']:.4g} s against {entry['floor_s']:.4g} s "
+                f"({entry['floor']}): {entry['ratio']:.2f}x"
+            )
+        else:
+            shown = ", ".join(
+                f"{k} {v:.4g}" if isinstance(v, float) else f"{k} {v}" for k, v in entry.items()
+            )
+            print(f"{name:<22} {' '.join(shown.split())}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(figures, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

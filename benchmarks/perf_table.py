@@ -1,0 +1,154 @@
+"""Write the performance table of ``docs/performance.md`` from measured figures, never by hand.
+
+    python benchmarks/perf_table.py FILE.json [--docs docs/performance.md] [--readme]
+
+``FILE.json`` is what ``benchmarks/run_all.py --json`` wrote (its ``floors`` entry) or what
+``benchmarks/bench_floors.py --json`` wrote. The table (each path of issue 24, the project
+against its floor measured in the same run, and the ratio) replaces the lines between
+``<!-- floors:begin -->`` and ``<!-- floors:end -->`` in the docs page (added at its end when
+absent). ``--readme`` prints the README's short table instead of writing anything.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from pathlib import Path
+
+BEGIN, END = "<!-- floors:begin -->", "<!-- floors:end -->"
+
+#: (key in the figures, the path's name in the table, unit of its times)
+ROWS = [
+    ("point_mass_step", "point-mass RK4 step (`simulate`, 1000 s)", "us"),
+    ("read_csv", "`read_any` tracked CSV", "s"),
+    ("measure", "`measure` (windowed fits)", "s"),
+    ("closed_form_command", "`precession --engine closed-form` (wall, start-up included)", "s"),
+    ("sweep", "sweep `sweeps/tuning.toml` (CPU, all processes)", "s"),
+]
+
+
+def _load(path: Path) -> dict:
+    data = json.loads(path.read_text())
+    if "benchmarks" in data:  # run_all.py's file
+        entry = data["benchmarks"].get("floors", {})
+        if entry.get("status") != "ok":
+            raise SystemExit(f"{path}: the floors benchmark did not run ({entry.get('status')})")
+        return entry["figures"]
+    return data
+
+
+def _time(value: float, unit: str) -> str:
+    return f"{1e6 * value:.2f} us" if unit == "us" else f"{value:.3g} s"
+
+
+def _note(key: str, e: dict) -> str:
+    if key == "read_csv":
+        return f"{e['rows']:,} rows; target within {e['target_ratio']:g}x"
+    if key == "measure":
+        return (
+            f"{e['samples']:,} samples, {e['us_per_sample']:.2f} us per sample, peak "
+            f"{e['peak_mb_above_data']:.0f} MB above the data"
+        )
+    if key == "closed_form_command":
+        return f"target {e['target_s']:g} s"
+    if key == "sweep":
+        return (
+            f"{e['points']} points, overhead {e['overhead_percent']:+.1f} % (target "
+            f"< {e['target_percent']:g} %)"
+        )
+    return ""
+
+
+def rows(fig: dict) -> list[tuple[str, str, str, str, str]]:
+    """``(path, project, floor, ratio, note)`` of every figure, coil ones included."""
+    out = []
+    known = {k for k, _, _ in ROWS} | {"machine", "measure_command"}
+    entries = [(k, name, unit) for k, name, unit in ROWS if k in fig]
+    entries += [(k, k.replace("_", " "), "s") for k in fig if k not in known]
+    for key, name, unit in entries:
+        e = fig[key]
+        if "ratio" not in e:
+            out.append((name, "-", "-", "-", e.get("status", "not measured")))
+            continue
+        out.append(
+            (
+                name,
+                _time(e["project_s"], unit),
+                f"{_time(e['floor_s'], unit)} ({e['floor']})",
+                f"{e['ratio']:.2f}x",
+                _note(key, e),
+            )
+        )
+    cmd = fig.get("measure_command")
+    if cmd and "wall_s" in cmd:
+        out.append(
+            (
+                f"`swingspring measure` of a {cmd['rows']:,}-row CSV (end to end)",
+                f"{cmd['cpu_s']:.2f} s CPU, {cmd['wall_s']:.2f} s wall",
+                f"target {cmd['target_s']:g} s",
+                "-",
+                f"peak RSS {cmd['peak_rss_mb']:.0f} MB (target {cmd['target_mb']:g} MB)",
+            )
+        )
+    return out
+
+
+def table(fig: dict) -> str:
+    m = fig.get("machine", {})
+    lines = [
+        BEGIN,
+        "",
+        f"Written by `benchmarks/perf_table.py` from `benchmarks/bench_floors.py`"
+        f"{' --quick' if m.get('quick') else ''} ({m.get('date', '?')}, {m.get('cores', '?')} "
+        f"cores, load average {m.get('load_average', math.nan):.1f} at the end): each path "
+        "and its floor timed side by side in one run (CPU time unless marked), best of a few.",
+        "",
+        "| path | project | floor | ratio | note |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    lines += [f"| {' | '.join(r)} |" for r in rows(fig)]
+    lines += ["", END]
+    return "\n".join(lines)
+
+
+def readme_table(fig: dict) -> str:
+    lines = ["| path | against its floor |", "| --- | --- |"]
+    for name, project, _floor, ratio, note in rows(fig):
+        lines.append(f"| {name} | {project}" + (f", {ratio}" if ratio != "-" else "") + " |")
+        del note
+    return "\n".join(lines)
+
+
+def write_docs(page: Path, fig: dict) -> None:
+    text = page.read_text()
+    new = table(fig)
+    if BEGIN in text and END in text:
+        head, rest = text.split(BEGIN, 1)
+        _, tail = rest.split(END, 1)
+        text = head + new + tail
+    else:
+        text = text.rstrip("\n") + "\n\n## Every path against its floor\n\n" + new + "\n"
+    page.write_text(text)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("figures", type=Path, help="run_all.py or bench_floors.py JSON")
+    ap.add_argument(
+        "--docs", type=Path, default=Path(__file__).parent.parent / "docs/performance.md"
+    )
+    ap.add_argument("--readme", action="store_true", help="print the README's short table")
+    args = ap.parse_args(argv)
+    fig = _load(args.figures)
+    if args.readme:
+        print(readme_table(fig))
+        return 0
+    write_docs(args.docs, fig)
+    print(f"wrote the table of {args.docs}", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
