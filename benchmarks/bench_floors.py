@@ -94,7 +94,11 @@ def point_mass_step(quick: bool) -> dict:
 
     p, f = _pair(project, lambda: bare_rollout_seconds(duration), 2 if quick else 3)
     return _entry(
-        p / nstep, f / nstep, "bare mujoco rollout of the same model", unit="s per RK4 step"
+        p / nstep,
+        f / nstep,
+        "bare mujoco rollout of the same model",
+        unit="s per RK4 step",
+        duration_s=duration,
     )
 
 
@@ -252,6 +256,7 @@ def sweep_overhead(quick: bool) -> dict:
         floor,
         "the bare simulations of its points",
         points=len(spec.points),
+        point_duration_s=spec.points[0]["duration"],
         wall_s=wall,
         overhead_percent=100.0 * (total - floor) / floor,
         target_percent=5.0,
@@ -267,7 +272,9 @@ def coil_figures(quick: bool) -> dict:
     for module in ("bench_real_spring", "bench_mujoco"):
         fn = getattr(importlib.import_module(module), "floor_figures", None)
         if fn is None:
-            out[f"{module}.floor_figures"] = {"status": "not measured (no floor_figures())"}
+            out[f"coil ({module}.floor_figures)"] = {
+                "status": "not measured: the coil paths of issue 24.1-2 add floor_figures() here"
+            }
             continue
         out.update(fn(quick=quick))
     return out

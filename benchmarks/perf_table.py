@@ -21,11 +21,11 @@ BEGIN, END = "<!-- floors:begin -->", "<!-- floors:end -->"
 
 #: (key in the figures, the path's name in the table, unit of its times)
 ROWS = [
-    ("point_mass_step", "point-mass RK4 step (`simulate`, 1000 s)", "us"),
+    ("point_mass_step", "point-mass RK4 step (`simulate`)", "us"),
     ("read_csv", "`read_any` tracked CSV", "s"),
     ("measure", "`measure` (windowed fits)", "s"),
     ("closed_form_command", "`precession --engine closed-form` (wall, start-up included)", "s"),
-    ("sweep", "sweep `sweeps/tuning.toml` (CPU, all processes)", "s"),
+    ("sweep", "sweep `sweeps/tuning.toml --workers 1` (one process: every cost)", "s"),
 ]
 
 
@@ -55,9 +55,11 @@ def _note(key: str, e: dict) -> str:
         return f"target {e['target_s']:g} s"
     if key == "sweep":
         return (
-            f"{e['points']} points, overhead {e['overhead_percent']:+.1f} % (target "
-            f"< {e['target_percent']:g} %)"
+            f"{e['points']} points of {e.get('point_duration_s', math.nan):g} s, overhead "
+            f"{e['overhead_percent']:+.1f} % (target < {e['target_percent']:g} %)"
         )
+    if key == "point_mass_step":
+        return f"{e.get('duration_s', math.nan):g} s runs"
     return ""
 
 
@@ -66,7 +68,7 @@ def rows(fig: dict) -> list[tuple[str, str, str, str, str]]:
     out = []
     known = {k for k, _, _ in ROWS} | {"machine", "measure_command"}
     entries = [(k, name, unit) for k, name, unit in ROWS if k in fig]
-    entries += [(k, k.replace("_", " "), "s") for k in fig if k not in known]
+    entries += [(k, k, "s") for k in fig if k not in known]
     for key, name, unit in entries:
         e = fig[key]
         if "ratio" not in e:
