@@ -79,89 +79,101 @@ def _dft_power(t: NDArray, us: list[NDArray], f: float) -> float:
     return float(sum(abs(np.dot(u, e)) ** 2 for u in us))
 
 
+#: Frequency bins whose power is formed at a time in :func:`_peak_frequency`.
+_POWER_CHUNK = 1 << 18
+
+
 def _peak_frequency(
-    t: NDArray, us: list[NDArray], fmin: float, fmax: float, *, refine: bool = True
+    t: NDArray,
+    us: list[NDArray],
+    fmin: float,
+    fmax: float,
+    *,
+    refine: bool = True,
+    dt: float | None = None,
 ) -> float:
     """Frequency (Hz) of the largest spectral peak of ``us`` in ``[fmin, fmax]``.
 
-    The peak of the zero-padded FFT of the data interpolated onto the median interval
-    (parabolic interpolation between bins); with ``refine``, then maximised on the
-    non-uniform DFT of the samples themselves (golden section within +-1 bin).
+    The peak of the zero-padded FFT of the data interpolated onto the median interval ``dt``
+    (s; computed when not given) (parabolic interpolation between bins); with ``refine``, then
+    maximised on the non-uniform DFT of the samples themselves (golden section within +-1 bin).
+    One spectrum buffer is reused for every series and the power formed a chunk at a time
+    (2M samples: an FFT of 2^23 points, 134 MB a spectrum).
     """
-    dt = float(np.median(np.diff(t)))
+    if dt is None:
+        dt = float(np.median(np.diff(t)))
     grid = np.arange(t[0], t[-1], dt)
     if grid.size < 8:
         raise InputError("the record is too short to estimate a frequency")
     nfft = 1 << math.ceil(math.log2(grid.size * 4))
-    power = np.zeros(nfft // 2 + 1)
+    nbin = nfft // 2 + 1
+    power = np.zeros(nbin)
+    spectrum = np.empty(nbin, dtype=complex)
     for u in us:
         ug = np.interp(grid, t, u)
-        power += np.abs(np.fft.rfft(ug - ug.mean(), nfft)) ** 2
-    freqs = np.fft.rfftfreq(nfft, dt)
-    band = (freqs >= fmin) & (freqs <= fmax)
-    if not np.any(band):
+        ug -= ug.mean()
+        np.fft.rfft(ug, nfft, out=spectrum)
+        del ug
+        for a in range(0, nbin, _POWER_CHUNK):
+            part = np.abs(spectrum[a : a + _POWER_CHUNK])
+            part **= 2
+            power[a : a + _POWER_CHUNK] += part
+    del spectrum
+    # the bins' frequencies are i * df (numpy.fft.rfftfreq); the band as a range of bins
+    df = 1.0 / (nfft * dt)
+    lo = max(0, math.ceil(fmin / df) - 1)
+    while lo * df < fmin:
+        lo += 1
+    hi = min(nbin - 1, math.floor(fmax / df) + 1)
+    while hi >= 0 and hi * df > fmax:
+        hi -= 1
+    if lo > hi:
         raise InputError("no frequency band to search: the record is too short")
-    i = int(np.flatnonzero(band)[np.argmax(power[band])])
-    df = freqs[1] - freqs[0]
+    i = lo + int(np.argmax(power[lo : hi + 1]))
     if not refine:
         if 0 < i < power.size - 1:
             a, b, c = np.log(power[i - 1 : i + 2] + 1e-300)
             den = a - 2.0 * b + c
             shift = 0.5 * (a - c) / den if den < 0 else 0.0
-            return float(freqs[i] + np.clip(shift, -0.5, 0.5) * df)
-        return float(freqs[i])
+            return float(i * df + np.clip(shift, -0.5, 0.5) * df)
+        return float(i * df)
     # Golden-section refinement on the samples themselves (no resampling), +-1 bin.
-    lo, hi = max(freqs[i] - df, 1e-9), freqs[i] + df
+    lo_f, hi_f = max(i * df - df, 1e-9), i * df + df
     gr = (math.sqrt(5.0) - 1.0) / 2.0
     uc = [u - u.mean() for u in us]
-    a, b = hi - gr * (hi - lo), lo + gr * (hi - lo)
+    a, b = hi_f - gr * (hi_f - lo_f), lo_f + gr * (hi_f - lo_f)
     pa, pb = _dft_power(t, uc, a), _dft_power(t, uc, b)
     for _ in range(20):
         if pa > pb:
-            hi, b, pb = b, a, pa
-            a = hi - gr * (hi - lo)
+            hi_f, b, pb = b, a, pa
+            a = hi_f - gr * (hi_f - lo_f)
             pa = _dft_power(t, uc, a)
         else:
-            lo, a, pa = a, b, pb
-            b = lo + gr * (hi - lo)
+            lo_f, a, pa = a, b, pb
+            b = lo_f + gr * (hi_f - lo_f)
             pb = _dft_power(t, uc, b)
-    return 0.5 * (lo + hi)
+    return 0.5 * (lo_f + hi_f)
 
 
-def swing_frequency_hz(t: ArrayLike, x: ArrayLike, y: ArrayLike) -> float:
+def swing_frequency_hz(
+    t: ArrayLike, x: ArrayLike, y: ArrayLike, *, dt: float | None = None
+) -> float:
     """Coarse swing frequency of the horizontal motion, Hz (spectral peak of ``x`` and ``y``).
 
-    Searches between 3 cycles per record and the Nyquist frequency of the median interval.
-    :func:`measure_arrays` refines it from the phase of the fitted swing.
+    Searches between 3 cycles per record and the Nyquist frequency of the median interval
+    ``dt`` (s; computed from ``t`` when not given). :func:`measure_arrays` refines it from the
+    phase of the fitted swing.
     """
     t = np.asarray(t, dtype=float)
-    dt = float(np.median(np.diff(t)))
+    if dt is None:
+        dt = float(np.median(np.diff(t)))
     span = float(t[-1] - t[0])
     return _peak_frequency(
-        t, [np.asarray(x, float), np.asarray(y, float)], 3.0 / span, 0.5 / dt, refine=False
+        t, [np.asarray(x, float), np.asarray(y, float)], 3.0 / span, 0.5 / dt, refine=False, dt=dt
     )
 
 
 # --------------------------------------------------------------------------- window fits
-
-
-def _basis(tt: NDArray, omega: float, width: float, even: bool = False) -> NDArray:
-    """Design matrix of the windowed model (module docstring, step 3); ``tt = t - t_c``.
-
-    With ``even``, ``cos 2 phi, sin 2 phi`` and their linear change in the window follow the
-    third harmonic (columns 7-10): the bounce that an oblique camera adds to the apparent
-    horizontal motion (a spring's own horizontal motion has only odd harmonics of the swing).
-    """
-    ph = omega * tt
-    c, s = np.cos(ph), np.sin(ph)
-    r = tt / width
-    c3 = c * (4.0 * c * c - 3.0)  # cos 3 phi
-    s3 = s * (3.0 - 4.0 * s * s)  # sin 3 phi
-    cols = [np.ones_like(tt), c, s, r * c, r * s, c3, s3]
-    if even:
-        c2, s2 = 2.0 * c * c - 1.0, 2.0 * s * c  # cos 2 phi, sin 2 phi
-        cols += [c2, s2, r * c2, r * s2]
-    return np.column_stack([*cols, r * r * c, r * r * s])
 
 
 #: Columns of the azimuth model (the first 7 of :func:`_basis`).
@@ -215,6 +227,80 @@ def _azimuth_and_error(M: NDArray, covAB: NDArray, s2: NDArray) -> tuple[NDArray
     return az, sigma
 
 
+#: Samples (window x padded length) per block of :func:`_fit_windows`: the blocks' design
+#: matrices stay a few MB whatever the record's length (2M samples: 8M window samples).
+_BLOCK_ROWS = 1 << 17
+
+
+class _Block:
+    """Work arrays of one block of windows (:func:`_fit_windows`), allocated once and reused:
+    fresh arrays of this size cost more in page faults than the arithmetic done in them."""
+
+    def __init__(self, rows: int, length: int, columns: int = _NCOL_NOISE) -> None:
+        shape = (rows, length)
+        self.idx = np.empty(shape, dtype=np.intp)
+        self.off = np.empty(shape, dtype=bool)
+        self.tt = np.empty(shape)
+        self.tmp = np.empty(shape)
+        self.r = np.empty(shape)
+        self.dtt = np.empty((rows, max(length - 1, 1)))
+        # the design matrices (transposed) and the two coordinates below them
+        self.A = np.empty((rows, columns + 2, length))
+        self.AAt = np.empty((rows, columns + 2, columns + 2))
+
+    def view(self, rows: int) -> _Block:
+        """The first ``rows`` windows' part of every array (the last, shorter block)."""
+        out = object.__new__(_Block)
+        for name, arr in vars(self).items():
+            setattr(out, name, arr[:rows])
+        return out
+
+
+def _basis(
+    tt: NDArray, off: NDArray, omega: float, width: float, wk: _Block, even: bool = False
+) -> NDArray:
+    """Design matrices of the windowed model (module docstring, step 3), transposed, in
+    ``wk.A[:, :m]``: ``tt = t - t_c`` (s) of a block of windows, shape (k, L) -> (k, m, L),
+    ``m`` = 9 (13 with ``even``); zero where ``off`` (the padding, where ``tt`` is 0).
+
+    With ``even``, ``cos 2 phi, sin 2 phi`` and their linear change in the window follow the
+    third harmonic (columns 7-10): the bounce that an oblique camera adds to the apparent
+    horizontal motion (a spring's own horizontal motion has only odd harmonics of the swing).
+    """
+    m = _NCOL_NOISE + _NEVEN * even
+    F, tmp, r = wk.A[:, :m], wk.tmp, wk.r
+    c, s = F[:, 1], F[:, 2]
+    np.multiply(tt, omega, out=tmp)  # phi
+    np.cos(tmp, out=c)
+    np.copyto(c, 0.0, where=off)  # every other column is then 0 there too (sin 0 = 0, r = 0)
+    np.sin(tmp, out=s)
+    np.logical_not(off, out=F[:, 0])  # the constant, 1 in the window, 0 in its padding
+    np.divide(tt, width, out=r)
+    np.multiply(r, c, out=F[:, 3])
+    np.multiply(r, s, out=F[:, 4])
+    np.multiply(c, 4.0, out=tmp)  # cos 3 phi = c (4 c c - 3)
+    np.multiply(tmp, c, out=tmp)
+    np.subtract(tmp, 3.0, out=tmp)
+    np.multiply(c, tmp, out=F[:, 5])
+    np.multiply(s, 4.0, out=tmp)  # sin 3 phi = s (3 - 4 s s)
+    np.multiply(tmp, s, out=tmp)
+    np.subtract(3.0, tmp, out=tmp)
+    np.multiply(s, tmp, out=F[:, 6])
+    if even:
+        np.multiply(c, c, out=tmp)  # cos 2 phi = 2 c c - 1 (-1 in the padding: zeroed)
+        np.multiply(tmp, 2.0, out=tmp)
+        np.subtract(tmp, 1.0, out=F[:, 7])
+        np.copyto(F[:, 7], 0.0, where=off)
+        np.multiply(s, c, out=tmp)  # sin 2 phi = 2 s c
+        np.multiply(tmp, 2.0, out=F[:, 8])
+        np.multiply(r, F[:, 7], out=F[:, 9])
+        np.multiply(r, F[:, 8], out=F[:, 10])
+    np.multiply(r, r, out=tmp)
+    np.multiply(tmp, c, out=F[:, m - 2])
+    np.multiply(tmp, s, out=F[:, m - 1])
+    return F
+
+
 def _fit_windows(
     t: NDArray,
     xy: NDArray,
@@ -223,37 +309,61 @@ def _fit_windows(
     omega: float,
     period: float,
     even: bool = False,
+    dt_med: float | None = None,
 ) -> _Fits:
-    """Fit every window at once (padded to the longest window, padding weighted 0).
+    """Fit every window (the normal equations of all windows, a block of them at a time,
+    each padded to the longest window with the padding weighted 0).
 
     A window is skipped (NaN) when it has fewer than ``max(3 x 9, half its nominal samples)``
     samples (``3 x 13`` with ``even``) or a hole longer than a third of a period (its phase
     would not be covered). ``even`` adds the ``2 omega`` terms of :func:`_basis` to both models.
+    ``dt_med``: the median sampling interval (s), when the caller has it.
     """
     ncol, nnoise = _NCOL + _NEVEN * even, _NCOL_NOISE + _NEVEN * even
     k = centres.size
     lo = np.searchsorted(t, centres - half, side="left")
     hi = np.searchsorted(t, centres + half, side="left")
     nn = hi - lo
-    dt_med = float(np.median(np.diff(t)))
+    if dt_med is None:
+        dt_med = float(np.median(np.diff(t)))
     need = max(3 * nnoise, int(0.5 * 2.0 * half / dt_med))
     L = max(int(nn.max()) if k else 0, 1)
-    idx = lo[:, None] + np.arange(L)[None, :]
-    mask = idx < hi[:, None]
-    idx = np.minimum(idx, t.size - 1)
-    tt = np.where(mask, t[idx] - centres[:, None], 0.0)
-    # largest hole: between samples inside the window, and from the window's edges
-    inner = np.where(mask[:, 1:], tt[:, 1:] - tt[:, :-1], 0.0).max(axis=1) if L > 1 else 0.0
     first = np.where(nn > 0, t[np.minimum(lo, t.size - 1)] - (centres - half), 2.0 * half)
     last = np.where(nn > 0, (centres + half) - t[np.maximum(hi - 1, 0)], 2.0 * half)
-    hole = np.maximum(inner, np.maximum(first, last))
-    ok = (nn >= need) & (hole <= period / 3.0)
-    w = mask & ok[:, None]
-    F = _basis(tt.ravel(), omega, 2.0 * half, even).reshape(k, L, nnoise) * w[..., None]
-    seg = xy[idx] * w[..., None]  # (k, L, 2)
-    G9 = np.einsum("kli,klj->kij", F, F)
-    b9 = np.einsum("kli,klc->kic", F, seg)
-    yy = np.einsum("klc,klc->kc", seg, seg)
+    G9 = np.empty((k, nnoise, nnoise))
+    b9 = np.empty((k, nnoise, 2))
+    yy = np.empty((k, 2))
+    ok = (nn >= need) & (first <= period / 3.0) & (last <= period / 3.0)
+    # the padding of every window points one past the samples, at zero positions
+    n = t.size
+    xs = [np.append(xy[:, c], 0.0) for c in range(2)]
+    tx = np.append(t, t[-1])
+    step = max(1, _BLOCK_ROWS // L)
+    work = _Block(min(step, k), L, nnoise)
+    ar = np.arange(L)
+    for j0 in range(0, k, step):
+        j = slice(j0, min(j0 + step, k))
+        wk = work if j.stop - j0 == step else work.view(j.stop - j0)
+        idx, off, tt, A = wk.idx, wk.off, wk.tt, wk.A
+        np.add(lo[j, None], ar[None, :], out=idx)
+        np.greater_equal(idx, hi[j, None], out=off)
+        np.copyto(idx, n, where=off)
+        np.take(tx, idx, out=tt)
+        np.subtract(tt, centres[j, None], out=tt)
+        np.copyto(tt, 0.0, where=off)
+        # the largest hole between samples inside the window (the edges' holes: above)
+        if L > 1:
+            np.subtract(tt[:, 1:], tt[:, :-1], out=wk.dtt)
+            np.copyto(wk.dtt, 0.0, where=off[:, 1:])
+            ok[j] &= wk.dtt.max(axis=1) <= period / 3.0
+        _basis(tt, off, omega, 2.0 * half, wk, even)
+        np.take(xs[0], idx, out=A[:, nnoise])
+        np.take(xs[1], idx, out=A[:, nnoise + 1])
+        # one product gives the normal matrix F^T F, the right-hand sides F^T u and u.u
+        np.matmul(A, np.swapaxes(A, 1, 2), out=wk.AAt)
+        G9[j] = wk.AAt[:, :nnoise, :nnoise]
+        b9[j] = wk.AAt[:, :nnoise, nnoise:]
+        yy[j] = np.diagonal(wk.AAt[:, nnoise:, nnoise:], axis1=1, axis2=2)
     eye = np.eye(nnoise)
     G9[~ok] = eye  # keep the batched solves regular; these windows are discarded
     G7 = G9[:, :ncol, :ncol]
