@@ -1,0 +1,771 @@
+"""``fit_clip``: identify the swinging spring of a clip with ``mujoco.sysid`` by multiple shooting.
+
+Steps (docs/fit.md):
+
+1. **Measure** the clip (:func:`~swingspring_mj.measure._tracked.measure_arrays`): swing
+   frequency, centre, noise, envelope, modulation period and the measured precession per cycle.
+2. **Start** every window from a local harmonic fit (:mod:`swingspring_mj.fit._start`); the
+   vertical state of an x-y clip from the energy exchange, its phase from a grid.
+3. **Solve** by multiple shooting (:class:`~swingspring_mj.fit._shooting.Shooting`) in stages:
+   short windows (six swing periods) first, where the observed carrier frequency (about 1 %
+   from the small-oscillation one) is close enough for Levenberg-Marquardt, then windows doubled
+   until they span a modulation cycle (at least twenty swing periods), each stage starting
+   from the last one's states. Each solve is ``mujoco.sysid.optimize``
+   (:func:`~swingspring_mj.fit._solve.solve`).
+4. **Intervals** from the Jacobian at the optimum (``mujoco.sysid.calculate_intervals``):
+   95 % Student-t half-widths with the residual's own variance; a parameter the data do not
+   determine gets an infinite (or wider than its range) interval and is reported undetermined.
+5. **Compare**: the identified spring run by MuJoCo over the clip from the first window's
+   state and measured like the clip (the model's precession), the second-order theory at the
+   identified frequencies and length for every window's state (the theory's), each with its
+   uncertainty propagated from the fit's covariance.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from swingspring_mj.core._errors import InputError, SwingSpringError
+from swingspring_mj.fit._shooting import (
+    DYNAMIC,
+    OFFSETS,
+    OMEGA_DT,
+    SHARED,
+    Shooting,
+    Windows,
+    fit_model,
+    spring_params,
+)
+from swingspring_mj.fit._solve import Solution, import_sysid, solve
+from swingspring_mj.fit._start import harmonic_state, phase_grid, vertical_guess
+
+__all__ = ["ALIASES", "DEFAULT_FREE", "FitResult", "fit_clip", "parameter_index"]
+
+# short names accepted by --free / --fixed, besides the full names of SHARED
+ALIASES = {
+    "swing_frequency": "swing_frequency_hz",
+    "bounce_frequency": "bounce_frequency_hz",
+    "spring_damping": "spring_damping_n_s_per_m",
+    "linear_drag": "linear_drag_n_s_per_m",
+    "quadratic_drag": "quadratic_drag_kg_per_m",
+    "offset_x": "offset_x_m",
+    "offset_y": "offset_y_m",
+    "offset_z": "offset_z_m",
+}
+DEFAULT_FREE = (
+    "swing_frequency_hz",
+    "bounce_frequency_hz",
+    "spring_damping_n_s_per_m",
+    "linear_drag_n_s_per_m",
+    "offset_x_m",
+    "offset_y_m",
+    "offset_z_m",
+)
+_FIRST_WINDOW_PERIODS = 6.0
+_FINAL_WINDOW_PERIODS = 20.0
+_PHASES = 8
+_NOISE_MARGIN = 1.2  # a fit whose RMS exceeds the noise by more than this "does not reach it"
+
+
+def parameter_index(name: str) -> int:
+    """Index in :data:`SHARED` of a parameter name or alias, or an InputError naming them."""
+    full = ALIASES.get(name, name)
+    if full not in SHARED:
+        raise InputError(
+            f"the fit has no parameter {name!r}; choose from {', '.join(ALIASES)} (or their "
+            f"full names {', '.join(SHARED)})",
+            parameter="free",
+        )
+    return SHARED.index(full)
+
+
+@dataclass
+class FitResult:
+    """The identified spring, its intervals and the precession comparison (``fit --json``).
+
+    Every ``*_ci95`` is ``[low, high]`` (the 95 % interval) or None where the parameter was
+    fixed; ``undetermined`` lists the free parameters whose interval is infinite or wider than
+    their plausible range (their value is not a measurement).
+    """
+
+    swing_frequency_hz: float
+    swing_frequency_hz_ci95: list[float] | None
+    bounce_frequency_hz: float
+    bounce_frequency_hz_ci95: list[float] | None
+    tuning_ratio: float
+    tuning_ratio_ci95: list[float] | None
+    spring_damping_n_s_per_m: float | None
+    spring_damping_n_s_per_m_ci95: list[float] | None
+    linear_drag_n_s_per_m: float | None
+    linear_drag_n_s_per_m_ci95: list[float] | None
+    quadratic_drag_kg_per_m: float | None
+    quadratic_drag_kg_per_m_ci95: list[float] | None
+    offset_m: list[float]
+    offset_m_ci95: list[list[float] | None]
+    swing_decay_time_s: float | None
+    swing_decay_time_s_ci95: list[float] | None
+    bounce_decay_time_s: float | None
+    bounce_decay_time_s_ci95: list[float] | None
+    length_m: float
+    stiffness_n_per_m: float
+    mass_kg: float
+    gravity_m_s2: float
+    residual_rms_m: float
+    noise_m: float
+    reaches_noise: bool
+    converged: bool
+    status: str
+    precession_per_cycle_deg: float
+    precession_per_cycle_stderr_deg: float | None
+    model_precession_per_cycle_deg: float | None
+    model_precession_per_cycle_stderr_deg: float | None
+    theory_precession_per_cycle_deg: float | None
+    theory_precession_per_cycle_stderr_deg: float | None
+    windows: int
+    window_s: float
+    samples: int
+    free: list[str]
+    undetermined: list[str]
+    warnings: list[str]
+    train_until_s: float | None = None
+    held_back: list[dict[str, float]] | None = None
+    # ---- not in the JSON object: what the plot and --save-model need
+    extra: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    def as_dict(self) -> dict[str, Any]:
+        """The JSON object (every field but ``extra``; NaN and inf as null)."""
+        out = {k: v for k, v in self.__dict__.items() if k != "extra"}
+        return _clean(out)
+
+    def to_json(self, indent: int | None = 2) -> str:
+        import json
+
+        return json.dumps(self.as_dict(), indent=indent)
+
+
+def _clean(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _clean(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_clean(v) for v in value]
+    if isinstance(value, float | np.floating):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+# --------------------------------------------------------------------------- the clip
+
+
+@dataclass
+class _Clip:
+    t: NDArray[np.float64]
+    obs: NDArray[np.float64]  # (n, d), m
+    measured: Any  # TrackedResult of the whole clip
+
+    @property
+    def has_z(self) -> bool:
+        return self.obs.shape[1] == 3
+
+
+def _measure(t, x, y, z):
+    from swingspring_mj.measure._tracked import measure_arrays
+
+    return measure_arrays(t, x, y, z)
+
+
+def _too_short(t: NDArray, x: NDArray, y: NDArray, z: NDArray | None, exc: Exception) -> None:
+    """Re-raise the measurement's refusal as the fit's: what can and cannot be identified."""
+    span = float(t[-1] - t[0])
+    text = str(exc)
+    if "plateau" in text or "short" in text or "modulation" in text or "cycle" in text:
+        raise InputError(
+            f"the clip cannot be fitted: {text.rstrip('.')}. From a clip shorter than two "
+            "modulation cycles (or without modulation) only the swing frequency and the origin "
+            "offset are determined; the bounce frequency, the tuning, the losses and the "
+            f"precession need at least two complete modulation cycles (the clip spans {span:g} s)"
+        ) from None
+    raise exc
+
+
+# --------------------------------------------------------------------------- stages
+
+
+def _window_counts(span: float, f_swing: float, period: float) -> list[int]:
+    final_len = min(span, max(period, _FINAL_WINDOW_PERIODS / f_swing))
+    w_final = max(1, int(round(span / final_len)))
+    counts = [w_final]
+    while span / counts[-1] > 1.9 * _FIRST_WINDOW_PERIODS / f_swing:
+        counts.append(counts[-1] * 2)
+    return counts[::-1]
+
+
+def _starting_states(
+    clip: _Clip, win: Windows, shared: NDArray, phases: NDArray
+) -> NDArray[np.float64]:
+    """(W, 6) paper-coordinate states at the window starts (vertical phase ``phases``)."""
+    w_r = 2 * math.pi * shared[0]
+    w_z = 2 * math.pi * shared[1]
+    f = shared[0]
+    meas = clip.measured
+    amp = vertical_guess(meas.envelope_t, meas.envelope_m, win.starts, _PHASES)
+    out = np.zeros((win.count, 6))
+    for k, s in enumerate(win.starts):
+        out[k, 0], out[k, 3] = harmonic_state(clip.t, clip.obs[:, 0] - shared[5], s, w_r, 2 / f)
+        out[k, 1], out[k, 4] = harmonic_state(clip.t, clip.obs[:, 1] - shared[6], s, w_r, 2 / f)
+        if clip.has_z:
+            out[k, 2], out[k, 5] = harmonic_state(
+                clip.t, clip.obs[:, 2] - shared[7], s, w_z, 4 / shared[1]
+            )
+        else:
+            out[k, 2] = amp[k] * math.cos(phases[k])
+            out[k, 5] = -amp[k] * w_z * math.sin(phases[k])
+    return out
+
+
+def _grid_states(shoot: Shooting, clip: _Clip, shared: NDArray) -> NDArray[np.float64]:
+    """Each window's vertical phase: the best of a grid by the window's residual."""
+    win = shoot.windows
+    if clip.has_z:
+        return _starting_states(clip, win, shared, np.zeros(win.count))
+    model = fit_model(shoot.m, shoot.g, shared, timestep=shoot.dt)
+    candidates = [
+        _starting_states(clip, win, shared, np.full(win.count, ph)) for ph in phase_grid(_PHASES)
+    ]
+    preds = shoot.predict([model] * len(candidates), [shared] * len(candidates), candidates)
+    cost = np.array(
+        [
+            [np.sum((p - clip.obs[ix]) ** 2) for p, ix in zip(pred, win.index, strict=True)]
+            for pred in preds
+        ]
+    )
+    pick = np.argmin(cost, axis=0)
+    return np.array([candidates[pick[k]][k] for k in range(win.count)])
+
+
+def _bounds(shared0: NDArray, scale_m: float, m: float) -> dict[int, tuple[float, float]]:
+    w_r = 2 * math.pi * shared0[0]
+    loss = 2.0 * m * w_r  # a damping rate of the swing frequency itself: far beyond any spring
+    return {
+        0: (0.7 * shared0[0], 1.3 * shared0[0]),
+        1: (0.7 * shared0[1], 1.3 * shared0[1]),
+        2: (-loss, loss),
+        3: (-loss, loss),
+        4: (-loss / scale_m, loss / scale_m),
+        5: (shared0[5] - 20 * scale_m, shared0[5] + 20 * scale_m),
+        6: (shared0[6] - 20 * scale_m, shared0[6] + 20 * scale_m),
+        7: (shared0[7] - 20 * scale_m, shared0[7] + 20 * scale_m),
+    }
+
+
+# --------------------------------------------------------------------------- the fit
+
+
+def fit_clip(
+    t: NDArray,
+    x: NDArray,
+    y: NDArray,
+    z: NDArray | None = None,
+    *,
+    mass: float = 1.0,
+    gravity: float = 9.80665,
+    free: list[str] | None = None,
+    fixed: dict[str, float] | None = None,
+    train_until: float | None = None,
+    max_iters: int = 40,
+    compare: bool = True,
+) -> FitResult:
+    """Identify the point-mass spring of a clip (module docstring).
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Times, s (any spacing; gaps and dropped frames allowed).
+    x, y : ndarray, shape (n,)
+        Horizontal positions in the clip's frame, m (origin anywhere).
+    z : ndarray, shape (n,), optional
+        Vertical position, m.
+    mass : float
+        Bob mass, kg (the losses are forces: they scale with it; the frequencies do not).
+    gravity : float
+        Gravity, m/s^2 (gives the length ``l = g / omega_R^2``).
+    free : list of str, optional
+        Shared parameters to identify (names or :data:`ALIASES`); default :data:`DEFAULT_FREE`
+        (``offset_z`` only with z).
+    fixed : dict, optional
+        Parameters held at a value (name -> value, SI units); a fixed name is not free.
+    train_until : float, optional
+        Fit only the samples up to this time, s, and predict the held-back cycles.
+    max_iters : int
+        Levenberg-Marquardt iterations per stage.
+    compare : bool
+        Run the model and the theory for the precession comparison (default True).
+
+    Returns
+    -------
+    FitResult
+
+    Raises
+    ------
+    InputError
+        A clip too short or without modulation (saying what could be identified), an unknown
+        parameter name, a bad value.
+    """
+    import_sysid()
+    from swingspring_mj.core._validate import positive_finite
+
+    mass = positive_finite(mass, "bob mass", "kg", parameter="m")
+    gravity = positive_finite(gravity, "gravity", "m/s^2", parameter="g")
+    t = np.asarray(t, dtype=float)
+    cols = [np.asarray(x, dtype=float), np.asarray(y, dtype=float)]
+    if z is not None:
+        cols.append(np.asarray(z, dtype=float))
+    try:
+        measured = _measure(t, cols[0], cols[1], cols[2] if z is not None else None)
+    except SwingSpringError as exc:
+        _too_short(t, cols[0], cols[1], z, exc)
+        raise
+    obs = np.column_stack(cols)
+    full_clip = _Clip(t=t, obs=obs, measured=measured)
+    if train_until is not None:
+        train_until = float(train_until)
+        keep = t <= train_until
+        if not (t[0] < train_until < t[-1]):
+            raise InputError(
+                f"--train-until {train_until:g} s must lie inside the clip ({t[0]:g} to "
+                f"{t[-1]:g} s)",
+                parameter="train_until",
+            )
+        try:
+            train_meas = _measure(
+                t[keep], obs[keep, 0], obs[keep, 1], obs[keep, 2] if z is not None else None
+            )
+        except SwingSpringError as exc:
+            raise InputError(
+                f"the training part (up to {train_until:g} s) cannot be measured: {exc}; train "
+                "on a longer part",
+                parameter="train_until",
+            ) from None
+        clip = _Clip(t=t[keep], obs=obs[keep], measured=train_meas)
+    else:
+        clip = full_clip
+    free_idx, shared0 = _parameters(clip, free, fixed, mass)
+    scale_m = float(clip.measured.settings.get("swing_amplitude_m", 0.03))
+    warnings = list(measured.warnings)
+    sol, shoot = _stages(clip, shared0, free_idx, mass, gravity, scale_m, max_iters)
+    return _result(full_clip, clip, sol, shoot, mass, gravity, scale_m, warnings, train_until, compare)
+
+
+def _parameters(
+    clip: _Clip, free: list[str] | None, fixed: dict[str, float] | None, mass: float
+) -> tuple[list[int], NDArray[np.float64]]:
+    meas = clip.measured
+    f_r = float(meas.swing_frequency_hz)
+    f_z = float(meas.bounce_frequency_hz) if meas.bounce_frequency_hz else 2.0 * f_r
+    # the swing amplitude's decay time gives the linear drag's start (amplitude e-folds in 2 m / c)
+    decay = (meas.decay or {}).get("decay_time_s")
+    drag0 = 2.0 * mass / decay if decay and math.isfinite(decay) and decay > 0 else 0.0
+    centre = list(meas.centre_m) + [0.0] * (3 - len(meas.centre_m))
+    shared0 = np.array([f_r, f_z, 0.0, drag0, 0.0, *centre[:3]])
+    names = list(DEFAULT_FREE) if free is None else [SHARED[parameter_index(n)] for n in free]
+    if not clip.has_z and "offset_z_m" in names:
+        names.remove("offset_z_m")
+        if free is not None and "offset_z_m" in [ALIASES.get(n, n) for n in free]:
+            raise InputError(
+                "offset_z cannot be fitted: the clip has no z column; drop it from --free",
+                parameter="free",
+            )
+    for name, value in (fixed or {}).items():
+        p = parameter_index(name)
+        if not math.isfinite(float(value)):
+            raise InputError(f"--fixed {name}={value} is not a finite number", parameter="fixed")
+        shared0[p] = float(value)
+        if SHARED[p] in names:
+            names.remove(SHARED[p])
+    if "swing_frequency_hz" not in names and "bounce_frequency_hz" not in names:
+        pass
+    free_idx = sorted(SHARED.index(n) for n in names)
+    for p in (0, 1):
+        if shared0[p] <= 0:
+            raise InputError(
+                f"{SHARED[p]} must be positive, got {shared0[p]:g}", parameter="fixed"
+            )
+    return free_idx, shared0
+
+
+def _stages(
+    clip: _Clip,
+    shared0: NDArray,
+    free_idx: list[int],
+    mass: float,
+    gravity: float,
+    scale_m: float,
+    max_iters: int,
+) -> tuple[Solution, Shooting]:
+    meas = clip.measured
+    span = float(clip.t[-1] - clip.t[0])
+    counts = _window_counts(span, shared0[0], float(meas.modulation_period_s))
+    dt = OMEGA_DT / (2 * math.pi * shared0[1])
+    bounds = _bounds(shared0, scale_m, mass)
+    states = None
+    shared = shared0.copy()
+    sol = None
+    shoot = None
+    losses = {2, 3, 4}
+    for n, count in enumerate(counts):
+        win = Windows.split(clip.t, count)
+        shoot = Shooting(clip.t, clip.obs, win, mass, gravity, dt)
+        if states is None:
+            states = _grid_states(shoot, clip, shared)
+        else:
+            step = sol.states.shape[0] // count
+            states = sol.states[::step][:count]
+        last = n == len(counts) - 1
+        # the losses only once the windows are long enough to see them decay
+        free_now = free_idx if (last or n > 0) else [p for p in free_idx if p not in losses]
+        sol = solve(
+            shoot,
+            shared,
+            states,
+            free_now,
+            list(range(6)),
+            bounds,
+            scale_m,
+            noise_m=float(meas.noise_m),
+            max_iters=max_iters,
+        )
+        shared = sol.shared
+    assert sol is not None and shoot is not None
+    return sol, shoot
+
+
+# --------------------------------------------------------------------------- the result
+
+
+def _interval(value: float, half: float) -> list[float] | None:
+    if not math.isfinite(value):
+        return None
+    return [value - half, value + half]
+
+
+def _free_cov(sol: Solution, entries: list[int]) -> NDArray[np.float64]:
+    return sol.cov[np.ix_(entries, entries)]
+
+
+def _directions(cov: NDArray) -> list[NDArray]:
+    """Principal one-sigma displacements of a covariance block."""
+    if cov.size == 0:
+        return []
+    lam, vec = np.linalg.eigh(0.5 * (cov + cov.T))
+    return [math.sqrt(l) * vec[:, i] for i, l in enumerate(lam) if l > 0 and math.isfinite(l)]
+
+
+def _run_and_measure(
+    shoot_args: tuple, shared_list: list[NDArray], state_list: list[NDArray], t: NDArray, start: float
+) -> list[Any]:
+    """MuJoCo runs of the (shared, state) pairs from ``start`` over the samples ``t`` and the
+    measurement of each (None where it cannot be measured)."""
+    from swingspring_mj.measure._tracked import measure_arrays
+
+    mass, gravity, dt = shoot_args
+    sel = t >= start
+    win = Windows(starts=np.array([start]), length=float(t[-1] - start), index=[np.flatnonzero(sel)])
+    shoot = Shooting(t, np.zeros((t.size, 2)), win, mass, gravity, dt)
+    models = [fit_model(mass, gravity, sh, timestep=dt) for sh in shared_list]
+    preds = shoot.predict(models, shared_list, [s[None, :] for s in state_list])
+    out = []
+    for pred in preds:
+        p = pred[0]
+        try:
+            out.append((measure_arrays(t[sel], p[:, 0], p[:, 1], None), p))
+        except SwingSpringError:
+            out.append((None, p))
+    return out
+
+
+def _result(
+    full: _Clip,
+    clip: _Clip,
+    sol: Solution,
+    shoot: Shooting,
+    mass: float,
+    gravity: float,
+    scale_m: float,
+    warnings: list[str],
+    train_until: float | None,
+    compare: bool,
+) -> FitResult:
+    sh = sol.shared
+    free = sol.free_shared
+    pos_of = {p: i for i, p in enumerate(free)}
+    bounds = _bounds(sh, scale_m, mass)
+    undetermined = []
+    for p in free:
+        half = sol.ci_shared[p]
+        lo, hi = bounds[p]
+        if not math.isfinite(half) or half > 0.5 * (hi - lo):
+            undetermined.append(SHARED[p])
+
+    def value(p: int) -> float | None:
+        if p not in pos_of and SHARED[p] in ("quadratic_drag_kg_per_m",) and sh[p] == 0.0:
+            return None
+        return None if SHARED[p] in undetermined else float(sh[p])
+
+    def ci(p: int) -> list[float] | None:
+        if p not in pos_of:
+            return None
+        half = float(sol.ci_shared[p])
+        return [float(sh[p]) - half, float(sh[p]) + half]
+
+    # the t quantile of calculate_intervals: half-width / sigma
+    tq = _t_quantile(sol)
+    f_r, f_z = float(sh[0]), float(sh[1])
+    tuning = f_z / (2 * f_r)
+    grad = {0: -f_z / (2 * f_r**2), 1: 1 / (2 * f_r)}
+    tun_var = _delta_var(sol, pos_of, grad)
+    tuning_ci = _interval(tuning, tq * math.sqrt(tun_var)) if tun_var is not None else None
+    # decay times: swing amplitude 2 m / c, bounce amplitude 2 m / (b + c)
+    swing_tau, swing_tau_ci = _decay(sol, pos_of, mass, {3: 1.0}, tq)
+    bounce_tau, bounce_tau_ci = _decay(sol, pos_of, mass, {2: 1.0, 3: 1.0}, tq)
+    if sh[4] != 0.0:
+        warnings.append(
+            "with quadratic drag the decay times are those of the linear terms only (the "
+            "quadratic part grows with the amplitude)"
+        )
+    rms = float(np.sqrt(np.mean(sol.residual**2)))
+    noise = float(clip.measured.noise_m)
+    reaches = rms <= _NOISE_MARGIN * noise
+    if not reaches:
+        warnings.append(
+            f"the fit does not reach the clip's noise: residual RMS {1e3 * rms:.3g} mm against "
+            f"a noise of {1e3 * noise:.3g} mm; the model (point mass, these losses) misses part "
+            "of the motion, and the intervals are wider than the data's own"
+        )
+    if not sol.converged:
+        warnings.append(
+            f"the fit did not converge ({sol.status} after {sol.iterations} iterations); the "
+            f"best residual RMS is {1e3 * rms:.3g} mm; the numbers are the best point found"
+        )
+    for name in undetermined:
+        warnings.append(
+            f"{name} is undetermined by this clip (95 % interval +-{sol.ci_shared[SHARED.index(name)]:.3g}"
+            " covers its whole plausible range); fix it with --fixed or record a longer clip"
+        )
+    meas = full.measured
+    res = FitResult(
+        swing_frequency_hz=f_r,
+        swing_frequency_hz_ci95=ci(0),
+        bounce_frequency_hz=f_z,
+        bounce_frequency_hz_ci95=ci(1),
+        tuning_ratio=tuning,
+        tuning_ratio_ci95=tuning_ci,
+        spring_damping_n_s_per_m=value(2),
+        spring_damping_n_s_per_m_ci95=ci(2),
+        linear_drag_n_s_per_m=value(3),
+        linear_drag_n_s_per_m_ci95=ci(3),
+        quadratic_drag_kg_per_m=None if 4 not in pos_of else value(4),
+        quadratic_drag_kg_per_m_ci95=ci(4),
+        offset_m=[float(v) for v in sh[5 : 5 + clip.obs.shape[1]]],
+        offset_m_ci95=[ci(p) for p in range(5, 5 + clip.obs.shape[1])],
+        swing_decay_time_s=swing_tau,
+        swing_decay_time_s_ci95=swing_tau_ci,
+        bounce_decay_time_s=bounce_tau,
+        bounce_decay_time_s_ci95=bounce_tau_ci,
+        length_m=spring_params(mass, gravity, f_r, f_z).l,
+        stiffness_n_per_m=spring_params(mass, gravity, f_r, f_z).k,
+        mass_kg=mass,
+        gravity_m_s2=gravity,
+        residual_rms_m=rms,
+        noise_m=noise,
+        reaches_noise=reaches,
+        converged=sol.converged,
+        status=sol.status,
+        precession_per_cycle_deg=float(meas.precession_per_cycle_deg),
+        precession_per_cycle_stderr_deg=meas.precession_per_cycle_stderr_deg,
+        model_precession_per_cycle_deg=None,
+        model_precession_per_cycle_stderr_deg=None,
+        theory_precession_per_cycle_deg=None,
+        theory_precession_per_cycle_stderr_deg=None,
+        windows=shoot.windows.count,
+        window_s=float(shoot.windows.length),
+        samples=int(clip.t.size),
+        free=[SHARED[p] for p in free],
+        undetermined=undetermined,
+        warnings=warnings,
+        train_until_s=train_until,
+    )
+    res.extra.update(solution=sol, shooting=shoot, clip=full, train_clip=clip)
+    if compare:
+        _compare(res, full, clip, sol, shoot, mass, gravity, train_until)
+    return res
+
+
+def _t_quantile(sol: Solution) -> float:
+    ok = [
+        p
+        for p in sol.free_shared
+        if math.isfinite(sol.ci_shared[p]) and sol.sigma_shared[p] > 0
+    ]
+    if not ok:
+        return 1.96
+    p = ok[0]
+    return float(sol.ci_shared[p] / sol.sigma_shared[p])
+
+
+def _delta_var(sol: Solution, pos_of: dict[int, int], grad: dict[int, float]) -> float | None:
+    idx = [p for p in grad if p in pos_of]
+    if not idx:
+        return 0.0
+    g = np.array([grad[p] for p in idx])
+    c = _free_cov(sol, [pos_of[p] for p in idx])
+    var = float(g @ c @ g)
+    return var if math.isfinite(var) and var >= 0 else None
+
+
+def _decay(
+    sol: Solution, pos_of: dict[int, int], mass: float, terms: dict[int, float], tq: float
+) -> tuple[float | None, list[float] | None]:
+    rate = sum(sol.shared[p] * w for p, w in terms.items())
+    if not rate > 0:
+        return None, None
+    tau = 2 * mass / rate
+    var = _delta_var(sol, pos_of, {p: -2 * mass * w / rate**2 for p, w in terms.items()})
+    if var is None:
+        return tau, None
+    half = tq * math.sqrt(var)
+    return tau, [tau - half, tau + half]
+
+
+def _compare(
+    res: FitResult,
+    full: _Clip,
+    clip: _Clip,
+    sol: Solution,
+    shoot: Shooting,
+    mass: float,
+    gravity: float,
+    train_until: float | None,
+) -> None:
+    """The model's and the theory's precession, with propagated errors; the held-back steps."""
+    sh, free = sol.shared, sol.free_shared
+    n_sh = len(free)
+    dyn = [i for i, p in enumerate(free) if SHARED[p] in DYNAMIC]
+    args = (mass, gravity, shoot.dt)
+    start = float(shoot.windows.starts[0])
+    block = dyn + [n_sh + q for q in range(6)]
+    dirs = _directions(_free_cov(sol, block))
+    shared_list, state_list = [sh], [sol.states[0]]
+    for d in dirs:
+        s2, st2 = sh.copy(), sol.states[0].copy()
+        for j, i in enumerate(dyn):
+            s2[free[i]] += d[j]
+        st2 += d[len(dyn) :]
+        shared_list.append(s2)
+        state_list.append(st2)
+    runs = _run_and_measure(args, shared_list, state_list, full.t, start)
+    base, model_path = runs[0]
+    res.extra["model_path"] = model_path
+    res.extra["model_measured"] = base
+    if base is None:
+        res.warnings.append("the identified model's own run shows no measurable precession")
+    else:
+        res.model_precession_per_cycle_deg = float(base.precession_per_cycle_deg)
+        deltas = [
+            r.precession_per_cycle_deg - base.precession_per_cycle_deg
+            for r, _ in runs[1:]
+            if r is not None
+        ]
+        res.model_precession_per_cycle_stderr_deg = float(np.sqrt(np.sum(np.square(deltas))))
+    _theory(res, sol, mass, gravity)
+    if train_until is not None:
+        _held_back(res, full, sol, shoot, args, train_until)
+
+
+def _theory_step(params, state) -> float | None:
+    from swingspring_mj.core._state import InitialState
+    from swingspring_mj.theory._normal_form2 import second_order_prediction
+
+    try:
+        pred = second_order_prediction(InitialState(state[:3], state[3:]), params)
+    except (SwingSpringError, ValueError, ZeroDivisionError, FloatingPointError):
+        return None
+    v = float(pred.precession_per_cycle_deg)
+    return v if math.isfinite(v) else None
+
+
+def _theory(res: FitResult, sol: Solution, mass: float, gravity: float) -> None:
+    """Second-order theory at the identified frequencies and length, for every window's state
+    (its constants of motion), averaged over the windows; errors from the frequencies'
+    covariance and each window state's."""
+    sh, free = sol.shared, sol.free_shared
+    params = spring_params(mass, gravity, sh[0], sh[1])
+    steps = [_theory_step(params, s) for s in sol.states]
+    good = [k for k, v in enumerate(steps) if v is not None]
+    if not good:
+        res.warnings.append("the second-order theory has no prediction for these states")
+        return
+    mean = float(np.mean([steps[k] for k in good]))
+    var = 0.0
+    freq = [i for i, p in enumerate(free) if p in (0, 1)]
+    for d in _directions(_free_cov(sol, freq)):
+        s2 = sh.copy()
+        for j, i in enumerate(freq):
+            s2[free[i]] += d[j]
+        p2 = spring_params(mass, gravity, s2[0], s2[1])
+        vals = [_theory_step(p2, sol.states[k]) for k in good]
+        if all(v is not None for v in vals):
+            var += (float(np.mean(vals)) - mean) ** 2
+    n_sh = len(free)
+    for k in good:
+        cols = [n_sh + 6 * k + q for q in range(6)]
+        vk = 0.0
+        for d in _directions(_free_cov(sol, cols)):
+            v = _theory_step(params, sol.states[k] + d)
+            if v is not None:
+                vk += (v - steps[k]) ** 2
+        var += vk / len(good) ** 2
+    res.theory_precession_per_cycle_deg = mean
+    res.theory_precession_per_cycle_stderr_deg = math.sqrt(var)
+
+
+def _held_back(
+    res: FitResult, full: _Clip, sol: Solution, shoot: Shooting, args: tuple, train_until: float
+) -> None:
+    """The identified model run from the last training window over the held-back part; its
+    steps beside the measured ones (matched by their plateau times)."""
+    start = float(shoot.windows.starts[-1])
+    (pred, path), = _run_and_measure(args, [sol.shared], [sol.states[-1]], full.t, start)
+    meas = full.measured
+    rows = []
+    if pred is not None:
+        period = float(meas.modulation_period_s)
+        for i, step in enumerate(meas.steps_deg):
+            t0 = float(meas.plateau_times_s[i])
+            if t0 < train_until:
+                continue
+            j = int(np.argmin(np.abs(pred.plateau_times_s[:-1] - t0)))
+            if abs(pred.plateau_times_s[j] - t0) > 0.5 * period or j >= pred.steps_deg.size:
+                continue
+            rows.append(
+                {
+                    "start_s": t0,
+                    "measured_deg": float(step),
+                    "measured_stderr_deg": float(meas.step_stderr_deg[i]),
+                    "predicted_deg": float(pred.steps_deg[j]),
+                    "difference_deg": float(pred.steps_deg[j] - step),
+                }
+            )
+    if not rows:
+        res.warnings.append(
+            "no complete held-back cycle to predict after --train-until "
+            f"{train_until:g} s; train on a shorter part"
+        )
+    res.held_back = rows
+    res.extra["held_back_path"] = path

@@ -1,0 +1,317 @@
+"""Multiple shooting of the point-mass MJCF over windows of a clip, with shared parameters.
+
+The clip is cut into ``W`` windows of equal length; each window starts from its own state
+(position and velocity of the bob from the equilibrium point, paper coordinates) and all of
+them share the spring's parameters (swing and bounce frequencies, losses) and the origin offset
+of the clip. One ``mujoco.rollout`` call steps every window at once; the bob is read at the
+clip's own sample times by cubic Hermite interpolation of the sensed positions and velocities
+(error ~ ``A (omega dt)^4 / 384``, below 1e-9 m here), so uneven frame times and dropped frames
+need no resampling of the data.
+
+The Jacobian is finite differences with *colouring*: a window's state moves only that window's
+residuals, so the same state component of every window is perturbed in one batch, and a
+Jacobian costs ``n_shared_dynamic + 6`` rollouts of the clip, not ``n_shared + 6 W``; the origin
+offsets enter linearly (their columns are exact).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from swingspring_mj.core._errors import RunFailed
+from swingspring_mj.core._model import build_spec
+from swingspring_mj.core._mujoco_gl import import_mujoco
+from swingspring_mj.core._params import SpringParams
+from swingspring_mj.core._state import paper_to_qpos_qvel
+
+mujoco = import_mujoco()
+
+__all__ = ["DYNAMIC", "OFFSETS", "SHARED", "Shooting", "Windows", "fit_model", "spring_params"]
+
+# the shared parameters, in the order of the shared vector; DYNAMIC need rollouts to
+# differentiate, OFFSETS enter the prediction linearly
+SHARED = (
+    "swing_frequency_hz",
+    "bounce_frequency_hz",
+    "spring_damping_n_s_per_m",
+    "linear_drag_n_s_per_m",
+    "quadratic_drag_kg_per_m",
+    "offset_x_m",
+    "offset_y_m",
+    "offset_z_m",
+)
+DYNAMIC = SHARED[:5]
+OFFSETS = SHARED[5:]
+# RK4 step of the fit: omega_Z dt = 0.2. RK4 runs a harmonic oscillator at omega (1 - (omega
+# dt)^4 / 120) (1.3e-5 slow here) and damps it by (omega dt)^6 / 144 per step (a decay time of
+# ~5e4 s at 1.6 Hz, 1 % of a 500 s one); :func:`fit_model` sets the stepped model that much
+# stiffer and less damped (:func:`rk4_dispersion`), which leaves the next order (~1e-7); the
+# saved model (the MJCF's own 1.25 ms step) carries the identified values themselves.
+OMEGA_DT = 0.2
+
+
+def rk4_dispersion(theta: float) -> tuple[float, float]:
+    """RK4 on ``u' = i omega u`` with ``theta = omega dt``: (relative frequency error, decay
+    per step), from its amplification factor ``1 + i theta - theta^2/2 - i theta^3/6 +
+    theta^4/24``."""
+    re = 1.0 - theta**2 / 2.0 + theta**4 / 24.0
+    im = theta - theta**3 / 6.0
+    return math.atan2(im, re) / theta - 1.0, -0.5 * math.log(re * re + im * im)
+
+
+def _compensated(f: float, dt: float) -> float:
+    """The frequency, Hz, whose RK4 steps of ``dt`` oscillate at ``f``."""
+    w = 2.0 * math.pi * f
+    w_m = w
+    for _ in range(3):
+        w_m = w / (1.0 + rk4_dispersion(w_m * dt)[0])
+    return w_m / (2.0 * math.pi)
+STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+
+def spring_params(m: float, g: float, f_swing: float, f_bounce: float) -> SpringParams:
+    """The point mass ``m`` (kg) under gravity ``g`` (m/s^2) with the small-oscillation
+    frequencies ``f_swing``, ``f_bounce`` (Hz): ``l = g / omega_R^2``, ``k = m omega_Z^2``."""
+    w_r, w_z = 2.0 * math.pi * f_swing, 2.0 * math.pi * f_bounce
+    return SpringParams(m=m, l=g / w_r**2, g=g, k=m * w_z**2)
+
+
+def fit_model(
+    m: float,
+    g: float,
+    shared: NDArray[np.float64],
+    *,
+    timestep: float | None = None,
+    compensate: bool = True,
+) -> mujoco.MjModel:
+    """The project's point-mass MJCF (:func:`~swingspring_mj.core._model.build_spec`) with the
+    shared parameters ``shared`` (order :data:`SHARED`) and its losses.
+
+    Spring damping is the slide joint's damping (a force along the spring, N s/m). The drags
+    act on the bob through MuJoCo's inertia-box fluid model: the bob's box (from its tiny
+    inertia ``I``, side ``d = sqrt(6 I / m)``) feels ``-3 pi mu d v`` (viscosity ``mu``: a
+    linear drag ``c = 3 pi mu d``, isotropic) and ``-rho d^2 |v_i| v_i / 2`` per axis of the
+    bob's frame (density ``rho``: a quadratic drag ``c2 = rho d^2 / 2``).
+
+    With ``timestep`` and ``compensate`` the frequencies are raised by RK4's dispersion
+    ``(omega dt)^4 / 120`` so that the stepped model oscillates at ``shared``'s frequencies.
+    """
+    f_r, f_z = float(shared[0]), float(shared[1])
+    b = float(shared[2])
+    if timestep is not None and compensate:
+        f_r, f_z = _compensated(f_r, timestep), _compensated(f_z, timestep)
+        # the bounce's numerical decay rate, taken off the spring's damping (rate b / 2m)
+        b -= 2.0 * m * rk4_dispersion(2 * math.pi * f_z * timestep)[1] / timestep
+    params = spring_params(m, g, f_r, f_z)
+    spec = build_spec(params)
+    spring = spec.joint("spring")
+    damping = np.zeros_like(np.asarray(spring.damping, dtype=float))
+    damping.flat[0] = b
+    spring.damping = damping if damping.ndim else b
+    d = _box_side(params)
+    spec.option.viscosity = float(shared[3]) / (3.0 * math.pi * d)
+    spec.option.density = 2.0 * float(shared[4]) / d**2
+    # the coil tendon is drawing only; MuJoCo's fluid forces need no wind or medium motion
+    model = spec.compile()
+    if timestep is not None:
+        model.opt.timestep = timestep
+    return model
+
+
+def _box_side(params: SpringParams) -> float:
+    from swingspring_mj.core._model import bob_inertia
+
+    return math.sqrt(6.0 * bob_inertia(params) / params.m)
+
+
+def _model_params(model: mujoco.MjModel, m: float, g: float) -> SpringParams:
+    """The point mass of a compiled fit model (its length and stiffness as stepped)."""
+    l = float(-model.body_ipos[1][2])
+    k = float(np.ravel(model.jnt_stiffness[1])[0])
+    return SpringParams(m=m, l=l, g=g, k=k)
+
+
+@dataclass(frozen=True)
+class Windows:
+    """The windows of a clip: ``starts`` (W,) s, ``length`` s; ``index[k]`` the samples of
+    window ``k``."""
+
+    starts: NDArray[np.float64]
+    length: float
+    index: list[NDArray[np.intp]]
+
+    @classmethod
+    def split(cls, t: NDArray[np.float64], count: int) -> Windows:
+        t0, t1 = float(t[0]), float(t[-1])
+        length = (t1 - t0) / count
+        starts = t0 + length * np.arange(count)
+        edges = np.searchsorted(t, starts[1:], side="left")
+        index = [np.asarray(ix) for ix in np.split(np.arange(t.size), edges)]
+        return cls(starts=starts, length=length, index=index)
+
+    @property
+    def count(self) -> int:
+        return int(self.starts.size)
+
+
+class Shooting:
+    """Residuals and their colored finite-difference Jacobian for one clip and window set.
+
+    Parameters
+    ----------
+    t : ndarray, shape (n,)
+        Sample times, s.
+    obs : ndarray, shape (n, d)
+        Observed positions, m (``d = 2``: x, y; ``d = 3``: x, y, z).
+    windows : Windows
+    m, g : float
+        Bob mass, kg, and gravity, m/s^2 (known).
+    timestep : float
+        RK4 step, s.
+    """
+
+    def __init__(
+        self,
+        t: NDArray[np.float64],
+        obs: NDArray[np.float64],
+        windows: Windows,
+        m: float,
+        g: float,
+        timestep: float,
+    ) -> None:
+        self.t, self.obs, self.windows = t, obs, windows
+        self.m, self.g, self.dt = m, g, timestep
+        self.dim = obs.shape[1]
+        self.nstep = int(math.ceil(windows.length / timestep)) + 2
+        # Hermite basis of every sample in its window (the step grid is fixed)
+        self._rows: list[NDArray[np.intp]] = []
+        self._basis: list[NDArray[np.float64]] = []
+        for k, ix in enumerate(windows.index):
+            u = (t[ix] - windows.starts[k]) / timestep
+            i = np.clip(np.floor(u).astype(np.intp), 0, self.nstep - 2)
+            s = u - i
+            h00 = 2 * s**3 - 3 * s**2 + 1
+            h10 = (s**3 - 2 * s**2 + s) * timestep
+            h01 = -2 * s**3 + 3 * s**2
+            h11 = (s**3 - s**2) * timestep
+            self._rows.append(i)
+            self._basis.append(np.stack([h00, h10, h01, h11]))
+        self.n_res = sum(ix.size for ix in windows.index) * self.dim
+        self._datas = None
+
+    # ------------------------------------------------------------------ rollouts
+    def _data(self, model: mujoco.MjModel) -> list:
+        if self._datas is None:
+            self._datas = [mujoco.MjData(model)]
+        return self._datas
+
+    def _initial(self, model: mujoco.MjModel, params: SpringParams, states: NDArray) -> NDArray:
+        qpos, qvel = paper_to_qpos_qvel(states[:, :3], states[:, 3:], params)
+        init = np.zeros((states.shape[0], mujoco.mj_stateSize(model, STATE_SPEC)))
+        # full-physics state: time, qpos, qvel, act, ... (the point mass has no act)
+        init[:, 1 : 1 + model.nq] = qpos
+        init[:, 1 + model.nq : 1 + model.nq + model.nv] = qvel
+        return init
+
+    def predict(
+        self, models: list[mujoco.MjModel], shared: list[NDArray], states: list[NDArray]
+    ) -> list[list[NDArray]]:
+        """Bob positions at the samples (paper coordinates plus offset), for each pair of a
+        model and a (W, 6) state array: ``out[j][k]`` is (n_k, d) for window ``k``."""
+        from mujoco import rollout
+
+        inits, model_list, lengths = [], [], []
+        for model, st in zip(models, states, strict=True):
+            params = _model_params(model, self.m, self.g)
+            lengths.append(params.l)
+            inits.append(self._initial(model, params, st))
+            model_list.extend([model] * st.shape[0])
+        init = np.concatenate(inits)
+        _, sens = rollout.rollout(
+            model_list, self._data(models[0]), init, nstep=self.nstep, persistent_pool=False
+        )
+        if not np.all(np.isfinite(sens)):
+            raise RunFailed("the fit's MuJoCo rollout diverged (non-finite state)")
+        out = []
+        W = self.windows.count
+        for j, sh in enumerate(shared):
+            block = sens[j * W : (j + 1) * W]
+            pos = block[..., 0:3] - np.array([0.0, 0.0, lengths[j]])
+            vel = block[..., 3:6]
+            per = []
+            for k in range(W):
+                i, b = self._rows[k], self._basis[k]
+                p = b[0, :, None] * pos[k, i] + b[1, :, None] * vel[k, i]
+                p += b[2, :, None] * pos[k, i + 1] + b[3, :, None] * vel[k, i + 1]
+                per.append(p[:, : self.dim] + sh[5 : 5 + self.dim])
+            out.append(per)
+        return out
+
+    def residual(self, shared: NDArray, states: NDArray) -> NDArray[np.float64]:
+        """Model minus data, m, flat (window by window, sample by sample, coordinate)."""
+        model = fit_model(self.m, self.g, shared, timestep=self.dt)
+        pred = self.predict([model], [shared], [states])[0]
+        return self._flat(pred)
+
+    def _flat(self, pred: list[NDArray]) -> NDArray[np.float64]:
+        return np.concatenate(
+            [(p - self.obs[ix]).ravel() for p, ix in zip(pred, self.windows.index, strict=True)]
+        )
+
+    def jacobian(
+        self,
+        shared: NDArray,
+        states: NDArray,
+        free_shared: list[int],
+        free_state: list[int],
+        r0: NDArray,
+        steps_shared: NDArray,
+        steps_state: NDArray,
+    ) -> NDArray[np.float64]:
+        """Forward-difference Jacobian, (n_res, len(free_shared) + W len(free_state)): the
+        free shared parameters' columns first, then window by window the free state
+        components. ``steps_*`` are the difference steps of each free entry."""
+        W = self.windows.count
+        n_sh = len(free_shared)
+        n_st = len(free_state)
+        J = np.zeros((self.n_res, n_sh + W * n_st))
+        models, sh_list, st_list, cols = [], [], [], []
+        base = fit_model(self.m, self.g, shared, timestep=self.dt)
+        for c, p in enumerate(free_shared):
+            name = SHARED[p]
+            if name in OFFSETS:
+                axis = OFFSETS.index(name)
+                col = np.zeros((self.n_res // self.dim, self.dim))
+                col[:, axis] = 1.0
+                J[:, c] = col.ravel()
+                continue
+            sh = shared.copy()
+            sh[p] += steps_shared[c]
+            models.append(fit_model(self.m, self.g, sh, timestep=self.dt))
+            sh_list.append(sh)
+            st_list.append(states)
+            cols.append(("shared", c, steps_shared[c]))
+        for c, q in enumerate(free_state):
+            st = states.copy()
+            st[:, q] += steps_state[c]
+            models.append(base)
+            sh_list.append(shared)
+            st_list.append(st)
+            cols.append(("state", c, steps_state[c]))
+        if models:
+            preds = self.predict(models, sh_list, st_list)
+            # window k's residual rows
+            bounds = np.cumsum([0] + [ix.size * self.dim for ix in self.windows.index])
+            for (kind, c, h), pred in zip(cols, preds, strict=True):
+                diff = (self._flat(pred) - r0) / h
+                if kind == "shared":
+                    J[:, c] = diff
+                else:
+                    for k in range(W):
+                        rows = slice(bounds[k], bounds[k + 1])
+                        J[rows, n_sh + k * n_st + c] = diff[rows]
+        return J

@@ -1,0 +1,197 @@
+"""One least-squares solve of a :class:`~swingspring_mj.fit._shooting.Shooting` problem with
+``mujoco.sysid``: its ``Parameter``/``ParameterDict`` (names, bounds, frozen entries), its
+``optimize`` (MuJoCo's own Levenberg-Marquardt, ``mujoco.minimize.least_squares``, here with the
+colored Jacobian of the shooting problem) and its ``calculate_intervals`` (95 % intervals from
+the Jacobian at the optimum, scaled by the residual's own variance)."""
+
+from __future__ import annotations
+
+import io
+import os
+import re
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from swingspring_mj.core._errors import InputError
+from swingspring_mj.fit._shooting import SHARED, Shooting
+
+__all__ = ["Solution", "import_sysid", "solve"]
+
+STATE_NAMES = ("x", "y", "z", "vx", "vy", "vz")
+
+
+def import_sysid():
+    """``mujoco.sysid``, or an InputError that names the extra to install."""
+    try:
+        import mujoco.sysid as sysid
+
+        sysid.Parameter  # noqa: B018 - absent when the extra's dependencies are missing
+        import scipy  # noqa: F401
+    except (ImportError, AttributeError):
+        raise InputError(
+            "swingspring fit needs MuJoCo's system-identification toolbox mujoco.sysid and its "
+            "dependencies (scipy, absl-py, ...), which are not installed; install the extra: "
+            "pip install 'swingspring-mj[fit]' (or pip install 'mujoco[sysid]')"
+        ) from None
+    return sysid
+
+
+@dataclass
+class Solution:
+    """The optimum of one solve.
+
+    ``shared`` (len(SHARED),) and ``states`` (W, 6) at the optimum; ``sigma_shared``,
+    ``ci_shared`` (95 % half-widths; NaN for fixed entries, inf for undetermined ones) and the
+    same for the states; ``cov`` the covariance of the free vector (order: free shared, then
+    window by window the free state components); ``residual`` the final residual (m);
+    ``status`` MuJoCo's termination message; ``converged`` whether the last Gauss-Newton step
+    is below a tenth of every interval; ``iterations``.
+    """
+
+    shared: NDArray[np.float64]
+    states: NDArray[np.float64]
+    sigma_shared: NDArray[np.float64]
+    ci_shared: NDArray[np.float64]
+    sigma_states: NDArray[np.float64]
+    cov: NDArray[np.float64]
+    free_shared: list[int]
+    free_state: list[int]
+    residual: NDArray[np.float64]
+    status: str
+    converged: bool
+    iterations: int
+    jacobian: NDArray[np.float64]
+
+
+def _steps(shared: NDArray, states: NDArray, free_shared, free_state, scale_m: float):
+    """Forward-difference steps: 1e-6 relative for the frequencies, 1e-6 scale_m-ish for the
+    rest (so each perturbs the positions by ~1e-6 of the swing, far above rounding)."""
+    f = shared[0]
+    typical = {
+        0: 1e-7 * shared[0],
+        1: 1e-7 * shared[1],
+        2: 1e-7,
+        3: 1e-7,
+        4: 1e-6,
+    }
+    st = np.array([*(3 * [1e-6 * scale_m]), *(3 * [2e-6 * np.pi * f * scale_m])])
+    return (
+        np.array([typical.get(p, 1e-6 * scale_m) for p in free_shared]),
+        st[free_state],
+    )
+
+
+def solve(
+    shoot: Shooting,
+    shared0: NDArray[np.float64],
+    states0: NDArray[np.float64],
+    free_shared: list[int],
+    free_state: list[int],
+    bounds_shared: dict[int, tuple[float, float]],
+    scale_m: float,
+    *,
+    noise_m: float,
+    max_iters: int = 40,
+) -> Solution:
+    """Least squares over the free shared entries and the free state components of every
+    window, starting at ``shared0``, ``states0`` (W, 6)."""
+    sysid = import_sysid()
+    W = shoot.windows.count
+    pdict = sysid.ParameterDict()
+    for p, name in enumerate(SHARED):
+        lo, hi = bounds_shared.get(p, (shared0[p] - 1.0, shared0[p] + 1.0))
+        pdict.add(
+            sysid.Parameter(name, shared0[p], lo, hi, frozen=p not in free_shared)
+        )
+    span = 50.0 * scale_m
+    for k in range(W):
+        for q, comp in enumerate(STATE_NAMES):
+            v = states0[k, q]
+            wide = span if q < 3 else span * 2 * np.pi * shared0[0]
+            pdict.add(
+                sysid.Parameter(
+                    f"window{k}_{comp}", v, v - wide, v + wide, frozen=q not in free_state
+                )
+            )
+    # the ParameterDict orders the free entries: shared first, then window by window
+    state_keys = [[f"window{k}_{STATE_NAMES[q]}" for q in range(6)] for k in range(W)]
+
+    def unpack(pd) -> tuple[NDArray, NDArray]:
+        shared = np.array([float(pd[name].value[0]) for name in SHARED])
+        states = np.array([[float(pd[key].value[0]) for key in row] for row in state_keys])
+        return shared, states
+
+    h_sh, h_st = _steps(shared0, states0, free_shared, free_state, scale_m)
+
+    def residual_fn(x, params, **_):
+        params.update_from_vector(np.asarray(x, dtype=float).ravel())
+        shared, states = unpack(params)
+        r = shoot.residual(shared, states)
+        # MuJoCo's minimize passes x as a column and wants the residual as one
+        return [r.reshape(-1, 1) if np.ndim(x) > 1 else r], None, None
+
+    work = pdict.copy()
+
+    def jacobian(x, r):
+        work.update_from_vector(np.asarray(x, dtype=float).ravel())
+        shared, states = unpack(work)
+        return shoot.jacobian(
+            shared, states, free_shared, free_state, np.asarray(r).ravel(), h_sh, h_st
+        )
+
+    out = io.StringIO()
+    opt_params, result = sysid.optimize(
+        pdict,
+        residual_fn,
+        optimizer="mujoco",
+        verbose=False,
+        max_iters=max_iters,
+        jacobian=jacobian,
+        x_scale="jac",
+        # with x_scale="jac" the gradient is J^T r over the column norms: a step of a
+        # fraction q of the intervals leaves a gradient of about q times the noise
+        gtol=0.01 * noise_m,
+        output=out,
+    )
+    text = out.getvalue()
+    if os.environ.get("SWINGSPRING_FIT_DEBUG"):
+        print(text[-2000:], file=sys.stderr)
+    found = re.search(r"Terminated after (\d+) iterations: ([^y]*)", text)
+    iterations = int(found.group(1)) if found else max_iters
+    status = found.group(2).strip() if found else "unknown"
+    shared, states = unpack(opt_params)
+    r = shoot.residual(shared, states)
+    J = np.asarray(result.jac)
+    cov, ci = sysid.calculate_intervals([r], J)
+    sigma = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    # undetermined: calculate_intervals gives inf where a null direction touches the entry
+    sigma = np.where(np.isfinite(ci), sigma, np.inf)
+    n_sh = len(free_shared)
+    sigma_shared = np.full(len(SHARED), np.nan)
+    ci_shared = np.full(len(SHARED), np.nan)
+    sigma_shared[free_shared] = sigma[:n_sh]
+    ci_shared[free_shared] = ci[:n_sh]
+    sigma_states = np.full((W, 6), np.nan)
+    if free_state:
+        sigma_states[:, free_state] = sigma[n_sh:].reshape(W, len(free_state))
+    # the Gauss-Newton step still open at the optimum, against the intervals
+    step, *_ = np.linalg.lstsq(J, -r, rcond=None)
+    converged = bool(np.all(np.abs(step) <= 0.1 * np.where(np.isfinite(sigma), sigma, np.inf)))
+    return Solution(
+        shared=shared,
+        states=states,
+        sigma_shared=sigma_shared,
+        ci_shared=ci_shared,
+        sigma_states=sigma_states,
+        cov=cov,
+        free_shared=list(free_shared),
+        free_state=list(free_state),
+        residual=r,
+        status=status,
+        converged=converged,
+        iterations=iterations,
+        jacobian=J,
+    )
