@@ -60,6 +60,10 @@ COMMANDS: dict[str, tuple[str, str]] = {
         "measure",
         "measure the precession per cycle of a stored or tracked trajectory file",
     ),
+    "fit": (
+        "fit",
+        "identify the spring of a clip (frequencies, losses, offset) with mujoco.sysid",
+    ),
     "compare": ("compare", "run every engine from one state and compare them with mujoco"),
     "tune": ("tune", "the bob mass (or stiffness) that makes a real spring resonant"),
     "model": ("model", "write the MJCF file of a spring (point mass or real) for MuJoCo's viewer"),

@@ -30,10 +30,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from swingspring_mj.core._errors import InputError, SwingSpringError
+from swingspring_mj.core._errors import InputError, RunFailed, SwingSpringError
 from swingspring_mj.fit._shooting import (
     DYNAMIC,
-    OFFSETS,
     OMEGA_DT,
     SHARED,
     Shooting,
@@ -200,7 +199,7 @@ def _too_short(t: NDArray, x: NDArray, y: NDArray, z: NDArray | None, exc: Excep
 
 def _window_counts(span: float, f_swing: float, period: float) -> list[int]:
     final_len = min(span, max(period, _FINAL_WINDOW_PERIODS / f_swing))
-    w_final = max(1, int(round(span / final_len)))
+    w_final = max(1, round(span / final_len))
     counts = [w_final]
     while span / counts[-1] > 1.9 * _FIRST_WINDOW_PERIODS / f_swing:
         counts.append(counts[-1] * 2)
@@ -257,8 +256,9 @@ def _bounds(shared0: NDArray, scale_m: float, m: float) -> dict[int, tuple[float
         0: (0.7 * shared0[0], 1.3 * shared0[0]),
         1: (0.7 * shared0[1], 1.3 * shared0[1]),
         2: (-loss, loss),
-        3: (-loss, loss),
-        4: (-loss / scale_m, loss / scale_m),
+        # MuJoCo's fluid model ignores negative viscosity and density: the drags are >= 0
+        3: (0.0, loss),
+        4: (0.0, loss / scale_m),
         5: (shared0[5] - 20 * scale_m, shared0[5] + 20 * scale_m),
         6: (shared0[6] - 20 * scale_m, shared0[6] + 20 * scale_m),
         7: (shared0[7] - 20 * scale_m, shared0[7] + 20 * scale_m),
@@ -360,7 +360,9 @@ def fit_clip(
     scale_m = float(clip.measured.settings.get("swing_amplitude_m", 0.03))
     warnings = list(measured.warnings)
     sol, shoot = _stages(clip, shared0, free_idx, mass, gravity, scale_m, max_iters)
-    return _result(full_clip, clip, sol, shoot, mass, gravity, scale_m, warnings, train_until, compare)
+    return _result(
+        full_clip, clip, sol, shoot, mass, gravity, scale_m, warnings, train_until, compare
+    )
 
 
 def _parameters(
@@ -394,9 +396,7 @@ def _parameters(
     free_idx = sorted(SHARED.index(n) for n in names)
     for p in (0, 1):
         if shared0[p] <= 0:
-            raise InputError(
-                f"{SHARED[p]} must be positive, got {shared0[p]:g}", parameter="fixed"
-            )
+            raise InputError(f"{SHARED[p]} must be positive, got {shared0[p]:g}", parameter="fixed")
     return free_idx, shared0
 
 
@@ -468,7 +468,11 @@ def _directions(cov: NDArray) -> list[NDArray]:
 
 
 def _run_and_measure(
-    shoot_args: tuple, shared_list: list[NDArray], state_list: list[NDArray], t: NDArray, start: float
+    shoot_args: tuple,
+    shared_list: list[NDArray],
+    state_list: list[NDArray],
+    t: NDArray,
+    start: float,
 ) -> list[Any]:
     """MuJoCo runs of the (shared, state) pairs from ``start`` over the samples ``t`` and the
     measurement of each (None where it cannot be measured)."""
@@ -476,7 +480,9 @@ def _run_and_measure(
 
     mass, gravity, dt = shoot_args
     sel = t >= start
-    win = Windows(starts=np.array([start]), length=float(t[-1] - start), index=[np.flatnonzero(sel)])
+    win = Windows(
+        starts=np.array([start]), length=float(t[-1] - start), index=[np.flatnonzero(sel)]
+    )
     shoot = Shooting(t, np.zeros((t.size, 2)), win, mass, gravity, dt)
     models = [fit_model(mass, gravity, sh, timestep=dt) for sh in shared_list]
     preds = shoot.predict(models, shared_list, [s[None, :] for s in state_list])
@@ -554,8 +560,9 @@ def _result(
             f"best residual RMS is {1e3 * rms:.3g} mm; the numbers are the best point found"
         )
     for name in undetermined:
+        half = sol.ci_shared[SHARED.index(name)]
         warnings.append(
-            f"{name} is undetermined by this clip (95 % interval +-{sol.ci_shared[SHARED.index(name)]:.3g}"
+            f"{name} is undetermined by this clip (95 % interval +-{half:.3g}"
             " covers its whole plausible range); fix it with --fixed or record a longer clip"
         )
     meas = full.measured
@@ -608,11 +615,7 @@ def _result(
 
 
 def _t_quantile(sol: Solution) -> float:
-    ok = [
-        p
-        for p in sol.free_shared
-        if math.isfinite(sol.ci_shared[p]) and sol.sigma_shared[p] > 0
-    ]
+    ok = [p for p in sol.free_shared if math.isfinite(sol.ci_shared[p]) and sol.sigma_shared[p] > 0]
     if not ok:
         return 1.96
     p = ok[0]
@@ -656,7 +659,9 @@ def _compare(
     """The model's and the theory's precession, with propagated errors; the held-back steps."""
     sh, free = sol.shared, sol.free_shared
     n_sh = len(free)
-    dyn = [i for i, p in enumerate(free) if SHARED[p] in DYNAMIC]
+    dyn = [
+        i for i, p in enumerate(free) if SHARED[p] in DYNAMIC and SHARED[p] not in res.undetermined
+    ]
     args = (mass, gravity, shoot.dt)
     start = float(shoot.windows.starts[0])
     block = dyn + [n_sh + q for q in range(6)]
@@ -669,7 +674,15 @@ def _compare(
         st2 += d[len(dyn) :]
         shared_list.append(s2)
         state_list.append(st2)
-    runs = _run_and_measure(args, shared_list, state_list, full.t, start)
+    try:
+        runs = _run_and_measure(args, shared_list, state_list, full.t, start)
+    except RunFailed:
+        # a one-sigma displacement that MuJoCo cannot run: the run itself, without its error
+        runs = _run_and_measure(args, shared_list[:1], state_list[:1], full.t, start)
+        res.warnings.append(
+            "the model's precession error could not be propagated (a one-sigma displacement of "
+            "the fit does not run); it is given without an error"
+        )
     base, model_path = runs[0]
     res.extra["model_path"] = model_path
     res.extra["model_measured"] = base
@@ -682,7 +695,8 @@ def _compare(
             for r, _ in runs[1:]
             if r is not None
         ]
-        res.model_precession_per_cycle_stderr_deg = float(np.sqrt(np.sum(np.square(deltas))))
+        if len(runs) > 1:
+            res.model_precession_per_cycle_stderr_deg = float(np.sqrt(np.sum(np.square(deltas))))
     _theory(res, sol, mass, gravity)
     if train_until is not None:
         _held_back(res, full, sol, shoot, args, train_until)
@@ -713,7 +727,7 @@ def _theory(res: FitResult, sol: Solution, mass: float, gravity: float) -> None:
         return
     mean = float(np.mean([steps[k] for k in good]))
     var = 0.0
-    freq = [i for i, p in enumerate(free) if p in (0, 1)]
+    freq = [i for i, p in enumerate(free) if p in (0, 1) and SHARED[p] not in res.undetermined]
     for d in _directions(_free_cov(sol, freq)):
         s2 = sh.copy()
         for j, i in enumerate(freq):
@@ -741,7 +755,7 @@ def _held_back(
     """The identified model run from the last training window over the held-back part; its
     steps beside the measured ones (matched by their plateau times)."""
     start = float(shoot.windows.starts[-1])
-    (pred, path), = _run_and_measure(args, [sol.shared], [sol.states[-1]], full.t, start)
+    ((pred, path),) = _run_and_measure(args, [sol.shared], [sol.states[-1]], full.t, start)
     meas = full.measured
     rows = []
     if pred is not None:

@@ -70,6 +70,8 @@ def _compensated(f: float, dt: float) -> float:
     for _ in range(3):
         w_m = w / (1.0 + rk4_dispersion(w_m * dt)[0])
     return w_m / (2.0 * math.pi)
+
+
 STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
 
 
@@ -106,7 +108,17 @@ def fit_model(
         f_r, f_z = _compensated(f_r, timestep), _compensated(f_z, timestep)
         # the bounce's numerical decay rate, taken off the spring's damping (rate b / 2m)
         b -= 2.0 * m * rk4_dispersion(2 * math.pi * f_z * timestep)[1] / timestep
-    params = spring_params(m, g, f_r, f_z)
+    model = fit_spec(m, g, np.array([f_r, f_z, b, *shared[3:]])).compile()
+    if timestep is not None:
+        model.opt.timestep = timestep
+    return model
+
+
+def fit_spec(m: float, g: float, shared: NDArray[np.float64]) -> mujoco.MjSpec:
+    """The ``MjSpec`` of :func:`fit_model` as it stands (no step compensation), for
+    ``--save-model``."""
+    b = float(shared[2])
+    params = spring_params(m, g, shared[0], shared[1])
     spec = build_spec(params)
     spring = spec.joint("spring")
     damping = np.zeros_like(np.asarray(spring.damping, dtype=float))
@@ -115,11 +127,7 @@ def fit_model(
     d = _box_side(params)
     spec.option.viscosity = float(shared[3]) / (3.0 * math.pi * d)
     spec.option.density = 2.0 * float(shared[4]) / d**2
-    # the coil tendon is drawing only; MuJoCo's fluid forces need no wind or medium motion
-    model = spec.compile()
-    if timestep is not None:
-        model.opt.timestep = timestep
-    return model
+    return spec
 
 
 def _box_side(params: SpringParams) -> float:
@@ -186,7 +194,7 @@ class Shooting:
         self.t, self.obs, self.windows = t, obs, windows
         self.m, self.g, self.dt = m, g, timestep
         self.dim = obs.shape[1]
-        self.nstep = int(math.ceil(windows.length / timestep)) + 2
+        self.nstep = math.ceil(windows.length / timestep) + 2
         # Hermite basis of every sample in its window (the step grid is fixed)
         self._rows: list[NDArray[np.intp]] = []
         self._basis: list[NDArray[np.float64]] = []

@@ -103,9 +103,7 @@ def solve(
     pdict = sysid.ParameterDict()
     for p, name in enumerate(SHARED):
         lo, hi = bounds_shared.get(p, (shared0[p] - 1.0, shared0[p] + 1.0))
-        pdict.add(
-            sysid.Parameter(name, shared0[p], lo, hi, frozen=p not in free_shared)
-        )
+        pdict.add(sysid.Parameter(name, shared0[p], lo, hi, frozen=p not in free_shared))
     span = 50.0 * scale_m
     for k in range(W):
         for q, comp in enumerate(STATE_NAMES):
@@ -143,19 +141,28 @@ def solve(
         )
 
     out = io.StringIO()
-    opt_params, result = sysid.optimize(
-        pdict,
-        residual_fn,
-        optimizer="mujoco",
-        verbose=False,
-        max_iters=max_iters,
-        jacobian=jacobian,
-        x_scale="jac",
-        # with x_scale="jac" the gradient is J^T r over the column norms: a step of a
-        # fraction q of the intervals leaves a gradient of about q times the noise
-        gtol=0.01 * noise_m,
-        output=out,
-    )
+    from absl import logging as absl_logging
+
+    # sysid warns through absl when a drag starts at its bound 0 (a lossless start, on
+    # purpose); its other messages stay. Restored at once: no process-wide change.
+    level = absl_logging.get_verbosity()
+    absl_logging.set_verbosity(absl_logging.ERROR)
+    try:
+        opt_params, result = sysid.optimize(
+            pdict,
+            residual_fn,
+            optimizer="mujoco",
+            verbose=False,
+            max_iters=max_iters,
+            jacobian=jacobian,
+            x_scale="jac",
+            # with x_scale="jac" the gradient is J^T r over the column norms: a step of a
+            # fraction q of the intervals leaves a gradient of about q times the noise
+            gtol=0.01 * noise_m,
+            output=out,
+        )
+    finally:
+        absl_logging.set_verbosity(level)
     text = out.getvalue()
     if os.environ.get("SWINGSPRING_FIT_DEBUG"):
         print(text[-2000:], file=sys.stderr)

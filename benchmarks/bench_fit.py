@@ -1,0 +1,133 @@
+"""``swingspring fit`` on the target clip: speed and accuracy against the issue's targets.
+
+    python benchmarks/bench_fit.py [--quick] [--json FILE]
+
+The clip: the lab spring of the shipped tracked sample (``l = 0.4 m``, ``m = 0.2 kg``, bounce
+1 % above twice the swing; analysis/make_tracked_sample.py), run by the ``exact`` engine's
+equations with losses added (analysis/fit_clips.py: spring damping 2e-4 N s/m, linear drag
+8e-4 N s/m, i.e. amplitude decay times 500 s for the swing and 400 s for the bounce), 5
+minutes, 30 fps with 10 % frame-time jitter, 0.5 mm noise, 3 % frames dropped, origin offset,
+x-y only. The fit runs in this process on one thread (``OPENBLAS_NUM_THREADS=1`` is set before
+numpy loads). Targets (issue 22): fitted in under 60 s; the swing and bounce frequencies within
+1e-4 relative and within their 95 % intervals; the tuning ratio within 2e-4; a damping time of
+300-600 s within 5 %; trained on the first 60 %, the held-back steps predicted within 0.1 deg
+per cycle. ``--quick``: a 2-minute clip (no targets judged).
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import argparse
+import json
+import math
+import time
+
+import numpy as np
+
+TARGET_S = 60.0
+SPRING_DAMPING = 2e-4
+LINEAR_DRAG = 8e-4
+
+
+def make_clip(duration: float, seed: int = 20261218):
+    from swingspring_mj.analysis.fit_clips import exact_run
+    from swingspring_mj.analysis.make_tracked_sample import degrade, lab_spring, lab_state
+
+    params = lab_spring()
+    run = exact_run(
+        params,
+        lab_state(params),
+        duration + 1.0,
+        spring_damping=SPRING_DAMPING,
+        linear_drag=LINEAR_DRAG,
+    )
+    return params, degrade(run, duration=duration, seed=seed)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="a 2-minute clip, no targets")
+    ap.add_argument("--json", metavar="FILE", help="write the figures as JSON")
+    args = ap.parse_args(argv)
+    from swingspring_mj.fit import fit_clip
+
+    duration = 120.0 if args.quick else 300.0
+    params, clip = make_clip(duration)
+    t0 = time.process_time()
+    w0 = time.perf_counter()
+    res = fit_clip(clip["t"], clip["x"], clip["y"], mass=params.m, gravity=params.g)
+    cpu, wall = time.process_time() - t0, time.perf_counter() - w0
+    f_r, f_z = params.omega_R / (2 * math.pi), params.omega_Z / (2 * math.pi)
+    tuning = f_z / (2 * f_r)
+    tau_r = 2 * params.m / LINEAR_DRAG
+    tau_z = 2 * params.m / (LINEAR_DRAG + SPRING_DAMPING)
+
+    def inside(ci, v):
+        return ci is not None and ci[0] <= v <= ci[1]
+
+    fig = {
+        "duration_s": duration,
+        "samples": int(clip["t"].size),
+        "fit_cpu_s": cpu,
+        "fit_wall_s": wall,
+        "swing_rel_error": res.swing_frequency_hz / f_r - 1,
+        "swing_in_ci": inside(res.swing_frequency_hz_ci95, f_r),
+        "bounce_rel_error": res.bounce_frequency_hz / f_z - 1,
+        "bounce_in_ci": inside(res.bounce_frequency_hz_ci95, f_z),
+        "tuning_error": res.tuning_ratio - tuning,
+        "tuning_in_ci": inside(res.tuning_ratio_ci95, tuning),
+        "swing_decay_time_s": res.swing_decay_time_s,
+        "swing_decay_rel_error": (res.swing_decay_time_s or math.nan) / tau_r - 1,
+        "bounce_decay_time_s": res.bounce_decay_time_s,
+        "bounce_decay_rel_error": (res.bounce_decay_time_s or math.nan) / tau_z - 1,
+        "residual_rms_m": res.residual_rms_m,
+        "noise_m": res.noise_m,
+        "precession_per_cycle_deg": res.precession_per_cycle_deg,
+        "model_precession_per_cycle_deg": res.model_precession_per_cycle_deg,
+        "theory_precession_per_cycle_deg": res.theory_precession_per_cycle_deg,
+    }
+    if not args.quick:
+        t1 = time.process_time()
+        held = fit_clip(
+            clip["t"],
+            clip["x"],
+            clip["y"],
+            mass=params.m,
+            gravity=params.g,
+            train_until=0.6 * duration,
+        )
+        fig["train_cpu_s"] = time.process_time() - t1
+        diffs = [row["difference_deg"] for row in held.held_back or []]
+        fig["held_back_cycles"] = len(diffs)
+        fig["held_back_max_abs_diff_deg"] = float(np.max(np.abs(diffs))) if diffs else None
+        fig["held_back_rows"] = held.held_back
+        fig["targets"] = {
+            "time_under_60_s": cpu < TARGET_S,
+            "frequencies_within_1e-4": abs(fig["swing_rel_error"]) < 1e-4
+            and abs(fig["bounce_rel_error"]) < 1e-4,
+            "frequencies_within_ci": fig["swing_in_ci"] and fig["bounce_in_ci"],
+            "tuning_within_2e-4": abs(fig["tuning_error"]) < 2e-4,
+            "damping_time_within_5pct": abs(fig["swing_decay_rel_error"]) < 0.05
+            and abs(fig["bounce_decay_rel_error"]) < 0.05,
+            "held_back_within_0.1_deg": bool(diffs) and fig["held_back_max_abs_diff_deg"] < 0.1,
+        }
+    for key, value in fig.items():
+        if key != "held_back_rows":
+            print(f"{key:32s} {value}")
+    for row in fig.get("held_back_rows") or []:
+        print(
+            f"  cycle at {row['start_s']:7.2f} s: measured {row['measured_deg']:+.3f} "
+            f"+- {row['measured_stderr_deg']:.3f}, predicted {row['predicted_deg']:+.3f} deg"
+        )
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump(fig, fh, indent=2, default=float)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,163 @@
+"""The ``swingspring fit CLIP`` command: identify the spring of a clip with MuJoCo's
+``mujoco.sysid`` (multiple shooting of the point-mass MJCF; docs/fit.md)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from swingspring_mj.cli._common import add_flags
+from swingspring_mj.core._errors import InputError
+from swingspring_mj.measure._units import LENGTH_UNITS, TIME_UNITS
+
+#: Gravity when --gravity is not given, m/s^2 (the lab's; the paper's case is pi^2).
+STANDARD_GRAVITY = 9.81
+
+
+def _fixed(pairs: list[str]) -> dict[str, float]:
+    out = {}
+    for pair in pairs:
+        name, sep, value = pair.partition("=")
+        try:
+            number = float(value)
+        except ValueError:
+            number = None
+        if not sep or number is None:
+            raise InputError(
+                f"--fixed {pair!r} is not NAME=VALUE with a number (e.g. --fixed spring_damping=0)",
+                parameter="fixed",
+            )
+        out[name.strip()] = number
+    return out
+
+
+def _free(text: str | None) -> list[str] | None:
+    if text is None:
+        return None
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    if not names:
+        raise InputError("--free needs at least one parameter name", parameter="free")
+    return names
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``fit`` sub-command to the ``swingspring`` parser."""
+    from swingspring_mj.fit._fit import ALIASES, DEFAULT_FREE
+
+    p = subparsers.add_parser(
+        "fit",
+        help="identify the spring of a clip (frequencies, losses, offset) with mujoco.sysid",
+        description="Identify a MuJoCo model of the spring from a tracked or simulated clip "
+        "(t,x,y[,z]; any file `measure` reads): the two small-oscillation frequencies, the "
+        "losses and the origin offset with 95 %% intervals, by multiple shooting with "
+        "mujoco.sysid, started from measure's own estimates; then the measured precession per "
+        "cycle beside the identified model's and the second-order theory's. Needs the extra "
+        "swingspring-mj[fit] (mujoco[sysid]).",
+    )
+    add_flags(
+        p,
+        columns="--columns",
+        units="--units",
+        time_units="--time-units",
+        free="--free",
+        fixed="--fixed",
+        train_until="--train-until",
+        m="--mass",
+        g="--gravity",
+    )
+    p.add_argument("clip", metavar="CLIP", help=".npz, .csv, .tsv or .txt table")
+    p.add_argument("--columns", metavar="T,X,Y[,Z]", help="time and position columns")
+    p.add_argument("--units", choices=tuple(LENGTH_UNITS), help="position unit (m)")
+    p.add_argument("--time-units", choices=tuple(TIME_UNITS), help="time unit (s)")
+    p.add_argument(
+        "--mass", type=float, default=1.0, metavar="M", help="bob mass, kg (1; scales the losses)"
+    )
+    p.add_argument(
+        "--gravity",
+        type=float,
+        default=None,
+        metavar="G",
+        help=f"gravity, m/s^2 ({STANDARD_GRAVITY}; a project .npz: its own); gives l = g/w_R^2",
+    )
+    p.add_argument(
+        "--free",
+        metavar="NAMES",
+        help="comma-separated parameters to identify, of "
+        + ", ".join(ALIASES)
+        + " (default: "
+        + ", ".join(n for n in ALIASES if ALIASES[n] in DEFAULT_FREE)
+        + ")",
+    )
+    p.add_argument(
+        "--fixed",
+        metavar="NAME=VALUE",
+        action="append",
+        default=[],
+        help="hold a parameter at a value, SI units (repeatable)",
+    )
+    p.add_argument(
+        "--train-until",
+        type=float,
+        metavar="S",
+        help="fit the clip up to S seconds and predict the steps of the held-back cycles",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--plot", metavar="FILE", help="figure: .png, .pdf or .svg")
+    p.add_argument("--save-model", metavar="FILE.xml", help="write the identified MJCF")
+    p.add_argument("--force", action="store_true", help="overwrite --plot / --save-model files")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``swingspring fit``; returns the exit status (errors raise SwingSpringError)."""
+    import numpy as np
+
+    from swingspring_mj.core._io import check_output_path
+    from swingspring_mj.fit._solve import import_sysid
+
+    import_sysid()
+    if args.plot:
+        check_output_path(args.plot, force=args.force, extensions=(".png", ".pdf", ".svg"))
+    if args.save_model:
+        check_output_path(args.save_model, force=args.force, extensions=(".xml",))
+    free, fixed = _free(args.free), _fixed(args.fixed)
+    from swingspring_mj.fit._fit import fit_clip
+    from swingspring_mj.measure._tabular import read_any
+
+    traj = read_any(args.clip, columns=args.columns, units=args.units, time_units=args.time_units)
+    gravity = args.gravity
+    if gravity is None:
+        gravity = traj.params.g if traj.params_known else STANDARD_GRAVITY
+    z = traj.pos[:, 2] if np.any(np.isfinite(traj.pos[:, 2])) else None
+    result = fit_clip(
+        traj.t,
+        traj.pos[:, 0],
+        traj.pos[:, 1],
+        z,
+        mass=args.mass,
+        gravity=gravity,
+        free=free,
+        fixed=fixed,
+        train_until=args.train_until,
+    )
+    if args.plot:
+        from swingspring_mj.fit._report import plot_fit
+
+        plot_fit(result, args.plot, title=str(args.clip))
+    if args.save_model:
+        from swingspring_mj.fit._report import save_model
+
+        save_model(result, args.save_model)
+    if args.json:
+        print(json.dumps(result.as_dict(), indent=2))
+    else:
+        from swingspring_mj.fit._report import fit_table
+
+        print(fit_table(result))
+        for what, path in (("plot", args.plot), ("model", args.save_model)):
+            if path:
+                print(f"wrote {path} ({what})")
+    for w in result.warnings:
+        print(f"swingspring: warning: {w}", file=sys.stderr)
+    return 0

@@ -1,0 +1,208 @@
+"""The table of ``swingspring fit``, its figure (``--plot``) and the identified MJCF
+(``--save-model``)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from swingspring_mj.fit._fit import FitResult
+
+__all__ = ["fit_table", "plot_fit", "save_model"]
+
+
+def _pm(value, ci, spec: str, scale: float = 1.0, unit: str = "") -> str:
+    if value is None:
+        if ci is not None:
+            return f"undetermined (95 % interval {ci[0] * scale:{spec}} to {ci[1] * scale:{spec}})"
+        return "not fitted"
+    if ci is None:
+        return f"{value * scale:{spec}}{unit} (fixed)"
+    half = 0.5 * (ci[1] - ci[0]) * scale
+    return f"{value * scale:{spec}} +- {half:.2g}{unit}"
+
+
+def _err(value, err, spec=".3f") -> str:
+    if value is None:
+        return "-"
+    return f"{value:+{spec}} +- {err:.3f}" if err is not None else f"{value:+{spec}}"
+
+
+def fit_table(res: FitResult) -> str:
+    """The human-readable report (95 % intervals as +- half-widths)."""
+    r = res
+    rows = [
+        ("swing frequency", _pm(r.swing_frequency_hz, r.swing_frequency_hz_ci95, ".6f") + " Hz"),
+        ("bounce frequency", _pm(r.bounce_frequency_hz, r.bounce_frequency_hz_ci95, ".6f") + " Hz"),
+        ("tuning w_Z/(2 w_R)", _pm(r.tuning_ratio, r.tuning_ratio_ci95, ".6f")),
+        (
+            "length, stiffness",
+            f"l = {r.length_m:.5f} m, k = {r.stiffness_n_per_m:.5g} N/m (m = {r.mass_kg:g} kg, "
+            f"g = {r.gravity_m_s2:g} m/s^2)",
+        ),
+        (
+            "spring damping",
+            _pm(r.spring_damping_n_s_per_m, r.spring_damping_n_s_per_m_ci95, ".3g") + " N s/m",
+        ),
+        (
+            "linear drag",
+            _pm(r.linear_drag_n_s_per_m, r.linear_drag_n_s_per_m_ci95, ".3g") + " N s/m",
+        ),
+        (
+            "quadratic drag",
+            _pm(r.quadratic_drag_kg_per_m, r.quadratic_drag_kg_per_m_ci95, ".3g") + " kg/m",
+        ),
+        ("swing decay time", _pm(r.swing_decay_time_s, r.swing_decay_time_s_ci95, ".1f") + " s"),
+        ("bounce decay time", _pm(r.bounce_decay_time_s, r.bounce_decay_time_s_ci95, ".1f") + " s"),
+        (
+            "origin offset",
+            ", ".join(
+                _pm(v, c, ".2f", 1e3, " mm")
+                for v, c in zip(r.offset_m, r.offset_m_ci95, strict=True)
+            ),
+        ),
+        (
+            "residual RMS",
+            f"{1e3 * r.residual_rms_m:.3f} mm against the clip's noise {1e3 * r.noise_m:.3f} mm "
+            f"({'reaches' if r.reaches_noise else 'does NOT reach'} it)",
+        ),
+        (
+            "fit",
+            f"{r.windows} windows of {r.window_s:.1f} s, {r.samples} samples, "
+            f"{'converged' if r.converged else 'NOT converged'} ({r.status})",
+        ),
+    ]
+    steps = [
+        ("measured (clip)", _err(r.precession_per_cycle_deg, r.precession_per_cycle_stderr_deg)),
+        (
+            "model (MuJoCo run)",
+            _err(r.model_precession_per_cycle_deg, r.model_precession_per_cycle_stderr_deg),
+        ),
+        (
+            "theory (2nd order)",
+            _err(r.theory_precession_per_cycle_deg, r.theory_precession_per_cycle_stderr_deg),
+        ),
+    ]
+    lines = ["identified spring (point mass; 95 % intervals):"]
+    lines += [f"  {label:20s} {text}" for label, text in rows]
+    lines += ["", "precession per modulation cycle (deg; standard errors):"]
+    lines += [f"  {label:20s} {text}" for label, text in steps]
+    if res.train_until_s is not None:
+        lines += ["", f"held-back cycles (trained up to {res.train_until_s:g} s):"]
+        for row in res.held_back or []:
+            lines.append(
+                f"  from {row['start_s']:8.2f} s: measured {row['measured_deg']:+.3f} +- "
+                f"{row['measured_stderr_deg']:.3f}, predicted {row['predicted_deg']:+.3f} "
+                f"(difference {row['difference_deg']:+.3f})"
+            )
+    return "\n".join(lines)
+
+
+def plot_fit(res: FitResult, path: str | Path, *, title: str = "") -> None:
+    """Data and fit overlaid: x-y path, swing-plane azimuth and swing amplitude against time
+    (the clip's measurement beside the identified model's run), and the residuals."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    clip = res.extra["train_clip"]
+    full = res.extra["clip"]
+    shoot = res.extra["shooting"]
+    sol = res.extra["solution"]
+    meas = full.measured
+    model_meas = res.extra.get("model_measured")
+    path_pred = res.extra.get("model_path")
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8))
+    ax = axes[0, 0]
+    off = np.asarray(res.offset_m[:2])
+    ax.plot(
+        (full.obs[:, 0] - off[0]) * 1e3,
+        (full.obs[:, 1] - off[1]) * 1e3,
+        ".",
+        ms=1,
+        color="0.6",
+        label="clip",
+    )
+    if path_pred is not None:
+        ax.plot(
+            (path_pred[:, 0] - off[0]) * 1e3,
+            (path_pred[:, 1] - off[1]) * 1e3,
+            lw=0.4,
+            color="C3",
+            label="identified model",
+        )
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    ax.legend(loc="upper right", fontsize=8)
+    ax.set_title("path from the equilibrium point")
+    ax = axes[0, 1]
+    ax.plot(meas.series_t, meas.series_azimuth_deg, ".", ms=2, color="0.5", label="clip")
+    if model_meas is not None:
+        ax.plot(model_meas.series_t, model_meas.series_azimuth_deg, lw=1, color="C3", label="model")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("swing-plane azimuth (deg)")
+    ax.legend(fontsize=8)
+    ax = axes[1, 0]
+    ax.plot(meas.envelope_t, meas.envelope_m * 1e3, ".", ms=2, color="0.5", label="clip")
+    if model_meas is not None:
+        ax.plot(model_meas.envelope_t, model_meas.envelope_m * 1e3, lw=1, color="C3", label="model")
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("swing amplitude (mm)")
+    ax.legend(fontsize=8)
+    ax = axes[1, 1]
+    r = sol.residual.reshape(-1, clip.obs.shape[1])
+    tt = np.concatenate([clip.t[ix] for ix in shoot.windows.index])
+    for j, name in enumerate("xyz"[: r.shape[1]]):
+        ax.plot(tt, r[:, j] * 1e3, ".", ms=1, label=name)
+    for s in shoot.windows.starts:
+        ax.axvline(s, color="0.85", lw=0.5)
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xlabel("t (s)")
+    ax.set_ylabel("fit - clip (mm)")
+    ax.set_title(
+        f"residuals: RMS {1e3 * res.residual_rms_m:.3f} mm, noise {1e3 * res.noise_m:.3f} mm"
+    )
+    ax.legend(fontsize=8, markerscale=6)
+    fig.suptitle(
+        (title + ": " if title else "")
+        + f"f_R {res.swing_frequency_hz:.5f} Hz, f_Z {res.bounce_frequency_hz:.5f} Hz, tuning "
+        f"{res.tuning_ratio:.5f}"
+    )
+    fig.tight_layout()
+    fig.savefig(str(path), dpi=120)
+    plt.close(fig)
+
+
+def save_model(res: FitResult, path: str | Path) -> None:
+    """The identified spring as an MJCF file (the project's point mass with its losses, the
+    MJCF's own time step, keyframes ``paper``, ``rest`` and ``fit_start``: the first window's
+    state)."""
+    from swingspring_mj.core._io import atomic_output
+    from swingspring_mj.core._state import paper_to_qpos_qvel
+    from swingspring_mj.fit._shooting import fit_spec, spring_params
+
+    sol = res.extra["solution"]
+    spec = fit_spec(res.mass_kg, res.gravity_m_s2, sol.shared)
+    params = spring_params(res.mass_kg, res.gravity_m_s2, sol.shared[0], sol.shared[1])
+    qpos, qvel = paper_to_qpos_qvel(sol.states[0, :3], sol.states[0, 3:], params)
+    key = spec.add_key()
+    key.name = "fit_start"
+    key.qpos = qpos
+    key.qvel = qvel
+    spec.modelname = "swinging_spring_fit"
+    xml = spec.to_xml()
+    comment = (
+        "<!-- identified by swingspring fit (mujoco.sysid): "
+        f"f_R = {res.swing_frequency_hz!r} Hz, f_Z = {res.bounce_frequency_hz!r} Hz, "
+        f"spring damping {sol.shared[2]!r} N s/m (slide damping), linear drag "
+        f"{sol.shared[3]!r} N s/m and quadratic drag {sol.shared[4]!r} kg/m (MuJoCo's "
+        "inertia-box fluid model: option viscosity and density on the bob's box) -->\n"
+    )
+    if math.isfinite(res.residual_rms_m):
+        comment += f"<!-- residual RMS {res.residual_rms_m!r} m, noise {res.noise_m!r} m -->\n"
+    with atomic_output(Path(path), "w") as fh:
+        fh.write(comment + xml)
