@@ -1,6 +1,6 @@
 """The layers point down only: no module imports a layer above its own.
 
-core <- theory <- engines <- measure <- (public API) <- analysis (the harness) <- cli
+core <- theory <- engines <- measure <- fit <- (public API) <- analysis (the harness) <- cli
 
 Every module of the installed package is parsed (``ast``, no import); an import counts wherever
 it stands (module level, inside a function, under ``TYPE_CHECKING``), and so does a string that
@@ -39,6 +39,8 @@ LAYERS: list[tuple[str, tuple[str, ...]]] = [
     ("theory", ("swingspring_mj.theory",)),
     ("engines", ("swingspring_mj._engines", "swingspring_mj._run_checks")),
     ("measure", ("swingspring_mj.measure",)),
+    # the fit identifies a spring from a clip: it runs the model and measures it
+    ("fit", ("swingspring_mj.fit",)),
     ("api", ("swingspring_mj",)),
     ("analysis", ("swingspring_mj.analysis",)),
     ("cli", ("swingspring_mj.cli", "swingspring_mj.__main__")),

@@ -43,7 +43,7 @@ def _free(text: str | None) -> list[str] | None:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``fit`` sub-command to the ``swingspring`` parser."""
-    from swingspring_mj.fit._fit import ALIASES, DEFAULT_FREE
+    from swingspring_mj.fit._names import ALIASES, DEFAULT_FREE
 
     p = subparsers.add_parser(
         "fit",

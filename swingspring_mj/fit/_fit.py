@@ -31,6 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from swingspring_mj.core._errors import InputError, RunFailed, SwingSpringError
+from swingspring_mj.fit._names import ALIASES, DEFAULT_FREE
 from swingspring_mj.fit._shooting import (
     DYNAMIC,
     OMEGA_DT,
@@ -45,26 +46,6 @@ from swingspring_mj.fit._start import harmonic_state, phase_grid, vertical_guess
 
 __all__ = ["ALIASES", "DEFAULT_FREE", "FitResult", "fit_clip", "parameter_index"]
 
-# short names accepted by --free / --fixed, besides the full names of SHARED
-ALIASES = {
-    "swing_frequency": "swing_frequency_hz",
-    "bounce_frequency": "bounce_frequency_hz",
-    "spring_damping": "spring_damping_n_s_per_m",
-    "linear_drag": "linear_drag_n_s_per_m",
-    "quadratic_drag": "quadratic_drag_kg_per_m",
-    "offset_x": "offset_x_m",
-    "offset_y": "offset_y_m",
-    "offset_z": "offset_z_m",
-}
-DEFAULT_FREE = (
-    "swing_frequency_hz",
-    "bounce_frequency_hz",
-    "spring_damping_n_s_per_m",
-    "linear_drag_n_s_per_m",
-    "offset_x_m",
-    "offset_y_m",
-    "offset_z_m",
-)
 _FIRST_WINDOW_PERIODS = 6.0
 _FINAL_WINDOW_PERIODS = 20.0
 _PHASES = 8
@@ -511,13 +492,7 @@ def _result(
     sh = sol.shared
     free = sol.free_shared
     pos_of = {p: i for i, p in enumerate(free)}
-    bounds = _bounds(sh, scale_m, mass)
-    undetermined = []
-    for p in free:
-        half = sol.ci_shared[p]
-        lo, hi = bounds[p]
-        if not math.isfinite(half) or half > 0.5 * (hi - lo):
-            undetermined.append(SHARED[p])
+    undetermined = undetermined_names(sol, _bounds(sh, scale_m, mass))
 
     def value(p: int) -> float | None:
         if p not in pos_of and SHARED[p] in ("quadratic_drag_kg_per_m",) and sh[p] == 0.0:
@@ -612,6 +587,19 @@ def _result(
     if compare:
         _compare(res, full, clip, sol, shoot, mass, gravity, train_until)
     return res
+
+
+def undetermined_names(sol: Solution, bounds: dict[int, tuple[float, float]]) -> list[str]:
+    """The free shared parameters the data do not determine: an infinite 95 % interval
+    (``calculate_intervals`` gives inf where a null direction of the Jacobian touches the
+    parameter) or one wider than half the parameter's plausible range ``bounds``."""
+    out = []
+    for p in sol.free_shared:
+        half = sol.ci_shared[p]
+        lo, hi = bounds[p]
+        if not math.isfinite(half) or half > 0.5 * (hi - lo):
+            out.append(SHARED[p])
+    return out
 
 
 def _t_quantile(sol: Solution) -> float:

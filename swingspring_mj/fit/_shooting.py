@@ -27,6 +27,7 @@ from swingspring_mj.core._model import build_spec
 from swingspring_mj.core._mujoco_gl import import_mujoco
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._state import paper_to_qpos_qvel
+from swingspring_mj.fit._names import SHARED
 
 mujoco = import_mujoco()
 
@@ -34,16 +35,6 @@ __all__ = ["DYNAMIC", "OFFSETS", "SHARED", "Shooting", "Windows", "fit_model", "
 
 # the shared parameters, in the order of the shared vector; DYNAMIC need rollouts to
 # differentiate, OFFSETS enter the prediction linearly
-SHARED = (
-    "swing_frequency_hz",
-    "bounce_frequency_hz",
-    "spring_damping_n_s_per_m",
-    "linear_drag_n_s_per_m",
-    "quadratic_drag_kg_per_m",
-    "offset_x_m",
-    "offset_y_m",
-    "offset_z_m",
-)
 DYNAMIC = SHARED[:5]
 OFFSETS = SHARED[5:]
 # RK4 step of the fit: omega_Z dt = 0.2. RK4 runs a harmonic oscillator at omega (1 - (omega

@@ -1,0 +1,226 @@
+"""``swingspring fit``: identification of clips with hidden parameters (issue 22).
+
+Cheap by design (clips of 60-100 s, one seed each; the coverage over many seeds is
+analysis/study_fit_coverage.py's): a clip of the project's own MJCF with losses, detuning, an
+offset origin, noise and dropped frames is recovered within its intervals, trained on its first
+part and predicting the rest; a clip of the independent ``exact`` engine with added losses goes
+through the command line (``--json`` keys, ``--save-model``, ``--plot``); bad input exits 2 with
+a message saying what can be identified.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco.sysid")
+pytest.importorskip("absl")
+
+from swingspring_mj.analysis.fit_clips import exact_run, model_run
+from swingspring_mj.analysis.make_tracked_sample import (
+    degrade,
+    lab_spring,
+    lab_state,
+    write_csv,
+)
+from swingspring_mj.cli import main as cli_main
+
+JSON_KEYS = {
+    "swing_frequency_hz",
+    "swing_frequency_hz_ci95",
+    "bounce_frequency_hz",
+    "bounce_frequency_hz_ci95",
+    "tuning_ratio",
+    "tuning_ratio_ci95",
+    "spring_damping_n_s_per_m",
+    "linear_drag_n_s_per_m",
+    "quadratic_drag_kg_per_m",
+    "residual_rms_m",
+    "noise_m",
+    "precession_per_cycle_deg",
+    "precession_per_cycle_stderr_deg",
+    "model_precession_per_cycle_deg",
+    "model_precession_per_cycle_stderr_deg",
+    "theory_precession_per_cycle_deg",
+    "theory_precession_per_cycle_stderr_deg",
+}
+
+
+def _inside(ci, value) -> bool:
+    return ci is not None and ci[0] <= value <= ci[1]
+
+
+@pytest.fixture(scope="module")
+def model_clip():
+    """The project's MJCF, detuned 1.5 %, spring damping 3e-4 N s/m, linear drag 8e-4 N s/m."""
+    params = lab_spring(detuning=1.015)
+    run = model_run(params, lab_state(params), 101.0, spring_damping=3e-4, linear_drag=8e-4)
+    clip = degrade(run, duration=100.0, offset_m=(0.05, -0.03, 0.0), seed=7)
+    return params, clip
+
+
+def test_model_clip_recovered_and_held_back_predicted(model_clip):
+    from swingspring_mj.fit import fit_clip
+
+    params, clip = model_clip
+    res = fit_clip(
+        clip["t"], clip["x"], clip["y"], mass=params.m, gravity=params.g, train_until=60.0
+    )
+    f_r, f_z = params.omega_R / (2 * math.pi), params.omega_Z / (2 * math.pi)
+    assert res.converged and res.reaches_noise
+    assert _inside(res.swing_frequency_hz_ci95, f_r)
+    assert _inside(res.bounce_frequency_hz_ci95, f_z)
+    assert _inside(res.tuning_ratio_ci95, 1.015)
+    assert abs(res.tuning_ratio - 1.015) < 1e-3
+    assert _inside(res.linear_drag_n_s_per_m_ci95, 8e-4)
+    assert _inside(res.spring_damping_n_s_per_m_ci95, 3e-4)
+    assert _inside(res.offset_m_ci95[0], 0.05) and _inside(res.offset_m_ci95[1], -0.03)
+    assert res.residual_rms_m == pytest.approx(5e-4, rel=0.1)
+    # the held-back cycles: predicted by the model trained on the first 60 s, against the
+    # measured steps within 3 of their standard errors (at least one complete cycle)
+    assert res.held_back
+    for row in res.held_back:
+        assert row["start_s"] >= 60.0
+        assert abs(row["difference_deg"]) < 3 * row["measured_stderr_deg"] + 0.05
+
+
+def test_exact_clip_through_the_command_line(tmp_path, capsys):
+    """The independent engine with added losses, as a tracker's CSV in mm."""
+    params = lab_spring(detuning=0.99)
+    run = exact_run(params, lab_state(params), 101.0, spring_damping=1e-4, linear_drag=6e-4)
+    path = write_csv(tmp_path / "clip.csv", degrade(run, duration=100.0, seed=11))
+    xml, png = tmp_path / "fit.xml", tmp_path / "fit.png"
+    argv = ["fit", str(path), "--units", "mm", "--mass", "0.2", "--json"]
+    argv += ["--save-model", str(xml), "--plot", str(png)]
+    assert cli_main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert JSON_KEYS <= set(out)
+    assert out["quadratic_drag_kg_per_m"] is None  # not fitted by default
+    f_r, f_z = params.omega_R / (2 * math.pi), params.omega_Z / (2 * math.pi)
+    assert _inside(out["swing_frequency_hz_ci95"], f_r)
+    assert _inside(out["bounce_frequency_hz_ci95"], f_z)
+    assert _inside(out["linear_drag_n_s_per_m_ci95"], 6e-4)
+    assert _inside(out["spring_damping_n_s_per_m_ci95"], 1e-4)
+    # the three precessions agree within their errors (and the second-order theory's error)
+    meas, model = out["precession_per_cycle_deg"], out["model_precession_per_cycle_deg"]
+    err = math.hypot(
+        out["precession_per_cycle_stderr_deg"], out["model_precession_per_cycle_stderr_deg"]
+    )
+    assert abs(meas - model) < 3 * err
+    assert abs(out["theory_precession_per_cycle_deg"] - meas) < 0.1 * abs(meas)
+    # the saved MJCF: the project's spring with the identified frequencies and losses
+    import mujoco
+
+    from swingspring_mj.core._model import params_from_model
+
+    model_xml = mujoco.MjModel.from_xml_path(str(xml))
+    back = params_from_model(model_xml)
+    assert back.omega_R / (2 * math.pi) == pytest.approx(out["swing_frequency_hz"], rel=1e-12)
+    assert back.omega_Z / (2 * math.pi) == pytest.approx(out["bounce_frequency_hz"], rel=1e-12)
+    assert model_xml.dof_damping[-1] == pytest.approx(out["spring_damping_n_s_per_m"], rel=1e-9)
+    assert model_xml.opt.viscosity > 0
+    assert mujoco.mj_name2id(model_xml, mujoco.mjtObj.mjOBJ_KEY, "fit_start") >= 0
+    assert png.stat().st_size > 10_000
+
+
+def _cli_error(capsys, argv) -> str:
+    assert cli_main(argv) == 2
+    return capsys.readouterr().err
+
+
+def test_too_short_says_what_can_be_identified(tmp_path, capsys):
+    params = lab_spring()
+    run = model_run(params, lab_state(params), 16.0, sample_dt=0.005)
+    path = write_csv(tmp_path / "short.csv", degrade(run, duration=15.0, seed=3))
+    err = _cli_error(capsys, ["fit", str(path), "--units", "mm"])
+    assert "only the swing frequency and the origin offset" in err
+    assert "two complete modulation cycles" in err
+    assert "Traceback" not in err
+
+
+def test_no_modulation(tmp_path, capsys):
+    """A swing with no bounce and no exchange: nothing to identify the spring by."""
+    t = np.arange(0.0, 120.0, 1 / 30)
+    rng = np.random.default_rng(1)
+    x = 0.02 * np.cos(2 * math.pi * 0.78 * t) + rng.normal(0, 5e-4, t.size)
+    y = 0.002 * np.sin(2 * math.pi * 0.78 * t) + rng.normal(0, 5e-4, t.size)
+    path = write_csv(tmp_path / "flat.csv", {"t": t, "x": x, "y": y})
+    err = _cli_error(capsys, ["fit", str(path), "--units", "mm"])
+    assert "cannot be fitted" in err and "modulation" in err
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [
+        (["--free", "stiffness"], ["no parameter 'stiffness'", "--free"]),
+        (["--fixed", "linear_drag"], ["NAME=VALUE"]),
+        (["--free", "offset_z"], ["no z column"]),
+        (["--train-until", "500"], ["inside the clip"]),
+    ],
+)
+def test_bad_options(tmp_path, capsys, model_clip, argv, words):
+    _, clip = model_clip
+    path = tmp_path / "clip.csv"
+    if not path.exists():
+        write_csv(path, clip)
+    err = _cli_error(capsys, ["fit", str(path), "--units", "mm", *argv])
+    for word in words:
+        assert word in err
+
+
+def test_not_converged_says_so_with_best_residual(model_clip):
+    from swingspring_mj.fit import fit_clip
+
+    params, clip = model_clip
+    keep = clip["t"] <= 60.0
+    res = fit_clip(
+        clip["t"][keep],
+        clip["x"][keep],
+        clip["y"][keep],
+        mass=params.m,
+        gravity=params.g,
+        max_iters=1,
+        compare=False,
+    )
+    assert not res.converged
+    assert any("did not converge" in w and "best residual RMS" in w for w in res.warnings)
+
+
+def test_undetermined_parameter_reported_with_interval():
+    """A parameter whose Jacobian column the others span exactly: calculate_intervals gives an
+    infinite interval, the fit calls it undetermined and prints the interval, not a number."""
+    import mujoco.sysid as sysid
+
+    from swingspring_mj.fit._fit import undetermined_names
+    from swingspring_mj.fit._solve import Solution
+
+    rng = np.random.default_rng(0)
+    J = rng.normal(size=(200, 3))
+    J[:, 2] = 2.0 * J[:, 1]  # the third parameter moves the residual exactly as the second
+    r = rng.normal(0, 1e-3, 200)
+    cov, ci = sysid.calculate_intervals([r], J)
+    assert np.isfinite(ci[0]) and not np.isfinite(ci[2])
+    shared = np.array([0.8, 1.6, 1e-4, 5e-4, 0.0, 0.0, 0.0, 0.0])
+    ci_shared = np.full(8, np.nan)
+    ci_shared[[0, 2, 3]] = ci
+    sol = Solution(
+        shared=shared,
+        states=np.zeros((1, 6)),
+        sigma_shared=ci_shared / 1.97,
+        ci_shared=ci_shared,
+        sigma_states=np.zeros((1, 6)),
+        cov=cov,
+        free_shared=[0, 2, 3],
+        free_state=[],
+        residual=r,
+        status="test",
+        converged=True,
+        iterations=1,
+        jacobian=J,
+    )
+    bounds = {0: (0.5, 1.0), 2: (-1.0, 1.0), 3: (0.0, 1.0)}
+    names = undetermined_names(sol, bounds)
+    assert "linear_drag_n_s_per_m" in names and "swing_frequency_hz" not in names
