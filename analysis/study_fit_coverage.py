@@ -92,14 +92,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", metavar="FILE", help="write every fit's numbers as JSON")
     args = ap.parse_args(argv)
     rows, failures = [], []
-    for source in args.sources.split(","):
-        for seed in range(args.seeds):
+    sources = args.sources.split(",")
+    for seed in range(args.seeds):
+        for source in sources:
             try:
-                rows.append(one(source, 1000 + seed, args.duration))
+                row = one(source, 1000 + seed, args.duration)
             except Exception as exc:  # a study records a failure and goes on
                 failures.append({"source": source, "seed": 1000 + seed, "error": str(exc)[:200]})
-            done = bool(rows) and rows[-1]["seed"] == 1000 + seed and rows[-1]["source"] == source
-            print(f"{source} seed {seed}: {'ok' if done else 'failed'}", flush=True)
+                print(f"{source} seed {seed}: failed ({str(exc)[:80]})", flush=True)
+                continue
+            rows.append(row)
+            flags = " ".join(
+                f"{n.split('_')[0]}:{'in' if row[n]['inside'] else 'OUT'}" for n in NAMES
+            )
+            print(f"{source} seed {seed}: {row['cpu_s']:.1f} s CPU, {flags}", flush=True)
     print(f"\n{len(rows)} fits, {len(failures)} failures, duration {args.duration:g} s")
     for source in args.sources.split(","):
         sel = [r for r in rows if r["source"] == source]

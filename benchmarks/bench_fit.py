@@ -11,7 +11,8 @@ x-y only. The fit runs in this process on one thread (``OPENBLAS_NUM_THREADS=1``
 numpy loads). Targets (issue 22): fitted in under 60 s; the swing and bounce frequencies within
 1e-4 relative and within their 95 % intervals; the tuning ratio within 2e-4; a damping time of
 300-600 s within 5 %; trained on the first 60 %, the held-back steps predicted within 0.1 deg
-per cycle. ``--quick``: a 2-minute clip (no targets judged).
+per cycle (judged against the clip's measured steps, whose own error at 0.5 mm noise is
+~0.17 deg, and against the steps of the same frames without noise). ``--quick``: a 2-minute clip (no targets judged).
 """
 
 from __future__ import annotations
@@ -45,7 +46,10 @@ def make_clip(duration: float, seed: int = 20261218):
         spring_damping=SPRING_DAMPING,
         linear_drag=LINEAR_DRAG,
     )
-    return params, degrade(run, duration=duration, seed=seed)
+    clip = degrade(run, duration=duration, seed=seed)
+    # the same frames without noise: the steps the clip would show with a perfect tracker
+    clean = degrade(run, duration=duration, seed=seed, noise_m=0.0)
+    return params, clip, clean
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -56,7 +60,7 @@ def main(argv: list[str] | None = None) -> int:
     from swingspring_mj.fit import fit_clip
 
     duration = 120.0 if args.quick else 300.0
-    params, clip = make_clip(duration)
+    params, clip, clean = make_clip(duration)
     t0 = time.process_time()
     w0 = time.perf_counter()
     res = fit_clip(clip["t"], clip["x"], clip["y"], mass=params.m, gravity=params.g)
@@ -101,7 +105,17 @@ def main(argv: list[str] | None = None) -> int:
             train_until=0.6 * duration,
         )
         fig["train_cpu_s"] = time.process_time() - t1
+        from swingspring_mj.measure._tracked import measure_arrays
+
+        truth = measure_arrays(clean["t"], clean["x"], clean["y"])
+        for row in held.held_back or []:
+            j = int(np.argmin(np.abs(truth.plateau_times_s[:-1] - row["start_s"])))
+            row["noiseless_deg"] = float(truth.steps_deg[j])
         diffs = [row["difference_deg"] for row in held.held_back or []]
+        vs_clean = [row["predicted_deg"] - row["noiseless_deg"] for row in held.held_back or []]
+        fig["held_back_max_abs_diff_vs_noiseless_deg"] = (
+            float(np.max(np.abs(vs_clean))) if vs_clean else None
+        )
         fig["held_back_cycles"] = len(diffs)
         fig["held_back_max_abs_diff_deg"] = float(np.max(np.abs(diffs))) if diffs else None
         fig["held_back_rows"] = held.held_back
@@ -114,6 +128,8 @@ def main(argv: list[str] | None = None) -> int:
             "damping_time_within_5pct": abs(fig["swing_decay_rel_error"]) < 0.05
             and abs(fig["bounce_decay_rel_error"]) < 0.05,
             "held_back_within_0.1_deg": bool(diffs) and fig["held_back_max_abs_diff_deg"] < 0.1,
+            "held_back_within_0.1_deg_of_noiseless": bool(vs_clean)
+            and fig["held_back_max_abs_diff_vs_noiseless_deg"] < 0.1,
         }
     for key, value in fig.items():
         if key != "held_back_rows":
@@ -121,7 +137,8 @@ def main(argv: list[str] | None = None) -> int:
     for row in fig.get("held_back_rows") or []:
         print(
             f"  cycle at {row['start_s']:7.2f} s: measured {row['measured_deg']:+.3f} "
-            f"+- {row['measured_stderr_deg']:.3f}, predicted {row['predicted_deg']:+.3f} deg"
+            f"+- {row['measured_stderr_deg']:.3f}, predicted {row['predicted_deg']:+.3f}, "
+            f"noiseless clip {row['noiseless_deg']:+.3f} deg"
         )
     if args.json:
         with open(args.json, "w") as fh:

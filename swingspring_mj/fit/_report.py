@@ -182,6 +182,7 @@ def save_model(res: FitResult, path: str | Path) -> None:
     MJCF's own time step, keyframes ``paper``, ``rest`` and ``fit_start``: the first window's
     state)."""
     from swingspring_mj.core._io import atomic_output
+    from swingspring_mj.core._mjcf import model_xml
     from swingspring_mj.core._state import paper_to_qpos_qvel
     from swingspring_mj.fit._shooting import fit_spec, spring_params
 
@@ -194,7 +195,9 @@ def save_model(res: FitResult, path: str | Path) -> None:
     key.qpos = qpos
     key.qvel = qvel
     spec.modelname = "swinging_spring_fit"
-    xml = spec.to_xml()
+    # MuJoCo's to_xml keeps 6 digits: the project's writer restores full precision and checks
+    # that the file compiles to the same model
+    xml = model_xml(spec)
     comment = (
         "<!-- identified by swingspring fit (mujoco.sysid): "
         f"f_R = {res.swing_frequency_hz!r} Hz, f_Z = {res.bounce_frequency_hz!r} Hz, "
