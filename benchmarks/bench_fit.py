@@ -12,7 +12,8 @@ numpy loads). Targets (issue 22): fitted in under 60 s; the swing and bounce fre
 1e-4 relative and within their 95 % intervals; the tuning ratio within 2e-4; a damping time of
 300-600 s within 5 %; trained on the first 60 %, the held-back steps predicted within 0.1 deg
 per cycle (judged against the clip's measured steps, whose own error at 0.5 mm noise is
-~0.17 deg, and against the steps of the same frames without noise). ``--quick``: a 2-minute clip (no targets judged).
+~0.17 deg, and against the steps of the same frames without noise). ``--quick``: a 2-minute
+clip (no targets judged).
 """
 
 from __future__ import annotations
