@@ -18,6 +18,7 @@ nav:
   - The model: model.md
   - The real spring and tune: real_spring.md
   - Measuring a filmed spring: measuring_a_real_spring.md
+  - Identifying a spring (fit): fit.md
   - Sweeps and studies: sweeps.md
   - Sweep files: sweep_files.md
   - Movies: movies.md
