@@ -87,13 +87,14 @@ def one(source: str, seed: int, duration: float) -> dict:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=30, help="seeds per source (30)")
+    ap.add_argument("--first-seed", type=int, default=0, help="first seed (0)")
     ap.add_argument("--duration", type=float, default=100.0, help="clip length, s (100)")
     ap.add_argument("--sources", default="model,exact", help="model,exact")
     ap.add_argument("--json", metavar="FILE", help="write every fit's numbers as JSON")
     args = ap.parse_args(argv)
     rows, failures = [], []
     sources = args.sources.split(",")
-    for seed in range(args.seeds):
+    for seed in range(args.first_seed, args.first_seed + args.seeds):
         for source in sources:
             try:
                 row = one(source, 1000 + seed, args.duration)

@@ -88,9 +88,9 @@ class FitResult:
     offset_m: list[float]
     offset_m_ci95: list[list[float] | None]
     swing_decay_time_s: float | None
-    swing_decay_time_s_ci95: list[float] | None
+    swing_decay_time_s_ci95: list[float | None] | None
     bounce_decay_time_s: float | None
-    bounce_decay_time_s_ci95: list[float] | None
+    bounce_decay_time_s_ci95: list[float | None] | None
     length_m: float
     stiffness_n_per_m: float
     mass_kg: float
@@ -622,16 +622,20 @@ def _delta_var(sol: Solution, pos_of: dict[int, int], grad: dict[int, float]) ->
 
 def _decay(
     sol: Solution, pos_of: dict[int, int], mass: float, terms: dict[int, float], tq: float
-) -> tuple[float | None, list[float] | None]:
-    rate = sum(sol.shared[p] * w for p, w in terms.items())
-    if not rate > 0:
-        return None, None
-    tau = 2 * mass / rate
-    var = _delta_var(sol, pos_of, {p: -2 * mass * w / rate**2 for p, w in terms.items()})
-    if var is None:
+) -> tuple[float | None, list[float | None] | None]:
+    """Amplitude decay time ``2 m / rate`` (s) of the loss rate ``sum w_p x_p`` and its 95 %
+    interval, the rate's interval mapped through ``2 m / rate`` (an end at a rate <= 0 is
+    None: no decay within the interval). The time itself is None where the rate is <= 0."""
+    rate = float(sum(sol.shared[p] * w for p, w in terms.items()))
+    var = _delta_var(sol, pos_of, dict(terms))
+    tau = 2 * mass / rate if rate > 0 else None
+    if var is None or not any(p in pos_of for p in terms):
         return tau, None
     half = tq * math.sqrt(var)
-    return tau, [tau - half, tau + half]
+    hi_rate, lo_rate = rate + half, rate - half
+    if hi_rate <= 0:
+        return tau, None
+    return tau, [2 * mass / hi_rate, 2 * mass / lo_rate if lo_rate > 0 else None]
 
 
 def _compare(

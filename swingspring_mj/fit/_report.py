@@ -24,6 +24,14 @@ def _pm(value, ci, spec: str, scale: float = 1.0, unit: str = "") -> str:
     return f"{value * scale:{spec}} +- {half:.2g}{unit}"
 
 
+def _decay_text(value, ci) -> str:
+    if ci is None:
+        return "not fitted" if value is None else f"{value:.1f} s"
+    if value is None or ci[1] is None:
+        return f"no decay resolved: longer than {ci[0]:.0f} s (95 %)"
+    return f"{value:.1f} s (95 %: {ci[0]:.1f} to {ci[1]:.1f} s)"
+
+
 def _err(value, err, spec=".3f") -> str:
     if value is None:
         return "-"
@@ -54,8 +62,8 @@ def fit_table(res: FitResult) -> str:
             "quadratic drag",
             _pm(r.quadratic_drag_kg_per_m, r.quadratic_drag_kg_per_m_ci95, ".3g") + " kg/m",
         ),
-        ("swing decay time", _pm(r.swing_decay_time_s, r.swing_decay_time_s_ci95, ".1f") + " s"),
-        ("bounce decay time", _pm(r.bounce_decay_time_s, r.bounce_decay_time_s_ci95, ".1f") + " s"),
+        ("swing decay time", _decay_text(r.swing_decay_time_s, r.swing_decay_time_s_ci95)),
+        ("bounce decay time", _decay_text(r.bounce_decay_time_s, r.bounce_decay_time_s_ci95)),
         (
             "origin offset",
             ", ".join(

@@ -84,6 +84,24 @@ def _steps(shared: NDArray, states: NDArray, free_shared, free_state, scale_m: f
     )
 
 
+def _converged(J: NDArray, r: NDArray, sigma: NDArray, pdict, opt_params) -> bool:
+    """Whether the Gauss-Newton step still open at the optimum is below a tenth of every
+    interval; entries at a bound whose step points out of the box are held there."""
+    lo, hi = pdict.get_bounds()
+    x = opt_params.as_vector()
+    span = np.where(hi > lo, hi - lo, 1.0)
+    keep = np.ones(x.size, dtype=bool)
+    for _ in range(3):
+        step = np.zeros(x.size)
+        step[keep], *_ = np.linalg.lstsq(J[:, keep], -r, rcond=None)
+        out = ((x - lo <= 1e-9 * span) & (step < 0)) | ((hi - x <= 1e-9 * span) & (step > 0))
+        if not np.any(out & keep):
+            break
+        keep &= ~out
+    finite = np.where(np.isfinite(sigma), sigma, np.inf)
+    return bool(np.all(np.abs(step) <= 0.1 * finite))
+
+
 def solve(
     shoot: Shooting,
     shared0: NDArray[np.float64],
@@ -184,9 +202,7 @@ def solve(
     sigma_states = np.full((W, 6), np.nan)
     if free_state:
         sigma_states[:, free_state] = sigma[n_sh:].reshape(W, len(free_state))
-    # the Gauss-Newton step still open at the optimum, against the intervals
-    step, *_ = np.linalg.lstsq(J, -r, rcond=None)
-    converged = bool(np.all(np.abs(step) <= 0.1 * np.where(np.isfinite(sigma), sigma, np.inf)))
+    converged = _converged(J, r, sigma, pdict, opt_params)
     return Solution(
         shared=shared,
         states=states,
