@@ -161,7 +161,7 @@ def _measure(t, x, y, z):
     return measure_arrays(t, x, y, z)
 
 
-def _too_short(t: NDArray, x: NDArray, y: NDArray, z: NDArray | None, exc: Exception) -> None:
+def _too_short(t: NDArray, exc: Exception) -> None:
     """Re-raise the measurement's refusal as the fit's: what can and cannot be identified."""
     span = float(t[-1] - t[0])
     text = str(exc)
@@ -195,7 +195,7 @@ def _starting_states(
     w_z = 2 * math.pi * shared[1]
     f = shared[0]
     meas = clip.measured
-    amp = vertical_guess(meas.envelope_t, meas.envelope_m, win.starts, _PHASES)
+    amp = vertical_guess(meas.envelope_t, meas.envelope_m, win.starts)
     out = np.zeros((win.count, 6))
     for k, s in enumerate(win.starts):
         out[k, 0], out[k, 3] = harmonic_state(clip.t, clip.obs[:, 0] - shared[5], s, w_r, 2 / f)
@@ -311,7 +311,7 @@ def fit_clip(
     try:
         measured = _measure(t, cols[0], cols[1], cols[2] if z is not None else None)
     except SwingSpringError as exc:
-        _too_short(t, cols[0], cols[1], z, exc)
+        _too_short(t, exc)
         raise
     obs = np.column_stack(cols)
     full_clip = _Clip(t=t, obs=obs, measured=measured)
@@ -372,8 +372,6 @@ def _parameters(
         shared0[p] = float(value)
         if SHARED[p] in names:
             names.remove(SHARED[p])
-    if "swing_frequency_hz" not in names and "bounce_frequency_hz" not in names:
-        pass
     free_idx = sorted(SHARED.index(n) for n in names)
     for p in (0, 1):
         if shared0[p] <= 0:

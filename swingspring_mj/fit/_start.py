@@ -16,7 +16,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["harmonic_state", "vertical_guess"]
+__all__ = ["harmonic_state", "phase_grid", "vertical_guess"]
 
 
 def harmonic_state(
@@ -34,20 +34,16 @@ def harmonic_state(
     return float(coef[0] + coef[1]), float(omega * coef[2] + coef[3])
 
 
-def vertical_guess(
-    env_t: NDArray, env: NDArray, starts: NDArray, phases: int
-) -> NDArray[np.float64]:
-    """Candidate vertical amplitudes (m) at the window starts: ``(W,)`` from the envelope
-    (the energy-exchange estimate); the caller tries ``phases`` phases of each."""
-    del phases
+def vertical_guess(env_t: NDArray, env: NDArray, starts: NDArray) -> NDArray[np.float64]:
+    """Vertical amplitudes (m) at the window starts, ``(W,)``, from the swing envelope ``env``
+    (m) at ``env_t`` (s): the energy the swing has lost from its maximum is in the bounce (equal
+    energies: ``omega_Z^2 A_Z^2 = omega_R^2 (S_max^2 - S^2)`` with ``omega_Z = 2 omega_R``),
+    floored at 5 % of the maximum so that no window starts without a bounce."""
     s_max = float(np.max(env)) if env.size else 0.0
     s = np.interp(starts, env_t, env) if env.size else np.zeros_like(starts)
     return np.sqrt(np.maximum(s_max**2 - s**2, 0.0) / 4.0 + (0.05 * s_max) ** 2)
 
 
-def swing_periods_to_s(periods: float, f_swing: float) -> float:
-    return periods / f_swing
-
-
 def phase_grid(n: int) -> NDArray[np.float64]:
+    """``n`` phases evenly over a turn, rad."""
     return 2.0 * math.pi * np.arange(n) / n
