@@ -632,7 +632,7 @@ def _decay(
     half = tq * math.sqrt(var)
     hi_rate, lo_rate = rate + half, rate - half
     if hi_rate <= 0:
-        return tau, None
+        return tau, [None, None]  # the whole interval of the rate is <= 0: no decay
     return tau, [2 * mass / hi_rate, 2 * mass / lo_rate if lo_rate > 0 else None]
 
 

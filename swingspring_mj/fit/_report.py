@@ -27,6 +27,8 @@ def _pm(value, ci, spec: str, scale: float = 1.0, unit: str = "") -> str:
 def _decay_text(value, ci) -> str:
     if ci is None:
         return "not fitted" if value is None else f"{value:.1f} s"
+    if ci[0] is None:
+        return "no decay: the fitted loss rate is <= 0 within its interval"
     if value is None or ci[1] is None:
         return f"no decay resolved: longer than {ci[0]:.0f} s (95 %)"
     return f"{value:.1f} s (95 %: {ci[0]:.1f} to {ci[1]:.1f} s)"
