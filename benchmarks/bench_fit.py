@@ -120,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
         fig["held_back_cycles"] = len(diffs)
         fig["held_back_max_abs_diff_deg"] = float(np.max(np.abs(diffs))) if diffs else None
         fig["held_back_rows"] = held.held_back
-        fig["targets"] = {
+        fig["targets"] = targets = {
             "time_under_60_s": cpu < TARGET_S,
             "frequencies_within_1e-4": abs(fig["swing_rel_error"]) < 1e-4
             and abs(fig["bounce_rel_error"]) < 1e-4,
@@ -132,6 +132,8 @@ def main(argv: list[str] | None = None) -> int:
             "held_back_within_0.1_deg_of_noiseless": bool(vs_clean)
             and fig["held_back_max_abs_diff_vs_noiseless_deg"] < 0.1,
         }
+    if "targets" in fig:
+        fig["targets"] = {k: bool(v) for k, v in targets.items()}
     for key, value in fig.items():
         if key != "held_back_rows":
             print(f"{key:32s} {value}")

@@ -32,6 +32,7 @@ BENCHMARKS = {
     "normal_form2": "bench_normal_form2.py",
     "real_spring": "bench_real_spring.py",
     "monodromy": "bench_monodromy.py",
+    "fit": "bench_fit.py",
 }
 
 
