@@ -35,6 +35,7 @@ BENCHMARKS = {
     # every path of issue 24 as a ratio against its floor (benchmarks/perf_table.py writes
     # docs/performance.md's table from it)
     "floors": "bench_floors.py",
+    "fit": "bench_fit.py",
 }
 
 
