@@ -39,6 +39,7 @@ __all__ = [
     "model_path",
     "params_from_model",
     "pivot_height",
+    "strip_for_compute",
 ]
 
 
@@ -88,7 +89,11 @@ def _check_model_file(path: Path) -> None:
 
 
 def build_spec(
-    params: SpringParams = PAPER_PARAMS, *, scene: bool = False, options=None
+    params: SpringParams = PAPER_PARAMS,
+    *,
+    scene: bool = False,
+    options=None,
+    compute: bool = False,
 ) -> mujoco.MjSpec:
     """The swinging spring (or its scene) as an ``MjSpec`` set to ``params``.
 
@@ -96,6 +101,9 @@ def build_spec(
     pivot at ``2 l``, point mass ``l`` below the body origin, slide ``stiffness = k`` and
     ``springref = l0 - l = -m g / k`` so that ``s = 0`` is the equilibrium; the keyframe
     ``"paper"`` becomes the paper's initial state converted for ``params``.
+
+    ``compute=True`` is the model the engines step (:func:`strip_for_compute`): the same
+    physics without what only a viewer needs.
     """
     path = SCENE_PATH if scene else MODEL_PATH
     _check_model_file(path)
@@ -137,20 +145,61 @@ def build_spec(
         spec.camera("top").pos = np.array([0.0, 0.0, 4.2 * params.l])
     if options is not None and not options.is_point_mass:  # a real spring (SpringOptions)
         apply_spring_options(spec, params, options)
+    if compute:
+        strip_for_compute(spec)
     return spec
 
 
+#: The tendon the viewer draws from the pivot to the bob; it has no stiffness or damping.
+VISUAL_TENDON = "spring_coil"
+
+
+def strip_for_compute(spec: mujoco.MjSpec) -> None:
+    """Edit ``spec`` in place into the model the engines step: the same physics, bit for bit.
+
+    Removed: the visual tendon :data:`VISUAL_TENDON` (it carries no force, but MuJoCo computes
+    its length and moment arms in every stage of every step: ~10 % of a point-mass RK4 step)
+    and the energy flag (the engines compute the energy at the samples only, from the kept
+    states). Disabled: the constraint stage (the spring has no contacts, limits or equalities;
+    :func:`build_model` checks that). The viewer's model (``compute=False``: the scene,
+    ``swingspring model``, the movies) keeps them. Together -20 % per point-mass RK4 step
+    (``benchmarks/bench_mujoco.py``).
+    """
+    tendon = spec.tendon(VISUAL_TENDON)
+    if tendon is not None:
+        spec.delete(tendon)
+    spec.option.enableflags &= ~int(mujoco.mjtEnableBit.mjENBL_ENERGY)
+    spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONSTRAINT)
+
+
+def _has_constraints(model: mujoco.MjModel) -> bool:
+    """Whether ``model`` has anything the constraint stage would solve (contacts excepted:
+    the XML disables them)."""
+    return bool(
+        model.neq
+        or np.any(model.jnt_limited)
+        or np.any(model.tendon_limited)
+        or np.any(model.dof_frictionloss)
+        or np.any(model.tendon_frictionloss)
+    )
+
+
 @functools.lru_cache(maxsize=32)
-def _compiled(params: SpringParams, scene: bool, options=None) -> mujoco.MjModel:
-    spec = build_spec(params, scene=scene, options=options)
+def _compiled(
+    params: SpringParams, scene: bool, options=None, compute: bool = False
+) -> mujoco.MjModel:
+    spec = build_spec(params, scene=scene, options=options, compute=compute)
     try:
-        return spec.compile()
+        model = spec.compile()
     except Exception as exc:  # never MuJoCo's raw error: say which spring failed
         message = " ".join(str(exc).split())
         raise InputError(
             f"MuJoCo cannot build the spring with m = {params.m:g} kg, l = {params.l:g} m, "
             f"g = {params.g:g} m/s^2, k = {params.k:g} N/m: {message}"
         ) from None
+    if compute and _has_constraints(model):  # pragma: no cover - a guard on the builders
+        raise InputError("the compute model has constraints; it cannot skip their stage")
+    return model
 
 
 def build_model(
@@ -159,6 +208,7 @@ def build_model(
     timestep: float | None = None,
     scene: bool = False,
     options=None,
+    compute: bool = False,
 ) -> mujoco.MjModel:
     """Compile the swinging spring for ``params``; a fresh ``MjModel`` the caller may modify.
 
@@ -170,8 +220,15 @@ def build_model(
         Integrator time step, s (the XML's 0.00125 s when omitted).
     scene : bool
         Compile ``scene.xml`` (floor, light, cameras) instead of the bare model.
+    options : SpringOptions, optional
+        A real spring (:func:`~swingspring_mj.core.real_spring.build.apply_spring_options`).
+    compute : bool
+        The model the engines step (:func:`strip_for_compute`: no visual tendon, no energy
+        flag, no constraint stage; the same dynamics bit for bit); not with ``scene``.
     """
-    model = _compiled(params, scene, options)
+    if compute and scene:
+        raise InputError("the compute model is not a scene; give compute=False with scene=True")
+    model = _compiled(params, scene, options, compute)
     # MjModel is mutable; hand out a copy so the cache stays pristine.
     model = copy.copy(model)
     if timestep is not None:

@@ -195,7 +195,9 @@ def simulate_mujoco(
         s.check_for(params)
 
     install_warning_handler()
-    model = build_model(params, timestep=dt)
+    # the compute model: the viewer's tendon, the energy flag and the constraint stage off
+    # (the energy is full_energy of the samples); the same dynamics bit for bit
+    model = build_model(params, timestep=dt, compute=True)
     if integrator != DEFAULT_INTEGRATOR:
         model.opt.integrator = MJ_INTEGRATORS[integrator]
     used = params_from_model(model)
