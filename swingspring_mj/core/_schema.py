@@ -24,6 +24,7 @@ from swingspring_mj.core._validate import finite, non_negative_finite, positive_
 
 __all__ = [
     "BOB_SHAPES",
+    "COIL_MODELS",
     "DEFAULT_INTEGRATOR",
     "INTEGRATORS",
     "MASSIVE_COIL_SEGMENTS",
@@ -57,6 +58,9 @@ DEFAULT_INTEGRATOR = "RK4"
 
 BOB_SHAPES: tuple[str, ...] = ("sphere", "cylinder")
 """Shapes of a finite bob; a cylinder hangs with its axis vertical."""
+
+COIL_MODELS: tuple[str, ...] = ("auto", "chain", "tendons")
+"""Models of a massive coil: chosen from the physics, the ball-joint chain, the spring tendons."""
 
 MAX_SEGMENTS = 256
 """Most segments a coil model may have."""

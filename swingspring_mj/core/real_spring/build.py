@@ -14,6 +14,7 @@ from swingspring_mj.core._mujoco_gl import import_mujoco
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._schema import INTEGRATORS as INTEGRATOR_NAMES
 from swingspring_mj.core.real_spring.geometry import (
+    coil_kind,
     node_masses,
     pivot_height,
     rest_length,
@@ -51,22 +52,165 @@ def apply_spring_options(spec: mujoco.MjSpec, params: SpringParams, options: Spr
 
     ``spec`` must come from :func:`swingspring_mj.core._model.build_spec` for ``params`` (pivot at
     ``2 l``); it is edited in place: the body ``bob`` and the tendon ``spring_coil`` are
-    replaced by the segmented chain (bodies ``coil_1..coil_{n-1}`` and ``bob``, joints
-    ``ball_i``/``slide_i``, node sites ``node_i``, the last one ``bob_site``), the tendon
-    ``spring_coil`` from the pivot to the bob again, and the sensors ``bob_pos``/``bob_vel``
-    on the new ``bob_site``. :func:`coil_points` gives the polyline of the segmented coil for
-    a renderer.
+    replaced by the segmented coil of :func:`~.geometry.coil_kind`, with node sites
+    ``node_1..node_{n-1}`` and ``bob_site``, the tendon ``spring_coil`` from the pivot to the
+    bob again (for the viewer), and the sensors ``bob_pos``/``bob_vel`` on the new
+    ``bob_site``:
+
+    ``"chain"``
+        Nested bodies ``coil_1..coil_{n-1}`` and ``bob``, joints ``ball_i``/``slide_i``
+        (:func:`_add_chain`): bending stiffness, the rings' and the bob's rotary inertia.
+    ``"tendons"``
+        Bodies ``coil_i``/``bob`` on the world, each on three slides ``x_i, y_i, z_i``, joined
+        by the spatial tendons ``segment_i`` (:func:`_add_tendon_coil`): a diagonal mass matrix.
+
+    :func:`coil_points` gives the polyline of the segmented coil for a renderer.
     """
-    lengths = segment_lengths(params, options)
-    mu = node_masses(params, options)
-    n = options.segments
-    height = pivot_height(params)
-    rc = options.coil_radius_m
     spec.delete(spec.tendon("spring_coil"))
     spec.delete(spec.body("bob"))
     if options.has_air:
         spec.option.density = options.air_density_kg_m3
         spec.option.viscosity = options.air_viscosity_pa_s
+    if coil_kind(params, options) == "tendons":
+        _add_tendon_coil(spec, params, options)
+    else:
+        _add_chain(spec, params, options)
+    # The drawn spring stays the pivot-to-bob tendon of the XML: a tendon through every node
+    # would cost ~20 % of each step (its moment arms span all dofs). The segmented coil is
+    # drawn from the node sites instead (coil_points). The engines' compute model drops it.
+    tendon = spec.add_tendon(name="spring_coil", width=0.008, rgba=[0.2, 0.45, 0.85, 1])
+    tendon.wrap_site("pivot")
+    tendon.wrap_site("bob_site")
+    # deleting the bob deleted the sensors on its site: the same two again, on the new one
+    for name, kind in (
+        ("bob_pos", mujoco.mjtSensor.mjSENS_FRAMEPOS),
+        ("bob_vel", mujoco.mjtSensor.mjSENS_FRAMELINVEL),
+    ):
+        old = spec.sensor(name)
+        if old is not None:
+            spec.delete(old)
+        spec.add_sensor(name=name, type=kind, objtype=mujoco.mjtObj.mjOBJ_SITE, objname="bob_site")
+
+
+def _node_inertia(params: SpringParams, options: SpringOptions, i: int) -> NDArray[np.float64]:
+    """Principal inertia of node ``i`` (0-based; the last is the bob) about its centre, kg m^2,
+    shape (3,): the ring of the coil radius, plus the bob's own at the end."""
+    n = options.segments
+    last = i == n - 1
+    rc = options.coil_radius_m
+    coil_mu = options.spring_mass_kg / (2 * n if last else n)
+    ring = coil_mu * rc**2 * np.array([0.5, 0.5, 1.0])
+    if not last:
+        return ring
+    if options.bob_radius_m > 0.0:
+        return options.bob_inertia(params.m) + ring
+    return np.full(3, 1e-12 * params.m * params.l**2) + ring
+
+
+def _add_node_geoms(
+    body: mujoco.MjsBody,
+    i: int,
+    node: NDArray,
+    lengths: NDArray,
+    params: SpringParams,
+    options: SpringOptions,
+) -> None:
+    """Site, bob geom or air-drag geom of node ``i`` (0-based) at ``node`` in ``body``."""
+    n = options.segments
+    last = i == n - 1
+    body.add_site(
+        name="bob_site" if last else f"node_{i + 1}",
+        pos=node,
+        size=[0.01 if last else 0.005, 0, 0],
+        rgba=[1, 1, 1, 1] if last else [0.2, 0.45, 0.85, 1],
+    )
+    if last:
+        _add_bob_geom(body, node, params, options)
+    elif options.has_air:
+        # the coil between the midpoints of the segments above and below this node
+        half = 0.25 * (lengths[i] + lengths[i + 1])
+        coil = body.add_geom(
+            name=f"coil_drag_{i + 1}",
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            pos=node,
+            size=[options.coil_radius_m, half, 0.0],
+            rgba=[0.2, 0.45, 0.85, 0.25],
+        )
+        coil.fluid_ellipsoid = 1.0
+
+
+#: The tendon coil's bob carries the rotary inertia that tilts with the coil (True), or only its
+#: own ring's and the bob's on three world slides like the other nodes (False: a study's
+#: switch, ``analysis/study_coil_models.py``).
+TILT_ON_BOB = True
+
+
+def _add_tendon_coil(spec: mujoco.MjSpec, params: SpringParams, options: SpringOptions) -> None:
+    """The coil as ``n`` point masses joined by ``n`` spring tendons (no bending stiffness).
+
+    Node ``i < n`` is a body on the world at its hanging position with three world-axis slides
+    ``x_i, y_i, z_i`` (qpos 0 at rest) and mass ``mu_i`` (:func:`~.geometry.node_masses`) at
+    its origin: no joint couples two nodes, the mass matrix is diagonal. Segment ``i`` is the
+    spatial tendon ``segment_i`` from the node above (the pivot for the first) to node ``i``
+    with stiffness ``n k``, damping ``n c`` and spring length ``L0 / n``: the forces of the
+    chain's slides. The bob (node ``n``) hangs from the pivot like the XML's point mass, on the
+    ball ``swing_n`` and the slide ``stretch_n`` (no stiffness: its tendon pulls it), and
+    carries the rotary inertia that tilts with the coil (:func:`~.geometry.tilt_inertia`: every
+    ring's and its own), tilting with the line from the pivot to the bob: exact for a straight
+    coil (the swing at small amplitude), where the chain tilts each ring with its own segment.
+    Not here: bending stiffness (:func:`~.geometry.coil_kind` takes the chain for it).
+    """
+    lengths = segment_lengths(params, options)
+    mu = node_masses(params, options)
+    n = options.segments
+    height = pivot_height(params)
+    depth = np.cumsum(lengths)
+    axes = {"x": [1.0, 0.0, 0.0], "y": [0.0, 1.0, 0.0], "z": [0.0, 0.0, 1.0]}
+    above = "pivot"
+    rest = rest_length(params, options) / n
+    for i in range(n):
+        last = i == n - 1
+        name = "bob" if last else f"coil_{i + 1}"
+        inertia = _node_inertia(params, options, i)
+        if last and TILT_ON_BOB:
+            body = spec.worldbody.add_body(name=name, pos=[0.0, 0.0, height])
+            body.childclass = "swinging_spring"
+            body.add_joint(name=f"swing_{n}", type=mujoco.mjtJoint.mjJNT_BALL)
+            body.add_joint(
+                name=f"stretch_{n}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0.0, 0.0, -1.0]
+            )
+            node = np.array([0.0, 0.0, -depth[i]])
+            # every node's rotary inertia (tilt_inertia, and a point bob's 1e-12 m l^2)
+            inertia = np.sum([_node_inertia(params, options, j) for j in range(n)], axis=0)
+        else:
+            body = spec.worldbody.add_body(name=name, pos=[0.0, 0.0, height - depth[i]])
+            body.childclass = "swinging_spring"
+            for axis_name, axis in axes.items():
+                body.add_joint(
+                    name=f"{axis_name}_{i + 1}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis
+                )
+            node = np.zeros(3)
+        body.explicitinertial = True
+        body.mass = float(mu[i])
+        body.ipos = node
+        body.inertia = inertia
+        _add_node_geoms(body, i, node, lengths, params, options)
+        site = "bob_site" if last else f"node_{i + 1}"
+        tendon = spec.add_tendon(name=f"segment_{i + 1}", width=0.004, rgba=[0.2, 0.45, 0.85, 1])
+        tendon.stiffness = _first(tendon.stiffness, n * params.k)
+        tendon.damping = _first(tendon.damping, n * options.damping_ns_per_m)
+        tendon.springlength = np.array([rest, rest])
+        tendon.wrap_site(above)
+        tendon.wrap_site(site)
+        above = site
+
+
+def _add_chain(spec: mujoco.MjSpec, params: SpringParams, options: SpringOptions) -> None:
+    """The coil as a chain of ``n`` nested bodies, each on a ball and a slide joint."""
+    lengths = segment_lengths(params, options)
+    mu = node_masses(params, options)
+    n = options.segments
+    height = pivot_height(params)
     parent = spec.worldbody
     for i in range(n):
         last = i == n - 1
@@ -85,54 +229,12 @@ def apply_spring_options(spec: mujoco.MjSpec, params: SpringParams, options: Spr
         slide.springref = rest_length(params, options) / n - lengths[i]
         slide.damping = _first(slide.damping, n * options.damping_ns_per_m)
         node = np.array([0.0, 0.0, -lengths[i]])
-        coil_mu = options.spring_mass_kg / (2 * n if last else n)
-        ring = coil_mu * rc**2 * np.array([0.5, 0.5, 1.0])
-        if last:
-            if options.bob_radius_m > 0.0:
-                inertia = options.bob_inertia(params.m) + ring
-            else:
-                inertia = np.full(3, 1e-12 * params.m * params.l**2) + ring
-        else:
-            inertia = ring
         body.explicitinertial = True
         body.mass = float(mu[i])
         body.ipos = node
-        body.inertia = inertia
-        body.add_site(
-            name="bob_site" if last else f"node_{i + 1}",
-            pos=node,
-            size=[0.01 if last else 0.005, 0, 0],
-            rgba=[1, 1, 1, 1] if last else [0.2, 0.45, 0.85, 1],
-        )
-        if last:
-            _add_bob_geom(body, node, params, options)
-        elif options.has_air:
-            # the coil between the midpoints of the segments above and below this node
-            half = 0.25 * (lengths[i] + lengths[i + 1])
-            coil = body.add_geom(
-                name=f"coil_drag_{i + 1}",
-                type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-                pos=node,
-                size=[rc, half, 0.0],
-                rgba=[0.2, 0.45, 0.85, 0.25],
-            )
-            coil.fluid_ellipsoid = 1.0
+        body.inertia = _node_inertia(params, options, i)
+        _add_node_geoms(body, i, node, lengths, params, options)
         parent = body
-    # The drawn spring stays the pivot-to-bob tendon of the XML: a tendon through every node
-    # would cost ~20 % of each step (its moment arms span all dofs). The segmented coil is
-    # drawn from the node sites instead (coil_points).
-    tendon = spec.add_tendon(name="spring_coil", width=0.008, rgba=[0.2, 0.45, 0.85, 1])
-    tendon.wrap_site("pivot")
-    tendon.wrap_site("bob_site")
-    # deleting the bob deleted the sensors on its site: the same two again, on the new one
-    for name, kind in (
-        ("bob_pos", mujoco.mjtSensor.mjSENS_FRAMEPOS),
-        ("bob_vel", mujoco.mjtSensor.mjSENS_FRAMELINVEL),
-    ):
-        old = spec.sensor(name)
-        if old is not None:
-            spec.delete(old)
-        spec.add_sensor(name=name, type=kind, objtype=mujoco.mjtObj.mjOBJ_SITE, objname="bob_site")
 
 
 def _add_bob_geom(

@@ -35,7 +35,7 @@ from swingspring_mj.core._state import PAPER_STATE, InitialState, paper_to_qpos_
 from swingspring_mj.core._trajectory import OwnFrequencies, Trajectory
 from swingspring_mj.core._tune import fastest_mode, small_oscillations
 from swingspring_mj.core.real_spring.build import INTEGRATORS
-from swingspring_mj.core.real_spring.geometry import pivot_height, segment_lengths
+from swingspring_mj.core.real_spring.geometry import coil_kind, pivot_height, segment_lengths
 from swingspring_mj.core.real_spring.options import POINT_MASS, SpringOptions
 
 mujoco = import_mujoco()  # whatever MUJOCO_GL holds: computing needs no GL
@@ -118,6 +118,8 @@ def real_state_to_qpos_qvel(
     n = options.segments
     q1, v1 = paper_to_qpos_qvel(pos, vel, params)
     lengths = segment_lengths(params, options)
+    if coil_kind(params, options) == "tendons":
+        return _tendon_state(pos, vel, q1, v1, params, lengths, model)
     ball_q, slide_q, ball_v, slide_v = _dof_layout(model, n)
     qpos = model.qpos0.copy()
     qvel = np.zeros(model.nv)
@@ -127,6 +129,53 @@ def real_state_to_qpos_qvel(
     for i in range(n):
         qpos[slide_q[i]] = lengths[i] * (scale - 1.0)
         qvel[slide_v[i]] = lengths[i] / params.l * v1[3]
+    return qpos, qvel
+
+
+def _joint_address(model: mujoco.MjModel, name: str) -> tuple[int, int]:
+    """qpos and qvel address of the joint ``name``."""
+    j = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+    if j < 0:
+        raise InputError(
+            f"the model lacks the joint {name}; build it with build_model(params, options=...)"
+        )
+    return int(model.jnt_qposadr[j]), int(model.jnt_dofadr[j])
+
+
+def _tendon_state(
+    pos: Sequence[float],
+    vel: Sequence[float],
+    q1: NDArray,
+    v1: NDArray,
+    params: SpringParams,
+    lengths: NDArray,
+    model: mujoco.MjModel,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`real_state_to_qpos_qvel` of the tendon coil: node ``j`` at ``D_j / l`` of the
+    way from the pivot to the bob, moving with ``D_j / l`` times its velocity; the bob on its
+    ball and slide as the point mass (``q1, v1``: :func:`paper_to_qpos_qvel`)."""
+    n = lengths.size
+    depth = np.cumsum(lengths)
+    qpos = model.qpos0.copy()
+    qvel = np.zeros(model.nv)
+    bob = np.asarray(pos, dtype=float) - np.array([0.0, 0.0, params.l])  # from the pivot
+    v_bob = np.asarray(vel, dtype=float)
+    on_ball = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"swing_{n}") >= 0
+    for j in range(n - 1 if on_ball else n):
+        frac = depth[j] / params.l
+        for c, axis in enumerate("xyz"):
+            qa, va = _joint_address(model, f"{axis}_{j + 1}")
+            rest = 0.0 if axis != "z" else -depth[j]
+            qpos[qa] = frac * bob[c] - rest
+            qvel[va] = frac * v_bob[c]
+    if not on_ball:  # pragma: no cover - the study's coil without the tilting inertia
+        return qpos, qvel
+    qa, va = _joint_address(model, f"swing_{n}")
+    qs, vs = _joint_address(model, f"stretch_{n}")
+    qpos[qa : qa + 4] = q1[:4]
+    qvel[va : va + 3] = v1[:3]
+    qpos[qs] = q1[4]
+    qvel[vs] = v1[3]
     return qpos, qvel
 
 
@@ -222,6 +271,9 @@ def _energy_power_lz(
     power = np.empty(ns)
     lz = np.empty(ns)
     m_tot = float(np.sum(model.body_mass))
+    # the chain's bodies are one tree under body 1; the tendon coil's nodes hang from the
+    # world, whose subtree holds them all
+    tree = 1 if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, "segment_1") < 0 else 0
     for j in range(ns):
         data.qpos[:] = qpos[j]
         data.qvel[:] = qvel[j]
@@ -229,8 +281,8 @@ def _energy_power_lz(
         energy[j] = data.energy[0] + data.energy[1] - e_rest
         power[j] = -float(np.dot(data.qfrc_damper + data.qfrc_fluid, data.qvel))
         mujoco.mj_subtreeVel(model, data)
-        com, v = data.subtree_com[1], data.subtree_linvel[1]
-        lz[j] = data.subtree_angmom[1][2] + m_tot * (com[0] * v[1] - com[1] * v[0])
+        com, v = data.subtree_com[tree], data.subtree_linvel[tree]
+        lz[j] = data.subtree_angmom[tree][2] + m_tot * (com[0] * v[1] - com[1] * v[0])
     return energy, power, lz
 
 
@@ -284,12 +336,10 @@ def run_real_spring(
     sampling = Sampling.make(duration, sample_dt)
     for s in state_list:
         s.check_for(params)
-    model, dt = _real_model(params, options, integrator, dt, sampling)
+    # the compute model: no visual tendon, no constraint stage, no energy in the steps (the
+    # energy is computed from the kept states below: ~12 % of a step of the 16-segment coil)
+    model, dt = _real_model(params, options, integrator, dt, sampling, compute=True)
     stride = sampling.steps_per_sample(dt)
-    # the energy is recomputed from the kept states below: the rollout need not fill it
-    # (~12 % of a step of the 16-segment coil); it does not change the dynamics
-    energy_bit = int(mujoco.mjtEnableBit.mjENBL_ENERGY)
-    model.opt.enableflags &= ~energy_bit
     nthread = nthread or min(os.cpu_count() or 1, len(state_list))
     init = _initial_physics_states(model, params, options, state_list)
 
@@ -305,7 +355,7 @@ def run_real_spring(
         chunk_checker(model, params),
         keep_states=True,
     )
-    model.opt.enableflags |= energy_bit
+    model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_ENERGY)  # for the samples' energy
     settings = {
         **run_settings(dt, sampling, integrator, nthread),
         "spring_options": options.as_dict(),
@@ -325,17 +375,20 @@ def _real_model(
     integrator: str,
     dt: float | None,
     sampling: Sampling,
+    *,
+    compute: bool = False,
 ) -> tuple[mujoco.MjModel, float]:
     """The compiled real spring with its integrator and time step, and the step, s.
 
     ``dt=None`` resolves to :func:`default_real_time_step` for a segmented coil, else the
     model's 1.25 ms; any step is checked against ``T_Z / 20``, the sample interval and the
-    coil's fastest mode.
+    coil's fastest mode. ``compute=True``: the engine's model without the viewer's parts
+    (:func:`~swingspring_mj.core._model.strip_for_compute`).
     """
     if dt is not None:
         dt = check_time_step(dt, params)
         sampling.steps_per_sample(dt)
-    model = build_model(params, timestep=dt or DEFAULT_DT, options=options)
+    model = build_model(params, timestep=dt or DEFAULT_DT, options=options, compute=compute)
     model.opt.integrator = INTEGRATORS[integrator]
     omega_max = None if options.is_point_mass else _omega_max(model)
     if dt is None and options.segments > 1:

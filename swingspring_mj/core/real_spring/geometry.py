@@ -18,11 +18,14 @@ from swingspring_mj.core.real_spring.options import SpringOptions
 __all__ = [
     "PIVOT_HEIGHT_IN_L",
     "check_bob_size",
+    "coil_kind",
     "equilibrium_length",
     "node_masses",
+    "pendular_moment",
     "pivot_height",
     "rest_length",
     "segment_lengths",
+    "tilt_inertia",
 ]
 
 # The pivot hangs at 2 l above the world origin (the floor in scene.xml), so the bob swings
@@ -123,3 +126,34 @@ def segment_lengths(params: SpringParams, options: SpringOptions) -> NDArray[np.
     n = options.segments
     tension = params.g * np.cumsum(node_masses(params, options)[::-1])[::-1]
     return l0 / n + tension / (n * params.k)
+
+
+def tilt_inertia(params: SpringParams, options: SpringOptions) -> float:
+    """Rotary inertia that tilts with the coil, kg m^2: the rings' ``sum mu_i r_c^2 / 2`` and
+    the bob's own across its axis (0 for a point bob)."""
+    n = options.segments
+    rings = 0.5 * options.spring_mass_kg * options.coil_radius_m**2 * (n - 0.5) / n
+    bob = float(options.bob_inertia(params.m)[0]) if options.bob_radius_m > 0.0 else 0.0
+    return rings + bob
+
+
+def pendular_moment(params: SpringParams, options: SpringOptions) -> float:
+    """Moment of inertia of the hanging coil's node masses and the bob about the pivot,
+    ``sum mu_i D_i^2``, kg m^2 (``D_i``: node ``i``'s distance from the pivot at rest)."""
+    depth = np.cumsum(segment_lengths(params, options))
+    return float(np.sum(node_masses(params, options) * depth**2))
+
+
+def coil_kind(params: SpringParams, options: SpringOptions) -> str:
+    """The coil model that :func:`~.build.apply_spring_options` builds: ``"chain"`` or
+    ``"tendons"``.
+
+    A forced ``options.coil_model`` is kept; ``"auto"`` takes the tendons (a diagonal mass
+    matrix, ~3x faster per step) unless the coil has bending stiffness, which only the chain's
+    ball joints carry. The rotary inertia that tilts with the coil (:func:`tilt_inertia`: the
+    rings, a finite bob) the tendon coil carries on its bob, which turns with the line from
+    the pivot (see docs/real_spring.md, "Coil models").
+    """
+    if options.coil_model != "auto":
+        return options.coil_model
+    return "chain" if options.bending_stiffness_nm_per_rad > 0.0 else "tendons"

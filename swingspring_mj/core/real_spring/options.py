@@ -15,6 +15,7 @@ from typing import Any
 from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._schema import (
     BOB_SHAPES,
+    COIL_MODELS,
     MAX_SEGMENTS,
     STANDARD_AIR,
     STANDARD_AIR_DENSITY,
@@ -60,6 +61,13 @@ class SpringOptions:
     air_density_kg_m3, air_viscosity_pa_s : float
         Air density (kg/m^3) and dynamic viscosity (Pa s) for MuJoCo's ellipsoid fluid model
         (0, 0: no air). :meth:`with_standard_air` sets :data:`STANDARD_AIR`.
+    coil_model : {"auto", "chain", "tendons"}
+        How a massive coil is modelled: ``"chain"`` nested bodies on ball and slide joints
+        (bending stiffness, each ring's rotary inertia tilting with its segment; a dense mass
+        matrix), ``"tendons"`` point masses on slides joined by spring tendons (a diagonal
+        mass matrix, ~3x faster; no bending stiffness). ``"auto"`` takes the tendons unless the
+        coil has bending stiffness or rotary inertia that matters
+        (:func:`~swingspring_mj.core.real_spring.geometry.coil_kind`).
     damping_ns_per_m : float
         Internal damping of the whole spring, N s/m (force per unit stretch rate).
     """
@@ -183,6 +191,19 @@ class SpringOptions:
         sweep_key="damping",
     )
 
+    coil_model: str = option(
+        "auto",
+        label="coil model",
+        unit="",
+        cf_unit="",
+        description="model of a massive coil",
+        note="auto: tendons unless bending stiffness, chain forces the ball-joint chain",
+        kind="choice",
+        bound=None,
+        choices=COIL_MODELS,
+        flag="--coil-model",
+    )
+
     def __post_init__(self) -> None:
         # the field name is the parameter the CLI maps to its flag
         for name, (opt, _) in options_of(SpringOptions).items():
@@ -206,6 +227,19 @@ class SpringOptions:
             )
         if self.spring_mass_kg > 0.0:
             self._check_coil_not_too_light()
+        if self.coil_model != "auto" and self.spring_mass_kg == 0.0:
+            raise InputError(
+                f"coil model {self.coil_model!r} needs a massive coil: a massless spring has no "
+                "coil to model; give a spring mass > 0 kg or leave the coil model at auto",
+                parameter="coil_model",
+            )
+        if self.coil_model == "tendons" and self.bending_stiffness_nm_per_rad > 0.0:
+            raise InputError(
+                f"coil model 'tendons' has no bending stiffness, but bending stiffness "
+                f"{self.bending_stiffness_nm_per_rad:g} N m/rad is given; use the coil model "
+                "chain (or auto) for a stiff coil, or bending stiffness 0",
+                parameter="coil_model",
+            )
 
     def _check_coil_not_too_light(self) -> None:
         """Refuse a coil so light that MuJoCo cannot integrate its nodes.
@@ -238,8 +272,10 @@ class SpringOptions:
                 continue
             if opt.kind == "int":
                 parts.append(f"{value} {opt.label}")
-            elif opt.kind == "choice":
+            elif name == "bob_shape":
                 parts.append(f"{value} bob")
+            elif opt.kind == "choice":
+                parts.append(f"{opt.label} {value}")
             else:
                 parts.append(f"{opt.label} {value:g} {opt.unit}")
         return ", ".join(parts) or "none (the point mass)"
