@@ -47,6 +47,9 @@ _CHECKED = (
     "dof_armature",
     "dof_frictionloss",
     "geom_fluid",
+    "tendon_stiffness",
+    "tendon_lengthspring",
+    "tendon_damping",
 )
 
 
@@ -135,6 +138,13 @@ def _full_precision(root: ET.Element, spec: mujoco.MjSpec) -> None:
                 inertial.set("mass", _fmt(obj.mass))
                 if "diaginertia" in inertial.attrib:
                     inertial.set("diaginertia", _fmt(obj.inertia))
+    for el in root.iter("spatial"):  # the tendon coil's segments
+        tendon = spec.tendon(el.get("name")) if el.get("name") else None
+        if tendon is None:
+            continue
+        for attr in ("stiffness", "springlength", "damping"):
+            if attr in el.attrib:
+                el.set(attr, _fmt(getattr(tendon, attr), _count(el, attr)))
     for el in root.iter("key"):
         key = spec.key(el.get("name"))
         for attr in ("qpos", "qvel"):

@@ -359,6 +359,7 @@ def run_real_spring(
     settings = {
         **run_settings(dt, sampling, integrator, nthread),
         "spring_options": options.as_dict(),
+        "coil_model": coil_kind(params, options),
         "angular_momentum_kind": ANGULAR_MOMENTUM_KIND,
     }
     own = _own_frequencies(model, params, options)

@@ -148,12 +148,19 @@ def coil_kind(params: SpringParams, options: SpringOptions) -> str:
     """The coil model that :func:`~.build.apply_spring_options` builds: ``"chain"`` or
     ``"tendons"``.
 
-    A forced ``options.coil_model`` is kept; ``"auto"`` takes the tendons (a diagonal mass
-    matrix, ~3x faster per step) unless the coil has bending stiffness, which only the chain's
-    ball joints carry. The rotary inertia that tilts with the coil (:func:`tilt_inertia`: the
-    rings, a finite bob) the tendon coil carries on its bob, which turns with the line from
-    the pivot (see docs/real_spring.md, "Coil models").
+    A forced ``options.coil_model`` is kept. ``"auto"`` takes the tendon coil (a diagonal mass
+    matrix, ~3x faster per step) where it is the chain's physics: a coil of two or more
+    segments without bending stiffness (only the chain's ball joints carry it) and with a
+    point bob. The criterion is the rotary inertia that tilts with the coil
+    (:func:`tilt_inertia`): the tendon coil carries it on its bob, tilting with the line from
+    the pivot, where the chain tilts each node's with its own segment. The two agree where
+    the coil stays straight in the swing: the rings' inertia spread along it shifts the
+    swing frequency by 6e-9 (``M = 0.1 kg``, ``r_c = 2 cm``; at most 3e-4 of
+    ``tilt_inertia / pendular_moment`` in general), but a finite bob rocks on the coil's end
+    (the swing 6.6e-6 off for a 3 cm sphere): that takes the chain. One segment is the XML's
+    ball and slide either way: the chain. See docs/real_spring.md, "Coil models".
     """
     if options.coil_model != "auto":
         return options.coil_model
-    return "chain" if options.bending_stiffness_nm_per_rad > 0.0 else "tendons"
+    plain = options.bending_stiffness_nm_per_rad == 0.0 and options.bob_radius_m == 0.0
+    return "tendons" if plain and options.segments > 1 else "chain"

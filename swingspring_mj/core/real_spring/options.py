@@ -65,8 +65,9 @@ class SpringOptions:
         How a massive coil is modelled: ``"chain"`` nested bodies on ball and slide joints
         (bending stiffness, each ring's rotary inertia tilting with its segment; a dense mass
         matrix), ``"tendons"`` point masses on slides joined by spring tendons (a diagonal
-        mass matrix, ~3x faster; no bending stiffness). ``"auto"`` takes the tendons unless the
-        coil has bending stiffness or rotary inertia that matters
+        mass matrix, ~3x faster; no bending stiffness). ``"auto"`` takes the tendons for a
+        coil of two or more segments without bending stiffness and with a point bob (a finite
+        bob's rotary inertia rocks on the coil's end), else the chain
         (:func:`~swingspring_mj.core.real_spring.geometry.coil_kind`).
     damping_ns_per_m : float
         Internal damping of the whole spring, N s/m (force per unit stretch rate).
@@ -197,7 +198,7 @@ class SpringOptions:
         unit="",
         cf_unit="",
         description="model of a massive coil",
-        note="auto: tendons unless bending stiffness, chain forces the ball-joint chain",
+        note="auto: tendons for a point bob and no bending stiffness, else chain",
         kind="choice",
         bound=None,
         choices=COIL_MODELS,
