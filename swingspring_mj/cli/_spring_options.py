@@ -22,7 +22,7 @@ from swingspring_mj.core._schema import (
 from swingspring_mj.core.real_spring.options import SpringOptions
 
 _SHAPE = ("spring_mass_kg", "segments", "bending_stiffness_nm_per_rad", "bob_radius_m")
-_SHAPE += ("bob_shape", "bob_height_m", "coil_radius_m")
+_SHAPE += ("bob_shape", "bob_height_m", "coil_radius_m", "coil_model")
 _AIR = ("air_density_kg_m3", "air_viscosity_pa_s")
 _LOSSES = ("damping_ns_per_m",)
 

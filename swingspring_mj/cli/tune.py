@@ -83,6 +83,8 @@ def simulate_command(result, options) -> str:
             words += ["--bob-height", f"{options.bob_height_m:g}"]
     if options.spring_mass_kg > 0.0 and options.coil_radius_m != 0.02:
         words += ["--coil-radius", f"{options.coil_radius_m:g}"]
+    if options.coil_model != "auto":  # the model it was tuned on
+        words += ["--coil-model", options.coil_model]
     words += ["--out", "tuned.npz"]
     return shlex.join(words)
 
@@ -110,6 +112,7 @@ def run(args: argparse.Namespace) -> int:
         coil_radius_m=options.coil_radius_m,
         bending_stiffness_nm_per_rad=options.bending_stiffness_nm_per_rad,
         gravity_m_s2=args.gravity,
+        coil_model=options.coil_model,
     )
     command = simulate_command(result, options)
     if args.json:
@@ -120,6 +123,7 @@ def run(args: argparse.Namespace) -> int:
             bob_height_m=options.bob_height_m,
             coil_radius_m=options.coil_radius_m,
             bending_stiffness_nm_per_rad=options.bending_stiffness_nm_per_rad,
+            coil_model=options.coil_model,
             simulate_command=command,
         )
         print(dumps(out))

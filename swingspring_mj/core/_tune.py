@@ -298,6 +298,7 @@ def tune(
     bending_stiffness_nm_per_rad: float = 0.0,
     gravity_m_s2: float = 9.81,
     xtol: float = 1e-12,
+    coil_model: str = "auto",
 ) -> TuneResult:
     """The bob mass (or the stiffness) that makes a real spring resonant (``f_Z = 2 f_R``).
 
@@ -313,7 +314,7 @@ def tune(
         Mass of the coil, kg.
     segments : int, optional
         Segments of the coil model (default 16 for a massive coil, else 1).
-    bob_radius_m, bob_shape, bob_height_m, coil_radius_m, bending_stiffness_nm_per_rad
+    bob_radius_m, bob_shape, bob_height_m, coil_radius_m, bending_stiffness_nm_per_rad, coil_model
         As in :class:`SpringOptions`.
     gravity_m_s2 : float
         Gravity, m/s^2.
@@ -345,6 +346,7 @@ def tune(
         bob_height_m=bob_height_m,
         coil_radius_m=coil_radius_m,
         bending_stiffness_nm_per_rad=bending_stiffness_nm_per_rad,
+        coil_model=coil_model,
     )
     big_m = options.spring_mass_kg
 
