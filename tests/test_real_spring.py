@@ -247,13 +247,13 @@ VERTICAL_N = (4, 8, 16, 32)
 VERTICAL_RATIOS = (0.1, 0.25, 0.5)
 
 
-def _vertical_errors(ratio: float) -> np.ndarray:
+def _vertical_errors(ratio: float, coil: str = "auto") -> np.ndarray:
     m, big_m = 1.0, ratio
     exact = continuum_vertical_omega(K, m, big_m)
     errs = []
     for n in VERTICAL_N:
         modes = small_oscillations(
-            hanging(m, big_m), SpringOptions(spring_mass_kg=big_m, segments=n)
+            hanging(m, big_m), SpringOptions(spring_mass_kg=big_m, segments=n, coil_model=coil)
         )
         errs.append(abs(modes.bounce_rad_s / exact - 1.0))
     return np.array(errs)
@@ -269,9 +269,11 @@ def test_continuum_equation_reduces_to_the_m_over_3_rule():
     assert 5e-4 < off < 7e-4
 
 
+@pytest.mark.parametrize("coil", ["chain", "tendons"])
 @pytest.mark.parametrize("ratio", VERTICAL_RATIOS)
-def test_segmented_vertical_mode_converges_to_the_continuum_at_second_order(ratio):
-    errs = _vertical_errors(ratio)
+def test_segmented_vertical_mode_converges_to_the_continuum_at_second_order(ratio, coil):
+    # both coil models (the ball-joint chain, the spring tendons) against beta tan beta = M/m
+    errs = _vertical_errors(ratio, coil)
     # target: 0.05 % at n = 16 for M/m up to 0.5 (measured: 0.003, 0.007, 0.013 %)
     assert errs[VERTICAL_N.index(16)] < 5e-4
     # better than the M/3 rule the continuum generalises
@@ -381,16 +383,21 @@ def test_slide_damping_decays_a_pure_bounce_exactly():
     assert np.max(np.abs(tr.pos[:, :2])) == 0.0
 
 
-def test_slide_damping_of_a_massive_coil_is_n_times_per_segment():
+@pytest.mark.parametrize("coil", ["chain", "tendons"])
+def test_slide_damping_of_a_massive_coil_is_n_times_per_segment(coil):
     # the whole spring's damping c must give the same decay for one or many segments when the
     # coil's mass is negligible: compare the decay rate of the bounce mode in time
     opts1 = SpringOptions(damping_ns_per_m=0.2)
-    model = build_model(
-        hanging(1.0, 0.01),
-        options=SpringOptions(spring_mass_kg=0.01, segments=4, damping_ns_per_m=0.2),
-    )
-    slides = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE]
-    assert np.allclose(model.dof_damping[model.jnt_dofadr[slides]], 4 * 0.2)
+    opts = SpringOptions(spring_mass_kg=0.01, segments=4, damping_ns_per_m=0.2, coil_model=coil)
+    model = build_model(hanging(1.0, 0.01), options=opts)
+    if coil == "chain":
+        slides = [j for j in range(model.njnt) if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE]
+        assert np.allclose(model.dof_damping[model.jnt_dofadr[slides]], 4 * 0.2)
+    else:  # the segments' tendons carry it, the slides none
+        assert model.ntendon == 5  # four segments and the viewer's spring_coil
+        assert np.allclose(model.tendon_damping[:4], 4 * 0.2)
+        assert model.tendon_damping[4] == 0.0
+        assert not np.any(model.dof_damping)
     assert build_model(hanging(1.0), options=opts1).dof_damping[3] == 0.2
 
 

@@ -1,0 +1,218 @@
+"""The two models of a massive coil (issue 24) and the engines' compute model.
+
+The tendon coil (point masses on world slides joined by spring tendons, the tilting rotary
+inertia on its bob) against the ball-joint chain: the choice of ``coil_model="auto"``, the
+diagonal mass matrix, the same modes and the same bob path where they are the same physics,
+its energy, angular momentum and damping. The compute model (``build_model(compute=True)``):
+without the viewer's tendon, the energy flag and the constraint stage, the same steps bit for
+bit. The continuum check (``beta tan beta = M/m``) of both coils is in test_real_spring.py.
+"""
+
+from __future__ import annotations
+
+import importlib
+
+import mujoco
+import numpy as np
+import pytest
+from scipy.integrate import cumulative_trapezoid
+
+from swingspring_mj.core._errors import InputError
+from swingspring_mj.core._model import build_model
+from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
+from swingspring_mj.core._state import PAPER_STATE, InitialState, paper_to_qpos_qvel
+from swingspring_mj.core._tune import small_oscillations
+from swingspring_mj.core.real_spring.engine import run_real_spring
+from swingspring_mj.core.real_spring.geometry import (
+    coil_kind,
+    pendular_moment,
+    segment_lengths,
+    tilt_inertia,
+)
+from swingspring_mj.core.real_spring.options import SpringOptions
+
+rollout = importlib.import_module("mujoco.rollout")
+
+# the tuned spring of a 0.1 kg coil in 16 segments (swingspring tune, chain)
+TUNED = SpringParams(m=0.9500075958, l=1.000001899, g=PAPER_PARAMS.g, k=PAPER_PARAMS.k)
+
+
+def _opts(coil: str, **kw) -> SpringOptions:
+    return SpringOptions(spring_mass_kg=kw.pop("spring_mass_kg", 0.1), coil_model=coil, **kw)
+
+
+# ------------------------------------------------------------------------------ the choice
+def test_auto_takes_the_tendons_where_they_are_the_chains_physics():
+    p = PAPER_PARAMS
+    assert coil_kind(p, SpringOptions(spring_mass_kg=0.1, segments=16)) == "tendons"
+    # bending stiffness lives in the chain's ball joints only
+    bent = SpringOptions(spring_mass_kg=0.1, segments=16, bending_stiffness_nm_per_rad=0.1)
+    assert coil_kind(p, bent) == "chain"
+    # a finite bob rocks on the coil's last segment
+    assert coil_kind(p, SpringOptions(spring_mass_kg=0.1, segments=4, bob_radius_m=0.03)) == (
+        "chain"
+    )
+    # one segment, and the paper's point mass: the XML's ball and slide
+    assert coil_kind(p, SpringOptions(spring_mass_kg=0.1, segments=1)) == "chain"
+    assert coil_kind(p, SpringOptions()) == "chain"
+    # forced either way
+    assert coil_kind(p, _opts("chain", segments=16)) == "chain"
+    assert coil_kind(p, _opts("tendons", segments=4, bob_radius_m=0.03)) == "tendons"
+
+
+def test_a_forced_coil_model_that_cannot_be_is_refused():
+    with pytest.raises(InputError, match="no bending stiffness") as err:
+        _opts("tendons", segments=4, bending_stiffness_nm_per_rad=0.1)
+    assert err.value.parameter == "coil_model"
+    with pytest.raises(InputError, match="needs a massive coil") as err:
+        SpringOptions(coil_model="chain")
+    assert err.value.parameter == "coil_model"
+    with pytest.raises(InputError, match="coil model 'beads' is not known"):
+        _opts("beads", segments=4)
+
+
+def test_the_criterion_numbers():
+    # the rings' inertia that tilts with the coil, against the pendular moment about the pivot
+    o = SpringOptions(spring_mass_kg=0.1, segments=16)
+    assert tilt_inertia(PAPER_PARAMS, o) == pytest.approx(0.5 * 0.1 * 0.02**2 * 15.5 / 16)
+    eps = tilt_inertia(PAPER_PARAMS, o) / pendular_moment(PAPER_PARAMS, o)
+    assert 1.5e-5 < eps < 2.5e-5
+
+
+# --------------------------------------------------------------------------- the structure
+def test_the_tendon_coil_has_a_diagonal_mass_matrix_and_hangs_at_rest():
+    n = 8
+    model = build_model(TUNED, options=_opts("tendons", segments=n))
+    assert model.nv == 3 * (n - 1) + 4  # three slides a node, the bob's ball and slide
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    assert np.max(np.abs(data.qacc)) < 1e-9  # at rest in qpos0 (rounding of the tendons)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    off = full - np.diag(np.diag(full))
+    nodes = 3 * (n - 1)
+    assert not np.any(off[:nodes]) and not np.any(off[:, :nodes])  # nodes: diagonal
+    chain = build_model(TUNED, options=_opts("chain", segments=n))
+    # the chain's nested bodies: every dof couples to every other, the sparse matrix is full
+    assert chain.nv == 4 * n and chain.nM == chain.nv * (chain.nv + 1) // 2
+    assert model.nM < 3 * model.nv
+    # the drawn coil hangs straight, node by node, as the chain's
+    from swingspring_mj.core._spring_options import coil_points
+
+    pts = coil_points(model, data)
+    assert pts.shape == (n + 1, 3) and np.allclose(pts[:, :2], 0.0)
+    lengths = segment_lengths(TUNED, _opts("tendons", segments=n))
+    assert np.allclose(-np.diff(pts[:, 2]), lengths, rtol=1e-12)
+
+
+def test_the_two_coils_have_the_same_modes():
+    # the rings' tilting inertia on the tendon coil's bob: the swing to 1e-8, the bounce to
+    # rounding (measured 5.9e-9 and 1.2e-11); without it the swing would be 1e-5 off
+    w = {c: small_oscillations(TUNED, _opts(c, segments=16)) for c in ("chain", "tendons")}
+    assert w["tendons"].swing_rad_s == pytest.approx(w["chain"].swing_rad_s, rel=1e-8)
+    assert w["tendons"].bounce_rad_s == pytest.approx(w["chain"].bounce_rad_s, rel=1e-10)
+    assert w["tendons"].coupling < 1e-9
+
+
+def _paths(coil_radius: float, duration: float) -> tuple[np.ndarray, np.ndarray, float]:
+    runs = [
+        run_real_spring(
+            PAPER_STATE,
+            TUNED,
+            _opts(c, segments=16, coil_radius_m=coil_radius),
+            duration=duration,
+            nthread=1,
+        ).trajectory
+        for c in ("chain", "tendons")
+    ]
+    amp = float(np.max(np.hypot(runs[0].x, runs[0].y)))
+    return runs[0].pos, runs[1].pos, amp
+
+
+def test_the_bob_follows_the_chain():
+    # a thin coil (rings' inertia 1e-8 of the default): the same physics, the bob within 1e-5
+    # of the swing amplitude (measured over 20 s: 3.6e-9; over 1000 s 6.4e-8,
+    # benchmarks/bench_real_spring.py)
+    chain, tendons, amp = _paths(1e-4, 20.0)
+    assert np.max(np.linalg.norm(tendons - chain, axis=1)) < 1e-7 * amp
+    # the default 2 cm coil: the rings tilt with their own segment in the chain, with the
+    # pivot's line here; the coil's own vibrations differ by 9.1e-5 of the amplitude in 20 s
+    # (1.1e-4 over 1000 s, bounded), 50x below the chain's 16-to-32-segment difference
+    chain, tendons, amp = _paths(0.02, 20.0)
+    assert np.max(np.linalg.norm(tendons - chain, axis=1)) < 2e-4 * amp
+
+
+def test_the_tendon_coil_conserves_and_dissipates_like_the_chain():
+    params = SpringParams(m=1.0, l=1.0, g=PAPER_PARAMS.g, k=PAPER_PARAMS.k)
+    free = run_real_spring(PAPER_STATE, params, _opts("tendons", segments=8), duration=20.0)
+    tr = free.trajectory
+    # RK4 at the default 2.5 ms damps the coil's fastest vibrations a little (measured 1.9e-6
+    # of the energy in 20 s, the chain the same; docs/real_spring.md, "Time step")
+    assert np.max(np.abs(tr.energy - tr.energy[0])) < 3e-6 * tr.energy[0]
+    assert np.max(np.abs(tr.angular_momentum - tr.angular_momentum[0])) < 1e-9 * abs(
+        tr.angular_momentum[0]
+    )
+    assert np.all(free.power == 0.0)
+    # the chain's energy of the same state: the same function of the same configuration
+    chain = run_real_spring(PAPER_STATE, params, _opts("chain", segments=8), duration=0.05)
+    assert chain.trajectory.energy[0] == pytest.approx(tr.energy[0], rel=1e-10)
+    assert chain.trajectory.angular_momentum[0] == pytest.approx(tr.angular_momentum[0], rel=1e-10)
+    # the tendons' damping: the energy lost is the integrated dissipated power
+    st = InitialState((0.05, 0.0, 0.03), (0.0, 0.05, 0.0))
+    opts = _opts("tendons", segments=4, damping_ns_per_m=0.05)
+    run = run_real_spring(st, params, opts, duration=10.0, dt=0.001, sample_dt=0.001)
+    e = run.trajectory.energy
+    assert np.all(run.power >= 0.0) and e[-1] < 0.95 * e[0]
+    loss = e[0] - e
+    dissipated = cumulative_trapezoid(run.power, run.trajectory.t, initial=0.0)
+    assert np.max(np.abs(loss - dissipated)) < 1e-5 * loss[-1]
+    assert run.trajectory.settings["coil_model"] == "tendons"
+
+
+def test_the_straight_initial_state_of_the_tendon_coil():
+    opts = SpringOptions(spring_mass_kg=0.2, segments=6)
+    st = InitialState((0.03, -0.02, 0.04), (0.01, 0.05, -0.02))
+    for coil in ("chain", "tendons"):
+        tr = run_real_spring(st, TUNED, _opts(coil, segments=6, spring_mass_kg=0.2), duration=0.05)
+        assert tr.trajectory.pos[0] == pytest.approx(st.pos, abs=1e-14)
+        assert tr.trajectory.vel[0] == pytest.approx(st.vel, abs=1e-14)
+    assert opts.coil_model == "auto"
+
+
+# ------------------------------------------------------------------------- compute model
+def _steps(model: mujoco.MjModel, qpos, qvel, nstep: int = 4000) -> np.ndarray:
+    data = mujoco.MjData(model)
+    data.qpos[:] = qpos
+    data.qvel[:] = qvel
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    init = np.empty((1, mujoco.mj_stateSize(model, spec)))
+    mujoco.mj_getState(model, data, init[0], spec)
+    state, sensors = rollout.rollout(model, data, init, nstep=nstep)
+    return np.concatenate([state[0], sensors[0]], axis=1)
+
+
+@pytest.mark.parametrize(
+    "options", [None, _opts("chain", segments=4), _opts("tendons", segments=4)]
+)
+def test_the_compute_model_steps_bit_for_bit_like_the_viewers(options):
+    view = build_model(TUNED, options=options)
+    comp = build_model(TUNED, options=options, compute=True)
+    tendon = mujoco.mjtObj.mjOBJ_TENDON
+    assert mujoco.mj_name2id(view, tendon, "spring_coil") >= 0
+    assert mujoco.mj_name2id(comp, tendon, "spring_coil") < 0
+    assert view.opt.enableflags & mujoco.mjtEnableBit.mjENBL_ENERGY
+    assert not comp.opt.enableflags & mujoco.mjtEnableBit.mjENBL_ENERGY
+    assert comp.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+    assert not view.opt.disableflags & mujoco.mjtDisableBit.mjDSBL_CONSTRAINT
+    if options is None:
+        qpos, qvel = paper_to_qpos_qvel(PAPER_STATE.pos, PAPER_STATE.vel, TUNED)
+    else:
+        from swingspring_mj.core.real_spring.engine import real_state_to_qpos_qvel
+
+        qpos, qvel = real_state_to_qpos_qvel(PAPER_STATE.pos, PAPER_STATE.vel, TUNED, options, view)
+    assert np.array_equal(_steps(view, qpos, qvel), _steps(comp, qpos, qvel))
+
+
+def test_the_compute_model_is_no_scene():
+    with pytest.raises(InputError, match="not a scene"):
+        build_model(TUNED, scene=True, compute=True)
