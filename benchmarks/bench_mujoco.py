@@ -1,5 +1,8 @@
 """MuJoCo engine benchmarks (issue 2): cost per step against bare rollout, batch scaling, memory.
 
+The engine steps the compute model (``build_model(compute=True)``, issue 24); the viewer's
+model (visual tendon, energy flag, constraint stage) is timed beside it.
+
 Run: ``python benchmarks/bench_mujoco.py [--quick] [--json FILE]``. Prints a table. Figures, not
 asserts: timings belong here, never in tests.
 """
@@ -31,9 +34,13 @@ def _best(fn, repeat: int) -> float:
     return best
 
 
-def bare_rollout_seconds(duration: float, nbatch: int = 1, nthread: int = 1) -> float:
-    """Wall time of one bare ``rollout`` over all steps (every state kept, no post-processing)."""
-    model = build_model(PAPER_PARAMS, timestep=DEFAULT_DT)
+def bare_rollout_seconds(
+    duration: float, nbatch: int = 1, nthread: int = 1, *, compute: bool = True
+) -> float:
+    """Wall time of one bare ``rollout`` over all steps (every state kept, no post-processing)
+    of the engine's compute model (``compute=False``: the viewer's model, with its visual
+    tendon, energy flag and constraint stage, which the engine stepped before issue 24)."""
+    model = build_model(PAPER_PARAMS, timestep=DEFAULT_DT, compute=compute)
     datas = [mujoco.MjData(model) for _ in range(nthread)]
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     qpos, qvel = paper_to_qpos_qvel(PAPER_STATE.pos, PAPER_STATE.vel, PAPER_PARAMS)
@@ -73,11 +80,19 @@ def main() -> None:
 
     bare = _best(lambda: bare_rollout_seconds(duration), repeat)
     proj = _best(lambda: simulate("mujoco", PAPER_STATE, duration=duration), repeat)
+    # the viewer's model against the compute model, interleaved (issue 24: -12 to -16 %)
+    viewer, compute = np.inf, np.inf
+    for _ in range(repeat):
+        viewer = min(viewer, bare_rollout_seconds(duration, compute=False))
+        compute = min(compute, bare_rollout_seconds(duration))
     rows = {
         "steps": nstep,
         "bare_rollout_ns_per_step": bare / nstep * 1e9,
         "project_ns_per_step": proj / nstep * 1e9,
         "project_overhead_pct": (proj / bare - 1) * 100,
+        "viewer_model_ns_per_step": viewer / nstep * 1e9,
+        "compute_model_ns_per_step": compute / nstep * 1e9,
+        "compute_model_saving_pct": (1 - compute / viewer) * 100,
     }
 
     nb = 64

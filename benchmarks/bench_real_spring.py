@@ -1,4 +1,4 @@
-"""Real-spring benchmarks (issue 13): tune, a 1000 s run of the 16-segment spring, step cost.
+"""Real-spring benchmarks (issues 13, 24): tune, 1000 s of the 16-segment spring, step cost.
 
 Run: ``python benchmarks/bench_real_spring.py [--quick] [--json FILE]``. Prints a table:
 
@@ -6,8 +6,14 @@ Run: ``python benchmarks/bench_real_spring.py [--quick] [--json FILE]``. Prints 
 * the time of a 1000 s run of the 16-segment spring (``M = 0.1 kg``, re-tuned bob) on one
   thread with RK4 at the default step of a segmented coil (2.5 ms here,
   ``default_real_time_step``) and at the point-mass model's 1.25 ms, and with semi-implicit
-  Euler at 1.25 ms (target < 60 s on one core);
-* the cost per step (bare ``mj_step``) of the chain against the point-mass model.
+  Euler at 1.25 ms, for both coil models (``coil_model``: the ball-joint ``chain``, the
+  spring ``tendons``, the default here; target < 15 s CPU for the tendons at the default
+  step, issue 24);
+* the two coils side by side over the same 1000 s (the default step): the bob path of the
+  tendon coil against the chain's, relative to the swing amplitude (target 1e-5), their
+  precession per cycle and modulation period, for the default 2 cm coil and for a thin one
+  (``r_c = 0.1 mm``, its rings' inertia negligible);
+* the cost per step (bare ``mj_step``) of both coils against the point-mass model.
 
 Times are CPU seconds of this process (``time.process_time``), and the runs' wall time beside
 them: on a shared machine the wall time also counts the other users' load.
@@ -23,6 +29,7 @@ import math
 import time
 
 import mujoco
+import numpy as np
 
 from swingspring_mj.core._model import build_model
 from swingspring_mj.core._params import PAPER_PARAMS
@@ -71,6 +78,36 @@ def step_cost_us(model: mujoco.MjModel, integrator: str, nstep: int = 4000) -> f
     return _best(go, 3) / nstep * 1e6
 
 
+def _compare_coils(chain, tendons, coil_radius: float, out: dict) -> None:
+    """The tendon coil's bob against the chain's over the same run: the largest distance
+    relative to the largest swing amplitude of the chain, and the measured precession."""
+    from swingspring_mj.measure._measure import measure_precession
+
+    amp = float(np.max(np.hypot(chain.x, chain.y)))
+    dist = np.linalg.norm(tendons.pos - chain.pos, axis=1)
+    tag = f"coils_rc{coil_radius * 1e3:g}mm"
+    out[f"{tag}_bob_distance_m"] = float(dist.max())
+    out[f"{tag}_bob_distance_in_amplitude"] = float(dist.max()) / amp
+    line = (
+        f"coil radius {coil_radius * 1e3:g} mm: tendons' bob within {dist.max():.3g} m of the "
+        f"chain's = {dist.max() / amp:.3g} of the swing amplitude {amp:.4g} m"
+    )
+    try:
+        m = {c: measure_precession(t) for c, t in (("chain", chain), ("tendons", tendons))}
+    except Exception as exc:  # a short --quick run: too few cycles to measure
+        print(f"{line}; precession not measured ({exc})")
+        return
+    for c, res in m.items():
+        out[f"{tag}_{c}_step_deg"] = res.precession_per_cycle_deg
+        out[f"{tag}_{c}_period_s"] = res.modulation_period_s
+    print(
+        f"{line}; step {m['chain'].precession_per_cycle_deg:.6f} / "
+        f"{m['tendons'].precession_per_cycle_deg:.6f} deg, period "
+        f"{m['chain'].modulation_period_s:.5f} / {m['tendons'].modulation_period_s:.5f} s "
+        "(chain / tendons)"
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="100 s runs instead of 1000 s")
@@ -88,43 +125,70 @@ def main(argv: list[str] | None = None) -> int:
         gravity_m_s2=G,
     )
     params = res.params()
-    opts = SpringOptions(spring_mass_kg=SPRING_MASS, segments=16)
     print(
         f"tune: point mass {out['tune_point_mass_s']:.3f} s, 16 segments "
         f"{out['tune_16_segments_s']:.3f} s (bob {res.bob_mass_kg:.5f} kg)"
     )
-    for integrator, dt in (("RK4", None), ("RK4", 0.00125), ("Euler", 0.00125)):
-        t0, c0 = time.perf_counter(), time.process_time()
-        run = run_real_spring(
-            PAPER_STATE, params, opts, duration=duration, dt=dt, integrator=integrator, nthread=1
+    trajectories = {}
+    for coil in ("chain", "tendons"):
+        opts = SpringOptions(spring_mass_kg=SPRING_MASS, segments=16, coil_model=coil)
+        for integrator, dt in (("RK4", None), ("RK4", 0.00125), ("Euler", 0.00125)):
+            t0, c0 = time.perf_counter(), time.process_time()
+            run = run_real_spring(
+                PAPER_STATE,
+                params,
+                opts,
+                duration=duration,
+                dt=dt,
+                integrator=integrator,
+                nthread=1,
+            )
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+            label = "default" if dt is None else f"{dt * 1e3:g}ms"
+            if label == "default" and integrator == "RK4":
+                trajectories[coil, 0.02] = run.trajectory
+            dt = run.trajectory.settings["dt"]
+            # the chain keeps the keys of issue 13's table; the tendon coil's carry its name
+            key = f"run_{duration:g}s_16seg{'' if coil == 'chain' else '_' + coil}"
+            key += f"_{integrator}_{label}"
+            out[key + "_wall_s"] = wall
+            out[key + "_cpu_s"] = cpu
+            print(
+                f"{duration:g} s of the 16-segment spring ({coil}), {integrator} dt = "
+                f"{dt * 1e3:g} ms{' (the default)' if label == 'default' else ''}: "
+                f"{cpu:.1f} s CPU, {wall:.1f} s wall "
+                f"({cpu / (duration / dt) * 1e6:.1f} us CPU per step, all included)"
+            )
+    key = f"run_{duration:g}s_16seg"
+    out["tendons_speedup_rk4_default"] = (
+        out[key + "_RK4_default_cpu_s"] / out[key + "_tendons_RK4_default_cpu_s"]
+    )
+    for coil in ("chain", "tendons"):  # a thin coil: the two are the same physics
+        opts = SpringOptions(
+            spring_mass_kg=SPRING_MASS, segments=16, coil_radius_m=1e-4, coil_model=coil
         )
-        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
-        label = "default" if dt is None else f"{dt * 1e3:g}ms"
-        dt = run.trajectory.settings["dt"]
-        key = f"run_{duration:g}s_16seg_{integrator}_{label}"
-        out[key + "_wall_s"] = wall
-        out[key + "_cpu_s"] = cpu
-        print(
-            f"{duration:g} s of the 16-segment spring, {integrator} dt = {dt * 1e3:g} ms"
-            f"{' (the default)' if label == 'default' else ''}: "
-            f"{cpu:.1f} s CPU, {wall:.1f} s wall "
-            f"({cpu / (duration / dt) * 1e6:.1f} us CPU per step, all included)"
-        )
+        trajectories[coil, 1e-4] = run_real_spring(
+            PAPER_STATE, params, opts, duration=duration, nthread=1
+        ).trajectory
+    for rc in (0.02, 1e-4):
+        _compare_coils(trajectories["chain", rc], trajectories["tendons", rc], rc, out)
     point = build_model(PAPER_PARAMS)
-    for n in (1, 4, 8, 16, 32):
-        model = (
-            point
-            if n == 1
-            else build_model(params, options=SpringOptions(spring_mass_kg=SPRING_MASS, segments=n))
-        )
-        for integrator in ("RK4", "Euler"):
-            us = step_cost_us(model, integrator)
-            out[f"step_us_n{n}_{integrator}"] = us
-        print(
-            f"segments {n:>2} (nv {model.nv:>3}): RK4 {out[f'step_us_n{n}_RK4']:7.2f} us/step, "
-            f"Euler {out[f'step_us_n{n}_Euler']:6.2f} us/step, RK4 x"
-            f"{out[f'step_us_n{n}_RK4'] / out['step_us_n1_RK4']:.1f} the point mass"
-        )
+    for coil in ("chain", "tendons"):
+        tag = "" if coil == "chain" else "_tendons"
+        for n in (1, 4, 8, 16, 32):
+            if n == 1 and coil == "tendons":
+                continue  # one segment is the chain (the XML's ball and slide)
+            opts = SpringOptions(spring_mass_kg=SPRING_MASS, segments=n, coil_model=coil)
+            model = point if n == 1 else build_model(params, options=opts, compute=True)
+            for integrator in ("RK4", "Euler"):
+                us = step_cost_us(model, integrator)
+                out[f"step_us_n{n}{tag}_{integrator}"] = us
+            print(
+                f"segments {n:>2} {coil:>7} (nv {model.nv:>3}): RK4 "
+                f"{out[f'step_us_n{n}{tag}_RK4']:7.2f} us/step, Euler "
+                f"{out[f'step_us_n{n}{tag}_Euler']:6.2f} us/step, RK4 x"
+                f"{out[f'step_us_n{n}{tag}_RK4'] / out['step_us_n1_RK4']:.1f} the point mass"
+            )
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(out, fh, indent=2)

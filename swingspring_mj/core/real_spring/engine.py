@@ -52,8 +52,8 @@ __all__ = [
 ]
 
 ENERGY_KIND = (
-    "MuJoCo's data.energy (gravity + joint springs + kinetic) of the whole model (coil, bob) "
-    "relative to the resting chain"
+    "MuJoCo's data.energy (gravity + joint and tendon springs + kinetic) of the whole model "
+    "(coil, bob) relative to the resting chain"
 )
 ANGULAR_MOMENTUM_KIND = "total vertical angular momentum of coil and bob about the pivot"
 
