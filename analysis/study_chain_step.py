@@ -85,8 +85,10 @@ def compute(
         spring_mass_kg=spring_mass_kg,
         segments=segments,
         gravity_m_s2=PAPER_PARAMS.g,
+        coil_model="chain",
     ).params()
-    options = SpringOptions(spring_mass_kg=spring_mass_kg, segments=segments)
+    # the ball-joint chain, the study's subject (the tendon coil has the same fastest mode)
+    options = SpringOptions(spring_mass_kg=spring_mass_kg, segments=segments, coil_model="chain")
     omega_max = fastest_mode(build_model(params, options=options))
     runs = []
     for dt_ms in dts:
