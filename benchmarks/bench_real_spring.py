@@ -35,7 +35,7 @@ from swingspring_mj.core._model import build_model
 from swingspring_mj.core._params import PAPER_PARAMS
 from swingspring_mj.core._spring_options import INTEGRATORS, SpringOptions, run_real_spring
 from swingspring_mj.core._state import PAPER_STATE
-from swingspring_mj.core._tune import tune
+from swingspring_mj.core._tune import small_oscillations, tune
 
 K, L0, G = PAPER_PARAMS.k, PAPER_PARAMS.l0, PAPER_PARAMS.g
 SPRING_MASS = 0.1
@@ -76,6 +76,33 @@ def step_cost_us(model: mujoco.MjModel, integrator: str, nstep: int = 4000) -> f
             mujoco.mj_step(model, data)
 
     return _best(go, 3) / nstep * 1e6
+
+
+def _modes(params, out: dict) -> None:
+    """Swing and bounce of the 16-segment coil: the chain, the tendon coil, and the tendon coil
+    with its tilting rotary inertia left out (``build.TILT_ON_BOB = False``)."""
+    from swingspring_mj.core import _model
+    from swingspring_mj.core.real_spring import build
+
+    modes = {}
+    for label, coil, tilt in (
+        ("chain", "chain", True),
+        ("tendons", "tendons", True),
+        ("tendons_no_tilt", "tendons", False),
+    ):
+        build.TILT_ON_BOB = tilt
+        _model._compiled.cache_clear()
+        opts = SpringOptions(spring_mass_kg=SPRING_MASS, segments=16, coil_model=coil)
+        modes[label] = small_oscillations(params, opts)
+    build.TILT_ON_BOB = True
+    _model._compiled.cache_clear()
+    chain = modes["chain"]
+    for label in ("tendons", "tendons_no_tilt"):
+        swing = modes[label].swing_rad_s / chain.swing_rad_s - 1.0
+        bounce = modes[label].bounce_rad_s / chain.bounce_rad_s - 1.0
+        out[f"modes_{label}_swing_rel"] = swing
+        out[f"modes_{label}_bounce_rel"] = bounce
+        print(f"modes, {label} against the chain: swing {swing:+.3g}, bounce {bounce:+.3g}")
 
 
 def _compare_coils(chain, tendons, coil_radius: float, out: dict) -> None:
@@ -129,6 +156,7 @@ def main(argv: list[str] | None = None) -> int:
         f"tune: point mass {out['tune_point_mass_s']:.3f} s, 16 segments "
         f"{out['tune_16_segments_s']:.3f} s (bob {res.bob_mass_kg:.5f} kg)"
     )
+    _modes(params, out)
     trajectories = {}
     for coil in ("chain", "tendons"):
         opts = SpringOptions(spring_mass_kg=SPRING_MASS, segments=16, coil_model=coil)

@@ -139,9 +139,9 @@ def _add_node_geoms(
         coil.fluid_ellipsoid = 1.0
 
 
-#: The tendon coil's bob carries the rotary inertia that tilts with the coil (True), or only its
-#: own ring's and the bob's on three world slides like the other nodes (False: a study's
-#: switch, ``analysis/study_coil_models.py``).
+#: The tendon coil's bob carries the rotary inertia that tilts with the coil (True), or sits on
+#: three world slides like the other nodes, every node's inertia idle (False: the benchmark's
+#: switch, to measure what the tilting inertia does; ``benchmarks/bench_real_spring.py``).
 TILT_ON_BOB = True
 
 
