@@ -5,6 +5,11 @@
 the unchanged ``models/swinging_spring.xml`` (bit for bit). Anything else is built by
 :func:`apply_spring_options`, which replaces the one body of the XML by a chain:
 
+Coil models
+    A massive coil is this chain, or for a point bob without bending stiffness the tendon coil
+    (``coil_model``, :func:`coil_kind`): point masses on slides joined by spring tendons, the
+    same masses, springs and equilibrium with a diagonal mass matrix (docs/real_spring.md,
+    "Coil models").
 Massive coil
     The coil of mass ``M`` (``spring_mass_kg``) is cut into ``n`` segments (``segments``). Each
     segment is a body whose frame starts at its top node, with a ball joint there (bending) and
@@ -74,6 +79,7 @@ from swingspring_mj.core.real_spring.engine import (
     simulate_real_spring,
 )
 from swingspring_mj.core.real_spring.geometry import (
+    coil_kind,
     equilibrium_length,
     node_masses,
     rest_length,
@@ -96,6 +102,7 @@ __all__ = [
     "_real_model",
     "apply_spring_options",
     "check_real_time_step",
+    "coil_kind",
     "coil_points",
     "default_real_time_step",
     "equilibrium_length",

@@ -1,6 +1,7 @@
-"""The run of a real spring: the chain model on the shared MuJoCo runner.
+"""The run of a real spring: the coil model on the shared MuJoCo runner.
 
-:func:`run_real_spring` builds the chain (:mod:`.build`), chooses its time step (the fastest
+:func:`run_real_spring` builds the coil (:mod:`.build`: the ball-joint chain or the tendon coil,
+:func:`~.geometry.coil_kind`) as the compute model, chooses its time step (the fastest
 mode's limit, :func:`default_real_time_step`), starts the coil straight from the pivot to the
 bob (:func:`real_state_to_qpos_qvel`) and steps it with the one chunk loop and chunk check of
 :mod:`swingspring_mj.core._mujoco_runner`; it returns the same
@@ -113,7 +114,8 @@ def real_state_to_qpos_qvel(
     The coil is straight from the pivot to the bob, every segment stretched by the same factor
     ``r / l`` from its equilibrium length, and it turns and stretches as one (every node moves
     with ``D_j / l`` times the bob's velocity, ``D_j`` its equilibrium distance from the pivot).
-    With one segment this is :func:`~swingspring_mj.core._state.paper_to_qpos_qvel`.
+    With one segment this is :func:`~swingspring_mj.core._state.paper_to_qpos_qvel`; the
+    tendon coil's nodes get the same positions and velocities on their slides.
     """
     n = options.segments
     q1, v1 = paper_to_qpos_qvel(pos, vel, params)
