@@ -76,14 +76,20 @@ def _qacc_jacobian(model: mujoco.MjModel, dofs: NDArray[np.int_] | None = None) 
 
 
 def _planar_dofs(model: mujoco.MjModel) -> tuple[NDArray[np.int_], NDArray[np.int_]]:
-    """qvel indices of the balls' local-x rotations and of the slides, top to bottom."""
+    """qvel indices of the swing in the y-z plane (the balls' local-x rotations, the slides
+    along y of the tendon coil's nodes) and of the stretch (the slides along z), top to
+    bottom; the slides along x (the other swing plane) are left out."""
     balls, slides = [], []
     for j in range(model.njnt):
         adr = int(model.jnt_dofadr[j])
         if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_BALL:
             balls.append(adr)  # rotation about the local x axis: swing in the y-z plane
         elif model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE:
-            slides.append(adr)
+            axis = np.abs(model.jnt_axis[j])
+            if axis[2] == 1.0:
+                slides.append(adr)
+            elif axis[1] == 1.0:
+                balls.append(adr)  # a node on world slides: y is the same swing plane
     return np.array(balls), np.array(slides)
 
 
@@ -281,7 +287,7 @@ def _solve_stiffness(
 
 def tune_keywords(options: SpringOptions) -> dict[str, float | int | str]:
     """The keywords of :func:`tune` that a :class:`SpringOptions` sets: the coil (mass,
-    segments, radius, bending stiffness) and the bob (radius, shape, height).
+    segments, radius, bending stiffness, coil model) and the bob (radius, shape, height).
 
     The losses (air, damping) are not among them: the tuning is of the linearised, lossless
     model. The one place that maps options to ``tune`` (``swingspring tune``, ``swingspring
@@ -295,6 +301,7 @@ def tune_keywords(options: SpringOptions) -> dict[str, float | int | str]:
         "bob_height_m": options.bob_height_m,
         "coil_radius_m": options.coil_radius_m,
         "bending_stiffness_nm_per_rad": options.bending_stiffness_nm_per_rad,
+        "coil_model": options.coil_model,
     }
 
 
@@ -312,6 +319,7 @@ def tune(
     bending_stiffness_nm_per_rad: float = 0.0,
     gravity_m_s2: float = 9.81,
     xtol: float = 1e-12,
+    coil_model: str = "auto",
 ) -> TuneResult:
     """The bob mass (or the stiffness) that makes a real spring resonant (``f_Z = 2 f_R``).
 
@@ -327,7 +335,7 @@ def tune(
         Mass of the coil, kg.
     segments : int, optional
         Segments of the coil model (default 16 for a massive coil, else 1).
-    bob_radius_m, bob_shape, bob_height_m, coil_radius_m, bending_stiffness_nm_per_rad
+    bob_radius_m, bob_shape, bob_height_m, coil_radius_m, bending_stiffness_nm_per_rad, coil_model
         As in :class:`SpringOptions`.
     gravity_m_s2 : float
         Gravity, m/s^2.
@@ -359,6 +367,7 @@ def tune(
         bob_height_m=bob_height_m,
         coil_radius_m=coil_radius_m,
         bending_stiffness_nm_per_rad=bending_stiffness_nm_per_rad,
+        coil_model=coil_model,
     )
     big_m = options.spring_mass_kg
 
