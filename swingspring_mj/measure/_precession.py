@@ -12,12 +12,14 @@ Algorithm
    half a period of either end, where no full window fits, the nearest full-window value is
    held, so the ends cannot fake a maximum). For envelope motion ``S = sqrt(|a|^2 + |b|^2)``, the
    paper's ``S`` of Fig. 9.
-2. **Modulation cycles**: the maxima of ``S``, averaged once more over one pendular period
-   (a triangular window of two periods: the fast ripple of ``S``, which outnumbers the maxima
-   of a shallow modulation, goes down by another order), with a prominence of at least
-   ``min_prominence`` times the range of ``S`` (this ignores the residual ripple at the fast
-   frequency), each refined by a least-squares parabola over +-5 % of a cycle (at least one
-   pendular period). The cycle length is the mean spacing of the maxima that are kept (step 4).
+2. **Modulation cycles**: the maxima of ``S``, averaged twice more over one pendular period
+   (a quadratic B-spline window of three periods: the fast ripple of ``S``, which outnumbers
+   the maxima of a shallow modulation and moves their times, goes down by two more orders),
+   with a prominence of at least ``min_prominence`` times the range of ``S`` (this ignores the
+   residual ripple at the fast frequency), each refined by a least-squares parabola over +-5 %
+   of a cycle (at least one pendular period), its window centred on the vertex with soft
+   edges, so the reading does not move with the sampling grid. The cycle length is the mean
+   spacing of the maxima that are kept (step 4).
    **One floor**: a cycle spans at least ``MIN_CYCLE_IN_PERIODS`` pendular periods. If the
    prominent maxima come closer than that on average, the motion is refused (the beat of a
    detuned spring, ``2 pi / |sigma|``, or noise, which exchange little energy between bounce
@@ -76,9 +78,12 @@ On the full nonlinear ``mujoco`` engine (paper case, default settings) the mean 
 29.74438, 29.74438 and 29.74438 degrees at 0.02, 0.05 and 0.2 s (spread < 1e-5 degrees),
 cycle 167.01 s, with no bridged triple. (The table and this paragraph predate the smoothed
 maxima and the plateaus read at the maxima, issue 20: on ``exact``, 1000 s, the step is now
-29.7443978, 29.7443973, 29.7443963 and 29.7443964 deg at 0.01, 0.02, 0.05 and 0.1 s, where it
-was 29.7443945 to 29.7443785; the reference, 10000 s at rtol 1e-13, is 29.7443969 deg and
-167.00696 s; the 1000-s cycle is 167.0074 s, 167.0068 s before.)
+29.7443967, 29.7443962, 29.7443952, 29.7443953 and 29.7443953 deg at 0.01, 0.02, 0.05, 0.1 and
+0.2 s, the cycle 167.00692 s at each; the reference, 10000 s at rtol 1e-13, is 29.7443969 deg
+and 167.006923 s. The once-smoothed envelope with the parabola centred on the sample read the
+1000-s cycle as 167.0074 s and the ``modulation`` engine's as 167.20146 s; it is now
+167.20094 s against the closed form's 167.200937 s, and the step 29.9647277 deg against
+29.9647279.)
 
 The synthetic signal is ``x + i y = S(t) e^{i Theta(t)} (A cos w t + i B sin w t)`` with
 ``Theta`` stepping by exactly 30 degrees in smooth bursts at the minima of ``S``. The cycle
@@ -307,7 +312,7 @@ def horizontal_envelope(
 
 
 def _smoothed(t: NDArray, env: NDArray, w: float) -> NDArray[np.float64]:
-    """``env`` averaged once more over one pendular period (held at the ends as in
+    """``env`` averaged twice more over one pendular period (each pass held at the ends as in
     :func:`horizontal_envelope`): the maxima of the modulation, without the fast ripple.
 
     ``S`` keeps a ripple at about twice the swing frequency, since the swing's own period is not
@@ -315,29 +320,52 @@ def _smoothed(t: NDArray, env: NDArray, w: float) -> NDArray[np.float64]:
     paper's case, 1-2 % at ``omega_Z / omega_R`` = 2.03-2.05, 12 % at 1.98, where the
     modulation is only 4 % deep. The ripple's maxima shift the parabola of each maximum
     (quantised plateau times, steps scattered by 0.12 deg at 2.05) or outnumber the
-    modulation's (the motion at 1.98 was refused as ripple); a second running mean, a
-    triangular window of two periods, takes the ripple down by another order.
+    modulation's (the motion at 1.98 was refused as ripple). Each running mean over one period
+    multiplies a ripple at ``2 omega`` by about ``|omega / omega_R - 1|``: after one more pass
+    (a triangular window of two periods) the maxima still jittered by 1-2 ms from cycle to
+    cycle (the paper's state: 1000-s cycle 4.4e-4 s long); after two more (a quadratic
+    B-spline window of three periods), by 0.02-0.2 ms. A symmetric window moves every maximum
+    of a periodic modulation alike, so the spacing of the maxima is unchanged.
     """
     half = math.pi / w
-    if t[-1] - t[0] <= 4.0 * half:
+    if t[-1] - t[0] <= 6.0 * half:
         return env
-    F = cumulative_trapezoid(env, t, initial=0.0)
-    tc = np.clip(t, t[0] + 2.0 * half, t[-1] - 2.0 * half)
-    return (np.interp(tc + half, t, F) - np.interp(tc - half, t, F)) / (2.0 * half)
+    out = env
+    for n in (2.0, 3.0):  # the n-th running mean is held within n half-periods of the ends
+        F = cumulative_trapezoid(out, t, initial=0.0)
+        tc = np.clip(t, t[0] + n * half, t[-1] - n * half)
+        out = (np.interp(tc + half, t, F) - np.interp(tc - half, t, F)) / (2.0 * half)
+    return out
 
 
 def _refine_peak(t: NDArray, s: NDArray, i: int, half: float) -> float:
-    """Time of the vertex of a least-squares parabola through ``s`` within ``+-half`` of t[i]."""
-    sel = np.abs(t - t[i]) <= half
-    if sel.sum() < 5:
-        return float(t[i])
-    tt = t[sel] - t[i]
-    c2, c1, _ = np.polyfit(tt, s[sel], 2)
-    if c2 >= 0.0:
-        return float(t[i])
-    tv = -c1 / (2.0 * c2)
-    # A vertex outside the fitted stretch means the parabola is a poor model; keep the sample.
-    return float(t[i] + tv) if abs(tv) <= half else float(t[i])
+    """Time of the vertex of a least-squares parabola through ``s`` within ``+-half`` of the
+    maximum, s: the window is centred on the vertex (three passes from ``t[i]``) and its edges
+    are soft (a sample's weight ramps from 1 to 0 over one sampling interval across them).
+
+    A window centred on the sample ``t[i]`` puts the maximum up to half a sampling interval off
+    centre, and a hard edge moves by a whole sample as the centre moves; on a peak that is not
+    a parabola the vertex moves with either (the maxima of the paper's state jittered by
+    0.1 ms, at ``omega_Z / omega_R = 1.98`` by 1 ms).
+    """
+    dt = float(np.median(np.diff(t)))
+    centre = float(t[i])
+    for _ in range(3):
+        sel = np.abs(t - centre) <= half + dt
+        if sel.sum() < 5:
+            return centre
+        tt = t[sel] - centre
+        weight = np.clip((half - np.abs(tt)) / dt + 0.5, 0.0, 1.0)
+        c2, c1, _ = np.polyfit(tt, s[sel], 2, w=np.sqrt(weight))
+        if c2 >= 0.0:
+            return centre
+        tv = -c1 / (2.0 * c2)
+        # A vertex outside the fitted stretch means the parabola is a poor model; keep the
+        # centre.
+        if abs(tv) > half:
+            return centre
+        centre += tv
+    return centre
 
 
 def _cycle_estimate(t: NDArray, env: NDArray, peaks: NDArray, prominence: float) -> float | None:
