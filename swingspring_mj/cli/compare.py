@@ -56,8 +56,19 @@ def print_table(comparison: CompareResult, duration: float, sample_dt: float, op
     if theory and theory["modulation_period_s"] is not None:
         print(
             f"{'theory':<12} {theory['modulation_period_s']:11.4f} "
-            f"{theory['precession_per_cycle_deg']:+11.5f}   (closed-form period, Lynch's Theta)"
+            f"{theory['precession_per_cycle_deg']:+11.5f}   (closed-form period, Lynch's Theta"
+            + _error(theory, "")
+            + ")"
         )
+    if theory and theory["second_order_modulation_period_s"] is not None:
+        print(
+            f"{'2nd order':<12} {theory['second_order_modulation_period_s']:11.4f} "
+            f"{theory['second_order_precession_per_cycle_deg']:+11.5f}   (second-order theory"
+            + _error(theory, "second_order_")
+            + ")"
+        )
+    if theory:
+        notes.extend(f"theory domain: {text}" for text in theory["domain_warnings"])
     if ref not in comparison.engines or comparison.engines[ref].trajectory is None:
         notes.append(f"no {ref} run: errors against {ref} are not available")
     if options is not None:
@@ -69,6 +80,15 @@ def print_table(comparison: CompareResult, duration: float, sample_dt: float, op
         )
     for note in notes:
         print(f"note: {note}")
+
+
+def _error(theory: dict, prefix: str) -> str:
+    """``; estimated error +-dT s, +-dstep deg`` of one order of the theory, or nothing."""
+    err_t = theory.get(f"{prefix}modulation_period_error_s")
+    err_s = theory.get(f"{prefix}precession_per_cycle_error_deg")
+    if err_t is None or err_s is None:
+        return ""
+    return f"; estimated error +-{err_t:.2g} s, +-{err_s:.2g} deg"
 
 
 def run(args: argparse.Namespace) -> int:

@@ -98,13 +98,22 @@ def run(args: argparse.Namespace) -> int:
         period = theory[f"{prefix}modulation_period_s"]
         step = theory[f"{prefix}precession_per_cycle_deg"]
         if period is not None and step is not None:
-            print(f"{label:<22} {period:.4f} s, {step:+.5f} deg per cycle")
+            err_t = theory[f"{prefix}modulation_period_error_s"]
+            err_s = theory[f"{prefix}precession_per_cycle_error_deg"]
+            error = (
+                ""
+                if err_t is None or err_s is None
+                else f" (estimated error +-{err_t:.2g} s, +-{err_s:.2g} deg)"
+            )
+            print(f"{label:<22} {period:.4f} s, {step:+.5f} deg per cycle{error}")
         if not prefix and theory["precession_per_cycle_sense_defined"] is False:
             print(
                 f"{'':<22} (H = 0: the orbit passes through a circular swing once per cycle and "
                 "turns there by a right angle; its sense, the sign of J H as H -> 0, is "
                 "undefined at H = 0: +-90 deg)"
             )
+    for text in theory["domain_warnings"]:
+        print(f"{'theory domain':<22} {text}")
     print(f"cycles                 {result.n_cycles}")
     if decay["decaying"]:
         tau, tau_err = decay["decay_time_s"], decay["decay_time_stderr_s"]

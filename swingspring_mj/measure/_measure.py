@@ -54,6 +54,7 @@ __all__ = [
     "sense_ambiguity",
     "shortest_cycle_s",
     "step_branches",
+    "theory_domain_entries",
     "theory_params",
     "theory_prediction",
 ]
@@ -443,7 +444,7 @@ def second_order_entries(state: InitialState, params: SpringParams) -> dict[str,
     motion has no finite period; detuned springs included."""
     from swingspring_mj.theory._normal_form2 import second_order_prediction
 
-    p = second_order_prediction(state, params)
+    p = second_order_prediction(state, params, domain=False)  # the domain: theory_domain_entries
     finite = math.isfinite(p.modulation_period_s)
     return {
         "second_order_modulation_period_s": p.modulation_period_s if finite else None,
@@ -501,16 +502,68 @@ def theory_params(traj: Trajectory) -> SpringParams:
     return params.with_frequencies(omega_r, omega_z, length=swing_length(params, options))
 
 
-def theory_prediction(traj: Trajectory) -> dict[str, float | bool | None]:
+def theory_domain_entries(state: InitialState, params: SpringParams) -> dict[str, Any]:
+    """The theory's error estimates and domain warnings at ``state``
+    (:func:`~swingspring_mj.theory.theory_domain`), each warning also issued once as a
+    :class:`~swingspring_mj.theory.TheoryDomainWarning`.
+
+    Keys: ``precession_per_cycle_error_deg``, ``modulation_period_error_s`` (first order),
+    ``second_order_precession_per_cycle_error_deg``, ``second_order_modulation_period_error_s``
+    (estimated ``|theory - exact|``, None where the theory has no finite period or refuses the
+    state), ``domain`` (the bounds' quantities: ``relative_amplitude``, ``detuning``,
+    ``period_sensitivity``, ``period_in_pendular_periods``, ``modulation_depth``) and
+    ``domain_warnings`` (texts, empty inside the domain).
+    """
+    from swingspring_mj.theory._domain import TheoryDomainWarning, theory_domain
+
+    keys = (
+        "precession_per_cycle_error_deg",
+        "modulation_period_error_s",
+        "second_order_precession_per_cycle_error_deg",
+        "second_order_modulation_period_error_s",
+    )
+    try:
+        dom = theory_domain(state, params)
+    except SwingSpringError as exc:
+        return {**dict.fromkeys(keys), "domain": None, "domain_warnings": [str(exc)]}
+    entries = dom.as_dict()
+    for text in dom.warnings:
+        warnings.warn(f"the theory beside this run: {text}", TheoryDomainWarning, stacklevel=2)
+    return {
+        **{k: entries[k] for k in keys},
+        "domain": {
+            k: entries[k]
+            for k in (
+                "relative_amplitude",
+                "detuning",
+                "period_sensitivity",
+                "period_in_pendular_periods",
+                "modulation_depth",
+            )
+        },
+        "domain_warnings": entries["warnings"],
+    }
+
+
+def theory_prediction(traj: Trajectory) -> dict[str, Any]:
     """The theory beside a measurement of ``traj`` (of :func:`theory_params`): the first-order
     closed form (:func:`closed_form_prediction`: ``modulation_period_s``,
-    ``precession_per_cycle_deg``, ``precession_per_cycle_sense_defined``) and the second-order
-    theory (:func:`second_order_entries`: the period and step with ``second_order_``)."""
+    ``precession_per_cycle_deg``, ``precession_per_cycle_sense_defined``), the second-order
+    theory (:func:`second_order_entries`: the period and step with ``second_order_``) and their
+    error estimates and domain (:func:`theory_domain_entries`; the first-order errors are None
+    where the closed form gives no value)."""
     params = theory_params(traj)
-    return {
+    out: dict[str, Any] = {
         **closed_form_prediction(traj.initial_state, params),
         **second_order_entries(traj.initial_state, params),
+        **theory_domain_entries(traj.initial_state, params),
     }
+    if out["modulation_period_s"] is None:
+        out["precession_per_cycle_error_deg"] = out["modulation_period_error_s"] = None
+    if out["second_order_modulation_period_s"] is None:
+        out["second_order_precession_per_cycle_error_deg"] = None
+        out["second_order_modulation_period_error_s"] = None
+    return out
 
 
 def _ratio(final: float, initial: float) -> float:

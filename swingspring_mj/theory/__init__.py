@@ -40,6 +40,10 @@ _EXPORTS = {
     "first_order_prediction": "swingspring_mj.theory._normal_form2",
     "simulate_modulation2": "swingspring_mj.theory._normal_form2",
     "normal_form": "swingspring_mj.theory._normal_form2",
+    # where the theory holds: error estimates and domain warnings (issue 20)
+    "TheoryDomain": "swingspring_mj.theory._domain",
+    "TheoryDomainWarning": "swingspring_mj.theory._domain",
+    "theory_domain": "swingspring_mj.theory._domain",
     # conventions of the envelopes live in the core; re-exported here where theory users look
     "Invariants": "swingspring_mj.core._envelopes",
     "envelopes_from_state": "swingspring_mj.core._envelopes",

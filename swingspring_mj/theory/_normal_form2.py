@@ -32,6 +32,7 @@ second harmonics of the swing.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from dataclasses import dataclass
@@ -429,6 +430,13 @@ class SecondOrderPrediction:
         The conserved quantities of the normal-form initial state.
     order : int
         1 or 2.
+    precession_error_deg, modulation_period_error_s : float
+        Estimated ``|this order - exact|`` (deg, s) from the size of the neglected terms
+        (:mod:`._domain`); NaN when not computed (``domain=False``), inf without a period.
+    domain_warnings : tuple of str
+        The bounds of the theory's domain the state is past (amplitude, detuning, nearness
+        to a separatrix), each with its numbers; also issued as
+        :class:`~swingspring_mj.theory.TheoryDomainWarning`.
     """
 
     modulation_period_s: float
@@ -438,6 +446,9 @@ class SecondOrderPrediction:
     J: float
     K: float
     order: int
+    precession_error_deg: float = math.nan
+    modulation_period_error_s: float = math.nan
+    domain_warnings: tuple[str, ...] = ()
 
 
 _GL64 = np.polynomial.legendre.leggauss(64)
@@ -536,8 +547,39 @@ def _reduce(env0: NDArray, nf: NormalForm2, order: int) -> SecondOrderPrediction
     return SecondOrderPrediction(period, math.degrees(theta), (X1, X2), N, J, float(K), order)
 
 
+def _with_domain(
+    p: SecondOrderPrediction, state: InitialState, params: SpringParams, p2, p1
+) -> SecondOrderPrediction:
+    """``p`` with its error estimate and domain warnings (issued, one per bound)."""
+    import warnings
+
+    from ._domain import TheoryDomainWarning, theory_domain
+
+    dom = theory_domain(state, params, p2=p2, p1=p1)
+    first = p.order == 1
+    for text in dom.warnings:
+        warnings.warn(
+            f"{'first' if first else 'second'}-order theory: {text}",
+            TheoryDomainWarning,
+            stacklevel=3,
+        )
+    return dataclasses.replace(
+        p,
+        precession_error_deg=dom.first_order_precession_error_deg
+        if first
+        else dom.precession_error_deg,
+        modulation_period_error_s=dom.first_order_modulation_period_error_s
+        if first
+        else dom.modulation_period_error_s,
+        domain_warnings=dom.warnings,
+    )
+
+
 def second_order_prediction(
-    state: InitialState = PAPER_STATE, params: SpringParams = PAPER_PARAMS
+    state: InitialState = PAPER_STATE,
+    params: SpringParams = PAPER_PARAMS,
+    *,
+    domain: bool = True,
 ) -> SecondOrderPrediction:
     """Modulation period and precession per cycle of the second-order theory, by quadrature.
 
@@ -545,14 +587,26 @@ def second_order_prediction(
     reduces to one degree of freedom in ``X = |C|^2``:
     ``(omega_R X' / (2 k3))^2 = u v X - h(X)^2`` (a quartic, ``h = Re(A B C*)`` quadratic in
     ``X`` through the shifts) and ``theta' = J (-k3 h/(u v) + 2 d_AA - d_AB) / (2 omega_R)``.
+
+    With ``domain`` (default) the prediction carries its error estimate against the full point
+    mass and its domain warnings (:func:`~swingspring_mj.theory.theory_domain`; six more
+    quadratures, about 4 ms in all), each also issued as a
+    :class:`~swingspring_mj.theory.TheoryDomainWarning`.
     """
     nf = normal_form(params)
-    return _reduce(initial_envelopes(state, params), nf, 2)
+    p = _reduce(initial_envelopes(state, params), nf, 2)
+    return _with_domain(p, state, params, p, None) if domain else p
 
 
 def first_order_prediction(
-    state: InitialState = PAPER_STATE, params: SpringParams = PAPER_PARAMS
+    state: InitialState = PAPER_STATE,
+    params: SpringParams = PAPER_PARAMS,
+    *,
+    domain: bool = True,
 ) -> SecondOrderPrediction:
-    """The same reduction for the first-order theory (no shifts, envelopes of the state)."""
+    """The same reduction for the first-order theory (no shifts, envelopes of the state);
+    with ``domain``, its error estimate (the second-order correction plus the second order's
+    own estimate) and domain warnings."""
     nf = normal_form(params).truncated()
-    return _reduce(initial_envelopes(state, params, first_order=True), nf, 1)
+    p = _reduce(initial_envelopes(state, params, first_order=True), nf, 1)
+    return _with_domain(p, state, params, None, p) if domain else p

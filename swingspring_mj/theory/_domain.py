@@ -1,0 +1,299 @@
+"""Where the modulation theory holds: an error estimate from the next order and stated bounds.
+
+Every prediction of the theory (first order: the closed form and ``first_order_prediction``;
+second order: ``second_order_prediction`` and the ``modulation2`` engine) carries
+
+* an **error estimate** against the full point mass (``exact``), from the size of the terms the
+  order neglects:
+
+  - second order: the neglected terms are one order smaller, ``N / l^2`` relative (the
+    second-order error grows like the square of the amplitude, log-log slope 1.9-2.0,
+    ``docs/second_order.md``). They change the reduced state and the reduced equations by that
+    relative amount, so the prediction moves by ``N / l^2`` times its size and its sensitivity
+    to the state::
+
+        delta_step   = C_STEP   (N / l^2) (|step| + |d step / d ln zeta|)
+                       + C_NEXT (sqrt(N) / l) |step_2 - step_1|                  deg
+        delta_period = C_PERIOD (N / l^2) (T      + |d T    / d ln zeta|)        s
+
+    ``N = |a|^2 + |b|^2 + 4 |c|^2`` of the normal-form state; the last term is the
+    second-order correction (the first order's error) one order down, for steps whose size and
+    sensitivity are small; ``d / d ln zeta`` is the RMS over
+    the six real directions of a relative change of the normal-form envelopes (finite
+    differences of the reduced quadrature), which grows without bound at a separatrix. The
+    constants are measured: about the smallest that cover the error of 160 random states on the
+    exact engine (``analysis/study_theory_error.py``, seed 2: relative amplitudes 0.012-0.1,
+    tunings 0.98-1.02, ``|J|/N`` up to 0.5; states whose measured steps scatter more than the
+    error are left out);
+  - first order: the second-order correction itself plus the second order's own estimate
+    (``|P2 - P1| + delta_2``).
+
+  On 120 held-out states (seed 3) the estimates cover the true error of every state; the first
+  order's exceed it by at most 10x on 98-99 % (median 1.1-1.2x), the second order's on 58 %
+  (step, median 7.3x) and 76 % (period, median 3.6x). At the paper's state the second order's
+  estimate is 0.019 deg and 0.047 s against errors of 3.9e-4 deg and 3.3e-3 s: its error
+  depends on where on its orbit a state starts (the neglected terms of the map), which an
+  estimate from the orbit's size and sensitivity does not see.
+
+* **warnings past stated bounds** (:class:`TheoryDomainWarning`, the numbers in the text):
+
+  - amplitude: relative amplitude ``sqrt(N) / l`` above :data:`MAX_RELATIVE_AMPLITUDE` (0.1,
+    four times the paper's 0.025): the expansion is in ``sqrt(N) / l``; at 20x the paper's
+    amplitude the ``modulation2`` motion's energy moves by 5.5 % and its vertical angular
+    momentum, exact by symmetry, by 3.2 %;
+  - detuning: ``|omega_Z / (2 omega_R) - 1|`` above :data:`MAX_DETUNING` (10 %), or a predicted
+    modulation shorter than ``MIN_CYCLE_IN_PERIODS`` (5) pendular periods, or shallower than
+    0.1 %: a beat of a detuned spring, which ``precession`` refuses, not a stepwise precession
+    (at ``omega_Z / omega_R`` = 1.2 and 3.0 the theory's "cycle" is 2.5 and 2.0 s);
+  - separatrix: the period's relative sensitivity ``|d T / d ln zeta| / T`` above
+    :data:`MAX_PERIOD_SENSITIVITY` (5; 0.03-1.3 for 90 % of random states): the orbit passes
+    near the ``H = 0`` separatrix, where the period diverges and the step jumps between
+    ``+90`` and ``-90`` deg.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "C_NEXT",
+    "C_PERIOD",
+    "C_STEP",
+    "MAX_DETUNING",
+    "MAX_PERIOD_SENSITIVITY",
+    "MAX_RELATIVE_AMPLITUDE",
+    "MIN_CYCLE_IN_PERIODS",
+    "MIN_DEPTH",
+    "TheoryDomain",
+    "TheoryDomainWarning",
+    "theory_domain",
+]
+
+#: Step error per unit ``N / l^2`` and per degree of step plus sensitivity (measured, see above).
+C_STEP = 0.2
+#: Step error per unit ``sqrt(N) / l`` and per degree of second-order correction (measured).
+C_NEXT = 0.5
+#: Period error per unit ``N / l^2`` and per second of period plus sensitivity (measured).
+C_PERIOD = 0.31
+#: Largest relative amplitude ``sqrt(N) / l`` without a warning (4x the paper's 0.0248).
+MAX_RELATIVE_AMPLITUDE = 0.1
+#: Largest ``|omega_Z / (2 omega_R) - 1|`` without a warning: the measurement's floor
+#: (a beat of period ``2 pi / |sigma|`` is shorter than ``MIN_CYCLE_IN_PERIODS`` pendular periods
+#: beyond it).
+MAX_DETUNING = 0.1
+#: Largest relative sensitivity of the period to the state, ``|dT / d ln zeta| / T``, without a
+#: warning of a nearby separatrix.
+MAX_PERIOD_SENSITIVITY = 5.0
+#: Shortest modulation the measurement takes as cycles, pendular periods (as
+#: ``measure._precession.MIN_CYCLE_IN_PERIODS``; repeated here, theory does not import measure).
+MIN_CYCLE_IN_PERIODS = 5.0
+#: Shallowest modulation of the swing amplitude the measurement takes, (max - min) / max.
+MIN_DEPTH = 1e-3
+#: Relative change of the normal-form envelopes of the sensitivity's finite differences.
+_DELTA = 1e-4
+
+
+class TheoryDomainWarning(UserWarning):
+    """A theory prediction past a stated bound of its domain (amplitude, detuning, nearness to a
+    separatrix); the message gives the numbers and the error estimate."""
+
+
+@dataclass(frozen=True)
+class TheoryDomain:
+    """The domain of one prediction: its estimated errors and the bounds it is past.
+
+    Attributes
+    ----------
+    relative_amplitude : float
+        ``sqrt(N) / l`` of the normal-form state (the expansion parameter).
+    detuning : float
+        ``omega_Z / (2 omega_R) - 1``.
+    period_sensitivity : float
+        ``|dT / d ln zeta| / T``: relative change of the second-order period per relative
+        change of the state (large near a separatrix; inf where a neighbour has no period).
+    period_in_pendular : float
+        Second-order modulation period in pendular periods ``2 pi / omega_R``.
+    depth : float
+        Depth of the modulation of the swing amplitude, (max - min) / max.
+    precession_error_deg, modulation_period_error_s : float
+        Estimated ``|second order - exact|``, deg and s.
+    first_order_precession_error_deg, first_order_modulation_period_error_s : float
+        Estimated ``|first order - exact|``, deg and s.
+    warnings : tuple of str
+        One text per bound the state is past (empty inside the domain).
+    """
+
+    relative_amplitude: float
+    detuning: float
+    period_sensitivity: float
+    period_in_pendular: float
+    depth: float
+    precession_error_deg: float
+    modulation_period_error_s: float
+    first_order_precession_error_deg: float
+    first_order_modulation_period_error_s: float
+    warnings: tuple[str, ...]
+
+    def as_dict(self) -> dict[str, object]:
+        """JSON-ready (non-finite numbers as None)."""
+
+        def num(v: float) -> float | None:
+            return float(v) if math.isfinite(v) else None
+
+        return {
+            "relative_amplitude": num(self.relative_amplitude),
+            "detuning": num(self.detuning),
+            "period_sensitivity": num(self.period_sensitivity),
+            "period_in_pendular_periods": num(self.period_in_pendular),
+            "modulation_depth": num(self.depth),
+            "second_order_precession_per_cycle_error_deg": num(self.precession_error_deg),
+            "second_order_modulation_period_error_s": num(self.modulation_period_error_s),
+            "precession_per_cycle_error_deg": num(self.first_order_precession_error_deg),
+            "modulation_period_error_s": num(self.first_order_modulation_period_error_s),
+            "warnings": list(self.warnings),
+        }
+
+
+def _sensitivity(env0, nf, p2) -> tuple[float, float]:
+    """RMS over six real directions of ``d step / d ln zeta`` (deg) and ``d T / d ln zeta``
+    (s): finite differences of the reduced quadrature at a relative change :data:`_DELTA`."""
+    from ._normal_form2 import _reduce
+
+    scale = float(np.sqrt(np.sum(np.abs(env0) ** 2)))
+    d_step, d_period = [], []
+    for j in range(3):
+        for unit in (1.0, 1j):
+            env = np.array(env0, dtype=complex)
+            env[j] += _DELTA * scale * unit
+            with np.errstate(all="ignore"):  # a neighbour beyond a turning point: inf, below
+                q = _reduce(env, nf, 2)
+            d_step.append((q.precession_per_cycle_deg - p2.precession_per_cycle_deg) / _DELTA)
+            d_period.append((q.modulation_period_s - p2.modulation_period_s) / _DELTA)
+    with np.errstate(invalid="ignore", over="ignore"):
+        s_step = float(np.sqrt(np.mean(np.square(d_step))))
+        s_period = float(np.sqrt(np.mean(np.square(d_period))))
+    return (
+        s_step if math.isfinite(s_step) else math.inf,
+        s_period if math.isfinite(s_period) else math.inf,
+    )
+
+
+def _depth(p2) -> float:
+    """(max - min) / max of the swing amplitude ``sqrt(|A|^2 + |B|^2) ~ sqrt(S - 2 X)``."""
+    x1, x2 = p2.X_range
+    s = 0.5 * p2.N
+    top, bottom = s - 2.0 * x1, s - 2.0 * x2
+    if top <= 0.0:
+        return 0.0
+    return 1.0 - math.sqrt(max(bottom, 0.0) / top)
+
+
+def theory_domain(state, params, p2=None, p1=None) -> TheoryDomain:
+    """The error estimates and domain warnings of the theory at ``state`` on ``params``.
+
+    Parameters
+    ----------
+    state : InitialState
+        Physical initial state (paper coordinates).
+    params : SpringParams
+        The point-mass spring.
+    p2, p1 : SecondOrderPrediction, optional
+        The second- and first-order reductions if already computed (without their domain).
+
+    Returns
+    -------
+    TheoryDomain
+    """
+    from ._normal_form2 import _reduce, initial_envelopes, normal_form
+
+    nf = normal_form(params)
+    env0 = initial_envelopes(state, params)
+    if p2 is None:
+        p2 = _reduce(env0, nf, 2)
+    if p1 is None:
+        p1 = _reduce(initial_envelopes(state, params, first_order=True), nf.truncated(), 1)
+    eps2 = p2.N / params.l**2
+    amp = math.sqrt(eps2)
+    detuning = params.omega_Z / (2.0 * params.omega_R) - 1.0
+    pendular = 2.0 * math.pi / params.omega_R
+    period, step = p2.modulation_period_s, p2.precession_per_cycle_deg
+    finite = math.isfinite(period) and math.isfinite(step)
+    if finite:
+        s_step, s_period = _sensitivity(env0, nf, p2)
+        correction = p1.precession_per_cycle_deg - step
+        correction = abs(correction) if math.isfinite(correction) else 0.0
+        err_step = C_STEP * eps2 * (abs(step) + s_step) + C_NEXT * amp * correction
+        err_period = C_PERIOD * eps2 * (period + s_period)
+        sens = s_period / period
+    else:
+        err_step = err_period = sens = math.inf
+    if finite and math.isfinite(p1.modulation_period_s):
+        err1_step = abs(step - p1.precession_per_cycle_deg) + err_step
+        err1_period = abs(period - p1.modulation_period_s) + err_period
+    else:
+        err1_step = err1_period = math.inf
+    depth = _depth(p2) if finite else 0.0
+    in_periods = period / pendular if math.isfinite(period) else math.inf
+    estimate = (
+        f"estimated errors of the second order +-{err_step:.2g} deg and +-{err_period:.2g} s "
+        f"(first order +-{err1_step:.2g} deg, +-{err1_period:.2g} s)"
+    )
+    warnings: list[str] = []
+    if amp > MAX_RELATIVE_AMPLITUDE:
+        warnings.append(
+            f"the relative amplitude sqrt(N)/l = {amp:.3g} is above the theory's bound "
+            f"{MAX_RELATIVE_AMPLITUDE:g} ({amp / 0.0248:.3g}x the paper's): the modulation "
+            f"theory expands in it, and the second order's motion (modulation2) no longer "
+            f"keeps the energy and the vertical angular momentum (they move by about "
+            f"{0.2 * eps2:.2g} relative); {estimate}; use the exact or mujoco engine"
+        )
+    detuned = abs(detuning) > MAX_DETUNING
+    short = in_periods < MIN_CYCLE_IN_PERIODS or (finite and depth < MIN_DEPTH)
+    if short and math.isfinite(period):
+        what = (
+            f"the predicted modulation lasts {period:.4g} s = {in_periods:.3g} pendular periods "
+            f"with a depth of {100.0 * depth:.3g} %"
+        )
+        why = (
+            f"the spring is detuned by {100.0 * detuning:+.3g} % (omega_Z/(2 omega_R) = "
+            f"{1.0 + detuning:.4g}; bound +-{100.0 * MAX_DETUNING:g} %) and {what}: this is "
+            "the beat of a detuned spring, which exchanges little energy between bounce and "
+            "swing"
+            if detuned or (abs(detuning) > 1e-9 and in_periods * abs(detuning) > 0.3)
+            else f"{what}: the swing and the modulation no longer have separate time scales"
+        )
+        warnings.append(
+            f"{why}, not a stepwise precession (the measurement, `precession`, refuses "
+            f"modulations shorter than {MIN_CYCLE_IN_PERIODS:g} pendular periods or shallower "
+            f"than {100.0 * MIN_DEPTH:g} %); its 'step' {step:+.4g} deg is no precession per "
+            "cycle"
+        )
+    elif detuned:
+        warnings.append(
+            f"the spring is detuned by {100.0 * detuning:+.3g} % (omega_Z/(2 omega_R) = "
+            f"{1.0 + detuning:.4g}), beyond the theory's bound +-{100.0 * MAX_DETUNING:g} %; "
+            f"{estimate}"
+        )
+    if finite and sens > MAX_PERIOD_SENSITIVITY:
+        warnings.append(
+            f"the state is near a separatrix (the H = 0 orbit through a circular swing, or "
+            f"an equilibrium's): a relative change of the state by 1e-3 moves the period by "
+            f"{100.0 * 1e-3 * sens:.2g} % (sensitivity {sens:.3g}, bound "
+            f"{MAX_PERIOD_SENSITIVITY:g}); there the period diverges and the step jumps "
+            f"between +90 and -90 deg; {estimate}"
+        )
+    return TheoryDomain(
+        relative_amplitude=amp,
+        detuning=detuning,
+        period_sensitivity=sens,
+        period_in_pendular=in_periods,
+        depth=depth,
+        precession_error_deg=err_step,
+        modulation_period_error_s=err_period,
+        first_order_precession_error_deg=err1_step,
+        first_order_modulation_period_error_s=err1_period,
+        warnings=tuple(warnings),
+    )
