@@ -715,3 +715,24 @@ def test_no_traceback_from_the_console(tmp_path):
     )
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and proc.stderr.count("\n") == 1
+
+
+# --------------------------------------------------------------------------- across springs
+
+
+@pytest.mark.parametrize(("length", "tuning"), [(0.3, 0.99), (0.4, 1.01), (0.6, 1.005)])
+def test_stated_uncertainty_is_calibrated_across_springs(length, tuning):
+    """RMS(error / stated stderr) of the step and of the period within 0.7-1.3 on each of three
+    lab springs, pooled over 15 fps / 1 mm / 10 % dropped, 30 fps / 0.3 mm / none and 60 fps /
+    2 mm / 5 % (8 seeds each). The study (``analysis/study_tracked_calibration.py``, 20 other
+    seeds) gives 0.91 / 0.91, 0.97 / 1.14 and 1.06 / 0.98 (step / period); before the plateau
+    and maximum errors were the noise's (not the fits' misfit, with the overlap of the windows)
+    and a chance excess of the steps' scatter was no longer added, 0.66 / 0.36, 0.87 / 0.62 and
+    0.73 / 0.70."""
+    from swingspring_mj.analysis.study_tracked_calibration import rms, z_scores
+
+    res = z_scores(length, tuning, seeds=range(8))
+    zs = np.concatenate([v[0] for v in res.values()])
+    zp = np.concatenate([v[1] for v in res.values()])
+    assert 0.7 <= rms(zs) <= 1.3
+    assert 0.7 <= rms(zp) <= 1.3

@@ -35,7 +35,10 @@ Algorithm (``method="windowed"``)
    sqrt(|a|^2 + |b|^2)`` and its ``J = det M``. The azimuth's standard error is the linear
    propagation of the coefficient covariance (residual variance times ``(F^T F)^{-1}``, per
    coordinate): it grows without bound as the ellipse becomes a circle, where the azimuth is
-   undefined, so the uncertainty itself does the weighting by elongation. The noise estimate
+   undefined, so the uncertainty itself does the weighting by elongation. The residual variance
+   taken is the smaller of this fit's and the noise estimate's of the same window: on a clean
+   motion the 7-term fit's residuals are mostly its own misfit, the same in every cycle, which
+   is no random error. The noise estimate
    is the residual RMS of the same fit with two more terms (``s^2 cos phi``, ``s^2 sin phi``:
    the motion's curvature within the window), median over the windows and coordinates; a
    window with fewer than ``max(27, half its nominal)`` samples or a hole longer than a third
@@ -47,8 +50,10 @@ Algorithm (``method="windowed"``)
    true turn since the last reliable window stays below 90 degrees.
 5. **Modulation cycles**: the maxima of the windowed envelope ``S`` with a prominence of at
    least ``min_prominence`` of its range and at least 5 swing periods apart, each refined by a
-   least-squares parabola over ``+-10 %`` of a cycle (at least one period); the parabola's
-   covariance gives the time's standard error.
+   least-squares parabola over ``+-10 %`` of a cycle (at least one period); the time's standard
+   error is the envelope noise (each window's ``S`` error from its fit) propagated through the
+   parabola, with the correlation of overlapping windows (the share of samples they have in
+   common), not the parabola's own residuals (its misfit to the peak).
 6. **Plateaus**: around each maximum, one least-squares fit of the model of step 3 over a
    window of ``2 plateau_fraction`` cycles rounded to a whole number of periods (at least two,
    and 31 samples; otherwise the same window as
@@ -61,7 +66,8 @@ Algorithm (``method="windowed"``)
    error is ``sqrt(s_first^2 + s_last^2) / n``. A genuine step-to-step variation is estimated
    from the excess of the steps' sample variance over what the plateau errors explain
    (``E[var] = (sum_i (s_i^2 + s_{i+1}^2) - (s_first^2 + s_last^2) / n) / (n - 1)``); when
-   positive, ``excess / n`` is added to the variance of the mean. The reported
+   significant (the sample variance above ``E[var] (1 + 2 sqrt(2 / (n - 1)))``, two of its own
+   standard errors), ``excess / n`` is added to the variance of the mean. The reported
    ``precession_per_cycle_stderr_deg`` is therefore the error of the mean step of *this
    record* plus the sampling error of a varying step. The modulation period is
    ``(t_last - t_first) / n`` over the same plateaus (the definition of the conic method), its
@@ -86,7 +92,10 @@ warns that the result cannot be trusted.
 Accuracy (``tests/test_tracked.py``, ``docs/measuring_a_real_spring.md``): on a 10-minute 30 fps
 x-y clip with 0.5 mm noise, 3 % dropped frames and an offset origin the mean step is within
 0.001 deg of the clean run's (stated standard error 0.006 deg), the modulation period within
-0.006 %; over 20 noise seeds the error / stated error has an RMS of 0.86-1.06.
+0.006 %; over 20 noise seeds the error / stated error has an RMS of 0.86-1.06. Across three
+lab springs (0.3, 0.4, 0.6 m; 15-60 fps, 0.3-2 mm, 0-10 % dropped, 20 seeds,
+``analysis/study_tracked_calibration.py``) the RMS is 0.91-1.06 for the step and 0.91-1.14 for
+the period (0.66-0.87 and 0.36-0.70 before the errors were the noise's).
 
 Sign: positive steps turn the swing plane from +x towards +y (as in the conic method).
 
@@ -547,7 +556,9 @@ def _find_maxima(
             f"is about {cycle0:.4g} s; record at least {2.5 * cycle0:.0f} s (2.5 cycles)"
         )
     refine_half = max(sw.period, REFINE_FRACTION * cycle0)
-    refined = [_refine_max(env_t, env, int(i), refine_half) for i in peaks]
+    env_sigma = None if sw.fits.env_sigma is None else sw.fits.env_sigma[sw.good]
+    window_s = sw.window_periods * sw.period
+    refined = [_refine_max(env_t, env, int(i), refine_half, env_sigma, window_s) for i in peaks]
     tmax = np.array([r[0] for r in refined])
     tmax_err = np.array([r[1] for r in refined])
     return peaks, tmax, tmax_err, cycle0, prominence

@@ -173,6 +173,7 @@ class _Fits:
     env: NDArray  # S = |M|_F, m
     rms: NDArray  # residual RMS of the noise model per coordinate (k, 2), m
     n: NDArray  # samples per window
+    env_sigma: NDArray | None = None  # standard error of env from the noise alone, m
 
 
 def _azimuth_and_error(M: NDArray, covAB: NDArray, s2: NDArray) -> tuple[NDArray, NDArray]:
@@ -253,12 +254,22 @@ def _fit_windows(
     off[~ok] = np.nan
     s2[~ok] = np.nan
     noise2[~ok] = np.nan
-    az, sigma = _azimuth_and_error(M, cov, s2)
+    # The random error is the noise's: the residual variance of the 9-column model (with the
+    # curvature terms), not the 7-column fit's, whose residuals on a clean motion are mostly its
+    # own deterministic misfit (plateau azimuths of a 0.3 mm clip were stated 2-5x too uncertain).
+    var = np.minimum(s2, noise2)
+    az, sigma = _azimuth_and_error(M, cov, var)
     sigma[~ok] = np.inf
     az[~ok] = np.nan
     env = np.sqrt(np.sum(np.where(ok[:, None, None], M, 0.0) ** 2, axis=(1, 2)))
     env[~ok] = np.nan
-    return _Fits(centres, M, off, az, sigma, env, np.sqrt(noise2), nn)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # S = |M|_F: dS = sum_c (A_c dA_c + B_c dB_c) / S, (A_c, B_c) of coordinate c with
+        # covariance var_c (F^T F)^-1 (the (A, B) block)
+        g = M / env[:, None, None]  # (k, 2 coords, 2 coefs)
+        env_var = np.einsum("kci,kij,kcj->k", g, cov, g * var[:, :, None])
+    env_sigma = np.sqrt(np.where(ok, env_var, np.nan))
+    return _Fits(centres, M, off, az, sigma, env, np.sqrt(noise2), nn, env_sigma)
 
 
 def _unwrap_robust(az: NDArray, sigma: NDArray) -> NDArray:
@@ -305,9 +316,24 @@ def _refine_frequency(fits: _Fits, unwrapped: NDArray, omega: float) -> float:
 # --------------------------------------------------------------------------- maxima
 
 
-def _refine_max(tc: NDArray, s: NDArray, i: int, half: float) -> tuple[float, float]:
+def _refine_max(
+    tc: NDArray,
+    s: NDArray,
+    i: int,
+    half: float,
+    s_sigma: NDArray | None = None,
+    window_s: float | None = None,
+) -> tuple[float, float]:
     """Vertex time of a least-squares parabola of ``s`` within ``+-half`` of ``tc[i]``, and
-    its standard error (NaN if the fit has no spare degrees of freedom)."""
+    its standard error (NaN if the fit has no spare degrees of freedom).
+
+    With ``s_sigma`` (the noise's standard error of each ``s``, m) and ``window_s`` (the length
+    of the windows ``s`` comes from, s) the error is the noise's, propagated through the fit
+    with the correlation of overlapping windows (``1 - |dt| / window_s``: the share of samples
+    two windows have in common): the parabola's own residuals are mostly its misfit to the
+    peak, the same in every cycle, and stated the period 2-4x too uncertain, while the
+    overlap makes the noise of neighbouring points alike. Without them, the fit's covariance.
+    """
     sel = (np.abs(tc - tc[i]) <= half) & np.isfinite(s)
     if sel.sum() < 5:
         return float(tc[i]), math.nan
@@ -320,6 +346,12 @@ def _refine_max(tc: NDArray, s: NDArray, i: int, half: float) -> tuple[float, fl
     if abs(tv) > half:
         return float(tc[i]), math.nan
     g = np.array([c1 / (2.0 * c2 * c2), -1.0 / (2.0 * c2), 0.0])
+    if s_sigma is not None and window_s is not None and np.all(np.isfinite(s_sigma[sel])):
+        X = np.vander(tt, 3)  # columns tt^2, tt, 1: polyfit's order
+        A = np.linalg.pinv(X)  # coef = A s
+        corr = np.clip(1.0 - np.abs(tt[:, None] - tt[None, :]) / window_s, 0.0, None)
+        sig = s_sigma[sel]
+        cov = A @ (corr * np.outer(sig, sig)) @ A.T
     var = float(g @ cov @ g)
     return float(tc[i] + tv), math.sqrt(max(var, 0.0))
 
@@ -350,7 +382,12 @@ def _mean_and_error(p: NDArray, s: NDArray) -> tuple[NDArray, NDArray, float, fl
         expected = _expected_step_variance(step_err, s[0], s[-1])
         observed = float(np.var(steps, ddof=1))
         if math.isfinite(expected):
-            excess = max(0.0, observed - expected)
+            # only a significant excess: the sample variance of n - 1 degrees of freedom
+            # scatters by sqrt(2 / (n - 1)) of itself, and a chance excess taken as a genuine
+            # variation stated the mean step up to 1.7x too uncertain on clips whose steps
+            # repeat
+            limit = expected * (1.0 + 2.0 * math.sqrt(2.0 / (n - 1)))
+            excess = observed - expected if observed > limit else 0.0
         else:
             excess = observed
     if not math.isfinite(var_meas):
