@@ -116,3 +116,48 @@ def test_one_branch_convention_for_steps():
     assert step_branches(-95.0) == (pytest.approx(85.0), pytest.approx(-95.0))
     assert step_branches(90.0) == (pytest.approx(90.0), pytest.approx(-90.0))
     assert "continuous" in STEP_BRANCH
+
+
+def test_the_plot_of_a_decaying_clip_shows_the_decay_and_the_trends(tmp_path):
+    from swingspring_mj.measure._tracked_plot import plot_tracked
+
+    clip = _clip(0.003, 5e-4)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = measure_arrays(clip["t"], clip["x"], clip["y"])
+    captured = {}
+    import matplotlib.figure
+
+    original = matplotlib.figure.Figure.savefig
+
+    def keep(fig, *args, **kwargs):
+        captured["fig"] = fig
+        return original(fig, *args, **kwargs)
+
+    matplotlib.figure.Figure.savefig = keep
+    try:
+        path = plot_tracked(res, tmp_path / "decay.png")
+    finally:
+        matplotlib.figure.Figure.savefig = original
+    assert path.stat().st_size > 10_000
+    labels = [
+        t.get_text() for ax in captured["fig"].axes if ax.get_legend() for t in ax.get_legend().texts
+    ]
+    text = " | ".join(labels)
+    tau, err = res.decay["decay_time_s"], res.decay["decay_time_stderr_s"]
+    assert f"= {tau:.4g}" in text and f"{err:.2g} s" in text  # the decay time and its error
+    slope = res.decay["cycle_slope_s_per_cycle"]
+    assert f"cycle length: slope {slope:+.3g}" in text and "s per cycle" in text
+    assert "step: slope" in text and "deg per cycle" in text
+    # a clip without decay keeps the three panels (and the path's colour bar)
+    still = _clip(0.0, 5e-4)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        plain = measure_arrays(still["t"], still["x"], still["y"])
+    matplotlib.figure.Figure.savefig = keep
+    try:
+        plot_tracked(plain, tmp_path / "plain.png")
+    finally:
+        matplotlib.figure.Figure.savefig = original
+    assert not any("decay" in ax.get_title() for ax in captured["fig"].axes)
+    assert len(captured["fig"].axes) == 4

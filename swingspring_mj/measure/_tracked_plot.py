@@ -8,7 +8,13 @@ Three panels from one :class:`swingspring_mj.measure._tracked.TrackedResult`:
 * **Horizontal path**: ``x, y`` about the estimated equilibrium point (mm), coloured by time,
   with the swing-plane direction of the first and last plateau.
 * **Envelope**: the swing amplitude ``S(t)`` (mm) with the maxima of the plateaus marked and
-  the cycle boundaries (the minima halfway between plateaus) as vertical lines.
+  the cycle boundaries (the minima halfway between plateaus) as vertical lines; for a decaying
+  record (``result.decay["decaying"]``) also the fitted ``S_0 exp(-t / tau)`` through the maxima,
+  its decay time with the standard error in the legend.
+* **Trends** (decaying records only, a fourth panel under the envelope): each step and each
+  cycle length at the middle of its cycle against time, with their least-squares lines against
+  the cycle number and the slopes (deg per cycle, s per cycle, with standard errors) of
+  ``result.decay`` in the legend; the record means as dotted lines.
 
 Matplotlib's Agg canvas (no display needed); written atomically (:func:`_io.atomic_output`).
 """
@@ -34,14 +40,19 @@ def plot_tracked(result, path: str | os.PathLike, *, force: bool = False, title:
     path = check_output_path(path, force=force, extensions=PLOT_EXTENSIONS)
     FigureCanvasAgg, Figure = _agg_classes()
 
-    fig = Figure(figsize=(12.0, 6.5), layout="constrained")
+    decay = getattr(result, "decay", None) or {}
+    decaying = bool(decay.get("decaying")) and result.n_cycles >= 2
+    rows = 3 if decaying else 2
+    fig = Figure(figsize=(12.0, 9.0 if decaying else 6.5), layout="constrained")
     FigureCanvasAgg(fig)
-    gs = fig.add_gridspec(2, 3)
+    gs = fig.add_gridspec(rows, 3)
     ax_az = fig.add_subplot(gs[0, :2])
     ax_path = fig.add_subplot(gs[:, 2])
     ax_env = fig.add_subplot(gs[1, :2], sharex=ax_az)
     _draw_azimuth(ax_az, result)
-    _draw_envelope(ax_env, result)
+    _draw_envelope(ax_env, result, decay if decaying else None)
+    if decaying:
+        _draw_trends(fig.add_subplot(gs[2, :2], sharex=ax_az), result, decay)
     _draw_path(fig, ax_path, result)
     if title:
         fig.suptitle(title)
@@ -133,14 +144,29 @@ def _draw_azimuth(ax, result) -> None:
     ax.grid(alpha=0.3)
 
 
-def _draw_envelope(ax, result) -> None:
-    """The swing amplitude with the plateaus' maxima and the cycle boundaries."""
+def _draw_envelope(ax, result, decay: dict | None = None) -> None:
+    """The swing amplitude with the plateaus' maxima and the cycle boundaries (and, with
+    ``decay``, the exponential through the maxima)."""
     ax.plot(
         result.envelope_t, 1e3 * result.envelope_m, color="C2", lw=1.0, label="swing amplitude S"
     )
     tp = result.plateau_times_s
     s_at = np.interp(tp, result.envelope_t, result.envelope_m)
     ax.plot(tp, 1e3 * s_at, "v", color="C0", ms=5, label="maxima (plateaus)")
+    if decay is not None and decay.get("decay_time_s") and np.all(s_at > 0.0):
+        # the same fit as the decay time: a line through ln S at the maxima
+        slope, intercept = np.polyfit(tp, np.log(s_at), 1)
+        tt = np.linspace(float(result.envelope_t[0]), float(result.envelope_t[-1]), 200)
+        tau, err = decay["decay_time_s"], decay.get("decay_time_stderr_s")
+        pm = "" if err is None else f" $\\pm$ {err:.2g}"
+        ax.plot(
+            tt,
+            1e3 * np.exp(intercept + slope * tt),
+            color="C1",
+            lw=1.0,
+            ls="-.",
+            label=f"decay: $\\tau$ = {tau:.4g}{pm} s",
+        )
     bounds = 0.5 * (tp[:-1] + tp[1:])
     for j, b in enumerate(bounds):
         ax.axvline(b, color="0.5", ls="--", lw=0.7, label="cycle boundaries" if j == 0 else None)
@@ -152,6 +178,50 @@ def _draw_envelope(ax, result) -> None:
         ax.set_ylim(0.0, 1.3e3 * top)
     ax.legend(loc="upper center", ncols=3, fontsize=8, framealpha=0.9)
     ax.grid(alpha=0.3)
+
+
+def _slope_label(name: str, decay: dict, key: str, unit: str) -> str:
+    value, err = decay.get(f"{key}_slope_{unit}"), decay.get(f"{key}_slope_stderr_{unit}")
+    if value is None:
+        return name
+    pm = "" if err is None else f" $\\pm$ {err:.2g}"
+    return f"{name}: slope {value:+.3g}{pm} {unit.replace('_per_', ' per ')}"
+
+
+def _draw_trends(ax, result, decay: dict) -> None:
+    """Steps (left axis) and cycle lengths (right axis) against time with their trend lines."""
+    tp = np.asarray(result.plateau_times_s, dtype=float)
+    mid = 0.5 * (tp[:-1] + tp[1:])
+    steps = np.asarray(result.steps_deg, dtype=float)
+    cycles = np.diff(tp)
+    k = np.arange(mid.size, dtype=float)
+    ax.plot(mid, steps, "o", color="C3", ms=4)
+    ax.axhline(float(np.mean(steps)), color="C3", ls=":", lw=0.8)
+    if mid.size >= 3:
+        ax.plot(mid, np.polyval(np.polyfit(k, steps, 1), k), color="C3", lw=1.0)
+    ax.set_ylabel("step (deg)", color="C3")
+    ax.set_xlabel("time (s): the middle of each cycle")
+    ax.grid(alpha=0.3)
+    tw = ax.twinx()
+    tw.plot(mid, cycles, "s", color="C0", ms=4)
+    tw.axhline(float(np.mean(cycles)), color="C0", ls=":", lw=0.8)
+    if mid.size >= 3:
+        tw.plot(mid, np.polyval(np.polyfit(k, cycles, 1), k), color="C0", lw=1.0)
+    tw.set_ylabel("cycle length (s)", color="C0")
+    from matplotlib.lines import Line2D
+
+    handles = [
+        Line2D([], [], color="C3", marker="o", lw=1.0),
+        Line2D([], [], color="C0", marker="s", lw=1.0),
+        Line2D([], [], color="0.4", ls=":", lw=0.8),
+    ]
+    labels = [
+        _slope_label("step", decay, "step", "deg_per_cycle"),
+        _slope_label("cycle length", decay, "cycle", "s_per_cycle"),
+        "record means",
+    ]
+    ax.legend(handles, labels, loc="best", fontsize=8, framealpha=0.9)
+    ax.set_title("decaying record: step and cycle length against time")
 
 
 def _draw_path(fig, ax, result) -> None:
