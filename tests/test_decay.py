@@ -140,9 +140,8 @@ def test_the_plot_of_a_decaying_clip_shows_the_decay_and_the_trends(tmp_path):
     finally:
         matplotlib.figure.Figure.savefig = original
     assert path.stat().st_size > 10_000
-    labels = [
-        t.get_text() for ax in captured["fig"].axes if ax.get_legend() for t in ax.get_legend().texts
-    ]
+    legends = [ax.get_legend() for ax in captured["fig"].axes if ax.get_legend()]
+    labels = [t.get_text() for legend in legends for t in legend.texts]
     text = " | ".join(labels)
     tau, err = res.decay["decay_time_s"], res.decay["decay_time_stderr_s"]
     assert f"= {tau:.4g}" in text and f"{err:.2g} s" in text  # the decay time and its error
