@@ -570,6 +570,14 @@ def _table(t, x, y):
             "the record has a gap of 260 s (from t = 19.97 s to 280 s), 87 % of its length",
         ),
         ("drift.csv", _table(_FRAMES, 1e-3 * _FRAMES, 2e-3 * _FRAMES), "x and y do not swing"),
+        (
+            "commas.csv",  # decimal commas in a comma-delimited table: was "duplicate time t = 0"
+            _table(_FRAMES, 0.05 * np.cos(4.9 * _FRAMES), 0.01 * np.sin(4.9 * _FRAMES))
+            .replace(",", ";")
+            .replace(".", ",")
+            .replace(";", ","),
+            "has 6 comma-separated fields but the header (t,x,y) names 3",
+        ),
     ],
 )
 def test_bad_files_are_one_line_errors(tmp_path, capsys, name, content, expected):

@@ -264,6 +264,16 @@ def _locate_table(
             toks = [tok.replace(",", ".") for tok in toks]
         if _is_row(toks):
             header = _split(body[k - 1][1], delim) if k > 0 else None
+            if delim == "," and header is not None and len(header) < len(toks) <= 2 * len(header):
+                # "0,0060,95,125" under "t,x,y": decimal commas in a comma-delimited table,
+                # which no reader can split (it read t = 0 on every row)
+                raise InputError(
+                    f"line {body[k][0]} of {str(path)!r} has {len(toks)} comma-separated fields "
+                    f"but the header ({body[k - 1][1].strip()[:60]}) names {len(header)}: the "
+                    "table seems to use the comma both as the delimiter and as the decimal "
+                    "mark, which cannot be split; export it with a semicolon or tab delimiter "
+                    "(decimal commas are fine there) or with decimal points"
+                )
             return delim, decimal_comma, header, k
     if len(body) == 1:
         raise InputError(
