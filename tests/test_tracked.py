@@ -744,3 +744,16 @@ def test_stated_uncertainty_is_calibrated_across_springs(length, tuning):
     zp = np.concatenate([v[1] for v in res.values()])
     assert 0.7 <= rms(zs) <= 1.3
     assert 0.7 <= rms(zp) <= 1.3
+
+
+def test_a_random_walk_of_minutes_is_not_told_to_record_longer(tmp_path, capsys):
+    # 300 s of a 2-D random walk whose strongest motion has a 74 s period (4 per record): it was
+    # told "record for at least a few minutes"
+    rng = np.random.default_rng(6)
+    t = np.arange(9000) / 30.0
+    x, y = (np.cumsum(rng.normal(size=t.size)) * 1e-3 for _ in range(2))
+    path = _write(tmp_path / "walk.csv", _table(t, x, y))
+    code, out, err = run_cli(capsys, str(path))
+    assert code == 2 and out == ""
+    assert "random walk or a slow drift" in err and "a few minutes" not in err
+    assert "over 300 s their strongest motion has a period of 74.1 s" in err

@@ -455,6 +455,15 @@ def _coarse_swing(rec: _Record) -> tuple[list[float], NDArray, float, float]:
             "cycles per record (a drift or a jump, not an oscillation); check that x and y are "
             "the bob's positions and t its times"
         )
+    if rec.span < 10.0 * period and rec.span >= LONG_RECORD_S:
+        # minutes of record whose strongest motion spans a tenth of it or more: a random walk
+        # or a slow drift of the tracked point, not a swing (which is seconds long)
+        raise InputError(
+            f"x and y do not swing: over {rec.span:.3g} s their strongest motion has a period "
+            f"of {period:.3g} s ({rec.span / period:.2g} per record) - a random walk or a slow "
+            "drift, not a pendulum's swing of a few seconds; check that x and y are the bob's "
+            "positions and t its times"
+        )
     if rec.span < 10.0 * period:
         raise InputError(
             f"the record lasts {rec.span:.3g} s, only {rec.span / period:.2g} swing periods: a "
