@@ -485,3 +485,28 @@ def test_commands_that_draw_nothing_ignore_an_invalid_mujoco_gl(tmp_path):
     )
     assert res.returncode == 0, res.stderr
     assert "Traceback" not in res.stderr and out.is_file()
+
+
+def test_the_companions_of_a_255_byte_sweep_output_fit(tmp_path):
+    # issue 20.7: a legal 255-byte output name was refused for its lock's, chunks' or CSV's name
+    from swingspring_mj.analysis.sweep.lock import OutputLock, lock_path_for
+    from swingspring_mj.analysis.sweep.results import csv_path_for
+    from swingspring_mj.core._io import NAME_MAX, sibling_name
+
+    out = tmp_path / ("s" * 252 + ".nc")
+    for path in (
+        lock_path_for(out),
+        csv_path_for(out),
+        out.with_name(sibling_name(out.name, ".x")),
+    ):
+        assert len(path.name.encode()) <= NAME_MAX
+    assert csv_path_for(out).suffix == ".csv" and lock_path_for(out).suffix == ".lock"
+    assert csv_path_for(tmp_path / "short.nc").name == "short.csv"  # short names unchanged
+    assert lock_path_for(tmp_path / "short.nc").name == "short.nc.lock"
+    # two long names that share their head get different companions
+    other = tmp_path / ("s" * 251 + "t.nc")
+    assert csv_path_for(other) != csv_path_for(out) and lock_path_for(other) != lock_path_for(out)
+    lock = OutputLock(out)
+    lock.acquire()  # its temporary fits too
+    assert lock.path.exists()
+    lock.release()

@@ -21,10 +21,17 @@ from swingspring_mj.core._errors import InputError
 
 __all__ = ["OutputLock", "lock_path_for", "process_running", "process_start_time"]
 
+#: Bytes the lock's temporary adds to its name: a dot, a dot, a pid of up to 10 digits, ".tmp".
+_TMP_EXTRA = 2 + 10 + 4
+
 
 def lock_path_for(out: Path) -> Path:
-    """``<out>.lock``: the lock file of the output ``out``."""
-    return out.with_name(out.name + ".lock")
+    """``<out>.lock``: the lock file of the output ``out`` (cut, with a hash of the name, where
+    that and its temporary would exceed 255 bytes: :func:`swingspring_mj.core._io.sibling_name`).
+    """
+    from swingspring_mj.core._io import sibling_name
+
+    return out.with_name(sibling_name(out.name, ".lock", room=_TMP_EXTRA))
 
 
 def process_start_time(pid: int) -> str | None:
@@ -82,7 +89,7 @@ class OutputLock:
             "started": process_start_time(os.getpid()),
             "created": time.time(),
         }
-        tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
+        tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")  # fits: _TMP_EXTRA
         try:
             tmp.write_text(json.dumps(me))
             try:

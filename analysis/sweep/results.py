@@ -252,5 +252,9 @@ def netcdf_engine() -> str:
 
 
 def csv_path_for(out: Path) -> Path:
-    """The CSV table written beside the NetCDF file ``out``."""
-    return out.with_suffix(".csv")
+    """The CSV table written beside the NetCDF file ``out``: ``<stem>.csv`` (a 255-byte
+    ``<stem>.nc`` makes that 256 bytes: then its stem is cut and marked with a hash of the name,
+    :func:`~swingspring_mj.core._io.sibling_name`)."""
+    from swingspring_mj.core._io import sibling_name
+
+    return out.with_name(sibling_name(out.stem, ".csv"))

@@ -29,7 +29,9 @@ class ChunkStore:
     """``<out>.chunks/``: ``spec.json`` and one ``chunk_NNNN.json`` per finished chunk."""
 
     def __init__(self, out: Path, spec: SweepSpec) -> None:
-        self.dir = out.with_name(out.name + ".chunks")
+        from swingspring_mj.core._io import sibling_name
+
+        self.dir = out.with_name(sibling_name(out.name, ".chunks"))  # 255-byte outputs too
         self.spec = spec
         self.hash = spec.spec_hash
         self.width = max(4, len(str(spec.n_chunks - 1)))

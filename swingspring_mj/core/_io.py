@@ -147,6 +147,22 @@ def _temp_stem(stem: str, suffix: str) -> str:
     return stem if len(raw) <= room else os.fsdecode(raw[:room])
 
 
+def sibling_name(name: str, suffix: str, *, room: int = 0) -> str:
+    """``name + suffix``, the name of a file kept beside ``name`` (a lock, a folder of chunks),
+    cut to fit :data:`NAME_MAX` less ``room`` bytes (for a temporary's additions): a legal
+    output name of 255 bytes must not fail on its companions'. A cut name keeps its head and an
+    8-digit hash of the whole name, so it depends on the name only and two long names differ."""
+    import hashlib
+
+    whole = name + suffix
+    limit = NAME_MAX - room
+    if len(os.fsencode(whole)) <= limit:
+        return whole
+    tag = "~" + hashlib.sha256(os.fsencode(name)).hexdigest()[:8]
+    keep = max(1, limit - len(os.fsencode(suffix)) - len(tag))
+    return os.fsdecode(os.fsencode(name)[:keep]) + tag + suffix
+
+
 def pid_alive(pid: int) -> bool:
     """Whether a process with id ``pid`` exists (someone else's live process counts)."""
     try:
