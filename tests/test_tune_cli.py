@@ -240,3 +240,31 @@ def test_compare_runs_mujoco_real_and_the_others_as_its_equivalent_point_mass(ca
     # what is left is the coil's own effect: small for a 2 g coil at the true length (1.4e-8 m
     # over 400 s; the point mass of length g / omega_R^2 drifted by more than 1e-6 m)
     assert 0.0 < res["exact"]["max_position_error_m"] < 1e-7
+
+
+def test_a_long_tune_says_its_cost_up_front_and_reports_progress(capsys, monkeypatch):
+    # issue 20.7: --segments 256 ran for more than 600 s without a word; here the threshold is
+    # lowered so that a 32-segment coil (0.1 s per linearisation) shows the same messages
+    from swingspring_mj.cli import main
+    from swingspring_mj.cli import tune as tune_cli
+
+    monkeypatch.setattr(tune_cli, "ANNOUNCE_S", 0.0)
+    argv = ["tune", "--rest-length", "0.75", "--stiffness", "40", "--spring-mass", "0.1"]
+    assert main([*argv, "--segments", "32"]) == 0
+    err = capsys.readouterr().err
+    assert "tuning a coil of 32 segments takes about" in err
+    assert "linearisations of the model of" in err
+    assert "tune: linearisation 1 of about 18" in err and "s left" in err
+    # below 32 segments nothing is said
+    assert main([*argv, "--segments", "8"]) == 0
+    assert capsys.readouterr().err == ""
+
+
+def test_the_linearisation_cost_estimate_grows_with_the_segments():
+    from swingspring_mj import SpringParams
+    from swingspring_mj.core._tune import linearisation_cost_s
+    from swingspring_mj.core.real_spring.options import SpringOptions
+
+    small = linearisation_cost_s(SpringParams(), SpringOptions(spring_mass_kg=0.1, segments=8))
+    large = linearisation_cost_s(SpringParams(), SpringOptions(spring_mass_kg=0.1, segments=64))
+    assert 0.0 < small < large

@@ -70,6 +70,20 @@ def real_spring_info(params, options) -> dict[str, Any]:
     from swingspring_mj.measure._measure import swing_length
 
     segment_lengths(params, options)  # refuses a coil that cannot hang, a bob too large
+    if options.segments >= 32:  # 0.1 s at 32 segments, 15 s at 128, about 2 min at 256
+        import sys
+
+        from swingspring_mj.core._tune import linearisation_cost_s
+
+        cost = linearisation_cost_s(params, options)
+        if cost >= 10.0:
+            print(
+                f"swingspring: note: linearising the model of {options.segments} segments "
+                f"takes about {cost:.0f} s (the cost grows faster than the square of the "
+                "segment count)",
+                file=sys.stderr,
+                flush=True,
+            )
     modes = small_oscillations(params, options)
     masses = node_masses(params, options)
     n = options.segments

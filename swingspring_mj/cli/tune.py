@@ -87,6 +87,57 @@ def simulate_command(result, options) -> str:
     return shlex.join(words)
 
 
+#: Estimated run time (s) above which tune says so up front and reports each linearisation.
+ANNOUNCE_S = 10.0
+
+
+def _announce_cost(args: argparse.Namespace, options):
+    """For a long tune (a finely segmented coil): the estimate on stderr up front and a progress
+    callback that prints each linearisation; None for a quick one."""
+    import sys
+    import time
+
+    from swingspring_mj.core._params import SpringParams
+    from swingspring_mj.core._tune import TUNE_EVALUATIONS, linearisation_cost_s
+
+    if options.segments < 32:  # 0.1 s per linearisation at 32 segments: never long
+        return None
+    g, l0 = args.gravity, args.rest_length
+    # the point-mass guess of the answer: the cost hardly depends on m and k
+    if args.stiffness is not None:
+        k, m = args.stiffness, args.stiffness * l0 / (3.0 * g)
+    else:
+        m, k = args.bob_mass, 3.0 * args.bob_mass * g / l0
+    from swingspring_mj.core.real_spring.geometry import equilibrium_length
+
+    guess = SpringParams(m=m, l=equilibrium_length(l0, m, g, k, options.spring_mass_kg), g=g, k=k)
+    each = linearisation_cost_s(guess, options)
+    total = TUNE_EVALUATIONS * each
+    if total < ANNOUNCE_S:
+        return None
+    print(
+        f"swingspring: note: tuning a coil of {options.segments} segments takes about "
+        f"{total:.0f} s: about {TUNE_EVALUATIONS} linearisations of the model of {each:.3g} s "
+        "each (fewer segments are much faster: the cost grows faster than the square of the "
+        "count); progress below",
+        file=sys.stderr,
+        flush=True,
+    )
+    start = time.perf_counter()
+
+    def report(i: int, ratio: float) -> None:
+        elapsed = time.perf_counter() - start
+        left = max(0.0, (TUNE_EVALUATIONS - i) * elapsed / i)
+        print(
+            f"swingspring: tune: linearisation {i} of about {TUNE_EVALUATIONS} (tuning ratio "
+            f"{ratio:.9g}), {elapsed:.0f} s elapsed, about {left:.0f} s left",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    return report
+
+
 def run(args: argparse.Namespace) -> int:
     from swingspring_mj.cli._spring_options import spring_options_from
     from swingspring_mj.core._errors import InputError
@@ -98,6 +149,7 @@ def run(args: argparse.Namespace) -> int:
             "find the stiffness)"
         )
     options = spring_options_from(args)  # checks every option, with its flag
+    progress = _announce_cost(args, options)
     result = tune(
         rest_length_m=args.rest_length,
         stiffness_n_per_m=args.stiffness,
@@ -110,6 +162,7 @@ def run(args: argparse.Namespace) -> int:
         coil_radius_m=options.coil_radius_m,
         bending_stiffness_nm_per_rad=options.bending_stiffness_nm_per_rad,
         gravity_m_s2=args.gravity,
+        progress=progress,
     )
     command = simulate_command(result, options)
     if args.json:

@@ -39,13 +39,19 @@ from swingspring_mj.core.real_spring.options import POINT_MASS, SpringOptions
 mujoco = import_mujoco()  # whatever MUJOCO_GL holds: computing needs no GL
 
 __all__ = [
+    "TUNE_EVALUATIONS",
     "Modes",
     "TuneResult",
     "continuum_vertical_omega",
     "fastest_mode",
+    "linearisation_cost_s",
     "small_oscillations",
     "tune",
 ]
+
+#: Linearisations a :func:`tune` typically takes: 11-15 for the root (brentq to 1e-12) and 3 for
+#: the result and its slope (14 and 18 counted on 8-segment coils).
+TUNE_EVALUATIONS = 18
 
 # Relative finite-difference step: the accelerations are smooth; central differences at 1e-6
 # have truncation ~1e-12 and round-off ~1e-10 relative.
@@ -164,6 +170,27 @@ def small_oscillations(
         bounce_all_rad_s=bounce,
         coupling=coupling,
     )
+
+
+def linearisation_cost_s(params: SpringParams, options: SpringOptions = POINT_MASS) -> float:
+    """Estimated seconds of one :func:`small_oscillations` of this spring's model: two forward
+    evaluations per planar degree of freedom (the central differences), each timed on the
+    built model (the best of three), plus the build itself. A coil of ``n`` segments has about
+    ``2 n`` planar dofs and a forward evaluation grows faster than ``n^2`` (0.5, 2.4 and 12 ms
+    at 32, 64 and 128 segments): 0.1 s, 0.9 s and 15 s; 256 segments about two minutes."""
+    import time
+
+    start = time.perf_counter()
+    model = build_model(params, options=options)
+    build = time.perf_counter() - start
+    data = mujoco.MjData(model)
+    best = math.inf
+    for _ in range(3):
+        t0 = time.perf_counter()
+        mujoco.mj_forward(model, data)
+        best = min(best, time.perf_counter() - t0)
+    balls, slides = _planar_dofs(model)
+    return build + 2.0 * (balls.size + slides.size) * best
 
 
 def fastest_mode(model: mujoco.MjModel) -> float:
@@ -292,6 +319,7 @@ def tune(
     bending_stiffness_nm_per_rad: float = 0.0,
     gravity_m_s2: float = 9.81,
     xtol: float = 1e-12,
+    progress: Callable[[int, float], None] | None = None,
 ) -> TuneResult:
     """The bob mass (or the stiffness) that makes a real spring resonant (``f_Z = 2 f_R``).
 
@@ -313,6 +341,9 @@ def tune(
         Gravity, m/s^2.
     xtol : float
         Relative tolerance of the root on the solved quantity.
+    progress : callable, optional
+        Called after every linearisation with its number (from 1) and the tuning ratio it gave
+        (about :data:`TUNE_EVALUATIONS` calls; each costs :func:`linearisation_cost_s`).
 
     Raises
     ------
@@ -345,8 +376,14 @@ def tune(
     def spring(m: float, k: float) -> SpringParams:
         return SpringParams(m=m, l=equilibrium_length(l0, m, g, k, big_m), g=g, k=k)
 
+    count = [0]
+
     def tuning(m: float, k: float) -> float:
-        return small_oscillations(spring(m, k), options).tuning
+        ratio = small_oscillations(spring(m, k), options).tuning
+        count[0] += 1
+        if progress is not None:
+            progress(count[0], ratio)
+        return ratio
 
     if stiffness_n_per_m is not None:
         k = positive_finite(stiffness_n_per_m, "stiffness k", "N/m", parameter="stiffness_n_per_m")
