@@ -263,7 +263,12 @@ def theory_domain(state, params, p2=None, p1=None) -> TheoryDomain:
             "the beat of a detuned spring, which exchanges little energy between bounce and "
             "swing"
             if detuned or (abs(detuning) > 1e-9 and in_periods * abs(detuning) > 0.3)
-            else f"{what}: the swing and the modulation no longer have separate time scales"
+            else (
+                f"{what}: the swing and the modulation no longer have separate time scales"
+                if in_periods < MIN_CYCLE_IN_PERIODS
+                else f"{what}: a nearly steady motion (close to a relative equilibrium) whose "
+                "swing amplitude hardly changes"
+            )
         )
         warnings.append(
             f"{why}, not a stepwise precession (the measurement, `precession`, refuses "

@@ -387,6 +387,12 @@ def simulate_modulation2(
     sampling = Sampling.make(duration, sample_dt)
     t = sampling.times
     env0 = initial_envelopes(state, params)
+    import warnings
+
+    from ._domain import TheoryDomainWarning, theory_domain
+
+    for text in theory_domain(state, params).warnings:  # the bounds of the second order
+        warnings.warn(f"modulation2: {text}", TheoryDomainWarning, stacklevel=2)
     env = integrate_envelopes2(env0, t, params, rtol=rtol, atol=atol)
     pos, vel = reconstruct2(env, t, params)
     # the first sample is the given state to rounding (the map is inverted exactly)
