@@ -216,7 +216,9 @@ def _change(lifted: np.ndarray) -> float:
 def _theory_step(state: ss.InitialState, params: ss.SpringParams) -> tuple[float, float, float]:
     """Closed-form step (deg), its period (s) and the second-order step (deg) at ``state``."""
     sol = ss.theory.closed_form_solution(state, params)
-    second = ss.theory.second_order_prediction(state, params)
+    # the loops circle the H = 0 critical value by design, so every point would warn of the
+    # separatrix; the estimate is theory_domain(state, params) where a caller wants it
+    second = ss.theory.second_order_prediction(state, params, domain=False)
     return (
         math.degrees(sol.precession_per_period),
         float(sol.period_s),
