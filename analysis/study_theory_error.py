@@ -23,8 +23,11 @@ import warnings
 import numpy as np
 
 import swingspring_mj as ss
-from swingspring_mj.theory._domain import theory_domain
-from swingspring_mj.theory._normal_form2 import first_order_prediction, second_order_prediction
+from swingspring_mj.theory._normal_form2 import (
+    first_order_prediction,
+    second_order_prediction,
+    theory_domain,
+)
 
 CYCLES = 8.2
 AMPLITUDES = (0.0124, 0.0248, 0.0496, 0.0992)

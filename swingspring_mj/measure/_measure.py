@@ -514,7 +514,8 @@ def theory_domain_entries(state: InitialState, params: SpringParams) -> dict[str
     ``period_sensitivity``, ``period_in_pendular_periods``, ``modulation_depth``) and
     ``domain_warnings`` (texts, empty inside the domain).
     """
-    from swingspring_mj.theory._domain import TheoryDomainWarning, theory_domain
+    from swingspring_mj.theory._domain import TheoryDomainWarning
+    from swingspring_mj.theory._normal_form2 import theory_domain
 
     keys = (
         "precession_per_cycle_error_deg",

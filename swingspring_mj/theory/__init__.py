@@ -43,7 +43,7 @@ _EXPORTS = {
     # where the theory holds: error estimates and domain warnings (issue 20)
     "TheoryDomain": "swingspring_mj.theory._domain",
     "TheoryDomainWarning": "swingspring_mj.theory._domain",
-    "theory_domain": "swingspring_mj.theory._domain",
+    "theory_domain": "swingspring_mj.theory._normal_form2",
     # conventions of the envelopes live in the core; re-exported here where theory users look
     "Invariants": "swingspring_mj.core._envelopes",
     "envelopes_from_state": "swingspring_mj.core._envelopes",

@@ -56,8 +56,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numpy as np
-
 __all__ = [
     "C_NEXT",
     "C_PERIOD",
@@ -69,7 +67,7 @@ __all__ = [
     "MIN_DEPTH",
     "TheoryDomain",
     "TheoryDomainWarning",
-    "theory_domain",
+    "assess",
 ]
 
 #: Step error per unit ``N / l^2`` and per degree of step plus sensitivity (measured, see above).
@@ -92,8 +90,6 @@ MAX_PERIOD_SENSITIVITY = 5.0
 MIN_CYCLE_IN_PERIODS = 5.0
 #: Shallowest modulation of the swing amplitude the measurement takes, (max - min) / max.
 MIN_DEPTH = 1e-3
-#: Relative change of the normal-form envelopes of the sensitivity's finite differences.
-_DELTA = 1e-4
 
 
 class TheoryDomainWarning(UserWarning):
@@ -157,30 +153,6 @@ class TheoryDomain:
         }
 
 
-def _sensitivity(env0, nf, p2) -> tuple[float, float]:
-    """RMS over six real directions of ``d step / d ln zeta`` (deg) and ``d T / d ln zeta``
-    (s): finite differences of the reduced quadrature at a relative change :data:`_DELTA`."""
-    from ._normal_form2 import _reduce
-
-    scale = float(np.sqrt(np.sum(np.abs(env0) ** 2)))
-    d_step, d_period = [], []
-    for j in range(3):
-        for unit in (1.0, 1j):
-            env = np.array(env0, dtype=complex)
-            env[j] += _DELTA * scale * unit
-            with np.errstate(all="ignore"):  # a neighbour beyond a turning point: inf, below
-                q = _reduce(env, nf, 2)
-            d_step.append((q.precession_per_cycle_deg - p2.precession_per_cycle_deg) / _DELTA)
-            d_period.append((q.modulation_period_s - p2.modulation_period_s) / _DELTA)
-    with np.errstate(invalid="ignore", over="ignore"):
-        s_step = float(np.sqrt(np.mean(np.square(d_step))))
-        s_period = float(np.sqrt(np.mean(np.square(d_period))))
-    return (
-        s_step if math.isfinite(s_step) else math.inf,
-        s_period if math.isfinite(s_period) else math.inf,
-    )
-
-
 def _depth(p2) -> float:
     """(max - min) / max of the swing amplitude ``sqrt(|A|^2 + |B|^2) ~ sqrt(S - 2 X)``."""
     x1, x2 = p2.X_range
@@ -191,30 +163,11 @@ def _depth(p2) -> float:
     return 1.0 - math.sqrt(max(bottom, 0.0) / top)
 
 
-def theory_domain(state, params, p2=None, p1=None) -> TheoryDomain:
-    """The error estimates and domain warnings of the theory at ``state`` on ``params``.
-
-    Parameters
-    ----------
-    state : InitialState
-        Physical initial state (paper coordinates).
-    params : SpringParams
-        The point-mass spring.
-    p2, p1 : SecondOrderPrediction, optional
-        The second- and first-order reductions if already computed (without their domain).
-
-    Returns
-    -------
-    TheoryDomain
-    """
-    from ._normal_form2 import _reduce, initial_envelopes, normal_form
-
-    nf = normal_form(params)
-    env0 = initial_envelopes(state, params)
-    if p2 is None:
-        p2 = _reduce(env0, nf, 2)
-    if p1 is None:
-        p1 = _reduce(initial_envelopes(state, params, first_order=True), nf.truncated(), 1)
+def assess(params, p2, p1, s_step: float, s_period: float) -> TheoryDomain:
+    """The :class:`TheoryDomain` of the reductions ``p2`` (second order) and ``p1`` (first
+    order) of one state on ``params``, given the second order's sensitivities to the state
+    (``|d step / d ln zeta|`` deg, ``|d T / d ln zeta|`` s; computed by
+    :func:`swingspring_mj.theory.theory_domain`, which is the entry point)."""
     eps2 = p2.N / params.l**2
     amp = math.sqrt(eps2)
     detuning = params.omega_Z / (2.0 * params.omega_R) - 1.0
@@ -222,7 +175,6 @@ def theory_domain(state, params, p2=None, p1=None) -> TheoryDomain:
     period, step = p2.modulation_period_s, p2.precession_per_cycle_deg
     finite = math.isfinite(period) and math.isfinite(step)
     if finite:
-        s_step, s_period = _sensitivity(env0, nf, p2)
         correction = p1.precession_per_cycle_deg - step
         correction = abs(correction) if math.isfinite(correction) else 0.0
         err_step = C_STEP * eps2 * (abs(step) + s_step) + C_NEXT * amp * correction

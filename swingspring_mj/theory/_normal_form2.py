@@ -63,6 +63,7 @@ __all__ = [
     "second_order_prediction",
     "simulate_modulation2",
     "state_from_full",
+    "theory_domain",
     "to_normal_form",
 ]
 
@@ -389,7 +390,7 @@ def simulate_modulation2(
     env0 = initial_envelopes(state, params)
     import warnings
 
-    from ._domain import TheoryDomainWarning, theory_domain
+    from ._domain import TheoryDomainWarning
 
     for text in theory_domain(state, params).warnings:  # the bounds of the second order
         warnings.warn(f"modulation2: {text}", TheoryDomainWarning, stacklevel=2)
@@ -553,13 +554,71 @@ def _reduce(env0: NDArray, nf: NormalForm2, order: int) -> SecondOrderPrediction
     return SecondOrderPrediction(period, math.degrees(theta), (X1, X2), N, J, float(K), order)
 
 
+#: Relative change of the normal-form envelopes in the sensitivity's finite differences.
+_SENSITIVITY_DELTA = 1e-4
+
+
+def _sensitivity(env0, nf, p2) -> tuple[float, float]:
+    """RMS over six real directions of ``d step / d ln zeta`` (deg) and ``d T / d ln zeta``
+    (s): finite differences of the reduced quadrature at a relative change
+    :data:`_SENSITIVITY_DELTA`."""
+    delta = _SENSITIVITY_DELTA
+    scale = float(np.sqrt(np.sum(np.abs(env0) ** 2)))
+    d_step, d_period = [], []
+    for j in range(3):
+        for unit in (1.0, 1j):
+            env = np.array(env0, dtype=complex)
+            env[j] += delta * scale * unit
+            with np.errstate(all="ignore"):  # a neighbour beyond a turning point: inf, below
+                q = _reduce(env, nf, 2)
+            d_step.append((q.precession_per_cycle_deg - p2.precession_per_cycle_deg) / delta)
+            d_period.append((q.modulation_period_s - p2.modulation_period_s) / delta)
+    with np.errstate(invalid="ignore", over="ignore"):
+        s_step = float(np.sqrt(np.mean(np.square(d_step))))
+        s_period = float(np.sqrt(np.mean(np.square(d_period))))
+    return (
+        s_step if math.isfinite(s_step) else math.inf,
+        s_period if math.isfinite(s_period) else math.inf,
+    )
+
+
+def theory_domain(state: InitialState, params: SpringParams, p2=None, p1=None):
+    """The error estimates and domain warnings of the theory at ``state`` on ``params``
+    (:mod:`swingspring_mj.theory._domain`).
+
+    Parameters
+    ----------
+    state : InitialState
+        Physical initial state (paper coordinates).
+    params : SpringParams
+        The point-mass spring.
+    p2, p1 : SecondOrderPrediction, optional
+        The second- and first-order reductions if already computed (without their domain).
+
+    Returns
+    -------
+    TheoryDomain
+    """
+    from ._domain import assess
+
+    nf = normal_form(params)
+    env0 = initial_envelopes(state, params)
+    if p2 is None:
+        p2 = _reduce(env0, nf, 2)
+    if p1 is None:
+        p1 = _reduce(initial_envelopes(state, params, first_order=True), nf.truncated(), 1)
+    finite = math.isfinite(p2.modulation_period_s) and math.isfinite(p2.precession_per_cycle_deg)
+    s_step, s_period = _sensitivity(env0, nf, p2) if finite else (math.inf, math.inf)
+    return assess(params, p2, p1, s_step, s_period)
+
+
 def _with_domain(
     p: SecondOrderPrediction, state: InitialState, params: SpringParams, p2, p1
 ) -> SecondOrderPrediction:
     """``p`` with its error estimate and domain warnings (issued, one per bound)."""
     import warnings
 
-    from ._domain import TheoryDomainWarning, theory_domain
+    from ._domain import TheoryDomainWarning
 
     dom = theory_domain(state, params, p2=p2, p1=p1)
     first = p.order == 1
