@@ -570,6 +570,14 @@ def _table(t, x, y):
             "the record has a gap of 260 s (from t = 19.97 s to 280 s), 87 % of its length",
         ),
         ("drift.csv", _table(_FRAMES, 1e-3 * _FRAMES, 2e-3 * _FRAMES), "x and y do not swing"),
+        (
+            "commas.csv",  # decimal commas in a comma-delimited table: was "duplicate time t = 0"
+            _table(_FRAMES, 0.05 * np.cos(4.9 * _FRAMES), 0.01 * np.sin(4.9 * _FRAMES))
+            .replace(",", ";")
+            .replace(".", ",")
+            .replace(";", ","),
+            "has 6 comma-separated fields but the header (t,x,y) names 3",
+        ),
     ],
 )
 def test_bad_files_are_one_line_errors(tmp_path, capsys, name, content, expected):
@@ -715,3 +723,37 @@ def test_no_traceback_from_the_console(tmp_path):
     )
     assert proc.returncode == 2
     assert "Traceback" not in proc.stderr and proc.stderr.count("\n") == 1
+
+
+# --------------------------------------------------------------------------- across springs
+
+
+@pytest.mark.parametrize(("length", "tuning"), [(0.3, 0.99), (0.4, 1.01), (0.6, 1.005)])
+def test_stated_uncertainty_is_calibrated_across_springs(length, tuning):
+    """RMS(error / stated stderr) of the step and of the period within 0.7-1.3 on each of three
+    lab springs, pooled over 15 fps / 1 mm / 10 % dropped, 30 fps / 0.3 mm / none and 60 fps /
+    2 mm / 5 % (8 seeds each). The study (``analysis/study_tracked_calibration.py``, 20 other
+    seeds) gives 0.91 / 0.91, 0.97 / 1.14 and 1.06 / 0.98 (step / period); before the plateau
+    and maximum errors were the noise's (not the fits' misfit, with the overlap of the windows)
+    and a chance excess of the steps' scatter was no longer added, 0.66 / 0.36, 0.87 / 0.62 and
+    0.73 / 0.70."""
+    from swingspring_mj.analysis.study_tracked_calibration import rms, z_scores
+
+    res = z_scores(length, tuning, seeds=range(8))
+    zs = np.concatenate([v[0] for v in res.values()])
+    zp = np.concatenate([v[1] for v in res.values()])
+    assert 0.7 <= rms(zs) <= 1.3
+    assert 0.7 <= rms(zp) <= 1.3
+
+
+def test_a_random_walk_of_minutes_is_not_told_to_record_longer(tmp_path, capsys):
+    # 300 s of a 2-D random walk whose strongest motion has a 74 s period (4 per record): it was
+    # told "record for at least a few minutes"
+    rng = np.random.default_rng(6)
+    t = np.arange(9000) / 30.0
+    x, y = (np.cumsum(rng.normal(size=t.size)) * 1e-3 for _ in range(2))
+    path = _write(tmp_path / "walk.csv", _table(t, x, y))
+    code, out, err = run_cli(capsys, str(path))
+    assert code == 2 and out == ""
+    assert "random walk or a slow drift" in err and "a few minutes" not in err
+    assert "over 300 s their strongest motion has a period of 74.1 s" in err

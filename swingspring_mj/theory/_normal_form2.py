@@ -32,6 +32,7 @@ second harmonics of the swing.
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from dataclasses import dataclass
@@ -61,6 +62,7 @@ __all__ = [
     "second_order_prediction",
     "simulate_modulation2",
     "state_from_full",
+    "theory_domain",
     "to_normal_form",
 ]
 
@@ -388,6 +390,12 @@ def simulate_modulation2(
     sampling = Sampling.make(duration, sample_dt)
     t = sampling.times
     env0 = initial_envelopes(state, params)
+    import warnings
+
+    from ._domain import TheoryDomainWarning
+
+    for text in theory_domain(state, params).warnings:  # the bounds of the second order
+        warnings.warn(f"modulation2: {text}", TheoryDomainWarning, stacklevel=2)
     env = integrate_envelopes2(env0, t, params, rtol=rtol, atol=atol)
     pos, vel = reconstruct2(env, t, params)
     # the first sample is the given state to rounding (the map is inverted exactly)
@@ -431,6 +439,13 @@ class SecondOrderPrediction:
         The conserved quantities of the normal-form initial state.
     order : int
         1 or 2.
+    precession_error_deg, modulation_period_error_s : float
+        Estimated ``|this order - exact|`` (deg, s) from the size of the neglected terms
+        (:mod:`._domain`); NaN when not computed (``domain=False``), inf without a period.
+    domain_warnings : tuple of str
+        The bounds of the theory's domain the state is past (amplitude, detuning, nearness
+        to a separatrix), each with its numbers; also issued as
+        :class:`~swingspring_mj.theory.TheoryDomainWarning`.
     """
 
     modulation_period_s: float
@@ -440,6 +455,9 @@ class SecondOrderPrediction:
     J: float
     K: float
     order: int
+    precession_error_deg: float = math.nan
+    modulation_period_error_s: float = math.nan
+    domain_warnings: tuple[str, ...] = ()
 
 
 _GL64 = np.polynomial.legendre.leggauss(64)
@@ -538,8 +556,97 @@ def _reduce(env0: NDArray, nf: NormalForm2, order: int) -> SecondOrderPrediction
     return SecondOrderPrediction(period, math.degrees(theta), (X1, X2), N, J, float(K), order)
 
 
+#: Relative change of the normal-form envelopes in the sensitivity's finite differences.
+_SENSITIVITY_DELTA = 1e-4
+
+
+def _sensitivity(env0, nf, p2) -> tuple[float, float]:
+    """RMS over six real directions of ``d step / d ln zeta`` (deg) and ``d T / d ln zeta``
+    (s): finite differences of the reduced quadrature at a relative change
+    :data:`_SENSITIVITY_DELTA`."""
+    delta = _SENSITIVITY_DELTA
+    scale = float(np.sqrt(np.sum(np.abs(env0) ** 2)))
+    d_step, d_period = [], []
+    for j in range(3):
+        for unit in (1.0, 1j):
+            env = np.array(env0, dtype=complex)
+            env[j] += delta * scale * unit
+            with np.errstate(all="ignore"):  # a neighbour beyond a turning point: inf, below
+                q = _reduce(env, nf, 2)
+            d_step.append((q.precession_per_cycle_deg - p2.precession_per_cycle_deg) / delta)
+            d_period.append((q.modulation_period_s - p2.modulation_period_s) / delta)
+    with np.errstate(invalid="ignore", over="ignore"):
+        s_step = float(np.sqrt(np.mean(np.square(d_step))))
+        s_period = float(np.sqrt(np.mean(np.square(d_period))))
+    return (
+        s_step if math.isfinite(s_step) else math.inf,
+        s_period if math.isfinite(s_period) else math.inf,
+    )
+
+
+def theory_domain(state: InitialState, params: SpringParams, p2=None, p1=None):
+    """The error estimates and domain warnings of the theory at ``state`` on ``params``
+    (:mod:`swingspring_mj.theory._domain`).
+
+    Parameters
+    ----------
+    state : InitialState
+        Physical initial state (paper coordinates).
+    params : SpringParams
+        The point-mass spring.
+    p2, p1 : SecondOrderPrediction, optional
+        The second- and first-order reductions if already computed (without their domain).
+
+    Returns
+    -------
+    TheoryDomain
+    """
+    from ._domain import assess
+
+    nf = normal_form(params)
+    env0 = initial_envelopes(state, params)
+    if p2 is None:
+        p2 = _reduce(env0, nf, 2)
+    if p1 is None:
+        p1 = _reduce(initial_envelopes(state, params, first_order=True), nf.truncated(), 1)
+    finite = math.isfinite(p2.modulation_period_s) and math.isfinite(p2.precession_per_cycle_deg)
+    s_step, s_period = _sensitivity(env0, nf, p2) if finite else (math.inf, math.inf)
+    return assess(params, p2, p1, s_step, s_period)
+
+
+def _with_domain(
+    p: SecondOrderPrediction, state: InitialState, params: SpringParams, p2, p1
+) -> SecondOrderPrediction:
+    """``p`` with its error estimate and domain warnings (issued, one per bound)."""
+    import warnings
+
+    from ._domain import TheoryDomainWarning
+
+    dom = theory_domain(state, params, p2=p2, p1=p1)
+    first = p.order == 1
+    for text in dom.warnings:
+        warnings.warn(
+            f"{'first' if first else 'second'}-order theory: {text}",
+            TheoryDomainWarning,
+            stacklevel=3,
+        )
+    return dataclasses.replace(
+        p,
+        precession_error_deg=dom.first_order_precession_error_deg
+        if first
+        else dom.precession_error_deg,
+        modulation_period_error_s=dom.first_order_modulation_period_error_s
+        if first
+        else dom.modulation_period_error_s,
+        domain_warnings=dom.warnings,
+    )
+
+
 def second_order_prediction(
-    state: InitialState = PAPER_STATE, params: SpringParams = PAPER_PARAMS
+    state: InitialState = PAPER_STATE,
+    params: SpringParams = PAPER_PARAMS,
+    *,
+    domain: bool = True,
 ) -> SecondOrderPrediction:
     """Modulation period and precession per cycle of the second-order theory, by quadrature.
 
@@ -547,14 +654,26 @@ def second_order_prediction(
     reduces to one degree of freedom in ``X = |C|^2``:
     ``(omega_R X' / (2 k3))^2 = u v X - h(X)^2`` (a quartic, ``h = Re(A B C*)`` quadratic in
     ``X`` through the shifts) and ``theta' = J (-k3 h/(u v) + 2 d_AA - d_AB) / (2 omega_R)``.
+
+    With ``domain`` (default) the prediction carries its error estimate against the full point
+    mass and its domain warnings (:func:`~swingspring_mj.theory.theory_domain`; six more
+    quadratures, about 4 ms in all), each also issued as a
+    :class:`~swingspring_mj.theory.TheoryDomainWarning`.
     """
     nf = normal_form(params)
-    return _reduce(initial_envelopes(state, params), nf, 2)
+    p = _reduce(initial_envelopes(state, params), nf, 2)
+    return _with_domain(p, state, params, p, None) if domain else p
 
 
 def first_order_prediction(
-    state: InitialState = PAPER_STATE, params: SpringParams = PAPER_PARAMS
+    state: InitialState = PAPER_STATE,
+    params: SpringParams = PAPER_PARAMS,
+    *,
+    domain: bool = True,
 ) -> SecondOrderPrediction:
-    """The same reduction for the first-order theory (no shifts, envelopes of the state)."""
+    """The same reduction for the first-order theory (no shifts, envelopes of the state);
+    with ``domain``, its error estimate (the second-order correction plus the second order's
+    own estimate) and domain warnings."""
     nf = normal_form(params).truncated()
-    return _reduce(initial_envelopes(state, params, first_order=True), nf, 1)
+    p = _reduce(initial_envelopes(state, params, first_order=True), nf, 1)
+    return _with_domain(p, state, params, None, p) if domain else p

@@ -58,7 +58,7 @@ def second_order_entries(state: InitialState, params: SpringParams) -> dict[str,
     motion has no finite period; detuned springs included."""
     from swingspring_mj.theory._normal_form2 import second_order_prediction
 
-    p = second_order_prediction(state, params)
+    p = second_order_prediction(state, params, domain=False)  # the domain: theory_domain_entries
     finite = math.isfinite(p.modulation_period_s)
     return {
         "second_order_modulation_period_s": p.modulation_period_s if finite else None,
