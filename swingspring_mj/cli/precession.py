@@ -53,7 +53,7 @@ def _formula(args: argparse.Namespace, start: float) -> int:
         warn_if_large_amplitude,
     )
     from swingspring_mj.theory._closed_form_engine import check_resonant
-    from swingspring_mj.theory._prediction import closed_form_prediction, second_order_entries
+    from swingspring_mj.theory._prediction import theory_entries
 
     check_spring_run(args)
     state, params = state_from(args), params_from(args)
@@ -61,8 +61,7 @@ def _formula(args: argparse.Namespace, start: float) -> int:
     state.check_for(params)
     env0 = envelopes_from_state(state.pos, state.vel, params.omega_R)
     warn_if_large_amplitude(env0, params, "closed-form")
-    first = closed_form_prediction(state, params)
-    theory = {**first, **second_order_entries(state, params)}
+    theory = first = theory_entries(state, params)
     inv = invariants(env0).as_dict()
     report = {
         "engine": "closed-form",
@@ -92,8 +91,11 @@ def _formula(args: argparse.Namespace, start: float) -> int:
     if period is None or step is None:
         print("modulation period      infinite (no modulation cycle: no step to report)")
     else:
-        print(f"modulation period      {period:.4f} s (closed form)")
-        print(f"precession per cycle   {step:+.5f} deg (closed form, Lynch's Theta)")
+        print(f"modulation period      {period:.4f} s (closed form){_error(theory, '', 's')}")
+        print(
+            f"precession per cycle   {step:+.5f} deg (closed form, Lynch's Theta)"
+            f"{_error(theory, '', 'deg')}"
+        )
     if first["precession_per_cycle_sense_defined"] is False:
         print(
             f"{'':<22} (H = 0: the orbit passes through a circular swing once per cycle and "
@@ -103,8 +105,28 @@ def _formula(args: argparse.Namespace, start: float) -> int:
     period2 = theory["second_order_modulation_period_s"]
     step2 = theory["second_order_precession_per_cycle_deg"]
     if period2 is not None and step2 is not None:
-        print(f"{'second-order theory':<22} {period2:.4f} s, {step2:+.5f} deg per cycle")
+        err_t = theory["second_order_modulation_period_error_s"]
+        err_s = theory["second_order_precession_per_cycle_error_deg"]
+        error = (
+            ""
+            if err_t is None or err_s is None
+            else f" (estimated error +-{err_t:.2g} s, +-{err_s:.2g} deg)"
+        )
+        print(f"{'second-order theory':<22} {period2:.4f} s, {step2:+.5f} deg per cycle{error}")
+    for text in theory["domain_warnings"]:
+        print(f"{'theory domain':<22} {text}")
     return 0
+
+
+def _error(theory: dict, prefix: str, unit: str) -> str:
+    """`` (estimated error +-x UNIT)`` of one order's period (``s``) or step (``deg``)."""
+    key = (
+        f"{prefix}modulation_period_error_s"
+        if unit == "s"
+        else (f"{prefix}precession_per_cycle_error_deg")
+    )
+    value = theory.get(key)
+    return "" if value is None else f" (estimated error +-{value:.2g} {unit})"
 
 
 def run(args: argparse.Namespace) -> int:

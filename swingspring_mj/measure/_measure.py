@@ -17,7 +17,6 @@ import numpy as np
 from swingspring_mj.core._envelopes import envelopes_from_state, invariants
 from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._params import SpringParams
-from swingspring_mj.core._state import InitialState
 from swingspring_mj.core._trajectory import Trajectory
 from swingspring_mj.measure._decay import DecayTrend, decay_note, decay_trend, residual_scatter
 from swingspring_mj.measure._ellipse import instantaneous_ellipse
@@ -32,7 +31,11 @@ from swingspring_mj.measure._precession import (
 )
 from swingspring_mj.theory._closed_form_engine import RESONANCE_RTOL, closed_form_solution
 from swingspring_mj.theory._modulation import effective_H
-from swingspring_mj.theory._prediction import closed_form_prediction, second_order_entries
+from swingspring_mj.theory._prediction import (
+    closed_form_prediction,
+    theory_domain_entries,
+    theory_entries,
+)
 
 __all__ = [
     "ENVELOPE_ENGINES",
@@ -455,50 +458,6 @@ def theory_params(traj: Trajectory) -> SpringParams:
     return params.with_frequencies(omega_r, omega_z, length=swing_length(params, options))
 
 
-def theory_domain_entries(state: InitialState, params: SpringParams) -> dict[str, Any]:
-    """The theory's error estimates and domain warnings at ``state``
-    (:func:`~swingspring_mj.theory.theory_domain`), each warning also issued once as a
-    :class:`~swingspring_mj.theory.TheoryDomainWarning`.
-
-    Keys: ``precession_per_cycle_error_deg``, ``modulation_period_error_s`` (first order),
-    ``second_order_precession_per_cycle_error_deg``, ``second_order_modulation_period_error_s``
-    (estimated ``|theory - exact|``, None where the theory has no finite period or refuses the
-    state), ``domain`` (the bounds' quantities: ``relative_amplitude``, ``detuning``,
-    ``period_sensitivity``, ``period_in_pendular_periods``, ``modulation_depth``) and
-    ``domain_warnings`` (texts, empty inside the domain).
-    """
-    from swingspring_mj.theory._domain import TheoryDomainWarning
-    from swingspring_mj.theory._normal_form2 import theory_domain
-
-    keys = (
-        "precession_per_cycle_error_deg",
-        "modulation_period_error_s",
-        "second_order_precession_per_cycle_error_deg",
-        "second_order_modulation_period_error_s",
-    )
-    try:
-        dom = theory_domain(state, params)
-    except SwingSpringError as exc:
-        return {**dict.fromkeys(keys), "domain": None, "domain_warnings": [str(exc)]}
-    entries = dom.as_dict()
-    for text in dom.warnings:
-        warnings.warn(f"the theory beside this run: {text}", TheoryDomainWarning, stacklevel=2)
-    return {
-        **{k: entries[k] for k in keys},
-        "domain": {
-            k: entries[k]
-            for k in (
-                "relative_amplitude",
-                "detuning",
-                "period_sensitivity",
-                "period_in_pendular_periods",
-                "modulation_depth",
-            )
-        },
-        "domain_warnings": entries["warnings"],
-    }
-
-
 def theory_prediction(traj: Trajectory) -> dict[str, Any]:
     """The theory beside a measurement of ``traj`` (of :func:`theory_params`): the first-order
     closed form (:func:`closed_form_prediction`: ``modulation_period_s``,
@@ -506,18 +465,7 @@ def theory_prediction(traj: Trajectory) -> dict[str, Any]:
     theory (:func:`second_order_entries`: the period and step with ``second_order_``) and their
     error estimates and domain (:func:`theory_domain_entries`; the first-order errors are None
     where the closed form gives no value)."""
-    params = theory_params(traj)
-    out: dict[str, Any] = {
-        **closed_form_prediction(traj.initial_state, params),
-        **second_order_entries(traj.initial_state, params),
-        **theory_domain_entries(traj.initial_state, params),
-    }
-    if out["modulation_period_s"] is None:
-        out["precession_per_cycle_error_deg"] = out["modulation_period_error_s"] = None
-    if out["second_order_modulation_period_s"] is None:
-        out["second_order_precession_per_cycle_error_deg"] = None
-        out["second_order_modulation_period_error_s"] = None
-    return out
+    return theory_entries(traj.initial_state, theory_params(traj))
 
 
 def _ratio(final: float, initial: float) -> float:

@@ -9,13 +9,20 @@ the interpreter's start-up.
 from __future__ import annotations
 
 import math
+import warnings
+from typing import Any
 
 from swingspring_mj.core._errors import SwingSpringError
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._state import InitialState
 from swingspring_mj.theory._closed_form_engine import RESONANCE_RTOL, closed_form_solution
 
-__all__ = ["closed_form_prediction", "second_order_entries"]
+__all__ = [
+    "closed_form_prediction",
+    "second_order_entries",
+    "theory_domain_entries",
+    "theory_entries",
+]
 
 
 def closed_form_prediction(
@@ -64,3 +71,67 @@ def second_order_entries(state: InitialState, params: SpringParams) -> dict[str,
         "second_order_modulation_period_s": p.modulation_period_s if finite else None,
         "second_order_precession_per_cycle_deg": p.precession_per_cycle_deg if finite else None,
     }
+
+
+def theory_domain_entries(state: InitialState, params: SpringParams) -> dict[str, Any]:
+    """The theory's error estimates and domain warnings at ``state``
+    (:func:`~swingspring_mj.theory.theory_domain`), each warning also issued once as a
+    :class:`~swingspring_mj.theory.TheoryDomainWarning`.
+
+    Keys: ``precession_per_cycle_error_deg``, ``modulation_period_error_s`` (first order),
+    ``second_order_precession_per_cycle_error_deg``, ``second_order_modulation_period_error_s``
+    (estimated ``|theory - exact|``, None where the theory has no finite period or refuses the
+    state), ``domain`` (the bounds' quantities: ``relative_amplitude``, ``detuning``,
+    ``period_sensitivity``, ``period_in_pendular_periods``, ``modulation_depth``) and
+    ``domain_warnings`` (texts, empty inside the domain).
+    """
+    from swingspring_mj.theory._domain import TheoryDomainWarning
+    from swingspring_mj.theory._normal_form2 import theory_domain
+
+    keys = (
+        "precession_per_cycle_error_deg",
+        "modulation_period_error_s",
+        "second_order_precession_per_cycle_error_deg",
+        "second_order_modulation_period_error_s",
+    )
+    try:
+        dom = theory_domain(state, params)
+    except SwingSpringError as exc:
+        return {**dict.fromkeys(keys), "domain": None, "domain_warnings": [str(exc)]}
+    entries = dom.as_dict()
+    for text in dom.warnings:
+        warnings.warn(f"the theory beside this run: {text}", TheoryDomainWarning, stacklevel=2)
+    return {
+        **{k: entries[k] for k in keys},
+        "domain": {
+            k: entries[k]
+            for k in (
+                "relative_amplitude",
+                "detuning",
+                "period_sensitivity",
+                "period_in_pendular_periods",
+                "modulation_depth",
+            )
+        },
+        "domain_warnings": entries["warnings"],
+    }
+
+
+def theory_entries(state: InitialState, params: SpringParams) -> dict[str, Any]:
+    """The theory at ``state``: the first-order closed form (:func:`closed_form_prediction`:
+    ``modulation_period_s``, ``precession_per_cycle_deg``,
+    ``precession_per_cycle_sense_defined``), the second-order theory
+    (:func:`second_order_entries`: the period and step with ``second_order_``) and their error
+    estimates and domain (:func:`theory_domain_entries`; an order's errors are None where it
+    gives no value)."""
+    out: dict[str, Any] = {
+        **closed_form_prediction(state, params),
+        **second_order_entries(state, params),
+        **theory_domain_entries(state, params),
+    }
+    if out["modulation_period_s"] is None:
+        out["precession_per_cycle_error_deg"] = out["modulation_period_error_s"] = None
+    if out["second_order_modulation_period_s"] is None:
+        out["second_order_precession_per_cycle_error_deg"] = None
+        out["second_order_modulation_period_error_s"] = None
+    return out
