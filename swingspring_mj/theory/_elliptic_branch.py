@@ -21,12 +21,13 @@ Lynch's precession angle is ``Theta = [xi(t) - eta(t) - xi(0) + eta(0)]/2`` exac
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.special import elliprj
 
+from swingspring_mj.theory._carlson import rj
 from swingspring_mj.theory._jacobi import ellipk_accurate, elliptic_F, jacobi, pi_reduced
 from swingspring_mj.theory._qcubic import Centre, TurningPoints, turning_points, zero_centres
 
@@ -52,8 +53,6 @@ class _Elliptic:
     Y_amp: float  # Y = Im(A B C*) = Y_amp sn cn dn, m^3
     IA_full: float  # int over one period 2K of du / (1 - nA sn^2)
     IB_full: float
-    IA0: float  # the same from 0 to u0
-    IB0: float
 
     def _n(self, X: tuple[float, float]) -> tuple[float, float]:
         """Characteristic ``n`` and ``1 - n`` of ``X = X1 (1 - n sn^2)``."""
@@ -69,6 +68,14 @@ class _Elliptic:
             IB = IB + k * self.IB_full
         return IA, IB
 
+    @cached_property
+    def _I0(self) -> tuple[float, float]:
+        """The phase integrals from 0 to ``u0``: on the first evaluation, not on construction
+        (the period and the step need none; their vectorised ``Pi`` imports scipy)."""
+        sn, cn, dn, k, ur = jacobi(np.array([self.u0]), self.m1, self.K)
+        IA0, IB0 = self._phase_integrals(ur, sn, cn, dn, k)
+        return float(IA0[0]), float(IB0[0])
+
     def evaluate(self, s: NDArray) -> tuple[NDArray, NDArray, NDArray, NDArray, NDArray]:
         """``(A, B, C, Q, Theta)`` at rescaled times ``s = kappa t`` (m s)."""
         u = self.u0 + self.nu * s  # u-time
@@ -81,8 +88,9 @@ class _Elliptic:
         Y = self.Y_amp * sn * cn * dn  # (1/2) d|Z|^2/ds, sign included, m^3
         IA, IB = self._phase_integrals(ur, sn, cn, dn, k)
         # s-time: dxi/ds = -H3/|A|^2, ds = du/nu, 1/|A|^2 = 1/(A2_1 (1 - nA sn^2))
-        dxi = -self.H3 / (self.nu * self.A2[0]) * (IA - self.IA0)
-        deta = -self.H3 / (self.nu * self.B2[0]) * (IB - self.IB0)
+        IA0, IB0 = self._I0
+        dxi = -self.H3 / (self.nu * self.A2[0]) * (IA - IA0)
+        deta = -self.H3 / (self.nu * self.B2[0]) * (IB - IB0)
         xi = self.xi0 + dxi
         eta = self.eta0 + deta
         # e^{i zeta} = Z/|Z| = (H3 - i Y)/(|A||B||Z|), and |H3 - i Y| = |A||B||Z| >= |H3| > 0
@@ -177,7 +185,7 @@ def _initial_argument(tp: TurningPoints, start: Centre, m1: float, Y0: float) ->
 def _period_integral(X: tuple[float, float], K: float, m1: float) -> float:
     """``int_{-K}^{K} du / (1 - n sn^2) = 2 Pi(n | m)`` for ``X = X1 (1 - n sn^2)``, Carlson."""
     n, r = (X[0] - X[1]) / X[0], X[1] / X[0]
-    extra = (2.0 * n / 3.0) * float(elliprj(0.0, m1, 1.0, r)) if n else 0.0
+    extra = (2.0 * n / 3.0) * rj(0.0, m1, 1.0, r) if n else 0.0
     return 2.0 * K + extra
 
 
@@ -199,7 +207,7 @@ def elliptic_branch(
     nu = 0.5 * math.sqrt(span) * math.sqrt(2.0 * N3)  # du/ds = (du/dtau)(dtau/ds)
     Y0 = (A0 * B0 * C0.conjugate()).imag
     u0 = _initial_argument(tp, start, m1, Y0)
-    partial = _Elliptic(
+    branch = _Elliptic(
         N3=N3,
         H3=H3,
         m=m,
@@ -215,9 +223,5 @@ def elliptic_branch(
         Y_amp=0.5 * N3 * tp.amp * nu,  # (1/2) d/ds [W1 cn^2 + W2 sn^2] / (sn cn dn)
         IA_full=_period_integral(tp.A2, K, m1),
         IB_full=_period_integral(tp.B2, K, m1),
-        IA0=0.0,
-        IB0=0.0,
     )
-    sn, cn, dn, k, ur = jacobi(np.array([u0]), m1, K)
-    IA0, IB0 = partial._phase_integrals(ur, sn, cn, dn, k)
-    return replace(partial, IA0=float(IA0[0]), IB0=float(IB0[0])), tp.e
+    return branch, tp.e

@@ -3,7 +3,9 @@
 ``sn, cn, dn`` from the complementary parameter ``m1 = 1 - m`` (so orbits near the homoclinic
 one, ``m1 -> 0``, keep their accuracy), with the argument reduced to one period and reflected
 near its quarter points; ``K``, ``F`` and the reduced ``Pi`` in Carlson's forms. The argument
-``u`` is the elliptic time of the branches (dimensionless).
+``u`` is the elliptic time of the branches (dimensionless). The scalar integrals (``K``, ``F``)
+use :mod:`._carlson` (``math`` only: the formula path imports no scipy); the vectorised ``Pi``
+of the trajectories imports ``scipy.special`` when first called.
 """
 
 from __future__ import annotations
@@ -12,7 +14,8 @@ import math
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.special import ellipk, ellipkm1, elliprf, elliprj
+
+from swingspring_mj.theory._carlson import ellipk_m1, rf
 
 __all__ = ["ellipk_accurate", "elliptic_F", "jacobi", "pi_reduced", "sncndn"]
 
@@ -85,7 +88,8 @@ def ellipk_accurate(m: float, m1: float) -> float:
     """``K(m)`` from whichever of ``m``, ``m1 = 1 - m`` is accurate; ``inf`` at ``m = 1``."""
     if m1 <= 0.0:
         return math.inf
-    return float(ellipk(m)) if m <= 0.5 else float(ellipkm1(m1))
+    # the AGM takes sqrt(m1): from 1 - m where m is the accurate one (no loss: m <= 1/2)
+    return ellipk_m1(1.0 - m if m <= 0.5 else m1)
 
 
 def elliptic_F(s2: float, c2: float, m1: float) -> float:
@@ -96,7 +100,7 @@ def elliptic_F(s2: float, c2: float, m1: float) -> float:
     """
     if s2 <= 0.0:
         return 0.0
-    return math.sqrt(s2) * float(elliprf(c2, c2 + m1 * s2, 1.0))
+    return math.sqrt(s2) * rf(c2, c2 + m1 * s2, 1.0)
 
 
 def pi_reduced(ur: NDArray, sn: NDArray, cn: NDArray, dn: NDArray, n: float, r: float) -> NDArray:
@@ -107,5 +111,7 @@ def pi_reduced(ur: NDArray, sn: NDArray, cn: NDArray, dn: NDArray, n: float, r: 
     """
     if n == 0.0:
         return np.asarray(ur, dtype=float)
+    from scipy.special import elliprj  # vectorised; the trajectories only
+
     sn2 = sn * sn
     return ur + (n / 3.0) * sn2 * sn * elliprj(cn * cn, dn * dn, 1.0, cn * cn + r * sn2)
