@@ -41,6 +41,10 @@ CASES = {
     "swingspring info --spring-mass 0": (
         "from swingspring_mj.cli import main\nmain(['info', '--spring-mass', '0'])"
     ),
+    # the closed form as a formula: complete elliptic integrals with math only (issue 24.4)
+    "swingspring precession --engine closed-form": (
+        "from swingspring_mj.cli import main\nmain(['precession', '--engine', 'closed-form'])"
+    ),
     # --help of every command builds its parser only (its defaults from light modules)
     **{
         f"swingspring {name} --help": (
