@@ -3,12 +3,13 @@
     python benchmarks/bench_startup.py [--quick] [--repeat N] [--json FILE]
 
 Times, in fresh interpreters, ``swingspring --help``, ``swingspring info``,
-``swingspring simulate --help`` and ``python -c "import swingspring_mj"``, and prints the best
+``swingspring simulate --help``, ``swingspring precession --engine closed-form`` (the closed form
+as a formula, issue 24.4) and ``python -c "import swingspring_mj"``, and prints the best
 and the median wall time of ``--repeat`` runs each (best of N is the figure to compare: the
 others measure the machine's load). Each run starts the same way as the console script (``from
 swingspring_mj.cli import main``) in an empty temporary folder, so no file of the working folder
-shadows a module. It also lists which heavy libraries each command imported. The target is
-``--help`` and ``info`` under 0.4 s.
+shadows a module. It also lists which heavy libraries each command imported. The targets are
+``--help`` and ``info`` under 0.4 s and the closed-form formula under 0.3 s.
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ import tempfile
 import time
 
 TARGET_S = 0.4
+FORMULA = "swingspring precession --engine closed-form"
+FORMULA_TARGET_S = 0.3
 HEAVY = ("mujoco", "scipy", "matplotlib", "numba", "xarray")
 
 # what the console script runs, then the heavy modules it imported as stderr's last line
@@ -41,6 +44,7 @@ CASES: dict[str, list[str]] = {
     "swingspring --help": ["--help"],
     "swingspring info": ["info"],
     "swingspring simulate --help": ["simulate", "--help"],
+    FORMULA: ["precession", "--engine", "closed-form"],
 }
 IMPORT_CASE = 'python -c "import swingspring_mj"'
 
@@ -85,13 +89,17 @@ def main(argv: list[str] | None = None) -> int:
             results[case] = time_case(case, repeat, empty)
 
     width = max(len(c) for c in results)
-    print(f"start-up, fresh interpreters, best and median of {repeat} runs (target {TARGET_S} s)")
+    print(
+        f"start-up, fresh interpreters, best and median of {repeat} runs (target {TARGET_S} s; "
+        f"{FORMULA}: {FORMULA_TARGET_S} s)"
+    )
     print(f"{'command':<{width}}  {'best s':>7}  {'median s':>8}  heavy modules imported")
     for case, r in results.items():
         print(f"{case:<{width}}  {r['best_s']:7.3f}  {r['median_s']:8.3f}  {r['heavy_imports']}")
     if args.json:
         with open(args.json, "w") as fh:
-            json.dump({"target_s": TARGET_S, "cases": results}, fh, indent=2)
+            targets = {"target_s": TARGET_S, "formula_target_s": FORMULA_TARGET_S}
+            json.dump({**targets, "cases": results}, fh, indent=2)
     return 0
 
 
