@@ -10,10 +10,12 @@ from __future__ import annotations
 
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
 HEAVY = ("mujoco", "scipy")
+SWEEPS = Path(__file__).resolve().parents[1] / "sweeps"
 
 # run `code`, then print the top-level names of every imported module on the last line
 _PROBE = """\
@@ -44,6 +46,11 @@ CASES = {
     # the closed form as a formula: complete elliptic integrals with math only (issue 24.4)
     "swingspring precession --engine closed-form": (
         "from swingspring_mj.cli import main\nmain(['precession', '--engine', 'closed-form'])"
+    ),
+    # a sweep's parent parses and plans without the measurement (the workers import it)
+    "swingspring sweep FILE --check": (
+        "from swingspring_mj.cli import main\n"
+        f"main(['sweep', {str(SWEEPS / 'tuning.toml')!r}, '--check'])"
     ),
     # --help of every command builds its parser only (its defaults from light modules)
     **{

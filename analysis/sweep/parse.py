@@ -33,6 +33,7 @@ from swingspring_mj.analysis.sweep.spec import (
 )
 from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._state import PAPER_STATE
+from swingspring_mj.measure._run_length import RUN_CYCLES  # light: no scipy in the parent
 
 __all__ = ["load_sweep", "parse_sweep"]
 
@@ -286,7 +287,6 @@ def _check_point_mass_engines(f: SweepFile, engines: list[str], points: list[dic
 
 def _points(f: SweepFile, engines, base, axes, mode) -> tuple[list[dict[str, Any]], list[str]]:
     """Every point resolved, and a note on the points too short to measure."""
-    from swingspring_mj.measure._precession import RUN_CYCLES  # scipy: load on use
 
     names = list(axes)
     if mode == "list":

@@ -191,7 +191,7 @@ def resolve_point(
     axes: dict[str, Any],
 ) -> dict[str, Any]:
     """The point ``index`` (a :attr:`SweepSpec.points` entry) at the axis values ``coords``."""
-    from swingspring_mj.measure._measure import closed_form_prediction  # scipy: load on use
+    from swingspring_mj.theory._prediction import closed_form_prediction  # light: no scipy
 
     v = {**base, **coords}
     fail = _blamer(f, coords, axes)

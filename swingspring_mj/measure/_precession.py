@@ -111,6 +111,7 @@ from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.measure._conic import _check_positive, _validate_series, conic_fit
 from swingspring_mj.measure._ellipse import unwrap_azimuth
 from swingspring_mj.measure._result import deprecated_alias
+from swingspring_mj.measure._run_length import RUN_CYCLES
 
 __all__ = [
     "AMBIGUOUS_JUMP_DEG",
@@ -140,9 +141,6 @@ _REFINE_FRACTION = 0.05
 #: Fewest modulation cycles a run must span for its step to be reported: one step needs a whole
 #: cycle between two plateaus plus the rise to the first.
 MIN_CYCLES = 2
-#: Run length recommended per modulation cycle (and the shortest a sweep point should last): two
-#: cycles plus the plateau windows and the rise to the first maximum.
-RUN_CYCLES = 2.5
 #: Change of the azimuth between two consecutive accepted samples above which the sampling has
 #: not followed a burst, degrees. The azimuth is defined modulo 180 degrees, so a change ``d``
 #: and ``d -+ 180`` look alike and the unwrapping takes the nearer; near 90 degrees that is a
