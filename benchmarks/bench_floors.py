@@ -19,7 +19,10 @@ either time does:
 * ``sweep``: the CPU time of ``swingspring sweep --workers 1`` (one process, so every cost
   is counted: start-up, imports, parsing, measuring, writing) against the bare simulations of
   its points (target: overhead under 5 % at 9+ points); ``sweeps/tuning.toml`` (9 x 1000 s;
-  ``--quick``: 200 s, too short to measure the precession, so that part is left out).
+  ``--quick``: 200 s, too short to measure the precession, so that part is left out). Also
+  ``sweep_pool``: the same sweep with ``--workers 2`` (the forkserver pool), the CPU of its
+  whole process tree (Linux: this process a child subreaper, so the forkserver and its workers,
+  orphaned when the sweep exits, are reaped here and counted by ``RUSAGE_CHILDREN``).
 * coil figures (issue 24.1-2): taken from ``bench_real_spring.floor_figures()`` and
   ``bench_mujoco.floor_figures()`` when those functions exist (each returns
   ``{name: {"project_s": .., "floor_s": .., "ratio": .., "floor": "what"}}``); else listed as
@@ -214,9 +217,49 @@ def closed_form_command(quick: bool) -> dict:
 # --------------------------------------------------------------------------- sweep
 
 
+_PR_SET_CHILD_SUBREAPER = 36  # linux/prctl.h
+
+
+def _subreaper(on: bool) -> bool:
+    """Make this process the reaper of its orphaned descendants (Linux); False elsewhere."""
+    import ctypes
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.prctl(_PR_SET_CHILD_SUBREAPER, int(on), 0, 0, 0) == 0
+    except (OSError, AttributeError):
+        return False
+
+
+def _tree_cpu(cmd: list[str]) -> tuple[float, float, subprocess.CompletedProcess]:
+    """CPU (s) of ``cmd`` and of every process it started, its wall time (s) and its result.
+
+    A sweep's pool workers are children of the forkserver, which outlives the sweep by a
+    moment and is reaped by nobody the sweep waits for: as a subreaper this process inherits
+    it (and any worker it left) and waits for all of them before reading ``RUSAGE_CHILDREN``.
+    """
+    if not _subreaper(True):
+        raise RuntimeError("no child subreaper on this system: the pool's CPU is not counted")
+    try:
+        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+        w0 = time.perf_counter()
+        res = subprocess.run(cmd, capture_output=True, text=True)
+        wall = time.perf_counter() - w0
+        while True:  # the orphans: the forkserver, its workers, the resource tracker
+            try:
+                os.wait()
+            except ChildProcessError:
+                break
+        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    finally:
+        _subreaper(False)
+    return (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime), wall, res
+
+
 def sweep_overhead(quick: bool) -> dict:
     """CPU of ``swingspring sweep --workers 1`` (one process: every cost counted) against the
-    bare simulations of its points (``simulate`` of each engine, in this warm process)."""
+    bare simulations of its points (``simulate`` of each engine, in this warm process); and the
+    same sweep in a pool of 2 workers, the CPU of the whole process tree."""
     from swingspring_mj import InitialState, SpringParams, simulate
     from swingspring_mj.analysis.sweep.parse import load_sweep
 
@@ -227,14 +270,16 @@ def sweep_overhead(quick: bool) -> dict:
         cmd = [sys.executable, "-m", "swingspring_mj.cli", "sweep", str(toml), "--workers", "1"]
         cmd += ["--out", str(Path(tmp) / "sweep.nc"), "--quiet"]
         cmd += ["--duration", str(duration)] if duration else []
-        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
-        w0 = time.perf_counter()
-        res = subprocess.run(cmd, capture_output=True, text=True)
-        wall = time.perf_counter() - w0
-        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-    if res.returncode not in (0, 1):
-        raise RuntimeError(res.stderr.strip()[-300:])
-    total = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+        total, wall, res = _tree_cpu(cmd)
+        if res.returncode not in (0, 1):
+            raise RuntimeError(res.stderr.strip()[-300:])
+        pool_cmd = [*cmd, "--force"]
+        pool_cmd[pool_cmd.index("--workers") + 1] = "2"
+        try:
+            pool_total, pool_wall, pool_res = _tree_cpu(pool_cmd)
+            pool = None if pool_res.returncode in (0, 1) else pool_res.stderr.strip()[-200:]
+        except RuntimeError as exc:
+            pool, pool_total, pool_wall = str(exc), math.nan, math.nan
 
     def bare() -> None:
         with warnings.catch_warnings():
@@ -251,16 +296,32 @@ def sweep_overhead(quick: bool) -> dict:
 
     bare()  # warm: imports and caches are the sweep's overhead, not the floor's
     floor = _cpu_best(bare, 1)
-    return _entry(
-        total,
-        floor,
-        "the bare simulations of its points",
-        points=len(spec.points),
-        point_duration_s=spec.points[0]["duration"],
-        wall_s=wall,
-        overhead_percent=100.0 * (total - floor) / floor,
-        target_percent=5.0,
-    )
+    what = dict(points=len(spec.points), point_duration_s=spec.points[0]["duration"])
+    figures = {
+        "sweep": _entry(
+            total,
+            floor,
+            "the bare simulations of its points",
+            **what,
+            wall_s=wall,
+            overhead_percent=100.0 * (total - floor) / floor,
+            target_percent=5.0,
+        )
+    }
+    if pool is not None:
+        figures["sweep_pool"] = {"status": f"failed: {pool}"}
+    else:
+        figures["sweep_pool"] = _entry(
+            pool_total,
+            floor,
+            "the bare simulations of its points",
+            **what,
+            workers=2,
+            wall_s=pool_wall,
+            overhead_percent=100.0 * (pool_total - floor) / floor,
+            target_percent=5.0,
+        )
+    return figures
 
 
 # --------------------------------------------------------------------------- the coil helper's
@@ -309,6 +370,8 @@ def main(argv: list[str] | None = None) -> int:
                 )
             elif name == "coil":
                 figures.update(coil_figures(args.quick))
+            elif name == "sweep":
+                figures.update(sweep_overhead(args.quick))
             else:
                 figures[name] = PATHS[name](args.quick)
         except Exception as exc:  # one failing path must not hide the others

@@ -26,6 +26,7 @@ ROWS = [
     ("measure", "`measure` (windowed fits)", "s"),
     ("closed_form_command", "`precession --engine closed-form` (wall, start-up included)", "s"),
     ("sweep", "sweep `sweeps/tuning.toml --workers 1` (one process: every cost)", "s"),
+    ("sweep_pool", "sweep `sweeps/tuning.toml --workers 2` (CPU of the process tree)", "s"),
 ]
 
 
@@ -53,7 +54,7 @@ def _note(key: str, e: dict) -> str:
         )
     if key == "closed_form_command":
         return f"target {e['target_s']:g} s"
-    if key == "sweep":
+    if key in ("sweep", "sweep_pool"):
         return (
             f"{e['points']} points of {e.get('point_duration_s', math.nan):g} s, overhead "
             f"{e['overhead_percent']:+.1f} % (target < {e['target_percent']:g} %)"
