@@ -205,7 +205,7 @@ def _wall_best(cmd: list[str], repeat: int) -> float:
 
 
 def closed_form_command(quick: bool) -> dict:
-    repeat = 3 if quick else 7
+    repeat = 5 if quick else 9  # start-ups are cheap; the best of a few is the figure
     cli = [sys.executable, "-m", "swingspring_mj.cli", "precession", "--engine", "closed-form"]
     p = f = math.inf
     for _ in range(repeat):  # interleaved
