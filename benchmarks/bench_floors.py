@@ -266,20 +266,6 @@ def sweep_overhead(quick: bool) -> dict:
     toml = HERE.parent / "sweeps" / "tuning.toml"
     duration = 200.0 if quick else None
     spec = load_sweep(toml, duration=duration) if duration else load_sweep(toml)
-    with tempfile.TemporaryDirectory() as tmp:
-        cmd = [sys.executable, "-m", "swingspring_mj.cli", "sweep", str(toml), "--workers", "1"]
-        cmd += ["--out", str(Path(tmp) / "sweep.nc"), "--quiet"]
-        cmd += ["--duration", str(duration)] if duration else []
-        total, wall, res = _tree_cpu(cmd)
-        if res.returncode not in (0, 1):
-            raise RuntimeError(res.stderr.strip()[-300:])
-        pool_cmd = [*cmd, "--force"]
-        pool_cmd[pool_cmd.index("--workers") + 1] = "2"
-        try:
-            pool_total, pool_wall, pool_res = _tree_cpu(pool_cmd)
-            pool = None if pool_res.returncode in (0, 1) else pool_res.stderr.strip()[-200:]
-        except RuntimeError as exc:
-            pool, pool_total, pool_wall = str(exc), math.nan, math.nan
 
     def bare() -> None:
         with warnings.catch_warnings():
@@ -296,6 +282,23 @@ def sweep_overhead(quick: bool) -> dict:
 
     bare()  # warm: imports and caches are the sweep's overhead, not the floor's
     floor = _cpu_best(bare, 1)
+
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-m", "swingspring_mj.cli", "sweep", str(toml), "--workers", "1"]
+        cmd += ["--out", str(Path(tmp) / "sweep.nc"), "--quiet"]
+        cmd += ["--duration", str(duration)] if duration else []
+        total, wall, res = _tree_cpu(cmd)
+        if res.returncode not in (0, 1):
+            raise RuntimeError(res.stderr.strip()[-300:])
+        pool_cmd = [*cmd, "--force"]
+        pool_cmd[pool_cmd.index("--workers") + 1] = "2"
+        try:
+            pool_total, pool_wall, pool_res = _tree_cpu(pool_cmd)
+            pool = None if pool_res.returncode in (0, 1) else pool_res.stderr.strip()[-200:]
+        except RuntimeError as exc:
+            pool, pool_total, pool_wall = str(exc), math.nan, math.nan
+
+    floor = min(floor, _cpu_best(bare, 1))  # the best of one pass before, one after
     what = dict(points=len(spec.points), point_duration_s=spec.points[0]["duration"])
     figures = {
         "sweep": _entry(
