@@ -403,7 +403,7 @@ class FrameSink(Protocol):
 class _Mp4Encoder:
     """H.264 through imageio-ffmpeg's bundled ffmpeg (frames piped, encoded in parallel)."""
 
-    def __init__(self, path: Path, width: int, height: int, fps: float) -> None:
+    def __init__(self, path: Path, width: int, height: int, fps: float, crf: int = 20) -> None:
         import imageio_ffmpeg
 
         self._size = (width, height)
@@ -417,7 +417,7 @@ class _Mp4Encoder:
             quality=None,
             macro_block_size=1,  # sizes are checked even; never let ffmpeg rescale
             ffmpeg_log_level="error",
-            output_params=["-crf", "20", "-preset", "medium", "-movflags", "+faststart"],
+            output_params=["-crf", str(int(crf)), "-preset", "medium", "-movflags", "+faststart"],
         )
         self._gen.send(None)
         self._folder = path.parent
@@ -579,6 +579,7 @@ def open_video_writer(
     fps: float,
     *,
     palette_frames: Callable[[], Sequence[NDArray[np.uint8]]] | None = None,
+    crf: int = 20,
 ) -> Iterator[FrameSink]:
     """Encode frames into ``request.path`` atomically; yields an object with ``write(frame)``.
 
@@ -595,13 +596,15 @@ def open_video_writer(
     palette_frames : callable, optional
         GIF only: returns a few representative frames to build the global palette from
         (called once, before the first frame is encoded); default the first frame.
+    crf : int
+        MP4 only: x264's constant rate factor, 0 (best) .. 51 (worst); 20 by default.
     """
     with contextlib.ExitStack() as stack:
         encoder: _Mp4Encoder | _GifEncoder
         if request.ext == ".mp4":
             # ffmpeg writes to a file name and picks the container by its extension
             tmp = stack.enter_context(atomic_path(request.path, keep_suffix=True))
-            encoder = _Mp4Encoder(tmp, request.width, request.height, fps)
+            encoder = _Mp4Encoder(tmp, request.width, request.height, fps, crf)
         else:
             fh = stack.enter_context(atomic_output(request.path, "wb"))
             frames = palette_frames() if palette_frames is not None else None
