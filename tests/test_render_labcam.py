@@ -168,6 +168,20 @@ def test_motion_blur_smears_along_the_motion(gl, swing):
     np.testing.assert_allclose(bob_centroid(img1)[:2], cam.project(centre), atol=0.5)
 
 
+def test_the_blurred_square_matches_the_full_picture(gl, swing):
+    """Blur renders only a square around the bob through an off-axis frustum: its pixels are
+    the full picture's, so the seam is invisible."""
+    cam = lc.lab_camera(PAPER_PARAMS, width=W, height=H, preset="oblique")
+    with lc.LabRenderer(swing, cam, quality="medium") as r:
+        centre = r.pose(0.7)
+        full = r.views.draw()
+        u0, v0, size = r.blur_box(centre[None, :])
+        assert size < H // 2 and 0 <= u0 <= W - size and 0 <= v0 <= H - size
+        crop = r.views.draw(crop=(u0, v0, size))
+    diff = np.abs(crop.astype(int) - full[v0 : v0 + size, u0 : u0 + size])
+    assert diff.max() <= 2
+
+
 def test_exposure_averages_in_linear_light_and_the_noise_is_seeded():
     black = np.zeros((4, 4, 3), np.uint8)
     white = np.full((4, 4, 3), 255, np.uint8)

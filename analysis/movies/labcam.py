@@ -189,25 +189,41 @@ def _to_display(linear: NDArray[np.float32]) -> NDArray[np.float32]:
     return 255.0 * np.power(np.clip(linear, 0.0, 1.0), 1.0 / _GAMMA, dtype=np.float32)
 
 
+def average_linear(subframes: list[NDArray[np.uint8]]) -> NDArray[np.float32]:
+    """The mean of uint8 images (shape (h, w, 3)) in linear light (0..1), float32."""
+    linear = _TO_LINEAR[subframes[0]].copy()
+    for img in subframes[1:]:
+        linear += _TO_LINEAR[img]
+    if len(subframes) > 1:
+        linear /= len(subframes)
+    return linear
+
+
+def develop(
+    display: NDArray[np.float32] | NDArray[np.uint8], exposure: Exposure, index: int
+) -> NDArray[np.uint8]:
+    """Display values (0..255, float32 or uint8, shape (h, w, 3)) -> uint8 with the sensor
+    noise of frame ``index``: shot noise in linear light, then the read noise, rounded once."""
+    rng = np.random.default_rng((exposure.seed, index))
+    if exposure.full_well > 0.0:
+        linear = np.power(np.asarray(display, np.float32) / 255.0, _GAMMA, dtype=np.float32)
+        linear = rng.poisson(linear * exposure.full_well).astype(np.float32) / exposure.full_well
+        display = _to_display(linear)
+    if exposure.noise > 0.0:
+        noise = rng.standard_normal(size=display.shape, dtype=np.float32)
+        noise *= exposure.noise
+        display = noise + display
+    if display.dtype == np.uint8:
+        return display
+    return np.clip(np.rint(display), 0, 255).astype(np.uint8)
+
+
 def expose(subframes: list[NDArray[np.uint8]], exposure: Exposure, index: int) -> NDArray[np.uint8]:
     """Average the sharp ``subframes`` (uint8, shape (h, w, 3)) in linear light and add the
     sensor noise of frame ``index``; returns uint8 of the same shape."""
-    if len(subframes) == 1 and exposure.noise == 0.0 and exposure.full_well == 0.0:
-        return subframes[0]
     if len(subframes) == 1:
-        linear = _TO_LINEAR[subframes[0]]
-    else:
-        linear = np.zeros(subframes[0].shape, dtype=np.float32)
-        for img in subframes:
-            linear += _TO_LINEAR[img]
-        linear /= len(subframes)
-    rng = np.random.default_rng((exposure.seed, index))
-    if exposure.full_well > 0.0:
-        linear = rng.poisson(linear * exposure.full_well).astype(np.float32) / exposure.full_well
-    display = _to_display(linear)
-    if exposure.noise > 0.0:
-        display += rng.normal(0.0, exposure.noise, size=display.shape).astype(np.float32)
-    return np.clip(np.rint(display), 0, 255).astype(np.uint8)
+        return develop(subframes[0], exposure, index)
+    return develop(_to_display(average_linear(subframes)), exposure, index)
 
 
 # ----------------------------------------------------------------------------- the scene
@@ -307,6 +323,8 @@ class LabViews(ViewRenderer):
         self._free = mujoco.MjvCamera()
         self._free.type = mujoco.mjtCamera.mjCAMERA_FREE
         self.option = mujoco.MjvOption()
+        self.scale = scale
+        self._crop: tuple[int, Any] | None = None
         l = float(scene.equilibrium[2])
         self.near, self.far = 0.01 * l, 15.0 * l
 
@@ -314,24 +332,43 @@ class LabViews(ViewRenderer):
         """Use another pose (same size)."""
         self.camera = camera
 
-    def draw(self, extra=None) -> NDArray[np.uint8]:
+    def draw(self, extra=None, crop: tuple[int, int, int] | None = None) -> NDArray[np.uint8]:
         """The lab camera's view of the posed scene, uint8, shape ``(h, w, 3)``; ``extra(scn)``
-        adds geoms after ``update_scene``."""
+        adds geoms after ``update_scene``.
+
+        ``crop = (u0, v0, size)``: only the ``size x size`` pixels from column ``u0``, row
+        ``v0`` (an off-axis frustum through exactly those pixels' edges, so they match the
+        full picture's), shape ``(size, size, 3)``.
+        """
         mj, scene, cam = self._mj, self.scene, self.camera
-        r = self._renderer
+        if crop is None:
+            r = self._renderer
+        else:
+            r = self._crop_renderer(crop[2])
         r.update_scene(self.data, self._free, self.option)
         scn = r.scene
-        half_h = self.near * math.tan(math.radians(cam.fov_deg) / 2.0)
+        near = self.near
+        if crop is None:
+            half_h = near * math.tan(math.radians(cam.fov_deg) / 2.0)
+            centre, half_w, bottom, top = 0.0, 0.0, -half_h, half_h
+        else:  # the crop's pixel edges on the near plane (pixel i spans i - 0.5 .. i + 0.5)
+            s = self.scale
+            u0, v0, size = crop
+            fx, fy = cam.fx * s, cam.fy * s
+            cx, cy = (cam.width * s - 1) / 2.0, (cam.height * s - 1) / 2.0
+            left, right = (u0 - 0.5 - cx) / fx * near, (u0 + size - 0.5 - cx) / fx * near
+            top, bottom = -(v0 - 0.5 - cy) / fy * near, -(v0 + size - 0.5 - cy) / fy * near
+            centre, half_w = 0.5 * (left + right), 0.5 * (right - left)
         for view in range(2):  # mono rendering averages the two eyes: the same pose for both
             gl = scn.camera[view]
             gl.pos[:] = cam.position
             gl.forward[:] = cam.forward
             gl.up[:] = cam.up
-            gl.frustum_center = 0.0
-            gl.frustum_width = 0.0  # 0: the half width follows the viewport's aspect ratio
-            gl.frustum_bottom = -half_h
-            gl.frustum_top = half_h
-            gl.frustum_near = self.near
+            gl.frustum_center = centre
+            gl.frustum_width = half_w  # 0: the half width follows the viewport's aspect ratio
+            gl.frustum_bottom = bottom
+            gl.frustum_top = top
+            gl.frustum_near = near
             gl.frustum_far = self.far
             gl.orthographic = 0
         if scene.options is not None:
@@ -342,6 +379,28 @@ class LabViews(ViewRenderer):
         scn.flags[mj.mjtRndFlag.mjRND_REFLECTION] = False
         return r.render()
 
+    @property
+    def crop_size(self) -> int:
+        """Side of the crop renderer's square, px (0 before the first crop)."""
+        return 0 if self._crop is None else self._crop[0]
+
+    def _crop_renderer(self, size: int):
+        import mujoco
+
+        if self._crop is None or self._crop[0] != size:
+            if self._crop is not None:
+                self._crop[1].close()
+            # the context's offscreen buffer is as large as the model says: a full-size buffer
+            # costs a full-size clear and read per crop, so size it for the crop
+            vis = self.scene.model.vis.global_
+            full = (vis.offwidth, vis.offheight)
+            vis.offwidth, vis.offheight = size, size
+            try:
+                self._crop = (size, mujoco.Renderer(self.scene.model, size, size, max_geom=4000))
+            finally:
+                vis.offwidth, vis.offheight = full
+        return self._crop[1]
+
     def bob_position(self) -> NDArray[np.float64]:
         """World position of the bob's centre as posed, m."""
         return np.array(self.data.geom_xpos[self.scene.bob_geom], dtype=float)
@@ -349,6 +408,8 @@ class LabViews(ViewRenderer):
     def close(self) -> None:
         with contextlib.suppress(Exception):
             self._renderer.close()
+            if self._crop is not None:
+                self._crop[1].close()
         super().close()
 
 
@@ -447,16 +508,59 @@ class LabRenderer:
         return self.views.draw()
 
     def frame(self, t: float, index: int = 0) -> tuple[NDArray[np.uint8], NDArray[np.float64]]:
-        """Frame ``index`` exposed around ``t`` (s): ``(image, bob centre at t in world m)``."""
+        """Frame ``index`` exposed around ``t`` (s): ``(image, bob centre at t in world m)``.
+
+        With an exposure, only a square around the bob's path during it (the bob, its
+        neighbourhood, :meth:`blur_box`) is rendered ``subframes`` times and averaged; the rest
+        of the picture is the sharp render at ``t``. The spring and the bob's shadow are thus
+        blurred only near the bob (they move far less than it elsewhere); a path too long
+        for a square of half the picture's height blurs the whole picture.
+        """
         ex = self.exposure
         e, n = ex.exposure_s, ex.subframes
-        if e > 0.0 and n > 1:
-            times = t + e * ((np.arange(n) + 0.5) / n - 0.5)
+        if not (e > 0.0 and n > 1):
+            img = self.sharp(t)
+            return develop(img, ex, index), self.views.bob_position()
+        times = t + e * ((np.arange(n) + 0.5) / n - 0.5)
+        path = np.array([self.pose(tk) for tk in times])
+        truth = self.pose(t)
+        box = self.blur_box(np.vstack([path, truth]))
+        if box is None:
             subs = [self.sharp(tk) for tk in times]
-        else:
-            subs = [self.sharp(t)]
-        truth = self.pose(t) if (e > 0.0 and n > 1) else self.views.bob_position()
-        return expose(subs, ex, index), truth
+            self.pose(t)
+            return expose(subs, ex, index), truth
+        u0, v0, size = box
+        display = self.views.draw().astype(np.float32)
+        crops = []
+        for tk in times:
+            self.pose(tk)
+            crops.append(self.views.draw(crop=box))
+        self.pose(t)
+        display[v0 : v0 + size, u0 : u0 + size] = _to_display(average_linear(crops))
+        return develop(display, ex, index), truth
+
+    def blur_box(self, centres: NDArray[np.float64]) -> tuple[int, int, int] | None:
+        """The square ``(u0, v0, size)`` px that holds the bob at all ``centres`` (world m)
+        with a margin, inside the picture; None when it would be over half the picture's
+        height (then the whole picture is blurred)."""
+        cam = self.camera
+        uv = cam.project(centres)
+        if not np.all(np.isfinite(uv)):
+            return None
+        dist = np.linalg.norm(centres - cam.position, axis=1)
+        # the sphere's outline (up to 1/cos of the off-axis angle wider) plus shading margin
+        r_px = float(np.max(self.scene.bob_radius * cam.fy / dist)) * 1.3 + 6.0
+        lo, hi = uv.min(axis=0) - r_px, uv.max(axis=0) + r_px
+        size = math.ceil(float(np.max(hi - lo)))
+        size += (-size) % 16
+        if size > cam.height // 2:
+            return None
+        # the largest square so far: one renderer (a new one only when the path grows)
+        size = max(size, self.views.crop_size)
+        mid = 0.5 * (lo + hi)
+        u0 = int(np.clip(round(mid[0] - size / 2), 0, cam.width - size))
+        v0 = int(np.clip(round(mid[1] - size / 2), 0, cam.height - size))
+        return u0, v0, size
 
     def drawn_positions(self, times: NDArray[np.float64]) -> NDArray[np.float64]:
         """Approximate drawn bob centres at ``times`` (world m, shape (n, 3)) for the checks
