@@ -1,7 +1,9 @@
 """Movie benchmarks (issue 6): frames per second of ``render`` and ``swing-plane``.
 
-Run: ``python benchmarks/bench_render.py [--quick] [--frames N] [--json FILE]``. Prints a table.
-Figures, not asserts: timings belong here, never in tests.
+Run: ``python benchmarks/bench_render.py [--quick] [--frames N] [--json FILE] [--labcam]``.
+Prints a table. Figures, not asserts: timings belong here, never in tests. ``--labcam`` times
+only the lab camera (``render --camera``, issue 21) at 960x720: sharp, with a 1/60 s exposure
+of 8 sub-frames and 2 grey levels of noise, and the H.264 encoding of such a movie.
 
 For each configuration it times a stretch of frames drawn from the paper's 1000 s MuJoCo run
 (the simulation itself is timed separately) and encoded to a real file, and estimates the wall
@@ -83,6 +85,51 @@ def time_cli(command: str) -> float:
     return wall
 
 
+LAB_WIDTH, LAB_HEIGHT = 960, 720
+
+
+def lab_rows(row, n: int, repeat: int) -> None:
+    """The lab camera's figures (960x720, a 5 cm swing of 5 s): drawing only, and one movie
+    encoded (MP4, CRF 20), per frame."""
+    from swingspring_mj.analysis.movies import labcam
+
+    state = ss.InitialState(pos=(0.05, 0.0, 0.02), vel=(0.0, 0.1, 0.0))
+    traj = ss.simulate("exact", state, duration=5.0)
+    times = np.arange(n) / 30.0
+    cases = [
+        ("floor", "low", 0.0),
+        ("floor", "medium", 0.0),
+        ("floor", "low", 1 / 60),
+        ("floor", "medium", 1 / 60),
+        ("oblique", "medium", 0.0),
+        ("oblique", "medium", 1 / 60),
+    ]
+    print(f"{'case (960x720, lab camera)':40s} {'ms/frame':>8s} {'frames/s':>8s}")
+    for preset, quality, exposure in cases:
+        cam = labcam.lab_camera(traj.params, width=LAB_WIDTH, height=LAB_HEIGHT, preset=preset)
+        ex = labcam.check_exposure(30.0, exposure=exposure, noise=2.0 if exposure else 0.0)
+
+        def make(cam=cam, ex=ex, quality=quality):
+            return labcam.LabRenderer(traj, cam, ex, quality=quality)
+
+        with make() as r:
+            r.frame(0.0, 0)  # warm up
+            per = _best(lambda r=r: [r.frame(float(t), k) for k, t in enumerate(times)], repeat)
+        blur = f", blur 1/{1 / exposure:.0f} s x8 + noise" if exposure else ", sharp"
+        row(f"--camera {preset} --quality {quality}{blur}", per / n, est=False)
+    cam = labcam.lab_camera(traj.params, width=LAB_WIDTH, height=LAB_HEIGHT, preset="floor")
+    ex = labcam.check_exposure(30.0, exposure=1 / 60, noise=2.0)
+    timing = _video.MovieTiming(duration=(n - 1) / 30.0, fps=30.0, speed=1.0, n_frames=n)
+    with tempfile.TemporaryDirectory() as tmp:
+        req = _video.check_movie_request(
+            os.path.join(tmp, "lab.mp4"), width=LAB_WIDTH, height=LAB_HEIGHT, force=True
+        )
+        t0 = time.perf_counter()
+        labcam.render_lab_movie(traj, req, timing, cam, ex, quality="low", progress=False)
+        per = (time.perf_counter() - t0) / n
+    row(f"floor low blur + MP4 + truth, {n} fr", per, est=False)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer frames, one repeat")
@@ -94,12 +141,31 @@ def main(argv=None) -> int:
         help="also run the real commands for the 60 s target movie end to end (minutes)",
     )
     ap.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    ap.add_argument("--labcam", action="store_true", help="only the lab camera's figures")
     args = ap.parse_args(argv)
     n = args.frames or (20 if args.quick else 60)
     n_movie = 60 if args.quick else 300
     repeat = args.repeat or (1 if args.quick else 2)
 
     backend = _render.ensure_rendering()
+    rows = []
+
+    def row(name, per_frame_s, est=True):
+        fps = 1.0 / per_frame_s
+        entry = {"case": name, "ms_per_frame": 1e3 * per_frame_s, "fps": fps}
+        if est:
+            entry["est_s"] = sim_s + TARGET_FRAMES * per_frame_s
+        rows.append(entry)
+        tail = f" {entry['est_s']:10.0f}" if est else ""
+        print(f"{name:40s} {1e3 * per_frame_s:8.1f} {fps:8.1f}{tail}")
+
+    if args.labcam:
+        print(f"MUJOCO_GL={backend}, {os.cpu_count()} cores, load {os.getloadavg()[0]:.1f}")
+        lab_rows(row, 10 if args.quick else 30, repeat)
+        if args.json:
+            with open(args.json, "w") as fh:
+                json.dump({"backend": backend, "rows": rows}, fh, indent=2)
+        return 0
     t0 = time.perf_counter()
     traj = ss.simulate("mujoco", duration=1000.0)
     sim_s = time.perf_counter() - t0
@@ -107,13 +173,6 @@ def main(argv=None) -> int:
     print(f"MUJOCO_GL={backend}, {os.cpu_count()} cores, load {os.getloadavg()[0]:.1f}")
     print(f"1000 s mujoco run: {sim_s:.1f} s; {n} frames per timing, best of {repeat}")
     print()
-    rows = []
-
-    def row(name, per_frame_s):
-        fps = 1.0 / per_frame_s
-        est = sim_s + TARGET_FRAMES * per_frame_s
-        rows.append({"case": name, "ms_per_frame": 1e3 * per_frame_s, "fps": fps, "est_s": est})
-        print(f"{name:40s} {1e3 * per_frame_s:8.1f} {fps:8.1f} {est:10.0f}")
 
     print(f"{'case (640x360)':40s} {'ms/frame':>8s} {'frames/s':>8s} {'60 s movie':>10s}")
     for view in ("both", "side", "top"):
@@ -143,6 +202,8 @@ def main(argv=None) -> int:
         f"'60 s movie' = the 1000 s simulation ({sim_s:.0f} s) + {TARGET_FRAMES} frames (60 s at "
         "30 fps) at that rate, in s; target < 180 s"
     )
+    print()
+    lab_rows(row, 10 if args.quick else 30, repeat)
     full = {}
     if args.full:
         print()

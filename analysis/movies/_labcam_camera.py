@@ -237,7 +237,7 @@ class LabCamera:
         self, *, board: tuple[int, int] | None = None, square_m: float = 0.0, images_used: int = 0
     ) -> dict[str, Any]:
         """The true intrinsics in the layout ``swingspring calibrate`` writes (no distortion,
-        zero reprojection error)."""
+        zero reprojection error; without a board: ``board [0, 0]``, ``square_m`` 0)."""
         return {
             "format": "swingspring-camera-calibration",
             "version": 1,
@@ -246,7 +246,7 @@ class LabCamera:
             "dist_coeffs": [0.0, 0.0, 0.0, 0.0, 0.0],
             "rms_reprojection_px": 0.0,
             "images_used": int(images_used),
-            "board": list(board) if board is not None else None,
+            "board": list(board) if board is not None else [0, 0],
             "square_m": float(square_m),
         }
 
