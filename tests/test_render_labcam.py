@@ -359,6 +359,7 @@ BAD = [
     (("--camera", "floor", "--exposure", "-1"), "must be zero (sharp) or positive"),
     (("--camera", "floor", "--subframes", "0", "--exposure", "0.01"), "from 1 to 64"),
     (("--camera", "floor", "--speed", "5"), "records in real time"),
+    (("--camera", "floor", "--duration", "400"), "12,001 frames, more than 10,000"),
     (("--camera", "floor", "--crf", "60"), "0 (best) to 51"),
     (("--camera", "floor", "--noise", "-2"), "read noise = -2.0"),
     (("--fov", "40"), "describe a lab camera: add --camera"),

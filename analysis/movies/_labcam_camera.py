@@ -149,6 +149,13 @@ class LabCamera:
         return -self.rotation @ self.position
 
     @property
+    def rvec(self) -> NDArray[np.float64]:
+        """``R`` as a rotation vector (axis times angle, rad; OpenCV's ``rvec``), shape (3,)."""
+        from scipy.spatial.transform import Rotation
+
+        return Rotation.from_matrix(self.rotation).as_rotvec()
+
+    @property
     def forward(self) -> NDArray[np.float64]:
         return self.rotation[2]
 
@@ -218,6 +225,7 @@ class LabCamera:
             "position_m": self.position.tolist(),
             "look_at_m": self.look_at.tolist(),
             "rotation_world_to_camera": self.rotation.tolist(),
+            "rvec": self.rvec.tolist(),
             "translation_m": self.translation.tolist(),
             "forward": self.forward.tolist(),
             "up": self.up.tolist(),

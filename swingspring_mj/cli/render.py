@@ -5,6 +5,8 @@ calibration image set."""
 from __future__ import annotations
 
 import argparse
+import math
+from pathlib import Path
 
 from swingspring_mj.analysis.movies.render import (
     QUALITIES,
@@ -178,6 +180,17 @@ def _run_lab_movie(args: argparse.Namespace) -> int:
             parameter="speed",
         )
     args.speed = 1.0
+    from swingspring_mj.analysis.movies._video import DEFAULT_FPS, MAX_FRAMES
+
+    fps = args.fps if args.fps is not None else DEFAULT_FPS.get(Path(args.out).suffix.lower(), 30.0)
+    frames = math.floor(args.duration * fps * (1.0 + 1e-12)) + 1 if fps > 0 else 0
+    if frames > MAX_FRAMES and not args.force and math.isfinite(args.duration):
+        raise InputError(
+            f"a lab camera records in real time: {args.duration:g} s at {fps:g} frames/s makes "
+            f"{frames:,} frames, more than {MAX_FRAMES:,}; shorten the duration to "
+            f"{(MAX_FRAMES - 1) / fps:.0f} s or less, or allow that many frames (force)",
+            parameter="duration",
+        )
     request, timing = checked_movie(args)
     crf = _check_crf(args.crf, request.ext)
     exposure = _exposure(args, timing.fps)
