@@ -1,0 +1,160 @@
+"""End to end: videos rendered by ``swingspring render --camera`` tracked by ``swingspring
+track``, and rendered chessboards calibrated by ``swingspring calibrate``, against the truth the
+renderer wrote beside them.
+
+The tracked path is compared with the truth *as a camera can know it*: the ray through the
+bob's projected centre ``(u, v)`` met with the horizontal plane through the rest position
+(the inverse of the truth's plane homography). The bob's bounce moves it off that plane, and
+the camera cannot tell (a floor camera 0.38 m below sees a 2.4 cm rise as a 6 % larger swing);
+that is the method's error, not the tracker's, and is measured separately.
+
+Skipped without OpenCV (the ``track`` extra), imageio-ffmpeg or an OpenGL backend.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+
+from swingspring_mj import SwingSpringError, cli
+from swingspring_mj.analysis.movies import render as _render
+
+pytest.importorskip("cv2")
+pytest.importorskip("imageio_ffmpeg")
+pytest.importorskip("swingspring_mj.video")
+
+# the lab spring of analysis/make_tracked_sample.py: l = 0.4 m, bounce 1 % above twice the
+# swing, 1.2 cm out and 2.4 cm up, pushed sideways
+SPRING = ("--mass", "0.2", "--length", "0.4", "--gravity", "9.81", "--stiffness", "20.014362",
+          "--ic", "0.012", "0", "0.024", "0", "0.01545", "0", "--engine", "exact")  # fmt: skip
+
+
+def run(capsys, *argv):
+    code = cli.main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.fixture(scope="module")
+def gl():
+    try:
+        return _render.ensure_rendering()
+    except SwingSpringError as err:
+        pytest.skip(str(err))
+
+
+def table(path):
+    with open(path) as fh:
+        rows = list(csv.DictReader(line for line in fh if not line.startswith("#")))
+    return {k: np.array([float(r[k]) for r in rows]) for k in rows[0]}
+
+
+def in_plane(meta, u, v):
+    """World x, y (m) where the rays through pixels ``u, v`` meet the truth's rest plane."""
+    h = np.linalg.inv(np.array(meta["plane"]["homography_world_xy_to_px"]))
+    q = h @ np.vstack([u, v, np.ones_like(u)])
+    return (q[:2] / q[2]).T
+
+
+def render_and_track(tmp_path, capsys, preset, seconds, track_opts, *extra):
+    clip = tmp_path / f"{preset}.mp4"
+    code, _, err = run(capsys, "render", "--camera", preset, *SPRING, "--duration", seconds,
+                       "--width", "320", "--height", "240", "--quality", "low",
+                       "--exposure", "0.0167", "--noise", "2", "--crf", "23", "--out", clip,
+                       *extra)  # fmt: skip
+    assert code == 0, err
+    meta = json.loads((tmp_path / f"{preset}.truth.json").read_text())
+    truth = table(tmp_path / f"{preset}.truth.csv")
+    out = tmp_path / f"{preset}.csv"
+    code, text, err = run(capsys, "track", clip, "--out", out, "--json", *track_opts(meta))
+    assert code == 0, err
+    summary = json.loads(text)["track"]
+    return meta, truth, table(out), summary
+
+
+def matched(truth, tracked):
+    """The truth's rows at the tracked frames' times."""
+    idx = np.searchsorted(truth["t"], tracked["t"] - 1e-4)
+    assert np.allclose(truth["t"][idx], tracked["t"], atol=1e-3)
+    return {k: v[idx] for k, v in truth.items()}
+
+
+def test_floor_camera_tracked_with_scale_and_view_up(tmp_path, capsys, gl):
+    """The floor camera tracked with ``--scale (d / f) --view up``: every frame found, the
+    sense of the swing kept, the path within 0.25 mm (0.17 px at 1.5 mm/px) of the truth in
+    the rest plane. ``--view up`` reads the mirror image as seen from above *turned by 180
+    deg* (x along -u, y along +v for this camera, whose image up is world +y): a rotation, so
+    angles differ by a constant and the sense and the precession are the truth's."""
+
+    def opts(meta):
+        d = meta["rest_position_m"][2] - meta["camera"]["position_m"][2]
+        return ["--scale", f"{d / meta['camera']['fy']:.10g}", "--view", "up"]
+
+    meta, truth, got, summary = render_and_track(tmp_path, capsys, "floor", "4", opts)
+    assert summary["frames_found"] == summary["frames_read"] == truth["t"].size
+    ref = matched(truth, got)
+    want = in_plane(meta, ref["u"], ref["v"])
+    have = np.column_stack([got["x"], got["y"]])
+    # the linear map from the truth to the tracked path: a half turn, scale 1
+    a, *_ = np.linalg.lstsq(want - want.mean(0), have - have.mean(0), rcond=None)
+    np.testing.assert_allclose(a, -np.eye(2), atol=0.01)
+    err = have + want
+    assert np.sqrt(np.mean(np.sum(err**2, axis=1))) < 0.25e-3
+    # the detected centres against the truth's pixels: the tracker's own accuracy
+    duv = np.hypot(got["u"] - ref["u"], got["v"] - ref["v"])
+    assert np.max(duv) < 0.3
+    # what the bounce does to a vertical camera: the true x, y differ from the rest-plane
+    # reading by the rise over the distance (here up to 2.4 cm / 0.36 m of the swing)
+    true_xy = np.column_stack([ref["x"], ref["y"]])
+    d = meta["rest_position_m"][2] - meta["camera"]["position_m"][2]
+    dz = ref["z"] - meta["rest_position_m"][2]
+    np.testing.assert_allclose(want * (d + dz)[:, None] / d, true_xy, atol=1e-6)
+
+
+def test_oblique_camera_tracked_with_its_plane_points(tmp_path, capsys, gl):
+    """The oblique camera with the nine plane points written beside it (clicked with 0.5 px
+    error): the homography's reprojection error about the clicking error; the tracked path
+    a constant ~1 mm from the truth in the rest plane (the spring covers part of the bob's
+    upper half, which pulls the colour centroid down the picture) and within 0.3 mm of it
+    otherwise."""
+
+    def opts(meta):
+        return ["--plane-points", str(tmp_path / "oblique.plane.csv")]
+
+    meta, truth, got, summary = render_and_track(
+        tmp_path, capsys, "oblique", "4", opts, "--plane-noise", "0.5", "--seed", "2"
+    )
+    assert summary["frames_found"] == summary["frames_read"] == truth["t"].size
+    ref = matched(truth, got)
+    want = in_plane(meta, ref["u"], ref["v"])
+    err = np.column_stack([got["x"], got["y"]]) - want
+    bias = err.mean(axis=0)
+    assert np.hypot(*bias) < 2e-3
+    assert np.sqrt(np.mean(np.sum((err - bias) ** 2, axis=1))) < 0.3e-3
+
+
+def test_calibrate_recovers_the_rendered_intrinsics(tmp_path, capsys, gl):
+    """Twelve 640x480 images of a 9x6 board: ``calibrate`` (OpenCV, five distortion
+    coefficients fitted) recovers fx, fy within 0.5 % and cx, cy within 2 px of the truth
+    (the corners are found to ~0.1 px; the distortion terms trade with the focal length and
+    the centre, which is what a real calibration's spread is too)."""
+    out_dir = tmp_path / "calib"
+    code, _, err = run(capsys, "render", "--camera", "floor", "--width", "640", "--height",
+                       "480", "--chessboard", "9x6", "--square", "0.025", "--poses", "12",
+                       "--out-dir", out_dir)  # fmt: skip
+    assert code == 0, err
+    calib = tmp_path / "calib.json"
+    images = sorted(out_dir.glob("board_*.png"))
+    code, _, err = run(capsys, "calibrate", *images, "--board", "9x6", "--square", "0.025",
+                       "--out", calib)  # fmt: skip
+    assert code == 0, err
+    truth = json.loads((out_dir / "camera_truth.json").read_text())
+    got = json.loads(calib.read_text())
+    assert set(truth) <= set(got) and got["image_size"] == truth["image_size"]
+    kt, kg = np.array(truth["camera_matrix"]), np.array(got["camera_matrix"])
+    np.testing.assert_allclose([kg[0, 0], kg[1, 1]], [kt[0, 0], kt[1, 1]], rtol=5e-3)
+    np.testing.assert_allclose([kg[0, 2], kg[1, 2]], [kt[0, 2], kt[1, 2]], atol=2.0)
+    assert got["images_used"] == 12 and got["rms_reprojection_px"] < 0.25
