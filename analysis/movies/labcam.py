@@ -542,7 +542,7 @@ class LabRenderer:
     def blur_box(self, centres: NDArray[np.float64]) -> tuple[int, int, int] | None:
         """The square ``(u0, v0, size)`` px that holds the bob at all ``centres`` (world m)
         with a margin, inside the picture; None when it would be over half the picture's
-        height (then the whole picture is blurred)."""
+        shorter side (then the whole picture is blurred)."""
         cam = self.camera
         uv = cam.project(centres)
         if not np.all(np.isfinite(uv)):
@@ -553,7 +553,7 @@ class LabRenderer:
         lo, hi = uv.min(axis=0) - r_px, uv.max(axis=0) + r_px
         size = math.ceil(float(np.max(hi - lo)))
         size += (-size) % 16
-        if size > cam.height // 2:
+        if size > min(cam.width, cam.height) // 2:
             return None
         # the largest square so far: one renderer (a new one only when the path grows)
         size = max(size, self.views.crop_size)
