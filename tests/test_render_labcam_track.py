@@ -158,3 +158,32 @@ def test_calibrate_recovers_the_rendered_intrinsics(tmp_path, capsys, gl):
     np.testing.assert_allclose([kg[0, 0], kg[1, 1]], [kt[0, 0], kt[1, 1]], rtol=5e-3)
     np.testing.assert_allclose([kg[0, 2], kg[1, 2]], [kt[0, 2], kt[1, 2]], atol=2.0)
     assert got["images_used"] == 12 and got["rms_reprojection_px"] < 0.25
+
+
+@pytest.mark.slow
+def test_floor_clip_measured_like_the_truth(tmp_path, capsys, gl):
+    """A minute of the floor camera (1801 frames, 320x240, H.264, 2 grey levels of noise),
+    tracked and measured (``track --measure``): the precession per cycle within a third of the
+    stated standard error of the same measurement on the truth's rest-plane path at the same
+    frame times (what the video adds: the tracker's ~0.02 px noise, far below the swing's own
+    scatter), and within three stated standard errors of the measurement on the true x, y
+    (the bounce's perspective, which a vertical camera cannot remove, is inside that)."""
+    import warnings
+
+    from swingspring_mj.measure._tracked import measure_arrays
+
+    def opts(meta):
+        d = meta["rest_position_m"][2] - meta["camera"]["position_m"][2]
+        return ["--scale", f"{d / meta['camera']['fy']:.10g}", "--view", "up", "--measure"]
+
+    meta, truth, got, summary = render_and_track(tmp_path, capsys, "floor", "60", opts)
+    assert summary["frames_found"] == truth["t"].size
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        tracked = measure_arrays(got["t"], got["x"], got["y"])
+        plane = in_plane(meta, truth["u"], truth["v"])
+        seen = measure_arrays(truth["t"], -plane[:, 0], -plane[:, 1])
+        true = measure_arrays(truth["t"], truth["x"], truth["y"])
+    se = tracked.precession_per_cycle_stderr_deg
+    assert abs(tracked.precession_per_cycle_deg - seen.precession_per_cycle_deg) < se / 3
+    assert abs(tracked.precession_per_cycle_deg - true.precession_per_cycle_deg) < 3 * se
