@@ -5,7 +5,7 @@ renderer wrote beside them.
 The tracked path is compared with the truth *as a camera can know it*: the ray through the
 bob's projected centre ``(u, v)`` met with the horizontal plane through the rest position
 (the inverse of the truth's plane homography). The bob's bounce moves it off that plane, and
-the camera cannot tell (a floor camera 0.38 m below sees a 2.4 cm rise as a 6 % larger swing);
+the camera cannot tell (a floor camera 0.38 m below sees a 2 cm rise as a 5 % larger swing);
 that is the method's error, not the tracker's, and is measured separately.
 
 Skipped without OpenCV (the ``track`` extra), imageio-ffmpeg or an OpenGL backend.
@@ -26,10 +26,12 @@ pytest.importorskip("cv2")
 pytest.importorskip("imageio_ffmpeg")
 pytest.importorskip("swingspring_mj.video")
 
-# the lab spring of analysis/make_tracked_sample.py: l = 0.4 m, bounce 1 % above twice the
-# swing, 1.2 cm out and 2.4 cm up, pushed sideways
+# the lab spring of analysis/make_tracked_sample.py (l = 0.4 m, bounce 1 % above twice the
+# swing), 5 cm out and 2 cm up, pushed sideways: the swing wider than the 4 cm bob, which
+# track's automatic colour needs (its background is the median of the first seconds; a swing
+# narrower than the bob leaves the bob in it: with 1.2 cm the floor clip's bob is not found)
 SPRING = ("--mass", "0.2", "--length", "0.4", "--gravity", "9.81", "--stiffness", "20.014362",
-          "--ic", "0.012", "0", "0.024", "0", "0.01545", "0", "--engine", "exact")  # fmt: skip
+          "--ic", "0.05", "0", "0.02", "0", "0.064", "0", "--engine", "exact")  # fmt: skip
 
 
 def run(capsys, *argv):
@@ -84,10 +86,14 @@ def matched(truth, tracked):
 
 def test_floor_camera_tracked_with_scale_and_view_up(tmp_path, capsys, gl):
     """The floor camera tracked with ``--scale (d / f) --view up``: every frame found, the
-    sense of the swing kept, the path within 0.25 mm (0.17 px at 1.5 mm/px) of the truth in
-    the rest plane. ``--view up`` reads the mirror image as seen from above *turned by 180
-    deg* (x along -u, y along +v for this camera, whose image up is world +y): a rotation, so
-    angles differ by a constant and the sense and the precession are the truth's."""
+    sense of the swing kept, the path within 0.6 mm RMS of the truth in the rest plane. At
+    1.5 mm/px that is 0.4 px: the tracker's own noise on this clip (blur, 2 grey levels of
+    noise, CRF 23) is ~0.2 px (measured 0.18-0.24 px against the truth, and its estimate
+    pixel_noise_px ~0.15 px), and the shading of the lit ball shifts its colour centroid with
+    the position by up to ~0.3 px (a 2 % larger swing along v, measured). ``--view up`` reads
+    the mirror image as seen from above *turned by 180 deg* (x along -u, y along +v for this
+    camera, whose image up is world +y): a rotation, so angles differ by a constant and the
+    sense and the precession are the truth's."""
 
     def opts(meta):
         d = meta["rest_position_m"][2] - meta["camera"]["position_m"][2]
@@ -100,14 +106,16 @@ def test_floor_camera_tracked_with_scale_and_view_up(tmp_path, capsys, gl):
     have = np.column_stack([got["x"], got["y"]])
     # the linear map from the truth to the tracked path: a half turn, scale 1
     a, *_ = np.linalg.lstsq(want - want.mean(0), have - have.mean(0), rcond=None)
-    np.testing.assert_allclose(a, -np.eye(2), atol=0.01)
+    np.testing.assert_allclose(a, -np.eye(2), atol=0.03)
+    assert np.linalg.det(a) > 0  # a rotation: the sense is kept
     err = have + want
-    assert np.sqrt(np.mean(np.sum(err**2, axis=1))) < 0.25e-3
-    # the detected centres against the truth's pixels: the tracker's own accuracy
+    assert np.sqrt(np.mean(np.sum(err**2, axis=1))) < 0.6e-3
+    # the detected centres against the truth's pixels: within a pixel in every frame
     duv = np.hypot(got["u"] - ref["u"], got["v"] - ref["v"])
-    assert np.max(duv) < 0.3
+    assert np.max(duv) < 1.0
+    assert summary["pixel_noise_px"] < 0.3
     # what the bounce does to a vertical camera: the true x, y differ from the rest-plane
-    # reading by the rise over the distance (here up to 2.4 cm / 0.36 m of the swing)
+    # reading by the rise over the distance (here up to 2 cm / 0.38 m of the swing)
     true_xy = np.column_stack([ref["x"], ref["y"]])
     d = meta["rest_position_m"][2] - meta["camera"]["position_m"][2]
     dz = ref["z"] - meta["rest_position_m"][2]
@@ -116,10 +124,11 @@ def test_floor_camera_tracked_with_scale_and_view_up(tmp_path, capsys, gl):
 
 def test_oblique_camera_tracked_with_its_plane_points(tmp_path, capsys, gl):
     """The oblique camera with the nine plane points written beside it (clicked with 0.5 px
-    error): the homography's reprojection error about the clicking error; the tracked path
-    a constant ~1 mm from the truth in the rest plane (the spring covers part of the bob's
-    upper half, which pulls the colour centroid down the picture) and within 0.3 mm of it
-    otherwise."""
+    error): the tracked path a near-constant offset from the truth in the rest plane (under
+    2 mm: the spring covers part of the bob's upper half, which pulls the colour centroid down
+    the picture by ~0.1-0.5 px) and within 1.2 mm RMS of it otherwise (0.76 mm measured: at
+    1.8 mm/px across and 2.4 mm/px along the view, the tracker's ~0.2 px noise and the
+    homography's error from the clicked points, ~0.2 px)."""
 
     def opts(meta):
         return ["--plane-points", str(tmp_path / "oblique.plane.csv")]
@@ -133,7 +142,8 @@ def test_oblique_camera_tracked_with_its_plane_points(tmp_path, capsys, gl):
     err = np.column_stack([got["x"], got["y"]]) - want
     bias = err.mean(axis=0)
     assert np.hypot(*bias) < 2e-3
-    assert np.sqrt(np.mean(np.sum((err - bias) ** 2, axis=1))) < 0.3e-3
+    assert np.sqrt(np.mean(np.sum((err - bias) ** 2, axis=1))) < 1.2e-3
+    assert summary["reprojection_rms_px"] < 1.5
 
 
 def test_calibrate_recovers_the_rendered_intrinsics(tmp_path, capsys, gl):

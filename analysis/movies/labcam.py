@@ -4,7 +4,8 @@
 room: a tiled floor, grey walls, a white ceiling, a bracket holding the pivot, soft lights) with
 one pinhole camera (:mod:`._labcam_camera`: pose, vertical field of view, resolution) at real
 time (one movie second per simulated second) and the displacement at true scale unless
-``exaggerate`` says otherwise. The bob is a saturated orange ball, the spring a blue line.
+``exaggerate`` says otherwise. The bob is a saturated orange ball, the spring a steel-grey line
+from an opaque mount of its scale.
 
 What a real camera adds, in this order, per frame:
 
@@ -85,8 +86,10 @@ __all__ = [
     "truth_paths",
 ]
 
-#: The bob's colour in the lab scene (linear RGB of the material, 0..1): saturated orange.
+#: The bob's colour in the lab scene (RGB of the material, 0..1): saturated orange.
 BOB_RGB = (1.0, 0.42, 0.04)
+#: The spring's (and a segmented coil's) colour: steel grey.
+SPRING_RGB = (0.62, 0.63, 0.66)
 _GAMMA = 2.2
 _MAX_SUBFRAMES = 64
 _DEFAULT_SUBFRAMES = 8
@@ -258,7 +261,7 @@ def build_lab_scene(params, *, width: int, height: int, quality: str = "medium",
     add_box("lab_wall_mx", [-half - t, 0, top / 2], [t, half, top / 2], wall)
     add_box("lab_wall_py", [0, half + t, top / 2], [half, t, top / 2], wall)
     add_box("lab_wall_my", [0, -half - t, top / 2], [half, t, top / 2], wall)
-    pivot_top = 2.04 * l  # the pivot mount's top (2 l + 0.02 + 0.02 at l = 1)
+    pivot_top = 2.04 * l  # the pivot mount's top (set below)
     add_box(
         "lab_bracket",
         [0, 0, 0.5 * (pivot_top + top)],
@@ -272,6 +275,14 @@ def build_lab_scene(params, *, width: int, height: int, quality: str = "medium",
         light = wb.add_light(pos=pos, dir=d / np.linalg.norm(d), diffuse=[0.32, 0.32, 0.32])
         light.castshadow = False
     spec.geom("bob_sphere").rgba = [*BOB_RGB, 1.0]
+    # a steel spring and an opaque steel mount of the spring's scale (the movie's translucent
+    # 24 cm plate lets its top camera see through; here it would be a large dark square
+    # behind the bob): the bob is the one saturated thing that moves
+    spec.tendon("spring_coil").rgba = [*SPRING_RGB, 1.0]
+    mount = spec.geom("pivot_mount")
+    mount.size = [0.04 * l, 0.04 * l, 0.02 * l]
+    mount.pos = [0.0, 0.0, 2.02 * l]
+    mount.rgba = [0.5, 0.5, 0.53, 1.0]
     model = spec.compile()
     samples, shadowsize, _ = {
         "low": (0, 0, False),
@@ -288,6 +299,9 @@ def build_lab_scene(params, *, width: int, height: int, quality: str = "medium",
         model.mat_reflectance[mat] = 0.0
     bob = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "bob_sphere")
     tendon = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, "spring_coil")
+    # a spring wire of the spring's scale (radius 0.004 l): the model's 8 mm radius is a thick
+    # rod on a short spring
+    model.tendon_width[tendon] = 0.004 * l
     coil_width = 0.0
     if options is not None:
         coil_width = float(model.tendon_width[tendon])
@@ -400,6 +414,13 @@ class LabViews(ViewRenderer):
             finally:
                 vis.offwidth, vis.offheight = full
         return self._crop[1]
+
+    def _add_coil(self, scn) -> None:
+        """The segmented coil as steel capsules (the movie's are blue)."""
+        start = scn.ngeom
+        super()._add_coil(scn)
+        for i in range(start, scn.ngeom):
+            scn.geoms[i].rgba[:] = (*SPRING_RGB, 1.0)
 
     def bob_position(self) -> NDArray[np.float64]:
         """World position of the bob's centre as posed, m."""
