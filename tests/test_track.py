@@ -313,5 +313,10 @@ def test_bounce_seen_by_an_oblique_camera_is_fitted():
     assert leak.swing_frequency_hz == pytest.approx(plain.swing_frequency_hz, rel=1e-3)
     err = leak.precession_per_cycle_deg - plain.precession_per_cycle_deg
     assert abs(err) < 3 * leak.precession_per_cycle_stderr_deg
-    assert leak.precession_per_cycle_stderr_deg < 4 * plain.precession_per_cycle_stderr_deg
+    # The bounce leaves the single steps alternating by about +-0.25 deg (deterministic: the same
+    # for every noise seed), which the stated error takes in through the step-scatter rule (issue
+    # 20.6): 0.037 deg against 0.0045 without the leak, over seeds 0-3; the mean stays within
+    # 0.012 deg of the leak-free one (a quarter of the stated error).
+    assert leak.precession_per_cycle_stderr_deg < 0.05
+    assert abs(err) < 0.5 * leak.precession_per_cycle_stderr_deg
     assert leak.noise_m < 2 * plain.noise_m

@@ -33,6 +33,7 @@ from swingspring_mj.theory._closed_form_engine import RESONANCE_RTOL, closed_for
 from swingspring_mj.theory._modulation import effective_H
 from swingspring_mj.theory._prediction import (
     closed_form_prediction,
+    second_order_entries,
     theory_domain_entries,
     theory_entries,
 )
@@ -55,6 +56,7 @@ __all__ = [
     "measure_precession",
     "precession_decay",
     "precession_report",
+    "second_order_entries",
     "sense_ambiguity",
     "shortest_cycle_s",
     "step_branches",
