@@ -697,7 +697,8 @@ def _theory_step(params, state) -> float | None:
     from swingspring_mj.theory._normal_form2 import second_order_prediction
 
     try:
-        pred = second_order_prediction(InitialState(state[:3], state[3:]), params)
+        # the domain (and its warnings) once, in _theory: not at every perturbed state
+        pred = second_order_prediction(InitialState(state[:3], state[3:]), params, domain=False)
     except (SwingSpringError, ValueError, ZeroDivisionError, FloatingPointError):
         return None
     v = float(pred.precession_per_cycle_deg)
@@ -737,6 +738,16 @@ def _theory(res: FitResult, sol: Solution, mass: float, gravity: float) -> None:
         var += vk / len(good) ** 2
     res.theory_precession_per_cycle_deg = mean
     res.theory_precession_per_cycle_stderr_deg = math.sqrt(var)
+    from swingspring_mj.core._state import InitialState
+    from swingspring_mj.theory._normal_form2 import theory_domain
+
+    first = sol.states[good[0]]
+    try:
+        domain = theory_domain(InitialState(first[:3], first[3:]), params)
+    except SwingSpringError as exc:
+        res.warnings.append(f"second-order theory: {exc}")
+    else:
+        res.warnings.extend(f"second-order theory: {w}" for w in domain.warnings)
 
 
 def _held_back(

@@ -10,7 +10,9 @@ the ball's lightness much more than its hue, and ``Sigma`` learns that.
 
 Automatic choice (:func:`choose_colour`)
 ----------------------------------------
-From up to :data:`AUTO_SAMPLES` frames spread over the first :data:`AUTO_SECONDS` s (at about
+From up to :data:`AUTO_SAMPLES` frames spread over the first :data:`AUTO_SECONDS` s (over the
+first :data:`AUTO_SECONDS_LONG` s when nothing moves in those, e.g. a motion that starts as
+a bounce seen from below; at about
 320 pixels wide): the background is the per-pixel median of those frames; in each frame the
 largest connected region that differs from it is the moving bob (the spring is a thin line
 and vanishes at that scale); the pooled colours of those regions' cores give ``mu`` and
@@ -51,6 +53,8 @@ GIVEN_COLOUR_SIGMA = (40.0, 9.0, 9.0)
 #: Frames and seconds sampled for the automatic colour choice.
 AUTO_SAMPLES = 24
 AUTO_SECONDS = 3.0
+#: The span (s) looked at when nothing moves in the first :data:`AUTO_SECONDS`.
+AUTO_SECONDS_LONG = 60.0
 #: Rejection limits of a found region.
 AREA_FACTOR = 3.0
 MIN_ROUNDNESS = 0.35
@@ -129,9 +133,10 @@ def reduced(frame: NDArray[np.uint8], roi: tuple[int, int, int, int] | None) -> 
     return cv2.resize(frame, None, fx=1 / k, fy=1 / k, interpolation=cv2.INTER_AREA)
 
 
-def choose_colour(frames: list[NDArray[np.uint8]]) -> ColourModel:
+def choose_colour(frames: list[NDArray[np.uint8]], long: bool = False) -> ColourModel:
     """The colour model of the moving blob in ``frames`` (reduced by :func:`reduced`; module
-    docstring); raises :class:`InputError` when nothing moves."""
+    docstring; ``long``: they span the first :data:`AUTO_SECONDS_LONG` s); raises
+    :class:`InputError` when nothing moves."""
     import cv2
 
     if len(frames) < 3:
@@ -158,8 +163,9 @@ def choose_colour(frames: list[NDArray[np.uint8]]) -> ColourModel:
             core = labels == best
         pixels.append(img[core].astype(np.uint8))
     if sum(p.shape[0] for p in pixels) < 20 or len(pixels) < max(3, len(frames) // 3):
+        span = AUTO_SECONDS_LONG if long else AUTO_SECONDS
         raise InputError(
-            f"no moving bob found in the first {AUTO_SECONDS:g} s ({len(frames)} frames "
+            f"no moving bob found in the first {span:g} s ({len(frames)} frames "
             "sampled): nothing moves against the background; give --bob-color R,G,B (and "
             "--roi X,Y,W,H) or check that the clip shows the swinging bob"
         )

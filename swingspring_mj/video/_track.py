@@ -25,6 +25,7 @@ from swingspring_mj.core._errors import InputError
 from swingspring_mj.video._detect import (
     AUTO_SAMPLES,
     AUTO_SECONDS,
+    AUTO_SECONDS_LONG,
     BobDetector,
     ColourModel,
     choose_colour,
@@ -124,14 +125,16 @@ def pixel_noise(t: NDArray, u: NDArray, v: NDArray) -> float | None:
     return float(np.median(blocks))
 
 
-def _parse_colour_sample(reader: VideoReader, roi) -> list[NDArray[np.uint8]]:
-    """Reduced frames spread over the first seconds of the range, for the colour choice."""
+def _parse_colour_sample(
+    reader: VideoReader, roi, seconds: float = AUTO_SECONDS
+) -> list[NDArray[np.uint8]]:
+    """Reduced frames spread over the first ``seconds`` of the range, for the colour choice."""
     frames = []
     t0 = None
-    every = max(1, round(AUTO_SECONDS * max(reader.nominal_fps, 1.0) / AUTO_SAMPLES))
+    every = max(1, round(seconds * max(reader.nominal_fps, 1.0) / AUTO_SAMPLES))
     for i, (t, frame) in enumerate(reader):
         t0 = t if t0 is None else t0
-        if t - t0 > AUTO_SECONDS:
+        if t - t0 > seconds:
             break
         if i % every == 0 and len(frames) < AUTO_SAMPLES:
             frames.append(reduced(frame, roi))
@@ -172,7 +175,12 @@ def track_video(
                 parameter="roi",
             )
     if colour is None:
-        colour = choose_colour(_parse_colour_sample(reader, roi))
+        try:
+            colour = choose_colour(_parse_colour_sample(reader, roi))
+        except InputError:
+            # a motion that starts as a bounce (the paper's) hardly moves the bob across the
+            # picture of a floor camera in its first seconds: look again over the first minute
+            colour = choose_colour(_parse_colour_sample(reader, roi, AUTO_SECONDS_LONG), True)
     det = BobDetector(colour, reader.width, reader.height, roi)
     rows: list[tuple[float, float, float, float, int]] = []
     rejected = missing = 0
