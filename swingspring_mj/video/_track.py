@@ -177,10 +177,14 @@ def track_video(
     if colour is None:
         try:
             colour = choose_colour(_parse_colour_sample(reader, roi))
-        except InputError:
+        except InputError as short_error:
             # a motion that starts as a bounce (the paper's) hardly moves the bob across the
             # picture of a floor camera in its first seconds: look again over the first minute
-            colour = choose_colour(_parse_colour_sample(reader, roi, AUTO_SECONDS_LONG), True)
+            # (a clip of a few seconds has nothing more to show: its own error stands)
+            frames = _parse_colour_sample(reader, roi, AUTO_SECONDS_LONG)
+            if len(frames) < AUTO_SAMPLES // 2:
+                raise short_error from None
+            colour = choose_colour(frames, True)
     det = BobDetector(colour, reader.width, reader.height, roi)
     rows: list[tuple[float, float, float, float, int]] = []
     rejected = missing = 0
