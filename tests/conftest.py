@@ -52,3 +52,15 @@ def sigint_state() -> str:
     """This process's SIGINT handler and whether it is blocked (for a failure message)."""
     blocked = signal.SIGINT in signal.pthread_sigmask(signal.SIG_BLOCK, [])
     return f"parent SIGINT handler {signal.getsignal(signal.SIGINT)!r}, blocked {blocked}"
+
+
+@pytest.fixture(scope="session")
+def gl():
+    """The MUJOCO_GL backend, or skip: rendering needs EGL or OSMesa (the movie tests)."""
+    from swingspring_mj import SwingSpringError
+    from swingspring_mj.analysis.movies import render as _render
+
+    try:
+        return _render.ensure_rendering()
+    except SwingSpringError as err:
+        pytest.skip(str(err))

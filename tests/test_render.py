@@ -28,15 +28,6 @@ def run(capsys, *argv):
 
 
 @pytest.fixture(scope="session")
-def gl():
-    """The MUJOCO_GL backend, or skip: rendering needs EGL or OSMesa."""
-    try:
-        return _render.ensure_rendering()
-    except SwingSpringError as err:
-        pytest.skip(str(err))
-
-
-@pytest.fixture(scope="session")
 def ffmpeg():
     return pytest.importorskip("imageio_ffmpeg")
 

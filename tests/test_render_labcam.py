@@ -17,10 +17,9 @@ import numpy as np
 import pytest
 
 import swingspring_mj as ss
-from swingspring_mj import SwingSpringError, cli
+from swingspring_mj import cli
 from swingspring_mj.analysis.movies import _chessboard as cb
 from swingspring_mj.analysis.movies import labcam as lc
-from swingspring_mj.analysis.movies import render as _render
 from swingspring_mj.analysis.movies._video import interpolate_state
 from swingspring_mj.core._params import PAPER_PARAMS
 
@@ -31,14 +30,6 @@ def run(capsys, *argv):
     code = cli.main([str(a) for a in argv])
     out, err = capsys.readouterr()
     return code, out, err
-
-
-@pytest.fixture(scope="module")
-def gl():
-    try:
-        return _render.ensure_rendering()
-    except SwingSpringError as err:
-        pytest.skip(str(err))
 
 
 @pytest.fixture(scope="module")

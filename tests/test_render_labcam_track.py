@@ -19,8 +19,7 @@ import json
 import numpy as np
 import pytest
 
-from swingspring_mj import SwingSpringError, cli
-from swingspring_mj.analysis.movies import render as _render
+from swingspring_mj import cli
 
 pytest.importorskip("cv2")
 pytest.importorskip("imageio_ffmpeg")
@@ -38,14 +37,6 @@ def run(capsys, *argv):
     code = cli.main([str(a) for a in argv])
     out, err = capsys.readouterr()
     return code, out, err
-
-
-@pytest.fixture(scope="module")
-def gl():
-    try:
-        return _render.ensure_rendering()
-    except SwingSpringError as err:
-        pytest.skip(str(err))
 
 
 def table(path):
