@@ -552,14 +552,19 @@ def _windowed_series(
 
 
 def _even_component(
-    t: NDArray, xy: NDArray, omega: float, window_periods: float, fits: _Fits
+    t: NDArray,
+    xy: NDArray,
+    omega: float,
+    window_periods: float,
+    fits: _Fits,
+    dt_med: float | None = None,
 ) -> float | None:
     """Median amplitude (m) of a component of ``x, y`` at twice the swing frequency, when it
     stands out (module docstring, "Bounce seen in x, y"); None when there is none."""
     # every fourth window (two swing periods apart) is enough to see it, at a quarter the cost
     per = 2.0 * math.pi / omega
     centres = fits.tc[::4]
-    even = _fit_windows(t, xy, centres, 0.5 * window_periods * per, omega, per, True)
+    even = _fit_windows(t, xy, centres, 0.5 * window_periods * per, omega, per, True, dt_med)
     good = np.isfinite(even.env) & np.isfinite(fits.env[::4])
     if good.sum() < 10 or even.even is None:
         return None
@@ -578,7 +583,7 @@ def _find_swing(rec: _Record, window_periods: float) -> _Swing:
     window_periods = max(window_periods, SAMPLES_PER_COLUMN * _NCOL_NOISE / per_period)
     omega = 2.0 * math.pi * f0
     fits, unwrapped = _windowed_series(rec.t, xy, omega, window_periods, dt_med=rec.dt_med)
-    even_m = _even_component(rec.t, xy, omega, window_periods, fits)
+    even_m = _even_component(rec.t, xy, omega, window_periods, fits, rec.dt_med)
     even = even_m is not None
     if even:
         window_periods = max(window_periods, SAMPLES_PER_COLUMN * (_NCOL_NOISE + 4) / per_period)
