@@ -778,28 +778,22 @@ def render_lab_movie(
                 sink.write(img)
                 bar.update()
             wall = time.perf_counter() - start
-            uv = camera.project(truth)
-            _write_truth(
-                files,
-                paths,
-                request,
-                timing,
-                camera,
-                exposure,
-                times,
-                truth,
-                uv,
-                pts,
-                spacing,
-                rest,
-                bob_radius,
-                renderer.exaggerate,
-                crf,
-                plane_noise,
-                counts,
-                run_info or {},
-                quality,
+            record = _TruthRecord(
+                times=times,
+                centres=truth,
+                pixels=camera.project(truth),
+                plane_points=pts,
+                plane_spacing=spacing,
+                plane_noise=plane_noise,
+                rest=rest,
+                bob_radius=bob_radius,
+                exaggerate=renderer.exaggerate,
+                crf=crf,
+                counts=counts,
+                run_info=run_info or {},
+                quality=quality,
             )
+            _write_truth(files, paths, request, timing, camera, exposure, record)
     return {
         "frames": int(times.size),
         "wall_s": wall,
@@ -811,28 +805,38 @@ def render_lab_movie(
     }
 
 
-def _write_truth(
-    files,
-    paths,
-    request,
-    timing,
-    camera,
-    exposure,
-    times,
-    truth,
-    uv,
-    pts,
-    spacing,
-    rest,
-    bob_radius,
-    exaggerate,
-    crf,
-    plane_noise,
-    counts,
-    run_info,
-    quality,
-) -> None:
+@dataclass(frozen=True)
+class _TruthRecord:
+    """What the truth files say about one rendered movie, besides its camera and timing.
+
+    ``times`` (n,) s; ``centres`` (n, 3) m, world frame; ``pixels`` (n, 2) px, their pinhole
+    projection; ``plane_points`` (k, 4) u, v px and x, y m on a grid of ``plane_spacing`` m
+    with a clicking error of ``plane_noise`` px; ``rest`` (3,) m, the bob's rest position;
+    ``bob_radius`` m; ``exaggerate``, ``crf``, ``quality`` as rendered; ``counts`` the frames
+    with the bob out of the picture; ``run_info`` the run's own description.
+    """
+
+    times: NDArray[np.float64]
+    centres: NDArray[np.float64]
+    pixels: NDArray[np.float64]
+    plane_points: NDArray[np.float64]
+    plane_spacing: float
+    plane_noise: float
+    rest: NDArray[np.float64]
+    bob_radius: float
+    exaggerate: float
+    crf: int
+    counts: dict[str, int]
+    run_info: dict[str, Any]
+    quality: str
+
+
+def _write_truth(files, paths, request, timing, camera, exposure, record: _TruthRecord) -> None:
     """The four truth files (see the module notes) into the open ``files``."""
+    times, truth, uv, rest = record.times, record.centres, record.pixels, record.rest
+    pts, spacing, plane_noise = record.plane_points, record.plane_spacing, record.plane_noise
+    bob_radius, exaggerate, crf = record.bob_radius, record.exaggerate, record.crf
+    counts, run_info, quality = record.counts, record.run_info, record.quality
     name = request.path.name
     _write_csv(
         files["truth_csv"],
