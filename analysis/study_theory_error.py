@@ -28,6 +28,7 @@ from swingspring_mj.theory._normal_form2 import (
     second_order_prediction,
     theory_domain,
 )
+from swingspring_mj.theory._normal_form3 import third_order_prediction
 
 CYCLES = 8.2
 AMPLITUDES = (0.0124, 0.0248, 0.0496, 0.0992)
@@ -52,7 +53,9 @@ def random_state(rng: np.random.Generator) -> tuple[ss.InitialState, ss.SpringPa
 
 
 def study(seed: int, states: int) -> np.ndarray:
-    """Rows ``(err2_step, est2_step, err2_T, est2_T, err1_step, est1_step, err1_T, est1_T)``."""
+    """Rows ``(err2_step, est2_step, err2_T, est2_T, err1_step, est1_step, err1_T, est1_T,
+    err3_step, err3_T)`` (the last two: the third-order prediction's own errors, NaN where it
+    is not available)."""
     rng = np.random.default_rng(seed)
     rows = []
     while len(rows) < states:
@@ -69,6 +72,14 @@ def study(seed: int, states: int) -> np.ndarray:
             except ss.SwingSpringError:
                 continue
         dom = theory_domain(st, params, p2=p2, p1=p1)
+        try:
+            p3 = third_order_prediction(st, params)
+            err3 = (
+                abs(p3.precession_per_cycle_deg - m.precession_per_cycle_deg),
+                abs(p3.modulation_period_s - m.modulation_period_s),
+            )
+        except ValueError:
+            err3 = (math.nan, math.nan)
         e2 = abs(p2.precession_per_cycle_deg - m.precession_per_cycle_deg)
         if not m.step_std_deg < max(0.2 * e2, 1e-4):
             continue
@@ -82,6 +93,7 @@ def study(seed: int, states: int) -> np.ndarray:
                 dom.first_order_precession_error_deg,
                 abs(p1.modulation_period_s - m.modulation_period_s),
                 dom.first_order_modulation_period_error_s,
+                *err3,
             )
         )
     return np.array(rows)
@@ -98,6 +110,12 @@ def summary(rows: np.ndarray) -> list[str]:
             f"{np.mean((ratio >= 1) & (ratio <= 10)):5.1%}  median estimate/error "
             f"{np.median(ratio):6.3g}  90th percentile {np.quantile(ratio, 0.9):6.3g}  "
             f"smallest {ratio.min():.3g}"
+        )
+    for k, name in ((0, "step"), (2, "period")):
+        gain = rows[:, 8 + k // 2] / rows[:, k]
+        out.append(
+            f"third-order {name:7s} prediction: |error| / second order's median {np.nanmedian(gain):.3g}, "
+            f"90th percentile {np.nanquantile(gain, 0.9):.3g}, smaller on {np.nanmean(gain < 1):5.1%}"
         )
     return out
 

@@ -60,6 +60,7 @@ __all__ = [
     "C_NEXT",
     "C_PERIOD",
     "C_STEP",
+    "C_THIRD",
     "MAX_DETUNING",
     "MAX_PERIOD_SENSITIVITY",
     "MAX_RELATIVE_AMPLITUDE",
@@ -74,6 +75,10 @@ __all__ = [
 C_STEP = 0.2
 #: Step error per unit ``sqrt(N) / l`` and per degree of second-order correction (measured).
 C_NEXT = 0.5
+#: The third order's own error in units of ``(sqrt(N) / l)^3`` times the step or period: 1, the
+#: natural size of a term of that order (not fitted: the 160 calibration states need 0.64 for
+#: the step and 0.23 for the period).
+C_THIRD = 1.0
 #: Period error per unit ``N / l^2`` and per second of period plus sensitivity (measured).
 C_PERIOD = 0.31
 #: Largest relative amplitude ``sqrt(N) / l`` without a warning (4x the paper's 0.0248).
@@ -163,10 +168,16 @@ def _depth(p2) -> float:
     return 1.0 - math.sqrt(max(bottom, 0.0) / top)
 
 
-def assess(params, p2, p1, s_step: float, s_period: float) -> TheoryDomain:
-    """The :class:`TheoryDomain` of the reductions ``p2`` (second order) and ``p1`` (first
-    order) of one state on ``params``, given the second order's sensitivities to the state
-    (``|d step / d ln zeta|`` deg, ``|d T / d ln zeta|`` s; computed by
+def _principal_deg(d: float) -> float:
+    """``d`` (deg) mapped into ``[-180, 180)``: steps are angles."""
+    return (d + 180.0) % 360.0 - 180.0
+
+
+def assess(params, p2, p1, s_step: float, s_period: float, p3=None) -> TheoryDomain:
+    """The :class:`TheoryDomain` of the reductions ``p2`` (second order), ``p1`` (first
+    order) and ``p3`` (third order, :func:`._normal_form3.third_order_prediction`; None where it
+    is not available) of one state on ``params``, given the second order's sensitivities to the
+    state (``|d step / d ln zeta|`` deg, ``|d T / d ln zeta|`` s; computed by
     :func:`swingspring_mj.theory.theory_domain`, which is the entry point)."""
     eps2 = p2.N / params.l**2
     amp = math.sqrt(eps2)
@@ -177,9 +188,21 @@ def assess(params, p2, p1, s_step: float, s_period: float) -> TheoryDomain:
     if finite:
         correction = p1.precession_per_cycle_deg - step
         correction = abs(correction) if math.isfinite(correction) else 0.0
-        err_step = C_STEP * eps2 * (abs(step) + s_step) + C_NEXT * amp * correction
-        err_period = C_PERIOD * eps2 * (period + s_period)
+        # the size of the neglected terms at any phase of the orbit
+        size_step = C_STEP * eps2 * (abs(step) + s_step) + C_NEXT * amp * correction
+        size_period = C_PERIOD * eps2 * (period + s_period)
         sens = s_period / period
+        next_step = next_period = math.nan
+        if p3 is not None and math.isfinite(p3.modulation_period_s):
+            next_step = abs(_principal_deg(p3.precession_per_cycle_deg - step))
+            next_period = abs(p3.modulation_period_s - period)
+        if math.isfinite(next_step) and math.isfinite(next_period):
+            # the next order's correction, plus the natural size of the order after it
+            third = C_THIRD * amp**3
+            err_step = next_step + third * abs(step)
+            err_period = next_period + third * period
+        else:
+            err_step, err_period = size_step, size_period
     else:
         err_step = err_period = sens = math.inf
     if finite and math.isfinite(p1.modulation_period_s):

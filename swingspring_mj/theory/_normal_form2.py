@@ -611,7 +611,16 @@ def theory_domain(state: InitialState, params: SpringParams, p2=None, p1=None):
         p1 = _reduce(initial_envelopes(state, params, first_order=True), nf.truncated(), 1)
     finite = math.isfinite(p2.modulation_period_s) and math.isfinite(p2.precession_per_cycle_deg)
     s_step, s_period = _sensitivity(env0, nf, p2) if finite else (math.inf, math.inf)
-    return assess(params, p2, p1, s_step, s_period)
+    p3 = None
+    if finite:
+        from ._normal_form3 import third_order_prediction
+
+        try:
+            with np.errstate(all="ignore"):  # no third order: the size estimate alone
+                p3 = third_order_prediction(state, params)
+        except ValueError:
+            p3 = None
+    return assess(params, p2, p1, s_step, s_period, p3)
 
 
 def _with_domain(
