@@ -114,8 +114,9 @@ def summary(rows: np.ndarray) -> list[str]:
     for k, name in ((0, "step"), (2, "period")):
         gain = rows[:, 8 + k // 2] / rows[:, k]
         out.append(
-            f"third-order {name:7s} prediction: |error| / second order's median {np.nanmedian(gain):.3g}, "
-            f"90th percentile {np.nanquantile(gain, 0.9):.3g}, smaller on {np.nanmean(gain < 1):5.1%}"
+            f"third-order {name:7s} prediction: |error| / second order's: median "
+            f"{np.nanmedian(gain):.3g}, 90th percentile {np.nanquantile(gain, 0.9):.3g}, "
+            f"smaller on {np.nanmean(gain < 1):5.1%}"
         )
     return out
 

@@ -57,12 +57,14 @@ def _padd(*ps: Poly, scale: tuple[complex, ...] | None = None) -> Poly:
 
 def _pmul(p: Poly, q: Poly, max_degree: int) -> Poly:
     out: Poly = {}
+    qs = [(m, c, sum(m)) for m, c in q.items()]
     for m1, c1 in p.items():
-        d1 = sum(m1)
-        for m2, c2 in q.items():
-            if d1 + sum(m2) > max_degree:
+        room = max_degree - sum(m1)
+        a0, a1, a2, a3, a4, a5 = m1
+        for m2, c2, d2 in qs:
+            if d2 > room:
                 continue
-            m = tuple(x + y for x, y in zip(m1, m2, strict=True))
+            m = (a0 + m2[0], a1 + m2[1], a2 + m2[2], a3 + m2[3], a4 + m2[4], a5 + m2[5])
             out[m] = out.get(m, 0.0) + c1 * c2
     return out
 
@@ -323,9 +325,9 @@ def _map(zeta: NDArray, nf: NormalForm3) -> NDArray:
 
 
 def to_normal_form3(zeta: NDArray, nf: NormalForm3, *, iterations: int = 60) -> NDArray:
-    """Third-order normal-form variables of physical full variables ``zeta`` (3,): the inverse of
-    ``zeta = zeta' + map(zeta')`` by fixed-point iteration (as :func:`._normal_form2.to_normal_form`).
-    """
+    """Third-order normal-form variables of physical full variables ``zeta`` (3,): the inverse
+    of ``zeta = zeta' + map(zeta')`` by fixed-point iteration (as
+    :func:`._normal_form2.to_normal_form`); ValueError where it does not converge."""
     zeta = np.asarray(zeta, dtype=complex)
     out = zeta.copy()
     scale = float(np.max(np.abs(zeta), initial=0.0))
@@ -355,7 +357,8 @@ class ThirdOrderPrediction:
 def _reduce3(env0: NDArray, nf: NormalForm3) -> ThirdOrderPrediction:
     """The reduced quadrature of the third-order normal form (module text), as
     :func:`._normal_form2._reduce` with the coupling ``g(X)``."""
-    from ._normal_form2 import _GL64, _gauss_graded, _padd as padd, _pval
+    from ._normal_form2 import _GL64, _gauss_graded, _pval
+    from ._normal_form2 import _padd as padd
 
     A = 0.5 * (env0[0] + 1j * env0[1])
     B = 0.5 * (env0[0] - 1j * env0[1])
