@@ -1,16 +1,18 @@
 """Every theory prediction carries its domain (issue 20, deliverable 4).
 
-The error estimate (``theory/_domain.py``: the size of the neglected terms, ``N / l^2`` times the
-prediction and its sensitivity to the state, constants from the calibration states of
-``analysis/study_theory_error.py``, seed 2) is checked against the exact engine on states it was
-not calibrated on (seed 11 of the same generator, and the paper's state): it covers the true
-error; the first order's estimate (the second-order correction plus the second order's own)
-exceeds it by at most 10x. The second order's estimate exceeds its error by more than 10x on
-about 40 % of all states (held-out seed 3, 120 states: step median 7.3x, within 10x for 58 %;
-period median 3.6x, 76 %), the paper's state among them (0.019 deg against 3.9e-4): its error
-depends on where on its orbit a state starts, which
-an estimate from the orbit's size and sensitivity does not see. The hostile states of item 7 get
-a warning with their numbers.
+The second order's error estimate (``theory/_domain.py``) is the next order's correction: the
+third-order normal form (``theory/_normal_form3.py``: the quintic resonant terms and the
+map's second-order terms, a numeric Lie transform) minus the second order, plus the natural
+size ``(sqrt(N)/l)^3`` times the step or period of the order after it. Because the map's terms
+depend on where on its orbit a state starts, the estimate follows the second order's
+phase-dependent error (the paper's orbit started 20-140 s later: errors 7.4e-4 to 2.0e-2 deg,
+estimates 1.02-1.6x of them). It is checked against the exact engine on states it was not
+calibrated on (seed 11 of ``analysis/study_theory_error.random_state``, and the paper's state
+and orbit): it covers the true error and exceeds it by at most 10x; the first order's estimate
+(the second-order correction plus the second order's own) likewise. Held out (seeds 3 and 5,
+120 states each) 97-98 % of the states are within 1-10x; the few beyond are states whose
+second-order error is accidentally small or a state near a separatrix
+(``docs/second_order.md``). The hostile states of item 7 get a warning with their numbers.
 """
 
 from __future__ import annotations
@@ -23,7 +25,13 @@ import pytest
 
 import swingspring_mj as ss
 from swingspring_mj.theory import TheoryDomainWarning, first_order_prediction, theory_domain
-from swingspring_mj.theory._normal_form2 import second_order_prediction
+from swingspring_mj.theory._normal_form2 import (
+    _bracket_w3,
+    full_variables,
+    normal_form,
+    second_order_prediction,
+)
+from swingspring_mj.theory._normal_form3 import _map, normal_form3, third_order_prediction
 
 # held-out states (analysis/study_theory_error.random_state, seed 11): (pos, vel, tuning)
 HELD_OUT = [
@@ -55,20 +63,66 @@ def test_the_estimate_covers_the_error_of_held_out_states(case):
         err_period = abs(p.modulation_period_s - m.modulation_period_s)
         assert p.precession_error_deg >= err_step
         assert p.modulation_period_error_s >= err_period
-    # the first order's estimate is tight: its error is the second-order correction
-    err1 = abs(p1.precession_per_cycle_deg - m.precession_per_cycle_deg)
-    assert p1.precession_error_deg <= 10.0 * err1
+        # not more than 10x: the estimate is the next order's correction (1.0-2.0x on these)
+        assert p.precession_error_deg <= 10.0 * err_step
+        assert p.modulation_period_error_s <= 10.0 * err_period
 
 
-def test_the_paper_state_is_covered():
-    p2, p1, m = _errors(ss.PAPER_STATE, ss.PAPER_PARAMS)
+@pytest.fixture(scope="module")
+def paper_exact():
+    """The paper's state on ``exact`` for 8.2 second-order cycles, and its measurement."""
+    p2 = second_order_prediction(ss.PAPER_STATE, ss.PAPER_PARAMS, domain=False)
+    traj = ss.simulate("exact", duration=8.2 * p2.modulation_period_s)
+    return traj, ss.measure_precession(traj)
+
+
+def test_the_paper_state_is_covered_within_10x(paper_exact):
+    p2 = second_order_prediction(ss.PAPER_STATE, ss.PAPER_PARAMS)
+    p1 = first_order_prediction(ss.PAPER_STATE, ss.PAPER_PARAMS)
+    m = paper_exact[1]
     err = abs(p2.precession_per_cycle_deg - m.precession_per_cycle_deg)  # 3.9e-4 deg
-    assert err <= p2.precession_error_deg <= 100.0 * err  # 0.019 deg: 49x
+    assert err <= p2.precession_error_deg <= 10.0 * err  # 8.2e-4 deg: 2.1x (0.019 before, 49x)
     err_t = abs(p2.modulation_period_s - m.modulation_period_s)  # 3.3e-3 s
-    assert err_t <= p2.modulation_period_error_s <= 20.0 * err_t  # 0.047 s
+    assert err_t <= p2.modulation_period_error_s <= 10.0 * err_t  # 5.8e-3 s: 1.8x
     err1 = abs(p1.precession_per_cycle_deg - m.precession_per_cycle_deg)  # 0.220 deg
     assert err1 <= p1.precession_error_deg <= 1.5 * err1
     assert not p2.domain_warnings and not p1.domain_warnings
+    # the third order itself is 18x closer (2.2e-5 deg, 4.5e-5 s)
+    p3 = third_order_prediction(ss.PAPER_STATE, ss.PAPER_PARAMS)
+    assert abs(p3.precession_per_cycle_deg - m.precession_per_cycle_deg) < 0.1 * err
+    assert abs(p3.modulation_period_s - m.modulation_period_s) < 0.1 * err_t
+
+
+def test_the_estimate_follows_where_on_its_orbit_a_state_starts(paper_exact):
+    # the paper's orbit started later: the second order's error changes 50-fold along it
+    # (7.4e-4 deg at 20 s, 2.0e-2 at 110 s), the true step and period do not
+    traj, m = paper_exact
+    for t in (20.0, 60.0, 110.0):
+        i = int(np.argmin(np.abs(traj.t - t)))
+        q = second_order_prediction(ss.InitialState(tuple(traj.pos[i]), tuple(traj.vel[i])))
+        err = abs(q.precession_per_cycle_deg - m.precession_per_cycle_deg)
+        err_t = abs(q.modulation_period_s - m.modulation_period_s)
+        assert err <= q.precession_error_deg <= 3.0 * err  # measured 1.02-1.6x
+        assert err_t <= q.modulation_period_error_s <= 3.0 * err_t  # 1.1-1.8x
+
+
+def test_the_third_order_normal_form_reproduces_the_second_order_one():
+    # the numeric Lie transform against the sympy derivation's generated coefficients and map
+    for tuning in (1.0, 0.985):
+        params = ss.SpringParams(k=(2.0 * tuning * math.pi) ** 2)
+        nf2, nf3 = normal_form(params), normal_form3(params)
+        for name in ("k3", "d_AA", "d_AB", "d_AC", "d_CC"):
+            assert getattr(nf3, name) == pytest.approx(getattr(nf2, name), rel=1e-12, abs=1e-12)
+        zeta = full_variables(ss.PAPER_STATE.pos, ss.PAPER_STATE.vel, params)
+        first = _bracket_w3(zeta, nf2)
+        # the second-order map adds terms one order (~sqrt(N)/l = 0.025) smaller
+        diff = np.abs(_map(zeta, nf3) - first)
+        assert np.all(diff < 0.1 * np.max(np.abs(first)))
+        assert np.all(diff > 0.0)
+        # scaling the state by 2 scales the second-order terms by 8 (cubic in the amplitude)
+        assert np.abs(_map(2.0 * zeta, nf3) - _bracket_w3(2.0 * zeta, nf2)) == pytest.approx(
+            8.0 * diff, rel=1e-9
+        )
 
 
 def test_twenty_times_the_paper_amplitude_warns_with_its_numbers():
@@ -115,7 +169,10 @@ def test_precession_json_and_text_carry_the_estimate(capsys):
     import json
 
     theory = json.loads(capsys.readouterr().out)["theory"]
-    assert theory["second_order_precession_per_cycle_error_deg"] == pytest.approx(0.019, rel=0.05)
-    assert theory["modulation_period_error_s"] == pytest.approx(0.244, rel=0.05)
+    # the next order's correction: 8.2e-4 deg (the error is 3.9e-4); first order 0.203 s
+    # (its error 0.194 s)
+    theory_step = theory["second_order_precession_per_cycle_error_deg"]
+    assert theory_step == pytest.approx(8.2e-4, rel=0.05)
+    assert theory["modulation_period_error_s"] == pytest.approx(0.203, rel=0.05)
     assert theory["domain_warnings"] == []
     assert np.isclose(theory["domain"]["relative_amplitude"], 0.02477, rtol=1e-3)

@@ -197,10 +197,11 @@ def assess(params, p2, p1, s_step: float, s_period: float, p3=None) -> TheoryDom
             next_step = abs(_principal_deg(p3.precession_per_cycle_deg - step))
             next_period = abs(p3.modulation_period_s - period)
         if math.isfinite(next_step) and math.isfinite(next_period):
-            # the next order's correction, plus the natural size of the order after it
+            # the next order's correction, plus the third order's own error: one order
+            # smaller than its correction, or the natural size of a third-order term
             third = C_THIRD * amp**3
-            err_step = next_step + third * abs(step)
-            err_period = next_period + third * period
+            err_step = (1.0 + amp) * next_step + third * abs(step)
+            err_period = (1.0 + amp) * next_period + third * period
         else:
             err_step, err_period = size_step, size_period
     else:
