@@ -3,37 +3,42 @@
 Every prediction of the theory (first order: the closed form and ``first_order_prediction``;
 second order: ``second_order_prediction`` and the ``modulation2`` engine) carries
 
-* an **error estimate** against the full point mass (``exact``), from the size of the terms the
-  order neglects:
+* an **error estimate** against the full point mass (``exact``), from the next order:
 
-  - second order: the neglected terms are one order smaller, ``N / l^2`` relative (the
-    second-order error grows like the square of the amplitude, log-log slope 1.9-2.0,
-    ``docs/second_order.md``). They change the reduced state and the reduced equations by that
-    relative amount, so the prediction moves by ``N / l^2`` times its size and its sensitivity
-    to the state::
+  - second order: the **third-order correction** ``P3 - P2``
+    (:mod:`._normal_form3`: the quintic resonant terms of the normal form and the map's
+    second-order terms ``{zeta, W4} + {{zeta, W3}, W3} / 2``, the Lie transform carried one
+    order further), plus the third order's own error, one order smaller than its correction
+    or the natural size ``(sqrt(N) / l)^3`` of a third-order term::
+
+        delta_step   = (1 + sqrt(N)/l) |step_3 - step_2| + C_THIRD (sqrt(N)/l)^3 |step_2|  deg
+        delta_period = (1 + sqrt(N)/l) |T_3 - T_2|       + C_THIRD (sqrt(N)/l)^3 T_2       s
+
+    ``N = |a|^2 + |b|^2 + 4 |c|^2`` of the normal-form state, ``C_THIRD = 1`` (not fitted).
+    The map's terms depend on where on its orbit (fast and slow phase) a state starts, and so
+    does the second order's error (the paper's orbit started 20-140 s later: 7.4e-4 to
+    2.0e-2 deg, while the true step is one number); the third-order correction follows it
+    (estimates 1.02-1.6x of those errors), which an estimate from the orbit's size cannot.
+    Where the third order is not available (its map does not invert, or its reduced motion
+    has no period) the size of the neglected terms stands in, ``N / l^2`` relative
+    propagated through the prediction and its sensitivity to the state::
 
         delta_step   = C_STEP   (N / l^2) (|step| + |d step / d ln zeta|)
                        + C_NEXT (sqrt(N) / l) |step_2 - step_1|                  deg
         delta_period = C_PERIOD (N / l^2) (T      + |d T    / d ln zeta|)        s
 
-    ``N = |a|^2 + |b|^2 + 4 |c|^2`` of the normal-form state; the last term is the
-    second-order correction (the first order's error) one order down, for steps whose size and
-    sensitivity are small; ``d / d ln zeta`` is the RMS over
-    the six real directions of a relative change of the normal-form envelopes (finite
-    differences of the reduced quadrature), which grows without bound at a separatrix. The
-    constants are measured: about the smallest that cover the error of 160 random states on the
-    exact engine (``analysis/study_theory_error.py``, seed 2: relative amplitudes 0.012-0.1,
-    tunings 0.98-1.02, ``|J|/N`` up to 0.5; states whose measured steps scatter more than the
-    error are left out);
+    (``d / d ln zeta``: the RMS over the six real directions of a relative change of the
+    normal-form envelopes, finite differences of the reduced quadrature, which grows without
+    bound at a separatrix; constants about the smallest that cover the error of 160 random
+    states on the exact engine, ``analysis/study_theory_error.py`` seed 2; this bound is loose
+    by a median 6x, up to 50x at the paper's state);
   - first order: the second-order correction itself plus the second order's own estimate
     (``|P2 - P1| + delta_2``).
 
-  On 120 held-out states (seed 3) the estimates cover the true error of every state; the first
-  order's exceed it by at most 10x on 98-99 % (median 1.1-1.2x), the second order's on 58 %
-  (step, median 7.3x) and 76 % (period, median 3.6x). At the paper's state the second order's
-  estimate is 0.019 deg and 0.047 s against errors of 3.9e-4 deg and 3.3e-3 s: its error
-  depends on where on its orbit a state starts (the neglected terms of the map), which an
-  estimate from the orbit's size and sensitivity does not see.
+  Checked on 120 held-out states (``analysis/study_theory_error.py --seed 7``: relative
+  amplitudes 0.012-0.1, tunings 0.98-1.02, ``|J|/N`` up to 0.5): see ``docs/second_order.md``
+  for the table. At the paper's state the second order's estimate is 8.2e-4 deg and 5.8e-3 s
+  against errors of 3.9e-4 deg and 3.3e-3 s (2.1x, 1.8x).
 
 * **warnings past stated bounds** (:class:`TheoryDomainWarning`, the numbers in the text):
 
@@ -71,7 +76,8 @@ __all__ = [
     "assess",
 ]
 
-#: Step error per unit ``N / l^2`` and per degree of step plus sensitivity (measured, see above).
+#: Step error per unit ``N / l^2`` and per degree of step plus sensitivity (measured, see above;
+#: the size estimate, used only where the third order is not available).
 C_STEP = 0.2
 #: Step error per unit ``sqrt(N) / l`` and per degree of second-order correction (measured).
 C_NEXT = 0.5

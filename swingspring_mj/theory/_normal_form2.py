@@ -665,8 +665,8 @@ def second_order_prediction(
     ``X`` through the shifts) and ``theta' = J (-k3 h/(u v) + 2 d_AA - d_AB) / (2 omega_R)``.
 
     With ``domain`` (default) the prediction carries its error estimate against the full point
-    mass and its domain warnings (:func:`~swingspring_mj.theory.theory_domain`; six more
-    quadratures, about 4 ms in all), each also issued as a
+    mass and its domain warnings (:func:`~swingspring_mj.theory.theory_domain`: the
+    third-order correction and six more quadratures, about 7 ms in all), each also issued as a
     :class:`~swingspring_mj.theory.TheoryDomainWarning`.
     """
     nf = normal_form(params)
