@@ -7,11 +7,14 @@ spans 0-0.5). Each state runs on ``exact`` for 8.2 second-order modulation perio
 measured by ``measure_precession``; states whose measured steps scatter by more than a fifth of
 the theory's error (or 1e-4 deg) are left out (the measurement, not the theory, limits them).
 For each state: the true errors of the second and first order (step, deg; period, s), the
-estimates of :func:`swingspring_mj.theory.theory_domain`, and their ratio.
+estimates of :func:`swingspring_mj.theory.theory_domain`, and their ratio; and the error of the
+third-order prediction (:mod:`swingspring_mj.theory._normal_form3`, the estimate's reference)
+against the second order's.
 
-Seed 2 (160 states) is the calibration set of ``theory/_domain.py``'s constants; seed 3 is
-held out. ``python -m swingspring_mj.analysis.study_theory_error [--seed N] [--states M]``
-(about 30 s for 160 states on one core).
+Seed 2 (160 states) is the calibration set of ``theory/_domain.py`` (the form of the
+third-order estimate was chosen on it; seeds 3 and 5 were looked at while choosing, seed 7 is
+held out). ``python -m swingspring_mj.analysis.study_theory_error [--seed N] [--states M]``
+(about 1 min for 160 states on one core).
 """
 
 from __future__ import annotations
@@ -123,7 +126,7 @@ def summary(rows: np.ndarray) -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seed", type=int, default=3, help="3: held out (2: calibration)")
+    ap.add_argument("--seed", type=int, default=7, help="7: held out (2: calibration)")
     ap.add_argument("--states", type=int, default=120)
     args = ap.parse_args(argv)
     rows = study(args.seed, args.states)
