@@ -618,7 +618,7 @@ def theory_domain(state: InitialState, params: SpringParams, p2=None, p1=None):
         try:
             with np.errstate(all="ignore"):  # no third order: the size estimate alone
                 p3 = third_order_prediction(state, params)
-        except ValueError:
+        except (ValueError, ArithmeticError, np.linalg.LinAlgError):
             p3 = None
     return assess(params, p2, p1, s_step, s_period, p3)
 
