@@ -35,10 +35,12 @@ second order: ``second_order_prediction`` and the ``modulation2`` engine) carrie
   - first order: the second-order correction itself plus the second order's own estimate
     (``|P2 - P1| + delta_2``).
 
-  Checked on 120 held-out states (``analysis/study_theory_error.py --seed 7``: relative
-  amplitudes 0.012-0.1, tunings 0.98-1.02, ``|J|/N`` up to 0.5): see ``docs/second_order.md``
-  for the table. At the paper's state the second order's estimate is 8.2e-4 deg and 5.8e-3 s
-  against errors of 3.9e-4 deg and 3.3e-3 s (2.1x, 1.8x).
+  Checked on 2 x 120 held-out states (``analysis/study_theory_error.py --seed 7``, ``--seed
+  9``: relative amplitudes 0.012-0.1, tunings 0.98-1.02, ``|J|/N`` up to 0.5): the second
+  order's estimate covers 97.5-100 % and is within 1-10x on 95-96 % (median 1.3x); the
+  misses are errors below 7e-5 deg, at the reference's own scatter, or accidentally small
+  errors (``docs/second_order.md``). At the paper's state the second order's estimate is
+  8.2e-4 deg and 5.8e-3 s against errors of 3.9e-4 deg and 3.3e-3 s (2.1x, 1.8x).
 
 * **warnings past stated bounds** (:class:`TheoryDomainWarning`, the numbers in the text):
 
