@@ -7,11 +7,14 @@ spans 0-0.5). Each state runs on ``exact`` for 8.2 second-order modulation perio
 measured by ``measure_precession``; states whose measured steps scatter by more than a fifth of
 the theory's error (or 1e-4 deg) are left out (the measurement, not the theory, limits them).
 For each state: the true errors of the second and first order (step, deg; period, s), the
-estimates of :func:`swingspring_mj.theory.theory_domain`, and their ratio.
+estimates of :func:`swingspring_mj.theory.theory_domain`, and their ratio; and the error of the
+third-order prediction (:mod:`swingspring_mj.theory._normal_form3`, the estimate's reference)
+against the second order's.
 
-Seed 2 (160 states) is the calibration set of ``theory/_domain.py``'s constants; seed 3 is
-held out. ``python -m swingspring_mj.analysis.study_theory_error [--seed N] [--states M]``
-(about 30 s for 160 states on one core).
+Seed 2 (160 states) is the calibration set of ``theory/_domain.py`` (the form of the
+third-order estimate was chosen on it; seeds 3 and 5 were looked at while choosing, seed 7 is
+held out). ``python -m swingspring_mj.analysis.study_theory_error [--seed N] [--states M]``
+(about 1 min for 160 states on one core).
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from swingspring_mj.theory._normal_form2 import (
     second_order_prediction,
     theory_domain,
 )
+from swingspring_mj.theory._normal_form3 import third_order_prediction
 
 CYCLES = 8.2
 AMPLITUDES = (0.0124, 0.0248, 0.0496, 0.0992)
@@ -52,7 +56,9 @@ def random_state(rng: np.random.Generator) -> tuple[ss.InitialState, ss.SpringPa
 
 
 def study(seed: int, states: int) -> np.ndarray:
-    """Rows ``(err2_step, est2_step, err2_T, est2_T, err1_step, est1_step, err1_T, est1_T)``."""
+    """Rows ``(err2_step, est2_step, err2_T, est2_T, err1_step, est1_step, err1_T, est1_T,
+    err3_step, err3_T)`` (the last two: the third-order prediction's own errors, NaN where it
+    is not available)."""
     rng = np.random.default_rng(seed)
     rows = []
     while len(rows) < states:
@@ -69,6 +75,14 @@ def study(seed: int, states: int) -> np.ndarray:
             except ss.SwingSpringError:
                 continue
         dom = theory_domain(st, params, p2=p2, p1=p1)
+        try:
+            p3 = third_order_prediction(st, params)
+            err3 = (
+                abs(p3.precession_per_cycle_deg - m.precession_per_cycle_deg),
+                abs(p3.modulation_period_s - m.modulation_period_s),
+            )
+        except ValueError:
+            err3 = (math.nan, math.nan)
         e2 = abs(p2.precession_per_cycle_deg - m.precession_per_cycle_deg)
         if not m.step_std_deg < max(0.2 * e2, 1e-4):
             continue
@@ -82,6 +96,7 @@ def study(seed: int, states: int) -> np.ndarray:
                 dom.first_order_precession_error_deg,
                 abs(p1.modulation_period_s - m.modulation_period_s),
                 dom.first_order_modulation_period_error_s,
+                *err3,
             )
         )
     return np.array(rows)
@@ -99,12 +114,19 @@ def summary(rows: np.ndarray) -> list[str]:
             f"{np.median(ratio):6.3g}  90th percentile {np.quantile(ratio, 0.9):6.3g}  "
             f"smallest {ratio.min():.3g}"
         )
+    for k, name in ((0, "step"), (2, "period")):
+        gain = rows[:, 8 + k // 2] / rows[:, k]
+        out.append(
+            f"third-order {name:7s} prediction: |error| / second order's: median "
+            f"{np.nanmedian(gain):.3g}, 90th percentile {np.nanquantile(gain, 0.9):.3g}, "
+            f"smaller on {np.nanmean(gain < 1):5.1%}"
+        )
     return out
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seed", type=int, default=3, help="3: held out (2: calibration)")
+    ap.add_argument("--seed", type=int, default=7, help="7: held out (2: calibration)")
     ap.add_argument("--states", type=int, default=120)
     args = ap.parse_args(argv)
     rows = study(args.seed, args.states)
