@@ -1,8 +1,12 @@
-"""The ``swingspring info`` command: parameters, derived quantities and invariants.
+"""The ``swingspring info`` command: parameters, derived quantities, invariants and the theory.
 
 With the real-spring options (``--spring-mass``, ``--bob-radius``, ...) it adds the real
 spring's small-oscillation frequencies from the linearised MuJoCo model (the modes ``swingspring
-tune`` uses), its tuning ratio, the coil's rest length and its node masses. Without them it
+tune`` uses), its tuning ratio, the coil's rest length and its node masses. The theory (the
+first-order closed form and the second order, with their error estimates and domain warnings:
+``theory._prediction.theory_entries``, the numbers of ``precession --engine closed-form``) is
+that of the point mass, or beside a real spring that of its equivalent point mass (the true l
+with the real spring's two frequencies, as ``precession`` takes it). Without the options it
 imports neither MuJoCo nor scipy (``tests/test_startup.py``).
 """
 
@@ -18,7 +22,7 @@ from swingspring_mj.cli._spring_options import (
     spring_options_from,
 )
 
-HELP = "parameters, derived quantities and invariants"
+HELP = "parameters, derived quantities, invariants and the theory's period and step"
 
 UNITS = {
     "omega_R": "rad/s",
@@ -37,10 +41,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         "info",
         help=HELP,
         description="The spring's parameters, derived quantities (the point mass's "
-        "frequencies, l0, lambda, kappa) and the invariants H, J, N of the initial state. With "
-        "the real-spring options (--spring-mass, --bob-radius, ...) also the real spring's "
-        "small-oscillation frequencies from the linearised MuJoCo model (as swingspring tune), "
-        "its tuning ratio, the coil's rest length and its node masses.",
+        "frequencies, l0, lambda, kappa), the invariants H, J, N of the initial state and the "
+        "theory's modulation period and precession per cycle (first-order closed form and "
+        "second order, with their estimated errors and domain warnings; the numbers of "
+        "precession --engine closed-form). With the real-spring options (--spring-mass, "
+        "--bob-radius, ...) also the real spring's small-oscillation frequencies from the "
+        "linearised MuJoCo model (as swingspring tune), its tuning ratio, the coil's rest "
+        "length and its node masses, and the theory is that of its equivalent point mass (the "
+        "true l with the real spring's frequencies: g = omega_R^2 l, k = m omega_Z^2), as "
+        "precession takes it.",
     )
     add_params(p)
     add_ic(p, help="initial state (default the paper's)")
@@ -124,6 +133,8 @@ def run(args: argparse.Namespace) -> int:
         print(model_path(scene=args.model_path == "scene"))
         return 0
     from swingspring_mj.core._envelopes import envelopes_from_state, invariants
+    from swingspring_mj.core._params import SpringParams
+    from swingspring_mj.theory._prediction import theory_entries
 
     params = params_from(args)
     state = state_from(args)
@@ -135,6 +146,15 @@ def run(args: argparse.Namespace) -> int:
         if not options.is_point_mass:
             real = real_spring_info(params, options)
     inv = invariants(envelopes_from_state(state.pos, state.vel, params.omega_R))
+    # the theory precession sets beside this spring: the point mass itself, or the real
+    # spring's equivalent point mass (the true l with its two frequencies)
+    theory_params = params if real is None else SpringParams(**real["equivalent_point_mass"])
+    theory = theory_entries(state, theory_params)
+    theory_model = None
+    if real is not None:
+        from swingspring_mj.measure._measure import EQUIVALENT_POINT_MASS
+
+        theory_model = EQUIVALENT_POINT_MASS
     if args.json:
         print(
             dumps(
@@ -144,6 +164,8 @@ def run(args: argparse.Namespace) -> int:
                     "ic": state.as_array().tolist(),
                     "invariants": {"H": float(inv.H), "J": float(inv.J), "N": float(inv.N)},
                     "real_spring": real,
+                    "theory": theory,
+                    "theory_model": theory_model,
                 }
             )
         )
@@ -160,7 +182,66 @@ def run(args: argparse.Namespace) -> int:
     print(f"  H = {float(inv.H):.6g} m^3, J = {float(inv.J):.6g} m^2, N = {float(inv.N):.6g} m^2")
     if real is not None:
         print_real_spring(real, params.derived())
+    print_theory(theory, theory_params, real is not None)
     return 0
+
+
+def print_theory(theory: dict[str, Any], theory_params, real: bool) -> None:
+    """The theory's block of the ``info`` table: ``theory`` of
+    :func:`~swingspring_mj.theory._prediction.theory_entries` at ``theory_params`` (the point
+    mass, or the real spring's equivalent point mass if ``real``)."""
+    from swingspring_mj.theory._closed_form_engine import RESONANCE_RTOL
+
+    resonant = theory_params.is_resonant(RESONANCE_RTOL)
+    if real:
+        which = (
+            "of the equivalent point mass above: the true l, g = omega_R^2 l, k = m omega_Z^2, "
+            "as precession sets beside the real spring"
+        )
+    else:
+        which = "of the point mass" + (": precession --engine closed-form" if resonant else "")
+
+    print(f"theory ({which})")
+
+    def error(prefix: str) -> str:
+        err_t = theory[f"{prefix}modulation_period_error_s"]
+        err_s = theory[f"{prefix}precession_per_cycle_error_deg"]
+        if err_t is None or err_s is None:
+            return ""
+        return f"estimated error +-{err_t:.2g} s, +-{err_s:.2g} deg"
+
+    period, step = theory["modulation_period_s"], theory["precession_per_cycle_deg"]
+    if period is not None and step is not None:
+        err = error("")
+        print(
+            f"  {'1st order':<9} = {period:.4f} s, {step:+.5f} deg per cycle (closed form, "
+            f"Lynch's Theta{'; ' + err if err else ''})"
+        )
+        if theory["precession_per_cycle_sense_defined"] is False:
+            print(
+                f"  {'':<9}   (H = 0: the orbit passes through a circular swing once per cycle "
+                "and turns there by a right angle; its sense, the sign of J H as H -> 0, is "
+                "undefined at H = 0: +-90 deg)"
+            )
+    elif not resonant:
+        print(
+            f"  {'1st order':<9} = none: the closed form assumes the 2:1 resonance, and the "
+            f"tuning is {theory_params.tuning:.10g} (the second order carries the detuning)"
+        )
+    else:
+        print(f"  {'1st order':<9} = none: no finite modulation period (no step to report)")
+    period2 = theory["second_order_modulation_period_s"]
+    step2 = theory["second_order_precession_per_cycle_deg"]
+    if period2 is not None and step2 is not None:
+        err = error("second_order_")
+        print(
+            f"  {'2nd order':<9} = {period2:.4f} s, {step2:+.5f} deg per cycle"
+            f"{f' ({err})' if err else ''}"
+        )
+    else:
+        print(f"  {'2nd order':<9} = none: no finite modulation period (no step to report)")
+    for text in theory["domain_warnings"]:
+        print(f"  {'domain':<9} : {text}")
 
 
 def print_real_spring(real: dict[str, Any], derived: dict[str, float]) -> None:
