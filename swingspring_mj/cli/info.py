@@ -133,6 +133,7 @@ def run(args: argparse.Namespace) -> int:
         print(model_path(scene=args.model_path == "scene"))
         return 0
     from swingspring_mj.core._envelopes import envelopes_from_state, invariants
+    from swingspring_mj.core._errors import SwingSpringError
     from swingspring_mj.core._params import SpringParams
     from swingspring_mj.theory._prediction import theory_entries
 
@@ -149,7 +150,10 @@ def run(args: argparse.Namespace) -> int:
     # the theory precession sets beside this spring: the point mass itself, or the real
     # spring's equivalent point mass (the true l with its two frequencies)
     theory_params = params if real is None else SpringParams(**real["equivalent_point_mass"])
-    theory = theory_entries(state, theory_params)
+    try:
+        theory = theory_entries(state, theory_params)
+    except SwingSpringError as exc:  # a state beyond the theory's domain: described, not refused
+        theory = theory_refused(str(exc))
     theory_model = None
     if real is not None:
         from swingspring_mj.measure._measure import EQUIVALENT_POINT_MASS
@@ -186,6 +190,26 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
+def theory_refused(reason: str) -> dict[str, Any]:
+    """The ``theory`` object of ``info --json`` where the theory refuses the state (an
+    amplitude beyond its domain): the keys of
+    :func:`~swingspring_mj.theory._prediction.theory_entries`, every number None, ``domain``
+    None and the refusal as the one ``domain_warnings`` text."""
+    keys = (
+        "modulation_period_s",
+        "precession_per_cycle_deg",
+        "precession_per_cycle_sense_defined",
+        "second_order_modulation_period_s",
+        "second_order_precession_per_cycle_deg",
+        "precession_per_cycle_error_deg",
+        "modulation_period_error_s",
+        "second_order_precession_per_cycle_error_deg",
+        "second_order_modulation_period_error_s",
+        "domain",
+    )
+    return {**dict.fromkeys(keys), "domain_warnings": [reason]}
+
+
 def print_theory(theory: dict[str, Any], theory_params, real: bool) -> None:
     """The theory's block of the ``info`` table: ``theory`` of
     :func:`~swingspring_mj.theory._prediction.theory_entries` at ``theory_params`` (the point
@@ -202,6 +226,11 @@ def print_theory(theory: dict[str, Any], theory_params, real: bool) -> None:
         which = "of the point mass" + (": precession --engine closed-form" if resonant else "")
 
     print(f"theory ({which})")
+    numbers = (theory["modulation_period_s"], theory["second_order_modulation_period_s"])
+    if theory["domain"] is None and theory["domain_warnings"] and numbers == (None, None):
+        # the theory refuses the state: say why, once
+        print(f"  {'none':<9} : {theory['domain_warnings'][0]}")
+        return
 
     def error(prefix: str) -> str:
         err_t = theory[f"{prefix}modulation_period_error_s"]
