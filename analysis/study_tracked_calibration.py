@@ -8,8 +8,13 @@ noise seeds per condition. For every clip ``z = (measured - clean) / stated stde
 step and of the period, against the project's measurement of the clean, densely sampled run
 of the same length (:func:`measure_precession`); a calibrated error has ``RMS(z) ~ 1``.
 
-``python -m swingspring_mj.analysis.study_tracked_calibration [--seeds 20]`` (about 15 s of
-CPU for 20 seeds).
+``python -m swingspring_mj.analysis.study_tracked_calibration [--seeds 20] [--first-seed 1000]
+[--lengths 0.4 ...] [--fps 30 ...] [--clean]`` (about 15 s of CPU for 20 seeds over the nine
+cells): ``--lengths`` and ``--fps`` pick springs and conditions (each condition has its own
+frame rate). Each RMS is printed with its sampling error (from the spread of ``z^2``: about
+``RMS / sqrt(2 n)`` for ``n`` seeds, 16 % at 20). ``--clean`` adds, per cell, the windowed
+measurement of the same frames without noise or dropped frames, minus the clean conic value,
+in units of the median stated error: the part of the error that is no noise.
 """
 
 from __future__ import annotations
@@ -63,21 +68,100 @@ def rms(z: np.ndarray) -> float:
     return float(np.sqrt(np.mean(np.square(z))))
 
 
+def rms_error(z: np.ndarray) -> float:
+    """The sampling error of :func:`rms` over ``len(z)`` independent values: the standard
+    error of the mean of ``z^2`` carried through the square root (``RMS / sqrt(2 n)`` for a
+    Gaussian ``z``)."""
+    z2 = np.square(np.asarray(z, dtype=float))
+    return float(np.std(z2, ddof=1) / np.sqrt(z2.size) / (2.0 * np.sqrt(np.mean(z2))))
+
+
+def noiseless_offsets(
+    length: float, tuning: float, conditions=CONDITIONS, duration=DURATION_S, seeds=range(1)
+) -> dict[tuple[int, float, float], tuple[float, float, float, float]]:
+    """Per condition, the windowed measurement of the clips' frames without noise and without
+    dropped frames (the jittered frame times of ``seeds``, mean over them) minus the clean
+    conic value: the step (deg) and the period (s), and the median stated errors of the noisy
+    clips of the first seed (deg, s)."""
+    params = lab_spring(l=length, detuning=tuning)
+    state = lab_state(params, x0=0.03 * length)
+    clean = measure_precession(simulate("exact", state, params, duration=duration, sample_dt=0.02))
+    run = clean_run(params, state, duration + 1.0)
+    out = {}
+    for fps, noise, drop in conditions:
+        ds, dp, ss, sp = [], [], [], []
+        for seed in seeds:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", TrackedMeasurementWarning)
+                d0 = degrade(run, duration=duration, fps=fps, noise_m=0.0, drop=0.0, seed=seed)
+                r0 = measure_arrays(d0["t"], d0["x"], d0["y"])
+                d = degrade(run, duration=duration, fps=fps, noise_m=noise, drop=drop, seed=seed)
+                r = measure_arrays(d["t"], d["x"], d["y"])
+            ds.append(r0.precession_per_cycle_deg - clean.precession_per_cycle_deg)
+            dp.append(r0.modulation_period_s - clean.modulation_period_s)
+            ss.append(r.precession_per_cycle_stderr_deg)
+            sp.append(r.modulation_period_stderr_s)
+        out[(fps, noise, drop)] = (
+            float(np.mean(ds)),
+            float(np.mean(dp)),
+            float(np.median(ss)),
+            float(np.median(sp)),
+        )
+    return out
+
+
+def _stats(z: np.ndarray) -> str:
+    """``RMS +- its error  mean +- its error`` of ``z``."""
+    mean_err = z.std(ddof=1) / np.sqrt(z.size)
+    return f"{rms(z):5.2f} +- {rms_error(z):4.2f}  {z.mean():+5.2f} +- {mean_err:4.2f}"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--seeds", type=int, default=20, help="noise seeds per cell (default 20)")
+    ap.add_argument("--first-seed", type=int, default=1000, help="the first seed (default 1000)")
+    lengths = sorted({v[0] for v in SPRINGS.values()})
+    ap.add_argument(
+        "--lengths", type=float, nargs="+", choices=lengths, default=lengths, metavar="L",
+        help=f"springs by length, m (default all: {', '.join(map(str, lengths))})",
+    )  # fmt: skip
+    rates = [c[0] for c in CONDITIONS]
+    ap.add_argument(
+        "--fps", type=int, nargs="+", choices=rates, default=rates,
+        help="conditions by frame rate (default all)",
+    )  # fmt: skip
+    ap.add_argument(
+        "--clean", action="store_true",
+        help="also the windowed measurement of the noise-free frames against the clean value",
+    )  # fmt: skip
     args = ap.parse_args(argv)
-    print("spring  fps  noise  dropped   RMS z step  mean z step   RMS z period  mean z period")
+    conditions = tuple(c for c in CONDITIONS if c[0] in args.fps)
+    seeds = range(args.first_seed, args.first_seed + args.seeds)
+    print(f"seeds {seeds.start}-{seeds.stop - 1} ({len(seeds)} per cell); RMS +- sampling error")
+    print("spring  fps  noise  dropped     RMS z step  mean z step     RMS z period  mean z period")
     for name, (length, tuning) in SPRINGS.items():
-        res = z_scores(length, tuning, seeds=range(1000, 1000 + args.seeds))
+        if length not in args.lengths:
+            continue
+        res = z_scores(length, tuning, conditions=conditions, seeds=seeds)
         for (fps, noise, drop), (zs, zp) in res.items():
             print(
-                f"{name}  {fps:3d}  {noise * 1e3:3.1f} mm  {drop:4.0%}   {rms(zs):10.2f}  "
-                f"{zs.mean():+11.2f}   {rms(zp):12.2f}  {zp.mean():+13.2f}"
+                f"{name}  {fps:3d}  {noise * 1e3:3.1f} mm  {drop:4.0%}   {_stats(zs)}   "
+                f"{_stats(zp)}"
             )
         zs = np.concatenate([v[0] for v in res.values()])
         zp = np.concatenate([v[1] for v in res.values()])
-        print(f"{name}  all conditions          {rms(zs):10.2f}  {'':11s}   {rms(zp):12.2f}")
+        print(
+            f"{name}  all conditions          {rms(zs):5.2f} +- {rms_error(zs):4.2f}  "
+            f"{'':13s}   {rms(zp):5.2f} +- {rms_error(zp):4.2f}"
+        )
+        if args.clean:
+            for (fps, _, _), (ds, dp, ss, sp) in noiseless_offsets(
+                length, tuning, conditions=conditions
+            ).items():
+                print(
+                    f"{name}  {fps:3d}  noise-free frames: step {ds:+.2e} deg = {ds / ss:+.2f} "
+                    f"stated errors, period {dp:+.2e} s = {dp / sp:+.2f} stated errors"
+                )
     return 0
 
 
