@@ -24,7 +24,7 @@ import warnings
 
 import numpy as np
 
-from swingspring_mj import measure_precession
+from swingspring_mj import SwingSpringError, measure_precession
 from swingspring_mj._engines import simulate
 from swingspring_mj.analysis.make_tracked_sample import clean_run, degrade, lab_spring, lab_state
 from swingspring_mj.measure._tracked import TrackedMeasurementWarning, measure_arrays
@@ -39,7 +39,8 @@ DURATION_S = 240.0
 def z_scores(
     length: float, tuning: float, conditions=CONDITIONS, seeds=range(20), duration=DURATION_S
 ) -> dict[tuple[int, float, float], tuple[np.ndarray, np.ndarray]]:
-    """Per condition, the z of the step and of the period over ``seeds``."""
+    """Per condition, the z of the step and of the period over ``seeds`` (a clip the
+    measurement refuses, such as one whose dropped frames leave a long gap, has none)."""
     params = lab_spring(l=length, detuning=tuning)
     state = lab_state(params, x0=0.03 * length)
     clean = measure_precession(simulate("exact", state, params, duration=duration, sample_dt=0.02))
@@ -51,7 +52,10 @@ def z_scores(
             d = degrade(run, duration=duration, fps=fps, noise_m=noise, drop=drop, seed=seed)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", TrackedMeasurementWarning)
-                r = measure_arrays(d["t"], d["x"], d["y"])
+                try:
+                    r = measure_arrays(d["t"], d["x"], d["y"])
+                except SwingSpringError:  # a clip measure refuses (a long gap): no z, counted
+                    continue
             zs.append(
                 (r.precession_per_cycle_deg - clean.precession_per_cycle_deg)
                 / r.precession_per_cycle_stderr_deg
@@ -144,9 +148,10 @@ def main(argv: list[str] | None = None) -> int:
             continue
         res = z_scores(length, tuning, conditions=conditions, seeds=seeds)
         for (fps, noise, drop), (zs, zp) in res.items():
+            refused = f"  ({len(seeds) - zs.size} clips refused)" if zs.size < len(seeds) else ""
             print(
                 f"{name}  {fps:3d}  {noise * 1e3:3.1f} mm  {drop:4.0%}   {_stats(zs)}   "
-                f"{_stats(zp)}"
+                f"{_stats(zp)}{refused}"
             )
         zs = np.concatenate([v[0] for v in res.values()])
         zp = np.concatenate([v[1] for v in res.values()])
