@@ -100,6 +100,7 @@ def test_a_state_the_theory_refuses_is_described_with_the_reason(capsys):
     info = _json(capsys, "info", "--json", *far)
     assert info["invariants"]["N"] == pytest.approx(25.0)
     theory = info["theory"]
+    assert theory.keys() == _json(capsys, "info", "--json")["theory"].keys()  # the same keys
     assert all(v is None for k, v in theory.items() if k != "domain_warnings")
     assert len(theory["domain_warnings"]) == 1 and "beyond" in theory["domain_warnings"][0]
     text = _text(capsys, "info", *far)

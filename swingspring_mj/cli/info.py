@@ -13,7 +13,7 @@ imports neither MuJoCo nor scipy (``tests/test_startup.py``).
 from __future__ import annotations
 
 import argparse
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from swingspring_mj.cli._common import add_ic, add_params, dumps, params_from, state_from
 from swingspring_mj.cli._spring_options import (
@@ -21,6 +21,9 @@ from swingspring_mj.cli._spring_options import (
     real_spring_asked,
     spring_options_from,
 )
+
+if TYPE_CHECKING:
+    from swingspring_mj.core._params import SpringParams
 
 HELP = "parameters, derived quantities, invariants and the theory's period and step"
 
@@ -210,7 +213,7 @@ def theory_refused(reason: str) -> dict[str, Any]:
     return {**dict.fromkeys(keys), "domain_warnings": [reason]}
 
 
-def print_theory(theory: dict[str, Any], theory_params, real: bool) -> None:
+def print_theory(theory: dict[str, Any], theory_params: SpringParams, real: bool) -> None:
     """The theory's block of the ``info`` table: ``theory`` of
     :func:`~swingspring_mj.theory._prediction.theory_entries` at ``theory_params`` (the point
     mass, or the real spring's equivalent point mass if ``real``)."""
