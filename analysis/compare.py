@@ -241,6 +241,7 @@ def compare_engines(
     engines: tuple[str, ...] | None = None,
     allow_long: bool = False,
     options: Any = None,
+    model_file: Any = None,
 ) -> CompareResult:
     """Run ``engines`` (default all) from ``state`` and compare each with ``mujoco``.
 
@@ -268,6 +269,12 @@ def compare_engines(
         are what the coil, the bob's size and the losses do beyond setting the frequencies.
         The ``mujoco`` report gets the key ``spring_options``, every other engine's
         ``spring_model`` (:data:`~swingspring_mj.measure._measure.EQUIVALENT_POINT_MASS`).
+    model_file : ModelFile, optional
+        An MJCF file (:func:`~swingspring_mj.core._model_file.load_model_file`; ``params`` are
+        then its own and ``options`` None): ``mujoco`` runs the file itself (its losses as they
+        are), the other engines its equivalent point mass
+        (:meth:`~swingspring_mj.core._model_file.ModelFile.equivalent_point_mass`, without
+        losses). The ``mujoco`` report gets the key ``model_file`` (the path).
 
     Returns
     -------
@@ -295,12 +302,20 @@ def compare_engines(
             f"{', '.join(ENGINES)}"
         )
     real_spring = options is not None and not options.is_point_mass
-    point_mass = _equivalent_point_mass(params, options) if real_spring else params
+    if model_file is not None:
+        if real_spring:
+            raise InputError("a model file holds its own spring: give no options with it")
+        params, real_spring = model_file.params, model_file.is_real or model_file.lossy
+        point_mass = model_file.equivalent_point_mass()
+        mujoco_extra = {"model_file": model_file}
+    else:
+        point_mass = _equivalent_point_mass(params, options) if real_spring else params
+        mujoco_extra = {"options": options} if real_spring else {}
     # validate everything, for every engine, before the first (long) run
     settings = {"duration": duration, "sample_dt": sample_dt, "dt": dt, "allow_long": allow_long}
     for name in names:
-        spring, _ = _spring_of(name, params, point_mass)
-        check_run(name, state, spring, **_settings_of(name, settings))
+        spring, real = _spring_of(name, params, point_mass)
+        check_run(name, state, spring, **_settings_of(name, settings), **(mujoco_extra if real else {}))
 
     out: dict[str, EngineComparison] = {}
     runs: dict[str, tuple[Trajectory, PrecessionResult | None, dict[str, Any] | None]] = {}
@@ -314,7 +329,7 @@ def compare_engines(
         start = time.perf_counter()
         try:
             spring, real = _spring_of(name, params, point_mass)
-            extra = {"options": options} if real_spring and real else {}
+            extra = mujoco_extra if real else {}
             traj = simulate(name, state, spring, **_settings_of(name, settings), **extra)
         except SwingSpringError as exc:
             first_error = first_error or exc
@@ -329,7 +344,13 @@ def compare_engines(
             out[name] = EngineComparison(name, trajectory=traj, error=f"measurement failed: {exc}")
             continue
         report["wall_time_s"] = time.perf_counter() - start
-        if real_spring:
+        if model_file is not None and ENGINE_INFO[name].real_spring:
+            report["model_file"] = str(model_file.path)
+        elif model_file is not None and real_spring:
+            report["spring_model"] = (
+                EQUIVALENT_POINT_MASS if model_file.is_real else "the file's point mass, no losses"
+            )
+        elif real_spring:
             if ENGINE_INFO[name].real_spring:
                 report["spring_options"] = options.as_dict()
             else:

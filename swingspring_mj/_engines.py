@@ -120,7 +120,7 @@ _TABLE = (
         name="mujoco",
         module="swingspring_mj.core._mujoco_engine",
         function="simulate_mujoco",
-        options=("nthread", "chunk_steps", "options", "integrator"),
+        options=("nthread", "chunk_steps", "options", "integrator", "model_file"),
         time_step="fixed",
         envelopes=False,
         adaptive=False,
@@ -361,7 +361,8 @@ def check_run(
             )
         sampling.steps_per_sample(check_time_step(dt, params))
     elif info.time_step == "fixed":
-        sampling.steps_per_sample(DEFAULT_DT)
+        # a model file (ModelFile) runs at its own step
+        sampling.steps_per_sample(getattr(options.get("model_file"), "timestep", DEFAULT_DT))
     estimate = estimate_cost(info, params, sampling, dt=dt, nstates=nstates, options=options)
     check_budget(estimate, engine, allow_long=allow_long, budget=budget)
     return sampling

@@ -190,7 +190,8 @@ def estimate_cost(
         # this errs on the long side)
         step = dt or DEFAULT_DT
         steps = duration / step
-        per_step = mujoco_step_seconds(getattr(options.get("options"), "segments", 1))
+        spring = options.get("options") or getattr(options.get("model_file"), "options", None)
+        per_step = mujoco_step_seconds(getattr(spring, "segments", 1))
         return RunEstimate(
             n,
             memory,
@@ -403,9 +404,10 @@ def check_trajectory(traj: Trajectory, engine: Any) -> Trajectory:
         raise through_pivot_error(
             when, params, f"the {traj.engine} run came within {closest:.3g} m of the pivot"
         )
-    if (traj.settings or {}).get("spring_options"):
-        # a real spring (coil, losses): its energy may fall, and its step is checked against
-        # the coil's fastest mode by the run itself (check_real_time_step)
+    if (traj.settings or {}).get("spring_options") or (traj.settings or {}).get("losses"):
+        # a real spring (coil, losses) or a model file with losses: its energy may fall, and
+        # a coil's step is checked against its fastest mode by the run itself
+        # (check_real_time_step)
         return traj
     if "integrator" in engine.options and (traj.settings or {}).get("integrator", "RK4") != "RK4":
         # MuJoCo's first-order integrators (Euler, implicit, implicitfast; studied in

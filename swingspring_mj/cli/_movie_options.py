@@ -98,17 +98,26 @@ def simulate_for_movie(args: argparse.Namespace, params, state, options=None):
     return traj, wall
 
 
-def run_for_movie(args: argparse.Namespace, params, state, options=None):
+def run_for_movie(args: argparse.Namespace, params, state, options=None, model_file=None):
     """The run of the movie, timed: ``(trajectory, wall time in s, qpos)``.
 
     ``options`` (a real spring, checked against the engine by the caller) runs
     ``run_real_spring``, whose sampled ``qpos`` poses the whole chain in the movie; for the
-    point mass ``qpos`` is None.
+    point mass ``qpos`` is None. ``model_file`` (``--model``) with the mujoco engine runs the
+    file itself (a coil's ``qpos`` likewise).
     """
-    from swingspring_mj._engines import simulate
+    from swingspring_mj._engines import check_result, simulate
 
     status(f"simulating {args.duration:g} s with the {args.engine} engine ...")
     start = time.perf_counter()
+    if model_file is not None and args.engine == "mujoco":
+        from swingspring_mj.core._model_file import run_model_file
+
+        run = run_model_file(
+            model_file, state, duration=args.duration, sample_dt=args.sample_dt, dt=args.dt
+        )
+        note_duration(args)
+        return check_result(run.trajectory), time.perf_counter() - start, run.qpos
     if options is not None:
         from swingspring_mj.core._spring_options import run_real_spring
 

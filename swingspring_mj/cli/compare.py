@@ -7,6 +7,7 @@ import math
 from typing import TYPE_CHECKING
 
 from swingspring_mj.cli._common import add_params, add_run, dumps, params_from, state_from
+from swingspring_mj.cli._model_file import add_model_option, file_state, model_file_from
 from swingspring_mj.cli._spring_options import add_spring_options, spring_options_from
 
 if TYPE_CHECKING:
@@ -19,7 +20,9 @@ def _fmt(value: float | None, spec: str) -> str:
     return format(value, spec)
 
 
-def print_table(comparison: CompareResult, duration: float, sample_dt: float, options=None) -> None:
+def print_table(
+    comparison: CompareResult, duration: float, sample_dt: float, options=None, model_file=None
+) -> None:
     ref = comparison.reference
     print(
         f"engines compared over {duration:g} s (sampled every {sample_dt:g} s); errors against "
@@ -78,6 +81,17 @@ def print_table(comparison: CompareResult, duration: float, sample_dt: float, op
             "with its own swing and bounce frequencies), so their errors are what the coil, the "
             "bob's size and the losses do beyond the frequencies"
         )
+    if model_file is not None:
+        other = (
+            "its equivalent point mass (the true l, the file's own swing and bounce frequencies)"
+            if model_file.is_real
+            else "the same point mass"
+        )
+        losses = " without its losses" if model_file.lossy else ""
+        notes.append(
+            f"mujoco runs the model file {model_file.path} ({model_file.describe()}); the other "
+            f"engines {other}{losses}"
+        )
     for note in notes:
         print(f"note: {note}")
 
@@ -104,24 +118,31 @@ def run(args: argparse.Namespace) -> int:
         from swingspring_mj.core._io import check_output_path
 
         check_output_path(args.plot, force=args.force, extensions=PLOT_EXTENSIONS)
-    options = spring_options_from(args)
-    options = None if options.is_point_mass else options
+    model_file = model_file_from(args)
+    if model_file is None:
+        options = spring_options_from(args)
+        options = None if options.is_point_mass else options
+        state, params = state_from(args), params_from(args)
+    else:
+        options, params = None, model_file.params
+        state = file_state(args, model_file)
     comparison = compare_engines(
-        state_from(args),
-        params_from(args),
+        state,
+        params,
         duration=args.duration,
         sample_dt=args.sample_dt,
         dt=args.dt,
         engines=tuple(args.engines) if args.engines else None,
         allow_long=args.allow_long,
         options=options,
+        model_file=model_file,
     )
     if args.plot is not None:
         path = write_figure(comparison_figure(comparison), args.plot, force=args.force)
     if args.json:
         print(dumps(comparison.as_json()))
     else:
-        print_table(comparison, args.duration, args.sample_dt, options)
+        print_table(comparison, args.duration, args.sample_dt, options, model_file)
         if args.plot is not None:
             print(f"wrote {path}")
     return 0
@@ -150,6 +171,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_run(p)
     add_params(p)
     add_spring_options(p)
+    add_model_option(p)
     p.add_argument(
         "--json",
         action="store_true",

@@ -9,9 +9,16 @@ imports neither MuJoCo nor scipy (``tests/test_startup.py``).
 from __future__ import annotations
 
 import argparse
+import math
 from typing import Any
 
 from swingspring_mj.cli._common import add_ic, add_params, dumps, params_from, state_from
+from swingspring_mj.cli._model_file import (
+    add_model_option,
+    file_report,
+    file_state,
+    model_file_from,
+)
 from swingspring_mj.cli._spring_options import (
     add_spring_options,
     real_spring_asked,
@@ -45,6 +52,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_params(p)
     add_ic(p, help="initial state (default the paper's)")
     add_spring_options(p)
+    add_model_option(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument(
         "--model-path",
@@ -116,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
         from swingspring_mj.core._errors import InputError
         from swingspring_mj.core._model import model_path
 
-        if real_spring_asked(args):  # the shipped file is the paper's point mass
+        if real_spring_asked(args) or args.model is not None:  # the shipped point mass
             raise InputError(
                 "--model-path prints the shipped MJCF file, the paper's point mass; leave out "
                 "the real-spring options (a real spring's model is built by simulate and render)"
@@ -125,28 +133,33 @@ def run(args: argparse.Namespace) -> int:
         return 0
     from swingspring_mj.core._envelopes import envelopes_from_state, invariants
 
-    params = params_from(args)
-    state = state_from(args)
+    mf = model_file_from(args) if args.model is not None else None  # the point mass: no MuJoCo
+    params = params_from(args) if mf is None else mf.params
+    state = state_from(args) if mf is None else file_state(args, mf)
     # the same checks as every command that runs: a state info describes could be simulated
     state.check_for(params)
     real = None
-    if real_spring_asked(args):  # the point mass imports no MuJoCo
+    if mf is not None and mf.options is not None:
+        real = real_spring_info(params, mf.options)
+    elif mf is None and real_spring_asked(args):
         options = spring_options_from(args)  # every value checked, with its flag
         if not options.is_point_mass:
             real = real_spring_info(params, options)
-    inv = invariants(envelopes_from_state(state.pos, state.vel, params.omega_R))
+    # the invariants at the spring's own swing frequency (a real spring's, not sqrt(g/l))
+    omega_r = params.omega_R if real is None else real["swing_rad_s"]
+    inv = invariants(envelopes_from_state(state.pos, state.vel, omega_r))
+    file_info = None if mf is None else model_file_info(args, mf, real)
     if args.json:
-        print(
-            dumps(
-                {
-                    "params": params.as_dict(),
-                    "derived": params.derived(),
-                    "ic": state.as_array().tolist(),
-                    "invariants": {"H": float(inv.H), "J": float(inv.J), "N": float(inv.N)},
-                    "real_spring": real,
-                }
-            )
-        )
+        out = {
+            "params": params.as_dict(),
+            "derived": params.derived(),
+            "ic": state.as_array().tolist(),
+            "invariants": {"H": float(inv.H), "J": float(inv.J), "N": float(inv.N)},
+            "real_spring": real,
+        }
+        if file_info is not None:  # the options' object keeps its keys unchanged
+            out["model_file"] = file_info
+        print(dumps(out))
         return 0
     print("swinging spring parameters")
     for key, unit in (("m", "kg"), ("l", "m"), ("g", "m/s^2"), ("k", "N/m")):
@@ -160,7 +173,53 @@ def run(args: argparse.Namespace) -> int:
     print(f"  H = {float(inv.H):.6g} m^3, J = {float(inv.J):.6g} m^2, N = {float(inv.N):.6g} m^2")
     if real is not None:
         print_real_spring(real, params.derived())
+    if file_info is not None:
+        print_model_file(file_info)
     return 0
+
+
+def model_file_info(args: argparse.Namespace, mf, real: dict[str, Any] | None) -> dict[str, Any]:
+    """The ``model_file`` object of ``info --json``: the file (:func:`file_report`), its own
+    small-oscillation frequencies and tuning, its equivalent point mass and the decay time of
+    the bounce its spring damping gives (``2 m / c``, s; None without)."""
+    out = file_report(args, mf, "mujoco")
+    if real is None:
+        swing, bounce = mf.params.omega_R, mf.params.omega_Z
+    else:
+        swing, bounce = real["swing_rad_s"], real["bounce_rad_s"]
+    c = mf.losses["spring_damping_n_s_per_m"]
+    out.update(
+        swing_rad_s=swing,
+        bounce_rad_s=bounce,
+        swing_frequency_hz=swing / (2.0 * math.pi),
+        bounce_frequency_hz=bounce / (2.0 * math.pi),
+        tuning_ratio=bounce / (2.0 * swing),
+        equivalent_point_mass=mf.equivalent_point_mass().as_dict(),
+        bounce_decay_time_s=2.0 * mf.params.m / c if c > 0.0 else None,
+    )
+    return out
+
+
+def print_model_file(info: dict[str, Any]) -> None:
+    """The model file's block of the ``info`` table."""
+    print(f"model file {info['path']} ({info['kind']}: {info['description']})")
+    print(
+        f"  swing     = {info['swing_frequency_hz']:.10g} Hz, bounce = "
+        f"{info['bounce_frequency_hz']:.10g} Hz, tuning = {info['tuning_ratio']:.10g}"
+    )
+    eq = info["equivalent_point_mass"]
+    print(
+        f"  equivalent point mass: l = {eq['l']:.10g} m, g = {eq['g']:.10g} m/s^2, k = "
+        f"{eq['k']:.10g} N/m (the other engines and the theory)"
+    )
+    losses = ", ".join(f"{k} {v:.6g}" for k, v in info["losses"].items() if v) or "none"
+    print(f"  losses    = {losses}")
+    if info["bounce_decay_time_s"] is not None:
+        print(f"  bounce decay time 2 m / c = {info['bounce_decay_time_s']:.6g} s")
+    print(
+        f"  time step = {info['timestep_s']:g} s ({info['integrator']}); keyframes "
+        f"{', '.join(info['keyframes']) or 'none'}; starts from {info['start']}"
+    )
 
 
 def print_real_spring(real: dict[str, Any], derived: dict[str, float]) -> None:

@@ -11,11 +11,10 @@ from swingspring_mj.cli._common import (
     add_run,
     dumps,
     note_duration,
-    params_from,
     run_settings,
-    state_from,
 )
-from swingspring_mj.cli._spring_options import add_spring_options, check_spring_run, engine_kwargs
+from swingspring_mj.cli._model_file import add_model_option, file_report, run_spring
+from swingspring_mj.cli._spring_options import add_spring_options
 
 HELP = "measure the stepwise precession per modulation cycle"
 
@@ -26,6 +25,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_run(p)
     add_params(p)
     add_spring_options(p)
+    add_model_option(p)
     p.add_argument(
         "--azimuth",
         choices=("conic", "ellipse"),
@@ -55,8 +55,8 @@ def _formula(args: argparse.Namespace, start: float) -> int:
     from swingspring_mj.theory._closed_form_engine import check_resonant
     from swingspring_mj.theory._prediction import theory_entries
 
-    check_spring_run(args)
-    state, params = state_from(args), params_from(args)
+    spring = run_spring(args)
+    state, params = spring.state, spring.params
     check_resonant(params)  # the refusals of the closed-form engine, before any work
     state.check_for(params)
     env0 = envelopes_from_state(state.pos, state.vel, params.omega_R)
@@ -76,6 +76,8 @@ def _formula(args: argparse.Namespace, start: float) -> int:
         "theory": theory,
         "wall_time_s": time.perf_counter() - start,
     }
+    if spring.model_file is not None:
+        report["model_file"] = file_report(args, spring.model_file, "closed-form")
     if args.json:
         print(dumps(report))
         return 0
@@ -139,15 +141,12 @@ def run(args: argparse.Namespace) -> int:
         precession_report,
     )
 
-    options = check_spring_run(args)
+    spring = run_spring(args)
+    options = spring.options
     check_azimuth_source(args.engine, args.azimuth)  # before the run, not after it
     start = time.perf_counter()
     traj = simulate(
-        args.engine,
-        state_from(args),
-        params_from(args),
-        **run_settings(args),
-        **engine_kwargs(options),
+        args.engine, spring.state, spring.params, **run_settings(args), **spring.kwargs
     )
     note_duration(args)
     result = measure_precession(traj, azimuth=args.azimuth)
@@ -155,6 +154,9 @@ def run(args: argparse.Namespace) -> int:
     report["wall_time_s"] = time.perf_counter() - start
     if options is not None:  # the point-mass report keeps its keys unchanged
         report["spring_options"] = options.as_dict()
+    mf = spring.model_file
+    if mf is not None:
+        report["model_file"] = file_report(args, mf, args.engine)
     if args.json:
         print(dumps(report))
         return 0
@@ -164,6 +166,12 @@ def run(args: argparse.Namespace) -> int:
         f"engine                 {traj.engine}  ({traj.duration:g} s, sampled every "
         f"{report['sample_dt_s']:g} s; azimuth from the {result.azimuth_source} fit)"
     )
+    if mf is not None:
+        info = report["model_file"]
+        print(
+            f"model file             {mf.path} ({info['description']}; runs "
+            f"{info['engine_runs']}; from {info['start']})"
+        )
     print(
         f"invariants             H = {inv['H']:.4g} m^3, J = {inv['J']:.4g} m^2, "
         f"N = {inv['N']:.4g} m^2"

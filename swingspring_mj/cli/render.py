@@ -22,6 +22,7 @@ from swingspring_mj.cli._movie_options import (
     print_movie_summary,
     run_for_movie,
 )
+from swingspring_mj.cli._model_file import add_model_option
 from swingspring_mj.cli._spring_options import check_spring_run
 from swingspring_mj.core._errors import InputError
 
@@ -79,11 +80,14 @@ def _run_movie(args: argparse.Namespace) -> int:
     request, timing = checked_movie(args)
     if args.exaggerate is not None:
         check_exaggeration(args.exaggerate)
-    params, state = checked_run(args)
+    params = state = None
+    if args.model is None:
+        params, state = checked_run(args)
     # the spring options import mujoco, which reads MUJOCO_GL: choose the backend first
     backend = ensure_rendering()
-    options = check_spring_run(args)
-    traj, sim_wall, qpos = run_for_movie(args, params, state, options)
+    params, state, options, mf = _spring(args, params, state)
+    traj, sim_wall, qpos = run_for_movie(args, params, state, options, mf)
+    options = options if mf is None else mf.options  # a file's coil is drawn from its nodes
     summary = render_movie(
         traj,
         request,
@@ -102,9 +106,34 @@ def _run_movie(args: argparse.Namespace) -> int:
     )
     if options is not None:
         print(f"real spring   {options.describe()} (coil drawn from its nodes)")
+    _print_file(args, mf)
     print(f"render time   {summary['wall_s']:.1f} s ({summary['fps']:.1f} frames/s)")
     print(f"wrote         {request.path}")
     return 0
+
+
+def _spring(args: argparse.Namespace, params, state):
+    """``(params, state, options, model_file)`` of the movie's run: the options' (checked by
+    the caller: ``params``, ``state``), or with ``--model`` the file's (loaded after the
+    rendering backend is chosen; mujoco runs the file, the other engines its equivalent point
+    mass)."""
+    if args.model is None:
+        return params, state, check_spring_run(args), None
+    from swingspring_mj._engines import check_run
+    from swingspring_mj.cli._common import run_settings
+    from swingspring_mj.cli._model_file import run_spring
+
+    spring = run_spring(args)
+    check_run(args.engine, spring.state, spring.params, **run_settings(args), **spring.kwargs)
+    return spring.params, spring.state, None, spring.model_file
+
+
+def _print_file(args: argparse.Namespace, mf) -> None:
+    if mf is not None:
+        from swingspring_mj.cli._model_file import start_label
+
+        runs = "the file" if args.engine == "mujoco" else "its equivalent point mass"
+        print(f"model file    {mf.path} ({mf.describe()}; runs {runs}; from {start_label(args, mf)})")
 
 
 def _xyz(text: str | None, what: str, parameter: str):
@@ -201,12 +230,17 @@ def _run_lab_movie(args: argparse.Namespace) -> int:
             parameter="plane_noise",
         )
     exaggerate = 1.0 if args.exaggerate is None else check_exaggeration(args.exaggerate)
-    params, state = checked_run(args)
-    camera = _camera(args, params, request.width, request.height)
+    params = state = camera = None
+    if args.model is None:
+        params, state = checked_run(args)
+        camera = _camera(args, params, request.width, request.height)
     check_truth_paths(request.path, force=args.force)
     backend = ensure_rendering()
-    options = check_spring_run(args)
-    traj, sim_wall, qpos = run_for_movie(args, params, state, options)
+    params, state, options, mf = _spring(args, params, state)
+    if mf is not None:
+        camera = _camera(args, params, request.width, request.height)
+    traj, sim_wall, qpos = run_for_movie(args, params, state, options, mf)
+    options = options if mf is None else mf.options
     meta = trajectory_meta(traj)
     meta.pop("versions", None)
     summary = render_lab_movie(
@@ -239,6 +273,7 @@ def _run_lab_movie(args: argparse.Namespace) -> int:
     )
     if options is not None:
         print(f"real spring   {options.describe()} (coil drawn from its nodes)")
+    _print_file(args, mf)
     print(f"render time   {summary['wall_s']:.1f} s ({summary['fps']:.1f} frames/s)")
     print(f"wrote         {request.path}")
     paths = summary["paths"]
@@ -338,6 +373,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         **dict(_LAB_OPTIONS, camera="--camera"),
     )
     add_movie_command(p, trail=8.0, engine_help="engine of the run")
+    add_model_option(p)
     for action in p._actions:  # --chessboard writes a folder, not a movie
         if "--out" in action.option_strings:
             action.required = False

@@ -11,11 +11,10 @@ from swingspring_mj.cli._common import (
     add_params,
     add_run,
     note_duration,
-    params_from,
     run_settings,
-    state_from,
 )
-from swingspring_mj.cli._spring_options import add_spring_options, check_spring_run, engine_kwargs
+from swingspring_mj.cli._model_file import add_model_option, run_spring, start_label
+from swingspring_mj.cli._spring_options import add_spring_options
 
 HELP = "run one engine and write its trajectory"
 
@@ -26,6 +25,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_run(p)
     add_params(p)
     add_spring_options(p)
+    add_model_option(p)
     p.add_argument(
         "--out",
         required=True,
@@ -42,14 +42,9 @@ def run(args: argparse.Namespace) -> int:
     from swingspring_mj.measure._measure import conservation_ratios
 
     check_output_path(args.out, force=args.force, extensions=TRAJECTORY_EXTENSIONS)
-    options = check_spring_run(args)
-    check_run(
-        args.engine,
-        state_from(args),
-        params_from(args),
-        **run_settings(args),
-        **engine_kwargs(options),
-    )
+    spring = run_spring(args)
+    options = spring.options
+    check_run(args.engine, spring.state, spring.params, **run_settings(args), **spring.kwargs)
     # once the input is known good: a status line on stderr (stdout keeps the summary) that
     # tells a user, a script or a test that the run has started
     print(
@@ -59,11 +54,7 @@ def run(args: argparse.Namespace) -> int:
     )
     start = time.perf_counter()
     traj = simulate(
-        args.engine,
-        state_from(args),
-        params_from(args),
-        **run_settings(args),
-        **engine_kwargs(options),
+        args.engine, spring.state, spring.params, **run_settings(args), **spring.kwargs
     )
     wall = time.perf_counter() - start
     note_duration(args)
@@ -79,6 +70,10 @@ def run(args: argparse.Namespace) -> int:
     print(f"engine        {traj.engine}")
     if options is not None:
         print(f"real spring   {options.describe()}")
+    mf = spring.model_file
+    if mf is not None:
+        runs = "the file" if spring.kwargs else "its equivalent point mass"
+        print(f"model file    {mf.path} ({mf.describe()}; runs {runs}; from {start_label(args, mf)})")
     print(f"samples       {traj.n} over {traj.duration:g} s (every {args.sample_dt:g} s)")
     step = (traj.settings or {}).get("dt")
     if "integrator" in ENGINE_INFO[traj.engine].options and step is not None:

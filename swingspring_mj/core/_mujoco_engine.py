@@ -133,6 +133,7 @@ def simulate_mujoco(
     chunk_steps: int = TARGET_CHUNK_STEPS,
     options=None,
     integrator: str = DEFAULT_INTEGRATOR,
+    model_file=None,
 ) -> Trajectory | list[Trajectory]:
     """Run the MJCF model from one or many initial states.
 
@@ -164,6 +165,11 @@ def simulate_mujoco(
         MuJoCo's integrator (default the model's RK4). The others are first order: they are
         there to study (``analysis/study_integrators.py``), not for results; the result check
         of their runs watches the pivot only (see :func:`swingspring_mj._engines.check_result`).
+    model_file : ModelFile, optional
+        Run this MJCF file's own model instead
+        (:func:`~swingspring_mj.core._model_file.run_model_file`: its losses as they are, its
+        own time step and integrator unless ``dt``/``integrator`` say otherwise); ``params``
+        must be the file's and ``options`` None.
 
     Returns
     -------
@@ -179,6 +185,19 @@ def simulate_mujoco(
         On bad input, any MuJoCo warning, or divergence.
     """
     integrator = check_integrator(integrator)
+    if model_file is not None:
+        return _run_file(
+            model_file,
+            states,
+            params,
+            options,
+            integrator,
+            duration=duration,
+            dt=dt,
+            sample_dt=sample_dt,
+            nthread=nthread,
+            chunk_steps=chunk_steps,
+        )
     if options is not None and not options.is_point_mass:  # a real spring (SpringOptions)
         kw = {"duration": duration, "dt": dt, "sample_dt": sample_dt, "nthread": nthread}
         return simulate_real_spring(
@@ -206,3 +225,24 @@ def simulate_mujoco(
     settings = run_settings(dt, sampling, integrator, nthread)
     out = _trajectories(model, used, state_list, sampling.times, samples, settings)
     return out[0] if single else out
+
+
+def _run_file(model_file, states, params, options, integrator, **kw):
+    """:func:`simulate_mujoco` of a model file: its parameters, no other real spring."""
+    from swingspring_mj.core._model_file import run_model_file
+
+    if params != model_file.params:
+        raise InputError(
+            f"the parameters {params} are not those of the model file {model_file.path} "
+            f"({model_file.params}); give the file's own (ModelFile.params)",
+            parameter="params",
+        )
+    if options is not None and options != model_file.options:
+        raise InputError(
+            f"the model file {model_file.path} holds its own spring; give no options with it",
+            parameter="options",
+        )
+    # the file's integrator unless another is asked for
+    chosen = None if integrator == DEFAULT_INTEGRATOR else integrator
+    runs = run_model_file(model_file, states, integrator=chosen, **kw)
+    return [r.trajectory for r in runs] if isinstance(runs, list) else runs.trajectory

@@ -1,0 +1,624 @@
+"""A swinging spring from an MJCF file: ``--model FILE.xml`` of the commands that run MuJoCo.
+
+:func:`load_model_file` compiles a file written by ``swingspring model`` (any spring, point
+mass or real) or ``swingspring fit --save-model`` (the identified point mass with its losses),
+checks that it is a swinging spring the project can run (its names: the site ``pivot``, the
+body ``bob`` with the site ``bob_site``, the sensors ``bob_pos``/``bob_vel`` on it and the
+joints of the point mass or of a coil) and reads from the compiled model itself:
+
+* the physics ``m, l, g, k`` (the bob's mass, the pivot-to-bob-centre length at rest, gravity,
+  the stiffness of the whole spring) and, for a real spring, its coil and bob
+  (:class:`~swingspring_mj.core.real_spring.options.SpringOptions`, checked by rebuilding the
+  model from them: the file must be the project's real spring for those values);
+* its losses as they are in the file (slide or segment damping, MuJoCo's fluid density and
+  viscosity), which the run keeps;
+* its keyframes, the initial states it offers (``fit_start`` first, else the first one).
+
+:func:`run_model_file` steps the file's own model with the one MuJoCo runner
+(:mod:`swingspring_mj.core._mujoco_runner`: the chunked ``rollout`` and its check after every
+chunk); ``simulate("mujoco", ..., model_file=...)`` reaches it. The other engines and the
+theory take :meth:`ModelFile.equivalent_point_mass`, the rule of every real spring: the point
+mass at the true ``l`` with the file's own two small-oscillation frequencies.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from swingspring_mj.core._errors import InputError
+from swingspring_mj.core._mujoco_gl import import_mujoco
+from swingspring_mj.core._params import SpringParams
+from swingspring_mj.core._sampling import DEFAULT_SAMPLE_DT, Sampling, check_time_step
+from swingspring_mj.core._state import PAPER_STATE, InitialState, paper_to_qpos_qvel
+from swingspring_mj.core._trajectory import OwnFrequencies, Trajectory
+from swingspring_mj.core.real_spring.options import SpringOptions
+
+mujoco = import_mujoco()  # whatever MUJOCO_GL holds: computing needs no GL
+
+__all__ = ["START_KEY", "ModelFile", "load_model_file", "run_model_file"]
+
+START_KEY = "fit_start"
+"""The keyframe a run of the file starts from when present (``swingspring fit --save-model``
+writes it: the identified state at the start of the clip); else the file's first keyframe."""
+
+_FIX = "write the file with swingspring model or swingspring fit --save-model"
+
+# compiled arrays a real-spring file must share with the project's model of the options read
+# from it (the numbers that make its dynamics and its drawing)
+_SAME = (
+    "body_mass",
+    "body_ipos",
+    "body_inertia",
+    "body_pos",
+    "jnt_type",
+    "jnt_axis",
+    "jnt_stiffness",
+    "qpos_spring",
+    "dof_damping",
+    "geom_type",
+    "geom_size",
+    "geom_pos",
+    "geom_fluid",
+    "site_pos",
+    "tendon_stiffness",
+    "tendon_lengthspring",
+    "tendon_damping",
+)
+_INTEGRATOR_NAMES = {"mjINT_EULER": "Euler", "mjINT_RK4": "RK4", "mjINT_IMPLICIT": "implicit"}
+_INTEGRATOR_NAMES["mjINT_IMPLICITFAST"] = "implicitfast"
+
+
+def _id(model: mujoco.MjModel, kind: str, name: str) -> int:
+    return mujoco.mj_name2id(model, getattr(mujoco.mjtObj, f"mjOBJ_{kind}"), name)
+
+
+@dataclass(frozen=True, eq=False)
+class ModelFile:
+    """A swinging spring read from an MJCF file (:func:`load_model_file`).
+
+    Attributes
+    ----------
+    path : Path
+        The file.
+    model : MjModel
+        The file compiled as it is (viewer parts kept); :meth:`compute_model` is what runs.
+    params : SpringParams
+        Bob mass ``m`` (kg), length ``l`` pivot to bob centre at rest (m), gravity ``g``
+        (m/s^2), stiffness ``k`` of the whole spring (N/m), read from the model.
+    kind : {"point", "chain", "tendons"}
+        The point mass of the project's XML, or a coil (:func:`~.real_spring.geometry.coil_kind`).
+    options : SpringOptions or None
+        The real spring the coil is (read from the model, rebuilt and compared); None for the
+        point mass, whose losses ``SpringOptions`` cannot all hold (fluid drag on a point bob).
+    losses : dict
+        As in the file: ``spring_damping_n_s_per_m`` (the whole spring's), ``swing_damping``
+        (N m s/rad on the swing joint), ``air_density_kg_m3``, ``air_viscosity_pa_s``.
+    keyframes : tuple of str
+        The keyframes' names, in file order.
+    own_frequencies : OwnFrequencies or None
+        The coil's own swing and bounce frequencies (linearised model, rad/s); None for the
+        point mass (``sqrt(g/l)``, ``sqrt(k/m)``).
+    timestep : float
+        The file's time step, s.
+    integrator : str
+        The file's integrator (``RK4``, ``Euler``, ``implicit``, ``implicitfast``).
+    """
+
+    path: Path
+    model: mujoco.MjModel
+    params: SpringParams
+    kind: str
+    options: SpringOptions | None
+    losses: dict[str, float]
+    keyframes: tuple[str, ...]
+    own_frequencies: OwnFrequencies | None
+    timestep: float
+    integrator: str
+    _key_states: dict[str, tuple[NDArray, NDArray, InitialState]] = field(
+        default_factory=dict, repr=False
+    )
+
+    @property
+    def is_real(self) -> bool:
+        """A coil (the chain or the tendons), not the XML's point mass."""
+        return self.kind != "point"
+
+    @property
+    def lossy(self) -> bool:
+        return any(v != 0.0 for v in self.losses.values())
+
+    @property
+    def start_key(self) -> str | None:
+        """The keyframe a run starts from without ``--ic``: :data:`START_KEY`, else the first."""
+        if START_KEY in self.keyframes:
+            return START_KEY
+        return self.keyframes[0] if self.keyframes else None
+
+    def key_state(self, name: str) -> tuple[NDArray, NDArray, InitialState]:
+        """``qpos``, ``qvel`` of the keyframe ``name`` and the bob's state in paper
+        coordinates (m, m/s from the equilibrium)."""
+        if name not in self.keyframes:
+            have = ", ".join(self.keyframes) or "none"
+            raise InputError(
+                f"{self.path} has no keyframe {name!r}; its keyframes: {have}", parameter="key"
+            )
+        return self._key_states[name]
+
+    def start(self, key: str | None = None) -> InitialState:
+        """The bob's initial state of the keyframe ``key`` (default :attr:`start_key`; the
+        paper's state when the file has none)."""
+        name = key or self.start_key
+        return PAPER_STATE if name is None else self.key_state(name)[2]
+
+    def equivalent_point_mass(self) -> SpringParams:
+        """The spring the other engines and the theory take: the point mass at the true ``l``
+        with the file's own swing and bounce frequencies (a real spring's rule,
+        :meth:`SpringParams.with_frequencies` at
+        :func:`~swingspring_mj.measure._measure.swing_length`); the point mass itself."""
+        if self.own_frequencies is None:
+            return self.params
+        from swingspring_mj.measure._measure import swing_length
+
+        own = self.own_frequencies
+        return self.params.with_frequencies(
+            own.swing_rad_s, own.bounce_rad_s, length=swing_length(self.params, self.options)
+        )
+
+    def compute_model(self, dt: float | None = None) -> mujoco.MjModel:
+        """The file's model as the engines step it (:func:`~._model.strip_for_compute`: no
+        visual tendon, no energy flag, no constraint stage; the same dynamics), at ``dt``
+        (s; default the file's)."""
+        from swingspring_mj.core._model import _has_constraints, strip_for_compute
+
+        spec = mujoco.MjSpec.from_file(str(self.path))
+        if _has_constraints(self.model):  # limits or friction: keep the constraint stage
+            tendon = spec.tendon("spring_coil")
+            if tendon is not None:
+                spec.delete(tendon)
+        else:
+            strip_for_compute(spec)
+        model = spec.compile()
+        model.opt.timestep = self.timestep if dt is None else dt
+        return model
+
+    def qpos_qvel(self, state: InitialState, model: mujoco.MjModel) -> tuple[NDArray, NDArray]:
+        """The file's ``qpos``, ``qvel`` of the bob state ``state``: a keyframe's own when
+        ``state`` is a keyframe's, else the coil straight from the pivot to the bob (as the
+        engines start it)."""
+        for qpos, qvel, s in self._key_states.values():
+            if s == state:
+                return qpos, qvel
+        if self.options is None:
+            return paper_to_qpos_qvel(state.pos, state.vel, self.params)
+        from swingspring_mj.core.real_spring.engine import real_state_to_qpos_qvel
+
+        return real_state_to_qpos_qvel(state.pos, state.vel, self.params, self.options, model)
+
+    def describe(self) -> str:
+        """``point mass, spring damping 0.01 N s/m`` or the real spring's options in words."""
+        what = "point mass" if self.options is None else self.options.describe()
+        if self.options is None:
+            words = {
+                "spring_damping_n_s_per_m": ("spring damping", "N s/m"),
+                "swing_damping": ("swing damping", "N m s/rad"),
+                "air_density_kg_m3": ("fluid density", "kg/m^3"),
+                "air_viscosity_pa_s": ("fluid viscosity", "Pa s"),
+            }
+            for key, value in self.losses.items():
+                if value:
+                    label, unit = words[key]
+                    what += f", {label} {value:.6g} {unit}"
+        return what
+
+
+# ------------------------------------------------------------------------------------- loading
+def load_model_file(path: str | os.PathLike) -> ModelFile:
+    """Compile the MJCF file ``path`` and read the swinging spring it holds.
+
+    Raises
+    ------
+    InputError
+        The file is missing or MuJoCo cannot compile it (MuJoCo's message with the file name),
+        or it is not a swinging spring the project can run (one line naming what is missing or
+        what differs from the project's model).
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"model file {p} not found; give an MJCF file (.xml)", parameter="model")
+    try:
+        model = mujoco.MjModel.from_xml_path(str(p))
+    except Exception as exc:  # MuJoCo's parser and compiler raise ValueError with their text
+        message = " ".join(str(exc).split())
+        raise InputError(f"MuJoCo cannot read the model file {p}: {message}") from None
+    _require_names(p, model)
+    if _id(model, "JOINT", "spring") >= 0:
+        kind, params, options = "point", _point_params(p, model), None
+    else:
+        kind, params, options = _real_spring(p, model)
+    losses = _losses(model, kind, options)
+    own = None
+    if options is not None:
+        from swingspring_mj.core._tune import small_oscillations
+
+        modes = small_oscillations(params, options, model=model)
+        own = OwnFrequencies(swing_rad_s=modes.swing_rad_s, bounce_rad_s=modes.bounce_rad_s)
+    integrator = _INTEGRATOR_NAMES[mujoco.mjtIntegrator(int(model.opt.integrator)).name]
+    mf = ModelFile(
+        path=p,
+        model=model,
+        params=params,
+        kind=kind,
+        options=options,
+        losses=losses,
+        keyframes=tuple(
+            mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_KEY, i) or f"key{i}"
+            for i in range(model.nkey)
+        ),
+        own_frequencies=own,
+        timestep=float(model.opt.timestep),
+        integrator=integrator,
+    )
+    mf._key_states.update(_key_states(mf))
+    return mf
+
+
+def _not_runnable(path: Path, what: str) -> InputError:
+    return InputError(
+        f"{path} is not a swinging spring the project can run: {what}; {_FIX}", parameter="model"
+    )
+
+
+def _require_names(path: Path, model: mujoco.MjModel) -> None:
+    for kind, name in (("SITE", "pivot"), ("BODY", "bob"), ("SITE", "bob_site")):
+        if _id(model, kind, name) < 0:
+            raise _not_runnable(path, f"it has no {kind.lower()} {name!r}")
+    site = _id(model, "SITE", "bob_site")
+    if int(model.site_bodyid[site]) != _id(model, "BODY", "bob"):
+        raise _not_runnable(path, "its site 'bob_site' is not on the body 'bob'")
+    for name, sensor in (("bob_pos", "FRAMEPOS"), ("bob_vel", "FRAMELINVEL")):
+        sid = _id(model, "SENSOR", name)
+        want = getattr(mujoco.mjtSensor, f"mjSENS_{sensor}")
+        if sid < 0 or int(model.sensor_type[sid]) != want or int(model.sensor_objid[sid]) != site:
+            raise _not_runnable(
+                path, f"it has no sensor {name!r} ({sensor.lower()} of the site 'bob_site')"
+            )
+    g = np.asarray(model.opt.gravity, dtype=float)
+    if g[0] != 0.0 or g[1] != 0.0 or not g[2] < 0.0:
+        raise _not_runnable(path, f"its gravity {g.tolist()} m/s^2 is not straight down (0 0 -g)")
+    if np.any(model.opt.wind != 0.0):
+        raise _not_runnable(path, "it has wind (option wind), which the project does not model")
+
+
+def _joint(path: Path, model: mujoco.MjModel, name: str, kind: str) -> int:
+    j = _id(model, "JOINT", name)
+    want = getattr(mujoco.mjtJoint, f"mjJNT_{kind.upper()}")
+    if j < 0 or int(model.jnt_type[j]) != want:
+        raise _not_runnable(path, f"it has no {kind} joint {name!r}")
+    return j
+
+
+def _point_params(path: Path, model: mujoco.MjModel) -> SpringParams:
+    """``m, l, g, k`` of the XML's point mass (ball ``swing`` and slide ``spring`` on ``bob``),
+    checked to hang at rest at ``s = 0`` with the pivot at ``2 l``."""
+    from swingspring_mj.core._model import params_from_model
+
+    bob = _id(model, "BODY", "bob")
+    for name, kind in (("swing", "ball"), ("spring", "slide")):
+        j = _joint(path, model, name, kind)
+        if int(model.jnt_bodyid[j]) != bob:
+            raise _not_runnable(path, f"its joint {name!r} is not on the body 'bob'")
+    if model.nq != 5 or model.nbody != 2:
+        raise _not_runnable(
+            path, f"its point mass has {model.nbody - 1} bodies and nq = {model.nq}"
+        )
+    try:
+        params = params_from_model(model)
+    except InputError as exc:
+        raise _not_runnable(path, str(exc).split(";")[0]) from None
+    pivot = float(model.site_pos[_id(model, "SITE", "pivot")][2])
+    origin = model.body_pos[bob]
+    if pivot != 2.0 * params.l or not np.array_equal(origin, [0.0, 0.0, pivot]):
+        raise _not_runnable(
+            path,
+            f"its pivot (site at z = {pivot:g} m, bob frame at {origin.tolist()}) is not at "
+            f"2 l = {2.0 * params.l:g} m",
+        )
+    return params
+
+
+def _ratio(total: float, n: int) -> float:
+    """``x`` with ``n * x == total`` where rounding allows (the builder multiplies by ``n``)."""
+    x = total / n
+    for candidate in (x, np.nextafter(x, math.inf), np.nextafter(x, -math.inf)):
+        if float(candidate) * n == total:
+            return float(candidate)
+    return x
+
+
+def _product(part: float, n: int) -> float:
+    """``x`` with ``x / n == part`` where rounding allows (the builder divides by ``n``)."""
+    x = part * n
+    for candidate in (x, np.nextafter(x, math.inf), np.nextafter(x, -math.inf)):
+        if float(candidate) / n == part:
+            return float(candidate)
+    return x
+
+
+def _count(model: mujoco.MjModel, kind: str, pattern: str) -> int:
+    n = 0
+    while _id(model, kind, pattern.format(n + 1)) >= 0:
+        n += 1
+    return n
+
+
+def _real_spring(path: Path, model: mujoco.MjModel) -> tuple[str, SpringParams, SpringOptions]:
+    """The coil of a ``swingspring model`` real spring: its kind, ``m, l, g, k`` and options,
+    read from the compiled model and checked by rebuilding it."""
+    chain = _count(model, "JOINT", "slide_{}")
+    tendons = _count(model, "TENDON", "segment_{}")
+    if chain:
+        kind, n = "chain", chain
+        for i in range(1, n + 1):
+            _joint(path, model, f"ball_{i}", "ball")
+        slide = _id(model, "JOINT", "slide_1")
+        stiffness = float(np.ravel(model.jnt_stiffness[slide])[0])
+        damping = float(model.dof_damping[model.jnt_dofadr[slide]])
+        bending = float(model.jnt_stiffness[_id(model, "JOINT", "ball_2")]) if n > 1 else 0.0
+    elif tendons:
+        kind, n = "tendons", tendons
+        _joint(path, model, f"swing_{n}", "ball")
+        _joint(path, model, f"stretch_{n}", "slide")
+        seg = _id(model, "TENDON", "segment_1")
+        stiffness = float(np.ravel(model.tendon_stiffness[seg])[0])
+        damping = float(model.tendon_damping[seg])
+        bending = 0.0
+    else:
+        raise _not_runnable(
+            path,
+            "it has neither the point mass's joints 'swing' and 'spring' nor a coil (joints "
+            "ball_1/slide_1, or tendons segment_1)",
+        )
+    bob = _id(model, "BODY", "bob")
+    coil = _id(model, "BODY", "coil_1")
+    if n > 1 and coil < 0:
+        raise _not_runnable(path, f"its coil of {n} segments has no body 'coil_1'")
+    # the builder gives each inner node M / n (one segment: no coil mass is readable apart
+    # from the bob's, and the builder's one-segment coil is the massless one)
+    spring_mass = _product(float(model.body_mass[coil]), n) if n > 1 else 0.0
+    m = float(model.body_mass[bob]) - spring_mass / (2 * n)
+    l = 0.5 * float(model.site_pos[_id(model, "SITE", "pivot")][2])
+    g = -float(model.opt.gravity[2])
+    k = _ratio(stiffness, n)
+    coil_radius = 0.02
+    if n > 1:
+        coil_radius = math.sqrt(2.0 * float(model.body_inertia[coil][0]) / (spring_mass / n))
+    geom = _id(model, "GEOM", "bob_sphere")
+    if geom < 0:
+        raise _not_runnable(path, "its bob has no geom 'bob_sphere'")
+    size = model.geom_size[geom]
+    bobs: list[dict[str, Any]] = []
+    if int(model.geom_type[geom]) == int(mujoco.mjtGeom.mjGEOM_CYLINDER):
+        h = 2.0 * float(size[1])
+        bobs.append({"bob_radius_m": float(size[0]), "bob_shape": "cylinder", "bob_height_m": h})
+    else:
+        bobs += [{"bob_radius_m": 0.0}, {"bob_radius_m": float(size[0])}]
+    try:
+        params = SpringParams(m=m, l=l, g=g, k=k)
+    except InputError as exc:
+        raise _not_runnable(path, f"its bob reads as no spring ({exc})") from None
+    base = {
+        "spring_mass_kg": spring_mass,
+        "segments": n,
+        "bending_stiffness_nm_per_rad": _ratio(bending, n),
+        "coil_radius_m": coil_radius,
+        "damping_ns_per_m": _ratio(damping, n),
+        "air_density_kg_m3": float(model.opt.density),
+        "air_viscosity_pa_s": float(model.opt.viscosity),
+    }
+    differs = "no bob the project builds"
+    for bob_fields in bobs:
+        try:
+            options = _coil_model(params, SpringOptions(**base, **bob_fields), kind)
+        except InputError as exc:
+            differs = str(exc)
+            continue
+        differs = _differs(model, params, options)
+        if differs is None:
+            return kind, params, options
+    raise _not_runnable(
+        path,
+        f"it is not the project's real spring of m = {m:.6g} kg, l = {l:.6g} m, k = {k:.6g} N/m "
+        f"and its coil ({differs})",
+    )
+
+
+def _coil_model(params: SpringParams, options: SpringOptions, kind: str) -> SpringOptions:
+    """``options`` with the coil model ``auto`` if that builds ``kind``, else ``kind``;
+    a bob height equal to the diameter as the default 0."""
+    from swingspring_mj.core.real_spring.geometry import coil_kind
+
+    if options.bob_shape == "cylinder" and options.bob_height_m == 2.0 * options.bob_radius_m:
+        options = replace(options, bob_height_m=0.0)
+    if coil_kind(params, options) != kind:
+        options = replace(options, coil_model=kind)
+    return options
+
+
+def _differs(model: mujoco.MjModel, params: SpringParams, options: SpringOptions) -> str | None:
+    """What differs between ``model`` and the project's model of ``params`` and ``options``
+    (None: the same, to 1e-12 relative)."""
+    from swingspring_mj.core._model import build_model
+
+    try:
+        want = build_model(params, options=options)
+    except InputError as exc:
+        return str(exc)
+    for name in ("nq", "nv", "nbody", "njnt", "ngeom", "nsite", "ntendon"):
+        if getattr(want, name) != getattr(model, name):
+            return f"{name} {getattr(model, name)} where the project's has {getattr(want, name)}"
+    for name in _SAME:
+        a, b = np.asarray(getattr(model, name)), np.asarray(getattr(want, name))
+        if not np.allclose(a, b, rtol=1e-12, atol=1e-15):
+            return f"{name} differs"
+    return None
+
+
+def _losses(model: mujoco.MjModel, kind: str, options: SpringOptions | None) -> dict[str, float]:
+    if options is not None:
+        damping = options.damping_ns_per_m
+        swing = 0.0
+    else:
+        damping = float(model.dof_damping[model.jnt_dofadr[_id(model, "JOINT", "spring")]])
+        swing = float(
+            np.max(model.dof_damping[model.jnt_dofadr[_id(model, "JOINT", "swing")] :][:3])
+        )
+    return {
+        "spring_damping_n_s_per_m": damping,
+        "swing_damping": swing,
+        "air_density_kg_m3": float(model.opt.density),
+        "air_viscosity_pa_s": float(model.opt.viscosity),
+    }
+
+
+def _key_states(mf: ModelFile) -> dict[str, tuple[NDArray, NDArray, InitialState]]:
+    """Every keyframe's ``qpos``, ``qvel`` and the bob's paper-coordinate state (from the
+    sensors after ``mj_forward``; a keyframe that is exactly the engines' conversion of the
+    paper's state is the paper's state)."""
+    from swingspring_mj.core._mujoco_runner import sensor_slices
+    from swingspring_mj.core.real_spring.geometry import pivot_height
+
+    model = mf.model
+    data = mujoco.MjData(model)
+    sensors = sensor_slices(model)
+    equilibrium = np.array([0.0, 0.0, pivot_height(mf.params) - mf.params.l])
+    paper = mf.qpos_qvel(PAPER_STATE, model)
+    out = {}
+    for i, name in enumerate(mf.keyframes):
+        qpos = np.array(model.key_qpos[i], dtype=float)
+        qvel = np.array(model.key_qvel[i], dtype=float)
+        if np.array_equal(qpos, paper[0]) and np.array_equal(qvel, paper[1]):
+            state = PAPER_STATE
+        else:
+            mujoco.mj_resetData(model, data)
+            data.qpos[:], data.qvel[:] = qpos, qvel
+            mujoco.mj_forward(model, data)
+            pos = data.sensordata[sensors["bob_pos"]] - equilibrium
+            vel = data.sensordata[sensors["bob_vel"]].copy()
+            try:
+                state = InitialState(pos=tuple(map(float, pos)), vel=tuple(map(float, vel)))
+            except InputError as exc:
+                raise InputError(f"{mf.path}: keyframe {name!r}: {exc}") from None
+        out[name] = (qpos, qvel, state)
+    return out
+
+
+# ------------------------------------------------------------------------------------- running
+@dataclass(frozen=True, eq=False)
+class ModelRun:
+    """A run of a model file: the trajectory, and for a coil the sampled ``qpos`` (n, nq)."""
+
+    trajectory: Trajectory
+    qpos: NDArray[np.float64] | None
+
+
+def run_model_file(
+    mf: ModelFile,
+    states: InitialState | Sequence[InitialState] | None = None,
+    *,
+    duration: float,
+    dt: float | None = None,
+    sample_dt: float = DEFAULT_SAMPLE_DT,
+    nthread: int | None = None,
+    chunk_steps: int | None = None,
+    integrator: str | None = None,
+) -> ModelRun | list[ModelRun]:
+    """Step the file's own model (its losses as they are) with the one MuJoCo runner.
+
+    Parameters
+    ----------
+    mf : ModelFile
+        The file (:func:`load_model_file`).
+    states : InitialState or sequence of InitialState, optional
+        The bob's initial state(s) in paper coordinates; a keyframe's state
+        (:meth:`ModelFile.start`) starts from that keyframe's own ``qpos``, ``qvel``, any other
+        as the engines start it (the coil straight). Default: :meth:`ModelFile.start`.
+    duration, dt, sample_dt : float
+        Run length, time step (default the file's) and output interval, s.
+    nthread, chunk_steps : int, optional
+        Threads for a batch; steps per ``rollout`` call.
+    integrator : str, optional
+        MuJoCo's integrator (default the file's).
+
+    Returns
+    -------
+    ModelRun or list of ModelRun
+        The trajectory has the engine name ``mujoco``, the file's ``params`` and, in
+        ``settings``, ``model_file`` (the path) and, when the file has any, its ``losses``.
+    """
+    from swingspring_mj.core._mujoco_engine import _trajectories, check_integrator
+    from swingspring_mj.core._mujoco_runner import (
+        TARGET_CHUNK_STEPS,
+        chunk_checker,
+        install_warning_handler,
+        physics_states,
+        rollout_chunks,
+        run_settings,
+    )
+    from swingspring_mj.core.real_spring.build import INTEGRATORS
+    from swingspring_mj.core.real_spring.engine import check_real_time_step
+
+    single = states is None or isinstance(states, InitialState)
+    state_list = [mf.start() if states is None else states] if single else list(states)
+    if not state_list:
+        raise InputError("no initial states given", parameter="state")
+    params = mf.params
+    sampling = Sampling.make(duration, sample_dt)
+    dt = check_time_step(mf.timestep if dt is None else dt, params)
+    stride = sampling.steps_per_sample(dt)
+    for s in state_list:
+        s.check_for(params)
+    model = mf.compute_model(dt)
+    name = mf.integrator if integrator is None else check_integrator(integrator)
+    model.opt.integrator = INTEGRATORS[name]
+    if mf.options is not None and mf.options.segments > 1:
+        check_real_time_step(model, dt, mf.options, period_z=params.period_Z)
+    nthread = nthread or min(os.cpu_count() or 1, len(state_list))
+    init = physics_states(model, [mf.qpos_qvel(s, model) for s in state_list])
+    install_warning_handler()
+    samples, kept = rollout_chunks(
+        model,
+        init,
+        sampling,
+        stride,
+        nthread,
+        chunk_steps or TARGET_CHUNK_STEPS,
+        chunk_checker(model, params),
+        keep_states=mf.is_real,
+    )
+    settings = {**run_settings(dt, sampling, name, nthread), "model_file": str(mf.path)}
+    if mf.lossy:
+        settings["losses"] = dict(mf.losses)
+    if mf.is_real:
+        from swingspring_mj.core.real_spring.engine import _real_run
+
+        model.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_ENERGY)  # the samples' energy
+        settings["spring_options"] = mf.options.as_dict()
+        settings["coil_model"] = mf.kind
+        t = sampling.times
+        runs = [
+            _real_run(model, params, s, t, samples[i], kept[i], settings, mf.own_frequencies)
+            for i, s in enumerate(state_list)
+        ]
+        out = [ModelRun(r.trajectory, r.qpos) for r in runs]
+    else:
+        trajs = _trajectories(model, params, state_list, sampling.times, samples, settings)
+        out = [ModelRun(traj, None) for traj in trajs]
+    return out[0] if single else out
