@@ -315,7 +315,9 @@ def compare_engines(
     settings = {"duration": duration, "sample_dt": sample_dt, "dt": dt, "allow_long": allow_long}
     for name in names:
         spring, real = _spring_of(name, params, point_mass)
-        check_run(name, state, spring, **_settings_of(name, settings), **(mujoco_extra if real else {}))
+        check_run(
+            name, state, spring, **_settings_of(name, settings), **(mujoco_extra if real else {})
+        )
 
     out: dict[str, EngineComparison] = {}
     runs: dict[str, tuple[Trajectory, PrecessionResult | None, dict[str, Any] | None]] = {}

@@ -145,9 +145,7 @@ def run(args: argparse.Namespace) -> int:
         options = spring_options_from(args)  # every value checked, with its flag
         if not options.is_point_mass:
             real = real_spring_info(params, options)
-    # the invariants at the spring's own swing frequency (a real spring's, not sqrt(g/l))
-    omega_r = params.omega_R if real is None else real["swing_rad_s"]
-    inv = invariants(envelopes_from_state(state.pos, state.vel, omega_r))
+    inv = invariants(envelopes_from_state(state.pos, state.vel, params.omega_R))
     file_info = None if mf is None else model_file_info(args, mf, real)
     if args.json:
         out = {
@@ -174,7 +172,7 @@ def run(args: argparse.Namespace) -> int:
     if real is not None:
         print_real_spring(real, params.derived())
     if file_info is not None:
-        print_model_file(file_info)
+        print_model_file(file_info, frequencies=real is None)
     return 0
 
 
@@ -200,9 +198,23 @@ def model_file_info(args: argparse.Namespace, mf, real: dict[str, Any] | None) -
     return out
 
 
-def print_model_file(info: dict[str, Any]) -> None:
-    """The model file's block of the ``info`` table."""
+def print_model_file(info: dict[str, Any], *, frequencies: bool = True) -> None:
+    """The model file's block of the ``info`` table (``frequencies=False``: the real spring's
+    block above gave them)."""
     print(f"model file {info['path']} ({info['kind']}: {info['description']})")
+    if frequencies:
+        _print_frequencies(info)
+    losses = ", ".join(f"{k} {v:.6g}" for k, v in info["losses"].items() if v) or "none"
+    print(f"  losses    = {losses}")
+    if info["bounce_decay_time_s"] is not None:
+        print(f"  bounce decay time 2 m / c = {info['bounce_decay_time_s']:.6g} s")
+    print(
+        f"  time step = {info['timestep_s']:g} s ({info['integrator']}); keyframes "
+        f"{', '.join(info['keyframes']) or 'none'}; starts from {info['start']}"
+    )
+
+
+def _print_frequencies(info: dict[str, Any]) -> None:
     print(
         f"  swing     = {info['swing_frequency_hz']:.10g} Hz, bounce = "
         f"{info['bounce_frequency_hz']:.10g} Hz, tuning = {info['tuning_ratio']:.10g}"
@@ -211,14 +223,6 @@ def print_model_file(info: dict[str, Any]) -> None:
     print(
         f"  equivalent point mass: l = {eq['l']:.10g} m, g = {eq['g']:.10g} m/s^2, k = "
         f"{eq['k']:.10g} N/m (the other engines and the theory)"
-    )
-    losses = ", ".join(f"{k} {v:.6g}" for k, v in info["losses"].items() if v) or "none"
-    print(f"  losses    = {losses}")
-    if info["bounce_decay_time_s"] is not None:
-        print(f"  bounce decay time 2 m / c = {info['bounce_decay_time_s']:.6g} s")
-    print(
-        f"  time step = {info['timestep_s']:g} s ({info['integrator']}); keyframes "
-        f"{', '.join(info['keyframes']) or 'none'}; starts from {info['start']}"
     )
 
 

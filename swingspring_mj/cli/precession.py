@@ -145,9 +145,7 @@ def run(args: argparse.Namespace) -> int:
     options = spring.options
     check_azimuth_source(args.engine, args.azimuth)  # before the run, not after it
     start = time.perf_counter()
-    traj = simulate(
-        args.engine, spring.state, spring.params, **run_settings(args), **spring.kwargs
-    )
+    traj = simulate(args.engine, spring.state, spring.params, **run_settings(args), **spring.kwargs)
     note_duration(args)
     result = measure_precession(traj, azimuth=args.azimuth)
     report = precession_report(traj, result)

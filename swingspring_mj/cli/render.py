@@ -16,13 +16,13 @@ from swingspring_mj.analysis.movies.render import (
     render_movie,
 )
 from swingspring_mj.cli._common import add_flags, checked_run
+from swingspring_mj.cli._model_file import add_model_option
 from swingspring_mj.cli._movie_options import (
     add_movie_command,
     checked_movie,
     print_movie_summary,
     run_for_movie,
 )
-from swingspring_mj.cli._model_file import add_model_option
 from swingspring_mj.cli._spring_options import check_spring_run
 from swingspring_mj.core._errors import InputError
 
@@ -133,7 +133,9 @@ def _print_file(args: argparse.Namespace, mf) -> None:
         from swingspring_mj.cli._model_file import start_label
 
         runs = "the file" if args.engine == "mujoco" else "its equivalent point mass"
-        print(f"model file    {mf.path} ({mf.describe()}; runs {runs}; from {start_label(args, mf)})")
+        print(
+            f"model file    {mf.path} ({mf.describe()}; runs {runs}; from {start_label(args, mf)})"
+        )
 
 
 def _xyz(text: str | None, what: str, parameter: str):

@@ -53,9 +53,7 @@ def run(args: argparse.Namespace) -> int:
         flush=True,
     )
     start = time.perf_counter()
-    traj = simulate(
-        args.engine, spring.state, spring.params, **run_settings(args), **spring.kwargs
-    )
+    traj = simulate(args.engine, spring.state, spring.params, **run_settings(args), **spring.kwargs)
     wall = time.perf_counter() - start
     note_duration(args)
     path = write_trajectory(traj, args.out, force=args.force)
@@ -73,7 +71,9 @@ def run(args: argparse.Namespace) -> int:
     mf = spring.model_file
     if mf is not None:
         runs = "the file" if spring.kwargs else "its equivalent point mass"
-        print(f"model file    {mf.path} ({mf.describe()}; runs {runs}; from {start_label(args, mf)})")
+        print(
+            f"model file    {mf.path} ({mf.describe()}; runs {runs}; from {start_label(args, mf)})"
+        )
     print(f"samples       {traj.n} over {traj.duration:g} s (every {args.sample_dt:g} s)")
     step = (traj.settings or {}).get("dt")
     if "integrator" in ENGINE_INFO[traj.engine].options and step is not None:
