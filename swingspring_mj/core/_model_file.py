@@ -390,16 +390,9 @@ def _real_spring(path: Path, model: mujoco.MjModel) -> tuple[str, SpringParams, 
     coil = _id(model, "BODY", "coil_1")
     if n > 1 and coil < 0:
         raise _not_runnable(path, f"its coil of {n} segments has no body 'coil_1'")
-    # the builder gives each inner node M / n (one segment: no coil mass is readable apart
-    # from the bob's, and the builder's one-segment coil is the massless one)
-    spring_mass = _product(float(model.body_mass[coil]), n) if n > 1 else 0.0
-    m = float(model.body_mass[bob]) - spring_mass / (2 * n)
     l = 0.5 * float(model.site_pos[_id(model, "SITE", "pivot")][2])
     g = -float(model.opt.gravity[2])
     k = _ratio(stiffness, n)
-    coil_radius = 0.02
-    if n > 1:
-        coil_radius = math.sqrt(2.0 * float(model.body_inertia[coil][0]) / (spring_mass / n))
     geom = _id(model, "GEOM", "bob_sphere")
     if geom < 0:
         raise _not_runnable(path, "its bob has no geom 'bob_sphere'")
@@ -410,34 +403,81 @@ def _real_spring(path: Path, model: mujoco.MjModel) -> tuple[str, SpringParams, 
         bobs.append({"bob_radius_m": float(size[0]), "bob_shape": "cylinder", "bob_height_m": h})
     else:
         bobs += [{"bob_radius_m": 0.0}, {"bob_radius_m": float(size[0])}]
-    try:
-        params = SpringParams(m=m, l=l, g=g, k=k)
-    except InputError as exc:
-        raise _not_runnable(path, f"its bob reads as no spring ({exc})") from None
     base = {
-        "spring_mass_kg": spring_mass,
         "segments": n,
         "bending_stiffness_nm_per_rad": _ratio(bending, n),
-        "coil_radius_m": coil_radius,
         "damping_ns_per_m": _ratio(damping, n),
         "air_density_kg_m3": float(model.opt.density),
         "air_viscosity_pa_s": float(model.opt.viscosity),
     }
-    differs = "no bob the project builds"
+    differs, m = "no bob the project builds", float(model.body_mass[bob])
     for bob_fields in bobs:
-        try:
-            options = _coil_model(params, SpringOptions(**base, **bob_fields), kind)
-        except InputError as exc:
-            differs = str(exc)
-            continue
-        differs = _differs(model, params, options)
-        if differs is None:
-            return kind, params, options
+        for m, spring_mass, coil_radius in _masses(model, bob, coil, n, l, bob_fields):
+            try:
+                params = SpringParams(m=m, l=l, g=g, k=k)
+                options = SpringOptions(
+                    **base, **bob_fields, spring_mass_kg=spring_mass, coil_radius_m=coil_radius
+                )
+                options = _coil_model(params, options, kind)
+            except InputError as exc:
+                differs = str(exc)
+                continue
+            differs = _differs(model, params, options)
+            if differs is None:
+                return kind, params, options
     raise _not_runnable(
         path,
         f"it is not the project's real spring of m = {m:.6g} kg, l = {l:.6g} m, k = {k:.6g} N/m "
         f"and its coil ({differs})",
     )
+
+
+def _snapped(x: float, rel: float = 1e-8) -> list[float]:
+    """The shortest decimal within ``rel`` of ``x``, then ``x``: a value solved from the
+    model's sums and differences of masses and inertias is that close to the one written."""
+    for digits in range(1, 16):
+        short = float(f"{x:.{digits}g}")
+        if abs(short - x) <= rel * abs(x):
+            return [short, x] if short != x else [x]
+    return [x]
+
+
+def _masses(
+    model: mujoco.MjModel, bob: int, coil: int, n: int, l: float, bob_fields: dict[str, Any]
+):
+    """Candidate ``(m, M, r_c)``: bob mass, coil mass (kg) and coil radius (m) of the model.
+
+    Two or more segments: each inner node carries ``M / n`` and the rotary inertia
+    ``(M / n) r_c^2 / 2`` of its windings, the bob's node ``m + M / 2n``. One segment: the bob's
+    body carries both, ``m + M / 2`` and its own inertia ``m (A, A, B)`` plus the windings'
+    ``M r_c^2 (1/4, 1/4, 1/2)``, so ``2 I_x - I_z = m (2 A - B)``: first the massless coil
+    (``M = 0``), then ``m`` from the inertia.
+    """
+    mass = float(model.body_mass[bob])
+    if n > 1:
+        mu = float(model.body_mass[coil])
+        spring_mass = _product(mu, n)
+        radius = math.sqrt(2.0 * float(model.body_inertia[coil][0]) / mu)
+        for r_c in _snapped(radius):
+            yield mass - spring_mass / (2 * n), spring_mass, r_c
+        return
+    yield mass, 0.0, 0.02
+    r = bob_fields["bob_radius_m"]
+    if r == 0.0:
+        a = b = 1e-12 * l**2
+    elif bob_fields.get("bob_shape") == "cylinder":
+        h = bob_fields["bob_height_m"]
+        a, b = (3.0 * r**2 + h**2) / 12.0, 0.5 * r**2
+    else:
+        a = b = 0.4 * r**2
+    inertia = np.asarray(model.body_inertia[bob], dtype=float)
+    for m in _snapped(float(2.0 * inertia[0] - inertia[2]) / (2.0 * a - b)):
+        spring_mass = 2.0 * (mass - m)
+        windings = 2.0 * (float(inertia[2]) - m * b)  # M r_c^2
+        if m > 0.0 and spring_mass > 0.0 and windings > 0.0:
+            for M in _snapped(spring_mass):
+                for r_c in _snapped(math.sqrt(windings / M)):
+                    yield m, M, r_c
 
 
 def _coil_model(params: SpringParams, options: SpringOptions, kind: str) -> SpringOptions:
