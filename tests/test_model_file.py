@@ -145,14 +145,17 @@ def test_compare_and_info_take_a_real_file(tmp_path, capsys):
     path, _ = write_model(tmp_path / "r.xml", ss.PAPER_PARAMS, options)
     info = _json(capsys, ["info", "--model", str(path), "--json"])
     assert info["model_file"]["tuning_ratio"] == info["real_spring"]["tuning_ratio"]
-    assert info["model_file"]["equivalent_point_mass"] == info["real_spring"]["equivalent_point_mass"]
-    argv = ["compare", "--engines", "mujoco", "exact", "--duration", "50", "--json"]
+    assert (
+        info["model_file"]["equivalent_point_mass"] == info["real_spring"]["equivalent_point_mass"]
+    )
+    argv = ["compare", "--engines", "mujoco", "exact", "--duration", "40", "--json"]
+    argv += ["--ic", *map(str, (*LARGE.pos, *LARGE.vel))]
     got = _json(capsys, [*argv, "--model", str(path)])
     want = _json(capsys, [*argv, "--spring-mass", "0.1", "--segments", "2", "--bob-radius", "0.03"])
-    assert got["engines"]["mujoco"]["model_file"] == str(path)
+    assert got["mujoco"]["model_file"] == str(path)
     for engine in ("mujoco", "exact"):
         for key in ("precession_steps_deg", "max_position_error_m", "params"):
-            assert got["engines"][engine][key] == want["engines"][engine][key], (engine, key)
+            assert got[engine][key] == want[engine][key], (engine, key)
 
 
 def test_bad_files_and_conflicts_are_refused(tmp_path, capsys):
@@ -200,6 +203,20 @@ def test_simulate_from_a_keyframe_and_other_engines(tmp_path, capsys):
     eq = mf.equivalent_point_mass()
     assert eq.l == 1.0 and math.isclose(eq.omega_R, mf.own_frequencies.swing_rad_s, rel_tol=1e-15)
     out = tmp_path / "eq.npz"
-    assert main(["simulate", "--model", str(real), "--engine", "exact", "--duration", "2",
-                 "--out", str(out)]) == 0
+    assert (
+        main(
+            [
+                "simulate",
+                "--model",
+                str(real),
+                "--engine",
+                "exact",
+                "--duration",
+                "2",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     assert ss.read_trajectory(out).params == eq

@@ -458,8 +458,12 @@ def _masses(
         mu = float(model.body_mass[coil])
         spring_mass = _product(mu, n)
         radius = math.sqrt(2.0 * float(model.body_inertia[coil][0]) / mu)
-        for r_c in _snapped(radius):
-            yield mass - spring_mass / (2 * n), spring_mass, r_c
+        # the bob: the shortest decimal that the builder's m + M / 2n gives back exactly
+        bobs = [m for m in _snapped(mass - spring_mass / (2 * n), 1e-12)]
+        bobs = [m for m in bobs if m + spring_mass / (2 * n) == mass] or bobs
+        for m in bobs:
+            for r_c in _snapped(radius):
+                yield m, spring_mass, r_c
         return
     yield mass, 0.0, 0.02
     r = bob_fields["bob_radius_m"]
