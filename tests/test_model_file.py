@@ -21,6 +21,7 @@ from swingspring_mj.cli import main
 from swingspring_mj.core._mjcf import model_xml, write_model
 from swingspring_mj.core._model_file import load_model_file, run_model_file
 from swingspring_mj.core.real_spring.engine import simulate_real_spring
+from swingspring_mj.measure._measure import swing_length
 
 LARGE = ss.InitialState(pos=(0.06, 0.0, 0.12), vel=(0.0, 0.0489, 0.0))
 """Ten times the paper's state: a modulation cycle of about 17 s, three cycles in 60 s."""
@@ -95,6 +96,7 @@ def test_real_file_reads_back_and_runs_bit_for_bit(tmp_path, options):
     run = run_model_file(mf, duration=4.0).trajectory
     ref = simulate_real_spring(ss.PAPER_STATE, params, options, duration=4.0)
     assert run.own_frequencies == ref.own_frequencies
+    assert mf.swing_length == swing_length(params, options)  # the core's copy of the rule
     for name in ("pos", "vel", "energy", "angular_momentum"):
         assert np.array_equal(getattr(run, name), getattr(ref, name)), name
 

@@ -165,12 +165,26 @@ class ModelFile:
         :func:`~swingspring_mj.measure._measure.swing_length`); the point mass itself."""
         if self.own_frequencies is None:
             return self.params
-        from swingspring_mj.measure._measure import swing_length
-
         own = self.own_frequencies
         return self.params.with_frequencies(
-            own.swing_rad_s, own.bounce_rad_s, length=swing_length(self.params, self.options)
+            own.swing_rad_s, own.bounce_rad_s, length=self.swing_length
         )
+
+    @property
+    def swing_length(self) -> float:
+        """The length the theory takes, m: ``sqrt(l^2 + rho^2)``, ``rho^2 = I / m`` the bob's
+        own rotary inertia per unit mass about a horizontal axis (0 for a point bob). The rule
+        of :func:`~swingspring_mj.measure._measure.swing_length` (the core cannot import the
+        measurement; ``tests/test_model_file.py`` checks that the two agree)."""
+        if self.options is None or self.options.bob_radius_m == 0.0:
+            return self.params.l
+        rho2 = float(self.options.bob_inertia(self.params.m)[0]) / self.params.m
+        return math.sqrt(self.params.l**2 + rho2)
+
+    def run(self, states=None, **kwargs):
+        """:func:`run_model_file` of this file (``simulate_mujoco`` calls it, so the engine
+        needs no import of this module)."""
+        return run_model_file(self, states, **kwargs)
 
     def compute_model(self, dt: float | None = None) -> mujoco.MjModel:
         """The file's model as the engines step it (:func:`~._model.strip_for_compute`: no

@@ -229,8 +229,6 @@ def simulate_mujoco(
 
 def _run_file(model_file, states, params, options, integrator, **kw):
     """:func:`simulate_mujoco` of a model file: its parameters, no other real spring."""
-    from swingspring_mj.core._model_file import run_model_file
-
     if params != model_file.params:
         raise InputError(
             f"the parameters {params} are not those of the model file {model_file.path} "
@@ -244,5 +242,5 @@ def _run_file(model_file, states, params, options, integrator, **kw):
         )
     # the file's integrator unless another is asked for
     chosen = None if integrator == DEFAULT_INTEGRATOR else integrator
-    runs = run_model_file(model_file, states, integrator=chosen, **kw)
+    runs = model_file.run(states, integrator=chosen, **kw)
     return [r.trajectory for r in runs] if isinstance(runs, list) else runs.trajectory
