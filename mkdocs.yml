@@ -17,6 +17,7 @@ nav:
   - Monodromy: monodromy.md
   - "Monodromy: the lab experiment": monodromy_lab.md
   - The model: model.md
+  - "Model files (--model)": model_files.md
   - The real spring and tune: real_spring.md
   - Measuring a filmed spring: measuring_a_real_spring.md
   - Film your spring: film_your_spring.md
