@@ -222,3 +222,31 @@ def test_simulate_from_a_keyframe_and_other_engines(tmp_path, capsys):
         == 0
     )
     assert ss.read_trajectory(out).params == eq
+
+
+def test_coil_with_inertia_box_drag_keeps_it_as_a_loss(tmp_path):
+    """A coil whose fluid is MuJoCo's inertia-box drag (no fluid geoms: a fit's losses) reads
+    as the coil without air, the fluid kept as a loss of the file and in its run."""
+    from swingspring_mj.core._mjcf import model_spec
+
+    options = ss.SpringOptions(spring_mass_kg=0.1, segments=2, damping_ns_per_m=0.002)
+    spec, _ = model_spec(ss.PAPER_PARAMS, options)
+    spec.option.viscosity, spec.option.density = 0.5, 10.0
+    path = tmp_path / "drag.xml"
+    path.write_text(model_xml(spec))
+    mf = load_model_file(path)
+    assert mf.options == options and mf.losses["air_viscosity_pa_s"] == 0.5
+    assert "fluid viscosity 0.5 Pa s (inertia-box drag)" in mf.describe()
+    traj = run_model_file(mf, duration=10.0).trajectory
+    assert traj.settings["losses"]["air_density_kg_m3"] == 10.0
+    assert traj.energy[-1] < 0.5 * traj.energy[0]  # the drag acts
+
+
+def test_render_takes_a_model_file(tmp_path, capsys, gl):
+    path = tmp_path / "fit.xml"
+    _fit_file(path)
+    out = tmp_path / "fit.gif"
+    argv = ["render", "--model", str(path), "--duration", "1", "--fps", "4", "--width", "64"]
+    assert main([*argv, "--out", str(out)]) == 0
+    assert "from keyframe 'fit_start'" in capsys.readouterr().out
+    assert out.stat().st_size > 0

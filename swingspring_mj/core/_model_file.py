@@ -218,18 +218,25 @@ class ModelFile:
 
     def describe(self) -> str:
         """``point mass, spring damping 0.01 N s/m`` or the real spring's options in words."""
-        what = "point mass" if self.options is None else self.options.describe()
-        if self.options is None:
-            words = {
-                "spring_damping_n_s_per_m": ("spring damping", "N s/m"),
-                "swing_damping": ("swing damping", "N m s/rad"),
-                "air_density_kg_m3": ("fluid density", "kg/m^3"),
-                "air_viscosity_pa_s": ("fluid viscosity", "Pa s"),
-            }
-            for key, value in self.losses.items():
-                if value:
-                    label, unit = words[key]
-                    what += f", {label} {value:.6g} {unit}"
+        options = self.options
+        what = "point mass" if options is None else options.describe()
+        words = {
+            "spring_damping_n_s_per_m": ("spring damping", "N s/m"),
+            "swing_damping": ("swing damping", "N m s/rad"),
+            "air_density_kg_m3": ("fluid density", "kg/m^3"),
+            "air_viscosity_pa_s": ("fluid viscosity", "Pa s"),
+        }
+        for key, value in self.losses.items():
+            said = options is not None and (
+                key == "spring_damping_n_s_per_m" or (key.startswith("air") and options.has_air)
+            )
+            if value and not said:  # the losses the options' words do not name
+                label, unit = words[key]
+                what += (
+                    f", {label} {value:.6g} {unit} (inertia-box drag)"
+                    if key.startswith("air")
+                    else f", {label} {value:.6g} {unit}"
+                )
         return what
 
 
@@ -424,13 +431,22 @@ def _real_spring(path: Path, model: mujoco.MjModel) -> tuple[str, SpringParams, 
         "air_density_kg_m3": float(model.opt.density),
         "air_viscosity_pa_s": float(model.opt.viscosity),
     }
+    # the fluid as the project's air (on the bob's and the coil's geoms), else as MuJoCo's
+    # inertia-box drag on the bodies (a fit's losses): then the options hold no air and the
+    # file's fluid stays a loss of the file (ModelFile.losses), run as it is
+    airs = [{}]
+    if model.opt.density > 0.0 or model.opt.viscosity > 0.0:
+        airs.append({"air_density_kg_m3": 0.0, "air_viscosity_pa_s": 0.0})
     differs, m = "no bob the project builds", float(model.body_mass[bob])
-    for bob_fields in bobs:
+    for air, bob_fields in ((a, b) for a in airs for b in bobs):
         for m, spring_mass, coil_radius in _masses(model, bob, coil, n, l, bob_fields):
             try:
                 params = SpringParams(m=m, l=l, g=g, k=k)
                 options = SpringOptions(
-                    **base, **bob_fields, spring_mass_kg=spring_mass, coil_radius_m=coil_radius
+                    **{**base, **air},
+                    **bob_fields,
+                    spring_mass_kg=spring_mass,
+                    coil_radius_m=coil_radius,
                 )
                 options = _coil_model(params, options, kind)
             except InputError as exc:
@@ -532,7 +548,7 @@ def _differs(model: mujoco.MjModel, params: SpringParams, options: SpringOptions
 def _losses(model: mujoco.MjModel, kind: str, options: SpringOptions | None) -> dict[str, float]:
     if options is not None:
         damping = options.damping_ns_per_m
-        swing = 0.0
+        swing = 0.0  # the chain's swing joints carry no damping in the project's coil
     else:
         damping = float(model.dof_damping[model.jnt_dofadr[_id(model, "JOINT", "spring")]])
         swing = float(
