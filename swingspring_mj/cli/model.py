@@ -18,7 +18,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         description="Write the MuJoCo model (MJCF) that the mujoco engine runs for the given "
         "spring and real-spring options, at full precision, with the engine's default time step "
         "and the keyframes 'paper' (the paper's initial state, the coil straight) and 'rest'. "
-        "Open it with: python -m mujoco.viewer --mjcf FILE.xml",
+        "Open it with: python -m mujoco.viewer --mjcf FILE.xml; simulate, precession, compare, "
+        "render and info take it back with --model FILE.xml.",
     )
     p.add_argument("--out", required=True, metavar="FILE.xml", help="the MJCF file to write")
     p.add_argument("--force", action="store_true", help="overwrite an existing file")
