@@ -113,7 +113,8 @@ class FitResult:
     undetermined: list[str]
     warnings: list[str]
     train_until_s: float | None = None
-    held_back: list[dict[str, float]] | None = None
+    held_back: list[dict[str, float | None]] | None = None
+    held_back_mean: dict[str, Any] | None = None
     # ---- not in the JSON object: what the plot and --save-model need
     extra: dict[str, Any] = field(default_factory=dict, repr=False)
 
@@ -754,27 +755,68 @@ def _held_back(
     res: FitResult, full: _Clip, sol: Solution, shoot: Shooting, args: tuple, train_until: float
 ) -> None:
     """The identified model run from the last training window over the held-back part; its
-    steps beside the measured ones (matched by their plateau times)."""
+    steps beside the measured ones (matched by their plateau times), each with its error.
+
+    The predicted steps' errors are propagated from the fit like the model's precession
+    (:func:`_compare`): MuJoCo runs displaced along every principal one-sigma direction of the
+    covariance of the dynamic parameters and the last window's state, each measured like the
+    clip. The measured steps' errors are ``measure``'s (consecutive steps share a plateau, so
+    they are anticorrelated). ``res.held_back_mean`` compares the mean over the held-back
+    cycles, and the chi-square of the per-cycle differences uses their full covariance.
+    """
+    sh, free = sol.shared, sol.free_shared
+    n_sh = len(free)
+    last = shoot.windows.count - 1
     start = float(shoot.windows.starts[-1])
-    ((pred, path),) = _run_and_measure(args, [sol.shared], [sol.states[-1]], full.t, start)
+    dyn = [
+        i for i, p in enumerate(free) if SHARED[p] in DYNAMIC and SHARED[p] not in res.undetermined
+    ]
+    block = dyn + [n_sh + 6 * last + q for q in range(6)]
+    shared_list, state_list = [sh], [sol.states[-1]]
+    for d in _directions(_free_cov(sol, block)):
+        s2, st2 = sh.copy(), sol.states[-1].copy()
+        for j, i in enumerate(dyn):
+            s2[free[i]] += d[j]
+        st2 += d[len(dyn) :]
+        shared_list.append(s2)
+        state_list.append(st2)
+    try:
+        runs = _run_and_measure(args, shared_list, state_list, full.t, start)
+    except RunFailed:
+        runs = _run_and_measure(args, shared_list[:1], state_list[:1], full.t, start)
+        res.warnings.append(
+            "the held-back steps' prediction errors could not be propagated (a one-sigma "
+            "displacement of the fit does not run); they are given without an error"
+        )
+    (pred, path), displaced = runs[0], [r for r, _ in runs[1:]]
     meas = full.measured
-    rows = []
+    rows: list[dict[str, float | None]] = []
+    used: list[int] = []  # the measured steps compared
+    deltas: list[list[float | None]] = []  # per row: each displaced run's step - the prediction
     if pred is not None:
         period = float(meas.modulation_period_s)
         for i, step in enumerate(meas.steps_deg):
             t0 = float(meas.plateau_times_s[i])
             if t0 < train_until:
                 continue
-            j = int(np.argmin(np.abs(pred.plateau_times_s[:-1] - t0)))
-            if abs(pred.plateau_times_s[j] - t0) > 0.5 * period or j >= pred.steps_deg.size:
+            j = _matching_step(pred, t0, period)
+            if j is None:
                 continue
+            p_step = float(pred.steps_deg[j])
+            row_d = []
+            for r in displaced:
+                k = None if r is None else _matching_step(r, t0, period)
+                row_d.append(None if k is None else float(r.steps_deg[k]) - p_step)
+            used.append(i)
+            deltas.append(row_d)
             rows.append(
                 {
                     "start_s": t0,
                     "measured_deg": float(step),
                     "measured_stderr_deg": float(meas.step_stderr_deg[i]),
-                    "predicted_deg": float(pred.steps_deg[j]),
-                    "difference_deg": float(pred.steps_deg[j] - step),
+                    "predicted_deg": p_step,
+                    "predicted_stderr_deg": None,
+                    "difference_deg": p_step - float(step),
                 }
             )
     if not rows:
@@ -782,5 +824,65 @@ def _held_back(
             "no complete held-back cycle to predict after --train-until "
             f"{train_until:g} s; train on a shorter part"
         )
+        res.held_back = rows
+        res.extra["held_back_path"] = path
+        return
+    # the differences' covariance: the measured steps' (shared plateaus) plus the prediction's
+    n = len(rows)
+    s_p = np.asarray(meas.plateau_azimuth_stderr_deg, dtype=float)  # deg, per plateau
+    lift = np.zeros((n, s_p.size))  # step = p[i + 1] - p[i]
+    for r, i in enumerate(used):
+        lift[r, i], lift[r, i + 1] = -1.0, 1.0
+    cov_m = lift @ np.diag(s_p**2) @ lift.T
+    # a direction whose displaced run lost one of the held-back plateaus is not propagated
+    ok = [k for k in range(len(displaced)) if all(d[k] is not None for d in deltas)]
+    dmat = np.array([[deltas[r][k] for k in ok] for r in range(n)], dtype=float).reshape(n, -1)
+    propagated = len(ok) == len(displaced) and len(displaced) > 0
+    if len(ok) < len(displaced):
+        res.warnings.append(
+            f"{len(displaced) - len(ok)} of the {len(displaced)} one-sigma displacements of the "
+            "fit lose a held-back plateau; the predicted steps' errors leave them out"
+        )
+    cov_p = dmat @ dmat.T
+    for r, row in enumerate(rows):
+        row["predicted_stderr_deg"] = math.sqrt(cov_p[r, r]) if ok else None
+        comb = math.sqrt(cov_m[r, r] + (cov_p[r, r] if ok else 0.0))
+        row["difference_stderr_deg"] = comb
+        row["difference_pull"] = row["difference_deg"] / comb if comb > 0 else math.nan
+    diff = np.array([row["difference_deg"] for row in rows])
+    w = np.full(n, 1.0 / n)
+    var_pm = float(w @ cov_p @ w) if ok else math.nan
+    var_mm = float(w @ cov_m @ w)
+    var_d = var_mm + (var_pm if ok else 0.0)
+    try:
+        chi2 = float(diff @ np.linalg.solve(cov_m + cov_p, diff))
+    except np.linalg.LinAlgError:
+        chi2 = math.nan
+    mean_d = float(np.mean(diff))
+    res.held_back_mean = {
+        "cycles": n,
+        "predicted_deg": float(np.mean([row["predicted_deg"] for row in rows])),
+        "predicted_stderr_deg": math.sqrt(var_pm) if ok else None,
+        "measured_deg": float(np.mean([row["measured_deg"] for row in rows])),
+        "measured_stderr_deg": math.sqrt(var_mm),
+        "difference_deg": mean_d,
+        "difference_stderr_deg": math.sqrt(var_d),
+        "difference_pull": mean_d / math.sqrt(var_d) if var_d > 0 else math.nan,
+        "chi2": chi2,
+        "chi2_dof": n,
+        "errors_propagated": propagated,
+    }
     res.held_back = rows
     res.extra["held_back_path"] = path
+
+
+def _matching_step(measured: Any, t0: float, period: float) -> int | None:
+    """Index of the step of ``measured`` that starts at the plateau nearest ``t0`` (s), or None
+    when no plateau lies within half a modulation ``period`` (s) of it."""
+    starts = measured.plateau_times_s[:-1]
+    if starts.size == 0:
+        return None
+    j = int(np.argmin(np.abs(starts - t0)))
+    if abs(starts[j] - t0) > 0.5 * period or j >= measured.steps_deg.size:
+        return None
+    return j

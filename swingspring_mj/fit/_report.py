@@ -10,7 +10,7 @@ import numpy as np
 
 from swingspring_mj.fit._fit import FitResult
 
-__all__ = ["fit_table", "plot_fit", "save_model"]
+__all__ = ["fit_table", "held_back_lines", "plot_fit", "save_model"]
 
 
 def _pm(value, ci, spec: str, scale: float = 1.0, unit: str = "") -> str:
@@ -38,6 +38,47 @@ def _err(value, err, spec=".3f") -> str:
     if value is None:
         return "-"
     return f"{value:+{spec}} +- {err:.3f}" if err is not None else f"{value:+{spec}}"
+
+
+def held_back_lines(res: FitResult) -> list[str]:
+    """The held-back comparison of ``--train-until``: per cycle the predicted step (its error
+    propagated from the fit) beside the measured one (its standard error), the difference in
+    units of the combined error, then the mean over the held-back cycles and the chi-square."""
+    lines = [
+        f"held-back cycles (trained up to {res.train_until_s:g} s; deg per cycle, standard "
+        "errors; difference = predicted - measured):",
+        f"  {'cycle from':>10s}  {'predicted':>16s}  {'measured':>16s}  {'difference':>16s}"
+        "  in sigma",
+    ]
+
+    def cell(value, err) -> str:
+        return f"{value:+8.3f} +- {err:.3f}" if err is not None else f"{value:+8.3f}" + " " * 9
+
+    def pull(value) -> str:
+        return f"{value:+5.2f}" if value is not None and math.isfinite(value) else "  -"
+
+    for row in res.held_back or []:
+        lines.append(
+            f"  {row['start_s']:8.2f} s  {cell(row['predicted_deg'], row['predicted_stderr_deg'])}"
+            f"  {cell(row['measured_deg'], row['measured_stderr_deg'])}"
+            f"  {cell(row['difference_deg'], row.get('difference_stderr_deg'))}"
+            f"  {pull(row.get('difference_pull'))}"
+        )
+    m = res.held_back_mean
+    if m:
+        label = f"mean of {m['cycles']}"
+        lines.append(
+            f"  {label:>10s}  {cell(m['predicted_deg'], m['predicted_stderr_deg'])}"
+            f"  {cell(m['measured_deg'], m['measured_stderr_deg'])}"
+            f"  {cell(m['difference_deg'], m['difference_stderr_deg'])}"
+            f"  {pull(m['difference_pull'])}"
+        )
+        if m["chi2"] is not None and math.isfinite(m["chi2"]):
+            lines.append(
+                f"  chi-square of the differences {m['chi2']:.2f} for {m['chi2_dof']} cycles "
+                "(their full covariance: neighbouring measured steps share a plateau)"
+            )
+    return lines
 
 
 def fit_table(res: FitResult) -> str:
@@ -100,13 +141,7 @@ def fit_table(res: FitResult) -> str:
     lines += ["", "precession per modulation cycle (deg; standard errors):"]
     lines += [f"  {label:20s} {text}" for label, text in steps]
     if res.train_until_s is not None:
-        lines += ["", f"held-back cycles (trained up to {res.train_until_s:g} s):"]
-        for row in res.held_back or []:
-            lines.append(
-                f"  from {row['start_s']:8.2f} s: measured {row['measured_deg']:+.3f} +- "
-                f"{row['measured_stderr_deg']:.3f}, predicted {row['predicted_deg']:+.3f} "
-                f"(difference {row['difference_deg']:+.3f})"
-            )
+        lines += ["", *held_back_lines(res)]
     return "\n".join(lines)
 
 

@@ -1,0 +1,154 @@
+"""The held-back prediction of ``swingspring fit --train-until`` over noise seeds (issue 22).
+
+    python -m swingspring_mj.analysis.study_held_back [--seeds N] [--json FILE]
+
+The clip is the benchmark's (``benchmarks/bench_fit.py``): the lab spring run by the ``exact``
+engine with spring damping 2e-4 N s/m and linear drag 8e-4 N s/m, 300 s at 30 fps with 10 %
+frame-time jitter, 0.5 mm noise, 3 % frames dropped, offset origin, x-y only; every seed draws
+new frame times, drops and noise on the same motion. Each seed is fitted on its first 180 s
+(60 %) and predicts the later cycles. Per held-back cycle it records the predicted step and
+its propagated error, the measured step and its standard error, and the *true* step: the same
+frames without noise, measured the same way. Printed:
+
+- how often the prediction is within 0.1 deg of the true step (the issue's target), and the
+  pull ``(predicted - true) / predicted error`` (is the propagated error honest?);
+- the pull ``(measured - true) / measured error`` (is ``measure``'s single-step error
+  honest?);
+- the pull ``(predicted - measured) / combined error`` that the report prints, and the
+  chi-square of each seed's differences (their full covariance) against its degrees of
+  freedom; the same for the mean over the held-back cycles.
+
+Cost: one 180 s fit and the model's runs per seed, about 25-40 s of CPU each.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import time
+
+import numpy as np
+
+SPRING_DAMPING = 2e-4
+LINEAR_DRAG = 8e-4
+DURATION_S = 300.0
+TRAIN_S = 180.0
+
+
+def _run():
+    from swingspring_mj.analysis.fit_clips import exact_run
+    from swingspring_mj.analysis.make_tracked_sample import lab_spring, lab_state
+
+    params = lab_spring()
+    state = lab_state(params)
+    run = exact_run(
+        params, state, DURATION_S + 1.0, spring_damping=SPRING_DAMPING, linear_drag=LINEAR_DRAG
+    )
+    return params, run
+
+
+def one_seed(params, run, seed: int) -> dict:
+    """Fit one seed's clip on its first :data:`TRAIN_S` s; the held-back rows with the truth."""
+    from swingspring_mj.analysis.make_tracked_sample import degrade
+    from swingspring_mj.fit import fit_clip
+    from swingspring_mj.measure._tracked import measure_arrays
+
+    clip = degrade(run, duration=DURATION_S, seed=seed)
+    clean = degrade(run, duration=DURATION_S, seed=seed, noise_m=0.0)
+    truth = measure_arrays(clean["t"], clean["x"], clean["y"])
+    t0 = time.process_time()
+    res = fit_clip(
+        clip["t"], clip["x"], clip["y"], mass=params.m, gravity=params.g, train_until=TRAIN_S
+    )
+    cpu = time.process_time() - t0
+    rows = []
+    for row in res.held_back or []:
+        j = int(np.argmin(np.abs(truth.plateau_times_s[:-1] - row["start_s"])))
+        rows.append({**row, "true_deg": float(truth.steps_deg[j])})
+    return {
+        "seed": seed,
+        "cpu_s": cpu,
+        "converged": res.converged,
+        "rows": rows,
+        "mean": res.held_back_mean,
+    }
+
+
+def _rms(v) -> float:
+    v = np.asarray(v, dtype=float)
+    return float(np.sqrt(np.mean(v**2))) if v.size else math.nan
+
+
+def summary(seeds: list[dict]) -> dict:
+    rows = [r for s in seeds for r in s["rows"]]
+    pred = np.array([r["predicted_deg"] for r in rows])
+    perr = np.array([r["predicted_stderr_deg"] or math.nan for r in rows])
+    meas = np.array([r["measured_deg"] for r in rows])
+    merr = np.array([r["measured_stderr_deg"] for r in rows])
+    true = np.array([r["true_deg"] for r in rows])
+    pull = np.array([r["difference_pull"] for r in rows])
+    chi2 = np.array([s["mean"]["chi2"] for s in seeds if s["mean"]])
+    dof = np.array([s["mean"]["chi2_dof"] for s in seeds if s["mean"]])
+    mean_pull = np.array([s["mean"]["difference_pull"] for s in seeds if s["mean"]])
+    mean_true = []
+    for s in seeds:
+        if s["mean"]:
+            t = np.mean([r["true_deg"] for r in s["rows"]])
+            mean_true.append((s["mean"]["predicted_deg"] - t, s["mean"]["predicted_stderr_deg"]))
+    return {
+        "seeds": len(seeds),
+        "cycles": int(pred.size),
+        "cpu_s_per_fit": float(np.mean([s["cpu_s"] for s in seeds])),
+        "all_converged": all(s["converged"] for s in seeds),
+        "pred_minus_true_max_abs_deg": float(np.max(np.abs(pred - true))),
+        "pred_minus_true_rms_deg": _rms(pred - true),
+        "pred_within_0.1_deg_of_true": f"{int(np.sum(np.abs(pred - true) < 0.1))}/{pred.size}",
+        "pred_stderr_median_deg": float(np.nanmedian(perr)),
+        "pull_pred_vs_true_rms": _rms((pred - true) / perr),
+        "meas_minus_true_rms_deg": _rms(meas - true),
+        "meas_stderr_rms_deg": _rms(merr),
+        "pull_meas_vs_true_rms": _rms((meas - true) / merr),
+        "pred_minus_meas_max_abs_deg": float(np.max(np.abs(pred - meas))),
+        "pred_within_0.1_deg_of_meas": f"{int(np.sum(np.abs(pred - meas) < 0.1))}/{pred.size}",
+        "pull_pred_vs_meas_mean": float(np.mean(pull)),
+        "pull_pred_vs_meas_rms": _rms(pull),
+        "pull_pred_vs_meas_within_2": f"{int(np.sum(np.abs(pull) < 2))}/{pull.size}",
+        "chi2_sum": float(np.sum(chi2)),
+        "chi2_dof_sum": int(np.sum(dof)),
+        "mean_pull_rms": _rms(mean_pull),
+        "mean_pred_minus_true_max_abs_deg": float(max(abs(a) for a, _ in mean_true)),
+        "mean_pred_minus_true_pull_rms": _rms([a / e for a, e in mean_true]),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, default=10, help="noise seeds (default 10)")
+    ap.add_argument("--first-seed", type=int, default=20261218, help="the first seed")
+    ap.add_argument("--json", metavar="FILE", help="write every row and the summary as JSON")
+    args = ap.parse_args(argv)
+    params, run = _run()
+    seeds = []
+    for k in range(args.seeds):
+        s = one_seed(params, run, args.first_seed + k)
+        seeds.append(s)
+        for r in s["rows"]:
+            print(
+                f"seed {s['seed']} cycle {r['start_s']:7.2f} s: predicted {r['predicted_deg']:+.3f}"
+                f" +- {r['predicted_stderr_deg'] or math.nan:.3f}, measured "
+                f"{r['measured_deg']:+.3f} +- {r['measured_stderr_deg']:.3f}, true "
+                f"{r['true_deg']:+.3f}, pull {r['difference_pull']:+.2f}",
+                flush=True,
+            )
+    out = summary(seeds)
+    for key, value in out.items():
+        print(f"{key:36s} {value}")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump({"summary": out, "seeds": seeds}, fh, indent=2, default=float)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
