@@ -27,6 +27,7 @@ from swingspring_mj.analysis.make_tracked_sample import (
     write_csv,
 )
 from swingspring_mj.cli import main as cli_main
+from swingspring_mj.measure._tracked import measure_arrays
 
 JSON_KEYS = {
     "swing_frequency_hz",
@@ -59,13 +60,13 @@ def model_clip():
     params = lab_spring(detuning=1.015)
     run = model_run(params, lab_state(params), 101.0, spring_damping=3e-4, linear_drag=8e-4)
     clip = degrade(run, duration=100.0, offset_m=(0.05, -0.03, 0.0), seed=7)
-    return params, clip
+    return params, clip, run
 
 
 def test_model_clip_recovered_and_held_back_predicted(model_clip):
     from swingspring_mj.fit import fit_clip
 
-    params, clip = model_clip
+    params, clip, run = model_clip
     res = fit_clip(
         clip["t"], clip["x"], clip["y"], mass=params.m, gravity=params.g, train_until=60.0
     )
@@ -79,12 +80,27 @@ def test_model_clip_recovered_and_held_back_predicted(model_clip):
     assert _inside(res.spring_damping_n_s_per_m_ci95, 3e-4)
     assert _inside(res.offset_m_ci95[0], 0.05) and _inside(res.offset_m_ci95[1], -0.03)
     assert res.residual_rms_m == pytest.approx(5e-4, rel=0.1)
-    # the held-back cycles: predicted by the model trained on the first 60 s, against the
-    # measured steps within 3 of their standard errors (at least one complete cycle)
+    # the held-back cycles: predicted by the model trained on the first 60 s; the differences
+    # from the measured steps within 3 of their combined errors (the prediction's propagated
+    # from the fit, the measurement's), and the predictions within 3 of their own errors of
+    # the true steps (the same frames without noise)
     assert res.held_back
+    clean = degrade(run, duration=100.0, offset_m=(0.05, -0.03, 0.0), seed=7, noise_m=0.0)
+    truth = measure_arrays(clean["t"], clean["x"], clean["y"])
     for row in res.held_back:
         assert row["start_s"] >= 60.0
-        assert abs(row["difference_deg"]) < 3 * row["measured_stderr_deg"] + 0.05
+        assert 0 < row["predicted_stderr_deg"] < 1.0
+        comb = math.hypot(row["predicted_stderr_deg"], row["measured_stderr_deg"])
+        assert row["difference_stderr_deg"] == pytest.approx(comb, rel=1e-9)
+        assert row["difference_pull"] == pytest.approx(row["difference_deg"] / comb, rel=1e-9)
+        assert abs(row["difference_pull"]) < 3
+        j = int(np.argmin(np.abs(truth.plateau_times_s[:-1] - row["start_s"])))
+        assert abs(row["predicted_deg"] - truth.steps_deg[j]) < 3 * row["predicted_stderr_deg"]
+    m = res.held_back_mean
+    assert m["cycles"] == len(res.held_back) and m["errors_propagated"]
+    assert abs(m["difference_pull"]) < 3
+    assert m["chi2"] < 16.3  # the 99.9 % quantile for 3 degrees of freedom (at most 3 cycles)
+    assert m["chi2_dof"] <= 3
 
 
 def test_exact_clip_through_the_command_line(tmp_path, capsys):
@@ -162,7 +178,7 @@ def test_no_modulation(tmp_path, capsys):
     ],
 )
 def test_bad_options(tmp_path, capsys, model_clip, argv, words):
-    _, clip = model_clip
+    _, clip, _ = model_clip
     path = tmp_path / "clip.csv"
     if not path.exists():
         write_csv(path, clip)
@@ -174,7 +190,7 @@ def test_bad_options(tmp_path, capsys, model_clip, argv, words):
 def test_not_converged_says_so_with_best_residual(model_clip):
     from swingspring_mj.fit import fit_clip
 
-    params, clip = model_clip
+    params, clip, _ = model_clip
     keep = clip["t"] <= 60.0
     res = fit_clip(
         clip["t"][keep],

@@ -46,8 +46,8 @@ def held_back_lines(res: FitResult) -> list[str]:
     units of the combined error, then the mean over the held-back cycles and the chi-square."""
     lines = [
         f"held-back cycles (trained up to {res.train_until_s:g} s; deg per cycle, standard "
-        "errors; difference = predicted - measured):",
-        f"  {'cycle from':>10s}  {'predicted':>16s}  {'measured':>16s}  {'difference':>16s}"
+        "errors):",
+        f"  {'cycle from':>10s}  {'predicted':>16s}  {'measured':>16s}  {'pred - meas':>16s}"
         "  in sigma",
     ]
 
@@ -75,8 +75,9 @@ def held_back_lines(res: FitResult) -> list[str]:
         )
         if m["chi2"] is not None and math.isfinite(m["chi2"]):
             lines.append(
-                f"  chi-square of the differences {m['chi2']:.2f} for {m['chi2_dof']} cycles "
-                "(their full covariance: neighbouring measured steps share a plateau)"
+                f"  chi-square of the differences {m['chi2']:.2f} for {m['chi2_dof']} "
+                f"cycle{'s' if m['chi2_dof'] != 1 else ''} (their full covariance: "
+                "neighbouring measured steps share a plateau)"
             )
     return lines
 
