@@ -11,9 +11,12 @@ x-y only. The fit runs in this process on one thread (``OPENBLAS_NUM_THREADS=1``
 numpy loads). Targets (issue 22): fitted in under 60 s; the swing and bounce frequencies within
 1e-4 relative and within their 95 % intervals; the tuning ratio within 2e-4; a damping time of
 300-600 s within 5 %; trained on the first 60 %, the held-back steps predicted within 0.1 deg
-per cycle (judged against the clip's measured steps, whose own error at 0.5 mm noise is
-~0.17 deg, and against the steps of the same frames without noise). ``--quick``: a 2-minute
-clip (no targets judged).
+per cycle. That last one is judged against the *true* steps (the same frames without noise,
+measured the same way): the clip's own measured steps carry ~0.17 deg of noise each at 0.5 mm
+(docs/fit.md, "Held-back cycles"), so against them the report gives the differences in units of
+the combined error instead. One seed says little about the prediction (its propagated error is
+~0.2 deg); the distribution over seeds is ``python -m swingspring_mj.analysis.study_held_back``.
+``--quick``: a 2-minute clip (no targets judged).
 """
 
 from __future__ import annotations
@@ -112,14 +115,27 @@ def main(argv: list[str] | None = None) -> int:
         for row in held.held_back or []:
             j = int(np.argmin(np.abs(truth.plateau_times_s[:-1] - row["start_s"])))
             row["noiseless_deg"] = float(truth.steps_deg[j])
-        diffs = [row["difference_deg"] for row in held.held_back or []]
-        vs_clean = [row["predicted_deg"] - row["noiseless_deg"] for row in held.held_back or []]
+        rows = held.held_back or []
+        vs_clean = [row["predicted_deg"] - row["noiseless_deg"] for row in rows]
+        fig["held_back_cycles"] = len(rows)
         fig["held_back_max_abs_diff_vs_noiseless_deg"] = (
             float(np.max(np.abs(vs_clean))) if vs_clean else None
         )
-        fig["held_back_cycles"] = len(diffs)
-        fig["held_back_max_abs_diff_deg"] = float(np.max(np.abs(diffs))) if diffs else None
-        fig["held_back_rows"] = held.held_back
+        fig["held_back_max_abs_pull_vs_noiseless"] = (
+            float(
+                max(abs(d) / r["predicted_stderr_deg"] for d, r in zip(vs_clean, rows, strict=True))
+            )
+            if rows and all(r["predicted_stderr_deg"] for r in rows)
+            else None
+        )
+        fig["held_back_max_abs_diff_deg"] = (
+            float(max(abs(r["difference_deg"]) for r in rows)) if rows else None
+        )
+        fig["held_back_max_abs_pull"] = (
+            float(max(abs(r["difference_pull"]) for r in rows)) if rows else None
+        )
+        fig["held_back_mean"] = held.held_back_mean
+        fig["held_back_rows"] = rows
         fig["targets"] = targets = {
             "time_under_60_s": cpu < TARGET_S,
             "frequencies_within_1e-4": abs(fig["swing_rel_error"]) < 1e-4
@@ -128,21 +144,28 @@ def main(argv: list[str] | None = None) -> int:
             "tuning_within_2e-4": abs(fig["tuning_error"]) < 2e-4,
             "damping_time_within_5pct": abs(fig["swing_decay_rel_error"]) < 0.05
             and abs(fig["bounce_decay_rel_error"]) < 0.05,
-            "held_back_within_0.1_deg": bool(diffs) and fig["held_back_max_abs_diff_deg"] < 0.1,
+            # the target: the prediction against the true steps
             "held_back_within_0.1_deg_of_noiseless": bool(vs_clean)
             and fig["held_back_max_abs_diff_vs_noiseless_deg"] < 0.1,
+            # against the noisy clip's measured steps: consistent with the combined errors
+            "held_back_within_2_sigma_of_measured": bool(rows)
+            and fig["held_back_max_abs_pull"] < 2.0,
         }
     if "targets" in fig:
         fig["targets"] = {k: bool(v) for k, v in targets.items()}
     for key, value in fig.items():
-        if key != "held_back_rows":
-            print(f"{key:32s} {value}")
-    for row in fig.get("held_back_rows") or []:
-        print(
-            f"  cycle at {row['start_s']:7.2f} s: measured {row['measured_deg']:+.3f} "
-            f"+- {row['measured_stderr_deg']:.3f}, predicted {row['predicted_deg']:+.3f}, "
-            f"noiseless clip {row['noiseless_deg']:+.3f} deg"
-        )
+        if key not in ("held_back_rows", "held_back_mean"):
+            print(f"{key:40s} {value}")
+    if fig.get("held_back_rows"):
+        from swingspring_mj.fit._report import held_back_lines
+
+        print("\n".join(held_back_lines(held)))
+        for row in fig["held_back_rows"]:
+            d = row["predicted_deg"] - row["noiseless_deg"]
+            print(
+                f"  cycle at {row['start_s']:7.2f} s: predicted - noiseless {d:+.3f} deg "
+                f"({d / row['predicted_stderr_deg']:+.2f} of the predicted error)"
+            )
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(fig, fh, indent=2, default=float)
