@@ -57,6 +57,8 @@ def held_back_lines(res: FitResult) -> list[str]:
     def pull(value) -> str:
         return f"{value:+5.2f}" if value is not None and math.isfinite(value) else "  -"
 
+    if not res.held_back:
+        lines.append("  none: no complete cycle after the training part (see the warnings)")
     for row in res.held_back or []:
         lines.append(
             f"  {row['start_s']:8.2f} s  {cell(row['predicted_deg'], row['predicted_stderr_deg'])}"
