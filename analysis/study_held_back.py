@@ -18,7 +18,11 @@ frames without noise, measured the same way. Printed:
   chi-square of each seed's differences (their full covariance) against its degrees of
   freedom; the same for the mean over the held-back cycles.
 
-Cost: one 180 s fit and the model's runs per seed, about 25-40 s of CPU each.
+Cost: one 180 s fit and the model's runs per seed, about 15-40 s of CPU each.
+
+``--measure-only``: no fit; the single steps' scatter about the noiseless clip's against
+``measure``'s stated errors over the seeds, for each ``--plateau-fraction`` (the whole clip and
+its part after 180 s); about 1 s of CPU per seed and fraction.
 """
 
 from __future__ import annotations
@@ -122,13 +126,62 @@ def summary(seeds: list[dict]) -> dict:
     }
 
 
+def measurement_scatter(run, seeds: list[int], plateau_fraction: float) -> dict:
+    """The measured single steps against the same frames without noise, over ``seeds``."""
+    from swingspring_mj.analysis.make_tracked_sample import degrade
+    from swingspring_mj.measure._tracked import measure_arrays
+
+    err, stated, shift, late = [], [], [], []
+    for seed in seeds:
+        clip = degrade(run, duration=DURATION_S, seed=seed)
+        clean = degrade(run, duration=DURATION_S, seed=seed, noise_m=0.0)
+        m = measure_arrays(clip["t"], clip["x"], clip["y"], plateau_fraction=plateau_fraction)
+        m0 = measure_arrays(clean["t"], clean["x"], clean["y"], plateau_fraction=plateau_fraction)
+        ref = measure_arrays(clean["t"], clean["x"], clean["y"])
+        n = min(m.steps_deg.size, m0.steps_deg.size, ref.steps_deg.size)
+        err.append(m.steps_deg[:n] - m0.steps_deg[:n])
+        stated.append(m.step_stderr_deg[:n])
+        shift.append(m0.steps_deg[:n] - ref.steps_deg[:n])
+        late.append(m.plateau_times_s[:n] >= TRAIN_S)
+    e, s_, sh, h = (np.concatenate(v) for v in (err, stated, shift, late))
+    return {
+        "plateau_fraction": plateau_fraction,
+        "steps": int(e.size),
+        "error_rms_deg": _rms(e),
+        "stated_rms_deg": _rms(s_),
+        "pull_rms": _rms(e / s_),
+        "held_back_part_steps": int(h.sum()),
+        "held_back_part_error_rms_deg": _rms(e[h]),
+        "held_back_part_stated_rms_deg": _rms(s_[h]),
+        "held_back_part_pull_rms": _rms(e[h] / s_[h]),
+        "noiseless_step_shift_max_deg": float(np.max(np.abs(sh))),
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=10, help="noise seeds (default 10)")
     ap.add_argument("--first-seed", type=int, default=20261218, help="the first seed")
     ap.add_argument("--json", metavar="FILE", help="write every row and the summary as JSON")
+    ap.add_argument("--measure-only", action="store_true", help="no fit: the steps' scatter")
+    ap.add_argument(
+        "--plateau-fraction",
+        type=float,
+        nargs="+",
+        default=[0.1],
+        help="with --measure-only: plateau half-widths, cycles (default 0.1, measure's)",
+    )
     args = ap.parse_args(argv)
     params, run = _run()
+    if args.measure_only:
+        seeds = list(range(args.first_seed, args.first_seed + args.seeds))
+        rows = [measurement_scatter(run, seeds, pf) for pf in args.plateau_fraction]
+        for row in rows:
+            print(", ".join(f"{k} {v:.4g}" for k, v in row.items()), flush=True)
+        if args.json:
+            with open(args.json, "w") as fh:
+                json.dump(rows, fh, indent=2)
+        return 0
     seeds = []
     for k in range(args.seeds):
         s = one_seed(params, run, args.first_seed + k)
