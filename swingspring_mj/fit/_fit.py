@@ -70,7 +70,10 @@ class FitResult:
 
     Every ``*_ci95`` is ``[low, high]`` (the 95 % interval) or None where the parameter was
     fixed; ``undetermined`` lists the free parameters whose interval is infinite or wider than
-    their plausible range (their value is not a measurement).
+    their plausible range (their value is not a measurement). With ``train_until``:
+    ``held_back`` lists the held-back cycles (predicted and measured step, their errors, the
+    difference and its pull) and ``held_back_mean`` their mean and chi-square (docs/fit.md,
+    "Held-back cycles").
     """
 
     swing_frequency_hz: float
