@@ -55,3 +55,18 @@ def test_the_formula_does_not_import_the_integrators():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip().splitlines()[-1] == "[]"
+
+
+def test_theory_entries_describe_a_refused_state_without_raising():
+    """The theory beside a measurement never fails it: at 5 l (far beyond the second order's
+    domain, where its near-identity map does not invert) every number is None and the one
+    domain warning says why."""
+    from swingspring_mj.core._state import InitialState
+    from swingspring_mj.theory._prediction import theory_entries
+
+    out = theory_entries(InitialState((5.0, 0.0, 0.0), (0.0, 0.0, 0.0)), PAPER_PARAMS)
+    numbers = {k: v for k, v in out.items() if k not in ("domain", "domain_warnings")}
+    assert all(v is None for v in numbers.values()), numbers
+    assert out["domain"] is None
+    assert len(out["domain_warnings"]) == 1
+    assert "beyond the second-order normal form's domain" in out["domain_warnings"][0]

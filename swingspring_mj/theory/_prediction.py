@@ -62,10 +62,16 @@ def closed_form_prediction(
 def second_order_entries(state: InitialState, params: SpringParams) -> dict[str, float | None]:
     """The second-order theory's modulation period (s) and precession per cycle (deg) from
     ``state`` (:func:`~swingspring_mj.theory.second_order_prediction`), None where the reduced
-    motion has no finite period; detuned springs included."""
+    motion has no finite period or the theory refuses the state (an amplitude far beyond its
+    domain; :func:`theory_domain_entries` gives the reason); detuned springs included."""
     from swingspring_mj.theory._normal_form2 import second_order_prediction
 
-    p = second_order_prediction(state, params, domain=False)  # the domain: theory_domain_entries
+    try:  # the domain and a refusal's reason: theory_domain_entries
+        p = second_order_prediction(state, params, domain=False)
+    except SwingSpringError:
+        return dict.fromkeys(
+            ("second_order_modulation_period_s", "second_order_precession_per_cycle_deg")
+        )
     finite = math.isfinite(p.modulation_period_s)
     return {
         "second_order_modulation_period_s": p.modulation_period_s if finite else None,
