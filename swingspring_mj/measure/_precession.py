@@ -116,7 +116,7 @@ from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.measure._conic import _check_positive, _validate_series, conic_fit
 from swingspring_mj.measure._ellipse import unwrap_azimuth
 from swingspring_mj.measure._result import deprecated_alias
-from swingspring_mj.measure._run_length import RUN_CYCLES
+from swingspring_mj.measure._run_length import MIN_CYCLE_IN_PERIODS, RUN_CYCLES
 
 __all__ = [
     "AMBIGUOUS_JUMP_DEG",
@@ -134,13 +134,6 @@ __all__ = [
 _TRIM = 0.1
 #: Relative modulation depth of S below which the motion counts as unmodulated.
 _MIN_DEPTH = 1e-3
-#: Shortest modulation cycle accepted, in pendular periods (the paper's case: 84): the one floor
-#: of every measurement. A modulation cycle spans many pendular periods (its rate
-#: ``kappa sqrt(N) << omega_R``); maxima of the horizontal amplitude closer than this are the fast
-#: ripple of a shallow modulation or the beat of a detuned spring (period ``2 pi / |sigma|``,
-#: below this floor once ``|omega_Z / (2 omega_R) - 1| > 1 / (2 MIN_CYCLE_IN_PERIODS)``), which
-#: exchange little energy between bounce and swing: no stepwise precession.
-MIN_CYCLE_IN_PERIODS = 5.0
 #: Half-width of the parabola fit that refines each maximum, in cycles.
 _REFINE_FRACTION = 0.05
 #: Fewest modulation cycles a run must span for its step to be reported: one step needs a whole

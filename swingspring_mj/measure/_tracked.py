@@ -137,14 +137,14 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.signal import find_peaks
 
 from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._trajectory import Trajectory
 from swingspring_mj.measure._decay import DecayTrend, decay_note, decay_trend, residual_scatter
-from swingspring_mj.measure._precession import MIN_CYCLE_IN_PERIODS as _ONE_FLOOR
+from swingspring_mj.measure._peaks import find_peaks
 from swingspring_mj.measure._result import deprecated_alias
+from swingspring_mj.measure._run_length import MIN_CYCLE_IN_PERIODS as _ONE_FLOOR
 from swingspring_mj.measure._tracked_fits import (
     _NCOL_NOISE,
     RELIABLE_SIGMA_RAD,
