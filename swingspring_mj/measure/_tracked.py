@@ -151,6 +151,7 @@ from swingspring_mj.measure._tracked_fits import (
     _expected_step_variance,
     _fit_windows,
     _Fits,
+    _GridSpectrum,
     _lag1_mean_error,
     _mean_and_error,
     _refine_frequency,
@@ -469,7 +470,11 @@ def _coarse_swing(rec: _Record) -> tuple[list[float], NDArray, float, float]:
             _no_swing_message("no horizontal motion: x and y are constant to 0.1 micrometre", rec.z)
         )
     _check_gaps(rec)
-    f0 = _swing_not_bounce(rec, xc, yc, swing_frequency_hz(rec.t, xc, yc, dt=rec.dt_med))
+    # one spectrum for both searches (the swing's band and the half of it), then freed
+    spectrum = _GridSpectrum(rec.t, [xc, yc], rec.dt_med)
+    f0 = swing_frequency_hz(rec.t, xc, yc, dt=rec.dt_med, spectrum=spectrum)
+    f0 = _swing_not_bounce(rec, xc, yc, f0, spectrum)
+    del spectrum
     period = 1.0 / f0
     per_period = period / rec.dt_med
     if per_period < MIN_SAMPLES_PER_PERIOD:
@@ -503,17 +508,22 @@ def _coarse_swing(rec: _Record) -> tuple[list[float], NDArray, float, float]:
     return mean_xy, xy, f0, per_period
 
 
-def _swing_not_bounce(rec: _Record, xc: NDArray, yc: NDArray, f0: float) -> float:
+def _swing_not_bounce(
+    rec: _Record, xc: NDArray, yc: NDArray, f0: float, spectrum: _GridSpectrum | None = None
+) -> float:
     """``f0``, or the peak near ``f0 / 2`` when that holds at least :data:`HALF_PEAK_FRACTION`
     of the power at ``f0``: a bounce seen in x, y (an oblique camera at a low elevation) can
-    outweigh the swing, whose horizontal motion has no component below its own frequency."""
+    outweigh the swing, whose horizontal motion has no component below its own frequency.
+    ``spectrum``: the :class:`_GridSpectrum` of ``xc, yc`` on the median interval, if made."""
     from swingspring_mj.measure._tracked_fits import _dft_power, _peak_frequency
 
     lo = max(0.4 * f0, 3.0 / rec.span)
     if lo >= 0.6 * f0:
         return f0
     try:
-        f_half = _peak_frequency(rec.t, [xc, yc], lo, 0.6 * f0, refine=False)
+        f_half = _peak_frequency(
+            rec.t, [xc, yc], lo, 0.6 * f0, refine=False, dt=rec.dt_med, spectrum=spectrum
+        )
     except InputError:
         return f0
     p0 = _dft_power(rec.t, [xc, yc], f0)
