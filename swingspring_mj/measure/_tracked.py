@@ -226,6 +226,9 @@ EVEN_FRACTION = 0.02
 #: The coarse swing frequency is halved when the spectrum at half of it holds at least this
 #: fraction of the peak's power (the peak was a bounce seen in x, y, not the swing).
 HALF_PEAK_FRACTION = 0.1
+#: ... which is not looked for on the samples when, on the grid of the coarse spectrum, the half
+#: band's peak holds less than a hundredth of that fraction.
+GRID_MARGIN = 100.0
 
 
 class TrackedMeasurementWarning(UserWarning):
@@ -526,6 +529,16 @@ def _swing_not_bounce(
         )
     except InputError:
         return f0
+    if spectrum is not None:
+        # the half band's highest bin far below the swing's on the grid: a component at f0 / 2
+        # keeps 98 % of its power through the linear interpolation (14 or more samples per its
+        # period) and noise differs by a few times (the shipped clip: 9e-6 on the grid, 5e-5
+        # on the samples), so the samples' two DFTs (2M samples: 0.2 s) cannot reach the
+        # fraction and are spared
+        swing_bin = spectrum.peak_bin(3.0 / rec.span, 0.5 / rec.dt_med)
+        half, top = spectrum.power([spectrum.peak_bin(lo, 0.6 * f0), swing_bin])
+        if half < HALF_PEAK_FRACTION / GRID_MARGIN * top:
+            return f0
     p0 = _dft_power(rec.t, [xc, yc], f0)
     if _dft_power(rec.t, [xc, yc], f_half) >= HALF_PEAK_FRACTION * p0:
         return f_half

@@ -161,7 +161,8 @@ class _GridSpectrum:
             part = np.fft.rfft(ug, self.nfft // _COARSE)
             self.coarse += part.real**2 + part.imag**2
             del part
-        self._power: dict[int, float] = {}
+        self._power: dict[int, float] = {}  # fine bin -> power
+        self._peaks: dict[tuple[int, int], int] = {}  # band (first, last bin) -> peak bin
 
     def power(self, bins: ArrayLike) -> NDArray:
         """The power at the (fine) ``bins``, summed directly (and remembered)."""
@@ -198,6 +199,8 @@ class _GridSpectrum:
         a bin of noise, not necessarily the full FFT's.
         """
         lo, hi = self.band(fmin, fmax)
+        if (lo, hi) in self._peaks:
+            return self._peaks[lo, hi]
         c = _COARSE
         j_lo, j_hi = -(-lo // c), hi // c  # the coarse bins inside the band
         if j_lo > j_hi:  # a band narrower than a coarse bin: all its bins
@@ -215,7 +218,8 @@ class _GridSpectrum:
             # the fine bins between each such coarse bin and its two neighbours
             bins = np.unique((c * near[:, None] + np.arange(1 - c, c)).ravel())
             bins = bins[(bins >= lo) & (bins <= hi)]
-        return int(bins[int(np.argmax(self.power(bins)))])
+        self._peaks[lo, hi] = int(bins[int(np.argmax(self.power(bins)))])
+        return self._peaks[lo, hi]
 
     def peak_hz(self, fmin: float, fmax: float) -> float:
         """Frequency (Hz) of the highest power within ``[fmin, fmax]``: its bin, refined by a
