@@ -426,7 +426,9 @@ def _frames(
         )
     pos_roles = ["x", "y"] + (["z"] if "z" in col and np.any(np.isfinite(col["z"])) else [])
     notes: list[str] = []
-    present = np.all(np.column_stack([np.isfinite(col[r]) for r in pos_roles]), axis=1)
+    present = np.isfinite(col[pos_roles[0]])  # column by column: no (n, 3) temporary
+    for r in pos_roles[1:]:
+        present &= np.isfinite(col[r])
     missing = int((~present).sum())
     if missing:
         notes.append(
@@ -563,18 +565,23 @@ def _assemble(
     n = t.size
     pos = np.full((n, 3), np.nan)
     used_units: dict[str, str] = {"t": t_unit}
+    extent = []  # the range of x and y, m (of the contiguous columns, not of pos's strided ones)
     for k, role in enumerate(("x", "y", "z")):
         if role in pos_roles:
             s, u = _scale("length", units, header_units.get(role), names.get(role), path)
-            pos[:, k] = col[role][present] * s
+            c = col[role][present] * s
+            pos[:, k] = c
             used_units[role] = u
+            if k < 2:
+                extent.append(float(np.max(c)) - float(np.min(c)))
+            del c
     vel = _nan((n, 3))
     if all(r in col for r in ("vx", "vy", "vz")) and columns is None:
         s, _ = _scale("length", units, header_units.get("x"))
         v = np.column_stack([col["vx"], col["vy"], col["vz"]])[present] * s / t_scale
         if np.all(np.isfinite(v)):
             vel = v
-    span = float(np.nanmax(np.ptp(pos[:, :2], axis=0)))
+    span = max(extent)
     if span > 5.0:
         notes.append(
             f"the positions of {path.name} span {span:.3g} m: if they are in mm or cm, give "
