@@ -11,9 +11,12 @@ either time does:
 * ``read_csv``: :func:`read_any` of a tracked CSV (``--rows``: 2M; 200k with ``--quick``)
   against ``np.loadtxt`` of the same file (target: within 2x).
 * ``measure``: :func:`measure_trajectory` on the same samples against the arithmetic it
-  cannot avoid, the two zero-padded FFTs of the coarse swing frequency; also its peak memory
-  above the read trajectory (``tracemalloc``; target for 2M samples: the whole command under
-  5 s and 400 MB).
+  cannot avoid, one pass of the windowed fits over the record at the measured frequency
+  (``_fit_windows``: the design matrices and normal equations of every window; the
+  measurement makes two such passes, one at the coarse and one at the refined frequency, plus
+  the bounce check on every fourth window and the plateaus); also its peak memory above the
+  read trajectory (``tracemalloc``; target for 2M samples: the whole command under 5 s and
+  400 MB).
 * ``closed_form_command``: ``swingspring precession --engine closed-form`` (a fresh
   interpreter, wall time, best of N) against ``python -c "import numpy"`` (target 0.3 s).
 * ``sweep``: the CPU time of ``swingspring sweep --workers 1`` (one process, so every cost
@@ -130,6 +133,7 @@ def measurement(quick: bool, rows: int | None) -> dict:
 
     from swingspring_mj.measure._tabular import read_any
     from swingspring_mj.measure._tracked import measure_trajectory
+    from swingspring_mj.measure._tracked_fits import _fit_windows
 
     rows = rows or (200_000 if quick else 2_000_000)
     repeat = 2 if quick or rows > 500_000 else 3
@@ -143,18 +147,22 @@ def measurement(quick: bool, rows: int | None) -> dict:
         read = _entry(p, f, "np.loadtxt of the same file", rows=rows, target_ratio=2.0)
         traj = read_any(path, units="mm")
     t = np.asarray(traj.t)
-    xy = [traj.x - np.mean(traj.x), traj.y - np.mean(traj.y)]
+    xy = np.column_stack([traj.x - np.mean(traj.x), traj.y - np.mean(traj.y)])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        done = measure_trajectory(traj, warn=False)
+    omega = 2.0 * math.pi * done.swing_frequency_hz
+    period = 2.0 * math.pi / omega
+    half = 0.5 * done.settings["window_periods"] * period
+    centres = np.arange(t[0] + half, t[-1] - half + 1e-12, 0.5 * period)
+    dt = float(np.median(np.diff(t)))
 
-    def ffts():
-        dt = float(np.median(np.diff(t)))
-        grid = np.arange(t[0], t[-1], dt)
-        nfft = 1 << math.ceil(math.log2(grid.size * 4))
-        for u in xy:
-            np.fft.rfft(np.interp(grid, t, u), nfft)
+    def fit_pass():
+        _fit_windows(t, xy, centres, half, omega, period, False, dt)
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        p, f = _pair(lambda: measure_trajectory(traj, warn=False), ffts, repeat)
+        p, f = _pair(lambda: measure_trajectory(traj, warn=False), fit_pass, repeat)
         tracemalloc.start()
         base = tracemalloc.get_traced_memory()[0]
         measure_trajectory(traj, warn=False)
@@ -163,7 +171,7 @@ def measurement(quick: bool, rows: int | None) -> dict:
     meas = _entry(
         p,
         f,
-        "the two zero-padded FFTs of its coarse swing frequency",
+        "one pass of its windowed fits",
         samples=rows,
         us_per_sample=1e6 * p / rows,
         peak_mb_above_data=peak / 2**20,

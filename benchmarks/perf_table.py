@@ -6,7 +6,9 @@
 ``benchmarks/bench_floors.py --json`` wrote. The table (each path of issue 24, the project
 against its floor measured in the same run, and the ratio) replaces the lines between
 ``<!-- floors:begin -->`` and ``<!-- floors:end -->`` in the docs page (added at its end when
-absent). ``--readme`` prints the README's short table instead of writing anything.
+absent). A row the figures do not hold (a run of ``bench_floors.py --only ...``) keeps its line
+from the page, marked ``*`` as a figure of an earlier run (``--fresh`` drops such rows).
+``--readme`` prints the README's short table instead of writing anything.
 """
 
 from __future__ import annotations
@@ -98,21 +100,56 @@ def rows(fig: dict) -> list[tuple[str, str, str, str, str]]:
     return out
 
 
-def table(fig: dict) -> str:
+#: The mark of a row kept from an earlier run.
+EARLIER = " *"
+
+
+def _row_name(line: str) -> str:
+    """The path's name (the first cell) of a table line, without the mark of an earlier run."""
+    name = line.strip().strip("|").split("|")[0].strip()
+    return name[: -len(EARLIER.strip())].rstrip() if name.endswith(EARLIER.strip()) else name
+
+
+def earlier_rows(text: str) -> list[str]:
+    """The rows of the table between the markers of ``text`` (none when it has no table)."""
+    if BEGIN not in text or END not in text:
+        return []
+    body = text.split(BEGIN, 1)[1].split(END, 1)[0]
+    lines = [ln for ln in body.splitlines() if ln.startswith("| ")]
+    return [ln for ln in lines if not ln.startswith(("| path |", "| --- |"))]
+
+
+def table(fig: dict, earlier: list[str] | None = None) -> str:
+    """The table of ``fig``; the ``earlier`` rows (table lines) it has no figures for are kept
+    in their place, marked :data:`EARLIER`."""
     m = fig.get("machine", {})
+    new = {r[0]: f"| {' | '.join(r)} |" for r in rows(fig)}
+    body, kept = [], False
+    for line in earlier or []:
+        name = _row_name(line)
+        if name in new:
+            body.append(new.pop(name))
+        else:
+            first = line.split("|")[1].strip()
+            marked = first != name  # already kept once
+            body.append(line if marked else line.replace(f"| {name} |", f"| {name}{EARLIER} |", 1))
+            kept = True
+    body += list(new.values())
     lines = [
         BEGIN,
         "",
         f"Written by `benchmarks/perf_table.py` from `benchmarks/bench_floors.py`"
         f"{' --quick' if m.get('quick') else ''} ({m.get('date', '?')}, {m.get('cores', '?')} "
         f"cores, load average {m.get('load_average', math.nan):.1f} at the end): each path "
-        "and its floor timed side by side in one run (CPU time unless marked), best of a few.",
+        "and its floor timed side by side in one run (CPU time unless marked), best of a few"
+        + ("; rows marked * are figures of an earlier run." if kept else "."),
         "",
         "| path | project | floor | ratio | note |",
         "| --- | --- | --- | --- | --- |",
+        *body,
+        "",
+        END,
     ]
-    lines += [f"| {' | '.join(r)} |" for r in rows(fig)]
-    lines += ["", END]
     return "\n".join(lines)
 
 
@@ -124,9 +161,9 @@ def readme_table(fig: dict) -> str:
     return "\n".join(lines)
 
 
-def write_docs(page: Path, fig: dict) -> None:
+def write_docs(page: Path, fig: dict, fresh: bool = False) -> None:
     text = page.read_text()
-    new = table(fig)
+    new = table(fig, None if fresh else earlier_rows(text))
     if BEGIN in text and END in text:
         head, rest = text.split(BEGIN, 1)
         _, tail = rest.split(END, 1)
@@ -143,12 +180,15 @@ def main(argv: list[str] | None = None) -> int:
         "--docs", type=Path, default=Path(__file__).parent.parent / "docs/performance.md"
     )
     ap.add_argument("--readme", action="store_true", help="print the README's short table")
+    ap.add_argument(
+        "--fresh", action="store_true", help="drop the page's rows the figures do not hold"
+    )
     args = ap.parse_args(argv)
     fig = _load(args.figures)
     if args.readme:
         print(readme_table(fig))
         return 0
-    write_docs(args.docs, fig)
+    write_docs(args.docs, fig, fresh=args.fresh)
     print(f"wrote the table of {args.docs}", file=sys.stderr)
     return 0
 
