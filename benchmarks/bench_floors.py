@@ -179,22 +179,33 @@ def measurement(quick: bool, rows: int | None) -> dict:
     return {"read_csv": read, "measure": meas}
 
 
+#: Runs the command given and prints its CPU time (s) and peak RSS (kB, Linux): the command is
+#: started from this small interpreter, not from the benchmark, whose memory (the 2M-row table
+#: it made) a forked child's peak RSS would count until its exec.
+_LAUNCH = (
+    "import resource, subprocess, sys\n"
+    "subprocess.run(sys.argv[1:], check=True, capture_output=True)\n"
+    "r = resource.getrusage(resource.RUSAGE_CHILDREN)\n"
+    "print(r.ru_utime + r.ru_stime, r.ru_maxrss)\n"
+)
+
+
 def measure_command(rows: int) -> dict:
     """``swingspring measure FILE`` end to end in a fresh interpreter: wall, CPU and peak RSS."""
     with tempfile.TemporaryDirectory() as tmp:
         path = _tracked_csv(rows, Path(tmp))
         cmd = [sys.executable, "-m", "swingspring_mj.cli", "measure", str(path), "--units", "mm"]
-        r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         w0 = time.perf_counter()
-        subprocess.run(cmd, check=True, capture_output=True)
+        out = subprocess.run(
+            [sys.executable, "-c", _LAUNCH, *cmd], check=True, capture_output=True, text=True
+        )
         wall = time.perf_counter() - w0
-        r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+    cpu, maxrss = out.stdout.split()
     return {
         "rows": rows,
         "wall_s": wall,
-        "cpu_s": cpu,
-        "peak_rss_mb": r1.ru_maxrss / 1024,
+        "cpu_s": float(cpu),
+        "peak_rss_mb": float(maxrss) / 1024,
         "target_s": 5.0,
         "target_mb": 400.0,
     }

@@ -14,11 +14,15 @@ Algorithm (``method="windowed"``)
    At least 7 samples per swing period are needed (the third harmonic of step 3 must stay
    below the Nyquist frequency).
 2. **Swing frequency** ``f``: the peak of the power ``|X(f)|^2 + |Y(f)|^2`` (zero-padded FFT of
-   the centred data linearly interpolated onto the median interval, used only for this coarse
-   search; parabolic interpolation between bins), then corrected by the drift of the phase of
-   the major-axis oscillation fitted in step 3, and the fits repeated once at the corrected
-   frequency (so ``f`` is the frequency of the swing itself, not of one of the two circular
-   components whose peaks the precession splits by ``+-`` the precession rate).
+   the centred data linearly interpolated onto the median interval, padded to 4x, used only for
+   this coarse search; parabolic interpolation between bins; its peak bin is found from an FFT
+   4x shorter and the bins around it summed directly, the same bin and frequency to rounding),
+   then corrected by the drift of the phase of the major-axis oscillation fitted in step 3, and
+   the fits repeated once at the corrected frequency (so ``f`` is the frequency of the swing
+   itself, not of one of the two circular components whose peaks the precession splits by
+   ``+-`` the precession rate). The correction is one step, not iterated: the result moves with
+   the coarse value (by about 0.06 of its relative change in the cycle slope, 3e-4 in ``f``),
+   so the coarse value must be the same to the last digits for the numbers to repeat.
 3. **Windowed least squares**: in windows of ``window_periods`` (default 2; more at low frame
    rates, so that a window holds at least 31 samples) swing periods, centred every half period,
    ``x`` and ``y`` are each fitted by
@@ -118,8 +122,10 @@ the period (0.66-0.87 and 0.36-0.70 before the errors were the noise's).
 
 Sign: positive steps turn the swing plane from +x towards +y (as in the conic method).
 
-Cost: one FFT, about 1000 small least-squares fits for 20,000 samples (see
-``benchmarks/bench_tracked.py``).
+Cost: one FFT (of 2^21 points for 2M samples), about 1000 small least-squares fits for 20,000
+samples (see ``benchmarks/bench_tracked.py``); 2M samples: two passes of the window fits take
+half the CPU, reading the table the rest (``docs/performance.md``). No scipy is imported for
+the windowed method (:mod:`swingspring_mj.measure._peaks`).
 
 Layout: this module runs the steps above (each stage a function: ``_find_swing``,
 ``_find_cycles``, ``_windowed_result``) and chooses the method; the estimators themselves live
