@@ -90,11 +90,12 @@ def rows(fig: dict) -> list[tuple[str, str, str, str, str]]:
     if cmd and "wall_s" in cmd:
         out.append(
             (
-                f"`swingspring measure` of a {cmd['rows']:,}-row CSV (end to end)",
+                "`swingspring measure` of a tracked CSV (end to end)",
                 f"{cmd['cpu_s']:.2f} s CPU, {cmd['wall_s']:.2f} s wall",
                 f"target {cmd['target_s']:g} s",
                 "-",
-                f"peak RSS {cmd['peak_rss_mb']:.0f} MB (target {cmd['target_mb']:g} MB)",
+                f"{cmd['rows']:,} rows; peak RSS {cmd['peak_rss_mb']:.0f} MB (target "
+                f"{cmd['target_mb']:g} MB)",
             )
         )
     return out
