@@ -14,11 +14,15 @@ Algorithm (``method="windowed"``)
    At least 7 samples per swing period are needed (the third harmonic of step 3 must stay
    below the Nyquist frequency).
 2. **Swing frequency** ``f``: the peak of the power ``|X(f)|^2 + |Y(f)|^2`` (zero-padded FFT of
-   the centred data linearly interpolated onto the median interval, used only for this coarse
-   search; parabolic interpolation between bins), then corrected by the drift of the phase of
-   the major-axis oscillation fitted in step 3, and the fits repeated once at the corrected
-   frequency (so ``f`` is the frequency of the swing itself, not of one of the two circular
-   components whose peaks the precession splits by ``+-`` the precession rate).
+   the centred data linearly interpolated onto the median interval, padded to 4x, used only for
+   this coarse search; parabolic interpolation between bins; its peak bin is found from an FFT
+   4x shorter and the bins around it summed directly, the same bin and frequency to rounding),
+   then corrected by the drift of the phase of the major-axis oscillation fitted in step 3, and
+   the fits repeated once at the corrected frequency (so ``f`` is the frequency of the swing
+   itself, not of one of the two circular components whose peaks the precession splits by
+   ``+-`` the precession rate). The correction is one step, not iterated: the result moves with
+   the coarse value (by about 0.06 of its relative change in the cycle slope, 3e-4 in ``f``),
+   so the coarse value must be the same to the last digits for the numbers to repeat.
 3. **Windowed least squares**: in windows of ``window_periods`` (default 2; more at low frame
    rates, so that a window holds at least 31 samples) swing periods, centred every half period,
    ``x`` and ``y`` are each fitted by
@@ -118,8 +122,10 @@ the period (0.66-0.87 and 0.36-0.70 before the errors were the noise's).
 
 Sign: positive steps turn the swing plane from +x towards +y (as in the conic method).
 
-Cost: one FFT, about 1000 small least-squares fits for 20,000 samples (see
-``benchmarks/bench_tracked.py``).
+Cost: one FFT (of 2^21 points for 2M samples), about 1000 small least-squares fits for 20,000
+samples (see ``benchmarks/bench_tracked.py``); 2M samples: two passes of the window fits take
+half the CPU, reading the table the rest (``docs/performance.md``). No scipy is imported for
+the windowed method (:mod:`swingspring_mj.measure._peaks`).
 
 Layout: this module runs the steps above (each stage a function: ``_find_swing``,
 ``_find_cycles``, ``_windowed_result``) and chooses the method; the estimators themselves live
@@ -137,20 +143,21 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.signal import find_peaks
 
 from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._trajectory import Trajectory
 from swingspring_mj.measure._decay import DecayTrend, decay_note, decay_trend, residual_scatter
-from swingspring_mj.measure._precession import MIN_CYCLE_IN_PERIODS as _ONE_FLOOR
+from swingspring_mj.measure._peaks import find_peaks
 from swingspring_mj.measure._result import deprecated_alias
+from swingspring_mj.measure._run_length import MIN_CYCLE_IN_PERIODS as _ONE_FLOOR
 from swingspring_mj.measure._tracked_fits import (
     _NCOL_NOISE,
     RELIABLE_SIGMA_RAD,
     _expected_step_variance,
     _fit_windows,
     _Fits,
+    _GridSpectrum,
     _lag1_mean_error,
     _mean_and_error,
     _refine_frequency,
@@ -225,6 +232,9 @@ EVEN_FRACTION = 0.02
 #: The coarse swing frequency is halved when the spectrum at half of it holds at least this
 #: fraction of the peak's power (the peak was a bounce seen in x, y, not the swing).
 HALF_PEAK_FRACTION = 0.1
+#: ... which is not looked for on the samples when, on the grid of the coarse spectrum, the half
+#: band's peak holds less than a hundredth of that fraction.
+GRID_MARGIN = 100.0
 
 
 class TrackedMeasurementWarning(UserWarning):
@@ -469,7 +479,11 @@ def _coarse_swing(rec: _Record) -> tuple[list[float], NDArray, float, float]:
             _no_swing_message("no horizontal motion: x and y are constant to 0.1 micrometre", rec.z)
         )
     _check_gaps(rec)
-    f0 = _swing_not_bounce(rec, xc, yc, swing_frequency_hz(rec.t, xc, yc, dt=rec.dt_med))
+    # one spectrum for both searches (the swing's band and the half of it), then freed
+    spectrum = _GridSpectrum(rec.t, [xc, yc], rec.dt_med)
+    f0 = swing_frequency_hz(rec.t, xc, yc, dt=rec.dt_med, spectrum=spectrum)
+    f0 = _swing_not_bounce(rec, xc, yc, f0, spectrum)
+    del spectrum
     period = 1.0 / f0
     per_period = period / rec.dt_med
     if per_period < MIN_SAMPLES_PER_PERIOD:
@@ -503,19 +517,34 @@ def _coarse_swing(rec: _Record) -> tuple[list[float], NDArray, float, float]:
     return mean_xy, xy, f0, per_period
 
 
-def _swing_not_bounce(rec: _Record, xc: NDArray, yc: NDArray, f0: float) -> float:
+def _swing_not_bounce(
+    rec: _Record, xc: NDArray, yc: NDArray, f0: float, spectrum: _GridSpectrum | None = None
+) -> float:
     """``f0``, or the peak near ``f0 / 2`` when that holds at least :data:`HALF_PEAK_FRACTION`
     of the power at ``f0``: a bounce seen in x, y (an oblique camera at a low elevation) can
-    outweigh the swing, whose horizontal motion has no component below its own frequency."""
+    outweigh the swing, whose horizontal motion has no component below its own frequency.
+    ``spectrum``: the :class:`_GridSpectrum` of ``xc, yc`` on the median interval, if made."""
     from swingspring_mj.measure._tracked_fits import _dft_power, _peak_frequency
 
     lo = max(0.4 * f0, 3.0 / rec.span)
     if lo >= 0.6 * f0:
         return f0
     try:
-        f_half = _peak_frequency(rec.t, [xc, yc], lo, 0.6 * f0, refine=False)
+        f_half = _peak_frequency(
+            rec.t, [xc, yc], lo, 0.6 * f0, refine=False, dt=rec.dt_med, spectrum=spectrum
+        )
     except InputError:
         return f0
+    if spectrum is not None:
+        # the half band's highest bin far below the swing's on the grid: a component at f0 / 2
+        # keeps 98 % of its power through the linear interpolation (14 or more samples per its
+        # period) and noise differs by a few times (the shipped clip: 9e-6 on the grid, 5e-5
+        # on the samples), so the samples' two DFTs (2M samples: 0.2 s) cannot reach the
+        # fraction and are spared
+        swing_bin = spectrum.peak_bin(3.0 / rec.span, 0.5 / rec.dt_med)
+        half, top = spectrum.power([spectrum.peak_bin(lo, 0.6 * f0), swing_bin])
+        if half < HALF_PEAK_FRACTION / GRID_MARGIN * top:
+            return f0
     p0 = _dft_power(rec.t, [xc, yc], f0)
     if _dft_power(rec.t, [xc, yc], f_half) >= HALF_PEAK_FRACTION * p0:
         return f_half
