@@ -357,8 +357,8 @@ class ThirdOrderPrediction:
 def _reduce3(env0: NDArray, nf: NormalForm3) -> ThirdOrderPrediction:
     """The reduced quadrature of the third-order normal form (module text), as
     :func:`._normal_form2._reduce` with the coupling ``g(X)``."""
-    from ._normal_form2 import _GL64, _gauss_graded, _pval
-    from ._normal_form2 import _padd as padd
+    from ._normal_form_parts import _GL64, _gauss_graded, _pval
+    from ._normal_form_parts import _padd as padd
 
     A = 0.5 * (env0[0] + 1j * env0[1])
     B = 0.5 * (env0[0] - 1j * env0[1])
@@ -421,7 +421,7 @@ def _reduce3(env0: NDArray, nf: NormalForm3) -> ThirdOrderPrediction:
 def third_order_prediction(state, params) -> ThirdOrderPrediction:
     """Modulation period (s) and precession per cycle (deg) of the third-order normal form at
     the physical ``state`` (an :class:`~swingspring_mj.InitialState`) on ``params``."""
-    from ._normal_form2 import full_variables
+    from ._normal_form_parts import full_variables
 
     nf = normal_form3(params)
     zeta = full_variables(state.pos, state.vel, params)
