@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._state import InitialState
 
-__all__ = ["Run", "exact_run", "hidden_truth", "model_run"]
+__all__ = ["Run", "exact_run", "hidden_truth", "model_run", "real_run"]
 
 
 @dataclass
@@ -123,3 +123,32 @@ def exact_run(
     )
     y = sol.y.T
     return Run(t=sol.t, pos=y[:, :3], vel=y[:, 3:])
+
+
+def real_run(
+    params: SpringParams,
+    options,
+    state: InitialState,
+    duration: float,
+    *,
+    spring_damping: float = 0.0,
+    linear_drag: float = 0.0,
+    sample_dt: float = 0.0025,
+    timestep: float = 0.00125,
+) -> Run:
+    """The project's real-spring MJCF (``options``: coil, bob) with the fit's losses (spring
+    damping along the coil, linear drag on the bob: :class:`swingspring_mj.fit._real.
+    RealSpring`), the coil straight at the start, RK4 at ``timestep`` (the point mass's own
+    1.25 ms: the fit steps 5-7 times coarser), sampled every ``sample_dt``."""
+    from swingspring_mj.fit._real import RealSpring
+    from swingspring_mj.fit._shooting import Shooting, Windows
+
+    spring = RealSpring(params.m, params.g, options)
+    shared = np.array([params.k, params.l, spring_damping, linear_drag, 0.0, 0.0, 0.0, 0.0])
+    t = np.arange(0.0, duration + 0.5 * sample_dt, sample_dt)
+    win = Windows(starts=np.array([0.0]), length=float(t[-1]), index=[np.arange(t.size)])
+    shoot = Shooting(t, np.zeros((t.size, 3)), win, params.m, params.g, timestep, spring=spring)
+    st = np.array([[*state.pos, *state.vel]])
+    pos = shoot.predict([shoot.model(shared)], [shared], [st])[0][0]
+    vel = np.gradient(pos, t, axis=0, edge_order=2)
+    return Run(t=t, pos=pos, vel=vel)

@@ -114,12 +114,16 @@ class FitResult:
     warnings: list[str]
     train_until_s: float | None = None
     held_back: list[dict[str, float]] | None = None
+    # ---- the real spring's own keys (empty for the point mass: its JSON is unchanged)
+    extra_keys: dict[str, Any] = field(default_factory=dict, repr=False)
     # ---- not in the JSON object: what the plot and --save-model need
     extra: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def as_dict(self) -> dict[str, Any]:
-        """The JSON object (every field but ``extra``; NaN and inf as null)."""
-        out = {k: v for k, v in self.__dict__.items() if k != "extra"}
+        """The JSON object (every field but ``extra``, with ``extra_keys`` merged in; NaN and
+        inf as null)."""
+        out = {k: v for k, v in self.__dict__.items() if k not in ("extra", "extra_keys")}
+        out.update(self.extra_keys)
         return _clean(out)
 
     def to_json(self, indent: int | None = 2) -> str:
@@ -452,9 +456,11 @@ def _run_and_measure(
     state_list: list[NDArray],
     t: NDArray,
     start: float,
+    spring=None,
 ) -> list[Any]:
     """MuJoCo runs of the (shared, state) pairs from ``start`` over the samples ``t`` and the
-    measurement of each (None where it cannot be measured)."""
+    measurement of each (None where it cannot be measured); ``spring`` as
+    :class:`~swingspring_mj.fit._shooting.Shooting`'s."""
     from swingspring_mj.measure._tracked import measure_arrays
 
     mass, gravity, dt = shoot_args
@@ -462,8 +468,8 @@ def _run_and_measure(
     win = Windows(
         starts=np.array([start]), length=float(t[-1] - start), index=[np.flatnonzero(sel)]
     )
-    shoot = Shooting(t, np.zeros((t.size, 2)), win, mass, gravity, dt)
-    models = [fit_model(mass, gravity, sh, timestep=dt) for sh in shared_list]
+    shoot = Shooting(t, np.zeros((t.size, 2)), win, mass, gravity, dt, spring=spring)
+    models = [shoot.model(sh) for sh in shared_list]
     preds = shoot.predict(models, shared_list, [s[None, :] for s in state_list])
     out = []
     for pred in preds:
@@ -645,12 +651,19 @@ def _compare(
     mass: float,
     gravity: float,
     train_until: float | None,
+    *,
+    spring=None,
+    names: tuple[str, ...] = SHARED,
+    params_of=None,
 ) -> None:
-    """The model's and the theory's precession, with propagated errors; the held-back steps."""
+    """The model's and the theory's precession, with propagated errors; the held-back steps.
+
+    ``spring``, ``names`` and ``params_of`` (the theory's point mass of a shared vector) for
+    another spring than the point mass (:mod:`swingspring_mj.fit._real`)."""
     sh, free = sol.shared, sol.free_shared
     n_sh = len(free)
     dyn = [
-        i for i, p in enumerate(free) if SHARED[p] in DYNAMIC and SHARED[p] not in res.undetermined
+        i for i, p in enumerate(free) if SHARED[p] in DYNAMIC and names[p] not in res.undetermined
     ]
     args = (mass, gravity, shoot.dt)
     start = float(shoot.windows.starts[0])
@@ -665,10 +678,10 @@ def _compare(
         shared_list.append(s2)
         state_list.append(st2)
     try:
-        runs = _run_and_measure(args, shared_list, state_list, full.t, start)
+        runs = _run_and_measure(args, shared_list, state_list, full.t, start, spring)
     except RunFailed:
         # a one-sigma displacement that MuJoCo cannot run: the run itself, without its error
-        runs = _run_and_measure(args, shared_list[:1], state_list[:1], full.t, start)
+        runs = _run_and_measure(args, shared_list[:1], state_list[:1], full.t, start, spring)
         res.warnings.append(
             "the model's precession error could not be propagated (a one-sigma displacement of "
             "the fit does not run); it is given without an error"
@@ -687,7 +700,7 @@ def _compare(
         ]
         if len(runs) > 1:
             res.model_precession_per_cycle_stderr_deg = float(np.sqrt(np.sum(np.square(deltas))))
-    _theory(res, sol, mass, gravity)
+    _theory(res, sol, mass, gravity, names=names, params_of=params_of)
     if train_until is not None:
         _held_back(res, full, sol, shoot, args, train_until)
 
@@ -705,12 +718,26 @@ def _theory_step(params, state) -> float | None:
     return v if math.isfinite(v) else None
 
 
-def _theory(res: FitResult, sol: Solution, mass: float, gravity: float) -> None:
+def _theory(
+    res: FitResult,
+    sol: Solution,
+    mass: float,
+    gravity: float,
+    *,
+    names: tuple[str, ...] = SHARED,
+    params_of=None,
+) -> None:
     """Second-order theory at the identified frequencies and length, for every window's state
     (its constants of motion), averaged over the windows; errors from the frequencies'
-    covariance and each window state's."""
+    covariance (or, ``params_of`` given, that of the shared entries 0 and 1 it maps to the
+    theory's point mass: a real spring's ``k, l``) and each window state's."""
     sh, free = sol.shared, sol.free_shared
-    params = spring_params(mass, gravity, sh[0], sh[1])
+    if params_of is None:
+
+        def params_of(shared):
+            return spring_params(mass, gravity, shared[0], shared[1])
+
+    params = params_of(sh)
     steps = [_theory_step(params, s) for s in sol.states]
     good = [k for k, v in enumerate(steps) if v is not None]
     if not good:
@@ -718,12 +745,12 @@ def _theory(res: FitResult, sol: Solution, mass: float, gravity: float) -> None:
         return
     mean = float(np.mean([steps[k] for k in good]))
     var = 0.0
-    freq = [i for i, p in enumerate(free) if p in (0, 1) and SHARED[p] not in res.undetermined]
+    freq = [i for i, p in enumerate(free) if p in (0, 1) and names[p] not in res.undetermined]
     for d in _directions(_free_cov(sol, freq)):
         s2 = sh.copy()
         for j, i in enumerate(freq):
             s2[free[i]] += d[j]
-        p2 = spring_params(mass, gravity, s2[0], s2[1])
+        p2 = params_of(s2)
         vals = [_theory_step(p2, sol.states[k]) for k in good]
         if all(v is not None for v in vals):
             var += (float(np.mean(vals)) - mean) ** 2

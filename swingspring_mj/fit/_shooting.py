@@ -171,6 +171,12 @@ class Shooting:
         Bob mass, kg, and gravity, m/s^2 (known).
     timestep : float
         RK4 step, s.
+    spring : optional
+        Another spring than the point mass (:class:`~swingspring_mj.fit._real.RealSpring`):
+        its ``model(shared, timestep)`` builds the stepped model of a shared vector,
+        ``initial(model, states)`` its full-physics start of each (W, 6) bob state and
+        ``rest_height(model)`` the height of the bob's sensor at rest, m (the origin of the
+        paper coordinates).
     """
 
     def __init__(
@@ -181,9 +187,11 @@ class Shooting:
         m: float,
         g: float,
         timestep: float,
+        spring=None,
     ) -> None:
         self.t, self.obs, self.windows = t, obs, windows
         self.m, self.g, self.dt = m, g, timestep
+        self.spring = spring
         self.dim = obs.shape[1]
         self.nstep = math.ceil(windows.length / timestep) + 2
         # Hermite basis of every sample in its window (the step grid is fixed)
@@ -203,6 +211,12 @@ class Shooting:
         self._datas = None
 
     # ------------------------------------------------------------------ rollouts
+    def model(self, shared: NDArray) -> mujoco.MjModel:
+        """The stepped model of the shared vector ``shared``."""
+        if self.spring is not None:
+            return self.spring.model(shared, self.dt)
+        return fit_model(self.m, self.g, shared, timestep=self.dt)
+
     def _data(self, model: mujoco.MjModel) -> list:
         if self._datas is None:
             self._datas = [mujoco.MjData(model)]
@@ -225,9 +239,13 @@ class Shooting:
 
         inits, model_list, lengths = [], [], []
         for model, st in zip(models, states, strict=True):
-            params = _model_params(model, self.m, self.g)
-            lengths.append(params.l)
-            inits.append(self._initial(model, params, st))
+            if self.spring is not None:
+                lengths.append(self.spring.rest_height(model))
+                inits.append(self.spring.initial(model, st))
+            else:
+                params = _model_params(model, self.m, self.g)
+                lengths.append(params.l)
+                inits.append(self._initial(model, params, st))
             model_list.extend([model] * st.shape[0])
         init = np.concatenate(inits)
         _, sens = rollout.rollout(
@@ -252,7 +270,7 @@ class Shooting:
 
     def residual(self, shared: NDArray, states: NDArray) -> NDArray[np.float64]:
         """Model minus data, m, flat (window by window, sample by sample, coordinate)."""
-        model = fit_model(self.m, self.g, shared, timestep=self.dt)
+        model = self.model(shared)
         pred = self.predict([model], [shared], [states])[0]
         return self._flat(pred)
 
@@ -279,7 +297,7 @@ class Shooting:
         n_st = len(free_state)
         J = np.zeros((self.n_res, n_sh + W * n_st))
         models, sh_list, st_list, cols = [], [], [], []
-        base = fit_model(self.m, self.g, shared, timestep=self.dt)
+        base = self.model(shared)
         for c, p in enumerate(free_shared):
             name = SHARED[p]
             if name in OFFSETS:
@@ -290,7 +308,7 @@ class Shooting:
                 continue
             sh = shared.copy()
             sh[p] += steps_shared[c]
-            models.append(fit_model(self.m, self.g, sh, timestep=self.dt))
+            models.append(self.model(sh))
             sh_list.append(sh)
             st_list.append(states)
             cols.append(("shared", c, steps_shared[c]))

@@ -113,13 +113,15 @@ def solve(
     *,
     noise_m: float,
     max_iters: int = 40,
+    names: tuple[str, ...] = SHARED,
 ) -> Solution:
     """Least squares over the free shared entries and the free state components of every
-    window, starting at ``shared0``, ``states0`` (W, 6)."""
+    window, starting at ``shared0``, ``states0`` (W, 6); ``names`` the shared entries' names
+    (the point mass's :data:`SHARED`, or the real spring's)."""
     sysid = import_sysid()
     W = shoot.windows.count
     pdict = sysid.ParameterDict()
-    for p, name in enumerate(SHARED):
+    for p, name in enumerate(names):
         lo, hi = bounds_shared.get(p, (shared0[p] - 1.0, shared0[p] + 1.0))
         pdict.add(sysid.Parameter(name, shared0[p], lo, hi, frozen=p not in free_shared))
     span = 50.0 * scale_m
@@ -136,7 +138,7 @@ def solve(
     state_keys = [[f"window{k}_{STATE_NAMES[q]}" for q in range(6)] for k in range(W)]
 
     def unpack(pd) -> tuple[NDArray, NDArray]:
-        shared = np.array([float(pd[name].value[0]) for name in SHARED])
+        shared = np.array([float(pd[name].value[0]) for name in names])
         states = np.array([[float(pd[key].value[0]) for key in row] for row in state_keys])
         return shared, states
 
@@ -195,8 +197,8 @@ def solve(
     # undetermined: calculate_intervals gives inf where a null direction touches the entry
     sigma = np.where(np.isfinite(ci), sigma, np.inf)
     n_sh = len(free_shared)
-    sigma_shared = np.full(len(SHARED), np.nan)
-    ci_shared = np.full(len(SHARED), np.nan)
+    sigma_shared = np.full(len(names), np.nan)
+    ci_shared = np.full(len(names), np.nan)
     sigma_shared[free_shared] = sigma[:n_sh]
     ci_shared[free_shared] = ci[:n_sh]
     sigma_states = np.full((W, 6), np.nan)
