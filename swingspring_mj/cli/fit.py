@@ -8,6 +8,7 @@ import json
 import sys
 
 from swingspring_mj.cli._common import add_flags
+from swingspring_mj.cli._spring_options import add_spring_options
 from swingspring_mj.core._errors import InputError
 from swingspring_mj.measure._units import LENGTH_UNITS, TIME_UNITS
 
@@ -52,8 +53,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "(t,x,y[,z]; any file `measure` reads): the two small-oscillation frequencies, the "
         "losses and the origin offset with 95 %% intervals, by multiple shooting with "
         "mujoco.sysid, started from measure's own estimates; then the measured precession per "
-        "cycle beside the identified model's and the second-order theory's. Needs the extra "
-        "swingspring-mj[fit] (mujoco[sysid]).",
+        "cycle beside the identified model's and the second-order theory's. With the real-spring "
+        "options (your spring's coil mass, segments, bob radius, ...: weighed and measured) "
+        "the fit identifies that real spring's stiffness and length instead (docs/fit.md). "
+        "Needs the extra swingspring-mj[fit] (mujoco[sysid]).",
     )
     add_flags(
         p,
@@ -106,6 +109,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--plot", metavar="FILE", help="figure: .png, .pdf or .svg")
     p.add_argument("--save-model", metavar="FILE.xml", help="write the identified MJCF")
     p.add_argument("--force", action="store_true", help="overwrite --plot / --save-model files")
+    # the user's own spring (weighed and measured): the options of every other command; the
+    # losses are not among them (the fit identifies them)
+    add_spring_options(p, air=False)
     p.set_defaults(func=run)
 
 
@@ -122,6 +128,17 @@ def run(args: argparse.Namespace) -> int:
     if args.save_model:
         check_output_path(args.save_model, force=args.force, extensions=(".xml",))
     free, fixed = _free(args.free), _fixed(args.fixed)
+    from swingspring_mj.cli._spring_options import real_spring_asked, spring_options_from
+
+    options = spring_options_from(args) if real_spring_asked(args) else None
+    if options is not None and options.is_point_mass:
+        options = None
+    if options is not None and args.train_until is not None:
+        raise InputError(
+            "--train-until is not available for a real spring yet; fit the whole clip, or "
+            "leave the spring options out for the point mass's prediction",
+            parameter="train_until",
+        )
     from swingspring_mj.fit._fit import fit_clip
     from swingspring_mj.measure._tabular import read_any
 
@@ -130,17 +147,32 @@ def run(args: argparse.Namespace) -> int:
     if gravity is None:
         gravity = traj.params.g if traj.params_known else STANDARD_GRAVITY
     z = traj.pos[:, 2] if np.any(np.isfinite(traj.pos[:, 2])) else None
-    result = fit_clip(
-        traj.t,
-        traj.pos[:, 0],
-        traj.pos[:, 1],
-        z,
-        mass=args.mass,
-        gravity=gravity,
-        free=free,
-        fixed=fixed,
-        train_until=args.train_until,
-    )
+    if options is None:
+        result = fit_clip(
+            traj.t,
+            traj.pos[:, 0],
+            traj.pos[:, 1],
+            z,
+            mass=args.mass,
+            gravity=gravity,
+            free=free,
+            fixed=fixed,
+            train_until=args.train_until,
+        )
+    else:
+        from swingspring_mj.fit._real import fit_real_clip
+
+        result = fit_real_clip(
+            traj.t,
+            traj.pos[:, 0],
+            traj.pos[:, 1],
+            z,
+            mass=args.mass,
+            options=options,
+            gravity=gravity,
+            free=free,
+            fixed=fixed,
+        )
     if args.plot:
         from swingspring_mj.fit._report import plot_fit
 

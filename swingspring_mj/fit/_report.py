@@ -95,7 +95,25 @@ def fit_table(res: FitResult) -> str:
             _err(r.theory_precession_per_cycle_deg, r.theory_precession_per_cycle_stderr_deg),
         ),
     ]
-    lines = ["identified spring (point mass; 95 % intervals):"]
+    real = r.extra_keys.get("model") == "real_spring"
+    if real:
+        x = r.extra_keys
+        rows[3] = (
+            "stiffness, length",
+            _pm(r.stiffness_n_per_m, x["stiffness_n_per_m_ci95"], ".6g")
+            + " N/m, l = "
+            + _pm(r.length_m, x["length_m_ci95"], ".5f")
+            + " m, L0 = "
+            + _pm(x["rest_length_m"], x["rest_length_m_ci95"], ".5f")
+            + f" m (m = {r.mass_kg:g} kg, g = {r.gravity_m_s2:g} m/s^2)",
+        )
+        from swingspring_mj.core.real_spring.options import SpringOptions
+
+        what = "real spring: " + SpringOptions(**x["spring_options"]).describe()
+        theory = "; theory: the point mass at the true l with these frequencies"
+    else:
+        what, theory = "point mass", ""
+    lines = [f"identified spring ({what}; 95 % intervals{theory}):"]
     lines += [f"  {label:20s} {text}" for label, text in rows]
     lines += ["", "precession per modulation cycle (deg; standard errors):"]
     lines += [f"  {label:20s} {text}" for label, text in steps]
@@ -197,6 +215,9 @@ def save_model(res: FitResult, path: str | Path) -> None:
     from swingspring_mj.fit._shooting import fit_spec, spring_params
 
     sol = res.extra["solution"]
+    if "spring" in res.extra:
+        _save_real(res, path)
+        return
     spec = fit_spec(res.mass_kg, res.gravity_m_s2, sol.shared)
     params = spring_params(res.mass_kg, res.gravity_m_s2, sol.shared[0], sol.shared[1])
     qpos, qvel = paper_to_qpos_qvel(sol.states[0, :3], sol.states[0, 3:], params)
@@ -214,6 +235,46 @@ def save_model(res: FitResult, path: str | Path) -> None:
         f"spring damping {sol.shared[2]!r} N s/m (slide damping), linear drag "
         f"{sol.shared[3]!r} N s/m and quadratic drag {sol.shared[4]!r} kg/m (MuJoCo's "
         "inertia-box fluid model: option viscosity and density on the bob's box) -->\n"
+    )
+    if math.isfinite(res.residual_rms_m):
+        comment += f"<!-- residual RMS {res.residual_rms_m!r} m, noise {res.noise_m!r} m -->\n"
+    with atomic_output(Path(path), "w") as fh:
+        fh.write(comment + xml)
+
+
+def _save_real(res: FitResult, path: str | Path) -> None:
+    """The identified real spring as ``swingspring model --spring-mass ...`` writes it (the
+    same bodies, joints, sensors, keyframes ``paper`` and ``rest``, the engine's time step),
+    with the identified stiffness and length, the losses (slide or tendon damping; the bob's
+    drag through the ellipsoid fluid model, the coil's nodes kept out of it by vanishing
+    geoms ``coil_nodrag_i``) and the keyframe ``fit_start``: the first window's state, the
+    coil straight."""
+    from swingspring_mj.core._io import atomic_output
+    from swingspring_mj.core._mjcf import model_xml
+    from swingspring_mj.core.real_spring.engine import real_state_to_qpos_qvel
+
+    sol = res.extra["solution"]
+    spring = res.extra["spring"]
+    spec = spring.spec(sol.shared, save=True)
+    model = spec.compile()
+    params = spring.params(sol.shared)
+    qpos, qvel = real_state_to_qpos_qvel(
+        sol.states[0, :3], sol.states[0, 3:], params, spring.options, model
+    )
+    key = spec.add_key()
+    key.name = "fit_start"
+    key.qpos = qpos
+    key.qvel = qvel
+    xml = model_xml(spec)
+    x = res.extra_keys
+    comment = (
+        "<!-- identified by swingspring fit (mujoco.sysid), real spring "
+        f"({spring.options.describe()}): k = {res.stiffness_n_per_m!r} N/m, l = "
+        f"{res.length_m!r} m (L0 = {x['rest_length_m']!r} m); own frequencies f_R = "
+        f"{res.swing_frequency_hz!r} Hz, f_Z = {res.bounce_frequency_hz!r} Hz; spring damping "
+        f"{sol.shared[2]!r} N s/m (n times it on each segment), linear drag {sol.shared[3]!r} "
+        f"N s/m and quadratic drag {sol.shared[4]!r} kg/m on the bob (MuJoCo's ellipsoid "
+        "fluid model: option viscosity and density) -->\n"
     )
     if math.isfinite(res.residual_rms_m):
         comment += f"<!-- residual RMS {res.residual_rms_m!r} m, noise {res.noise_m!r} m -->\n"
