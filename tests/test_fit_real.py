@@ -120,13 +120,12 @@ def test_coil_mass_far_off_does_not_reach_the_noise(real_clip, tmp_path, capsys)
     assert any("does not reach the clip's noise" in w for w in out["warnings"])
 
 
-@pytest.mark.slow
 def test_point_mass_limit_agrees_with_the_point_fit():
-    """A coil of 0.1 mg on two segments (M/m = 5e-4, the bob a point): the real fit of a
-    point-mass clip gives the point fit's frequencies to a quarter of their intervals, its
-    length ``g / omega_R^2`` to 1e-3 and its residual to 1e-3 (the light coil's fast internal
-    mode makes the fit step at ~1.2 ms: ~40 s CPU). The linear drag is not compared: on the
-    tendon coil it comes out ~2.5 times the point fit's (an open question, docs/fit.md)."""
+    """A coil of 1 mg (M/m = 5e-6) on one segment, the bob a point: the real fit of a
+    point-mass clip gives the point fit's frequencies to a tenth of their intervals, its
+    length ``g / omega_R^2`` to 1e-4, its residual to 1e-4 and its losses to a tenth of their
+    intervals (the coil's mass moves the frequencies by ~1e-6 relative; the losses' models
+    differ only by the drag geom's viscous torque, ``D^2/3`` per unit speed)."""
     from swingspring_mj.fit import fit_clip
     from swingspring_mj.fit._real import fit_real_clip
 
@@ -134,16 +133,23 @@ def test_point_mass_limit_agrees_with_the_point_fit():
     run = model_run(params, lab_state(params), 61.0, spring_damping=3e-4, linear_drag=8e-4)
     clip = degrade(run, duration=60.0, seed=3)
     point = fit_clip(clip["t"], clip["x"], clip["y"], mass=params.m, gravity=params.g)
-    light = SpringOptions(spring_mass_kg=1e-4, segments=2)
+    tiny = SpringOptions(spring_mass_kg=1e-6)
     real = fit_real_clip(
-        clip["t"], clip["x"], clip["y"], mass=params.m, gravity=params.g, options=light
+        clip["t"], clip["x"], clip["y"], mass=params.m, gravity=params.g, options=tiny
     )
     assert real.converged and real.reaches_noise
-    for key in ("swing_frequency_hz", "bounce_frequency_hz"):
+    for key in (
+        "swing_frequency_hz",
+        "bounce_frequency_hz",
+        "spring_damping_n_s_per_m",
+        "linear_drag_n_s_per_m",
+    ):
         half = 0.5 * np.diff(getattr(point, key + "_ci95"))[0]
-        assert abs(getattr(real, key) - getattr(point, key)) < 0.25 * half
-    assert real.length_m == pytest.approx(point.length_m, rel=1e-3)
-    assert real.residual_rms_m == pytest.approx(point.residual_rms_m, rel=1e-3)
+        assert abs(getattr(real, key) - getattr(point, key)) < 0.1 * half, key
+        real_half = 0.5 * np.diff(getattr(real, key + "_ci95"))[0]
+        assert real_half == pytest.approx(half, rel=0.05), key
+    assert real.length_m == pytest.approx(point.length_m, rel=1e-4)
+    assert real.residual_rms_m == pytest.approx(point.residual_rms_m, rel=1e-4)
 
 
 def test_real_spring_bad_input_exits_2(real_clip, tmp_path, capsys):

@@ -27,9 +27,10 @@ Losses in the real-spring model: the spring damping is the coil's own (slide or 
 damping ``n b`` per segment: ``b`` for the whole spring, the schema's ``damping_ns_per_m``);
 the linear and quadratic drag act on the bob alone, through MuJoCo's ellipsoid fluid model on
 its geom (viscous ``c`` and blunt drag ``c2`` per unit of the option viscosity and density,
-calibrated on a free body of the same geom: ``6 pi mu r`` for a sphere); the coil's nodes
-carry a vanishing ellipsoid geom each (``coil_nodrag_i``) so that the fluid model leaves them
-alone (without a geom MuJoCo's inertia-box model would drag them too).
+calibrated on a free body of the same geom: ``6 pi mu r`` for a sphere; a point bob gets a
+0.1 mm drag geom ``bob_drag``, whose viscous torque its tiny spin inertia survives); the
+coil's nodes carry a vanishing ellipsoid geom each (``coil_nodrag_i``) so that the fluid model
+leaves them alone (without a geom MuJoCo's inertia-box model would drag them too).
 """
 
 from __future__ import annotations
@@ -65,6 +66,7 @@ REAL_OMEGA_DT = 0.1
 FASTEST_OMEGA_DT = 1.5
 _REAL_ITERS = 15
 _NODRAG_SIZE = 1e-9  # m: the coil nodes' fluid geoms (a viscous drag ~1e-12 of the bob's)
+_POINT_DRAG_SIZE = 1e-4  # m: a point bob's drag geom
 _FD_REL = 1e-5  # relative step of d(frequencies)/d(k, l): small_oscillations is ~1e-10 exact
 
 
@@ -84,21 +86,20 @@ class RealSpring:
             options, damping_ns_per_m=0.0, air_density_kg_m3=0.0, air_viscosity_pa_s=0.0
         )
         self._params: dict[int, tuple[mujoco.MjModel, SpringParams]] = {}
-        self._unit: tuple[float, float] | None = None
+        self._units: dict[tuple, tuple[float, float]] = {}
 
     # ------------------------------------------------------------------ the model
     def params(self, shared: NDArray) -> SpringParams:
         """``m, l, g, k`` of a shared vector (``k = shared[0]``, ``l = shared[1]``)."""
         return SpringParams(m=self.m, l=float(shared[1]), g=self.g, k=float(shared[0]))
 
-    def drag_units(self) -> tuple[float, float]:
+    def drag_units(self, geom) -> tuple[float, float]:
         """Linear drag per unit viscosity (N s/m per Pa s) and quadratic drag per unit density
-        (kg/m per kg/m^3) of the bob's geom along x, measured on a free body of that geom."""
-        if self._unit is None:
-            from swingspring_mj.core._model import build_spec
-
-            spec = build_spec(self.params([self.m * 40.0, 1.0]), options=self.options)
-            geom = _bob_fluid_geom(spec)
+        (kg/m per kg/m^3) along x of the bob's geom ``geom`` (an ``MjsGeom``; a point bob's
+        drawn sphere is ``0.05 l``: its size moves with ``l``), measured on a free body of
+        that geom."""
+        key = (int(geom.type), tuple(float(v) for v in geom.size))
+        if key not in self._units:
             probe = mujoco.MjSpec()
             body = probe.worldbody.add_body(name="probe", pos=[0, 0, 1])
             body.add_freejoint()
@@ -115,8 +116,10 @@ class RealSpring:
                 data.qvel[0] = 1.0
                 mujoco.mj_forward(model, data)
                 out.append(-float(data.qfrc_fluid[0]))
-            self._unit = (out[0], out[1])
-        return self._unit
+            if len(self._units) > 1024:
+                self._units.clear()
+            self._units[key] = (out[0], out[1])
+        return self._units[key]
 
     def spec(self, shared: NDArray, *, compute: bool = True, save: bool = False) -> mujoco.MjSpec:
         """The ``MjSpec`` of the real spring with the losses of ``shared`` (``save``: the
@@ -141,8 +144,24 @@ class RealSpring:
             target.damping = damping if damping.ndim else n * b
         if save and c == 0.0 and c2 == 0.0:
             return spec
-        unit_c, unit_c2 = self.drag_units()
         geom = _bob_fluid_geom(spec)
+        if self.options.bob_radius_m == 0.0:
+            # a point bob: its drawn sphere (0.05 l) would feel the ellipsoid model's viscous
+            # torque too, pi D^3 mu omega, on a spin inertia of ~1e-12 m l^2 (a damping rate
+            # of ~1e3 /s that no explicit step survives); a small drag geom carries the same
+            # force with a torque D^2 / 3 of it per unit speed
+            bob = spec.body("bob")
+            geom = bob.add_geom(
+                name="bob_drag",
+                type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                size=[_POINT_DRAG_SIZE, 0, 0],
+                pos=geom.pos,
+                contype=0,
+                conaffinity=0,
+                group=5,
+                rgba=[0, 0, 0, 0],
+            )
+        unit_c, unit_c2 = self.drag_units(geom)
         geom.fluid_ellipsoid = 1.0
         geom.fluid_coefs = [0.5, 0.0, 0.0, 0.0, 0.0]
         for i in range(1, n):
