@@ -13,7 +13,10 @@ numpy loads). Targets (issue 22): fitted in under 60 s; the swing and bounce fre
 300-600 s within 5 %; trained on the first 60 %, the held-back steps predicted within 0.1 deg
 per cycle (judged against the clip's measured steps, whose own error at 0.5 mm noise is
 ~0.17 deg, and against the steps of the same frames without noise). ``--quick``: a 2-minute
-clip (no targets judged).
+clip (no targets judged). ``--real``: the real-spring fit (a 2-segment 0.02 kg coil under the
+0.2 kg bob of 2 cm radius, the project's real-spring MJCF with the same losses, tuned 1 % off;
+``swingspring fit --spring-mass 0.02 --segments 2 --bob-radius 0.02``) of the same kind of clip:
+its time and its recovery of k, l and the frequencies.
 """
 
 from __future__ import annotations
@@ -53,11 +56,76 @@ def make_clip(duration: float, seed: int = 20261218):
     return params, clip, clean
 
 
+def real_case(duration: float, seed: int = 20261218) -> dict:
+    """The real-spring fit of a clip of the real-spring MJCF: time and recovery."""
+    from swingspring_mj.analysis.fit_clips import real_run
+    from swingspring_mj.analysis.make_tracked_sample import degrade, lab_spring, lab_state
+    from swingspring_mj.core._params import SpringParams
+    from swingspring_mj.core._tune import small_oscillations
+    from swingspring_mj.core.real_spring.options import SpringOptions
+    from swingspring_mj.fit._real import RealSpring, fit_real_clip
+
+    coil = SpringOptions(spring_mass_kg=0.02, segments=2, bob_radius_m=0.02)
+    base = lab_spring(detuning=1.0)
+    f_r = base.omega_R / (2 * math.pi)
+    k, l = RealSpring(base.m, base.g, coil).invert(f_r, 2.02 * f_r)
+    params = SpringParams(m=base.m, l=l, g=base.g, k=k)
+    run = real_run(
+        params,
+        coil,
+        lab_state(params),
+        duration + 1.0,
+        spring_damping=SPRING_DAMPING,
+        linear_drag=LINEAR_DRAG,
+    )
+    clip = degrade(run, duration=duration, seed=seed)
+    t0, w0 = time.process_time(), time.perf_counter()
+    res = fit_real_clip(
+        clip["t"], clip["x"], clip["y"], mass=params.m, gravity=params.g, options=coil
+    )
+    cpu, wall = time.process_time() - t0, time.perf_counter() - w0
+    modes = small_oscillations(params, coil)
+    x = res.extra_keys
+
+    def inside(ci, v):
+        return ci is not None and ci[0] <= v <= ci[1]
+
+    return {
+        "real_duration_s": duration,
+        "real_fit_cpu_s": cpu,
+        "real_fit_wall_s": wall,
+        "real_time_step_s": x["time_step_s"],
+        "real_windows": res.windows,
+        "real_k_rel_error": res.stiffness_n_per_m / k - 1,
+        "real_k_in_ci": inside(x["stiffness_n_per_m_ci95"], k),
+        "real_l_rel_error": res.length_m / l - 1,
+        "real_l_in_ci": inside(x["length_m_ci95"], l),
+        "real_swing_rel_error": res.swing_frequency_hz / modes.swing_hz - 1,
+        "real_swing_in_ci": inside(res.swing_frequency_hz_ci95, modes.swing_hz),
+        "real_bounce_rel_error": res.bounce_frequency_hz / modes.bounce_hz - 1,
+        "real_bounce_in_ci": inside(res.bounce_frequency_hz_ci95, modes.bounce_hz),
+        "real_tuning_error": res.tuning_ratio - modes.tuning,
+        "real_damping_in_ci": inside(res.spring_damping_n_s_per_m_ci95, SPRING_DAMPING),
+        "real_drag_in_ci": inside(res.linear_drag_n_s_per_m_ci95, LINEAR_DRAG),
+        "real_residual_rms_m": res.residual_rms_m,
+        "real_noise_m": res.noise_m,
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="a 2-minute clip, no targets")
+    ap.add_argument("--real", action="store_true", help="the real-spring fit instead")
     ap.add_argument("--json", metavar="FILE", help="write the figures as JSON")
     args = ap.parse_args(argv)
+    if args.real:
+        fig = real_case(120.0 if args.quick else 300.0)
+        for key, value in fig.items():
+            print(f"{key:32s} {value}")
+        if args.json:
+            with open(args.json, "w") as fh:
+                json.dump(fig, fh, indent=2, default=float)
+        return 0
     from swingspring_mj.fit import fit_clip
 
     duration = 120.0 if args.quick else 300.0
