@@ -90,7 +90,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         + ", ".join(ALIASES)
         + " (default: "
         + ", ".join(n for n in ALIASES if ALIASES[n] in DEFAULT_FREE)
-        + ")",
+        + "; with the real-spring options stiffness and length in place of the two "
+        "frequencies)",
     )
     p.add_argument(
         "--fixed",
