@@ -69,8 +69,11 @@ def test_real_clip_recovered_within_intervals(real_clip, tmp_path, capsys):
     from swingspring_mj.core.real_spring.geometry import rest_length
 
     params, clip = real_clip
-    xml = tmp_path / "real.xml"
-    out = _fit_cli(tmp_path, capsys, clip, SPRING_FLAGS, ["--save-model", str(xml)])
+    xml, png = tmp_path / "real.xml", tmp_path / "real.png"
+    out = _fit_cli(
+        tmp_path, capsys, clip, SPRING_FLAGS, ["--save-model", str(xml), "--plot", str(png)]
+    )
+    assert png.stat().st_size > 10_000
     assert out["model"] == "real_spring" and out["converged"] and out["reaches_noise"]
     assert out["residual_rms_m"] <= 1.05 * out["noise_m"]
     modes = small_oscillations(params, COIL)
@@ -108,16 +111,26 @@ def test_real_clip_recovered_within_intervals(real_clip, tmp_path, capsys):
     assert saved.opt.viscosity > 0.0  # the identified linear drag
 
 
-def test_coil_mass_far_off_does_not_reach_the_noise(real_clip, tmp_path, capsys):
+def test_coil_mass_far_off_does_not_reach_the_noise(real_clip):
     """A coil given as 0.2 kg (ten times the clip's): the fit still matches the two
     frequencies (k and l absorb them) but not the coupling; it says so (residual 1.25 times
     the noise at this seed, the margin is 1.2) rather than handing out a silent number."""
-    _, clip = real_clip
-    flags = ["--spring-mass", "0.2", "--segments", "2", "--bob-radius", "0.02"]
-    out = _fit_cli(tmp_path, capsys, clip, flags)
-    assert not out["reaches_noise"]
-    assert out["residual_rms_m"] > 1.2 * out["noise_m"]
-    assert any("does not reach the clip's noise" in w for w in out["warnings"])
+    from swingspring_mj.fit._real import fit_real_clip
+
+    params, clip = real_clip
+    heavy = SpringOptions(spring_mass_kg=0.2, segments=2, bob_radius_m=0.02)
+    res = fit_real_clip(
+        clip["t"],
+        clip["x"],
+        clip["y"],
+        mass=params.m,
+        gravity=params.g,
+        options=heavy,
+        compare=False,
+    )
+    assert not res.reaches_noise
+    assert res.residual_rms_m > 1.2 * res.noise_m
+    assert any("does not reach the clip's noise" in w for w in res.warnings)
 
 
 def test_point_mass_limit_agrees_with_the_point_fit():
@@ -132,10 +145,18 @@ def test_point_mass_limit_agrees_with_the_point_fit():
     params = lab_spring(detuning=1.015)
     run = model_run(params, lab_state(params), 61.0, spring_damping=3e-4, linear_drag=8e-4)
     clip = degrade(run, duration=60.0, seed=3)
-    point = fit_clip(clip["t"], clip["x"], clip["y"], mass=params.m, gravity=params.g)
+    point = fit_clip(
+        clip["t"], clip["x"], clip["y"], mass=params.m, gravity=params.g, compare=False
+    )
     tiny = SpringOptions(spring_mass_kg=1e-6)
     real = fit_real_clip(
-        clip["t"], clip["x"], clip["y"], mass=params.m, gravity=params.g, options=tiny
+        clip["t"],
+        clip["x"],
+        clip["y"],
+        mass=params.m,
+        gravity=params.g,
+        options=tiny,
+        compare=False,
     )
     assert real.converged and real.reaches_noise
     for key in (
