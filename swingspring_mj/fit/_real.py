@@ -423,6 +423,15 @@ def fit_real_clip(
     bounds[1] = (0.8 * l0, 1.25 * l0)
     dt = spring.time_step(shared0)
     shoot = Shooting(clip.t, clip.obs, pshoot.windows, spring.m, spring.g, dt, spring=spring)
+    cost = _cost_s(shoot, shared0, psol.states, len(free_idx), max_iters)
+    if cost > _MAX_COST_S:
+        raise InputError(
+            f"the real-spring fit of this clip would take about {cost / 3600:.1f} h of CPU "
+            f"({opts_text(spring)}: RK4 at {1e3 * dt:.3g} ms, {shoot.nstep} steps per window); "
+            "give fewer segments (--segments 2 to 4 describe a coil of up to a few tenths of "
+            "the bob's mass), or fit a shorter clip",
+            parameter="segments",
+        )
     sol = solve(
         shoot,
         shared0,
@@ -436,6 +445,33 @@ def fit_real_clip(
         names=REAL_SHARED,
     )
     return _real_result(point, clip, sol, shoot, spring, bounds, _NOISE_MARGIN, compare)
+
+
+_MAX_COST_S = 3600.0  # CPU, s: a longer fit is refused with its estimate and the remedy
+
+
+def opts_text(spring: RealSpring) -> str:
+    return spring.options.describe()
+
+
+def _cost_s(shoot, shared: NDArray, states: NDArray, n_free: int, max_iters: int) -> float:
+    """Estimated CPU of the real solve, s: a timed rollout of one window for 1 % of its steps
+    scaled to the Jacobian's rollouts (free shared plus 6 state columns plus the residual,
+    every window) times the iterations (a third of ``max_iters``: the point fit's start is
+    close)."""
+    import time
+
+    from mujoco import rollout
+
+    model = shoot.model(shared)
+    init = shoot.spring.initial(model, states[:1])
+    nstep = max(20, shoot.nstep // 100)
+    start = time.process_time()
+    rollout.rollout([model], shoot._data(model), init, nstep=nstep, persistent_pool=False)
+    per_step = (time.process_time() - start) / nstep
+    shoot._datas = None  # the Shooting's own data is made for its models
+    per_rollout = per_step * shoot.nstep * shoot.windows.count
+    return per_rollout * (n_free + 7) * max(3, max_iters // 3)
 
 
 def _real_result(point, clip, sol, shoot, spring: RealSpring, bounds, margin, compare):
