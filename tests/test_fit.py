@@ -240,3 +240,28 @@ def test_undetermined_parameter_reported_with_interval():
     bounds = {0: (0.5, 1.0), 2: (-1.0, 1.0), 3: (0.0, 1.0)}
     names = undetermined_names(sol, bounds)
     assert "linear_drag_n_s_per_m" in names and "swing_frequency_hz" not in names
+
+
+def test_a_negative_fitted_damping_is_saved_as_zero_with_a_warning():
+    """A passive spring only loses energy: a negative fitted spring damping (within noise of 0,
+    or a sign that the options contradict the clip) is written to the MJCF as 0, which MuJoCo
+    and the model-file loader accept, and the warning gives the fitted value."""
+    from types import SimpleNamespace
+
+    from swingspring_mj.fit._report import _passive
+
+    shared = np.array([0.5, 1.0, -2e-4, 1e-3, 0.0, 0.0, 0.0, 0.0])
+    res = SimpleNamespace(spring_damping_n_s_per_m_ci95=[-5e-4, 1e-4])
+    with pytest.warns(UserWarning, match=r"-0\.0002 N s/m .*keeps 0 \(the interval holds 0\)"):
+        out = _passive(res, shared)
+    assert out[2] == 0.0 and shared[2] == -2e-4  # the fit's own vector untouched
+    np.testing.assert_array_equal(np.delete(out, 2), np.delete(shared, 2))
+    res = SimpleNamespace(spring_damping_n_s_per_m_ci95=[-3e-3, -1e-3])
+    with pytest.warns(UserWarning, match="disagree"):
+        _passive(res, shared)
+    shared[2] = 1e-4  # a positive damping passes unchanged, without a warning
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        np.testing.assert_array_equal(_passive(res, shared), shared)

@@ -109,6 +109,15 @@ def test_real_clip_recovered_within_intervals(real_clip, tmp_path, capsys):
         assert mujoco.mj_name2id(saved, kind, name) >= 0
     assert saved.nq == plain.nq and saved.nv == plain.nv
     assert saved.opt.viscosity > 0.0  # the identified linear drag
+    # ... and every command takes it (--model FILE.xml): the loader reads back the fitted
+    # spring and its losses exactly (the same file, so to the printed digits of the MJCF)
+    from swingspring_mj.core._model_file import load_model_file
+
+    mf = load_model_file(xml)
+    assert mf.params.k == pytest.approx(out["stiffness_n_per_m"], rel=1e-12)
+    assert mf.params.l == pytest.approx(out["length_m"], rel=1e-12)
+    assert mf.start_key == "fit_start"
+    assert mf.losses["air_viscosity_pa_s"] == saved.opt.viscosity
 
 
 def test_coil_mass_far_off_does_not_reach_the_noise(real_clip):

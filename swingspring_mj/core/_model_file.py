@@ -529,12 +529,30 @@ def _coil_model(params: SpringParams, options: SpringOptions, kind: str) -> Spri
 def _differs(model: mujoco.MjModel, params: SpringParams, options: SpringOptions) -> str | None:
     """What differs between ``model`` and the project's model of ``params`` and ``options``
     (None: the same, to 1e-12 relative)."""
-    from swingspring_mj.core._model import build_model
+    from swingspring_mj.core._model import build_model, build_spec
+    from swingspring_mj.core.real_spring.build import add_bob_drag_geoms
 
     try:
-        want = build_model(params, options=options)
+        wants = [build_model(params, options=options)]
+        if options.air_density_kg_m3 == 0.0 and options.air_viscosity_pa_s == 0.0:
+            # a fit's drag (swingspring fit --spring-mass ... --save-model): MuJoCo's fluid on
+            # the bob's geom alone, the coil's nodes kept out by vanishing geoms
+            spec = build_spec(params, options=options)
+            add_bob_drag_geoms(spec, options)
+            wants.append(spec.compile())
     except InputError as exc:
         return str(exc)
+    first = None
+    for want in wants:
+        differs = _difference(model, want)
+        if differs is None:
+            return None
+        first = first or differs
+    return first
+
+
+def _difference(model: mujoco.MjModel, want: mujoco.MjModel) -> str | None:
+    """What differs between the compiled ``model`` and ``want`` (None: the same, to 1e-12)."""
     for name in ("nq", "nv", "nbody", "njnt", "ngeom", "nsite", "ntendon"):
         if getattr(want, name) != getattr(model, name):
             return f"{name} {getattr(model, name)} where the project's has {getattr(want, name)}"

@@ -37,7 +37,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -45,6 +44,7 @@ from numpy.typing import NDArray
 from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._mujoco_gl import import_mujoco
 from swingspring_mj.core._params import SpringParams
+from swingspring_mj.core.real_spring.build import add_bob_drag_geoms
 from swingspring_mj.fit._names import ALIASES, SHARED
 
 mujoco = import_mujoco()
@@ -65,13 +65,7 @@ REAL_ALIASES = {"stiffness": "stiffness_n_per_m", "length": "length_m"}
 REAL_OMEGA_DT = 0.1
 FASTEST_OMEGA_DT = 1.5
 _REAL_ITERS = 15
-_NODRAG_SIZE = 1e-9  # m: the coil nodes' fluid geoms (a viscous drag ~1e-12 of the bob's)
-_POINT_DRAG_SIZE = 1e-4  # m: a point bob's drag geom
 _FD_REL = 1e-5  # relative step of d(frequencies)/d(k, l): small_oscillations is ~1e-10 exact
-
-
-def _bob_fluid_geom(spec: mujoco.MjSpec) -> Any:
-    return spec.geom("bob_sphere")
 
 
 class RealSpring:
@@ -144,40 +138,8 @@ class RealSpring:
             target.damping = damping if damping.ndim else n * b
         if save and c == 0.0 and c2 == 0.0:
             return spec
-        geom = _bob_fluid_geom(spec)
-        if self.options.bob_radius_m == 0.0:
-            # a point bob: its drawn sphere (0.05 l) would feel the ellipsoid model's viscous
-            # torque too, pi D^3 mu omega, on a spin inertia of ~1e-12 m l^2 (a damping rate
-            # of ~1e3 /s that no explicit step survives); a small drag geom carries the same
-            # force with a torque D^2 / 3 of it per unit speed
-            bob = spec.body("bob")
-            geom = bob.add_geom(
-                name="bob_drag",
-                type=mujoco.mjtGeom.mjGEOM_SPHERE,
-                size=[_POINT_DRAG_SIZE, 0, 0],
-                pos=geom.pos,
-                contype=0,
-                conaffinity=0,
-                group=5,
-                rgba=[0, 0, 0, 0],
-            )
+        geom = add_bob_drag_geoms(spec, self.options)
         unit_c, unit_c2 = self.drag_units(geom)
-        geom.fluid_ellipsoid = 1.0
-        geom.fluid_coefs = [0.5, 0.0, 0.0, 0.0, 0.0]
-        for i in range(1, n):
-            body = spec.body(f"coil_{i}")
-            tiny = body.add_geom(
-                name=f"coil_nodrag_{i}",
-                type=mujoco.mjtGeom.mjGEOM_SPHERE,
-                size=[_NODRAG_SIZE, 0, 0],
-                pos=body.ipos,
-                contype=0,
-                conaffinity=0,
-                group=5,
-                rgba=[0, 0, 0, 0],
-            )
-            tiny.fluid_ellipsoid = 1.0
-            tiny.fluid_coefs = [0.0, 0.0, 0.0, 0.0, 0.0]
         spec.option.viscosity = c / unit_c
         spec.option.density = c2 / unit_c2
         return spec

@@ -4,9 +4,11 @@
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
+from numpy.typing import NDArray
 
 from swingspring_mj.fit._fit import FitResult
 
@@ -256,7 +258,8 @@ def save_model(res: FitResult, path: str | Path) -> None:
     if "spring" in res.extra:
         _save_real(res, path)
         return
-    spec = fit_spec(res.mass_kg, res.gravity_m_s2, sol.shared)
+    shared = _passive(res, sol.shared)
+    spec = fit_spec(res.mass_kg, res.gravity_m_s2, shared)
     params = spring_params(res.mass_kg, res.gravity_m_s2, sol.shared[0], sol.shared[1])
     qpos, qvel = paper_to_qpos_qvel(sol.states[0, :3], sol.states[0, 3:], params)
     key = spec.add_key()
@@ -270,14 +273,39 @@ def save_model(res: FitResult, path: str | Path) -> None:
     comment = (
         "<!-- identified by swingspring fit (mujoco.sysid): "
         f"f_R = {res.swing_frequency_hz!r} Hz, f_Z = {res.bounce_frequency_hz!r} Hz, "
-        f"spring damping {sol.shared[2]!r} N s/m (slide damping), linear drag "
-        f"{sol.shared[3]!r} N s/m and quadratic drag {sol.shared[4]!r} kg/m (MuJoCo's "
+        f"spring damping {float(shared[2])!r} N s/m (slide damping), linear drag "
+        f"{float(shared[3])!r} N s/m and quadratic drag {float(shared[4])!r} kg/m (MuJoCo's "
         "inertia-box fluid model: option viscosity and density on the bob's box) -->\n"
     )
     if math.isfinite(res.residual_rms_m):
         comment += f"<!-- residual RMS {res.residual_rms_m!r} m, noise {res.noise_m!r} m -->\n"
     with atomic_output(Path(path), "w") as fh:
         fh.write(comment + xml)
+
+
+def _passive(res: FitResult, shared: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``shared`` with a negative fitted spring damping set to 0 for the file, with a warning
+    that gives the fitted value and its interval: a passive spring only loses energy, MuJoCo
+    and the model-file loader refuse a negative damping (the drags are bounded at 0 in the fit
+    already)."""
+    out = np.array(shared, dtype=float)
+    if out[2] < 0.0:
+        ci = res.spring_damping_n_s_per_m_ci95
+        within = ci is not None and ci[0] <= 0.0 <= ci[1]
+        interval = f" (95 % interval {ci[0]:.3g} to {ci[1]:.3g})" if ci is not None else ""
+        warnings.warn(
+            f"the fitted spring damping {out[2]:.3g} N s/m{interval} is negative, which no "
+            "passive spring has; the saved model keeps 0"
+            + (
+                " (the interval holds 0)"
+                if within
+                else ": the clip and the spring's options disagree (check --units, the masses "
+                "and the bob's size)"
+            ),
+            stacklevel=2,
+        )
+        out[2] = 0.0
+    return out
 
 
 def _save_real(res: FitResult, path: str | Path) -> None:
@@ -293,7 +321,8 @@ def _save_real(res: FitResult, path: str | Path) -> None:
 
     sol = res.extra["solution"]
     spring = res.extra["spring"]
-    spec = spring.spec(sol.shared, save=True)
+    shared = _passive(res, sol.shared)
+    spec = spring.spec(shared, save=True)
     model = spec.compile()
     params = spring.params(sol.shared)
     qpos, qvel = real_state_to_qpos_qvel(
@@ -310,8 +339,9 @@ def _save_real(res: FitResult, path: str | Path) -> None:
         f"({spring.options.describe()}): k = {res.stiffness_n_per_m!r} N/m, l = "
         f"{res.length_m!r} m (L0 = {x['rest_length_m']!r} m); own frequencies f_R = "
         f"{res.swing_frequency_hz!r} Hz, f_Z = {res.bounce_frequency_hz!r} Hz; spring damping "
-        f"{sol.shared[2]!r} N s/m (n times it on each segment), linear drag {sol.shared[3]!r} "
-        f"N s/m and quadratic drag {sol.shared[4]!r} kg/m on the bob (MuJoCo's ellipsoid "
+        f"{float(shared[2])!r} N s/m (n times it on each segment), linear drag "
+        f"{float(shared[3])!r} N s/m and quadratic drag {float(shared[4])!r} kg/m on the bob "
+        "(MuJoCo's ellipsoid "
         "fluid model: option viscosity and density) -->\n"
     )
     if math.isfinite(res.residual_rms_m):

@@ -24,7 +24,12 @@ from swingspring_mj.core.real_spring.options import SpringOptions
 
 mujoco = import_mujoco()  # whatever MUJOCO_GL holds: building needs no GL
 
-__all__ = ["INTEGRATORS", "apply_spring_options", "coil_points"]
+__all__ = ["INTEGRATORS", "add_bob_drag_geoms", "apply_spring_options", "coil_points"]
+
+#: m: the coil nodes' fluid geoms of a fitted drag (a viscous drag ~1e-12 of the bob's)
+NODRAG_SIZE = 1e-9
+#: m: a point bob's drag geom of a fitted drag
+POINT_DRAG_SIZE = 1e-4
 
 _ENUM_NAMES = {
     "Euler": "mjINT_EULER",
@@ -264,6 +269,49 @@ def _add_bob_geom(
     geom.rgba = [0.85, 0.25, 0.15, 1]
     if options.has_air:
         geom.fluid_ellipsoid = 1.0
+
+
+def add_bob_drag_geoms(spec: mujoco.MjSpec, options: SpringOptions) -> mujoco.MjsGeom:
+    """Edit ``spec`` (a real spring without air) so that MuJoCo's ellipsoid fluid model drags
+    the bob alone: the bob's geom (a point bob: a new 0.1 mm geom ``bob_drag``) takes the
+    fluid, every coil node a vanishing geom ``coil_nodrag_i`` that keeps the fluid model off
+    it. The drag of a fit (``swingspring fit --spring-mass ...``, its ``--save-model`` files;
+    the viscosity and density are the caller's); returns the bob's fluid geom.
+
+    Why a separate geom for a point bob: its drawn sphere (0.05 l) would feel the ellipsoid
+    model's viscous torque too, pi D^3 mu omega, on a spin inertia of ~1e-12 m l^2 (a damping
+    rate of ~1e3 /s that no explicit step survives); a small geom carries the same force with a
+    torque D^2 / 3 of it per unit speed.
+    """
+    geom = spec.geom("bob_sphere")
+    if options.bob_radius_m == 0.0:
+        geom = spec.body("bob").add_geom(
+            name="bob_drag",
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[POINT_DRAG_SIZE, 0, 0],
+            pos=geom.pos,
+            contype=0,
+            conaffinity=0,
+            group=5,
+            rgba=[0, 0, 0, 0],
+        )
+    geom.fluid_ellipsoid = 1.0
+    geom.fluid_coefs = [0.5, 0.0, 0.0, 0.0, 0.0]
+    for i in range(1, options.segments):
+        body = spec.body(f"coil_{i}")
+        tiny = body.add_geom(
+            name=f"coil_nodrag_{i}",
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[NODRAG_SIZE, 0, 0],
+            pos=body.ipos,
+            contype=0,
+            conaffinity=0,
+            group=5,
+            rgba=[0, 0, 0, 0],
+        )
+        tiny.fluid_ellipsoid = 1.0
+        tiny.fluid_coefs = [0.0, 0.0, 0.0, 0.0, 0.0]
+    return geom
 
 
 def coil_points(model: mujoco.MjModel, data: mujoco.MjData) -> NDArray[np.float64]:
