@@ -157,6 +157,18 @@ def test_too_short_says_what_can_be_identified(tmp_path, capsys):
     assert "Traceback" not in err
 
 
+def test_positions_in_the_wrong_unit_are_refused(tmp_path, capsys):
+    """A tracker's millimetres read as metres: a swing of tens of metres at a frequency that
+    implies a 0.4 m pendulum is no swinging spring. One line naming the unit that fits,
+    before any MuJoCo run (which would diverge on every window)."""
+    params = lab_spring()
+    run = model_run(params, lab_state(params), 61.0, sample_dt=0.02)
+    path = write_csv(tmp_path / "clip.csv", degrade(run, duration=60.0, seed=5))
+    err = _cli_error(capsys, ["fit", str(path), "--mass", "0.2"])  # the file is in mm
+    assert "times the length g / omega_R^2" in err and "give --units mm" in err
+    assert err.count("\n") == 1 and "WARNING" not in err and "Traceback" not in err
+
+
 def test_no_modulation(tmp_path, capsys):
     """A swing with no bounce and no exchange: nothing to identify the spring by."""
     t = np.arange(0.0, 120.0, 1 / 30)

@@ -169,6 +169,38 @@ def _measure(t, x, y, z):
     return measure_arrays(t, x, y, z)
 
 
+#: the largest swing amplitude the fit takes, as a fraction of the swing length g / omega_R^2
+#: (well beyond the project's theories, 0.1-0.8 l, but below a bob swinging over its pivot)
+MAX_SWING_OVER_LENGTH = 1.0
+
+
+def _check_scale(measured: Any, gravity: float) -> None:
+    """Refuse a clip whose swing is larger than the pendulum its own swing frequency implies
+    (``l = g / omega_R^2``): positions in the wrong unit (millimetres read as metres), not a
+    swinging spring. MuJoCo would otherwise diverge on every window and the fit return
+    nonsense with infinite intervals."""
+    f = float(measured.swing_frequency_hz)
+    amp = float(measured.settings.get("swing_amplitude_m", math.nan))
+    if not (f > 0.0 and math.isfinite(amp)):
+        return
+    length = gravity / (2.0 * math.pi * f) ** 2
+    if amp > MAX_SWING_OVER_LENGTH * length:
+        hint = next(
+            (
+                f"; positions in {unit} would give {amp * scale:.3g} m: give --units {unit}"
+                for unit, scale in (("mm", 1e-3), ("cm", 1e-2))
+                if amp * scale <= MAX_SWING_OVER_LENGTH * length
+            ),
+            "",
+        )
+        raise InputError(
+            f"the clip swings {amp:.3g} m, {amp / length:.3g} times the length g / omega_R^2 = "
+            f"{length:.3g} m that its swing frequency {f:.4g} Hz implies: no spring swings "
+            f"beyond its pivot, so the positions are in another unit{hint}",
+            parameter="units",
+        )
+
+
 def _too_short(t: NDArray, exc: Exception) -> None:
     """Re-raise the measurement's refusal as the fit's: what can and cannot be identified."""
     span = float(t[-1] - t[0])
@@ -321,6 +353,7 @@ def fit_clip(
     except SwingSpringError as exc:
         _too_short(t, exc)
         raise
+    _check_scale(measured, gravity)
     obs = np.column_stack(cols)
     full_clip = _Clip(t=t, obs=obs, measured=measured)
     if train_until is not None:
