@@ -264,6 +264,48 @@ def test_result_file_describes_itself(fast_result, xr):
     assert not (d / "inline.nc.chunks").exists()  # removed once the result is written
 
 
+def _nc_layout(data: bytes) -> list:
+    """Everything a NetCDF file holds, in its order: dimensions, attributes (with their types),
+    variables (dimensions, type, attributes, storage) and every value, NaN included."""
+    import netCDF4
+
+    nc = netCDF4.Dataset("layout", memory=data)
+    out: list = [nc.data_model, [(k, len(v), v.isunlimited()) for k, v in nc.dimensions.items()]]
+    out.append([(k, type(nc.getncattr(k)).__name__, repr(nc.getncattr(k))) for k in nc.ncattrs()])
+    for name, v in nc.variables.items():
+        v.set_auto_maskandscale(False)
+        arr = np.asarray(v[...], dtype=object if v.dtype is str else None)
+        data_repr = [repr(x) for x in arr.ravel()] if v.dtype is str else arr.tobytes()
+        attrs = [(k, repr(v.getncattr(k))) for k in v.ncattrs()]
+        out.append((name, v.dimensions, str(v.dtype), attrs, v.chunking(), v.filters(), data_repr))
+    nc.close()
+    return out
+
+
+@pytest.mark.parametrize("text", [FAST, WITH_MUJOCO], ids=["list", "grid"])
+def test_result_is_laid_out_as_xarray_writes_it(text, xr):
+    pytest.importorskip("netCDF4")
+    from swingspring_mj.analysis.sweep.chunk import nan_values
+    from swingspring_mj.analysis.sweep.results import dataset, netcdf_bytes
+
+    spec = parse_sweep(text, "t.toml")
+    records = []
+    for p in spec.points:
+        for i, engine in enumerate(spec.engines):
+            values = nan_values()  # NaN and -1 where not measured; numbers at the odd points
+            if p["index"] % 2:
+                values.update(cycles=3 + i, precession_per_cycle_deg=math.pi * p["index"])
+            status = "ok" if p["index"] % 2 else "measurement failed: too short (é)"
+            records.append(
+                {"point": p["index"], "engine": engine, "status": status, "warning": "ü" * i}
+                | {"values": values}
+            )
+    # the sweep writes with netCDF4 directly (no xarray import): what xarray would write
+    direct = netcdf_bytes(spec, records, "netcdf4")
+    assert _nc_layout(direct) == _nc_layout(bytes(dataset(spec, records).to_netcdf()))
+    assert xr.load_dataset(direct).identical(dataset(spec, records))
+
+
 def test_same_inputs_same_numbers_on_every_local_executor(fast_result, tmp_path):
     spec, d = fast_result
     run_sweep(spec, tmp_path / "again.nc", workers=1, progress=False)

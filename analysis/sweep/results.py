@@ -18,12 +18,97 @@ from swingspring_mj.analysis.sweep.spec import AXES, COMPONENTS, OPTION_KEYS, UN
 from swingspring_mj.core._io import software_versions
 from swingspring_mj.core._params import SpringParams
 
-__all__ = ["csv_path_for", "csv_text", "dataset", "netcdf_engine"]
+__all__ = ["csv_path_for", "csv_text", "dataset", "netcdf_bytes", "netcdf_engine"]
 
 
 def dataset(spec: SweepSpec, records: list[dict[str, Any]]):
     """The xarray Dataset of a finished sweep (coordinates, per-point and per-run variables)."""
     xr = import_extra("xarray")
+    data_vars, coords, attrs = _contents(spec, records)
+    return xr.Dataset(data_vars=data_vars, coords=coords, attrs=attrs)
+
+
+def netcdf_bytes(spec: SweepSpec, records: list[dict[str, Any]], engine: str) -> bytes:
+    """The NetCDF file of a finished sweep, in memory.
+
+    With the ``netcdf4`` engine the file is written by netCDF4 directly, laid out as xarray's
+    ``to_netcdf`` lays out :func:`dataset` (the same dimensions, variables, types, fill values,
+    attributes and ``coordinates`` attributes, in the same order; tests/test_sweep.py compares
+    the two): xarray itself costs a sweep ~1.5 s of CPU to import, most of it pandas and the
+    dask and distributed modules it loads whenever they are installed (issue 24.5).
+    """
+    if engine != "netcdf4":
+        return bytes(dataset(spec, records).to_netcdf(engine=engine))
+    import netCDF4
+
+    data_vars, coords, attrs = _contents(spec, records)
+    variables = {**data_vars, **coords}  # xarray's order: the data, then the coordinates
+    variables = {k: _variable(k, v) for k, v in variables.items()}
+    dims: dict[str, int] = {}
+    for dim_names, values, _ in variables.values():
+        for d, n in zip(dim_names, values.shape, strict=True):
+            dims.setdefault(d, n)
+    # xarray's CF encoding: a coordinate that is not a dimension (an axis along "point") is
+    # named in the "coordinates" attribute of every variable that has its dimensions
+    extra = sorted(k for k in coords if variables[k][0] != (k,))
+    nc = netCDF4.Dataset("<sweep>", mode="w", format="NETCDF4", memory=0)
+    try:
+        for key, value in attrs.items():
+            nc.setncattr(key, value)
+        for d, n in dims.items():
+            nc.createDimension(d, n)
+        for name, (dim_names, values, var_attrs) in variables.items():
+            var_attrs = dict(var_attrs)
+            listed = [
+                c
+                for c in extra
+                if name not in extra
+                and name not in dim_names
+                and set(variables[c][0]) <= set(dim_names)
+            ]
+            if listed:
+                var_attrs["coordinates"] = " ".join(listed)
+            text = values.dtype.kind in "UO"
+            var = nc.createVariable(
+                name,
+                str if text else values.dtype,
+                dim_names,
+                zlib=False,
+                complevel=4,
+                shuffle=True,
+                fletcher32=False,
+                contiguous=False,
+                chunksizes=None,
+                endian="native",
+                least_significant_digit=None,
+                fill_value=np.nan if values.dtype.kind == "f" else None,
+            )
+            var.setncatts(var_attrs)
+            var.set_auto_maskandscale(False)
+            var[...] = values.astype(object) if text else values
+    except BaseException:
+        nc.close()
+        raise
+    return bytes(nc.close())
+
+
+def _variable(name: str, v: Any) -> tuple[tuple[str, ...], np.ndarray, dict[str, Any]]:
+    """``(dims, values, attrs)`` of a data variable or coordinate as :func:`_contents` gives
+    it (a tuple, or a bare list or array: a dimension coordinate)."""
+    if isinstance(v, tuple):
+        dim_names, values, *rest = v
+        dim_names = (dim_names,) if isinstance(dim_names, str) else tuple(dim_names)
+        return dim_names, np.asarray(values), dict(rest[0]) if rest else {}
+    values = np.asarray(v)
+    if values.dtype.kind == "U":
+        values = values.astype(str)
+    return (name,), values, {}
+
+
+def _contents(
+    spec: SweepSpec, records: list[dict[str, Any]]
+) -> tuple[dict[str, Any], dict[str, Any], dict[str, Any]]:
+    """The data variables, coordinates and attributes of the sweep's result."""
     data_vars = {**_run_variables(spec, records), **_point_variables(spec)}
     ok = int(sum(r["status"] == "ok" for r in records))
     attrs = {
@@ -49,7 +134,7 @@ def dataset(spec: SweepSpec, records: list[dict[str, Any]]):
         attrs.update({f"spring_option_{k}": _attr(v) for k, v in fixed.items()})
     if "integrator" in spec.base:
         attrs["integrator"] = spec.base["integrator"]  # MuJoCo's (the model's RK4 when absent)
-    return xr.Dataset(data_vars=data_vars, coords=_coordinates(spec), attrs=attrs)
+    return data_vars, _coordinates(spec), attrs
 
 
 def fixed_options(spec: SweepSpec) -> dict[str, Any]:
