@@ -88,10 +88,21 @@ complex envelopes (6), in float64. Working copies while the engine runs come on 
 # 4 us, and 34 us at 10 times it); the closed form 2.4 us per sample. The constants are the
 # upper ends, so the estimate errs on the long side.
 MUJOCO_STEP_SECONDS = 15e-6
-# A segmented coil costs more per step: bare RK4 mj_step 5.6, 11.7, 26.9 and 95.3 us at 1, 4,
-# 8 and 16 segments (nv = 4 n; benchmarks/bench_real_spring.py), within 3 % of
-# 3.7 + 0.455 nv + 2.41e-4 nv^3 us (the cubic term: factorising the chain's dense mass matrix).
-_CHAIN_STEP_US = (3.7, 0.455, 2.41e-4)
+# A segmented coil costs more per step, by its model (core.real_spring.geometry.coil_kind);
+# the bare RK4 mj_step of the engines' compute model, CPU, measured side by side in one run
+# (best of 3, a loaded 2-core machine, 2026-12-18; the script is in
+# benchmarks/bench_real_spring.py, ``step_cost_us``): the point mass 6.95 us; the ball-joint
+# chain (nv = 4 n) within 5 % of 4.56 + 0.571 nv + 1.05e-4 nv^3 us (the cubic term:
+# factorising its dense mass matrix); the tendon coil (point masses joined by spring tendons,
+# a diagonal mass matrix but for the bob's block) within 3 % of 6.38 + 1.357 n us.
+POINT_STEP_US_MEASURED = 6.95
+"""The point mass's bare RK4 ``mj_step``, us, measured beside the coils' figures below."""
+CHAIN_STEP_US_MEASURED = (13.65, 26.34, 71.99, 291.57)
+"""The chain's bare RK4 ``mj_step``, us, at 4, 8, 16 and 32 segments (the same run)."""
+TENDON_STEP_US_MEASURED = (11.68, 17.71, 27.66, 49.87)
+"""The tendon coil's bare RK4 ``mj_step``, us, at 4, 8, 16 and 32 segments (the same run)."""
+_CHAIN_STEP_US = (4.56, 0.571, 1.05e-4)
+_TENDON_STEP_US = (6.38, 1.357)
 SYMPLECTIC_FORCE_SECONDS = 0.15e-6
 ADAPTIVE_PERIOD_SECONDS = 0.02
 MODULATION_SAMPLE_SECONDS = 200e-6
@@ -153,18 +164,37 @@ def _adaptive(options: Mapping[str, Any]) -> bool:
     return method not in (None, "symplectic") or bool({"rtol", "atol", "max_step"} & options.keys())
 
 
-def mujoco_step_seconds(segments: int = 1) -> float:
+def mujoco_step_seconds(segments: int = 1, coil: str = "chain") -> float:
     """Estimated wall time of one MuJoCo RK4 step of a coil in ``segments`` segments, s.
 
-    :data:`MUJOCO_STEP_SECONDS` for the point mass, scaled by the measured growth of the bare
-    step with the chain's ``nv = 4 segments`` dofs.
+    :data:`MUJOCO_STEP_SECONDS` for the point mass (one segment, either ``coil``), scaled by
+    the measured cost of the coil's bare step against the point mass's: the chain's
+    (``coil="chain"``, cubic in its ``nv = 4 segments`` dofs: its dense mass matrix) or the
+    tendon coil's (``coil="tendons"``, linear in the segments).
     """
-    a, b, c = _CHAIN_STEP_US
+    n = max(1, int(segments))
+    if coil not in ("chain", "tendons"):
+        raise InputError(
+            f"coil = {coil!r} is not a coil model; give 'chain' or 'tendons'", parameter="coil"
+        )
+    if n == 1:
+        return MUJOCO_STEP_SECONDS
+    if coil == "tendons":
+        a, b = _TENDON_STEP_US
+        bare = a + b * n
+    else:
+        a, b, c = _CHAIN_STEP_US
+        bare = a + b * (4 * n) + c * (4 * n) ** 3
+    return MUJOCO_STEP_SECONDS * bare / POINT_STEP_US_MEASURED
 
-    def bare(nv: int) -> float:
-        return a + b * nv + c * nv**3
 
-    return MUJOCO_STEP_SECONDS * bare(4 * max(1, int(segments))) / bare(4)
+def _coil_model(params: SpringParams, spring: Any) -> str:
+    """The coil model a run of these :class:`SpringOptions` builds (``"chain"`` for none)."""
+    if spring is None or getattr(spring, "segments", 1) <= 1:
+        return "chain"
+    from swingspring_mj.core.real_spring.geometry import coil_kind
+
+    return coil_kind(params, spring)
 
 
 def estimate_cost(
@@ -190,13 +220,18 @@ def estimate_cost(
         # this errs on the long side)
         step = dt or DEFAULT_DT
         steps = duration / step
-        per_step = mujoco_step_seconds(getattr(options.get("options"), "segments", 1))
+        spring = options.get("options")
+        segments = getattr(spring, "segments", 1)
+        coil = _coil_model(params, spring)
+        per_step = mujoco_step_seconds(segments, coil)
+        model = f" ({segments}-segment {'tendon coil' if coil == 'tendons' else 'chain'})"
         return RunEstimate(
             n,
             memory,
             steps,
             steps * per_step,
-            f"{steps:.3g} RK4 steps of {step:g} s at ~{per_step * 1e6:.3g} us each",
+            f"{steps:.3g} RK4 steps of {step:g} s at ~{per_step * 1e6:.3g} us each"
+            + (model if segments > 1 else ""),
         )
     if engine.cost == "splitting" and _adaptive(options):
         periods = duration / params.period_Z

@@ -120,18 +120,57 @@ def test_the_estimate_counts_samples_memory_and_steps():
 def test_the_estimate_of_a_segmented_coil_counts_its_dearer_steps():
     from swingspring_mj import SpringOptions
 
-    # benchmarks/bench_real_spring.py measured the bare RK4 step of a 16-segment coil at 17.1
-    # times the point mass's (95.3 against 5.58 us); the cost model must follow within 10 %
-    assert mujoco_step_seconds(16) / mujoco_step_seconds(1) == pytest.approx(17.1, rel=0.1)
+    # the bare RK4 step of a 16-segment chain measured at 10.4 times the point mass's (72.0
+    # against 6.95 us, _run_checks.CHAIN_STEP_US_MEASURED); the cost model within 10 %
+    assert mujoco_step_seconds(16) / mujoco_step_seconds(1) == pytest.approx(10.4, rel=0.1)
     assert mujoco_step_seconds(1) == 15e-6  # MUJOCO_STEP_SECONDS, the point mass
-    sampling = Sampling.make(20_000.0, 0.05)
-    coil = {"options": SpringOptions(spring_mass_kg=0.1, segments=16)}
+    sampling = Sampling.make(40_000.0, 0.05)
+    coil = {"options": SpringOptions(spring_mass_kg=0.1, segments=16, coil_model="chain")}
     point = estimate_run("mujoco", PAPER_PARAMS, sampling)
     chain = estimate_run("mujoco", PAPER_PARAMS, sampling, options=coil)
     assert chain.seconds == pytest.approx(point.seconds * mujoco_step_seconds(16) / 15e-6)
-    # 20,000 s: ~5 minutes for the point mass, over an hour for the coil at 1.25 ms
+    # 40,000 s: ~8 minutes for the point mass, over an hour for the chain at 1.25 ms
     assert point.seconds < MAX_RUN_SECONDS < chain.seconds
-    assert "260 us each" in chain.what
+    assert "148 us each (16-segment chain)" in chain.what
+
+
+@pytest.mark.parametrize("index, segments", list(enumerate((4, 8, 16, 32))))
+def test_the_estimate_of_a_coil_follows_its_models_measured_step(index, segments):
+    from swingspring_mj import SpringOptions
+    from swingspring_mj._run_checks import (
+        CHAIN_STEP_US_MEASURED,
+        MUJOCO_STEP_SECONDS,
+        POINT_STEP_US_MEASURED,
+        TENDON_STEP_US_MEASURED,
+    )
+    from swingspring_mj.core.real_spring.geometry import coil_kind
+
+    # the cost model of a measured run: its steps at the bare step measured for its coil model
+    # (beside the point mass's, in one run of the benchmark), with the margin the point mass's
+    # estimate keeps over its own measured step (15 us against ~5.6: the upper end, a loaded
+    # machine); the estimate must be within 15 % of it (the fits' error), for either model
+    margin = MUJOCO_STEP_SECONDS * 1e6 / POINT_STEP_US_MEASURED
+    sampling = Sampling.make(100.0, 0.05)
+    auto = SpringOptions(spring_mass_kg=0.1, segments=segments)  # a point bob: the tendons
+    assert coil_kind(PAPER_PARAMS, auto) == "tendons"
+    stiff = dataclasses.replace(auto, bending_stiffness_nm_per_rad=1e-3)  # only the chain has it
+    assert coil_kind(PAPER_PARAMS, stiff) == "chain"
+    for options, measured_us in (
+        (auto, TENDON_STEP_US_MEASURED[index]),
+        (stiff, CHAIN_STEP_US_MEASURED[index]),
+    ):
+        est = estimate_run(
+            "mujoco", PAPER_PARAMS, sampling, dt=2.5e-3, options={"options": options}
+        )
+        assert est.steps == pytest.approx(40_000)
+        model_s = est.steps * measured_us * 1e-6 * margin
+        assert est.seconds == pytest.approx(model_s, rel=0.15), (options, est.what)
+    forced = dataclasses.replace(auto, coil_model="chain")  # a forced model is counted as such
+    assert estimate_run(
+        "mujoco", PAPER_PARAMS, sampling, options={"options": forced}
+    ).seconds == pytest.approx(
+        estimate_run("mujoco", PAPER_PARAMS, sampling, options={"options": stiff}).seconds
+    )
 
 
 def test_the_budget_is_an_argument_with_the_default_limits(tmp_path, capsys):

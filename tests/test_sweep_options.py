@@ -154,9 +154,18 @@ def test_the_budget_counts_the_segmented_coil():
             "segments = 2", "segments = 16"
         )
     )
-    # the benchmark measured 17.1 (95.3 against 5.58 us per RK4 step)
-    assert segment_cost(1) == 1.0 and segment_cost(16) == pytest.approx(17.1, rel=0.1)
-    assert coil.estimate.steps == pytest.approx(point.estimate.steps * segment_cost(16))
+    # the chain's bare step measured at 10.4 times the point mass's (72.0 against 6.95 us); a
+    # sweep's coil is auto: without bending stiffness and with a point bob, the tendon coil,
+    # counted at its own cost (4.0 times the point mass's: 27.7 us)
+    assert segment_cost(1) == 1.0 and segment_cost(16) == pytest.approx(10.4, rel=0.1)
+    assert 1.0 < segment_cost(16, "tendons") < segment_cost(16) / 2
+    assert coil.estimate.steps == pytest.approx(point.estimate.steps * segment_cost(16, "tendons"))
+    stiff = parse_sweep(
+        MASSIVE.replace("spring_mass = [0.0, 0.02]", "spring_mass = [0.01, 0.02]").replace(
+            "segments = 2", "segments = 16\nbending_stiffness = 0.001"
+        )
+    )
+    assert stiff.estimate.steps == pytest.approx(point.estimate.steps * segment_cost(16))
 
 
 # ----------------------------------------------------------------------- MuJoCo's integrator

@@ -69,13 +69,29 @@ complex envelopes, float64)."""
 SAMPLE_ENGINES = frozenset({"modulation", "modulation2", "closed-form"})
 
 
-def segment_cost(segments: float) -> float:
+def segment_cost(segments: float, coil: str = "chain") -> float:
     """Per-step cost of a ``segments``-segment coil relative to the point mass, 1.
 
     The library's cost model (:func:`swingspring_mj._run_checks.mujoco_step_seconds`, fitted to
-    ``benchmarks/bench_real_spring.py``: 17 at 16 segments, 87 at 32); 1 for one segment.
+    the bare steps measured side by side) of the ``coil`` model: ``"chain"`` 9.9 at 16 segments,
+    43 at 32; ``"tendons"`` 4.0 at 16, 7.2 at 32; 1 for one segment.
     """
-    return mujoco_step_seconds(max(1, round(segments))) / mujoco_step_seconds(1)
+    return mujoco_step_seconds(max(1, round(segments)), coil) / mujoco_step_seconds(1)
+
+
+def coil_model(base: dict[str, Any], axes: dict[str, tuple[float, ...]]) -> str:
+    """The coil model every segmented point of the sweep builds, or ``"chain"`` (the dearer)
+    when some point may build it.
+
+    A sweep's coil is ``auto`` (:func:`~swingspring_mj.core.real_spring.geometry.coil_kind`):
+    the tendon coil without bending stiffness and with a point bob; so ``"tendons"`` when both
+    are 0 in ``[base]`` and neither is an axis.
+    """
+    plain = all(
+        key not in axes and float(base.get(key, 0.0)) == 0.0
+        for key in ("bending_stiffness", "bob_radius")
+    )
+    return "tendons" if plain else "chain"
 
 
 @dataclass(frozen=True)
@@ -194,10 +210,11 @@ def estimate(
     steps = sum(steps_sample if e in SAMPLE_ENGINES else steps_dt for e in engines)
     if "mujoco" in engines and _massive(base, axes):
         # the segmented coil costs more per step: count a mujoco step as segment_cost(n) steps
-        values["segments"] = segment_cost(base.get("segments", 16))
+        coil = coil_model(base, axes)
+        values["segments"] = segment_cost(base.get("segments", 16), coil)
         cost_axes = dict(axes)
         if "segments" in axes:
-            cost_axes["segments"] = tuple(segment_cost(n) for n in axes["segments"])
+            cost_axes["segments"] = tuple(segment_cost(n, coil) for n in axes["segments"])
         powers = {**run, "dt": -1, "segments": 1}
         mujoco_steps = _reduce(cost_axes, values, powers, mode, n_points, "sum")
         steps += mujoco_steps - steps_dt
