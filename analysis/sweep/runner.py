@@ -22,7 +22,12 @@ from swingspring_mj.analysis.sweep.executors import (
     local_executor,
 )
 from swingspring_mj.analysis.sweep.lock import OutputLock
-from swingspring_mj.analysis.sweep.results import csv_path_for, csv_text, dataset, netcdf_engine
+from swingspring_mj.analysis.sweep.results import (
+    csv_path_for,
+    csv_text,
+    netcdf_bytes,
+    netcdf_engine,
+)
 from swingspring_mj.analysis.sweep.spec import SweepSpec
 from swingspring_mj.analysis.sweep.store import ChunkStore
 from swingspring_mj.core._errors import InputError
@@ -92,7 +97,7 @@ def run_sweep(
     """
     stream = stream or sys.stdout
     start = time.monotonic()
-    import_extra("xarray")
+    _check_extra()
     nc_engine = netcdf_engine()
     out = check_output_path(out, force=force, extensions=(".nc",))
     csv_out = check_output_path(csv_path_for(out), force=force, extensions=(".csv",))
@@ -130,6 +135,20 @@ def run_sweep(
         wall_s=time.monotonic() - start,
         executor=executor.description,
     )
+
+
+def _check_extra() -> None:
+    """The sweep extra is installed (its readers need xarray), without importing xarray here:
+    the result is written by netCDF4 itself (:func:`netcdf_bytes`), and importing xarray (with
+    the pandas, dask and distributed modules it loads) would cost the sweep ~1.5 s of CPU."""
+    import importlib.util
+
+    try:
+        found = importlib.util.find_spec("xarray") is not None
+    except ValueError:  # a module entry of None (blocked): not importable
+        found = False
+    if not found:
+        import_extra("xarray")  # the error that names the extra
 
 
 def _check_options(workers: int | None, connect_timeout: float) -> None:
@@ -230,7 +249,7 @@ def _saved_records(spec: SweepSpec, store: ChunkStore) -> list[dict[str, Any]]:
 
 def _write_result(spec, records, out: Path, csv_out: Path, *, force: bool, nc_engine: str):
     """Both files serialised in memory first, so a failure leaves neither behind."""
-    nc_bytes = bytes(dataset(spec, records).to_netcdf(engine=nc_engine))
+    nc_bytes = netcdf_bytes(spec, records, nc_engine)
     table = csv_text(spec, records)
     # check again: another process may have created the files meanwhile
     check_output_path(out, force=force, extensions=(".nc",))
