@@ -17,9 +17,11 @@ either time does:
 * ``closed_form_command``: ``swingspring precession --engine closed-form`` (a fresh
   interpreter, wall time, best of N) against ``python -c "import numpy"`` (target 0.3 s).
 * ``sweep``: the CPU time of ``swingspring sweep --workers 1`` (one process, so every cost
-  is counted: start-up, imports, parsing, measuring, writing) against the bare simulations of
-  its points (target: overhead under 5 % at 9+ points); ``sweeps/tuning.toml`` (9 x 1000 s;
-  ``--quick``: 200 s, too short to measure the precession, so that part is left out). Also
+  is counted: start-up, imports, parsing, measuring, writing; the package's bytecode compiled
+  beforehand, as an installed package's is, even under ``PYTHONDONTWRITEBYTECODE``) against
+  the bare simulations of its points (target: overhead under 5 % at 9+ points);
+  ``sweeps/tuning.toml`` (9 x 1000 s; ``--quick``: 200 s, too short to measure the
+  precession, so that part is left out). Also
   ``sweep_pool``: the same sweep with ``--workers 2`` (the forkserver pool), the CPU of its
   whole process tree (Linux: this process a child subreaper, so the forkserver and its workers,
   orphaned when the sweep exits, are reaped here and counted by ``RUSAGE_CHILDREN``).
@@ -231,7 +233,9 @@ def _subreaper(on: bool) -> bool:
         return False
 
 
-def _tree_cpu(cmd: list[str]) -> tuple[float, float, subprocess.CompletedProcess]:
+def _tree_cpu(
+    cmd: list[str], env: dict[str, str] | None = None
+) -> tuple[float, float, subprocess.CompletedProcess]:
     """CPU (s) of ``cmd`` and of every process it started, its wall time (s) and its result.
 
     A sweep's pool workers are children of the forkserver, which outlives the sweep by a
@@ -243,7 +247,7 @@ def _tree_cpu(cmd: list[str]) -> tuple[float, float, subprocess.CompletedProcess
     try:
         r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
         w0 = time.perf_counter()
-        res = subprocess.run(cmd, capture_output=True, text=True)
+        res = subprocess.run(cmd, capture_output=True, text=True, env=env)
         wall = time.perf_counter() - w0
         while True:  # the orphans: the forkserver, its workers, the resource tracker
             try:
@@ -284,16 +288,26 @@ def sweep_overhead(quick: bool) -> dict:
     floor = _cpu_best(bare, 1)
 
     with tempfile.TemporaryDirectory() as tmp:
+        # every process reads compiled bytecode, as an installed package's do (pip compiles
+        # it): under PYTHONDONTWRITEBYTECODE (set on some machines, e.g. CI sandboxes) each
+        # process would compile the package's sources again, ~0.2 s of CPU each; a short
+        # sweep first writes the bytecode into a private cache
+        env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        env["PYTHONPYCACHEPREFIX"] = str(Path(tmp) / "pycache")
         cmd = [sys.executable, "-m", "swingspring_mj.cli", "sweep", str(toml), "--workers", "1"]
         cmd += ["--out", str(Path(tmp) / "sweep.nc"), "--quiet"]
+        warm = [*cmd, "--duration", "20", "--force"]
+        warm[warm.index("--out") + 1] = str(Path(tmp) / "warm.nc")
+        warm[warm.index("--workers") + 1] = "2"
+        subprocess.run(warm, capture_output=True, env=env)
         cmd += ["--duration", str(duration)] if duration else []
-        total, wall, res = _tree_cpu(cmd)
+        total, wall, res = _tree_cpu(cmd, env)
         if res.returncode not in (0, 1):
             raise RuntimeError(res.stderr.strip()[-300:])
         pool_cmd = [*cmd, "--force"]
         pool_cmd[pool_cmd.index("--workers") + 1] = "2"
         try:
-            pool_total, pool_wall, pool_res = _tree_cpu(pool_cmd)
+            pool_total, pool_wall, pool_res = _tree_cpu(pool_cmd, env)
             pool = None if pool_res.returncode in (0, 1) else pool_res.stderr.strip()[-200:]
         except RuntimeError as exc:
             pool, pool_total, pool_wall = str(exc), math.nan, math.nan
