@@ -24,7 +24,10 @@ either time does:
   precession, so that part is left out). Also
   ``sweep_pool``: the same sweep with ``--workers 2`` (the forkserver pool), the CPU of its
   whole process tree (Linux: this process a child subreaper, so the forkserver and its workers,
-  orphaned when the sweep exits, are reaped here and counted by ``RUSAGE_CHILDREN``).
+  orphaned when the sweep exits, are reaped here and counted by ``RUSAGE_CHILDREN``). Each
+  also gives ``outside_chunks_s``: the tree's CPU less what its chunks recorded (start-up,
+  imports outside the chunks, parsing, writing; with one worker the compute imports fall in
+  the first chunk), steadier than the overhead, which is a difference of two long timings.
 * coil figures (issue 24.1-2): taken from ``bench_real_spring.floor_figures()`` and
   ``bench_mujoco.floor_figures()`` when those functions exist (each returns
   ``{name: {"project_s": .., "floor_s": .., "ratio": .., "floor": "what"}}``); else listed as
@@ -260,6 +263,12 @@ def _tree_cpu(
     return (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime), wall, res
 
 
+def _chunks_cpu(out: Path) -> float:
+    """The CPU (s) the chunks of the sweep that wrote ``out`` recorded (``--keep-chunks``)."""
+    files = out.parent.glob(f"{out.name}.chunks/chunk_*.json")
+    return sum(json.loads(p.read_text())["timing"]["cpu_s"] for p in files)
+
+
 def sweep_overhead(quick: bool) -> dict:
     """CPU of ``swingspring sweep --workers 1`` (one process: every cost counted) against the
     bare simulations of its points (``simulate`` of each engine, in this warm process); and the
@@ -295,7 +304,7 @@ def sweep_overhead(quick: bool) -> dict:
         env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
         env["PYTHONPYCACHEPREFIX"] = str(Path(tmp) / "pycache")
         cmd = [sys.executable, "-m", "swingspring_mj.cli", "sweep", str(toml), "--workers", "1"]
-        cmd += ["--out", str(Path(tmp) / "sweep.nc"), "--quiet"]
+        cmd += ["--out", str(Path(tmp) / "sweep.nc"), "--quiet", "--keep-chunks"]
         warm = [*cmd, "--duration", "20", "--force"]
         warm[warm.index("--out") + 1] = str(Path(tmp) / "warm.nc")
         warm[warm.index("--workers") + 1] = "2"
@@ -304,13 +313,16 @@ def sweep_overhead(quick: bool) -> dict:
         total, wall, res = _tree_cpu(cmd, env)
         if res.returncode not in (0, 1):
             raise RuntimeError(res.stderr.strip()[-300:])
-        pool_cmd = [*cmd, "--force"]
+        chunks = _chunks_cpu(Path(tmp) / "sweep.nc")
+        pool_cmd = list(cmd)
         pool_cmd[pool_cmd.index("--workers") + 1] = "2"
+        pool_cmd[pool_cmd.index("--out") + 1] = str(Path(tmp) / "pool.nc")
         try:
             pool_total, pool_wall, pool_res = _tree_cpu(pool_cmd, env)
             pool = None if pool_res.returncode in (0, 1) else pool_res.stderr.strip()[-200:]
+            pool_chunks = _chunks_cpu(Path(tmp) / "pool.nc")
         except RuntimeError as exc:
-            pool, pool_total, pool_wall = str(exc), math.nan, math.nan
+            pool, pool_total, pool_wall, pool_chunks = str(exc), math.nan, math.nan, math.nan
 
     floor = min(floor, _cpu_best(bare, 1))  # the best of one pass before, one after
     what = dict(points=len(spec.points), point_duration_s=spec.points[0]["duration"])
@@ -321,6 +333,7 @@ def sweep_overhead(quick: bool) -> dict:
             "the bare simulations of its points",
             **what,
             wall_s=wall,
+            outside_chunks_s=total - chunks,
             overhead_percent=100.0 * (total - floor) / floor,
             target_percent=5.0,
         )
@@ -335,6 +348,7 @@ def sweep_overhead(quick: bool) -> dict:
             **what,
             workers=2,
             wall_s=pool_wall,
+            outside_chunks_s=pool_total - pool_chunks,
             overhead_percent=100.0 * (pool_total - floor) / floor,
             target_percent=5.0,
         )

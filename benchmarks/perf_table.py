@@ -58,6 +58,11 @@ def _note(key: str, e: dict) -> str:
         return (
             f"{e['points']} points of {e.get('point_duration_s', math.nan):g} s, overhead "
             f"{e['overhead_percent']:+.1f} % (target < {e['target_percent']:g} %)"
+            + (
+                f"; {e['outside_chunks_s']:.2f} s CPU outside the chunks"
+                if "outside_chunks_s" in e
+                else ""
+            )
         )
     if key == "point_mass_step":
         return f"{e.get('duration_s', math.nan):g} s runs"
