@@ -77,6 +77,24 @@ def add_model_option(p: argparse.ArgumentParser, *, start: bool = True) -> None:
                 action.default = _DefaultStr(action.default)
 
 
+def add_model_refusal(p: argparse.ArgumentParser, reason: str) -> None:
+    """A hidden ``--model FILE.xml`` for a command that does not take a model file, so that
+    :func:`refuse_model_file` refuses it with ``reason`` (not argparse's "unrecognized
+    arguments")."""
+    p.add_argument("--model", metavar="FILE.xml", default=None, help=argparse.SUPPRESS)
+    p.set_defaults(model_refusal=reason)
+
+
+def refuse_model_file(args: argparse.Namespace, command: str) -> None:
+    """Refuse ``--model`` of a command registered with :func:`add_model_refusal`."""
+    if getattr(args, "model", None) is not None:
+        from swingspring_mj.core._errors import InputError
+
+        raise InputError(
+            f"swingspring {command} does not take --model {args.model}: {args.model_refusal}"
+        )
+
+
 def given_flags(args: argparse.Namespace) -> list[str]:
     """The spring and real-spring flags given on the command line (whatever their value)."""
     out = []
@@ -130,6 +148,13 @@ def start_label(args: argparse.Namespace, mf) -> str:
         return "--ic"
     key = getattr(args, "key", None) or mf.start_key
     return f"keyframe {key!r}" if key else "the paper's state (the file has no keyframe)"
+
+
+def file_line(args: argparse.Namespace, mf, engine: str) -> str:
+    """The ``model file`` line of a command's summary: the file, what it is, what ``engine``
+    runs of it and where the run starts."""
+    runs = "the file" if engine == "mujoco" else "its equivalent point mass"
+    return f"model file    {mf.path} ({mf.describe()}; runs {runs}; from {start_label(args, mf)})"
 
 
 @dataclass(frozen=True)

@@ -92,12 +92,6 @@ def checked_movie(args: argparse.Namespace) -> tuple[MovieRequest, MovieTiming]:
     return request, timing
 
 
-def simulate_for_movie(args: argparse.Namespace, params, state, options=None):
-    """The run of the movie, timed: ``(trajectory, wall time in s)``."""
-    traj, wall, _ = run_for_movie(args, params, state, options)
-    return traj, wall
-
-
 def run_for_movie(args: argparse.Namespace, params, state, options=None, model_file=None):
     """The run of the movie, timed: ``(trajectory, wall time in s, qpos)``.
 

@@ -9,6 +9,7 @@ import math
 from pathlib import Path
 
 from swingspring_mj.cli._common import add_flags, dumps
+from swingspring_mj.cli._model_file import add_model_refusal, refuse_model_file
 from swingspring_mj.cli._spring_options import add_spring_options, spring_options_from
 from swingspring_mj.core._errors import InputError
 
@@ -77,6 +78,7 @@ def run(args: argparse.Namespace) -> int:
     """``swingspring monodromy``: run both loops, draw and write the figure, print the table."""
     from swingspring_mj.core._io import atomic_output, check_output_path
 
+    refuse_model_file(args, "monodromy")
     options = spring_options_from(args)  # every value checked, with its flag
     options = None if options.is_point_mass else options
     out = check_output_path(args.out, force=args.force, extensions=FORMATS)
@@ -183,4 +185,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--force", action="store_true", help="overwrite an existing figure")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_model_refusal(
+        p,
+        "its loops are states of the paper's resonant point mass at the paper's N (the theory "
+        "it compares with), run point by point in worker processes that build the spring from "
+        "the options; give the file's real-spring options (swingspring info --model FILE.xml "
+        "prints them), with --retune for the 2:1 resonance",
+    )
     p.set_defaults(func=run)

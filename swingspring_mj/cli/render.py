@@ -130,12 +130,9 @@ def _spring(args: argparse.Namespace, params, state):
 
 def _print_file(args: argparse.Namespace, mf) -> None:
     if mf is not None:
-        from swingspring_mj.cli._model_file import start_label
+        from swingspring_mj.cli._model_file import file_line
 
-        runs = "the file" if args.engine == "mujoco" else "its equivalent point mass"
-        print(
-            f"model file    {mf.path} ({mf.describe()}; runs {runs}; from {start_label(args, mf)})"
-        )
+        print(file_line(args, mf, args.engine))
 
 
 def _xyz(text: str | None, what: str, parameter: str):

@@ -8,6 +8,7 @@ import sys
 
 from swingspring_mj.analysis.sweep import EXTRA, SweepSpec, load_sweep, run_sweep
 from swingspring_mj.cli._common import EXIT_RUN_FAILED, add_flags
+from swingspring_mj.cli._model_file import add_model_refusal, refuse_model_file
 from swingspring_mj.core._errors import InputError
 
 
@@ -73,6 +74,7 @@ def _print_only(args: argparse.Namespace, flag: str) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """The ``sweep`` command."""
+    refuse_model_file(args, "sweep")
     if args.list_examples:
         _print_only(args, "--list-examples")
         _list_examples()
@@ -207,4 +209,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "2 GiB of samples per chunk)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress output")
+    add_model_refusal(
+        p,
+        "the sweep file's [base] table and axes set the spring of every point (m, l, g, k or "
+        "tuning, spring_mass, segments, bob_radius, damping, ...), which one model file would "
+        "fix; put the file's spring in the sweep file (swingspring info --model FILE.xml "
+        "prints its values)",
+    )
     p.set_defaults(func=run)

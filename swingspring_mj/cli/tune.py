@@ -7,6 +7,7 @@ import argparse
 import shlex
 
 from swingspring_mj.cli._common import add_flags, dumps
+from swingspring_mj.cli._model_file import add_model_option
 from swingspring_mj.cli._spring_options import add_spring_options
 
 
@@ -20,7 +21,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "unstretched length, the bob's shape), find the bob mass that makes the vertical mode "
         "twice the swing mode (or, with --bob-mass, the stiffness), from the linearised MuJoCo "
         "model. Prints the point-mass answer m = k L0 / (3 g) beside it, the sensitivity of "
-        "the tuning and the simulate command of the tuned spring.",
+        "the tuning and the simulate command of the tuned spring. With --model FILE.xml: "
+        "re-tune the bob mass of the file's spring (its stiffness, rest length, gravity, coil "
+        "and bob kept).",
     )
     # tune's parameters (SwingSpringError.parameter) -> its flags
     add_flags(
@@ -34,9 +37,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     g.add_argument(
         "--rest-length",
         type=float,
-        required=True,
+        default=None,
         metavar="L0",
-        help="unstretched length of the coil, m (pivot to the bob's centre)",
+        help="unstretched length of the coil, m (pivot to the bob's centre); required "
+        "unless --model",
     )
     g.add_argument(
         "--stiffness",
@@ -54,6 +58,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     g.add_argument("--gravity", type=float, default=9.81, metavar="G", help="gravity, m/s^2 (9.81)")
     add_spring_options(p, air=False)
+    add_model_option(p, start=False)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
@@ -93,7 +98,7 @@ def simulate_command(result, options) -> str:
 ANNOUNCE_S = 10.0
 
 
-def _announce_cost(args: argparse.Namespace, options):
+def _announce_cost(spring: dict, options):
     """For a long tune (a finely segmented coil): the estimate on stderr up front and a progress
     callback that prints each linearisation; None for a quick one."""
     import sys
@@ -104,12 +109,14 @@ def _announce_cost(args: argparse.Namespace, options):
 
     if options.segments < 32:  # 0.1 s per linearisation at 32 segments: never long
         return None
-    g, l0 = args.gravity, args.rest_length
+    g, l0 = spring["gravity_m_s2"], spring["rest_length_m"]
     # the point-mass guess of the answer: the cost hardly depends on m and k
-    if args.stiffness is not None:
-        k, m = args.stiffness, args.stiffness * l0 / (3.0 * g)
+    if spring["stiffness_n_per_m"] is not None:
+        k = spring["stiffness_n_per_m"]
+        m = k * l0 / (3.0 * g)
     else:
-        m, k = args.bob_mass, 3.0 * args.bob_mass * g / l0
+        m = spring["bob_mass_kg"]
+        k = 3.0 * m * g / l0
     from swingspring_mj.core.real_spring.geometry import equilibrium_length
 
     guess = SpringParams(m=m, l=equilibrium_length(l0, m, g, k, options.spring_mass_kg), g=g, k=k)
@@ -140,29 +147,88 @@ def _announce_cost(args: argparse.Namespace, options):
     return report
 
 
+def _file_spring(args: argparse.Namespace, mf) -> tuple[dict, object, dict]:
+    """``(tune's spring keywords, options, the model_file report)`` of ``--model``: the file's
+    stiffness, rest length ``L0 = l - (m + M/2) g / k``, gravity, coil and bob; the bob mass is
+    solved for. The file's losses do not enter (the tuning is of the lossless linearised
+    model, as without a file)."""
+    from swingspring_mj.core._errors import InputError
+    from swingspring_mj.core.real_spring.geometry import rest_length
+    from swingspring_mj.core.real_spring.options import SpringOptions
+
+    for flag, value in (("--stiffness", args.stiffness), ("--bob-mass", args.bob_mass)):
+        if value is not None:
+            raise InputError(
+                f"{flag} conflicts with --model {mf.path}: tune re-tunes the bob mass of the "
+                f"file's spring at the file's stiffness; leave out {flag}, or leave out --model",
+                parameter="model",
+            )
+    if args.rest_length is not None:
+        raise InputError(
+            f"--rest-length conflicts with --model {mf.path}: the file sets the rest length "
+            "(L0 = l - (m + M/2) g / k); leave it out, or leave out --model",
+            parameter="model",
+        )
+    params = mf.params
+    # the coil and bob (tune_keywords takes no losses: the tuning is of the lossless model)
+    options = SpringOptions() if mf.options is None else mf.options
+    own = mf.own_frequencies
+    swing, bounce = (
+        (params.omega_R, params.omega_Z) if own is None else (own.swing_rad_s, own.bounce_rad_s)
+    )
+    spring = {
+        "rest_length_m": rest_length(params, options),
+        "stiffness_n_per_m": params.k,
+        "bob_mass_kg": None,
+        "gravity_m_s2": params.g,
+    }
+    report = {
+        "path": str(mf.path),
+        "kind": mf.kind,
+        "description": mf.describe(),
+        "bob_mass_kg": params.m,
+        "tuning_ratio": bounce / (2.0 * swing),
+        "losses": dict(mf.losses),
+    }
+    return spring, options, report
+
+
 def run(args: argparse.Namespace) -> int:
+    from swingspring_mj.cli._model_file import model_file_from
     from swingspring_mj.cli._spring_options import spring_options_from
     from swingspring_mj.core._errors import InputError
     from swingspring_mj.core._tune import tune, tune_keywords
 
-    if (args.stiffness is None) == (args.bob_mass is None):
-        raise InputError(
-            "give exactly one of --stiffness K (to find the bob mass) and --bob-mass KG (to "
-            "find the stiffness)"
-        )
-    options = spring_options_from(args)  # checks every option, with its flag
-    progress = _announce_cost(args, options)
-    result = tune(
-        rest_length_m=args.rest_length,
-        stiffness_n_per_m=args.stiffness,
-        bob_mass_kg=args.bob_mass,
-        gravity_m_s2=args.gravity,
-        **tune_keywords(options),
-        progress=progress,
-    )
+    mf = model_file_from(args)  # refuses --gravity and the real-spring options beside it
+    file_report = None
+    if mf is not None:
+        spring, options, file_report = _file_spring(args, mf)
+    else:
+        if args.rest_length is None:
+            raise InputError(
+                "the rest length is missing: give --rest-length L0 (the coil unstretched, m), "
+                "or --model FILE.xml to re-tune a file's spring",
+                parameter="rest_length_m",
+            )
+        if (args.stiffness is None) == (args.bob_mass is None):
+            raise InputError(
+                "give exactly one of --stiffness K (to find the bob mass) and --bob-mass KG (to "
+                "find the stiffness)"
+            )
+        options = spring_options_from(args)  # checks every option, with its flag
+        spring = {
+            "rest_length_m": args.rest_length,
+            "stiffness_n_per_m": args.stiffness,
+            "bob_mass_kg": args.bob_mass,
+            "gravity_m_s2": float(args.gravity),
+        }
+    progress = _announce_cost(spring, options)
+    result = tune(**spring, **tune_keywords(options), progress=progress)
     command = simulate_command(result, options)
     if args.json:
         out = result.as_json()
+        if file_report is not None:
+            out["model_file"] = file_report
         out.update(
             bob_radius_m=options.bob_radius_m,
             bob_shape=options.bob_shape,
@@ -185,6 +251,13 @@ def run(args: argparse.Namespace) -> int:
         if options.bob_radius_m > 0.0
         else "point bob"
     )
+    if file_report is not None:
+        print(f"model file    {file_report['path']} ({file_report['description']})")
+        print(
+            f"  as it is    bob mass {file_report['bob_mass_kg']:.6f} kg, tuning "
+            f"{file_report['tuning_ratio']:.9f} (its stiffness, rest length, gravity, coil and "
+            "bob kept; its losses do not enter the tuning)"
+        )
     print(f"tuned for     f_bounce = 2 f_swing: solved for the {solved} ({coil}, {bob})")
     print(f"bob mass      {result.bob_mass_kg:.6f} kg")
     print(
