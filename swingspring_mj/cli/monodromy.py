@@ -9,7 +9,7 @@ import math
 from pathlib import Path
 
 from swingspring_mj.cli._common import add_flags, dumps
-from swingspring_mj.cli._model_file import add_model_refusal, refuse_model_file
+from swingspring_mj.cli._model_file import add_model_option
 from swingspring_mj.cli._spring_options import add_spring_options, spring_options_from
 from swingspring_mj.core._errors import InputError
 
@@ -74,11 +74,53 @@ def _print_table(res) -> None:
             print("  within stated errors: not checked (one step per point has no stated error)")
 
 
+def file_spring(args: argparse.Namespace, mf):
+    """``(run_params, options, dt)`` of ``--model``: the spring the file holds, run by the
+    points' workers from its parameters and real-spring options (the project's model of
+    those, which the loader checked the file to be), at the file's time step unless ``--dt``;
+    the engines other than mujoco take its equivalent point mass. The loops' states and the
+    theory stay the paper's, as with the real-spring options."""
+    if args.retune:
+        raise InputError(
+            f"--retune conflicts with --model {mf.path}: --retune re-tunes the paper's coil; "
+            "re-tune the file's spring with swingspring tune --model FILE.xml and write it with "
+            "swingspring model",
+            parameter="model",
+        )
+    if args.engine != "mujoco":
+        return mf.equivalent_point_mass(), None, args.dt
+    options = mf.options
+    held = {"spring_damping_n_s_per_m": 0.0, "swing_damping": 0.0}
+    held.update(air_density_kg_m3=0.0, air_viscosity_pa_s=0.0)
+    if options is not None:
+        held.update(
+            spring_damping_n_s_per_m=options.damping_ns_per_m,
+            air_density_kg_m3=options.air_density_kg_m3,
+            air_viscosity_pa_s=options.air_viscosity_pa_s,
+        )
+    extra = [k for k, v in mf.losses.items() if v != held.get(k, 0.0)]
+    if extra or mf.integrator != "RK4":
+        what = (
+            f"losses ({', '.join(extra)}) are not those of real-spring options (a fit's drag "
+            "on the point bob)"
+            if extra
+            else f"integrator is {mf.integrator}, not RK4"
+        )
+        raise InputError(
+            f"monodromy cannot run {mf.path}: its {what}, and the loops' points run in worker "
+            "processes that build the spring from the options; run the file with swingspring "
+            "precession --model, or give real-spring options",
+            parameter="model",
+        )
+    return mf.params, options, mf.timestep if args.dt is None else args.dt
+
+
 def run(args: argparse.Namespace) -> int:
     """``swingspring monodromy``: run both loops, draw and write the figure, print the table."""
+    from swingspring_mj.cli._model_file import model_file_from
     from swingspring_mj.core._io import atomic_output, check_output_path
 
-    refuse_model_file(args, "monodromy")
+    mf = model_file_from(args)  # refuses the real-spring options beside it
     options = spring_options_from(args)  # every value checked, with its flag
     options = None if options.is_point_mass else options
     out = check_output_path(args.out, force=args.force, extensions=FORMATS)
@@ -90,7 +132,10 @@ def run(args: argparse.Namespace) -> int:
     configure_headless()
     store = None if args.no_resume else out.with_name(out.name + ".runs")
     run_params = None
-    if args.retune:
+    dt = args.dt
+    if mf is not None:
+        run_params, options, dt = file_spring(args, mf)
+    elif args.retune:
         if options is None:
             raise InputError(
                 "--retune re-tunes a real spring's bob mass, and no real-spring option is given: "
@@ -104,7 +149,7 @@ def run(args: argparse.Namespace) -> int:
         engine=args.engine,
         duration_cycles=args.duration_cycles,
         options=options,
-        dt=args.dt,
+        dt=dt,
         workers=args.workers,
         store=store,
     )
@@ -112,6 +157,13 @@ def run(args: argparse.Namespace) -> int:
     with atomic_output(out) as fh:
         fig.savefig(fh, format=out.suffix.lower().lstrip("."), dpi=130)
     summary = {"figure": str(Path(out)), **res.as_dict()}
+    if mf is not None:
+        from swingspring_mj.cli._model_file import file_report
+
+        summary["model_file"] = {
+            **file_report(args, mf, args.engine),
+            "start": "each point's own state of the loop (the file's keyframes are not used)",
+        }
     if args.json:
         print(dumps(summary))
         return 0
@@ -185,11 +237,5 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--force", action="store_true", help="overwrite an existing figure")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    add_model_refusal(
-        p,
-        "its loops are states of the paper's resonant point mass at the paper's N (the theory "
-        "it compares with), run point by point in worker processes that build the spring from "
-        "the options; give the file's real-spring options (swingspring info --model FILE.xml "
-        "prints them), with --retune for the 2:1 resonance",
-    )
+    add_model_option(p, start=False)
     p.set_defaults(func=run)
