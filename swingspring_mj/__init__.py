@@ -1,7 +1,8 @@
 """swingspring-mj: the resonant swinging spring of Holm & Lynch in MuJoCo, with reference engines.
 
 This namespace is the core API, in physical units (s, m, kg, rad/s): parameters and states,
-the real spring (``SpringOptions``, ``tune``, ``small_oscillations``, ``write_model``),
+the real spring (``SpringOptions``, ``tune``, ``small_oscillations``, ``write_model``), a
+spring read from its MJCF file (``load_model_file``, ``ModelFile``),
 ``simulate`` / ``simulate_batch`` over the engines (``ENGINE_INFO``), ``Trajectory``,
 ``measure_precession`` and its result, the MJCF model, file I/O, errors (``InputError``,
 ``RunFailed``) and warnings. The theory (envelopes, modulation
@@ -45,6 +46,8 @@ _EXPORTS = {
     "Modes": "swingspring_mj.core._tune",
     "model_spec": "swingspring_mj.core._mjcf",
     "write_model": "swingspring_mj.core._mjcf",
+    "ModelFile": "swingspring_mj.core._model_file",
+    "load_model_file": "swingspring_mj.core._model_file",
     "ENGINES": "swingspring_mj._engines",
     "ENGINE_INFO": "swingspring_mj._engines",
     "Engine": "swingspring_mj._engines",

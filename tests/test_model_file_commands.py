@@ -120,6 +120,30 @@ def test_monodromy_of_a_file_runs_its_spring(tmp_path, real_file, capsys, monkey
     assert len(calls) == 3
 
 
+def test_precession_map_spot_checks_run_the_file(tmp_path, real_file, capsys, monkeypatch):
+    """The spot checks run the file's spring as they run the same options (stopped before any
+    run, as above); the map itself is the closed form either way."""
+    from swingspring_mj.analysis import precession_map as pmap
+
+    calls = []
+
+    def compute(**kwargs):
+        calls.append(kwargs)
+        raise _Stop
+
+    monkeypatch.setattr(pmap, "compute", compute)
+    argv = ["precession-map", "--out", str(tmp_path / "m.png"), "--spot-checks", "2"]
+    dt = repr(load_model_file(real_file).timestep)
+    for extra in (["--model", str(real_file)], [*REAL, "--dt", dt]):
+        with pytest.raises(_Stop):
+            main([*argv, *extra])
+    got, want = calls
+    assert got.pop("params") == ss.PAPER_PARAMS and "params" not in want  # the default
+    assert got == want and got["options"].segments == 2
+    err = _error(capsys, [*argv, "--model", str(real_file), "--spring-mass", "0.2"])
+    assert "--spring-mass conflicts with --model" in err
+
+
 def test_sweep_refuses_a_model_file(real_file, capsys):
     err = _error(capsys, ["sweep", "--example", "amplitude", "--model", str(real_file)])
     assert "swingspring sweep does not take --model" in err and "[base]" in err

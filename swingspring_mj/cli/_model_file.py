@@ -188,6 +188,42 @@ def run_spring(args: argparse.Namespace, engine: str | None = None) -> RunSpring
     return RunSpring(params, file_state(args, mf), kwargs, None, mf)
 
 
+def spring_as_options(args: argparse.Namespace, mf, command: str, engine: str = "mujoco"):
+    """``(params, options, dt)`` of ``--model`` for a command whose runs are built from the
+    parameters and real-spring options (in worker processes: ``monodromy``,
+    ``precession-map``'s spot checks): the file's, which the loader checked the file to be the
+    project's model of, at the file's time step unless ``--dt``; an engine other than mujoco
+    takes the equivalent point mass. A file the options cannot rebuild (losses they do not
+    hold, a fit's drag on the point bob; an integrator other than RK4) is refused."""
+    from swingspring_mj.core._errors import InputError
+
+    if engine != "mujoco":
+        return mf.equivalent_point_mass(), None, args.dt
+    options = mf.options
+    held = dict.fromkeys(mf.losses, 0.0)
+    if options is not None:
+        held.update(
+            spring_damping_n_s_per_m=options.damping_ns_per_m,
+            air_density_kg_m3=options.air_density_kg_m3,
+            air_viscosity_pa_s=options.air_viscosity_pa_s,
+        )
+    extra = [k for k, v in mf.losses.items() if v != held[k]]
+    if extra or mf.integrator != "RK4":
+        what = (
+            f"losses ({', '.join(extra)}) are not those of real-spring options (a fit's drag "
+            "on the point bob)"
+            if extra
+            else f"integrator is {mf.integrator}, not RK4"
+        )
+        raise InputError(
+            f"{command} cannot run {mf.path}: its {what}, and its runs are built in worker "
+            "processes from the spring's parameters and options; run the file with "
+            "swingspring precession --model, or give real-spring options",
+            parameter="model",
+        )
+    return mf.params, options, mf.timestep if args.dt is None else args.dt
+
+
 def file_report(args: argparse.Namespace, mf, engine: str) -> dict[str, Any]:
     """The ``model_file`` object of a command's JSON output."""
     from swingspring_mj.measure._measure import EQUIVALENT_POINT_MASS

@@ -75,11 +75,11 @@ def _print_table(res) -> None:
 
 
 def file_spring(args: argparse.Namespace, mf):
-    """``(run_params, options, dt)`` of ``--model``: the spring the file holds, run by the
-    points' workers from its parameters and real-spring options (the project's model of
-    those, which the loader checked the file to be), at the file's time step unless ``--dt``;
-    the engines other than mujoco take its equivalent point mass. The loops' states and the
+    """``(run_params, options, dt)`` of ``--model``
+    (:func:`~swingspring_mj.cli._model_file.spring_as_options`); the loops' states and the
     theory stay the paper's, as with the real-spring options."""
+    from swingspring_mj.cli._model_file import spring_as_options
+
     if args.retune:
         raise InputError(
             f"--retune conflicts with --model {mf.path}: --retune re-tunes the paper's coil; "
@@ -87,32 +87,7 @@ def file_spring(args: argparse.Namespace, mf):
             "swingspring model",
             parameter="model",
         )
-    if args.engine != "mujoco":
-        return mf.equivalent_point_mass(), None, args.dt
-    options = mf.options
-    held = {"spring_damping_n_s_per_m": 0.0, "swing_damping": 0.0}
-    held.update(air_density_kg_m3=0.0, air_viscosity_pa_s=0.0)
-    if options is not None:
-        held.update(
-            spring_damping_n_s_per_m=options.damping_ns_per_m,
-            air_density_kg_m3=options.air_density_kg_m3,
-            air_viscosity_pa_s=options.air_viscosity_pa_s,
-        )
-    extra = [k for k, v in mf.losses.items() if v != held.get(k, 0.0)]
-    if extra or mf.integrator != "RK4":
-        what = (
-            f"losses ({', '.join(extra)}) are not those of real-spring options (a fit's drag "
-            "on the point bob)"
-            if extra
-            else f"integrator is {mf.integrator}, not RK4"
-        )
-        raise InputError(
-            f"monodromy cannot run {mf.path}: its {what}, and the loops' points run in worker "
-            "processes that build the spring from the options; run the file with swingspring "
-            "precession --model, or give real-spring options",
-            parameter="model",
-        )
-    return mf.params, options, mf.timestep if args.dt is None else args.dt
+    return spring_as_options(args, mf, "monodromy", args.engine)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -20,16 +20,22 @@ from swingspring_mj.analysis._map_defaults import (
     SUGGESTED_SPOT_CHECKS,
 )
 from swingspring_mj.cli._common import add_flags, dumps
+from swingspring_mj.cli._model_file import add_model_option
 from swingspring_mj.cli._spring_options import add_spring_options, spring_options_from
 from swingspring_mj.core._errors import InputError
 
 
 def run(args: argparse.Namespace) -> int:
     """``swingspring precession-map``: compute, draw and write the map; print a summary."""
+    from swingspring_mj.cli._model_file import model_file_from, spring_as_options
     from swingspring_mj.core._io import atomic_output, check_output_path
 
+    mf = model_file_from(args)  # refuses the real-spring options beside it
     options = spring_options_from(args)  # every value checked, with its flag
     options = None if options.is_point_mass else options
+    params, dt = None, args.dt
+    if mf is not None:  # the spot checks run the file's spring; the map is the closed form
+        params, options, dt = spring_as_options(args, mf, "precession-map")
     out = check_output_path(args.out, force=args.force, extensions=FORMATS)
     if not 2 <= args.grid <= MAX_GRID:
         raise InputError(f"--grid {args.grid}: give 2..{MAX_GRID} cells per axis")
@@ -55,8 +61,9 @@ def run(args: argparse.Namespace) -> int:
         spot_checks=args.spot_checks,
         sqrt_N=args.amplitude,
         options=options,
-        dt=args.dt,
+        dt=dt,
         progress=not args.quiet,
+        **({} if params is None else {"params": params}),
     )
     fig = draw(data)
     t0 = time.perf_counter()
@@ -65,10 +72,19 @@ def run(args: argparse.Namespace) -> int:
     data.timings_s["figure"] = time.perf_counter() - t0
     data.timings_s["total"] = time.perf_counter() - start
     summary = {"figure": str(Path(out)), **data.summary()}
+    if mf is not None:
+        from swingspring_mj.cli._model_file import file_report
+
+        summary["model_file"] = {
+            **file_report(args, mf, "mujoco"),
+            "start": "each spot check's own state (the file's keyframes are not used)",
+        }
     if args.json:
         print(dumps(summary))
         return 0
     print(f"precession map written to {out} ({args.grid} x {args.grid} cells)")
+    if mf is not None:
+        print(f"  spot checks' spring: the model file {mf.path} ({mf.describe()})")
     print("  map: the point-mass closed form (Lynch's Theta of the modulation equations)")
     print(f"  x: {summary['x_axis']}")
     print(f"  y: {summary['y_axis']}")
@@ -171,6 +187,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "0.0025, fitted to its fastest mode); must divide 0.05 s",
     )
     add_spring_options(p)
+    add_model_option(p, start=False)
     p.add_argument("--force", action="store_true", help="overwrite an existing output file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument(

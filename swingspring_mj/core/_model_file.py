@@ -244,6 +244,19 @@ class ModelFile:
 def load_model_file(path: str | os.PathLike) -> ModelFile:
     """Compile the MJCF file ``path`` and read the swinging spring it holds.
 
+    Parameters
+    ----------
+    path : str or PathLike
+        An MJCF file written by ``swingspring model`` (or :func:`~swingspring_mj.write_model`)
+        or ``swingspring fit --save-model``.
+
+    Returns
+    -------
+    ModelFile
+        Its parameters, kind, real-spring options, losses, keyframes, time step and
+        integrator; ``simulate("mujoco", mf.start(), mf.params, model_file=mf)`` runs it, the
+        other engines take :meth:`ModelFile.equivalent_point_mass`.
+
     Raises
     ------
     InputError
