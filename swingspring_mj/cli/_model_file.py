@@ -44,19 +44,22 @@ def _physical_flags() -> dict[str, str]:
     return out
 
 
-def add_model_option(p: argparse.ArgumentParser, *, start: bool = True) -> None:
-    """``--model FILE.xml`` (and with ``start`` ``--key NAME``); call it after the spring and
+_MODEL_HELP = (
+    "the spring of an MJCF file (swingspring model --out, swingspring fit --save-model): "
+    "mujoco runs the file itself (its coil, bob, losses, time step); the other engines and the "
+    "theory its equivalent point mass (the true l, the file's own swing and bounce "
+    "frequencies). Not with the spring or real-spring options"
+)
+
+
+def add_model_option(
+    p: argparse.ArgumentParser, *, start: bool = True, help: str | None = None
+) -> None:
+    """``--model FILE.xml`` (and with ``start`` ``--key NAME``; ``help`` its help line when
+    the command does something else with the file than run it); call it after the spring and
     real-spring options are added, whose defaults it marks (:func:`given_flags`)."""
     g = p.add_argument_group("model file")
-    g.add_argument(
-        "--model",
-        metavar="FILE.xml",
-        default=None,
-        help="the spring of an MJCF file (swingspring model --out, swingspring fit "
-        "--save-model): mujoco runs the file itself (its coil, bob, losses, time step); the "
-        "other engines and the theory its equivalent point mass (the true l, the file's own "
-        "swing and bounce frequencies). Not with the spring or real-spring options",
-    )
+    g.add_argument("--model", metavar="FILE.xml", default=None, help=help or _MODEL_HELP)
     flags = {"model": "--model"}
     if start:
         g.add_argument(

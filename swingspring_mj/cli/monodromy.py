@@ -212,5 +212,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--force", action="store_true", help="overwrite an existing figure")
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    add_model_option(p, start=False)
+    add_model_option(
+        p,
+        start=False,
+        help="run the loops on the spring of an MJCF file (swingspring model --out): its "
+        "parameters and real-spring options at its time step (the other engines: its "
+        "equivalent point mass); the states and the theory stay the paper's. Not with the "
+        "real-spring options or --retune",
+    )
     p.set_defaults(func=run)

@@ -187,7 +187,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "0.0025, fitted to its fastest mode); must divide 0.05 s",
     )
     add_spring_options(p)
-    add_model_option(p, start=False)
+    add_model_option(
+        p,
+        start=False,
+        help="run the spot checks on the spring of an MJCF file (swingspring model --out): its "
+        "parameters and real-spring options at its time step; the map stays the closed form. "
+        "Not with the real-spring options",
+    )
     p.add_argument("--force", action="store_true", help="overwrite an existing output file")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument(

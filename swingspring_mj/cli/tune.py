@@ -58,7 +58,14 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     g.add_argument("--gravity", type=float, default=9.81, metavar="G", help="gravity, m/s^2 (9.81)")
     add_spring_options(p, air=False)
-    add_model_option(p, start=False)
+    add_model_option(
+        p,
+        start=False,
+        help="re-tune the bob mass of the spring of an MJCF file (swingspring model --out, "
+        "swingspring fit --save-model): its stiffness, rest length, gravity, coil and bob kept, "
+        "its losses left out (the tuning is of the lossless model). Not with --rest-length, "
+        "--stiffness, --bob-mass, --gravity or the real-spring options",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=run)
 
