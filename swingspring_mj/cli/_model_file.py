@@ -44,19 +44,22 @@ def _physical_flags() -> dict[str, str]:
     return out
 
 
-def add_model_option(p: argparse.ArgumentParser, *, start: bool = True) -> None:
-    """``--model FILE.xml`` (and with ``start`` ``--key NAME``); call it after the spring and
+_MODEL_HELP = (
+    "the spring of an MJCF file (swingspring model --out, swingspring fit --save-model): "
+    "mujoco runs the file itself (its coil, bob, losses, time step); the other engines and the "
+    "theory its equivalent point mass (the true l, the file's own swing and bounce "
+    "frequencies). Not with the spring or real-spring options"
+)
+
+
+def add_model_option(
+    p: argparse.ArgumentParser, *, start: bool = True, help: str | None = None
+) -> None:
+    """``--model FILE.xml`` (and with ``start`` ``--key NAME``; ``help`` its help line when
+    the command does something else with the file than run it); call it after the spring and
     real-spring options are added, whose defaults it marks (:func:`given_flags`)."""
     g = p.add_argument_group("model file")
-    g.add_argument(
-        "--model",
-        metavar="FILE.xml",
-        default=None,
-        help="the spring of an MJCF file (swingspring model --out, swingspring fit "
-        "--save-model): mujoco runs the file itself (its coil, bob, losses, time step); the "
-        "other engines and the theory its equivalent point mass (the true l, the file's own "
-        "swing and bounce frequencies). Not with the spring or real-spring options",
-    )
+    g.add_argument("--model", metavar="FILE.xml", default=None, help=help or _MODEL_HELP)
     flags = {"model": "--model"}
     if start:
         g.add_argument(
@@ -75,6 +78,24 @@ def add_model_option(p: argparse.ArgumentParser, *, start: bool = True) -> None:
                 action.default = _DefaultFloat(action.default)
             elif isinstance(action.default, str):
                 action.default = _DefaultStr(action.default)
+
+
+def add_model_refusal(p: argparse.ArgumentParser, reason: str) -> None:
+    """A hidden ``--model FILE.xml`` for a command that does not take a model file, so that
+    :func:`refuse_model_file` refuses it with ``reason`` (not argparse's "unrecognized
+    arguments")."""
+    p.add_argument("--model", metavar="FILE.xml", default=None, help=argparse.SUPPRESS)
+    p.set_defaults(model_refusal=reason)
+
+
+def refuse_model_file(args: argparse.Namespace, command: str) -> None:
+    """Refuse ``--model`` of a command registered with :func:`add_model_refusal`."""
+    if getattr(args, "model", None) is not None:
+        from swingspring_mj.core._errors import InputError
+
+        raise InputError(
+            f"swingspring {command} does not take --model {args.model}: {args.model_refusal}"
+        )
 
 
 def given_flags(args: argparse.Namespace) -> list[str]:
@@ -132,6 +153,13 @@ def start_label(args: argparse.Namespace, mf) -> str:
     return f"keyframe {key!r}" if key else "the paper's state (the file has no keyframe)"
 
 
+def file_line(args: argparse.Namespace, mf, engine: str) -> str:
+    """The ``model file`` line of a command's summary: the file, what it is, what ``engine``
+    runs of it and where the run starts."""
+    runs = "the file" if engine == "mujoco" else "its equivalent point mass"
+    return f"model file    {mf.path} ({mf.describe()}; runs {runs}; from {start_label(args, mf)})"
+
+
 @dataclass(frozen=True)
 class RunSpring:
     """The spring of a run: ``params`` and ``state`` for the engine, its ``kwargs`` for
@@ -161,6 +189,42 @@ def run_spring(args: argparse.Namespace, engine: str | None = None) -> RunSpring
     else:
         params, kwargs = mf.equivalent_point_mass(), {}
     return RunSpring(params, file_state(args, mf), kwargs, None, mf)
+
+
+def spring_as_options(args: argparse.Namespace, mf, command: str, engine: str = "mujoco"):
+    """``(params, options, dt)`` of ``--model`` for a command whose runs are built from the
+    parameters and real-spring options (in worker processes: ``monodromy``,
+    ``precession-map``'s spot checks): the file's, which the loader checked the file to be the
+    project's model of, at the file's time step unless ``--dt``; an engine other than mujoco
+    takes the equivalent point mass. A file the options cannot rebuild (losses they do not
+    hold, a fit's drag on the point bob; an integrator other than RK4) is refused."""
+    from swingspring_mj.core._errors import InputError
+
+    if engine != "mujoco":
+        return mf.equivalent_point_mass(), None, args.dt
+    options = mf.options
+    held = dict.fromkeys(mf.losses, 0.0)
+    if options is not None:
+        held.update(
+            spring_damping_n_s_per_m=options.damping_ns_per_m,
+            air_density_kg_m3=options.air_density_kg_m3,
+            air_viscosity_pa_s=options.air_viscosity_pa_s,
+        )
+    extra = [k for k, v in mf.losses.items() if v != held[k]]
+    if extra or mf.integrator != "RK4":
+        what = (
+            f"losses ({', '.join(extra)}) are not those of real-spring options (a fit's drag "
+            "on the point bob)"
+            if extra
+            else f"integrator is {mf.integrator}, not RK4"
+        )
+        raise InputError(
+            f"{command} cannot run {mf.path}: its {what}, and its runs are built in worker "
+            "processes from the spring's parameters and options; run the file with "
+            "swingspring precession --model, or give real-spring options",
+            parameter="model",
+        )
+    return mf.params, options, mf.timestep if args.dt is None else args.dt
 
 
 def file_report(args: argparse.Namespace, mf, engine: str) -> dict[str, Any]:

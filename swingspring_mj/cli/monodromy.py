@@ -9,6 +9,7 @@ import math
 from pathlib import Path
 
 from swingspring_mj.cli._common import add_flags, dumps
+from swingspring_mj.cli._model_file import add_model_option
 from swingspring_mj.cli._spring_options import add_spring_options, spring_options_from
 from swingspring_mj.core._errors import InputError
 
@@ -73,10 +74,28 @@ def _print_table(res) -> None:
             print("  within stated errors: not checked (one step per point has no stated error)")
 
 
+def file_spring(args: argparse.Namespace, mf):
+    """``(run_params, options, dt)`` of ``--model``
+    (:func:`~swingspring_mj.cli._model_file.spring_as_options`); the loops' states and the
+    theory stay the paper's, as with the real-spring options."""
+    from swingspring_mj.cli._model_file import spring_as_options
+
+    if args.retune:
+        raise InputError(
+            f"--retune conflicts with --model {mf.path}: --retune re-tunes the paper's coil; "
+            "re-tune the file's spring with swingspring tune --model FILE.xml and write it with "
+            "swingspring model",
+            parameter="model",
+        )
+    return spring_as_options(args, mf, "monodromy", args.engine)
+
+
 def run(args: argparse.Namespace) -> int:
     """``swingspring monodromy``: run both loops, draw and write the figure, print the table."""
+    from swingspring_mj.cli._model_file import model_file_from
     from swingspring_mj.core._io import atomic_output, check_output_path
 
+    mf = model_file_from(args)  # refuses the real-spring options beside it
     options = spring_options_from(args)  # every value checked, with its flag
     options = None if options.is_point_mass else options
     out = check_output_path(args.out, force=args.force, extensions=FORMATS)
@@ -88,7 +107,10 @@ def run(args: argparse.Namespace) -> int:
     configure_headless()
     store = None if args.no_resume else out.with_name(out.name + ".runs")
     run_params = None
-    if args.retune:
+    dt = args.dt
+    if mf is not None:
+        run_params, options, dt = file_spring(args, mf)
+    elif args.retune:
         if options is None:
             raise InputError(
                 "--retune re-tunes a real spring's bob mass, and no real-spring option is given: "
@@ -102,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
         engine=args.engine,
         duration_cycles=args.duration_cycles,
         options=options,
-        dt=args.dt,
+        dt=dt,
         workers=args.workers,
         store=store,
     )
@@ -110,6 +132,13 @@ def run(args: argparse.Namespace) -> int:
     with atomic_output(out) as fh:
         fig.savefig(fh, format=out.suffix.lower().lstrip("."), dpi=130)
     summary = {"figure": str(Path(out)), **res.as_dict()}
+    if mf is not None:
+        from swingspring_mj.cli._model_file import file_report
+
+        summary["model_file"] = {
+            **file_report(args, mf, args.engine),
+            "start": "each point's own state of the loop (the file's keyframes are not used)",
+        }
     if args.json:
         print(dumps(summary))
         return 0
@@ -183,4 +212,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--force", action="store_true", help="overwrite an existing figure")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_model_option(
+        p,
+        start=False,
+        help="run the loops on the spring of an MJCF file (swingspring model --out): its "
+        "parameters and real-spring options at its time step (the other engines: its "
+        "equivalent point mass); the states and the theory stay the paper's. Not with the "
+        "real-spring options or --retune",
+    )
     p.set_defaults(func=run)
