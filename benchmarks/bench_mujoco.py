@@ -69,6 +69,24 @@ def peak_memory_mb(duration: float) -> tuple[float, float]:
     return base, peak
 
 
+def floor_figures(quick: bool = False) -> dict:
+    """The compute model against the viewer's (issue 24.2), for ``bench_floors.py``: a bare
+    ``rollout`` of the point mass's viewer model (visual tendon, energy flag, constraint stage)
+    against one of the compute model the engine steps, same steps; wall s, best of three
+    (one thread; ``quick``: 100 s runs, else 1000 s)."""
+    duration = 100.0 if quick else 1000.0
+    viewer = _best(lambda: bare_rollout_seconds(duration, compute=False), 3)
+    compute = _best(lambda: bare_rollout_seconds(duration, compute=True), 3)
+    return {
+        f"point-mass viewer model against the compute model, {duration:g} s (wall)": {
+            "project_s": viewer,
+            "floor_s": compute,
+            "ratio": viewer / compute,
+            "floor": "bare rollout of the compute model the engine steps",
+        }
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="shorter runs")

@@ -135,6 +135,65 @@ def _compare_coils(chain, tendons, coil_radius: float, out: dict) -> None:
     )
 
 
+def _bare_rollout_cpu(model: mujoco.MjModel, init: np.ndarray, nstep: int) -> float:
+    """CPU seconds of one bare ``rollout`` of ``nstep`` steps from the full-physics state
+    ``init`` (every state kept, nothing else): the floor of a run of that model."""
+    from mujoco import rollout
+
+    data = mujoco.MjData(model)
+    c0 = time.process_time()
+    rollout.rollout(model, data, init[None, :], nstep=nstep)
+    return time.process_time() - c0
+
+
+def floor_figures(quick: bool = False) -> dict:
+    """The 16-segment coil (issue 24.1-2) against its floor, for ``bench_floors.py``: the
+    engine's run (``run_real_spring``, one thread, the default step) of each coil model against
+    a bare ``rollout`` of the same compute model over the same steps, and the tendon coil
+    against the ball-joint chain (target: 1000 s of the tendon coil under 15 s CPU). CPU s,
+    best of two; ``quick``: 100 s runs."""
+    from swingspring_mj.core._sampling import Sampling
+    from swingspring_mj.core.real_spring.engine import _initial_physics_states, _real_model
+
+    duration = 100.0 if quick else 1000.0
+    params = tune(
+        stiffness_n_per_m=K,
+        rest_length_m=L0,
+        spring_mass_kg=SPRING_MASS,
+        segments=16,
+        gravity_m_s2=G,
+    ).params()
+    out: dict = {}
+    cpu: dict[str, float] = {}
+    for coil in ("tendons", "chain"):
+        opts = SpringOptions(spring_mass_kg=SPRING_MASS, segments=16, coil_model=coil)
+        cpu[coil] = _best(
+            lambda opts=opts: run_real_spring(
+                PAPER_STATE, params, opts, duration=duration, nthread=1
+            ),
+            2,
+        )
+        sampling = Sampling.make(duration, 0.05)
+        model, dt = _real_model(params, opts, "RK4", None, sampling, compute=True)
+        init = _initial_physics_states(model, params, opts, [PAPER_STATE])[0]
+        nstep = round(duration / dt)
+        floor = min(_bare_rollout_cpu(model, init, nstep) for _ in range(2))
+        out[f"16-segment {coil} coil, {duration:g} s (`simulate`)"] = {
+            "project_s": cpu[coil],
+            "floor_s": floor,
+            "ratio": cpu[coil] / floor,
+            "floor": f"bare mujoco rollout of the same compute model, {nstep} steps",
+        }
+    out[f"16-segment tendon coil against the chain, {duration:g} s"] = {
+        "project_s": cpu["tendons"],
+        "floor_s": cpu["chain"],
+        "ratio": cpu["tendons"] / cpu["chain"],
+        "floor": "the ball-joint chain's run; target: the tendon coil under "
+        f"{15.0 * duration / 1000.0:g} s",
+    }
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="100 s runs instead of 1000 s")
