@@ -50,7 +50,7 @@ def real_clip():
     params = SpringParams(m=base.m, l=l, g=base.g, k=k)
     run = real_run(params, COIL, lab_state(params), 101.0, spring_damping=DAMPING, linear_drag=DRAG)
     clip = degrade(run, duration=100.0, offset_m=(0.05, -0.03, 0.0), seed=7)
-    return params, clip
+    return params, clip, run
 
 
 def _fit_cli(tmp_path, capsys, clip, flags, extra=()):
@@ -68,7 +68,7 @@ def test_real_clip_recovered_within_intervals(real_clip, tmp_path, capsys):
     from swingspring_mj.core._tune import small_oscillations
     from swingspring_mj.core.real_spring.geometry import rest_length
 
-    params, clip = real_clip
+    params, clip, _ = real_clip
     xml, png = tmp_path / "real.xml", tmp_path / "real.png"
     out = _fit_cli(
         tmp_path, capsys, clip, SPRING_FLAGS, ["--save-model", str(xml), "--plot", str(png)]
@@ -126,7 +126,7 @@ def test_coil_mass_far_off_does_not_reach_the_noise(real_clip):
     the noise at this seed, the margin is 1.2) rather than handing out a silent number."""
     from swingspring_mj.fit._real import fit_real_clip
 
-    params, clip = real_clip
+    params, clip, _ = real_clip
     heavy = SpringOptions(spring_mass_kg=0.2, segments=2, bob_radius_m=0.02)
     res = fit_real_clip(
         clip["t"],
@@ -182,12 +182,42 @@ def test_point_mass_limit_agrees_with_the_point_fit():
     assert real.residual_rms_m == pytest.approx(point.residual_rms_m, rel=1e-4)
 
 
+def test_real_spring_held_back_cycles_predicted(real_clip, tmp_path, capsys):
+    """``--train-until 60`` with the real-spring options: the identified real spring, run by
+    MuJoCo from the last training window's state, predicts the held-back step within 3 of the
+    combined error of the measured one, and within 3 of its own (propagated) error of the
+    true step (the same frames without noise). ~15 s CPU."""
+    from swingspring_mj.measure._tracked import measure_arrays
+
+    _, clip, run = real_clip
+    out = _fit_cli(tmp_path, capsys, clip, SPRING_FLAGS, ["--train-until", "60"])
+    assert out["model"] == "real_spring" and out["train_until_s"] == 60.0
+    assert out["converged"] and out["reaches_noise"]
+    assert out["samples"] < clip["t"].size  # fitted on the training part only
+    clean = degrade(run, duration=100.0, offset_m=(0.05, -0.03, 0.0), seed=7, noise_m=0.0)
+    truth = measure_arrays(clean["t"], clean["x"], clean["y"])
+    assert out["held_back"]
+    for row in out["held_back"]:
+        assert row["start_s"] >= 60.0
+        assert 0 < row["predicted_stderr_deg"] < 1.0
+        comb = math.hypot(row["predicted_stderr_deg"], row["measured_stderr_deg"])
+        assert row["difference_stderr_deg"] == pytest.approx(comb, rel=1e-9)
+        assert abs(row["difference_pull"]) < 3
+        j = int(np.argmin(np.abs(truth.plateau_times_s[:-1] - row["start_s"])))
+        assert abs(row["predicted_deg"] - truth.steps_deg[j]) < 3 * row["predicted_stderr_deg"]
+    m = out["held_back_mean"]
+    assert m["cycles"] == len(out["held_back"]) and m["errors_propagated"]
+    assert abs(m["difference_pull"]) < 3
+
+
 def test_real_spring_bad_input_exits_2(real_clip, tmp_path, capsys):
-    _, clip = real_clip
+    _, clip, _ = real_clip
     path = tmp_path / "clip.csv"
     write_csv(path, clip)
+    assert cli_main(["fit", str(path), "--mass", "0.2", *SPRING_FLAGS, "--train-until", "500"]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err and "--train-until 500 s must lie inside the clip" in err
     for extra in (
-        ["--train-until", "50"],
         ["--fixed", "swing_frequency=0.8"],
         ["--free", "bounce_frequency,linear_drag"],
     ):

@@ -134,12 +134,6 @@ def run(args: argparse.Namespace) -> int:
     options = spring_options_from(args) if real_spring_asked(args) else None
     if options is not None and options.is_point_mass:
         options = None
-    if options is not None and args.train_until is not None:
-        raise InputError(
-            "--train-until is not available for a real spring yet; fit the whole clip, or "
-            "leave the spring options out for the point mass's prediction",
-            parameter="train_until",
-        )
     from swingspring_mj.fit._fit import fit_clip
     from swingspring_mj.measure._tabular import read_any
 
@@ -173,6 +167,7 @@ def run(args: argparse.Namespace) -> int:
             gravity=gravity,
             free=free,
             fixed=fixed,
+            train_until=args.train_until,
         )
     if args.plot:
         from swingspring_mj.fit._report import plot_fit

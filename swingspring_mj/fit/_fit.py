@@ -706,7 +706,7 @@ def _compare(
             res.model_precession_per_cycle_stderr_deg = float(np.sqrt(np.sum(np.square(deltas))))
     _theory(res, sol, mass, gravity, names=names, params_of=params_of)
     if train_until is not None:
-        _held_back(res, full, sol, shoot, args, train_until)
+        _held_back(res, full, sol, shoot, args, train_until, spring=spring, names=names)
 
 
 def _theory_step(params, state) -> float | None:
@@ -782,10 +782,19 @@ def _theory(
 
 
 def _held_back(
-    res: FitResult, full: _Clip, sol: Solution, shoot: Shooting, args: tuple, train_until: float
+    res: FitResult,
+    full: _Clip,
+    sol: Solution,
+    shoot: Shooting,
+    args: tuple,
+    train_until: float,
+    *,
+    spring=None,
+    names: tuple[str, ...] = SHARED,
 ) -> None:
     """The identified model run from the last training window over the held-back part; its
     steps beside the measured ones (matched by their plateau times), each with its error.
+    ``spring`` and ``names`` as :func:`_compare`'s (the real spring's run and parameter names).
 
     The predicted steps' errors are propagated from the fit like the model's precession
     (:func:`_compare`): MuJoCo runs displaced along every principal one-sigma direction of the
@@ -798,8 +807,9 @@ def _held_back(
     n_sh = len(free)
     last = shoot.windows.count - 1
     start = float(shoot.windows.starts[-1])
+    # DYNAMIC by position (the real spring's k, l stand where the frequencies do)
     dyn = [
-        i for i, p in enumerate(free) if SHARED[p] in DYNAMIC and SHARED[p] not in res.undetermined
+        i for i, p in enumerate(free) if SHARED[p] in DYNAMIC and names[p] not in res.undetermined
     ]
     block = dyn + [n_sh + 6 * last + q for q in range(6)]
     shared_list, state_list = [sh], [sol.states[-1]]
@@ -811,9 +821,9 @@ def _held_back(
         shared_list.append(s2)
         state_list.append(st2)
     try:
-        runs = _run_and_measure(args, shared_list, state_list, full.t, start)
+        runs = _run_and_measure(args, shared_list, state_list, full.t, start, spring)
     except RunFailed:
-        runs = _run_and_measure(args, shared_list[:1], state_list[:1], full.t, start)
+        runs = _run_and_measure(args, shared_list[:1], state_list[:1], full.t, start, spring)
         res.warnings.append(
             "the held-back steps' prediction errors could not be propagated (a one-sigma "
             "displacement of the fit does not run); they are given without an error"

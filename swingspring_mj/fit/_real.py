@@ -318,6 +318,7 @@ def fit_real_clip(
     gravity: float = 9.80665,
     free: list[str] | None = None,
     fixed: dict[str, float] | None = None,
+    train_until: float | None = None,
     max_iters: int = _REAL_ITERS,
     compare: bool = True,
 ):
@@ -337,6 +338,9 @@ def fit_real_clip(
     free, fixed
         As :func:`~swingspring_mj.fit._fit.fit_clip`, with ``stiffness`` and ``length`` in
         place of the two frequencies.
+    train_until : float, optional
+        Fit only the samples up to this time, s, and predict the held-back cycles with the
+        identified real spring (as :func:`~swingspring_mj.fit._fit.fit_clip`).
     max_iters : int
         Levenberg-Marquardt iterations of the real-spring solve.
     compare : bool
@@ -362,10 +366,20 @@ def fit_real_clip(
         )
     own_free, own_fixed, point_free, point_fixed = _real_names(free, fixed)
     point = fit_clip(
-        t, x, y, z, mass=mass, gravity=gravity, free=point_free, fixed=point_fixed, compare=False
+        t,
+        x,
+        y,
+        z,
+        mass=mass,
+        gravity=gravity,
+        free=point_free,
+        fixed=point_fixed,
+        train_until=train_until,
+        compare=False,
     )
     psol, pshoot = point.extra["solution"], point.extra["shooting"]
-    clip = point.extra["clip"]
+    # the whole clip and the part fitted (the same without train_until)
+    full, clip = point.extra["clip"], point.extra["train_clip"]
     spring = RealSpring(point.mass_kg, point.gravity_m_s2, options)
     k0, l0 = spring.invert(psol.shared[0], psol.shared[1])
     shared0 = np.array([k0, l0, *psol.shared[2:]])
@@ -406,7 +420,9 @@ def fit_real_clip(
         max_iters=max_iters,
         names=REAL_SHARED,
     )
-    return _real_result(point, clip, sol, shoot, spring, bounds, _NOISE_MARGIN, compare)
+    return _real_result(
+        point, full, clip, sol, shoot, spring, bounds, _NOISE_MARGIN, compare, train_until
+    )
 
 
 _MAX_COST_S = 3600.0  # CPU, s: a longer fit is refused with its estimate and the remedy
@@ -436,7 +452,12 @@ def _cost_s(shoot, shared: NDArray, states: NDArray, n_free: int, max_iters: int
     return per_rollout * (n_free + 7) * max(3, max_iters // 3)
 
 
-def _real_result(point, clip, sol, shoot, spring: RealSpring, bounds, margin, compare):
+def _real_result(
+    point, full, clip, sol, shoot, spring: RealSpring, bounds, margin, compare, train_until
+):
+    """The :class:`~swingspring_mj.fit._fit.FitResult` of the real solve ``sol``: ``clip``
+    the part fitted, ``full`` the whole clip (its measured precession and, with
+    ``train_until``, its held-back cycles; the same clip without)."""
     from swingspring_mj.core.real_spring.geometry import rest_length
     from swingspring_mj.fit._fit import FitResult, _delta_var, _t_quantile
 
@@ -487,7 +508,7 @@ def _real_result(point, clip, sol, shoot, spring: RealSpring, bounds, margin, co
         s2 = sh.copy()
         s2[p] += h
         weights[p] = (np.array(spring.decay_rates(s2)) - rates) / h
-    warnings = list(clip.measured.warnings)
+    warnings = list(full.measured.warnings)
     taus = []
     for mode in (0, 1):
         rate = float(rates[mode])
@@ -530,7 +551,7 @@ def _real_result(point, clip, sol, shoot, spring: RealSpring, bounds, margin, co
             f"{name} is undetermined by this clip (95 % interval +-{half:.3g}"
             " covers its whole plausible range); fix it with --fixed or record a longer clip"
         )
-    meas = clip.measured
+    meas = full.measured
     dim = clip.obs.shape[1]
     res = FitResult(
         swing_frequency_hz=f_r,
@@ -572,6 +593,7 @@ def _real_result(point, clip, sol, shoot, spring: RealSpring, bounds, margin, co
         free=[REAL_SHARED[p] for p in free],
         undetermined=undetermined,
         warnings=warnings,
+        train_until_s=train_until,
     )
     res.extra_keys = {
         "model": "real_spring",
@@ -587,19 +609,19 @@ def _real_result(point, clip, sol, shoot, spring: RealSpring, bounds, margin, co
             "residual_rms_m": point.residual_rms_m,
         },
     }
-    res.extra.update(solution=sol, shooting=shoot, clip=clip, train_clip=clip, spring=spring)
+    res.extra.update(solution=sol, shooting=shoot, clip=full, train_clip=clip, spring=spring)
     if compare:
         from swingspring_mj.fit._fit import _compare
 
         _compare(
             res,
-            clip,
+            full,
             clip,
             sol,
             shoot,
             spring.m,
             spring.g,
-            None,
+            train_until,
             spring=spring,
             names=REAL_SHARED,
             params_of=spring.equivalent_point_mass,
