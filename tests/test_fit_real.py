@@ -8,7 +8,8 @@ command line (a single seed: the tolerance is the interval itself, which at 95 %
 miss of one of the ~10 checked values at a fixed seed possible in principle; seed 7 is
 deterministic and was not chosen for passing). The same clip with a coil ten times too
 heavy does not reach the noise and says so. The point-mass limit (a coil of 1 mg) agrees with
-the point fit. CPU: ~20 s, ~21 s and ~8 s (one core).
+the point fit. Trained on the first 60 s (``--train-until``), the identified real spring
+predicts the held-back cycle. CPU: ~20 s, ~21 s, ~8 s and ~15 s (one core).
 """
 
 from __future__ import annotations
