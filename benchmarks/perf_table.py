@@ -127,7 +127,7 @@ def earlier_rows(text: str) -> list[str]:
 
 def table(fig: dict, earlier: list[str] | None = None) -> str:
     """The table of ``fig``; the ``earlier`` rows (table lines) it has no figures for are kept
-    in their place, marked :data:`EARLIER`."""
+    in their place, marked :data:`EARLIER` (those without a figure are dropped)."""
     m = fig.get("machine", {})
     new = {r[0]: f"| {' | '.join(r)} |" for r in rows(fig)}
     body, kept = [], False
@@ -135,6 +135,8 @@ def table(fig: dict, earlier: list[str] | None = None) -> str:
         name = _row_name(line)
         if name in new:
             body.append(new.pop(name))
+        elif line.split("|")[2].strip() == "-":
+            continue  # an earlier row without figures ("not measured") holds nothing to keep
         else:
             first = line.split("|")[1].strip()
             marked = first != name  # already kept once
