@@ -215,14 +215,32 @@ def test_real_spring_bad_input_exits_2(real_clip, tmp_path, capsys):
     _, clip, _ = real_clip
     path = tmp_path / "clip.csv"
     write_csv(path, clip)
-    assert cli_main(["fit", str(path), "--mass", "0.2", *SPRING_FLAGS, "--train-until", "500"]) == 2
+    assert (
+        cli_main(
+            [
+                "fit",
+                str(path),
+                "--units",
+                "mm",
+                "--mass",
+                "0.2",
+                *SPRING_FLAGS,
+                "--train-until",
+                "500",
+            ]
+        )
+        == 2
+    )
     err = capsys.readouterr().err
     assert "Traceback" not in err and "--train-until 500 s must lie inside the clip" in err
     for extra in (
         ["--fixed", "swing_frequency=0.8"],
         ["--free", "bounce_frequency,linear_drag"],
     ):
-        assert cli_main(["fit", str(path), "--mass", "0.2", *SPRING_FLAGS, *extra]) == 2
+        assert (
+            cli_main(["fit", str(path), "--units", "mm", "--mass", "0.2", *SPRING_FLAGS, *extra])
+            == 2
+        )
         err = capsys.readouterr().err
         assert "Traceback" not in err and ("real spring" in err or "stiffness" in err)
     # the losses are identified, not given

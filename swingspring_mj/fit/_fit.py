@@ -603,22 +603,7 @@ def _result(
         bounce_decay_time_s_ci95=bounce_tau_ci,
         length_m=spring_params(mass, gravity, f_r, f_z).l,
         stiffness_n_per_m=spring_params(mass, gravity, f_r, f_z).k,
-        mass_kg=mass,
-        gravity_m_s2=gravity,
-        residual_rms_m=rms,
-        noise_m=noise,
-        reaches_noise=reaches,
-        converged=sol.converged,
-        status=sol.status,
-        precession_per_cycle_deg=float(meas.precession_per_cycle_deg),
-        precession_per_cycle_stderr_deg=meas.precession_per_cycle_stderr_deg,
-        model_precession_per_cycle_deg=None,
-        model_precession_per_cycle_stderr_deg=None,
-        theory_precession_per_cycle_deg=None,
-        theory_precession_per_cycle_stderr_deg=None,
-        windows=shoot.windows.count,
-        window_s=float(shoot.windows.length),
-        samples=int(clip.t.size),
+        **_run_fields(mass, gravity, sol, meas, shoot, clip, rms, noise, reaches),
         free=[SHARED[p] for p in free],
         undetermined=undetermined,
         warnings=warnings,
@@ -628,6 +613,41 @@ def _result(
     if compare:
         _compare(res, full, clip, sol, shoot, mass, gravity, train_until)
     return res
+
+
+def _run_fields(
+    mass: float,
+    gravity: float,
+    sol: Solution,
+    meas: Any,
+    shoot: Shooting,
+    clip: _Clip,
+    rms: float,
+    noise: float,
+    reaches: bool,
+) -> dict[str, Any]:
+    """The :class:`FitResult` fields the point and the real-spring fits fill alike: the bob
+    and gravity, the residual against the noise, the solver's outcome, the clip's measured
+    precession (the model's and the theory's are filled by :func:`_compare`) and the
+    windows."""
+    return {
+        "mass_kg": mass,
+        "gravity_m_s2": gravity,
+        "residual_rms_m": rms,
+        "noise_m": noise,
+        "reaches_noise": reaches,
+        "converged": sol.converged,
+        "status": sol.status,
+        "precession_per_cycle_deg": float(meas.precession_per_cycle_deg),
+        "precession_per_cycle_stderr_deg": meas.precession_per_cycle_stderr_deg,
+        "model_precession_per_cycle_deg": None,
+        "model_precession_per_cycle_stderr_deg": None,
+        "theory_precession_per_cycle_deg": None,
+        "theory_precession_per_cycle_stderr_deg": None,
+        "windows": shoot.windows.count,
+        "window_s": float(shoot.windows.length),
+        "samples": int(clip.t.size),
+    }
 
 
 def undetermined_names(sol: Solution, bounds: dict[int, tuple[float, float]]) -> list[str]:

@@ -459,7 +459,7 @@ def _real_result(
     the part fitted, ``full`` the whole clip (its measured precession and, with
     ``train_until``, its held-back cycles; the same clip without)."""
     from swingspring_mj.core.real_spring.geometry import rest_length
-    from swingspring_mj.fit._fit import FitResult, _delta_var, _t_quantile
+    from swingspring_mj.fit._fit import FitResult, _delta_var, _run_fields, _t_quantile
 
     sh = sol.shared
     free = sol.free_shared
@@ -574,22 +574,7 @@ def _real_result(
         bounce_decay_time_s_ci95=taus[1][1],
         length_m=l,
         stiffness_n_per_m=k,
-        mass_kg=spring.m,
-        gravity_m_s2=spring.g,
-        residual_rms_m=rms,
-        noise_m=noise,
-        reaches_noise=reaches,
-        converged=sol.converged,
-        status=sol.status,
-        precession_per_cycle_deg=float(meas.precession_per_cycle_deg),
-        precession_per_cycle_stderr_deg=meas.precession_per_cycle_stderr_deg,
-        model_precession_per_cycle_deg=None,
-        model_precession_per_cycle_stderr_deg=None,
-        theory_precession_per_cycle_deg=None,
-        theory_precession_per_cycle_stderr_deg=None,
-        windows=shoot.windows.count,
-        window_s=float(shoot.windows.length),
-        samples=int(clip.t.size),
+        **_run_fields(spring.m, spring.g, sol, meas, shoot, clip, rms, noise, reaches),
         free=[REAL_SHARED[p] for p in free],
         undetermined=undetermined,
         warnings=warnings,
