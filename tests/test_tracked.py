@@ -144,7 +144,8 @@ def _calibration(run, clean, *, duration, fps, noise, drop, seeds):
 def test_stated_uncertainty_is_calibrated(run600, clean180):
     """Over 12 seeds the stated stderr is neither too small nor wildly pessimistic.
 
-    Measured (20 seeds): RMS of error/stderr 0.87, stated/actual scatter 1.18.
+    Measured (20 seeds, 100-119, `python -m swingspring_mj.analysis.study_tracked_accuracy`):
+    RMS of error/stderr 0.94, stated/actual scatter 1.10 (docs/measuring_a_real_spring.md).
     """
     est, se, z = _calibration(
         run600, clean180, duration=180.0, fps=15, noise=1e-3, drop=0.1, seeds=range(100, 112)
@@ -160,7 +161,8 @@ def test_stated_uncertainty_is_calibrated(run600, clean180):
 def test_stated_uncertainty_is_calibrated_10_minutes(run600, clean600):
     """The same at the 10-minute target (stderr ~0.006 deg: a bias of 0.01 deg would show).
 
-    Measured (20 seeds): RMS z 0.86, max |z| 1.4, stated/actual 1.14, mean bias -4e-4 deg.
+    Measured (20 seeds, 100-119, `python -m swingspring_mj.analysis.study_tracked_accuracy`):
+    RMS z 1.17, max |z| 2.2, stated/actual 0.78, mean bias -5e-4 deg.
     """
     est, se, z = _calibration(
         run600, clean600, duration=600.0, fps=30, noise=5e-4, drop=0.03, seeds=range(100, 110)
