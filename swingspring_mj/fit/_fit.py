@@ -487,6 +487,38 @@ def _directions(cov: NDArray) -> list[NDArray]:
     return [math.sqrt(l) * vec[:, i] for i, l in enumerate(lam) if l > 0 and math.isfinite(l)]
 
 
+def _sigma_runs(
+    shoot_args: tuple,
+    sol: Solution,
+    shared: NDArray,
+    free: list[int],
+    dyn: list[int],
+    block: list[int],
+    window: int,
+    t: NDArray,
+    start: float,
+    spring=None,
+) -> tuple[list[Any], bool]:
+    """:func:`_run_and_measure` of the fit (``shared``, window ``window``'s state) and of the
+    fit displaced by one sigma along each principal direction of the covariance of ``block``
+    (the free dynamic parameters ``dyn``, then the window's state), for errors propagated
+    through a MuJoCo run; and whether the displaced runs ran (if one does not, MuJoCo cannot
+    run it: the fit's own run alone, False)."""
+    shared_list, state_list = [shared], [sol.states[window]]
+    for d in _directions(_free_cov(sol, block)):
+        s2, st2 = shared.copy(), sol.states[window].copy()
+        for j, i in enumerate(dyn):
+            s2[free[i]] += d[j]
+        st2 += d[len(dyn) :]
+        shared_list.append(s2)
+        state_list.append(st2)
+    try:
+        return _run_and_measure(shoot_args, shared_list, state_list, t, start, spring), True
+    except RunFailed:
+        runs = _run_and_measure(shoot_args, shared_list[:1], state_list[:1], t, start, spring)
+        return runs, False
+
+
 def _run_and_measure(
     shoot_args: tuple,
     shared_list: list[NDArray],
@@ -725,20 +757,8 @@ def _compare(
     args = (mass, gravity, shoot.dt)
     start = float(shoot.windows.starts[0])
     block = dyn + [n_sh + q for q in range(6)]
-    dirs = _directions(_free_cov(sol, block))
-    shared_list, state_list = [sh], [sol.states[0]]
-    for d in dirs:
-        s2, st2 = sh.copy(), sol.states[0].copy()
-        for j, i in enumerate(dyn):
-            s2[free[i]] += d[j]
-        st2 += d[len(dyn) :]
-        shared_list.append(s2)
-        state_list.append(st2)
-    try:
-        runs = _run_and_measure(args, shared_list, state_list, full.t, start, spring)
-    except RunFailed:
-        # a one-sigma displacement that MuJoCo cannot run: the run itself, without its error
-        runs = _run_and_measure(args, shared_list[:1], state_list[:1], full.t, start, spring)
+    runs, propagated = _sigma_runs(args, sol, sh, free, dyn, block, 0, full.t, start, spring)
+    if not propagated:
         res.warnings.append(
             "the model's precession error could not be propagated (a one-sigma displacement of "
             "the fit does not run); it is given without an error"
@@ -865,18 +885,8 @@ def _held_back(
         i for i, p in enumerate(free) if SHARED[p] in DYNAMIC and names[p] not in res.undetermined
     ]
     block = dyn + [n_sh + 6 * last + q for q in range(6)]
-    shared_list, state_list = [sh], [sol.states[-1]]
-    for d in _directions(_free_cov(sol, block)):
-        s2, st2 = sh.copy(), sol.states[-1].copy()
-        for j, i in enumerate(dyn):
-            s2[free[i]] += d[j]
-        st2 += d[len(dyn) :]
-        shared_list.append(s2)
-        state_list.append(st2)
-    try:
-        runs = _run_and_measure(args, shared_list, state_list, full.t, start, spring)
-    except RunFailed:
-        runs = _run_and_measure(args, shared_list[:1], state_list[:1], full.t, start, spring)
+    runs, propagated = _sigma_runs(args, sol, sh, free, dyn, block, -1, full.t, start, spring)
+    if not propagated:
         res.warnings.append(
             "the held-back steps' prediction errors could not be propagated (a one-sigma "
             "displacement of the fit does not run); they are given without an error"
