@@ -133,3 +133,36 @@ def test_tracked_data_are_measured_without_scipy(tmp_path) -> None:
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=tmp_path
     )
     assert out.stdout.strip() == "[]", out.stdout
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_trim_mean_is_scipys_to_the_bit(seed: int) -> None:
+    """The plateau azimuths' trimmed mean without scipy.stats: scipy's own partition and mean,
+    so every reported step keeps its bits (sizes 1-400, with ties and outliers)."""
+    from scipy.stats import trim_mean as scipy_trim_mean
+
+    from swingspring_mj.measure._precession import _TRIM, trim_mean
+
+    rng = np.random.default_rng(seed)
+    for n in (*range(1, 25), 99, 100, 101, 400):
+        a = rng.normal(size=n) * 10.0 ** rng.integers(-3, 3)
+        a[rng.random(n) < 0.1] *= 50.0  # outliers
+        a[: n // 4] = np.round(a[: n // 4], 1)  # ties
+        assert trim_mean(a, _TRIM) == scipy_trim_mean(a, _TRIM)
+    assert math.isnan(trim_mean(np.zeros(0), _TRIM))
+
+
+def test_trajectories_are_measured_without_scipy_signal_or_stats(tmp_path) -> None:
+    """A sweep worker measures every point's trajectory: scipy.signal and scipy.stats (0.5-1.2
+    s of CPU to import) are not needed for it (scipy.integrate is, for the modulation engine)."""
+    code = (
+        "import sys, swingspring_mj as ss\n"
+        "t = ss.simulate('mujoco', ss.PAPER_STATE, ss.PAPER_PARAMS, duration=400.0)\n"
+        "r = ss.measure_precession(t)\n"
+        "assert r.n_cycles >= 1, r.n_cycles\n"
+        "print(sorted(m for m in sys.modules if m.startswith(('scipy.signal', 'scipy.stats'))))\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=tmp_path
+    )
+    assert out.stdout.strip() == "[]", out.stdout

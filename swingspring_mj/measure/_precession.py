@@ -109,12 +109,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import cumulative_trapezoid
-from scipy.signal import find_peaks
-from scipy.stats import trim_mean
 
 from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.measure._conic import _check_positive, _validate_series, conic_fit
 from swingspring_mj.measure._ellipse import unwrap_azimuth
+from swingspring_mj.measure._peaks import find_peaks
 from swingspring_mj.measure._result import deprecated_alias
 from swingspring_mj.measure._run_length import MIN_CYCLE_IN_PERIODS, RUN_CYCLES
 
@@ -132,6 +131,20 @@ __all__ = [
 
 #: Fraction of the plateau samples cut at each end by the trimmed mean (robust to outliers).
 _TRIM = 0.1
+
+
+def trim_mean(a: ArrayLike, proportion: float) -> float:
+    """Mean of ``a`` (1-D) without the ``int(proportion * n)`` lowest and highest values:
+    :func:`scipy.stats.trim_mean`'s own steps (the same partition, the same mean, so the same
+    bits), without importing ``scipy.stats`` (0.5-0.9 s of CPU in every sweep worker)."""
+    a = np.asarray(a, dtype=np.float64)
+    if a.size == 0:
+        return math.nan
+    low = int(proportion * a.size)
+    high = a.size - low
+    return np.mean(np.partition(a, (low, high - 1))[low:high])
+
+
 #: Relative modulation depth of S below which the motion counts as unmodulated.
 _MIN_DEPTH = 1e-3
 #: Half-width of the parabola fit that refines each maximum, in cycles.
