@@ -588,25 +588,9 @@ def _result(
     # decay times: swing amplitude 2 m / c, bounce amplitude 2 m / (b + c)
     swing_tau, swing_tau_ci = _decay(sol, pos_of, mass, {3: 1.0}, tq)
     bounce_tau, bounce_tau_ci = _decay(sol, pos_of, mass, {2: 1.0, 3: 1.0}, tq)
-    if sh[4] != 0.0:
-        warnings.append(
-            "with quadratic drag the decay times are those of the linear terms only (the "
-            "quadratic part grows with the amplitude)"
-        )
-    rms = float(np.sqrt(np.mean(sol.residual**2)))
-    noise = float(clip.measured.noise_m)
-    reaches = rms <= _NOISE_MARGIN * noise
-    if not reaches:
-        warnings.append(
-            f"the fit does not reach the clip's noise: residual RMS {1e3 * rms:.3g} mm against "
-            f"a noise of {1e3 * noise:.3g} mm; the model (point mass, these losses) misses part "
-            "of the motion, and the intervals are wider than the data's own"
-        )
-    if not sol.converged:
-        warnings.append(
-            f"the fit did not converge ({sol.status} after {sol.iterations} iterations); the "
-            f"best residual RMS is {1e3 * rms:.3g} mm; the numbers are the best point found"
-        )
+    rms, noise, reaches = _fit_quality(
+        sol, clip, sh, _NOISE_MARGIN, "the model (point mass, these losses) misses part", warnings
+    )
     for name in undetermined:
         half = sol.ci_shared[SHARED.index(name)]
         warnings.append(
@@ -645,6 +629,40 @@ def _result(
     if compare:
         _compare(res, full, clip, sol, shoot, mass, gravity, train_until)
     return res
+
+
+def _fit_quality(
+    sol: Solution,
+    clip: _Clip,
+    shared: NDArray,
+    margin: float,
+    misses: str,
+    warnings: list[str],
+) -> tuple[float, float, bool]:
+    """The residual RMS (m), the clip's noise (m) and whether the fit reaches it (within
+    ``margin``), with the warnings both fits give: decay times of the linear terms only under
+    quadratic drag, a residual above the noise (``misses``: which model misses part of the
+    motion), no convergence."""
+    if shared[4] != 0.0:
+        warnings.append(
+            "with quadratic drag the decay times are those of the linear terms only (the "
+            "quadratic part grows with the amplitude)"
+        )
+    rms = float(np.sqrt(np.mean(sol.residual**2)))
+    noise = float(clip.measured.noise_m)
+    reaches = rms <= margin * noise
+    if not reaches:
+        warnings.append(
+            f"the fit does not reach the clip's noise: residual RMS {1e3 * rms:.3g} mm against "
+            f"a noise of {1e3 * noise:.3g} mm; {misses} of the motion, and the intervals are "
+            "wider than the data's own"
+        )
+    if not sol.converged:
+        warnings.append(
+            f"the fit did not converge ({sol.status} after {sol.iterations} iterations); the "
+            f"best residual RMS is {1e3 * rms:.3g} mm; the numbers are the best point found"
+        )
+    return rms, noise, reaches
 
 
 def _run_fields(

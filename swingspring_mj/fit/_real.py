@@ -459,7 +459,13 @@ def _real_result(
     the part fitted, ``full`` the whole clip (its measured precession and, with
     ``train_until``, its held-back cycles; the same clip without)."""
     from swingspring_mj.core.real_spring.geometry import rest_length
-    from swingspring_mj.fit._fit import FitResult, _delta_var, _run_fields, _t_quantile
+    from swingspring_mj.fit._fit import (
+        FitResult,
+        _delta_var,
+        _fit_quality,
+        _run_fields,
+        _t_quantile,
+    )
 
     sh = sol.shared
     free = sol.free_shared
@@ -524,27 +530,11 @@ def _real_result(
             taus.append((tau, [None, None]))
         else:
             taus.append((tau, [1.0 / hi_r, 1.0 / lo_r if lo_r > 0 else None]))
-    if sh[4] != 0.0:
-        warnings.append(
-            "with quadratic drag the decay times are those of the linear terms only (the "
-            "quadratic part grows with the amplitude)"
-        )
-    rms = float(np.sqrt(np.mean(sol.residual**2)))
-    noise = float(clip.measured.noise_m)
-    reaches = rms <= margin * noise
-    if not reaches:
-        warnings.append(
-            f"the fit does not reach the clip's noise: residual RMS {1e3 * rms:.3g} mm against "
-            f"a noise of {1e3 * noise:.3g} mm; the real spring of these options ("
-            f"{opts.describe()}) with these losses misses part of the motion - check the "
-            "spring mass, the bob's size and mass - and the intervals are wider than the "
-            "data's own"
-        )
-    if not sol.converged:
-        warnings.append(
-            f"the fit did not converge ({sol.status} after {sol.iterations} iterations); the "
-            f"best residual RMS is {1e3 * rms:.3g} mm; the numbers are the best point found"
-        )
+    misses = (
+        f"the real spring of these options ({opts.describe()}) with these losses misses part "
+        "(check the spring mass, the bob's size and mass)"
+    )
+    rms, noise, reaches = _fit_quality(sol, clip, sh, margin, misses, warnings)
     for name in undetermined:
         half = sol.ci_shared[REAL_SHARED.index(name)]
         warnings.append(

@@ -283,34 +283,33 @@ def add_bob_drag_geoms(spec: mujoco.MjSpec, options: SpringOptions) -> mujoco.Mj
     rate of ~1e3 /s that no explicit step survives); a small geom carries the same force with a
     torque D^2 / 3 of it per unit speed.
     """
+
+    def fluid_sphere(body, name: str, size: float, pos, coefs: list[float]):
+        # an invisible, contact-free sphere that only MuJoCo's ellipsoid fluid model sees
+        geom = body.add_geom(
+            name=name,
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[size, 0, 0],
+            pos=pos,
+            contype=0,
+            conaffinity=0,
+            group=5,
+            rgba=[0, 0, 0, 0],
+        )
+        geom.fluid_ellipsoid = 1.0
+        geom.fluid_coefs = coefs
+        return geom
+
+    drag = [0.5, 0.0, 0.0, 0.0, 0.0]
     geom = spec.geom("bob_sphere")
     if options.bob_radius_m == 0.0:
-        geom = spec.body("bob").add_geom(
-            name="bob_drag",
-            type=mujoco.mjtGeom.mjGEOM_SPHERE,
-            size=[POINT_DRAG_SIZE, 0, 0],
-            pos=geom.pos,
-            contype=0,
-            conaffinity=0,
-            group=5,
-            rgba=[0, 0, 0, 0],
-        )
-    geom.fluid_ellipsoid = 1.0
-    geom.fluid_coefs = [0.5, 0.0, 0.0, 0.0, 0.0]
+        geom = fluid_sphere(spec.body("bob"), "bob_drag", POINT_DRAG_SIZE, geom.pos, drag)
+    else:
+        geom.fluid_ellipsoid = 1.0
+        geom.fluid_coefs = drag
     for i in range(1, options.segments):
         body = spec.body(f"coil_{i}")
-        tiny = body.add_geom(
-            name=f"coil_nodrag_{i}",
-            type=mujoco.mjtGeom.mjGEOM_SPHERE,
-            size=[NODRAG_SIZE, 0, 0],
-            pos=body.ipos,
-            contype=0,
-            conaffinity=0,
-            group=5,
-            rgba=[0, 0, 0, 0],
-        )
-        tiny.fluid_ellipsoid = 1.0
-        tiny.fluid_coefs = [0.0, 0.0, 0.0, 0.0, 0.0]
+        fluid_sphere(body, f"coil_nodrag_{i}", NODRAG_SIZE, body.ipos, [0.0] * 5)
     return geom
 
 
