@@ -22,7 +22,7 @@ from swingspring_mj import SpringOptions
 from swingspring_mj.analysis.make_tracked_sample import degrade, lab_spring, lab_state
 from swingspring_mj.cli import main
 from swingspring_mj.core._spring_options import run_real_spring
-from swingspring_mj.measure._decay import decay_trend
+from swingspring_mj.measure._decay import decay_note, decay_trend
 from swingspring_mj.measure._measure import DecayingMotionWarning
 from swingspring_mj.measure._tracked import measure_arrays
 
@@ -40,6 +40,22 @@ def test_decay_trend_of_an_exponential():
     # a constant amplitude, and one that falls by less than 1 %: no decay
     assert not decay_trend(t, np.full(6, 0.04), steps).decaying
     assert not decay_trend(t, 0.04 * np.exp(-t / 1e5), steps).decaying
+
+
+def test_the_decay_note_says_when_too_few_cycles_leave_the_trends_unmeasured():
+    # three maxima: a decay time (three points on the log-amplitude line) but only two cycle
+    # lengths and two steps, too few for a slope with an error (_line needs three)
+    t = np.array([0.0, 20.0, 41.0])
+    trend = decay_trend(t, 0.04 * np.exp(-t / 150.0), np.array([16.0, 15.5]))
+    assert trend.decaying and trend.cycle_slope_s_per_cycle is None
+    note = decay_note(trend, 15.75, 20.5)
+    assert "n/a" not in note
+    assert "too few cycles to measure how the cycle length and the step change" in note
+    assert "decay time 150 +- " in note
+    # with the trends measured, both appear with their errors
+    t = np.arange(6) * 20.0 + np.cumsum(np.arange(6) * 0.5)
+    note = decay_note(decay_trend(t, 0.04 * np.exp(-t / 300.0), 16.0 - 0.7 * np.arange(5)), 15, 21)
+    assert "the cycle length changes by +0.5 +- " in note and "the step by -0.7 +- " in note
 
 
 def _clip(damping: float, noise_m: float) -> dict[str, np.ndarray]:

@@ -365,7 +365,7 @@ def test_a_z_without_a_bounce_gets_no_bounce_frequency(name, z, says):
     assert r.bounce_frequency_hz is None and r.tuning is None
     (note,) = [w for w in r.warnings if "no bounce" in w]
     assert says in note and f"{r.swing_frequency_hz:.4g} Hz" in note
-    assert r.cycles >= 2  # the swing is still measured
+    assert r.n_cycles >= 2  # the swing is still measured
 
 
 def test_a_real_bounce_at_twice_the_swing_is_still_measured():

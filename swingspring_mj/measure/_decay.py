@@ -164,13 +164,27 @@ def _pm(value: float | None, err: float | None, spec: str) -> str:
 
 
 def decay_note(trend: DecayTrend, step_mean_deg: float, period_mean_s: float) -> str:
-    """One line naming the decay of ``trend`` and what the record means are."""
+    """One line naming the decay of ``trend`` and what the record means are.
+
+    A trend that too few cycles leave unmeasured (a slope needs three cycles) is said so in
+    words rather than printed as a number.
+    """
     tau = _pm(trend.decay_time_s, trend.decay_time_stderr_s, ".4g")
-    cycle = _pm(trend.cycle_slope_s_per_cycle, trend.cycle_slope_stderr_s_per_cycle, "+.3g")
-    step = _pm(trend.step_slope_deg_per_cycle, trend.step_slope_stderr_deg_per_cycle, "+.3g")
+    cycle = trend.cycle_slope_s_per_cycle
+    step = trend.step_slope_deg_per_cycle
+    if cycle is None and step is None:
+        trends = "too few cycles to measure how the cycle length and the step change"
+    else:
+        parts = []
+        if cycle is not None:
+            c = _pm(cycle, trend.cycle_slope_stderr_s_per_cycle, "+.3g")
+            parts.append(f"the cycle length changes by {c} s per cycle")
+        if step is not None:
+            d = _pm(step, trend.step_slope_stderr_deg_per_cycle, "+.3g")
+            parts.append(f"the step by {d} deg per cycle")
+        trends = " and ".join(parts)
     return (
         f"the swing amplitude decays (to {trend.amplitude_ratio:.3g} of its first maximum; "
-        f"decay time {tau} s): the cycle length changes by {cycle} s per cycle and the step by "
-        f"{step} deg per cycle, so the period {period_mean_s:.4g} s and the step "
+        f"decay time {tau} s): {trends}, so the period {period_mean_s:.4g} s and the step "
         f"{step_mean_deg:+.4g} deg are record means of a trend, not constants of the spring"
     )

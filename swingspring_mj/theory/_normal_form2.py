@@ -506,7 +506,11 @@ def _reduce(env0: NDArray, nf: NormalForm2, order: int) -> SecondOrderPrediction
 
     umin = min(float(_pval(u, X2)), float(_pval(v, X2)))
     finest = min(1.0, math.sqrt(max(umin, 1e-300) / scale)) * 1e-3
-    theta = coef * _gauss_graded(integrand, math.pi, finest) if J != 0.0 else 0.0
+    # At H = 0 a turning point has |A|^2 |B|^2 = 0 and Re(A B C*) = 0: the nodes nearest it
+    # can round to 0/0. The step is then NaN (H = 0 is reported as its limit elsewhere); numpy
+    # is kept from printing its own warning about it to the user.
+    with np.errstate(invalid="ignore", divide="ignore"):
+        theta = coef * _gauss_graded(integrand, math.pi, finest) if J != 0.0 else 0.0
     return SecondOrderPrediction(period, math.degrees(theta), (X1, X2), N, J, float(K), order)
 
 
