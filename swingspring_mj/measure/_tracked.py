@@ -1017,31 +1017,99 @@ def _bounce_frequency(t: NDArray, zc: NDArray, omega: float, period: float, dt: 
     Windowed fits of ``z`` at ``2 omega`` (two swing periods, centred every half period, with
     the linear-in-time terms) and the drift of their phase, weighted by amplitude: the
     spectrum of ``z`` is split by its modulation into sidebands, so its highest peak need not
-    be the carrier.
+    be the carrier. The fits are solved together (:func:`_bounce_coefficients`).
     """
     half = max(period, 0.5 * SAMPLES_PER_COLUMN * 5 * dt)
     centres = np.arange(t[0] + half, t[-1] - half + 1e-12, 0.5 * period)
     lo = np.searchsorted(t, centres - half)
     hi = np.searchsorted(t, centres + half)
-    ph, amp, tc = [], [], []
-    w2 = 2.0 * omega
-    for c, i0, i1 in zip(centres, lo, hi, strict=True):
-        if i1 - i0 < 15:
-            continue
-        tt = t[i0:i1] - c
-        r = tt / (2.0 * half)
-        cc, ss = np.cos(w2 * tt), np.sin(w2 * tt)
-        F = np.column_stack([np.ones_like(tt), cc, ss, r * cc, r * ss])
-        coef = np.linalg.lstsq(F, zc[i0:i1], rcond=None)[0]
-        p = (coef[1] - 1j * coef[2]) * np.exp(-1j * w2 * c)
-        ph.append(np.angle(p))
-        amp.append(abs(p))
-        tc.append(c)
-    if len(tc) < 4:
+    use = hi - lo >= 15
+    centres, lo, hi = centres[use], lo[use], hi[use]
+    if centres.size < 4:
         return math.nan
-    phase = np.unwrap(np.array(ph))
-    slope = np.polyfit(np.array(tc), phase, 1, w=np.array(amp))[0]
+    w2 = 2.0 * omega
+    coef = _bounce_coefficients(t, zc, centres, lo, hi, w2, 2.0 * half)
+    p = (coef[:, 1] - 1j * coef[:, 2]) * np.exp(-1j * w2 * centres)
+    phase = np.unwrap(np.angle(p))
+    slope = np.polyfit(centres, phase, 1, w=np.abs(p))[0]
     return float((w2 + slope) / (2.0 * math.pi))
+
+
+#: Window samples (windows x the longest window) per block of :func:`_bounce_coefficients`:
+#: its work arrays stay about 8 MB whatever the record's length.
+_BOUNCE_BLOCK_ROWS = 1 << 17
+#: A window whose normal matrix has a condition number above this is fitted by ``lstsq`` on
+#: its samples instead (the normal equations square the design matrix's condition number).
+_BOUNCE_MAX_COND = 1e8
+
+
+def _bounce_coefficients(
+    t: NDArray,
+    zc: NDArray,
+    centres: NDArray,
+    lo: NDArray,
+    hi: NDArray,
+    w2: float,
+    width: float,
+) -> NDArray:
+    """Least-squares coefficients of ``zc`` (m, shape (n,), at the times ``t``, s) in each
+    window ``t[lo:hi]`` on ``1, cos psi, sin psi, r cos psi, r sin psi`` with ``psi = w2 (t -
+    t_c)`` (``w2``, rad/s; ``t_c``: ``centres``, s) and ``r = (t - t_c) / width``: shape (k, 5).
+
+    The normal equations of every window, a block of windows at a time, each padded to the
+    longest window with zero rows (one matrix product gives ``F^T F`` and ``F^T z``), solved
+    together: the same fits as ``lstsq`` on each window's samples to a few units of the last
+    digit (the design matrix is well conditioned: four bounce periods per window), at a tenth
+    of the time. A window with a near-singular normal matrix is fitted by ``lstsq``.
+    """
+    k, n = centres.size, t.size
+    L = int(np.max(hi - lo))
+    step = max(1, _BOUNCE_BLOCK_ROWS // L)
+    rows = min(step, k)
+    # work arrays, allocated once: fresh ones per block cost more in page faults than the sums
+    idx = np.empty((rows, L), dtype=np.intp)
+    off = np.empty((rows, L), dtype=bool)
+    tt = np.empty((rows, L))
+    A = np.empty((rows, 6, L))  # the design matrices (transposed) and z below them
+    AAt = np.empty((rows, 6, 6))
+    G = np.empty((k, 5, 5))
+    b = np.empty((k, 5))
+    # the padding of every window points one past the samples, at zero z
+    tx, zx = np.append(t, t[-1]), np.append(zc, 0.0)
+    ar = np.arange(L)
+    for j0 in range(0, k, step):
+        j = slice(j0, min(j0 + step, k))
+        m = j.stop - j0
+        ii, oo, ta, Aa, Pa = idx[:m], off[:m], tt[:m], A[:m], AAt[:m]
+        np.add(lo[j, None], ar[None, :], out=ii)
+        np.greater_equal(ii, hi[j, None], out=oo)
+        np.copyto(ii, n, where=oo)
+        np.take(tx, ii, out=ta)
+        np.subtract(ta, centres[j, None], out=ta)
+        np.copyto(ta, 0.0, where=oo)  # so sin psi and r are 0 in the padding
+        np.logical_not(oo, out=Aa[:, 0])
+        np.multiply(ta, w2, out=Aa[:, 3])  # psi, overwritten below
+        np.cos(Aa[:, 3], out=Aa[:, 1])
+        np.copyto(Aa[:, 1], 0.0, where=oo)
+        np.sin(Aa[:, 3], out=Aa[:, 2])
+        np.divide(ta, width, out=ta)  # r
+        np.multiply(ta, Aa[:, 1], out=Aa[:, 3])
+        np.multiply(ta, Aa[:, 2], out=Aa[:, 4])
+        np.take(zx, ii, out=Aa[:, 5])
+        np.matmul(Aa, np.swapaxes(Aa, 1, 2), out=Pa)
+        G[j] = Pa[:, :5, :5]
+        b[j] = Pa[:, :5, 5]
+    ev = np.linalg.eigvalsh(G)  # ascending; G is symmetric, positive semi-definite
+    bad = ~(ev[:, 0] * _BOUNCE_MAX_COND >= ev[:, -1]) | ~(ev[:, -1] > 0)  # NaN too
+    G[bad] = np.eye(5)  # keep the batched solve regular; these windows are fitted below
+    coef = np.linalg.solve(G, b[:, :, None])[:, :, 0]
+    for i in np.flatnonzero(bad):
+        tw = t[lo[i] : hi[i]] - centres[i]
+        r = tw / width
+        cc, ss = np.cos(w2 * tw), np.sin(w2 * tw)
+        F = np.column_stack([np.ones_like(tw), cc, ss, r * cc, r * ss])
+        coef[i] = np.linalg.lstsq(F, zc[lo[i] : hi[i]], rcond=None)[0]
+    return coef
 
 
 def _axis_ratio(fits: _Fits) -> NDArray:

@@ -36,6 +36,14 @@ BOUNCE_BAND_FRACTION = 0.5
 # --------------------------------------------------------------------------- frequency
 
 
+#: Grid samples up to which :func:`no_bounce_reason` takes the FFT of the grid's own length;
+#: a longer grid is zero-padded to a 5-smooth length (at most a few per cent longer). An awkward
+#: length costs Bluestein's algorithm: 2M samples with a prime factor of 3167 took 0.7 s and
+#: 250 MB more than 2^21 points. The padding moves the band's share of a noisy z by up to
+#: about 1e-3 (the spectrum sampled at other frequencies); shorter records keep their value.
+_EXACT_FFT_MAX = 1 << 18
+
+
 def no_bounce_reason(t: NDArray, z: NDArray, f_swing: float) -> str | None:
     """Why ``z`` (m, shape (n,), at the times ``t``, s) shows no bounce near ``2 f_swing``
     (Hz), or None when it does.
@@ -43,11 +51,12 @@ def no_bounce_reason(t: NDArray, z: NDArray, f_swing: float) -> str | None:
     The trend (a straight line in time: a drifting camera, or a column that is the time
     itself) is removed; what is left must vary and hold at least
     :data:`BOUNCE_BAND_FRACTION` of its variance within :data:`BOUNCE_BAND` of the swing
-    frequency (on the samples interpolated to their median interval). Pure noise, a constant
-    and a slow drift do not: a bounce frequency fitted to them would be invented.
+    frequency (on the samples interpolated to their median interval; beyond
+    :data:`_EXACT_FFT_MAX` of them, in the FFT zero-padded to a 5-smooth length). Pure noise, a
+    constant and a slow drift do not: a bounce frequency fitted to them would be invented.
     """
     scale = max(float(np.max(np.abs(z))), 1e-300)
-    resid = z - np.polyval(np.polyfit(t - t[0], z, 1), t - t[0]) if np.ptp(z) > 0 else z * 0.0
+    resid = _detrended(t, z) if np.ptp(z) > 0 else z * 0.0
     rms = float(np.sqrt(np.mean(resid**2)))
     lo, hi = BOUNCE_BAND[0] * f_swing, BOUNCE_BAND[1] * f_swing
     where = f"near twice the swing frequency (2 x {f_swing:.4g} Hz)"
@@ -59,8 +68,14 @@ def no_bounce_reason(t: NDArray, z: NDArray, f_swing: float) -> str | None:
     dt = float(np.median(np.diff(t)))
     grid = np.arange(t[0], t[-1], dt)
     zg = np.interp(grid, t, resid)
-    power = np.abs(np.fft.rfft(zg - zg.mean())) ** 2
-    freqs = np.fft.rfftfreq(grid.size, dt)
+    del grid
+    zg -= zg.mean()
+    nfft = zg.size if zg.size <= _EXACT_FFT_MAX else _smooth_length(zg.size)
+    part = np.fft.rfft(zg, nfft)
+    del zg
+    power = part.real**2 + part.imag**2
+    del part
+    freqs = np.fft.rfftfreq(nfft, dt)
     total = float(np.sum(power[1:]))
     band = (freqs >= lo) & (freqs <= hi)
     fraction = float(np.sum(power[band])) / total if total > 0 else 0.0
@@ -72,6 +87,33 @@ def no_bounce_reason(t: NDArray, z: NDArray, f_swing: float) -> str | None:
         f"puts at least {100 * BOUNCE_BAND_FRACTION:.0f} %; no bounce frequency or tuning is "
         "reported (check that the z column is the bob's height)"
     )
+
+
+def _detrended(t: NDArray, z: NDArray) -> NDArray:
+    """``z`` less its least-squares straight line in ``t`` (the line through the means, with
+    the slope of the centred sums: no (n, 2) design matrix)."""
+    tc = t - float(np.mean(t))
+    zm = float(np.mean(z))
+    slope = float(np.dot(tc, z - zm)) / float(np.dot(tc, tc))
+    tc *= slope
+    tc += zm
+    return np.subtract(z, tc, out=tc)
+
+
+def _smooth_length(n: int) -> int:
+    """The smallest ``2^a 3^b 5^c >= n``: a length the FFT handles without Bluestein's
+    algorithm (within a few per cent of ``n``)."""
+    best = 1 << max(0, (n - 1).bit_length())
+    p5 = 1
+    while p5 < best:
+        p35 = p5
+        while p35 < best:
+            # the least power of two that brings p35 to n or above
+            m = p35 << max(0, (-(-n // p35) - 1).bit_length())
+            best = min(best, m)
+            p35 *= 3
+        p5 *= 5
+    return best
 
 
 def _dft_power(t: NDArray, us: list[NDArray], f: float) -> float:
