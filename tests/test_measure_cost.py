@@ -166,3 +166,181 @@ def test_trajectories_are_measured_without_scipy_signal_or_stats(tmp_path) -> No
         [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=tmp_path
     )
     assert out.stdout.strip() == "[]", out.stdout
+
+
+# --------------------------------------------------------------------------- the z column
+
+
+def _loop_bounce(t, zc, omega, period, dt):
+    """The replaced bounce frequency: ``lstsq`` on each window's samples, one at a time."""
+    from swingspring_mj.measure._tracked import SAMPLES_PER_COLUMN
+
+    half = max(period, 0.5 * SAMPLES_PER_COLUMN * 5 * dt)
+    centres = np.arange(t[0] + half, t[-1] - half + 1e-12, 0.5 * period)
+    lo = np.searchsorted(t, centres - half)
+    hi = np.searchsorted(t, centres + half)
+    ph, amp, tc = [], [], []
+    w2 = 2.0 * omega
+    for c, i0, i1 in zip(centres, lo, hi, strict=True):
+        if i1 - i0 < 15:
+            continue
+        tt = t[i0:i1] - c
+        r = tt / (2.0 * half)
+        cc, ss = np.cos(w2 * tt), np.sin(w2 * tt)
+        F = np.column_stack([np.ones_like(tt), cc, ss, r * cc, r * ss])
+        coef = np.linalg.lstsq(F, zc[i0:i1], rcond=None)[0]
+        p = (coef[1] - 1j * coef[2]) * np.exp(-1j * w2 * c)
+        ph.append(np.angle(p))
+        amp.append(abs(p))
+        tc.append(c)
+    if len(tc) < 4:
+        return math.nan
+    slope = np.polyfit(np.array(tc), np.unwrap(np.array(ph)), 1, w=np.array(amp))[0]
+    return float((w2 + slope) / (2.0 * math.pi))
+
+
+def _bouncing(rng: np.random.Generator, n: int, fps: float):
+    """Uneven times with dropped frames and a gap, and a modulated bounce near 2 f with noise."""
+    t = np.cumsum(rng.uniform(0.8, 1.2, n) / fps)
+    t = t[rng.random(n) > 0.05]
+    t[t.size // 2 :] += 10.0  # a gap of 10 s: windows of every length, some skipped
+    f = rng.uniform(0.5, 1.5)
+    fb = 2.0 * f * rng.uniform(0.97, 1.03)
+    env = 1.0 + 0.8 * np.sin(2 * math.pi * t / rng.uniform(20.0, 60.0))
+    z = 0.02 * env * np.cos(2 * math.pi * fb * t + 0.3) + 1e-3 * rng.standard_normal(t.size)
+    return t, z - z.mean(), f
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_bounce_fits_solved_together_are_the_loops(seed: int, monkeypatch) -> None:
+    """The windows' normal equations, solved in blocks (small blocks here, so that several
+    and a short last one are used): each window's coefficients those of ``lstsq`` to 1e-12 of
+    the window's largest, and the bounce frequency the loop's to 1e-14."""
+    from swingspring_mj.measure import _tracked as tr
+
+    monkeypatch.setattr(tr, "_BOUNCE_BLOCK_ROWS", 2000 + 977 * seed)
+    rng = np.random.default_rng(seed)
+    fps = float(rng.uniform(15.0, 240.0))
+    t, zc, f = _bouncing(rng, int(rng.integers(3000, 20000)), fps)
+    omega, period, dt = 2 * math.pi * f, 1.0 / f, float(np.median(np.diff(t)))
+    want = _loop_bounce(t, zc, omega, period, dt)
+    got = tr._bounce_frequency(t, zc, omega, period, dt)
+    assert got == pytest.approx(want, rel=1e-14, abs=0)
+    half = max(period, 0.5 * tr.SAMPLES_PER_COLUMN * 5 * dt)
+    centres = np.arange(t[0] + half, t[-1] - half, 0.5 * period)
+    lo, hi = np.searchsorted(t, centres - half), np.searchsorted(t, centres + half)
+    keep = hi - lo >= 15
+    assert not np.all(keep)  # the gap's windows are skipped
+    centres, lo, hi = centres[keep], lo[keep], hi[keep]
+    coef = tr._bounce_coefficients(t, zc, centres, lo, hi, 2 * omega, 2 * half)
+    for j in range(0, centres.size, 7):
+        tt = t[lo[j] : hi[j]] - centres[j]
+        r = tt / (2 * half)
+        cc, ss = np.cos(2 * omega * tt), np.sin(2 * omega * tt)
+        F = np.column_stack([np.ones_like(tt), cc, ss, r * cc, r * ss])
+        ref = np.linalg.lstsq(F, zc[lo[j] : hi[j]], rcond=None)[0]
+        assert np.max(np.abs(coef[j] - ref)) <= 1e-12 * np.max(np.abs(ref))
+
+
+def test_a_near_singular_bounce_window_is_fitted_by_lstsq() -> None:
+    """A window whose samples crowd into a sliver of one bounce period (the normal equations
+    would lose every digit there) gets ``lstsq``'s coefficients, to the bit."""
+    from swingspring_mj.measure._tracked import _bounce_coefficients
+
+    rng = np.random.default_rng(11)
+    t = np.sort(np.concatenate([np.linspace(0.0, 10.0, 400), 5.0 + 1e-6 * rng.random(30)]))
+    z = np.cos(4.0 * t) + 1e-3 * rng.standard_normal(t.size)
+    centres = np.array([2.0, 5.0, 8.0])
+    lo = np.searchsorted(t, centres - 1.0)
+    hi = np.searchsorted(t, centres + 1.0)
+    lo[1], hi[1] = np.searchsorted(t, 5.0), np.searchsorted(t, 5.0 + 1e-6)  # the crowd only
+    assert hi[1] - lo[1] == 30
+    coef = _bounce_coefficients(t, z, centres, lo, hi, 4.0, 2.0)
+    tt = t[lo[1] : hi[1]] - centres[1]
+    cc, ss = np.cos(4.0 * tt), np.sin(4.0 * tt)
+    F = np.column_stack([np.ones_like(tt), cc, ss, tt / 2.0 * cc, tt / 2.0 * ss])
+    assert np.array_equal(coef[1], np.linalg.lstsq(F, z[lo[1] : hi[1]], rcond=None)[0])
+    assert np.all(np.isfinite(coef))
+
+
+def test_smooth_length_is_the_next_5_smooth_number() -> None:
+    from swingspring_mj.measure._tracked_fits import _smooth_length
+
+    def smooth(m: int) -> bool:
+        for p in (2, 3, 5):
+            while m % p == 0:
+                m //= p
+        return m == 1
+
+    want = [next(m for m in range(n, 2 * n + 2) if smooth(m)) for n in range(1, 2000)]
+    assert [_smooth_length(n) for n in range(1, 2000)] == want
+    assert _smooth_length(2061717) == 2073600  # the 2M-row table's grid (3 7 31 3167)
+    assert _smooth_length(1 << 21) == 1 << 21
+
+
+def _band_fraction(t, z, f_swing, nfft=None):
+    """The replaced bounce check's share of the band: polyfit trend, FFT of the grid's length."""
+    resid = z - np.polyval(np.polyfit(t - t[0], z, 1), t - t[0])
+    dt = float(np.median(np.diff(t)))
+    grid = np.arange(t[0], t[-1], dt)
+    zg = np.interp(grid, t, resid)
+    nfft = grid.size if nfft is None else nfft
+    power = np.abs(np.fft.rfft(zg - zg.mean(), nfft)) ** 2
+    freqs = np.fft.rfftfreq(nfft, dt)
+    band = (freqs >= 1.5 * f_swing) & (freqs <= 2.5 * f_swing)
+    return float(np.sum(power[band])) / float(np.sum(power[1:]))
+
+
+@pytest.mark.parametrize("long", [False, True])
+def test_no_bounce_reason_band_share(long: bool, monkeypatch) -> None:
+    """Up to 2^18 grid samples the share of the band is the full-length FFT's to rounding (the
+    note prints the same digits); beyond, the FFT is zero-padded to a 5-smooth length and the
+    share moves by less than 1e-3 (here 2^12, to keep the test short)."""
+    from swingspring_mj.measure import _tracked_fits as tf
+
+    if long:
+        monkeypatch.setattr(tf, "_EXACT_FFT_MAX", 1 << 12)
+    rng = np.random.default_rng(4)
+    n = 12_001  # uneven times: a grid length of no use to a plain FFT
+    t = np.cumsum(rng.uniform(0.9, 1.1, n) / 30.0)
+    f = 0.8
+    swing = 2e-3 * np.cos(2 * math.pi * 2.02 * f * t) + 0.02 * np.cos(2 * math.pi * f * t)
+    for z in (rng.normal(0.0, 5e-4, n), 1e-4 * t + rng.normal(0.0, 5e-4, n), swing):
+        grid = np.arange(t[0], t[-1], float(np.median(np.diff(t)))).size
+        assert tf._smooth_length(grid) != grid
+        want = _band_fraction(t, z, f)
+        reason = tf.no_bounce_reason(t, z, f)
+        if not long:
+            assert want < 0.5 and reason is not None and f"only {100 * want:.3g} %" in reason
+            continue
+        got = _band_fraction(t, z, f, tf._smooth_length(grid))
+        assert abs(got - want) < 1e-3
+        assert (reason is None) == (got >= 0.5)
+    bounce = 0.02 * np.cos(2 * math.pi * 2.02 * f * t) + rng.normal(0.0, 5e-4, n)
+    assert _band_fraction(t, bounce, f) > 0.9
+    assert tf.no_bounce_reason(t, bounce, f) is None
+
+
+def test_z_path_of_2m_samples_is_cheap(tmp_path) -> None:
+    """The bounce check and frequency of 2M samples (an awkward grid length, 2 x 999953) add
+    under 150 MB to the peak memory (an FFT of that length alone takes 250 MB more) and fit
+    the windows together (no per-window lstsq)."""
+    code = (
+        "import math, resource, numpy as np\n"
+        "from unittest import mock\n"
+        "from swingspring_mj.measure import _tracked as tr\n"
+        "rng = np.random.default_rng(2)\n"
+        "t = 0.0009 + np.arange(2_000_002) * 0.005 + rng.uniform(-5e-4, 5e-4, 2_000_002)\n"
+        "z = 0.02 * np.cos(2 * math.pi * 1.6 * t) + 5e-4 * rng.standard_normal(t.size)\n"
+        "assert np.arange(t[0], t[-1], float(np.median(np.diff(t)))).size == 2 * 999953\n"
+        "base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss\n"
+        "assert tr.no_bounce_reason(t, z, 0.79) is None\n"
+        "with mock.patch('numpy.linalg.lstsq', side_effect=AssertionError('a loop')):\n"
+        "    fb = tr._bounce_frequency(t, z - z.mean(), 2 * math.pi * 0.79, 1 / 0.79, 0.005)\n"
+        "assert abs(fb - 1.6) < 1e-6, fb\n"
+        "print((resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - base) / 1024)\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=tmp_path
+    )
+    assert float(out.stdout) < 150.0, out.stdout

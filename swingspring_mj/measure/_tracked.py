@@ -1039,8 +1039,10 @@ def _bounce_frequency(t: NDArray, zc: NDArray, omega: float, period: float, dt: 
 #: its work arrays stay about 8 MB whatever the record's length.
 _BOUNCE_BLOCK_ROWS = 1 << 17
 #: A window whose normal matrix has a condition number above this is fitted by ``lstsq`` on
-#: its samples instead (the normal equations square the design matrix's condition number).
-_BOUNCE_MAX_COND = 1e8
+#: its samples instead: the normal equations square the design matrix's condition number, so
+#: their error grows as it. Tracked windows have 25-70 (10-240 fps, up to 20 % of the frames
+#: dropped); a window across a gap or a crowd of samples can have any.
+_BOUNCE_MAX_COND = 1e3
 
 
 def _bounce_coefficients(
