@@ -17,6 +17,10 @@ either time does:
   the bounce check on every fourth window and the plateaus); also its peak memory above the
   read trajectory (``tracemalloc``; target for 2M samples: the whole command under 5 s and
   400 MB).
+* ``read_csv_z``, ``measure_z``, ``measure_command_z`` (``--only measurement_z
+  measure_command_z``): the same on a table with a z column (``t,x,y,z``, as a camera that
+  sees the height or a simulation writes it): the bounce check and frequency added, a fourth
+  column read.
 * ``closed_form_command``: ``swingspring precession --engine closed-form`` (a fresh
   interpreter, wall time, best of N) against ``python -c "import numpy"`` (target 0.3 s).
 * ``sweep``: the CPU time of ``swingspring sweep --workers 1`` (one process, so every cost
@@ -116,7 +120,7 @@ def point_mass_step(quick: bool) -> dict:
 # --------------------------------------------------------------------------- measurement
 
 
-def _tracked_csv(rows: int, folder: Path) -> Path:
+def _tracked_csv(rows: int, folder: Path, z: bool = False) -> Path:
     from swingspring_mj.analysis.make_tracked_sample import (
         clean_run,
         degrade,
@@ -129,11 +133,13 @@ def _tracked_csv(rows: int, folder: Path) -> Path:
     duration = rows / (fps * (1.0 - drop)) + 2.0
     params = lab_spring()
     run = clean_run(params, lab_state(params), duration + 1.0, sample_dt=0.02)
-    data = degrade(run, duration=duration, fps=fps, noise_m=5e-4, drop=drop)
+    data = degrade(run, duration=duration, fps=fps, noise_m=5e-4, drop=drop, keep_z=z)
     return write_csv(folder / "tracked.csv", {k: v[:rows] for k, v in data.items()})
 
 
-def measurement(quick: bool, rows: int | None) -> dict:
+def measurement(quick: bool, rows: int | None, z: bool = False) -> dict:
+    """``read_csv`` and ``measure`` (``read_csv_z`` and ``measure_z`` with ``z``: the table has a
+    z column)."""
     import numpy as np
 
     from swingspring_mj.measure._tabular import read_any
@@ -143,13 +149,16 @@ def measurement(quick: bool, rows: int | None) -> dict:
     rows = rows or (200_000 if quick else 2_000_000)
     repeat = 2 if quick or rows > 500_000 else 3
     with tempfile.TemporaryDirectory() as tmp:
-        path = _tracked_csv(rows, Path(tmp))
+        path = _tracked_csv(rows, Path(tmp), z)
         p, f = _pair(
             lambda: read_any(path, units="mm"),
             lambda: np.loadtxt(path, delimiter=",", skiprows=2),
             repeat,
         )
-        read = _entry(p, f, "np.loadtxt of the same file", rows=rows, target_ratio=2.0)
+        columns = "t,x,y,z" if z else "t,x,y"
+        read = _entry(
+            p, f, "np.loadtxt of the same file", rows=rows, columns=columns, target_ratio=2.0
+        )
         traj = read_any(path, units="mm")
     t = np.asarray(traj.t)
     xy = np.column_stack([traj.x - np.mean(traj.x), traj.y - np.mean(traj.y)])
@@ -178,10 +187,12 @@ def measurement(quick: bool, rows: int | None) -> dict:
         f,
         "one pass of its windowed fits",
         samples=rows,
+        columns=columns,
         us_per_sample=1e6 * p / rows,
         peak_mb_above_data=peak / 2**20,
     )
-    return {"read_csv": read, "measure": meas}
+    sfx = "_z" if z else ""
+    return {f"read_csv{sfx}": read, f"measure{sfx}": meas}
 
 
 #: Runs the command given and prints its CPU time (s) and peak RSS (kB, Linux): the command is
@@ -195,10 +206,11 @@ _LAUNCH = (
 )
 
 
-def measure_command(rows: int) -> dict:
-    """``swingspring measure FILE`` end to end in a fresh interpreter: wall, CPU and peak RSS."""
+def measure_command(rows: int, z: bool = False) -> dict:
+    """``swingspring measure FILE`` end to end in a fresh interpreter: wall, CPU and peak RSS
+    (``z``: of a table with a z column)."""
     with tempfile.TemporaryDirectory() as tmp:
-        path = _tracked_csv(rows, Path(tmp))
+        path = _tracked_csv(rows, Path(tmp), z)
         cmd = [sys.executable, "-m", "swingspring_mj.cli", "measure", str(path), "--units", "mm"]
         w0 = time.perf_counter()
         out = subprocess.run(
@@ -208,6 +220,7 @@ def measure_command(rows: int) -> dict:
     cpu, maxrss = out.stdout.split()
     return {
         "rows": rows,
+        "columns": "t,x,y,z" if z else "t,x,y",
         "wall_s": wall,
         "cpu_s": float(cpu),
         "peak_rss_mb": float(maxrss) / 1024,
@@ -405,18 +418,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="short runs (for run_all.py --quick)")
     ap.add_argument("--json", metavar="FILE", help="write the figures here")
     ap.add_argument("--rows", type=int, default=None, help="rows of the tracked CSV")
-    ap.add_argument("--only", nargs="*", choices=[*PATHS, "measure_command"])
+    extra = ["measure_command", "measurement_z", "measure_command_z"]
+    ap.add_argument("--only", nargs="*", choices=[*PATHS, *extra])
     args = ap.parse_args(argv)
-    names = args.only or [*PATHS, "measure_command"]
+    names = args.only or [*PATHS, *extra]
     figures: dict = {}
     for name in names:
         print(f"measuring {name} ...", file=sys.stderr, flush=True)
         try:
-            if name == "measurement":
-                figures.update(measurement(args.quick, args.rows))
-            elif name == "measure_command":
-                figures["measure_command"] = measure_command(
-                    args.rows or (200_000 if args.quick else 2_000_000)
+            if name in ("measurement", "measurement_z"):
+                figures.update(measurement(args.quick, args.rows, name.endswith("_z")))
+            elif name in ("measure_command", "measure_command_z"):
+                figures[name] = measure_command(
+                    args.rows or (200_000 if args.quick else 2_000_000), name.endswith("_z")
                 )
             elif name == "coil":
                 figures.update(coil_figures(args.quick))

@@ -26,6 +26,8 @@ ROWS = [
     ("point_mass_step", "point-mass RK4 step (`simulate`)", "us"),
     ("read_csv", "`read_any` tracked CSV", "s"),
     ("measure", "`measure` (windowed fits)", "s"),
+    ("read_csv_z", "`read_any` tracked CSV with z", "s"),
+    ("measure_z", "`measure` with z (windowed fits, bounce)", "s"),
     ("closed_form_command", "`precession --engine closed-form` (wall, start-up included)", "s"),
     ("sweep", "sweep `sweeps/tuning.toml --workers 1` (one process: every cost)", "s"),
     ("sweep_pool", "sweep `sweeps/tuning.toml --workers 2` (CPU of the process tree)", "s"),
@@ -47,6 +49,7 @@ def _time(value: float, unit: str) -> str:
 
 
 def _note(key: str, e: dict) -> str:
+    key = key.removesuffix("_z")  # the same figures, of a table with a z column
     if key == "read_csv":
         return f"{e['rows']:,} rows; target within {e['target_ratio']:g}x"
     if key == "measure":
@@ -74,7 +77,7 @@ def _note(key: str, e: dict) -> str:
 def rows(fig: dict) -> list[tuple[str, str, str, str, str]]:
     """``(path, project, floor, ratio, note)`` of every figure, coil ones included."""
     out = []
-    known = {k for k, _, _ in ROWS} | {"machine", "measure_command"}
+    known = {k for k, _, _ in ROWS} | {"machine", "measure_command", "measure_command_z"}
     entries = [(k, name, unit) for k, name, unit in ROWS if k in fig]
     entries += [(k, k, "s") for k in fig if k not in known]
     for key, name, unit in entries:
@@ -91,11 +94,13 @@ def rows(fig: dict) -> list[tuple[str, str, str, str, str]]:
                 _note(key, e),
             )
         )
-    cmd = fig.get("measure_command")
-    if cmd and "wall_s" in cmd:
+    for key, with_z in (("measure_command", ""), ("measure_command_z", " with z")):
+        cmd = fig.get(key)
+        if not (cmd and "wall_s" in cmd):
+            continue
         out.append(
             (
-                "`swingspring measure` of a tracked CSV (end to end)",
+                f"`swingspring measure` of a tracked CSV{with_z} (end to end)",
                 f"{cmd['cpu_s']:.2f} s CPU, {cmd['wall_s']:.2f} s wall",
                 f"target {cmd['target_s']:g} s",
                 "-",
