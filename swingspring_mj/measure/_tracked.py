@@ -124,8 +124,10 @@ Sign: positive steps turn the swing plane from +x towards +y (as in the conic me
 
 Cost: one FFT (of 2^21 points for 2M samples), about 1000 small least-squares fits for 20,000
 samples (see ``benchmarks/bench_tracked.py``); 2M samples: two passes of the window fits take
-half the CPU, reading the table the rest (``docs/performance.md``). No scipy is imported for
-the windowed method (:mod:`swingspring_mj.measure._peaks`).
+half the CPU, reading the table the rest (``docs/performance.md``); a z column adds the bounce
+check (one FFT, of a 5-smooth length) and the bounce's window fits, solved together (2M
+samples: 0.6 s). No scipy is imported for the windowed method
+(:mod:`swingspring_mj.measure._peaks`).
 
 Layout: this module runs the steps above (each stage a function: ``_find_swing``,
 ``_find_cycles``, ``_windowed_result``) and chooses the method; the estimators themselves live
