@@ -1062,9 +1062,10 @@ def _bounce_coefficients(
 
     The normal equations of every window, a block of windows at a time, each padded to the
     longest window with zero rows (one matrix product gives ``F^T F`` and ``F^T z``), solved
-    together: the same fits as ``lstsq`` on each window's samples to a few units of the last
-    digit (the design matrix is well conditioned: four bounce periods per window), at a tenth
-    of the time. A window with a near-singular normal matrix is fitted by ``lstsq``.
+    together: the same coefficients as ``lstsq`` on each window's samples to about 1e-14 of
+    the window's largest (the design matrix is well conditioned: four bounce periods per
+    window), at a third of the time (2M samples: 0.44 s against 1.5 s). A window whose normal
+    matrix is ill-conditioned (:data:`_BOUNCE_MAX_COND`) is fitted by ``lstsq``.
     """
     k, n = centres.size, t.size
     L = int(np.max(hi - lo))
