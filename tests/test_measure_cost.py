@@ -5,7 +5,11 @@
 * the coarse spectrum (:class:`~swingspring_mj.measure._tracked_fits._GridSpectrum`: an FFT 4x
   shorter and the bins around its peaks summed directly) finds the bin, and the frequency to
   rounding, of the zero-padded FFT it replaces, whenever the band holds a peak;
-* measuring tracked data imports no scipy.
+* measuring tracked data imports no scipy;
+* with a z column: the bounce's window fits, solved together, are ``lstsq``'s one at a time
+  (a near-singular window still by ``lstsq``); the bounce check keeps the full-length FFT's
+  share of the band up to 2^18 grid samples and zero-pads beyond; 2M samples of z cost under
+  150 MB more.
 """
 
 from __future__ import annotations
