@@ -161,7 +161,7 @@ from swingspring_mj.measure._tracked_fits import (
     _lag1_mean_error,
     _mean_and_error,
     _refine_frequency,
-    _refine_max,
+    _refine_maxima,
     _unwrap_robust,
     no_bounce_reason,
     swing_frequency_hz,
@@ -692,11 +692,10 @@ def _find_maxima(
             f"is about {cycle0:.4g} s; record at least {2.5 * cycle0:.0f} s (2.5 cycles)"
         )
     refine_half = max(sw.period, REFINE_FRACTION * cycle0)
-    env_sigma = None if sw.fits.env_sigma is None else sw.fits.env_sigma[sw.good]
-    window_s = sw.window_periods * sw.period
-    refined = [_refine_max(env_t, env, int(i), refine_half, env_sigma, window_s) for i in peaks]
-    tmax = np.array([r[0] for r in refined])
-    tmax_err = np.array([r[1] for r in refined])
+    half_window = 0.5 * sw.window_periods * sw.period
+    tmax, tmax_err = _refine_maxima(
+        rec.t, sw.xy, env_t[peaks], refine_half, sw.omega, half_window, sw.even, rec.dt_med
+    )
     return peaks, tmax, tmax_err, cycle0, prominence
 
 

@@ -583,44 +583,143 @@ def _refine_frequency(fits: _Fits, unwrapped: NDArray, omega: float) -> float:
 # --------------------------------------------------------------------------- maxima
 
 
+#: Envelope windows per swing period on the fine grid around each maximum
+#: (:func:`_refine_maxima`). The windowed envelope keeps a ripple at 2 and 4 times the swing
+#: frequency (about 95 and 5 % of its power; 0.3 % of the modulation's range): on the
+#: half-period grid of the short windows it aliases to a slow offset, different at every maximum,
+#: that moved single maxima by 5-10 ms and noise-free periods by up to 2.5 ms (issue 20).
+PEAK_GRID_PER_PERIOD = 8
+#: Windows of the fine grid averaged into each envelope value: half a swing period, so the
+#: ripple at 2, 4 and 6 times the swing frequency cancels.
+PEAK_RIPPLE_AVERAGE = PEAK_GRID_PER_PERIOD // 2
+#: Vertex iterations of :func:`_refine_max` (each moves the window onto the last vertex).
+_VERTEX_PASSES = 20
+
+
 def _refine_max(
     tc: NDArray,
     s: NDArray,
-    i: int,
+    centre: float,
     half: float,
     s_sigma: NDArray | None = None,
     window_s: float | None = None,
+    smooth: int = 1,
 ) -> tuple[float, float]:
-    """Vertex time of a least-squares parabola of ``s`` within ``+-half`` of ``tc[i]``, and
-    its standard error (NaN if the fit has no spare degrees of freedom).
+    """Vertex time (s) of a least-squares parabola of ``s`` (m) over a window of ``+-half``
+    (s) centred on that vertex, and its standard error (NaN when no parabola with a maximum
+    inside the window fits).
+
+    ``tc`` (n,): the times of ``s``, evenly spaced (s). ``s`` is first averaged over
+    ``smooth`` neighbouring values (times: the mean of theirs). The window starts centred on
+    ``centre`` and moves onto each vertex until the vertex is its centre; its edges are soft
+    (a value's weight ramps from 1 to 0 over one interval across them, so the vertex moves
+    continuously with the window). A window centred on a sample instead puts the vertex off
+    centre by up to half an interval, differently at every maximum, and the parabola's misfit
+    to a peak that is no parabola then moves the vertex (1-2 ms per maximum here).
 
     With ``s_sigma`` (the noise's standard error of each ``s``, m) and ``window_s`` (the length
-    of the windows ``s`` comes from, s) the error is the noise's, propagated through the fit
-    with the correlation of overlapping windows (``1 - |dt| / window_s``: the share of samples
-    two windows have in common): the parabola's own residuals are mostly its misfit to the
-    peak, the same in every cycle, and stated the period 2-4x too uncertain, while the
-    overlap makes the noise of neighbouring points alike. Without them, the fit's covariance.
+    of the windows ``s`` comes from, s) the error is the noise's, propagated through the
+    average and the fit with the correlation of overlapping windows (``1 - |dt| / window_s``:
+    the share of samples two windows have in common): the parabola's own residuals are mostly
+    its misfit to the peak, the same in every cycle, and stated the period 2-4x too uncertain.
+    Without them, the fit's covariance.
     """
-    sel = (np.abs(tc - tc[i]) <= half) & np.isfinite(s)
-    if sel.sum() < 5:
-        return float(tc[i]), math.nan
-    tt = tc[sel] - tc[i]
-    coef, cov = np.polyfit(tt, s[sel], 2, cov=True)
-    c2, c1, _ = coef
-    if c2 >= 0.0:
-        return float(tc[i]), math.nan
-    tv = -c1 / (2.0 * c2)
-    if abs(tv) > half:
-        return float(tc[i]), math.nan
+    tc = np.asarray(tc, dtype=float)
+    s = np.asarray(s, dtype=float)
+    k = max(int(smooth), 1)
+    avg = np.zeros((tc.size - k + 1, tc.size))  # the running mean as a matrix: errors through it
+    for j in range(k):
+        avg[np.arange(avg.shape[0]), np.arange(avg.shape[0]) + j] = 1.0 / k
+    tm = avg @ tc
+    with np.errstate(invalid="ignore"):
+        sm = avg @ np.where(np.isfinite(s), s, np.nan)
+    dt = float(np.median(np.diff(tm))) if tm.size > 1 else math.inf
+    fail = (float(centre), math.nan)
+    vertex = float(centre)
+    for _ in range(_VERTEX_PASSES):
+        sel = (np.abs(tm - vertex) <= half + dt) & np.isfinite(sm)
+        if sel.sum() < 5:
+            return fail
+        tt = tm[sel] - vertex
+        root_w = np.sqrt(np.clip((half - np.abs(tt)) / dt + 0.5, 0.0, 1.0))
+        X = np.vander(tt, 3)  # columns tt^2, tt, 1
+        A = np.linalg.pinv(X * root_w[:, None]) * root_w[None, :]  # coef = A s
+        c2, c1, c0 = A @ sm[sel]
+        if c2 >= 0.0:
+            return fail
+        tv = -c1 / (2.0 * c2)
+        if abs(tv) > half:
+            return fail
+        vertex += tv
+        if abs(tv) <= 1e-6 * dt:
+            break
     g = np.array([c1 / (2.0 * c2 * c2), -1.0 / (2.0 * c2), 0.0])
-    if s_sigma is not None and window_s is not None and np.all(np.isfinite(s_sigma[sel])):
-        X = np.vander(tt, 3)  # columns tt^2, tt, 1: polyfit's order
-        A = np.linalg.pinv(X)  # coef = A s
-        corr = np.clip(1.0 - np.abs(tt[:, None] - tt[None, :]) / window_s, 0.0, None)
-        sig = s_sigma[sel]
-        cov = A @ (corr * np.outer(sig, sig)) @ A.T
+    rows = avg[sel]
+    used = np.any(rows != 0.0, axis=0)
+    if s_sigma is not None and window_s is not None and np.all(np.isfinite(s_sigma[used])):
+        G = A @ rows[:, used]  # coef = G s over the values used
+        ti = tc[used]
+        corr = np.clip(1.0 - np.abs(ti[:, None] - ti[None, :]) / window_s, 0.0, None)
+        sig = s_sigma[used]
+        cov = G @ (corr * np.outer(sig, sig)) @ G.T
+    else:
+        resid = (sm[sel] - X @ np.array([c2, c1, c0])) * root_w
+        cov = A @ A.T * float(resid @ resid) / max(int(sel.sum()) - 3, 1)
     var = float(g @ cov @ g)
-    return float(tc[i] + tv), math.sqrt(max(var, 0.0))
+    return vertex, math.sqrt(max(var, 0.0))
+
+
+def _refine_maxima(
+    t: NDArray,
+    xy: NDArray,
+    peaks_t: NDArray,
+    half: float,
+    omega: float,
+    window_half: float,
+    even: bool = False,
+    dt_med: float | None = None,
+) -> tuple[NDArray, NDArray]:
+    """The refined times of the envelope's maxima and their standard errors, s (NaN error
+    where the parabola fails; the time is then the one given).
+
+    Around each maximum of the short windows' envelope (``peaks_t``, s) the windows of
+    :func:`_fit_windows` (half-length ``window_half``, s, at ``omega``, rad/s, with the
+    ``even`` terms if set) are fitted again on a grid of :data:`PEAK_GRID_PER_PERIOD` per
+    swing period spanning ``+-(half + a period)``; their envelope, averaged over half a period
+    (:data:`PEAK_RIPPLE_AVERAGE` windows: the ripple cancels), gives the vertex of a parabola
+    over ``+-half`` (s) centred on itself (:func:`_refine_max`). A vertex that leaves the grid
+    (more than a period from where it started) gets a new grid around it, twice at most.
+    """
+    period = 2.0 * math.pi / omega
+    step = period / PEAK_GRID_PER_PERIOD
+    n_side = math.ceil((half + period + 0.5 * period) / step)
+    offsets = step * np.arange(-n_side, n_side + 1)
+    tmax = np.asarray(peaks_t, dtype=float).copy()
+    err = np.full(tmax.size, math.nan)
+    todo = np.arange(tmax.size)
+    for _ in range(3):
+        if todo.size == 0:
+            break
+        grid = (tmax[todo, None] + offsets[None, :]).ravel()
+        fits = _fit_windows(t, xy, grid, window_half, omega, period, even, dt_med)
+        env = fits.env.reshape(todo.size, -1)
+        env_sigma = fits.env_sigma.reshape(todo.size, -1)
+        again = []
+        for row, j in enumerate(todo):
+            tv, te = _refine_max(
+                tmax[j] + offsets,
+                env[row],
+                tmax[j],
+                half,
+                env_sigma[row],
+                2.0 * window_half,
+                PEAK_RIPPLE_AVERAGE,
+            )
+            if math.isfinite(te) and abs(tv - tmax[j]) > period:
+                again.append(j)
+            tmax[j], err[j] = tv, te
+        todo = np.array(again, dtype=int)
+    return tmax, err
 
 
 def _expected_step_variance(step_err: NDArray, s_first: float, s_last: float) -> float:
