@@ -631,8 +631,7 @@ def _refine_max(
     for j in range(k):
         avg[np.arange(avg.shape[0]), np.arange(avg.shape[0]) + j] = 1.0 / k
     tm = avg @ tc
-    with np.errstate(invalid="ignore"):
-        sm = avg @ np.where(np.isfinite(s), s, np.nan)
+    sm = np.convolve(s, np.full(k, 1.0 / k), mode="valid")  # local: a NaN spoils k values only
     dt = float(np.median(np.diff(tm))) if tm.size > 1 else math.inf
     fail = (float(centre), math.nan)
     vertex = float(centre)
