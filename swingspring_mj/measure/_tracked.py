@@ -693,8 +693,9 @@ def _find_maxima(
         )
     refine_half = max(sw.period, REFINE_FRACTION * cycle0)
     half_window = 0.5 * sw.window_periods * sw.period
+    where = np.flatnonzero(sw.good)[peaks]  # the maxima's windows among all of them
     tmax, tmax_err = _refine_maxima(
-        rec.t, sw.xy, env_t[peaks], refine_half, sw.omega, half_window, sw.even, rec.dt_med
+        rec.t, sw.xy, sw.fits, where, refine_half, sw.omega, half_window, sw.even, rec.dt_med
     )
     return peaks, tmax, tmax_err, cycle0, prominence
 

@@ -627,22 +627,22 @@ def _refine_max(
     tc = np.asarray(tc, dtype=float)
     s = np.asarray(s, dtype=float)
     k = max(int(smooth), 1)
-    avg = np.zeros((tc.size - k + 1, tc.size))  # the running mean as a matrix: errors through it
-    for j in range(k):
-        avg[np.arange(avg.shape[0]), np.arange(avg.shape[0]) + j] = 1.0 / k
-    tm = avg @ tc
-    sm = np.convolve(s, np.full(k, 1.0 / k), mode="valid")  # local: a NaN spoils k values only
-    dt = float(np.median(np.diff(tm))) if tm.size > 1 else math.inf
+    kernel = np.full(k, 1.0 / k)
+    tm = np.convolve(tc, kernel, mode="valid")
+    sm = np.convolve(s, kernel, mode="valid")  # local: a NaN spoils k values only
+    finite = np.isfinite(sm)
+    dt = float(tm[-1] - tm[0]) / (tm.size - 1) if tm.size > 1 else math.inf
     fail = (float(centre), math.nan)
     vertex = float(centre)
     for _ in range(_VERTEX_PASSES):
-        sel = (np.abs(tm - vertex) <= half + dt) & np.isfinite(sm)
-        if sel.sum() < 5:
+        sel = np.flatnonzero((np.abs(tm - vertex) <= half + dt) & finite)
+        if sel.size < 5:
             return fail
         tt = tm[sel] - vertex
-        root_w = np.sqrt(np.clip((half - np.abs(tt)) / dt + 0.5, 0.0, 1.0))
-        X = np.vander(tt, 3)  # columns tt^2, tt, 1
-        A = np.linalg.pinv(X * root_w[:, None]) * root_w[None, :]  # coef = A s
+        w = np.clip((half - np.abs(tt)) / dt + 0.5, 0.0, 1.0)
+        X = np.stack([tt * tt, tt, np.ones_like(tt)], axis=1)
+        Xw = X * w[:, None]
+        A = np.linalg.solve(X.T @ Xw, Xw.T)  # weighted least squares: coef = A s
         c2, c1, c0 = A @ sm[sel]
         if c2 >= 0.0:
             return fail
@@ -653,17 +653,21 @@ def _refine_max(
         if abs(tv) <= 1e-6 * dt:
             break
     g = np.array([c1 / (2.0 * c2 * c2), -1.0 / (2.0 * c2), 0.0])
-    rows = avg[sel]
-    used = np.any(rows != 0.0, axis=0)
-    if s_sigma is not None and window_s is not None and np.all(np.isfinite(s_sigma[used])):
-        G = A @ rows[:, used]  # coef = G s over the values used
-        ti = tc[used]
-        corr = np.clip(1.0 - np.abs(ti[:, None] - ti[None, :]) / window_s, 0.0, None)
-        sig = s_sigma[used]
-        cov = G @ (corr * np.outer(sig, sig)) @ G.T
-    else:
-        resid = (sm[sel] - X @ np.array([c2, c1, c0])) * root_w
-        cov = A @ A.T * float(resid @ resid) / max(int(sel.sum()) - 3, 1)
+    if s_sigma is not None and window_s is not None:
+        # coef = G s on the values before the average: each row of A spread over its k values
+        Aq = np.zeros((3, sm.size))
+        Aq[:, sel] = A
+        G = np.stack([np.convolve(row, kernel, mode="full") for row in Aq])
+        used = np.flatnonzero(np.any(G != 0.0, axis=0))
+        sig = np.asarray(s_sigma, dtype=float)[used]
+        if np.all(np.isfinite(sig)):
+            ti = tc[used]
+            corr = np.clip(1.0 - np.abs(ti[:, None] - ti[None, :]) / window_s, 0.0, None)
+            Gu = G[:, used]
+            var = float(g @ (Gu @ (corr * np.outer(sig, sig)) @ Gu.T) @ g)
+            return vertex, math.sqrt(max(var, 0.0))
+    resid = sm[sel] - X @ np.array([c2, c1, c0])
+    cov = A @ A.T * float(w @ resid**2) / max(sel.size - 3, 1)
     var = float(g @ cov @ g)
     return vertex, math.sqrt(max(var, 0.0))
 
@@ -671,7 +675,8 @@ def _refine_max(
 def _refine_maxima(
     t: NDArray,
     xy: NDArray,
-    peaks_t: NDArray,
+    fits: _Fits,
+    peaks: NDArray,
     half: float,
     omega: float,
     window_half: float,
@@ -679,45 +684,59 @@ def _refine_maxima(
     dt_med: float | None = None,
 ) -> tuple[NDArray, NDArray]:
     """The refined times of the envelope's maxima and their standard errors, s (NaN error
-    where the parabola fails; the time is then the one given).
+    where the parabola fails; the time is then the short window's).
 
-    Around each maximum of the short windows' envelope (``peaks_t``, s) the windows of
-    :func:`_fit_windows` (half-length ``window_half``, s, at ``omega``, rad/s, with the
-    ``even`` terms if set) are fitted again on a grid of :data:`PEAK_GRID_PER_PERIOD` per
-    swing period spanning ``+-(half + a period)``; their envelope, averaged over half a period
-    (:data:`PEAK_RIPPLE_AVERAGE` windows: the ripple cancels), gives the vertex of a parabola
-    over ``+-half`` (s) centred on itself (:func:`_refine_max`). A vertex that leaves the grid
-    (more than a period from where it started) gets a new grid around it, twice at most.
+    ``fits``: the short windows (every half period, half-length ``window_half``, s, at
+    ``omega``, rad/s, with the ``even`` terms if set); ``peaks``: the indices of the windows at
+    the envelope's maxima. Around each, windows are fitted in between the short ones, on a grid
+    of :data:`PEAK_GRID_PER_PERIOD` per swing period (every ``PEAK_GRID_PER_PERIOD / 2``-th is
+    a short window, reused) over ``+-half`` plus what the average and the search need; their
+    envelope, averaged over half a period (:data:`PEAK_RIPPLE_AVERAGE` windows: the ripple
+    cancels), gives the vertex of a parabola over ``+-half`` (s) centred on itself
+    (:func:`_refine_max`). A vertex that leaves the grid's reach (more than a quarter period
+    from where it started) gets a new grid around the short window nearest it, twice at most.
     """
     period = 2.0 * math.pi / omega
+    per_hop = PEAK_GRID_PER_PERIOD // 2  # fine steps per short-window hop (half a period)
     step = period / PEAK_GRID_PER_PERIOD
-    n_side = math.ceil((half + period + 0.5 * period) / step)
-    offsets = step * np.arange(-n_side, n_side + 1)
-    tmax = np.asarray(peaks_t, dtype=float).copy()
+    reach = 0.25 * period  # how far the vertex may move from the grid's centre
+    # the soft window's edge interval, the average's half span and the reach, beyond +-half
+    extra = step + 0.5 * (PEAK_RIPPLE_AVERAGE - 1) * step + reach
+    n_side = math.ceil((half + extra) / step)
+    m = np.arange(-n_side, n_side + 1)
+    own = m % per_hop == 0  # the grid points that are short windows
+    tmax = fits.tc[peaks].astype(float)
     err = np.full(tmax.size, math.nan)
+    centre_idx = np.asarray(peaks, dtype=np.intp).copy()
     todo = np.arange(tmax.size)
     for _ in range(3):
         if todo.size == 0:
             break
-        grid = (tmax[todo, None] + offsets[None, :]).ravel()
-        fits = _fit_windows(t, xy, grid, window_half, omega, period, even, dt_med)
-        env = fits.env.reshape(todo.size, -1)
-        env_sigma = fits.env_sigma.reshape(todo.size, -1)
+        # the short windows' own values where they exist; the points in between are fitted
+        idx = centre_idx[todo, None] + m[None, own] // per_hop
+        inside = (idx >= 0) & (idx < fits.tc.size)
+        grid = fits.tc[centre_idx[todo], None] + step * m[None, :]
+        env = np.full(grid.shape, np.nan)
+        sig = np.full(grid.shape, np.nan)
+        env[:, own] = np.where(inside, fits.env[np.clip(idx, 0, fits.tc.size - 1)], np.nan)
+        sig[:, own] = np.where(inside, fits.env_sigma[np.clip(idx, 0, fits.tc.size - 1)], np.nan)
+        new = np.broadcast_to(~own[None, :], grid.shape).copy()
+        new[:, own] = ~inside
+        part = _fit_windows(t, xy, grid[new], window_half, omega, period, even, dt_med)
+        env[new], sig[new] = part.env, part.env_sigma
         again = []
         for row, j in enumerate(todo):
+            start = float(grid[row, n_side])
             tv, te = _refine_max(
-                tmax[j] + offsets,
-                env[row],
-                tmax[j],
-                half,
-                env_sigma[row],
-                2.0 * window_half,
-                PEAK_RIPPLE_AVERAGE,
+                grid[row], env[row], start, half, sig[row], 2.0 * window_half, PEAK_RIPPLE_AVERAGE
             )
-            if math.isfinite(te) and abs(tv - tmax[j]) > period:
-                again.append(j)
             tmax[j], err[j] = tv, te
-        todo = np.array(again, dtype=int)
+            if math.isfinite(te) and abs(tv - start) > reach:
+                nearest = int(np.argmin(np.abs(fits.tc - tv)))
+                if nearest != centre_idx[j]:
+                    centre_idx[j] = nearest
+                    again.append(j)
+        todo = np.array(again, dtype=np.intp)
     return tmax, err
 
 
