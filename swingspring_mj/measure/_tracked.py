@@ -54,10 +54,14 @@ Algorithm (``method="windowed"``)
    true turn since the last reliable window stays below 90 degrees.
 5. **Modulation cycles**: the maxima of the windowed envelope ``S`` with a prominence of at
    least ``min_prominence`` of its range and at least 5 swing periods apart, each refined by a
-   least-squares parabola over ``+-10 %`` of a cycle (at least one period); the time's standard
+   least-squares parabola over ``+-10 %`` of a cycle (at least one period) centred on its own
+   vertex (soft edges), through the envelope of windows fitted around the maximum eight per
+   period and averaged over half a period: ``S`` keeps a ripple at 2 and 4 times the swing
+   frequency, which on the half-period grid aliases to an offset different at every maximum
+   (5-10 ms; noise-free periods 0.6-2.5 ms off, issue 20). The time's standard
    error is the envelope noise (each window's ``S`` error from its fit) propagated through the
-   parabola, with the correlation of overlapping windows (the share of samples they have in
-   common), not the parabola's own residuals (its misfit to the peak).
+   average and the parabola, with the correlation of overlapping windows (the share of samples
+   they have in common), not the parabola's own residuals (its misfit to the peak).
 6. **Plateaus**: around each maximum, one least-squares fit of the model of step 3 over a
    window of ``2 plateau_fraction`` cycles rounded to a whole number of periods (at least two,
    and 31 samples; otherwise the same window as

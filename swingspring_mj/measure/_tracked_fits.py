@@ -615,7 +615,7 @@ def _refine_max(
     (a value's weight ramps from 1 to 0 over one interval across them, so the vertex moves
     continuously with the window). A window centred on a sample instead puts the vertex off
     centre by up to half an interval, differently at every maximum, and the parabola's misfit
-    to a peak that is no parabola then moves the vertex (1-2 ms per maximum here).
+    to a peak that is no parabola then moves the vertex with the sampling phase.
 
     With ``s_sigma`` (the noise's standard error of each ``s``, m) and ``window_s`` (the length
     of the windows ``s`` comes from, s) the error is the noise's, propagated through the
