@@ -102,11 +102,11 @@ def test_target_10_minutes_30fps(run600, clean600):
     d = degrade(run600, duration=600.0, fps=30, noise_m=5e-4, drop=0.03, seed=1)
     r = _measure(d)
     err = r.precession_per_cycle_deg - clean600.precession_per_cycle_deg
-    # target: within 0.1 deg (measured: ~0.005 deg; stated stderr ~0.006 deg)
+    # target: within 0.1 deg (measured: +0.0014 deg; stated stderr 0.0043 deg)
     assert abs(err) < 0.1
     # and within its own stated uncertainty (3 sigma: a fixed seed, not a cherry-picked one)
     assert abs(err) < 3.0 * r.precession_per_cycle_stderr_deg
-    # target: the modulation period within 0.5 % (measured: ~0.01 %)
+    # target: the modulation period within 0.5 % (measured: +0.003 %)
     assert abs(r.modulation_period_s / clean600.modulation_period_s - 1.0) < 0.005
     assert r.n_cycles == clean600.n_cycles
     # the origin was moved to (83.2, -41.7) mm: the centre is found to well under the noise
@@ -121,7 +121,7 @@ def test_target_3_minutes_15fps(run600, clean180):
     d = degrade(run600, duration=180.0, fps=15, noise_m=1e-3, drop=0.10, seed=2)
     r = _measure(d)
     err = r.precession_per_cycle_deg - clean180.precession_per_cycle_deg
-    assert abs(err) < 0.5  # target (measured ~0.03 deg, stated ~0.045 deg)
+    assert abs(err) < 0.5  # target (measured -0.018 deg, stated 0.042 deg)
     assert abs(err) < 2.0 * r.precession_per_cycle_stderr_deg  # within the stated uncertainty
     assert abs(r.modulation_period_s / clean180.modulation_period_s - 1.0) < 0.005
     assert r.n_cycles == clean180.n_cycles >= 7
@@ -145,7 +145,7 @@ def test_stated_uncertainty_is_calibrated(run600, clean180):
     """Over 12 seeds the stated stderr is neither too small nor wildly pessimistic.
 
     Measured (20 seeds, 100-119, `python -m swingspring_mj.analysis.study_tracked_accuracy`):
-    RMS of error/stderr 0.94, stated/actual scatter 1.10 (docs/measuring_a_real_spring.md).
+    RMS of error/stderr 0.94, stated/actual scatter 1.08 (docs/measuring_a_real_spring.md).
     """
     est, se, z = _calibration(
         run600, clean180, duration=180.0, fps=15, noise=1e-3, drop=0.1, seeds=range(100, 112)
@@ -162,7 +162,7 @@ def test_stated_uncertainty_is_calibrated_10_minutes(run600, clean600):
     """The same at the 10-minute target (stderr ~0.006 deg: a bias of 0.01 deg would show).
 
     Measured (20 seeds, 100-119, `python -m swingspring_mj.analysis.study_tracked_accuracy`):
-    RMS z 1.17, max |z| 2.2, stated/actual 0.78, mean bias -5e-4 deg.
+    RMS z 1.24, max |z| 2.2, stated/actual 0.77, mean bias -5e-4 deg.
     """
     est, se, z = _calibration(
         run600, clean600, duration=600.0, fps=30, noise=5e-4, drop=0.03, seeds=range(100, 110)
@@ -734,11 +734,12 @@ def test_no_traceback_from_the_console(tmp_path):
 def test_stated_uncertainty_is_calibrated_across_springs(length, tuning):
     """RMS(error / stated stderr) of the step and of the period within 0.7-1.3 on each of three
     lab springs, pooled over 15 fps / 1 mm / 10 % dropped, 30 fps / 0.3 mm / none and 60 fps /
-    2 mm / 5 % (8 seeds each). The study (``analysis/study_tracked_calibration.py``, 20 other
-    seeds) gives 0.91 / 0.91, 0.97 / 1.14 and 1.06 / 0.98 (step / period); before the plateau
-    and maximum errors were the noise's (not the fits' misfit, with the overlap of the windows)
-    and a chance excess of the steps' scatter was no longer added, 0.66 / 0.36, 0.87 / 0.62 and
-    0.73 / 0.70."""
+    2 mm / 5 % (8 seeds each). The study (``analysis/study_tracked_calibration.py --seeds 200
+    --first-seed 2000``) gives 0.98 / 0.92, 1.00 / 0.99 and 0.97 / 0.95 (step / period, each
+    +-0.03; every cell 0.89-1.05, every mean z within 1.7 of its error of 0); before the
+    plateau and maximum errors were the noise's (not the fits' misfit, with the overlap of the
+    windows) and a chance excess of the steps' scatter was no longer added, 0.66 / 0.36, 0.87 /
+    0.62 and 0.73 / 0.70."""
     from swingspring_mj.analysis.study_tracked_calibration import rms, z_scores
 
     res = z_scores(length, tuning, seeds=range(8))

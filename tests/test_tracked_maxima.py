@@ -54,9 +54,10 @@ def test_vertex_does_not_move_with_the_sampling_phase():
 
 
 def test_ripple_averaged_over_half_a_period_cancels():
-    """A ripple at twice the swing frequency (0.3 % of the range, the envelope's own) moves
-    the vertex by up to 0.7 ms on a grid of eight per period unless the values are averaged
-    over half a swing period (then within 0.09 ms, the soft edges on this coarser grid)."""
+    """A ripple at twice the swing frequency (0.3 % of the range; the envelope's reaches
+    0.25 %) moves the vertex by up to 0.7 ms on a grid of eight per period unless the values
+    are averaged over half a swing period (then within 0.09 ms: the soft edges on this coarser
+    grid)."""
     step = 1.25 / 8
     plain, averaged = [], []
     for offset in (0.0, 0.03, 0.07, 0.11):

@@ -585,9 +585,9 @@ def _refine_frequency(fits: _Fits, unwrapped: NDArray, omega: float) -> float:
 
 #: Envelope windows per swing period on the fine grid around each maximum
 #: (:func:`_refine_maxima`). The windowed envelope keeps a ripple at 2 and 4 times the swing
-#: frequency (about 95 and 5 % of its power; 0.3 % of the modulation's range): on the
+#: frequency (92-96 and 4-8 % of its power, up to 0.25 % of the modulation's range): on the
 #: half-period grid of the short windows it aliases to a slow offset, different at every maximum,
-#: that moved single maxima by 5-10 ms and noise-free periods by up to 2.5 ms (issue 20).
+#: that moved single maxima by 5-16 ms and noise-free periods by up to 2.5 ms (issue 20).
 PEAK_GRID_PER_PERIOD = 8
 #: Windows of the fine grid averaged into each envelope value: half a swing period, so the
 #: ripple at 2, 4 and 6 times the swing frequency cancels.
