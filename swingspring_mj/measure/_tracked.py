@@ -118,11 +118,13 @@ warns that the result cannot be trusted.
 
 Accuracy (``tests/test_tracked.py``, ``docs/measuring_a_real_spring.md``): on a 10-minute 30 fps
 x-y clip with 0.5 mm noise, 3 % dropped frames and an offset origin the mean step is within
-0.001 deg of the clean run's (stated standard error 0.006 deg), the modulation period within
-0.006 %; over 20 noise seeds the error / stated error has an RMS of 0.86-1.06. Across three
-lab springs (0.3, 0.4, 0.6 m; 15-60 fps, 0.3-2 mm, 0-10 % dropped, 20 seeds,
-``analysis/study_tracked_calibration.py``) the RMS is 0.91-1.06 for the step and 0.91-1.14 for
-the period (0.66-0.87 and 0.36-0.70 before the errors were the noise's).
+0.0014 deg of the clean run's (stated standard error 0.0043 deg), the modulation period within
+0.003 %; over 20 noise seeds the error / stated error has an RMS of 0.86-1.25. Across three
+lab springs (0.3, 0.4, 0.6 m; 15-60 fps, 0.3-2 mm, 0-10 % dropped, 200 seeds per cell,
+``analysis/study_tracked_calibration.py``) the RMS is 0.92-1.05 for the step and 0.89-1.03 for
+the period, every cell's mean within 1.7 of its error of 0 (0.66-0.87 and 0.36-0.70 before the
+errors were the noise's; the period's mean -0.64 and +0.66 at 30 fps before the maxima of
+step 5).
 
 Sign: positive steps turn the swing plane from +x towards +y (as in the conic method).
 
