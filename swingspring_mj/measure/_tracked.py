@@ -54,10 +54,14 @@ Algorithm (``method="windowed"``)
    true turn since the last reliable window stays below 90 degrees.
 5. **Modulation cycles**: the maxima of the windowed envelope ``S`` with a prominence of at
    least ``min_prominence`` of its range and at least 5 swing periods apart, each refined by a
-   least-squares parabola over ``+-10 %`` of a cycle (at least one period); the time's standard
+   least-squares parabola over ``+-10 %`` of a cycle (at least one period) centred on its own
+   vertex (soft edges), through the envelope of windows fitted around the maximum eight per
+   period and averaged over half a period: ``S`` keeps a ripple at 2 and 4 times the swing
+   frequency, which on the half-period grid aliases to an offset different at every maximum
+   (5-10 ms; noise-free periods 0.6-2.5 ms off, issue 20). The time's standard
    error is the envelope noise (each window's ``S`` error from its fit) propagated through the
-   parabola, with the correlation of overlapping windows (the share of samples they have in
-   common), not the parabola's own residuals (its misfit to the peak).
+   average and the parabola, with the correlation of overlapping windows (the share of samples
+   they have in common), not the parabola's own residuals (its misfit to the peak).
 6. **Plateaus**: around each maximum, one least-squares fit of the model of step 3 over a
    window of ``2 plateau_fraction`` cycles rounded to a whole number of periods (at least two,
    and 31 samples; otherwise the same window as
@@ -114,11 +118,13 @@ warns that the result cannot be trusted.
 
 Accuracy (``tests/test_tracked.py``, ``docs/measuring_a_real_spring.md``): on a 10-minute 30 fps
 x-y clip with 0.5 mm noise, 3 % dropped frames and an offset origin the mean step is within
-0.001 deg of the clean run's (stated standard error 0.006 deg), the modulation period within
-0.006 %; over 20 noise seeds the error / stated error has an RMS of 0.86-1.06. Across three
-lab springs (0.3, 0.4, 0.6 m; 15-60 fps, 0.3-2 mm, 0-10 % dropped, 20 seeds,
-``analysis/study_tracked_calibration.py``) the RMS is 0.91-1.06 for the step and 0.91-1.14 for
-the period (0.66-0.87 and 0.36-0.70 before the errors were the noise's).
+0.0014 deg of the clean run's (stated standard error 0.0043 deg), the modulation period within
+0.003 %; over 20 noise seeds the error / stated error has an RMS of 0.86-1.25. Across three
+lab springs (0.3, 0.4, 0.6 m; 15-60 fps, 0.3-2 mm, 0-10 % dropped, 200 seeds per cell,
+``analysis/study_tracked_calibration.py``) the RMS is 0.92-1.05 for the step and 0.89-1.03 for
+the period, every cell's mean within 1.7 of its error of 0 (0.66-0.87 and 0.36-0.70 before the
+errors were the noise's; the period's mean -0.64 and +0.66 at 30 fps before the maxima of
+step 5).
 
 Sign: positive steps turn the swing plane from +x towards +y (as in the conic method).
 
@@ -163,7 +169,7 @@ from swingspring_mj.measure._tracked_fits import (
     _lag1_mean_error,
     _mean_and_error,
     _refine_frequency,
-    _refine_max,
+    _refine_maxima,
     _unwrap_robust,
     no_bounce_reason,
     swing_frequency_hz,
@@ -694,11 +700,11 @@ def _find_maxima(
             f"is about {cycle0:.4g} s; record at least {2.5 * cycle0:.0f} s (2.5 cycles)"
         )
     refine_half = max(sw.period, REFINE_FRACTION * cycle0)
-    env_sigma = None if sw.fits.env_sigma is None else sw.fits.env_sigma[sw.good]
-    window_s = sw.window_periods * sw.period
-    refined = [_refine_max(env_t, env, int(i), refine_half, env_sigma, window_s) for i in peaks]
-    tmax = np.array([r[0] for r in refined])
-    tmax_err = np.array([r[1] for r in refined])
+    half_window = 0.5 * sw.window_periods * sw.period
+    where = np.flatnonzero(sw.good)[peaks]  # the maxima's windows among all of them
+    tmax, tmax_err = _refine_maxima(
+        rec.t, sw.xy, sw.fits, where, refine_half, sw.omega, half_window, sw.even, rec.dt_med
+    )
     return peaks, tmax, tmax_err, cycle0, prominence
 
 

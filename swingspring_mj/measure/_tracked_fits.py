@@ -625,44 +625,161 @@ def _refine_frequency(fits: _Fits, unwrapped: NDArray, omega: float) -> float:
 # --------------------------------------------------------------------------- maxima
 
 
+#: Envelope windows per swing period on the fine grid around each maximum
+#: (:func:`_refine_maxima`). The windowed envelope keeps a ripple at 2 and 4 times the swing
+#: frequency (92-96 and 4-8 % of its power, up to 0.25 % of the modulation's range): on the
+#: half-period grid of the short windows it aliases to a slow offset, different at every maximum,
+#: that moved single maxima by 5-16 ms and noise-free periods by up to 2.5 ms (issue 20).
+PEAK_GRID_PER_PERIOD = 8
+#: Windows of the fine grid averaged into each envelope value: half a swing period, so the
+#: ripple at 2, 4 and 6 times the swing frequency cancels.
+PEAK_RIPPLE_AVERAGE = PEAK_GRID_PER_PERIOD // 2
+#: Vertex iterations of :func:`_refine_max` (each moves the window onto the last vertex).
+_VERTEX_PASSES = 20
+
+
 def _refine_max(
     tc: NDArray,
     s: NDArray,
-    i: int,
+    centre: float,
     half: float,
     s_sigma: NDArray | None = None,
     window_s: float | None = None,
+    smooth: int = 1,
 ) -> tuple[float, float]:
-    """Vertex time of a least-squares parabola of ``s`` within ``+-half`` of ``tc[i]``, and
-    its standard error (NaN if the fit has no spare degrees of freedom).
+    """Vertex time (s) of a least-squares parabola of ``s`` (m) over a window of ``+-half``
+    (s) centred on that vertex, and its standard error (NaN when no parabola with a maximum
+    inside the window fits).
+
+    ``tc`` (n,): the times of ``s``, evenly spaced (s). ``s`` is first averaged over
+    ``smooth`` neighbouring values (times: the mean of theirs). The window starts centred on
+    ``centre`` and moves onto each vertex until the vertex is its centre; its edges are soft
+    (a value's weight ramps from 1 to 0 over one interval across them, so the vertex moves
+    continuously with the window). A window centred on a sample instead puts the vertex off
+    centre by up to half an interval, differently at every maximum, and the parabola's misfit
+    to a peak that is no parabola then moves the vertex with the sampling phase.
 
     With ``s_sigma`` (the noise's standard error of each ``s``, m) and ``window_s`` (the length
-    of the windows ``s`` comes from, s) the error is the noise's, propagated through the fit
-    with the correlation of overlapping windows (``1 - |dt| / window_s``: the share of samples
-    two windows have in common): the parabola's own residuals are mostly its misfit to the
-    peak, the same in every cycle, and stated the period 2-4x too uncertain, while the
-    overlap makes the noise of neighbouring points alike. Without them, the fit's covariance.
+    of the windows ``s`` comes from, s) the error is the noise's, propagated through the
+    average and the fit with the correlation of overlapping windows (``1 - |dt| / window_s``:
+    the share of samples two windows have in common): the parabola's own residuals are mostly
+    its misfit to the peak, the same in every cycle, and stated the period 2-4x too uncertain.
+    Without them, the fit's covariance.
     """
-    sel = (np.abs(tc - tc[i]) <= half) & np.isfinite(s)
-    if sel.sum() < 5:
-        return float(tc[i]), math.nan
-    tt = tc[sel] - tc[i]
-    coef, cov = np.polyfit(tt, s[sel], 2, cov=True)
-    c2, c1, _ = coef
-    if c2 >= 0.0:
-        return float(tc[i]), math.nan
-    tv = -c1 / (2.0 * c2)
-    if abs(tv) > half:
-        return float(tc[i]), math.nan
+    tc = np.asarray(tc, dtype=float)
+    s = np.asarray(s, dtype=float)
+    k = max(int(smooth), 1)
+    kernel = np.full(k, 1.0 / k)
+    tm = np.convolve(tc, kernel, mode="valid")
+    sm = np.convolve(s, kernel, mode="valid")  # local: a NaN spoils k values only
+    finite = np.isfinite(sm)
+    dt = float(tm[-1] - tm[0]) / (tm.size - 1) if tm.size > 1 else math.inf
+    fail = (float(centre), math.nan)
+    vertex = float(centre)
+    for _ in range(_VERTEX_PASSES):
+        sel = np.flatnonzero((np.abs(tm - vertex) <= half + dt) & finite)
+        if sel.size < 5:
+            return fail
+        tt = tm[sel] - vertex
+        w = np.clip((half - np.abs(tt)) / dt + 0.5, 0.0, 1.0)
+        X = np.stack([tt * tt, tt, np.ones_like(tt)], axis=1)
+        Xw = X * w[:, None]
+        A = np.linalg.solve(X.T @ Xw, Xw.T)  # weighted least squares: coef = A s
+        c2, c1, c0 = A @ sm[sel]
+        if c2 >= 0.0:
+            return fail
+        tv = -c1 / (2.0 * c2)
+        if abs(tv) > half:
+            return fail
+        vertex += tv
+        if abs(tv) <= 1e-6 * dt:
+            break
     g = np.array([c1 / (2.0 * c2 * c2), -1.0 / (2.0 * c2), 0.0])
-    if s_sigma is not None and window_s is not None and np.all(np.isfinite(s_sigma[sel])):
-        X = np.vander(tt, 3)  # columns tt^2, tt, 1: polyfit's order
-        A = np.linalg.pinv(X)  # coef = A s
-        corr = np.clip(1.0 - np.abs(tt[:, None] - tt[None, :]) / window_s, 0.0, None)
-        sig = s_sigma[sel]
-        cov = A @ (corr * np.outer(sig, sig)) @ A.T
+    if s_sigma is not None and window_s is not None:
+        # coef = G s on the values before the average: each row of A spread over its k values
+        Aq = np.zeros((3, sm.size))
+        Aq[:, sel] = A
+        G = np.stack([np.convolve(row, kernel, mode="full") for row in Aq])
+        used = np.flatnonzero(np.any(G != 0.0, axis=0))
+        sig = np.asarray(s_sigma, dtype=float)[used]
+        if np.all(np.isfinite(sig)):
+            ti = tc[used]
+            corr = np.clip(1.0 - np.abs(ti[:, None] - ti[None, :]) / window_s, 0.0, None)
+            Gu = G[:, used]
+            var = float(g @ (Gu @ (corr * np.outer(sig, sig)) @ Gu.T) @ g)
+            return vertex, math.sqrt(max(var, 0.0))
+    resid = sm[sel] - X @ np.array([c2, c1, c0])
+    cov = A @ A.T * float(w @ resid**2) / max(sel.size - 3, 1)
     var = float(g @ cov @ g)
-    return float(tc[i] + tv), math.sqrt(max(var, 0.0))
+    return vertex, math.sqrt(max(var, 0.0))
+
+
+def _refine_maxima(
+    t: NDArray,
+    xy: NDArray,
+    fits: _Fits,
+    peaks: NDArray,
+    half: float,
+    omega: float,
+    window_half: float,
+    even: bool = False,
+    dt_med: float | None = None,
+) -> tuple[NDArray, NDArray]:
+    """The refined times of the envelope's maxima and their standard errors, s (NaN error
+    where the parabola fails; the time is then the short window's).
+
+    ``fits``: the short windows (every half period, half-length ``window_half``, s, at
+    ``omega``, rad/s, with the ``even`` terms if set); ``peaks``: the indices of the windows at
+    the envelope's maxima. Around each, windows are fitted in between the short ones, on a grid
+    of :data:`PEAK_GRID_PER_PERIOD` per swing period (every ``PEAK_GRID_PER_PERIOD / 2``-th is
+    a short window, reused) over ``+-half`` plus what the average and the search need; their
+    envelope, averaged over half a period (:data:`PEAK_RIPPLE_AVERAGE` windows: the ripple
+    cancels), gives the vertex of a parabola over ``+-half`` (s) centred on itself
+    (:func:`_refine_max`). A vertex that leaves the grid's reach (more than a quarter period
+    from where it started) gets a new grid around the short window nearest it, twice at most.
+    """
+    period = 2.0 * math.pi / omega
+    per_hop = PEAK_GRID_PER_PERIOD // 2  # fine steps per short-window hop (half a period)
+    step = period / PEAK_GRID_PER_PERIOD
+    reach = 0.25 * period  # how far the vertex may move from the grid's centre
+    # the soft window's edge interval, the average's half span and the reach, beyond +-half
+    extra = step + 0.5 * (PEAK_RIPPLE_AVERAGE - 1) * step + reach
+    n_side = math.ceil((half + extra) / step)
+    m = np.arange(-n_side, n_side + 1)
+    own = m % per_hop == 0  # the grid points that are short windows
+    tmax = fits.tc[peaks].astype(float)
+    err = np.full(tmax.size, math.nan)
+    centre_idx = np.asarray(peaks, dtype=np.intp).copy()
+    todo = np.arange(tmax.size)
+    for _ in range(3):
+        if todo.size == 0:
+            break
+        # the short windows' own values where they exist; the points in between are fitted
+        idx = centre_idx[todo, None] + m[None, own] // per_hop
+        inside = (idx >= 0) & (idx < fits.tc.size)
+        grid = fits.tc[centre_idx[todo], None] + step * m[None, :]
+        env = np.full(grid.shape, np.nan)
+        sig = np.full(grid.shape, np.nan)
+        env[:, own] = np.where(inside, fits.env[np.clip(idx, 0, fits.tc.size - 1)], np.nan)
+        sig[:, own] = np.where(inside, fits.env_sigma[np.clip(idx, 0, fits.tc.size - 1)], np.nan)
+        new = np.broadcast_to(~own[None, :], grid.shape).copy()
+        new[:, own] = ~inside
+        part = _fit_windows(t, xy, grid[new], window_half, omega, period, even, dt_med)
+        env[new], sig[new] = part.env, part.env_sigma
+        again = []
+        for row, j in enumerate(todo):
+            start = float(grid[row, n_side])
+            tv, te = _refine_max(
+                grid[row], env[row], start, half, sig[row], 2.0 * window_half, PEAK_RIPPLE_AVERAGE
+            )
+            tmax[j], err[j] = tv, te
+            if math.isfinite(te) and abs(tv - start) > reach:
+                nearest = int(np.argmin(np.abs(fits.tc - tv)))
+                if nearest != centre_idx[j]:
+                    centre_idx[j] = nearest
+                    again.append(j)
+        todo = np.array(again, dtype=np.intp)
+    return tmax, err
 
 
 def _expected_step_variance(step_err: NDArray, s_first: float, s_last: float) -> float:
