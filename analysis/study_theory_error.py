@@ -3,18 +3,31 @@
 Random initial states (seeded) on the paper's spring and on springs detuned by up to 2 %:
 normal-form amplitudes ``sqrt(N) / l`` of 0.012, 0.025, 0.05 and 0.1 (half to four times the
 paper's), random complex envelopes (the second swing component scaled by 0.05-1, so ``|J|/N``
-spans 0-0.5). Each state runs on ``exact`` for 8.2 second-order modulation periods and is
-measured by ``measure_precession``; states whose measured steps scatter by more than a fifth of
-the theory's error (or 1e-4 deg) are left out (the measurement, not the theory, limits them).
-For each state: the true errors of the second and first order (step, deg; period, s), the
-estimates of :func:`swingspring_mj.theory.theory_domain`, and their ratio; and the error of the
-third-order prediction (:mod:`swingspring_mj.theory._normal_form3`, the estimate's reference)
-against the second order's.
+spans 0-0.5). For each state: the true errors of the second and first order (step, deg; period,
+s), the estimates of :func:`swingspring_mj.theory.theory_domain`, and their ratio; and the error
+of the third-order prediction (:mod:`swingspring_mj.theory._normal_form3`, the estimate's
+reference) against the second order's.
 
-Seed 2 (160 states) is the calibration set of ``theory/_domain.py`` (the form of the
-third-order estimate was chosen on it; seeds 3 and 5 were looked at while choosing, seed 7 is
-held out). ``python -m swingspring_mj.analysis.study_theory_error [--seed N] [--states M]``
-(about 1 min for 160 states on one core).
+**The reference and its error bar.** Each state runs on ``exact`` for :data:`CYCLES` (60)
+second-order modulation periods (at most :data:`MAX_DURATION_S`) at half the default step of
+the symplectic integrator (``T_Z / 64``: its own error is below 1e-9 deg and 1e-8 s per cycle on
+the states checked) and is measured by ``measure_precession``: the mean step is the last plateau
+azimuth minus the first over the ``n`` cycles (the period likewise from the plateau times). A
+plateau's azimuth (time) is off the orbit's straight line by a bounded amount that depends on
+where on its orbit the plateau falls; the reference's error bar is the worst case of that,
+``2 max |r| / n`` with ``r`` the residuals of the plateau azimuths (times) from their
+least-squares line. A reference whose bar is not below 1/30 of the second order's error (step or
+period) is run again for four times as many cycles (:data:`REFINE`). A state whose true error is
+not larger than :data:`RESOLVED` (10) times its reference's error bar is **unresolved**: it is
+reported with the bar (its true error is below what the reference resolves), not counted as a
+covered or missed state; among them are the states whose exact steps change by degrees from cycle
+to cycle (near the +-90 deg jump at a separatrix, where no single step exists). Only states whose
+measurement fails (no plateaus) are left out.
+
+Seed 2 (160 states) is the calibration set of ``theory/_domain.py`` (the form of the estimate and
+its constant were chosen on it; seeds 3 and 5 were looked at while choosing in session 6; seeds 7
+and 9 are held out). ``python -m swingspring_mj.analysis.study_theory_error [--seed N]
+[--states M] [--cycles C] [--save FILE.npz]`` (about 2 min for 160 states on one core).
 """
 
 from __future__ import annotations
@@ -26,6 +39,7 @@ import warnings
 import numpy as np
 
 import swingspring_mj as ss
+from swingspring_mj.core._fast import default_step
 from swingspring_mj.theory._normal_form2 import (
     first_order_prediction,
     second_order_prediction,
@@ -33,8 +47,46 @@ from swingspring_mj.theory._normal_form2 import (
 )
 from swingspring_mj.theory._normal_form3 import third_order_prediction
 
-CYCLES = 8.2
+#: Second-order modulation periods per reference run.
+CYCLES = 60.3
+#: A reference whose error bar is not below 1/REFINE of the second order's error (step or
+#: period) is run again for REFINE_FACTOR times as many cycles.
+REFINE = 30.0
+REFINE_FACTOR = 4.0
+#: Longest reference run, s (40 cycles of the longest period the study takes, 2500 s).
+MAX_DURATION_S = 100_000.0
+#: A true error is resolved when it is more than this many times its reference's error bar
+#: (then it is known to 10 %).
+RESOLVED = 10.0
 AMPLITUDES = (0.0124, 0.0248, 0.0496, 0.0992)
+
+#: Columns of :func:`study`'s rows.
+COLUMNS = (
+    "err2_step",
+    "est2_step",
+    "err2_T",
+    "est2_T",
+    "err1_step",
+    "est1_step",
+    "err1_T",
+    "est1_T",
+    "err3_step",
+    "err3_T",
+    "bar_step",
+    "bar_T",
+    "n_cycles",
+    "amp",
+    "tuning",
+    "j_over_n",
+    "step2",
+    "T2",
+    "step1",
+    "T1",
+    "step3",
+    "T3",
+    "ref_step",
+    "ref_T",
+)
 
 
 def random_state(rng: np.random.Generator) -> tuple[ss.InitialState, ss.SpringParams]:
@@ -55,10 +107,32 @@ def random_state(rng: np.random.Generator) -> tuple[ss.InitialState, ss.SpringPa
     return ss.InitialState(pos, vel), params
 
 
-def study(seed: int, states: int) -> np.ndarray:
-    """Rows ``(err2_step, est2_step, err2_T, est2_T, err1_step, est1_step, err1_T, est1_T,
-    err3_step, err3_T)`` (the last two: the third-order prediction's own errors, NaN where it
-    is not available)."""
+def _worst_case_bar(values: np.ndarray) -> float:
+    """``2 max |r| / n``: the largest error of ``(values[-1] - values[0]) / n`` when each value is
+    off a straight line by at most the largest residual ``r`` from the least-squares line."""
+    i = np.arange(values.size, dtype=float)
+    r = values - np.polyval(np.polyfit(i, values, 1), i)
+    return 2.0 * float(np.max(np.abs(r))) / (values.size - 1)
+
+
+def reference(
+    state: ss.InitialState, params: ss.SpringParams, period_s: float, cycles: float = CYCLES
+) -> tuple[float, float, float, float, int]:
+    """The exact engine's step (deg) and period (s) from ``state``, their error bars (deg, s;
+    see the module text) and the number of cycles measured."""
+    duration = min(cycles * period_s, MAX_DURATION_S)
+    traj = ss.simulate(
+        "exact", state, params, duration=duration, dt=0.5 * default_step(params), allow_long=True
+    )
+    m = ss.measure_precession(traj)
+    bar_step = _worst_case_bar(np.degrees(m.plateau_azimuth_rad))
+    bar_t = _worst_case_bar(np.asarray(m.plateau_times_s))
+    return m.precession_per_cycle_deg, m.modulation_period_s, bar_step, bar_t, m.n_cycles
+
+
+def study(seed: int, states: int, cycles: float = CYCLES) -> np.ndarray:
+    """Rows with the :data:`COLUMNS` (``err3_*``, ``step3``, ``T3``: the third-order
+    prediction, NaN where it is not available), one per state."""
     rng = np.random.default_rng(seed)
     rows = []
     while len(rows) < states:
@@ -70,50 +144,93 @@ def study(seed: int, states: int) -> np.ndarray:
                 p1 = first_order_prediction(st, params, domain=False)
                 if not math.isfinite(p2.modulation_period_s) or p2.modulation_period_s > 2500:
                     continue
-                traj = ss.simulate("exact", st, params, duration=CYCLES * p2.modulation_period_s)
-                m = ss.measure_precession(traj)
+                ref = reference(st, params, p2.modulation_period_s, cycles)
+                if (
+                    abs(p2.precession_per_cycle_deg - ref[0]) < REFINE * ref[2]
+                    or abs(p2.modulation_period_s - ref[1]) < REFINE * ref[3]
+                ) and cycles * p2.modulation_period_s < MAX_DURATION_S:
+                    ref = reference(st, params, p2.modulation_period_s, REFINE_FACTOR * cycles)
+                ref_step, ref_t, bar_step, bar_t, n = ref
             except ss.SwingSpringError:
                 continue
         dom = theory_domain(st, params, p2=p2, p1=p1)
         try:
             p3 = third_order_prediction(st, params)
-            err3 = (
-                abs(p3.precession_per_cycle_deg - m.precession_per_cycle_deg),
-                abs(p3.modulation_period_s - m.modulation_period_s),
-            )
+            step3, t3 = p3.precession_per_cycle_deg, p3.modulation_period_s
         except ValueError:
-            err3 = (math.nan, math.nan)
-        e2 = abs(p2.precession_per_cycle_deg - m.precession_per_cycle_deg)
-        if not m.step_std_deg < max(0.2 * e2, 1e-4):
-            continue
+            step3 = t3 = math.nan
+        step2, t2 = p2.precession_per_cycle_deg, p2.modulation_period_s
+        step1, t1 = p1.precession_per_cycle_deg, p1.modulation_period_s
+        n_nf = p2.N
         rows.append(
             (
-                e2,
+                abs(step2 - ref_step),
                 dom.precession_error_deg,
-                abs(p2.modulation_period_s - m.modulation_period_s),
+                abs(t2 - ref_t),
                 dom.modulation_period_error_s,
-                abs(p1.precession_per_cycle_deg - m.precession_per_cycle_deg),
+                abs(step1 - ref_step),
                 dom.first_order_precession_error_deg,
-                abs(p1.modulation_period_s - m.modulation_period_s),
+                abs(t1 - ref_t),
                 dom.first_order_modulation_period_error_s,
-                *err3,
+                abs(step3 - ref_step),
+                abs(t3 - ref_t),
+                bar_step,
+                bar_t,
+                n,
+                math.sqrt(n_nf) / params.l,
+                params.omega_Z / (2.0 * params.omega_R),
+                abs(p2.J) / n_nf,
+                step2,
+                t2,
+                step1,
+                t1,
+                step3,
+                t3,
+                ref_step,
+                ref_t,
             )
         )
     return np.array(rows)
 
 
 def summary(rows: np.ndarray) -> list[str]:
-    """One line per quantity: coverage, share within 10x, median and 90th percentile ratio."""
+    """Per quantity: the states whose true error the reference resolves, their coverage, share
+    within 1-10x, median and 90th percentile ratio; and the unresolved states with the
+    resolution (the largest error bar among them)."""
+    col = {name: k for k, name in enumerate(COLUMNS)}
     out = []
     names = ("second-order step", "second-order period", "first-order step", "first-order period")
     for k, name in enumerate(names):
-        ratio = rows[:, 2 * k + 1] / rows[:, 2 * k]
-        out.append(
-            f"{name:20s} covered {np.mean(ratio >= 1):5.1%}  within 1-10x "
-            f"{np.mean((ratio >= 1) & (ratio <= 10)):5.1%}  median estimate/error "
-            f"{np.median(ratio):6.3g}  90th percentile {np.quantile(ratio, 0.9):6.3g}  "
-            f"smallest {ratio.min():.3g}"
+        err, est = rows[:, 2 * k], rows[:, 2 * k + 1]
+        bar = rows[:, col["bar_step" if k % 2 == 0 else "bar_T"]]
+        resolved = err > RESOLVED * bar
+        ratio = est[resolved] / err[resolved]
+        unit = "deg" if k % 2 == 0 else "s"
+        line = (
+            f"{name:20s} {resolved.sum():3d} resolved: covered {np.mean(ratio >= 1):6.1%}  "
+            f"within 1-10x {np.mean((ratio >= 1) & (ratio <= 10)):6.1%}  median "
+            f"{np.median(ratio):5.3g}  90th percentile {np.quantile(ratio, 0.9):5.3g}  "
+            f"range {ratio.min():.3g}-{ratio.max():.3g}"
         )
+        un = ~resolved
+        if un.any():
+            # a step that changes by degrees from cycle to cycle is not one step (the motion
+            # is near the +-90 deg jump of a separatrix): no reference at all
+            wild = un & (bar > 0.1) if k % 2 == 0 else np.zeros_like(un)
+            tight = un & ~wild
+            line += f"; {un.sum()} below their reference's resolution"
+            if tight.any():
+                line += (
+                    f" (error bars {np.min(bar[tight]):.2g}-{np.max(bar[tight]):.2g} {unit}, "
+                    f"true errors < {np.max(err[tight] + bar[tight]):.2g} {unit}, estimates "
+                    f"{np.min(est[tight]):.2g}-{np.max(est[tight]):.2g} {unit})"
+                )
+            if wild.any():
+                line += (
+                    f", {wild.sum()} of them without a single step (reference error bars "
+                    f"{np.min(bar[wild]):.2g}-{np.max(bar[wild]):.2g} deg)"
+                )
+        out.append(line)
     for k, name in ((0, "step"), (2, "period")):
         gain = rows[:, 8 + k // 2] / rows[:, k]
         out.append(
@@ -121,17 +238,50 @@ def summary(rows: np.ndarray) -> list[str]:
             f"{np.nanmedian(gain):.3g}, 90th percentile {np.nanquantile(gain, 0.9):.3g}, "
             f"smaller on {np.nanmean(gain < 1):5.1%}"
         )
+    out.append(
+        f"reference: {int(rows[:, col['n_cycles']].min())}-{int(rows[:, col['n_cycles']].max())} "
+        f"cycles; error bar median {np.median(rows[:, col['bar_step']]):.2g} deg "
+        f"(largest {rows[:, col['bar_step']].max():.2g}), "
+        f"{np.median(rows[:, col['bar_T']]):.2g} s (largest {rows[:, col['bar_T']].max():.2g})"
+    )
+    return out
+
+
+def cases(rows: np.ndarray) -> list[str]:
+    """One line per resolved second-order estimate outside 1-10x of its true error."""
+    col = {name: k for k, name in enumerate(COLUMNS)}
+    out = []
+    for q, unit in (("step", "deg"), ("T", "s")):
+        err, est = rows[:, col[f"err2_{q}"]], rows[:, col[f"est2_{q}"]]
+        bar = rows[:, col[f"bar_{q}"]]
+        for i in np.flatnonzero((err > RESOLVED * bar) & ((est < err) | (est > 10.0 * err))):
+            p2, p3 = rows[i, col[f"{q}2"]], rows[i, col[f"{q}3"]]
+            out.append(
+                f"state {i:3d} {'step' if q == 'step' else 'period'}: estimate/error "
+                f"{est[i] / err[i]:.3g} (error {err[i]:.3g} +- {bar[i]:.2g} {unit}, estimate "
+                f"{est[i]:.3g}, |P3 - P2| {abs(p3 - p2):.3g}, third order's error "
+                f"{rows[i, col[f'err3_{q}']]:.2g}); sqrt(N)/l {rows[i, col['amp']]:.3g}, "
+                f"tuning {rows[i, col['tuning']]:.4f}, |J|/N {rows[i, col['j_over_n']]:.2f}, "
+                f"second order {p2:.5g} {unit}"
+            )
     return out
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seed", type=int, default=7, help="7: held out (2: calibration)")
+    ap.add_argument("--seed", type=int, default=7, help="7, 9: held out (2: calibration)")
     ap.add_argument("--states", type=int, default=120)
+    ap.add_argument("--cycles", type=float, default=CYCLES, help="modulation periods per run")
+    ap.add_argument("--save", help="write the rows (COLUMNS) to this .npz file")
+    ap.add_argument(
+        "--cases", action="store_true", help="list the states outside 1-10x, with their numbers"
+    )
     args = ap.parse_args(argv)
-    rows = study(args.seed, args.states)
+    rows = study(args.seed, args.states, args.cycles)
+    if args.save:
+        np.savez(args.save, rows=rows, columns=np.array(COLUMNS))
     print(f"seed {args.seed}: {len(rows)} states")
-    for line in summary(rows):
+    for line in summary(rows) + (cases(rows) if args.cases else []):
         print(line)
     return 0
 
