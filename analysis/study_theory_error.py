@@ -18,7 +18,7 @@ where on its orbit the plateau falls; the reference's error bar is the worst cas
 ``2 max |r| / n`` with ``r`` the residuals of the plateau azimuths (times) from their
 least-squares line. A reference whose bar is not below 1/30 of the second order's error (step or
 period) is run again for four times as many cycles (:data:`REFINE`). A state whose true error is
-not larger than :data:`RESOLVED` (10) times its reference's error bar is **unresolved**: it is
+not larger than :data:`RESOLVED` (3) times its reference's error bar is **unresolved**: it is
 reported with the bar (its true error is below what the reference resolves), not counted as a
 covered or missed state; among them are the states whose exact steps change by degrees from cycle
 to cycle (near the +-90 deg jump at a separatrix, where no single step exists). Only states whose
@@ -56,8 +56,10 @@ REFINE_FACTOR = 4.0
 #: Longest reference run, s (40 cycles of the longest period the study takes, 2500 s).
 MAX_DURATION_S = 100_000.0
 #: A true error is resolved when it is more than this many times its reference's error bar
-#: (then it is known to 10 %).
-RESOLVED = 10.0
+#: (then it is known to a third).
+RESOLVED = 3.0
+#: A step reference whose error bar is above this (deg) is no step (see :func:`_no_step`).
+NO_STEP_DEG = 0.1
 AMPLITUDES = (0.0124, 0.0248, 0.0496, 0.0992)
 
 #: Columns of :func:`study`'s rows.
@@ -193,43 +195,56 @@ def study(seed: int, states: int, cycles: float = CYCLES) -> np.ndarray:
     return np.array(rows)
 
 
+def _no_step(rows: np.ndarray) -> np.ndarray:
+    """The states whose exact plateau azimuths stray from a straight line by more than
+    :data:`NO_STEP_DEG` (the steps change by degrees from cycle to cycle, or flip between the
+    branches near +-90 deg): no single step to compare with."""
+    return rows[:, COLUMNS.index("bar_step")] > NO_STEP_DEG
+
+
+def _resolved(rows: np.ndarray, q: str) -> np.ndarray:
+    """The states whose second-order error in ``q`` ("step" or "T") the reference resolves."""
+    ok = rows[:, COLUMNS.index(f"err2_{q}")] > RESOLVED * rows[:, COLUMNS.index(f"bar_{q}")]
+    return ok & ~_no_step(rows) if q == "step" else ok
+
+
 def summary(rows: np.ndarray) -> list[str]:
-    """Per quantity: the states whose true error the reference resolves, their coverage, share
-    within 1-10x, median and 90th percentile ratio; and the unresolved states with the
-    resolution (the largest error bar among them)."""
+    """Per quantity: the states whose true error the reference resolves, their coverage (also
+    within the reference's error bar), share within 1-10x, median and 90th percentile ratio;
+    the unresolved states with the resolution; the states without a single step."""
     col = {name: k for k, name in enumerate(COLUMNS)}
     out = []
     names = ("second-order step", "second-order period", "first-order step", "first-order period")
+    no_step = _no_step(rows)
     for k, name in enumerate(names):
-        err, est = rows[:, 2 * k], rows[:, 2 * k + 1]
-        bar = rows[:, col["bar_step" if k % 2 == 0 else "bar_T"]]
+        q = "step" if k % 2 == 0 else "T"
+        err, est, bar = rows[:, 2 * k], rows[:, 2 * k + 1], rows[:, col[f"bar_{q}"]]
         resolved = err > RESOLVED * bar
+        if q == "step":
+            resolved &= ~no_step
         ratio = est[resolved] / err[resolved]
-        unit = "deg" if k % 2 == 0 else "s"
+        unit = "deg" if q == "step" else "s"
+        within_bar = np.mean(est[resolved] >= err[resolved] - bar[resolved])
         line = (
-            f"{name:20s} {resolved.sum():3d} resolved: covered {np.mean(ratio >= 1):6.1%}  "
-            f"within 1-10x {np.mean((ratio >= 1) & (ratio <= 10)):6.1%}  median "
-            f"{np.median(ratio):5.3g}  90th percentile {np.quantile(ratio, 0.9):5.3g}  "
-            f"range {ratio.min():.3g}-{ratio.max():.3g}"
+            f"{name:20s} {resolved.sum():3d} resolved: covered {np.mean(ratio >= 1):6.1%} "
+            f"({within_bar:6.1%} within the reference's bar)  within 1-10x "
+            f"{np.mean((ratio >= 1) & (ratio <= 10)):6.1%}  median {np.median(ratio):5.3g}  "
+            f"90th percentile {np.quantile(ratio, 0.9):5.3g}  range "
+            f"{ratio.min():.3g}-{ratio.max():.3g}"
         )
-        un = ~resolved
-        if un.any():
-            # a step that changes by degrees from cycle to cycle is not one step (the motion
-            # is near the +-90 deg jump of a separatrix): no reference at all
-            wild = un & (bar > 0.1) if k % 2 == 0 else np.zeros_like(un)
-            tight = un & ~wild
-            line += f"; {un.sum()} below their reference's resolution"
-            if tight.any():
-                line += (
-                    f" (error bars {np.min(bar[tight]):.2g}-{np.max(bar[tight]):.2g} {unit}, "
-                    f"true errors < {np.max(err[tight] + bar[tight]):.2g} {unit}, estimates "
-                    f"{np.min(est[tight]):.2g}-{np.max(est[tight]):.2g} {unit})"
-                )
-            if wild.any():
-                line += (
-                    f", {wild.sum()} of them without a single step (reference error bars "
-                    f"{np.min(bar[wild]):.2g}-{np.max(bar[wild]):.2g} deg)"
-                )
+        tight = ~resolved & ~no_step if q == "step" else ~resolved
+        if tight.any():
+            line += (
+                f"; {tight.sum()} below their reference's resolution (error bars "
+                f"{np.min(bar[tight]):.2g}-{np.max(bar[tight]):.2g} {unit}, true errors < "
+                f"{np.max(err[tight] + bar[tight]):.2g} {unit}, estimates "
+                f"{np.min(est[tight]):.2g}-{np.max(est[tight]):.2g} {unit})"
+            )
+        if q == "step" and no_step.any():
+            line += (
+                f"; {no_step.sum()} without a single step (reference error bars "
+                f"{np.min(bar[no_step]):.2g}-{np.max(bar[no_step]):.2g} deg)"
+            )
         out.append(line)
     for k, name in ((0, "step"), (2, "period")):
         gain = rows[:, 8 + k // 2] / rows[:, k]
@@ -238,10 +253,11 @@ def summary(rows: np.ndarray) -> list[str]:
             f"{np.nanmedian(gain):.3g}, 90th percentile {np.nanquantile(gain, 0.9):.3g}, "
             f"smaller on {np.nanmean(gain < 1):5.1%}"
         )
+    bars = rows[~no_step]
     out.append(
         f"reference: {int(rows[:, col['n_cycles']].min())}-{int(rows[:, col['n_cycles']].max())} "
-        f"cycles; error bar median {np.median(rows[:, col['bar_step']]):.2g} deg "
-        f"(largest {rows[:, col['bar_step']].max():.2g}), "
+        f"cycles; error bar median {np.median(bars[:, col['bar_step']]):.2g} deg "
+        f"(largest {bars[:, col['bar_step']].max():.2g}), "
         f"{np.median(rows[:, col['bar_T']]):.2g} s (largest {rows[:, col['bar_T']].max():.2g})"
     )
     return out
@@ -254,7 +270,7 @@ def cases(rows: np.ndarray) -> list[str]:
     for q, unit in (("step", "deg"), ("T", "s")):
         err, est = rows[:, col[f"err2_{q}"]], rows[:, col[f"est2_{q}"]]
         bar = rows[:, col[f"bar_{q}"]]
-        for i in np.flatnonzero((err > RESOLVED * bar) & ((est < err) | (est > 10.0 * err))):
+        for i in np.flatnonzero(_resolved(rows, q) & ((est < err) | (est > 10.0 * err))):
             p2, p3 = rows[i, col[f"{q}2"]], rows[i, col[f"{q}3"]]
             out.append(
                 f"state {i:3d} {'step' if q == 'step' else 'period'}: estimate/error "
@@ -273,11 +289,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--states", type=int, default=120)
     ap.add_argument("--cycles", type=float, default=CYCLES, help="modulation periods per run")
     ap.add_argument("--save", help="write the rows (COLUMNS) to this .npz file")
+    ap.add_argument("--load", help="summarise the rows of a --save file instead of running")
     ap.add_argument(
         "--cases", action="store_true", help="list the states outside 1-10x, with their numbers"
     )
     args = ap.parse_args(argv)
-    rows = study(args.seed, args.states, args.cycles)
+    if args.load:
+        with np.load(args.load) as saved:
+            if tuple(saved["columns"]) != COLUMNS:
+                raise SystemExit(f"{args.load} has other columns than this study's")
+            rows = saved["rows"]
+    else:
+        rows = study(args.seed, args.states, args.cycles)
     if args.save:
         np.savez(args.save, rows=rows, columns=np.array(COLUMNS))
     print(f"seed {args.seed}: {len(rows)} states")

@@ -67,7 +67,8 @@ __all__ = [
     "C_NEXT",
     "C_PERIOD",
     "C_STEP",
-    "C_THIRD",
+    "C_THIRD_PERIOD",
+    "C_THIRD_STEP",
     "MAX_DETUNING",
     "MAX_PERIOD_SENSITIVITY",
     "MAX_RELATIVE_AMPLITUDE",
@@ -83,10 +84,15 @@ __all__ = [
 C_STEP = 0.2
 #: Step error per unit ``sqrt(N) / l`` and per degree of second-order correction (measured).
 C_NEXT = 0.5
-#: The third order's own error in units of ``(sqrt(N) / l)^3`` times the step or period: 1, the
-#: natural size of a term of that order (not fitted: the 160 calibration states need 0.64 for
-#: the step and 0.23 for the period).
-C_THIRD = 1.0
+#: The third order's own error beyond ``(sqrt(N) / l) |P3 - P2|``, in units of
+#: ``(sqrt(N) / l)^3`` times the step: the largest the calibration states need (1.03, seed 2 of
+#: ``analysis/study_theory_error.py``, the 102 states whose third-order error its references
+#: resolve to 10 %), rounded up to two digits.
+C_THIRD_STEP = 1.1
+#: The same for the period, ``(sqrt(N) / l)^3`` times the period (the calibration needs 0.118 of
+#: its 155 resolved states): a period's third-order error is a smaller share of the period than a
+#: step's of the step.
+C_THIRD_PERIOD = 0.12
 #: Period error per unit ``N / l^2`` and per second of period plus sensitivity (measured).
 C_PERIOD = 0.31
 #: Largest relative amplitude ``sqrt(N) / l`` without a warning (4x the paper's 0.0248).
@@ -207,9 +213,8 @@ def assess(params, p2, p1, s_step: float, s_period: float, p3=None) -> TheoryDom
         if math.isfinite(next_step) and math.isfinite(next_period):
             # the next order's correction, plus the third order's own error: one order
             # smaller than its correction, or the natural size of a third-order term
-            third = C_THIRD * amp**3
-            err_step = (1.0 + amp) * next_step + third * abs(step)
-            err_period = (1.0 + amp) * next_period + third * period
+            err_step = (1.0 + amp) * next_step + C_THIRD_STEP * amp**3 * abs(step)
+            err_period = (1.0 + amp) * next_period + C_THIRD_PERIOD * amp**3 * period
         else:
             err_step, err_period = size_step, size_period
     else:
