@@ -2,17 +2,19 @@
 
 The second order's error estimate (``theory/_domain.py``) is the next order's correction: the
 third-order normal form (``theory/_normal_form3.py``: the quintic resonant terms and the
-map's second-order terms, a numeric Lie transform) minus the second order, plus the natural
-size ``(sqrt(N)/l)^3`` times the step or period of the order after it. Because the map's terms
-depend on where on its orbit a state starts, the estimate follows the second order's
-phase-dependent error (the paper's orbit started 20-140 s later: errors 7.4e-4 to 2.0e-2 deg,
-estimates 1.02-1.6x of them). It is checked against the exact engine on states it was not
-calibrated on (seed 11 of ``analysis/study_theory_error.random_state``, and the paper's state
-and orbit): it covers the true error and exceeds it by at most 10x; the first order's estimate
-(the second-order correction plus the second order's own) likewise. Held out (seeds 3 and 5,
-120 states each) 97-98 % of the states are within 1-10x; the few beyond are states whose
-second-order error is accidentally small or a state near a separatrix
-(``docs/second_order.md``). The hostile states of item 7 get a warning with their numbers.
+map's second-order terms, a numeric Lie transform) minus the second order, times
+``1 + sqrt(N)/l``, plus the third order's own error ``C (sqrt(N)/l)^3`` times the step or
+period (``C`` 1.1 and 0.12, from the calibration seed 2 only). Because the map's terms depend on
+where on its orbit a state starts, the estimate follows the second order's phase-dependent
+error (the paper's orbit started 20-140 s later: errors 7.4e-4 to 2.0e-2 deg, estimates
+1.05-1.64x of them). It is checked against the exact engine on states it was not calibrated on
+(seed 11 of ``analysis/study_theory_error.random_state``, and the paper's state and orbit),
+each against the study's reference (60 cycles at half the integrator's default step, error bars
+2e-7 deg and 2e-8 s at the paper's state, far below the errors checked): it covers the true error
+and exceeds it by at most 10x; the first order's estimate (the second-order correction plus the
+second order's own) likewise. Held out (seeds 7 and 9, 120 states each) 97-98 % of the steps and
+all periods are within 1-10x (``docs/second_order.md``). The hostile states of item 7 get a
+warning with their numbers.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ import numpy as np
 import pytest
 
 import swingspring_mj as ss
+from swingspring_mj.analysis.study_theory_error import reference
 from swingspring_mj.theory import TheoryDomainWarning, first_order_prediction, theory_domain
 from swingspring_mj.theory._normal_form2 import (
     _bracket_w3,
@@ -44,66 +47,70 @@ HELD_OUT = [
 ]
 
 
-def _errors(state: ss.InitialState, params: ss.SpringParams):
-    p2 = second_order_prediction(state, params)
-    p1 = first_order_prediction(state, params)
-    traj = ss.simulate("exact", state, params, duration=8.2 * p2.modulation_period_s)
-    m = ss.measure_precession(traj)
-    return p2, p1, m
+def _check_covered(p, ref, factor: float = 10.0) -> None:
+    """``p``'s estimates cover its true errors against ``ref`` (the study's reference: step,
+    period, their error bars) and exceed them by at most ``factor``. The error bars are
+    1e-4-1e-2 of the errors checked here: the comparison is against the true error itself."""
+    step, period, bar_step, bar_t, _ = ref
+    err_step = abs(p.precession_per_cycle_deg - step)
+    err_period = abs(p.modulation_period_s - period)
+    assert bar_step < 0.01 * err_step and bar_t < 0.01 * err_period
+    assert err_step <= p.precession_error_deg <= factor * err_step
+    assert err_period <= p.modulation_period_error_s <= factor * err_period
 
 
 @pytest.mark.parametrize("case", range(len(HELD_OUT)))
 def test_the_estimate_covers_the_error_of_held_out_states(case):
     pos, vel, tuning = HELD_OUT[case]
     params = ss.SpringParams(k=(2.0 * tuning * math.pi) ** 2)
-    p2, p1, m = _errors(ss.InitialState(pos, vel), params)
+    state = ss.InitialState(pos, vel)
+    p2 = second_order_prediction(state, params)
+    p1 = first_order_prediction(state, params)
     assert not p2.domain_warnings
+    ref = reference(state, params, p2.modulation_period_s)
+    # not more than 10x: the estimate is the next order's correction (1.0-2.6x on these)
     for p in (p2, p1):
-        err_step = abs(p.precession_per_cycle_deg - m.precession_per_cycle_deg)
-        err_period = abs(p.modulation_period_s - m.modulation_period_s)
-        assert p.precession_error_deg >= err_step
-        assert p.modulation_period_error_s >= err_period
-        # not more than 10x: the estimate is the next order's correction (1.0-2.0x on these)
-        assert p.precession_error_deg <= 10.0 * err_step
-        assert p.modulation_period_error_s <= 10.0 * err_period
+        _check_covered(p, ref)
 
 
 @pytest.fixture(scope="module")
 def paper_exact():
-    """The paper's state on ``exact`` for 8.2 second-order cycles, and its measurement."""
+    """The study's reference of the paper's state (60 second-order cycles on ``exact``: step,
+    period, their error bars 2.2e-7 deg and 2.3e-8 s) and its first 8.2 cycles' trajectory."""
     p2 = second_order_prediction(ss.PAPER_STATE, ss.PAPER_PARAMS, domain=False)
     traj = ss.simulate("exact", duration=8.2 * p2.modulation_period_s)
-    return traj, ss.measure_precession(traj)
+    return traj, reference(ss.PAPER_STATE, ss.PAPER_PARAMS, p2.modulation_period_s)
 
 
 def test_the_paper_state_is_covered_within_10x(paper_exact):
     p2 = second_order_prediction(ss.PAPER_STATE, ss.PAPER_PARAMS)
     p1 = first_order_prediction(ss.PAPER_STATE, ss.PAPER_PARAMS)
-    m = paper_exact[1]
-    err = abs(p2.precession_per_cycle_deg - m.precession_per_cycle_deg)  # 3.9e-4 deg
-    assert err <= p2.precession_error_deg <= 10.0 * err  # 8.2e-4 deg: 2.1x (0.019 before, 49x)
-    err_t = abs(p2.modulation_period_s - m.modulation_period_s)  # 3.3e-3 s
-    assert err_t <= p2.modulation_period_error_s <= 10.0 * err_t  # 5.8e-3 s: 1.8x
-    err1 = abs(p1.precession_per_cycle_deg - m.precession_per_cycle_deg)  # 0.220 deg
+    ref = paper_exact[1]
+    # error 3.9e-4 deg, estimate 8.75e-4 (2.2x; 0.019 in session 5, 49x); error 3.28e-3 s,
+    # estimate 3.62e-3 s (1.10x; 5.8e-3 before the calibrated 0.12)
+    _check_covered(p2, ref)
+    assert p2.precession_error_deg / abs(p2.precession_per_cycle_deg - ref[0]) < 3.0
+    assert p2.modulation_period_error_s / abs(p2.modulation_period_s - ref[1]) < 1.3
+    err1 = abs(p1.precession_per_cycle_deg - ref[0])  # 0.220 deg
     assert err1 <= p1.precession_error_deg <= 1.5 * err1
     assert not p2.domain_warnings and not p1.domain_warnings
-    # the third order itself is 18x closer (2.2e-5 deg, 4.5e-5 s)
+    # the third order itself is 18x (step) and 73x (period) closer: 2.2e-5 deg, 4.5e-5 s
     p3 = third_order_prediction(ss.PAPER_STATE, ss.PAPER_PARAMS)
-    assert abs(p3.precession_per_cycle_deg - m.precession_per_cycle_deg) < 0.1 * err
-    assert abs(p3.modulation_period_s - m.modulation_period_s) < 0.1 * err_t
+    assert abs(p3.precession_per_cycle_deg - ref[0]) < 0.1 * abs(
+        p2.precession_per_cycle_deg - ref[0]
+    )
+    assert abs(p3.modulation_period_s - ref[1]) < 0.1 * abs(p2.modulation_period_s - ref[1])
 
 
 def test_the_estimate_follows_where_on_its_orbit_a_state_starts(paper_exact):
-    # the paper's orbit started later: the second order's error changes 50-fold along it
+    # the paper's orbit started later: the second order's error changes 28-fold along it
     # (7.4e-4 deg at 20 s, 2.0e-2 at 110 s), the true step and period do not
-    traj, m = paper_exact
+    traj, ref = paper_exact
     for t in (20.0, 60.0, 110.0):
         i = int(np.argmin(np.abs(traj.t - t)))
         q = second_order_prediction(ss.InitialState(tuple(traj.pos[i]), tuple(traj.vel[i])))
-        err = abs(q.precession_per_cycle_deg - m.precession_per_cycle_deg)
-        err_t = abs(q.modulation_period_s - m.modulation_period_s)
-        assert err <= q.precession_error_deg <= 3.0 * err  # measured 1.02-1.6x
-        assert err_t <= q.modulation_period_error_s <= 3.0 * err_t  # 1.1-1.8x
+        # measured 1.05-1.64x (step) and 1.03-1.11x (period) at 20, 60 and 110 s
+        _check_covered(q, ref, factor=3.0)
 
 
 def test_the_third_order_normal_form_reproduces_the_second_order_one():
@@ -169,10 +176,12 @@ def test_precession_json_and_text_carry_the_estimate(capsys):
     import json
 
     theory = json.loads(capsys.readouterr().out)["theory"]
-    # the next order's correction: 8.2e-4 deg (the error is 3.9e-4); first order 0.203 s
-    # (its error 0.194 s)
+    # the next order's correction and the third order's own error: 8.75e-4 deg and 3.62e-3 s
+    # (the errors are 3.9e-4 deg, 3.28e-3 s); first order 0.201 s (its error 0.194 s). The
+    # tolerance is 1 %: a 10 % change of either calibrated constant moves them by 5 % and 0.8 %
     theory_step = theory["second_order_precession_per_cycle_error_deg"]
-    assert theory_step == pytest.approx(8.2e-4, rel=0.05)
-    assert theory["modulation_period_error_s"] == pytest.approx(0.203, rel=0.05)
+    assert theory_step == pytest.approx(8.75e-4, rel=0.01)
+    assert theory["second_order_modulation_period_error_s"] == pytest.approx(3.62e-3, rel=0.01)
+    assert theory["modulation_period_error_s"] == pytest.approx(0.201, rel=0.01)
     assert theory["domain_warnings"] == []
     assert np.isclose(theory["domain"]["relative_amplitude"], 0.02477, rtol=1e-3)

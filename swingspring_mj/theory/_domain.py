@@ -9,16 +9,25 @@ second order: ``second_order_prediction`` and the ``modulation2`` engine) carrie
     (:mod:`._normal_form3`: the quintic resonant terms of the normal form and the map's
     second-order terms ``{zeta, W4} + {{zeta, W3}, W3} / 2``, the Lie transform carried one
     order further), plus the third order's own error, one order smaller than its correction
-    or the natural size ``(sqrt(N) / l)^3`` of a third-order term::
+    and the size ``(sqrt(N) / l)^3`` of a third-order term::
 
-        delta_step   = (1 + sqrt(N)/l) |step_3 - step_2| + C_THIRD (sqrt(N)/l)^3 |step_2|  deg
-        delta_period = (1 + sqrt(N)/l) |T_3 - T_2|       + C_THIRD (sqrt(N)/l)^3 T_2       s
+        delta_step   = (1 + sqrt(N)/l) |step_3 - step_2| + 1.1  (sqrt(N)/l)^3 |step_2|  deg
+        delta_period = (1 + sqrt(N)/l) |T_3 - T_2|       + 0.12 (sqrt(N)/l)^3 T_2       s
 
-    ``N = |a|^2 + |b|^2 + 4 |c|^2`` of the normal-form state, ``C_THIRD = 1`` (not fitted).
+    ``N = |a|^2 + |b|^2 + 4 |c|^2`` of the normal-form state. The constants
+    (:data:`C_THIRD_STEP`, :data:`C_THIRD_PERIOD`) are the largest that the third order's own
+    error needs on the calibration states (seed 2 of ``analysis/study_theory_error.py``, never
+    the held-out seeds), rounded up: 1.03 and 0.118. Also tried on them: the neglected order
+    from the measured ratio of successive orders, ``|P3 - P2|^2 / |P2 - P1|`` (one standard
+    deviation of its ratio to the third order's error is a factor 13, of ``(sqrt(N)/l)^3
+    |step_2|``'s a factor 3: ``|P2 - P1|`` carries the first order's own, different map), and
+    other scales of the step's term (``(sqrt(N)/l)^3`` times 90 deg, ``|sin step_2|`` 90 deg,
+    ``sqrt(90 |step_2|)``): each leaves more calibration states beyond 10x than ``|step_2|``.
     The map's terms depend on where on its orbit (fast and slow phase) a state starts, and so
     does the second order's error (the paper's orbit started 20-140 s later: 7.4e-4 to
     2.0e-2 deg, while the true step is one number); the third-order correction follows it
-    (estimates 1.02-1.6x of those errors), which an estimate from the orbit's size cannot.
+    (estimates 1.05-1.64x of those step errors, 1.03-1.19x of the period's), which an
+    estimate from the orbit's size cannot.
     Where the third order is not available (its map does not invert, or its reduced motion
     has no period) the size of the neglected terms stands in, ``N / l^2`` relative
     propagated through the prediction and its sensitivity to the state::
@@ -36,11 +45,16 @@ second order: ``second_order_prediction`` and the ``modulation2`` engine) carrie
     (``|P2 - P1| + delta_2``).
 
   Checked on 2 x 120 held-out states (``analysis/study_theory_error.py --seed 7``, ``--seed
-  9``: relative amplitudes 0.012-0.1, tunings 0.98-1.02, ``|J|/N`` up to 0.5): the second
-  order's estimate covers 97.5-100 % and is within 1-10x on 95-96 % (median 1.3x); the
-  misses are errors below 7e-5 deg, at the reference's own scatter, or accidentally small
-  errors (``docs/second_order.md``). At the paper's state the second order's estimate is
-  8.2e-4 deg and 5.8e-3 s against errors of 3.9e-4 deg and 3.3e-3 s (2.1x, 1.8x).
+  9``: relative amplitudes 0.012-0.1, tunings 0.98-1.02, ``|J|/N`` up to 0.5; references of 60
+  cycles with an error bar per state, median 2-3e-6 deg and 2e-7 s): the second order's
+  step estimate covers 99.2-100 % of the steps the references resolve (the one short, 0.999x,
+  by 1e-8 deg within its reference's bar of 7e-7) and is within 1-10x on 97.5 % (median
+  1.3x); the period's covers all and is within 1-10x on all (median 1.07-1.09x). The steps
+  beyond 10x are states whose third order is as far off as its correction (the second order
+  accidentally right) or whose last term is large: 4x the paper's amplitude, or a step near
+  90 deg of a nearly circular swing (``docs/second_order.md``). At the paper's state the
+  second order's estimate is 8.75e-4 deg and 3.62e-3 s against errors of 3.91e-4 deg and
+  3.28e-3 s (2.2x, 1.10x).
 
 * **warnings past stated bounds** (:class:`TheoryDomainWarning`, the numbers in the text):
 
