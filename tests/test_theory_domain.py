@@ -26,7 +26,7 @@ import numpy as np
 import pytest
 
 import swingspring_mj as ss
-from swingspring_mj.analysis.study_theory_error import reference
+from swingspring_mj.analysis.study_theory_error import CYCLES, REFINE_FACTOR, reference
 from swingspring_mj.theory import TheoryDomainWarning, first_order_prediction, theory_domain
 from swingspring_mj.theory._normal_form2 import (
     _bracket_w3,
@@ -49,14 +49,16 @@ HELD_OUT = [
 
 def _check_covered(p, ref, factor: float = 10.0) -> None:
     """``p``'s estimates cover its true errors against ``ref`` (the study's reference: step,
-    period, their error bars) and exceed them by at most ``factor``. The error bars are
-    1e-4-1e-2 of the errors checked here: the comparison is against the true error itself."""
+    period, their error bars) and exceed them by at most ``factor``. The references resolve the
+    errors to 2 % (their bars are 1e-8 to 0.017 of the errors here); "covers" allows the bar,
+    as the study does: held-out case 5's step estimate is 1.005x its error of 4.39e-4 +- 7e-6 deg
+    (the third order's own error, 7e-6 deg, is at the reference's resolution)."""
     step, period, bar_step, bar_t, _ = ref
     err_step = abs(p.precession_per_cycle_deg - step)
     err_period = abs(p.modulation_period_s - period)
-    assert bar_step < 0.01 * err_step and bar_t < 0.01 * err_period
-    assert err_step <= p.precession_error_deg <= factor * err_step
-    assert err_period <= p.modulation_period_error_s <= factor * err_period
+    assert bar_step < 0.02 * err_step and bar_t < 0.02 * err_period
+    assert err_step - bar_step <= p.precession_error_deg <= factor * err_step
+    assert err_period - bar_t <= p.modulation_period_error_s <= factor * err_period
 
 
 @pytest.mark.parametrize("case", range(len(HELD_OUT)))
@@ -67,8 +69,10 @@ def test_the_estimate_covers_the_error_of_held_out_states(case):
     p2 = second_order_prediction(state, params)
     p1 = first_order_prediction(state, params)
     assert not p2.domain_warnings
-    ref = reference(state, params, p2.modulation_period_s)
-    # not more than 10x: the estimate is the next order's correction (1.0-2.6x on these)
+    # 240 cycles (the study's refined reference): case 5's error is 4.6e-4 +- 3e-5 deg at 60
+    ref = reference(state, params, p2.modulation_period_s, REFINE_FACTOR * CYCLES)
+    # not more than 10x: the estimate is the next order's correction (1.0-8.4x on these:
+    # second order step 1.01-8.4x, period 1.02-1.3x; first order 1.0-3.7x)
     for p in (p2, p1):
         _check_covered(p, ref)
 
