@@ -139,7 +139,7 @@ def test_the_third_order_normal_form_reproduces_the_second_order_one():
 def test_twenty_times_the_paper_amplitude_warns_with_its_numbers():
     with pytest.warns(TheoryDomainWarning, match=r"relative amplitude sqrt\(N\)/l = 0\.488"):
         p = second_order_prediction(ss.PAPER_STATE.scaled(20.0))
-    assert p.precession_error_deg > 1.0  # 3.2 deg (6.9 from the size alone): the estimate says it
+    assert p.precession_error_deg > 1.0  # 3.5 deg (6.9 from the size alone): the estimate says it
 
 
 @pytest.mark.parametrize("ratio", [1.2, 3.0])

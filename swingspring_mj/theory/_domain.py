@@ -21,8 +21,9 @@ second order: ``second_order_prediction`` and the ``modulation2`` engine) carrie
     from the measured ratio of successive orders, ``|P3 - P2|^2 / |P2 - P1|`` (one standard
     deviation of its ratio to the third order's error is a factor 13, of ``(sqrt(N)/l)^3
     |step_2|``'s a factor 3: ``|P2 - P1|`` carries the first order's own, different map), and
-    other scales of the step's term (``(sqrt(N)/l)^3`` times 90 deg, ``|sin step_2|`` 90 deg,
-    ``sqrt(90 |step_2|)``): each leaves more calibration states beyond 10x than ``|step_2|``.
+    other scales of the step's term (``(sqrt(N)/l)^3`` times 90 deg or ``sqrt(90 |step_2|)``:
+    more calibration steps beyond 10x; ``90 |sin step_2|``, ``min(|step_2|, 180 - |step_2|)``:
+    a calibration step not covered).
     The map's terms depend on where on its orbit (fast and slow phase) a state starts, and so
     does the second order's error (the paper's orbit started 20-140 s later: 7.4e-4 to
     2.0e-2 deg, while the true step is one number); the third-order correction follows it
