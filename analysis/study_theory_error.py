@@ -11,23 +11,25 @@ reference) against the second order's.
 **The reference and its error bar.** Each state runs on ``exact`` for :data:`CYCLES` (60)
 second-order modulation periods (at most :data:`MAX_DURATION_S`) at half the default step of
 the symplectic integrator (``T_Z / 64``: its own error is below 1e-9 deg and 1e-8 s per cycle on
-the states checked) and is measured by ``measure_precession``: the mean step is the last plateau
-azimuth minus the first over the ``n`` cycles (the period likewise from the plateau times). A
-plateau's azimuth (time) is off the orbit's straight line by a bounded amount that depends on
-where on its orbit the plateau falls; the reference's error bar is the worst case of that,
-``2 max |r| / n`` with ``r`` the residuals of the plateau azimuths (times) from their
-least-squares line. A reference whose bar is not below 1/30 of the second order's error (step or
-period) is run again for four times as many cycles (:data:`REFINE`). A state whose true error is
-not larger than :data:`RESOLVED` (3) times its reference's error bar is **unresolved**: it is
-reported with the bar (its true error is below what the reference resolves), not counted as a
-covered or missed state; among them are the states whose exact steps change by degrees from cycle
-to cycle (near the +-90 deg jump at a separatrix, where no single step exists). Only states whose
-measurement fails (no plateaus) are left out.
+the states checked) and is measured by ``measure_precession``. A plateau's azimuth (time) is off
+the orbit's straight line by a bounded amount that depends on where on its orbit the plateau
+falls; the reference step (period) is the least-squares slope of the plateau azimuths (times)
+against the cycle, and its error bar the worst case of that slope, ``sum |w_i| max |r|`` (about
+``3 max |r| / n`` over ``n`` cycles), with ``w_i`` the slope's weights and ``r`` the residuals
+from the fitted line (:func:`line_fit`). A reference whose bar is not below 1/20 of the second
+order's error (step or period) is run again for four times as many cycles (:data:`REFINE`). A
+state whose true error is not larger than :data:`RESOLVED` (3) times its reference's error bar is
+**unresolved**: it is reported with the bar (its true error is below what the reference
+resolves), not counted as a covered or missed state. A state whose exact steps change by degrees
+from cycle to cycle (near the +-90 deg jump at a separatrix, where no single step exists; a step
+bar above :data:`NO_STEP_DEG`) is reported apart too. Only states whose measurement fails (no
+plateaus) are left out.
 
 Seed 2 (160 states) is the calibration set of ``theory/_domain.py`` (the form of the estimate and
 its constant were chosen on it; seeds 3 and 5 were looked at while choosing in session 6; seeds 7
 and 9 are held out). ``python -m swingspring_mj.analysis.study_theory_error [--seed N]
-[--states M] [--cycles C] [--save FILE.npz]`` (about 2 min for 160 states on one core).
+[--states M] [--cycles C] [--save FILE.npz] [--load FILE.npz] [--cases]`` (about 1 min of CPU
+for 160 states).
 """
 
 from __future__ import annotations
@@ -51,7 +53,7 @@ from swingspring_mj.theory._normal_form3 import third_order_prediction
 CYCLES = 60.3
 #: A reference whose error bar is not below 1/REFINE of the second order's error (step or
 #: period) is run again for REFINE_FACTOR times as many cycles.
-REFINE = 30.0
+REFINE = 20.0
 REFINE_FACTOR = 4.0
 #: Longest reference run, s (40 cycles of the longest period the study takes, 2500 s).
 MAX_DURATION_S = 100_000.0
@@ -109,12 +111,17 @@ def random_state(rng: np.random.Generator) -> tuple[ss.InitialState, ss.SpringPa
     return ss.InitialState(pos, vel), params
 
 
-def _worst_case_bar(values: np.ndarray) -> float:
-    """``2 max |r| / n``: the largest error of ``(values[-1] - values[0]) / n`` when each value is
-    off a straight line by at most the largest residual ``r`` from the least-squares line."""
+def line_fit(values: np.ndarray) -> tuple[float, float]:
+    """The least-squares slope of ``values`` against their index (per cycle) and its error bar
+    ``sum |w_i| max |r|``: the largest error of that slope (weights ``w_i``) when each value is
+    off the true straight line by at most the largest residual ``r`` from the fitted one (values
+    that stray in the pattern that tilts the fitted line most, a jump halfway, make the slope's
+    error 1.03x this bar; bounded scatter along a quasi-periodic orbit, a small fraction of it)."""
     i = np.arange(values.size, dtype=float)
-    r = values - np.polyval(np.polyfit(i, values, 1), i)
-    return 2.0 * float(np.max(np.abs(r))) / (values.size - 1)
+    slope, offset = np.polyfit(i, values, 1)
+    r = values - (slope * i + offset)
+    w = (i - i.mean()) / np.sum((i - i.mean()) ** 2)
+    return float(slope), float(np.sum(np.abs(w)) * np.max(np.abs(r)))
 
 
 def reference(
@@ -127,9 +134,9 @@ def reference(
         "exact", state, params, duration=duration, dt=0.5 * default_step(params), allow_long=True
     )
     m = ss.measure_precession(traj)
-    bar_step = _worst_case_bar(np.degrees(m.plateau_azimuth_rad))
-    bar_t = _worst_case_bar(np.asarray(m.plateau_times_s))
-    return m.precession_per_cycle_deg, m.modulation_period_s, bar_step, bar_t, m.n_cycles
+    step, bar_step = line_fit(np.degrees(m.plateau_azimuth_rad))
+    period, bar_t = line_fit(np.asarray(m.plateau_times_s))
+    return step, period, bar_step, bar_t, m.n_cycles
 
 
 def study(seed: int, states: int, cycles: float = CYCLES) -> np.ndarray:

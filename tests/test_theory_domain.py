@@ -189,3 +189,27 @@ def test_precession_json_and_text_carry_the_estimate(capsys):
     assert theory["modulation_period_error_s"] == pytest.approx(0.201, rel=0.01)
     assert theory["domain_warnings"] == []
     assert np.isclose(theory["domain"]["relative_amplitude"], 0.02477, rtol=1e-3)
+
+
+def test_the_study_reference_bar_bounds_the_slope_and_unresolved_states_stay_apart():
+    from swingspring_mj.analysis.study_theory_error import COLUMNS, line_fit, summary
+
+    # plateaus on a line of slope 2.5 deg per cycle, each off it by at most 1e-3 deg: as along
+    # a quasi-periodic orbit (the bar is 60x the slope's error), and in the pattern that tilts
+    # the fitted line most, low in the first half and high in the second (the bar is 0.976x the
+    # error there: the residuals from the tilted line understate the offsets)
+    n = 40
+    i = np.arange(n + 1)
+    for off, margin in ((1e-3 * np.sin(2.4 * i), 1.0), (np.where(i < n / 2, -1e-3, 1e-3), 0.97)):
+        slope, bar = line_fit(2.5 * i + off)
+        assert margin * abs(slope - 2.5) <= bar <= 4.0 * 1e-3 / n
+    # one resolved state (error 100x its bar) and one below its reference's resolution: the
+    # second is reported with its bar and does not count as a miss
+    rows = np.ones((2, len(COLUMNS)))
+    col = {name: k for k, name in enumerate(COLUMNS)}
+    rows[:, col["bar_step"]] = rows[:, col["bar_T"]] = 1e-6
+    rows[:, col["err2_step"]] = (1e-4, 1e-6)
+    rows[:, col["est2_step"]] = (2e-4, 1e-8)  # the second would be a miss of 100x
+    line = summary(rows)[0]
+    assert "  1 resolved: covered 100.0%" in line
+    assert "1 below their reference's resolution (error bars 1e-06-1e-06 deg" in line
