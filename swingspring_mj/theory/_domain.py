@@ -42,8 +42,13 @@ second order: ``second_order_prediction`` and the ``modulation2`` engine) carrie
     bound at a separatrix; constants about the smallest that cover the error of 160 random
     states on the exact engine, ``analysis/study_theory_error.py`` seed 2; this bound is loose
     by a median 6x, up to 50x at the paper's state);
-  - first order: the second-order correction itself plus the second order's own estimate
-    (``|P2 - P1| + delta_2``).
+  - first order: its distance from the third order plus the third order's own error, the
+    last two terms above (``|P1 - P3| + sqrt(N)/l |P3 - P2| + C (sqrt(N)/l)^3 |P2|``); until
+    session 7 the second-order correction plus the second order's estimate, ``|P2 - P1| +
+    delta_2``, which the triangle inequality makes larger: where the first order happens to
+    lie near the true value (its error and the second-order correction of opposite sign) it
+    exceeded the error by up to 55x on the calibration states (now at most 5.9x). Without the
+    third order: ``|P2 - P1| + delta_2``.
 
   Checked on 2 x 120 held-out states (``analysis/study_theory_error.py --seed 7``, ``--seed
   9``: relative amplitudes 0.012-0.1, tunings 0.98-1.02, ``|J|/N`` up to 0.5; references of 60
@@ -101,7 +106,7 @@ C_STEP = 0.2
 C_NEXT = 0.5
 #: The third order's own error beyond ``(sqrt(N) / l) |P3 - P2|``, in units of
 #: ``(sqrt(N) / l)^3`` times the step: the largest the calibration states need (1.03, seed 2 of
-#: ``analysis/study_theory_error.py``, the 102 states whose third-order error its references
+#: ``analysis/study_theory_error.py``, the 89 states whose third-order error its references
 #: resolve to 10 %), rounded up to two digits.
 C_THIRD_STEP = 1.1
 #: The same for the period, ``(sqrt(N) / l)^3`` times the period (the calibration needs 0.118 of
@@ -221,20 +226,30 @@ def assess(params, p2, p1, s_step: float, s_period: float, p3=None) -> TheoryDom
         size_step = C_STEP * eps2 * (abs(step) + s_step) + C_NEXT * amp * correction
         size_period = C_PERIOD * eps2 * (period + s_period)
         sens = s_period / period
-        next_step = next_period = math.nan
+        step3 = period3 = math.nan
         if p3 is not None and math.isfinite(p3.modulation_period_s):
-            next_step = abs(_principal_deg(p3.precession_per_cycle_deg - step))
-            next_period = abs(p3.modulation_period_s - period)
-        if math.isfinite(next_step) and math.isfinite(next_period):
-            # the next order's correction, plus the third order's own error: one order
-            # smaller than its correction, or the natural size of a third-order term
-            err_step = (1.0 + amp) * next_step + C_THIRD_STEP * amp**3 * abs(step)
-            err_period = (1.0 + amp) * next_period + C_THIRD_PERIOD * amp**3 * period
+            # on the second order's branch
+            step3 = step + _principal_deg(p3.precession_per_cycle_deg - step)
+            period3 = p3.modulation_period_s
+        third = math.isfinite(step3) and math.isfinite(period3)
+        if third:
+            # the third order's own error: one order smaller than its correction, plus the
+            # size of a third-order term (constants from the calibration states)
+            own_step = amp * abs(step3 - step) + C_THIRD_STEP * amp**3 * abs(step)
+            own_period = amp * abs(period3 - period) + C_THIRD_PERIOD * amp**3 * period
+            # the next order's correction plus that
+            err_step = abs(step3 - step) + own_step
+            err_period = abs(period3 - period) + own_period
         else:
             err_step, err_period = size_step, size_period
     else:
         err_step = err_period = sens = math.inf
-    if finite and math.isfinite(p1.modulation_period_s):
+        third = False
+    if finite and math.isfinite(p1.modulation_period_s) and third:
+        # the first order against the third, plus the third order's own error
+        err1_step = abs(p1.precession_per_cycle_deg - step3) + own_step
+        err1_period = abs(p1.modulation_period_s - period3) + own_period
+    elif finite and math.isfinite(p1.modulation_period_s):
         err1_step = abs(step - p1.precession_per_cycle_deg) + err_step
         err1_period = abs(period - p1.modulation_period_s) + err_period
     else:
