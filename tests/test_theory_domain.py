@@ -10,7 +10,7 @@ error (the paper's orbit started 20-140 s later: errors 7.4e-4 to 2.0e-2 deg, es
 1.05-1.64x of them). It is checked against the exact engine on states it was not calibrated on
 (seed 11 of ``analysis/study_theory_error.random_state``, and the paper's state and orbit),
 each against the study's reference (60 cycles at half the integrator's default step, error bars
-2e-7 deg and 2e-8 s at the paper's state, far below the errors checked): it covers the true error
+3e-7 deg and 3e-8 s at the paper's state, far below the errors checked): it covers the true error
 and exceeds it by at most 10x; the first order's estimate (the second-order correction plus the
 second order's own) likewise. Held out (seeds 7 and 9, 120 states each) 97-98 % of the steps and
 all periods are within 1-10x (``docs/second_order.md``). The hostile states of item 7 get a
@@ -50,13 +50,13 @@ HELD_OUT = [
 def _check_covered(p, ref, factor: float = 10.0) -> None:
     """``p``'s estimates cover its true errors against ``ref`` (the study's reference: step,
     period, their error bars) and exceed them by at most ``factor``. The references resolve the
-    errors to 2 % (their bars are 1e-8 to 0.017 of the errors here); "covers" allows the bar,
-    as the study does: held-out case 5's step estimate is 1.005x its error of 4.39e-4 +- 7e-6 deg
-    (the third order's own error, 7e-6 deg, is at the reference's resolution)."""
+    errors to 5 % (their bars are 1e-8 to 0.025 of the errors here); "covers" allows the bar,
+    as the study does: held-out case 5's step estimate is 1.01x its error of 4.38e-4 +- 1.1e-5
+    deg (the third order's own error, 7e-6 deg, is at the reference's resolution)."""
     step, period, bar_step, bar_t, _ = ref
     err_step = abs(p.precession_per_cycle_deg - step)
     err_period = abs(p.modulation_period_s - period)
-    assert bar_step < 0.02 * err_step and bar_t < 0.02 * err_period
+    assert bar_step < 0.05 * err_step and bar_t < 0.05 * err_period
     assert err_step - bar_step <= p.precession_error_deg <= factor * err_step
     assert err_period - bar_t <= p.modulation_period_error_s <= factor * err_period
 
@@ -69,10 +69,10 @@ def test_the_estimate_covers_the_error_of_held_out_states(case):
     p2 = second_order_prediction(state, params)
     p1 = first_order_prediction(state, params)
     assert not p2.domain_warnings
-    # 240 cycles (the study's refined reference): case 5's error is 4.6e-4 +- 3e-5 deg at 60
+    # 240 cycles (the study's refined reference): case 5's error is 4.39e-4 +- 4.4e-5 deg at 60
     ref = reference(state, params, p2.modulation_period_s, REFINE_FACTOR * CYCLES)
     # not more than 10x: the estimate is the next order's correction (1.0-8.4x on these:
-    # second order step 1.01-8.4x, period 1.02-1.3x; first order 1.0-3.7x)
+    # second order step 1.01-8.4x, period 1.02-1.3x; first order 1.0-1.15x)
     for p in (p2, p1):
         _check_covered(p, ref)
 
@@ -80,7 +80,7 @@ def test_the_estimate_covers_the_error_of_held_out_states(case):
 @pytest.fixture(scope="module")
 def paper_exact():
     """The study's reference of the paper's state (60 second-order cycles on ``exact``: step,
-    period, their error bars 2.2e-7 deg and 2.3e-8 s) and its first 8.2 cycles' trajectory."""
+    period, their error bars 3.2e-7 deg and 3.4e-8 s) and its first 8.2 cycles' trajectory."""
     p2 = second_order_prediction(ss.PAPER_STATE, ss.PAPER_PARAMS, domain=False)
     traj = ss.simulate("exact", duration=8.2 * p2.modulation_period_s)
     return traj, reference(ss.PAPER_STATE, ss.PAPER_PARAMS, p2.modulation_period_s)
@@ -95,8 +95,8 @@ def test_the_paper_state_is_covered_within_10x(paper_exact):
     _check_covered(p2, ref)
     assert p2.precession_error_deg / abs(p2.precession_per_cycle_deg - ref[0]) < 3.0
     assert p2.modulation_period_error_s / abs(p2.modulation_period_s - ref[1]) < 1.3
-    err1 = abs(p1.precession_per_cycle_deg - ref[0])  # 0.220 deg
-    assert err1 <= p1.precession_error_deg <= 1.5 * err1
+    # the first order: 0.2208 deg and 0.1944 s against 0.2203 deg and 0.1940 s (1.002x each)
+    _check_covered(p1, ref, factor=1.01)
     assert not p2.domain_warnings and not p1.domain_warnings
     # the third order itself is 18x (step) and 73x (period) closer: 2.2e-5 deg, 4.5e-5 s
     p3 = third_order_prediction(ss.PAPER_STATE, ss.PAPER_PARAMS)
@@ -181,12 +181,16 @@ def test_precession_json_and_text_carry_the_estimate(capsys):
 
     theory = json.loads(capsys.readouterr().out)["theory"]
     # the next order's correction and the third order's own error: 8.75e-4 deg and 3.62e-3 s
-    # (the errors are 3.9e-4 deg, 3.28e-3 s); first order 0.201 s (its error 0.194 s). The
-    # tolerance is 1 %: a 10 % change of either calibrated constant moves them by 5 % and 0.8 %
+    # (the errors are 3.91e-4 deg, 3.28e-3 s); the first order's distance from the third plus
+    # that own error: 0.2208 deg and 0.1944 s (its errors 0.2203 deg, 0.1940 s; 0.2008 s when
+    # it was the second order's distance plus the second order's estimate). The tolerance, 1 %
+    # (0.1 % for the first order): a 10 % change of either calibrated constant moves the second
+    # order's estimates by 5 % and 0.8 %
     theory_step = theory["second_order_precession_per_cycle_error_deg"]
     assert theory_step == pytest.approx(8.75e-4, rel=0.01)
     assert theory["second_order_modulation_period_error_s"] == pytest.approx(3.62e-3, rel=0.01)
-    assert theory["modulation_period_error_s"] == pytest.approx(0.201, rel=0.01)
+    assert theory["precession_per_cycle_error_deg"] == pytest.approx(0.2208, rel=1e-3)
+    assert theory["modulation_period_error_s"] == pytest.approx(0.1944, rel=1e-3)
     assert theory["domain_warnings"] == []
     assert np.isclose(theory["domain"]["relative_amplitude"], 0.02477, rtol=1e-3)
 
