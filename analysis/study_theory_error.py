@@ -26,7 +26,7 @@ bar above :data:`NO_STEP_DEG`) is reported apart too. Only states whose measurem
 plateaus) are left out.
 
 Seed 2 (160 states) is the calibration set of ``theory/_domain.py`` (the form of the estimate and
-its constant were chosen on it; seeds 3 and 5 were looked at while choosing in session 6; seeds 7
+its constants were chosen on it; seeds 3 and 5 were looked at while choosing in session 6; seeds 7
 and 9 are held out). ``python -m swingspring_mj.analysis.study_theory_error [--seed N]
 [--states M] [--cycles C] [--save FILE.npz] [--load FILE.npz] [--cases]`` (about 1 min of CPU
 for 160 states).

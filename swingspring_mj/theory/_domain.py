@@ -19,11 +19,11 @@ second order: ``second_order_prediction`` and the ``modulation2`` engine) carrie
     error needs on the calibration states (seed 2 of ``analysis/study_theory_error.py``, never
     the held-out seeds), rounded up: 1.03 and 0.118. Also tried on them: the neglected order
     from the measured ratio of successive orders, ``|P3 - P2|^2 / |P2 - P1|`` (one standard
-    deviation of its ratio to the third order's error is a factor 13, of ``(sqrt(N)/l)^3
-    |step_2|``'s a factor 3: ``|P2 - P1|`` carries the first order's own, different map), and
-    other scales of the step's term (``(sqrt(N)/l)^3`` times 90 deg or ``sqrt(90 |step_2|)``:
-    more calibration steps beyond 10x; ``90 |sin step_2|``, ``min(|step_2|, 180 - |step_2|)``:
-    a calibration step not covered).
+    deviation of its ratio to the third order's error is a factor 14, of ``(sqrt(N)/l)^3
+    |step_2|``'s a factor 2.6: ``|P2 - P1|`` carries the first order's own, different map), and
+    other scales of the step's term (``(sqrt(N)/l)^3`` times 90 deg, ``sqrt(90 |step_2|)`` or
+    ``90 |sin step_2|``: more calibration steps beyond 10x; ``min(|step_2|, 180 - |step_2|)``:
+    the same).
     The map's terms depend on where on its orbit (fast and slow phase) a state starts, and so
     does the second order's error (the paper's orbit started 20-140 s later: 7.4e-4 to
     2.0e-2 deg, while the true step is one number); the third-order correction follows it
@@ -52,15 +52,15 @@ second order: ``second_order_prediction`` and the ``modulation2`` engine) carrie
 
   Checked on 2 x 120 held-out states (``analysis/study_theory_error.py --seed 7``, ``--seed
   9``: relative amplitudes 0.012-0.1, tunings 0.98-1.02, ``|J|/N`` up to 0.5; references of 60
-  cycles with an error bar per state, median 2-3e-6 deg and 2e-7 s): the second order's
-  step estimate covers 99.2-100 % of the steps the references resolve (the one short, 0.999x,
-  by 1e-8 deg within its reference's bar of 7e-7) and is within 1-10x on 97.5 % (median
-  1.3x); the period's covers all and is within 1-10x on all (median 1.07-1.09x). The steps
-  beyond 10x are states whose third order is as far off as its correction (the second order
-  accidentally right) or whose last term is large: 4x the paper's amplitude, or a step near
-  90 deg of a nearly circular swing (``docs/second_order.md``). At the paper's state the
-  second order's estimate is 8.75e-4 deg and 3.62e-3 s against errors of 3.91e-4 deg and
-  3.28e-3 s (2.2x, 1.10x).
+  or 240 cycles with an error bar per state, median 3-4e-6 deg and 2-3e-7 s): the second
+  order's step estimate covers every step the references resolve and is within 1-10x on
+  97.5-98.3 % (median 1.3-1.4x); the period's covers all and is within 1-10x on all (median
+  1.07-1.09x); the first order's likewise all (median 1.00-1.01x). The steps beyond 10x are
+  states whose third order is as far off as its correction (the second order accidentally
+  right) or whose last term is large: 4x the paper's amplitude, or a step near 90 deg of a
+  nearly circular swing (``docs/second_order.md``). At the paper's state the second order's
+  estimate is 8.75e-4 deg and 3.62e-3 s against errors of 3.91e-4 deg and 3.28e-3 s (2.2x,
+  1.10x), the first order's 0.2208 deg and 0.1944 s against 0.2203 deg and 0.1940 s.
 
 * **warnings past stated bounds** (:class:`TheoryDomainWarning`, the numbers in the text):
 
