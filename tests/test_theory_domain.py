@@ -182,7 +182,7 @@ def test_precession_json_and_text_carry_the_estimate(capsys):
     theory = json.loads(capsys.readouterr().out)["theory"]
     # the next order's correction and the third order's own error: 8.75e-4 deg and 3.62e-3 s
     # (the errors are 3.91e-4 deg, 3.28e-3 s); the first order's distance from the third plus
-    # that own error: 0.2208 deg and 0.1944 s (its errors 0.2203 deg, 0.1940 s; 0.2008 s when
+    # that own error: 0.2208 deg and 0.1944 s (its errors 0.2203 deg, 0.1940 s; 0.2031 s when
     # it was the second order's distance plus the second order's estimate). The tolerance, 1 %
     # (0.1 % for the first order): a 10 % change of either calibrated constant moves the second
     # order's estimates by 5 % and 0.8 %
