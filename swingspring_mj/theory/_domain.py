@@ -9,16 +9,26 @@ second order: ``second_order_prediction`` and the ``modulation2`` engine) carrie
     (:mod:`._normal_form3`: the quintic resonant terms of the normal form and the map's
     second-order terms ``{zeta, W4} + {{zeta, W3}, W3} / 2``, the Lie transform carried one
     order further), plus the third order's own error, one order smaller than its correction
-    or the natural size ``(sqrt(N) / l)^3`` of a third-order term::
+    and the size ``(sqrt(N) / l)^3`` of a third-order term::
 
-        delta_step   = (1 + sqrt(N)/l) |step_3 - step_2| + C_THIRD (sqrt(N)/l)^3 |step_2|  deg
-        delta_period = (1 + sqrt(N)/l) |T_3 - T_2|       + C_THIRD (sqrt(N)/l)^3 T_2       s
+        delta_step   = (1 + sqrt(N)/l) |step_3 - step_2| + 1.1  (sqrt(N)/l)^3 |step_2|  deg
+        delta_period = (1 + sqrt(N)/l) |T_3 - T_2|       + 0.12 (sqrt(N)/l)^3 T_2       s
 
-    ``N = |a|^2 + |b|^2 + 4 |c|^2`` of the normal-form state, ``C_THIRD = 1`` (not fitted).
+    ``N = |a|^2 + |b|^2 + 4 |c|^2`` of the normal-form state. The constants
+    (:data:`C_THIRD_STEP`, :data:`C_THIRD_PERIOD`) are the largest that the third order's own
+    error needs on the calibration states (seed 2 of ``analysis/study_theory_error.py``, never
+    the held-out seeds), rounded up: 1.03 and 0.118. Also tried on them: the neglected order
+    from the measured ratio of successive orders, ``|P3 - P2|^2 / |P2 - P1|`` (one standard
+    deviation of its ratio to the third order's error is a factor 14, of ``(sqrt(N)/l)^3
+    |step_2|``'s a factor 2.6: ``|P2 - P1|`` carries the first order's own, different map), and
+    other scales of the step's term (``(sqrt(N)/l)^3`` times 90 deg, ``sqrt(90 |step_2|)`` or
+    ``90 |sin step_2|``: more calibration steps beyond 10x; ``min(|step_2|, 180 - |step_2|)``:
+    the same).
     The map's terms depend on where on its orbit (fast and slow phase) a state starts, and so
     does the second order's error (the paper's orbit started 20-140 s later: 7.4e-4 to
     2.0e-2 deg, while the true step is one number); the third-order correction follows it
-    (estimates 1.02-1.6x of those errors), which an estimate from the orbit's size cannot.
+    (estimates 1.05-1.64x of those step errors, 1.03-1.19x of the period's), which an
+    estimate from the orbit's size cannot.
     Where the third order is not available (its map does not invert, or its reduced motion
     has no period) the size of the neglected terms stands in, ``N / l^2`` relative
     propagated through the prediction and its sensitivity to the state::
@@ -32,15 +42,25 @@ second order: ``second_order_prediction`` and the ``modulation2`` engine) carrie
     bound at a separatrix; constants about the smallest that cover the error of 160 random
     states on the exact engine, ``analysis/study_theory_error.py`` seed 2; this bound is loose
     by a median 6x, up to 50x at the paper's state);
-  - first order: the second-order correction itself plus the second order's own estimate
-    (``|P2 - P1| + delta_2``).
+  - first order: its distance from the third order plus the third order's own error, the
+    last two terms above (``|P1 - P3| + sqrt(N)/l |P3 - P2| + C (sqrt(N)/l)^3 |P2|``); until
+    session 7 the second-order correction plus the second order's estimate, ``|P2 - P1| +
+    delta_2``, which the triangle inequality makes larger: where the first order happens to
+    lie near the true value (its error and the second-order correction of opposite sign) it
+    exceeded the error by up to 55x on the calibration states (now at most 5.9x). Without the
+    third order: ``|P2 - P1| + delta_2``.
 
   Checked on 2 x 120 held-out states (``analysis/study_theory_error.py --seed 7``, ``--seed
-  9``: relative amplitudes 0.012-0.1, tunings 0.98-1.02, ``|J|/N`` up to 0.5): the second
-  order's estimate covers 97.5-100 % and is within 1-10x on 95-96 % (median 1.3x); the
-  misses are errors below 7e-5 deg, at the reference's own scatter, or accidentally small
-  errors (``docs/second_order.md``). At the paper's state the second order's estimate is
-  8.2e-4 deg and 5.8e-3 s against errors of 3.9e-4 deg and 3.3e-3 s (2.1x, 1.8x).
+  9``: relative amplitudes 0.012-0.1, tunings 0.98-1.02, ``|J|/N`` up to 0.5; references of 60
+  or 240 cycles with an error bar per state, median 3-4e-6 deg and 2-3e-7 s): the second
+  order's step estimate covers every step the references resolve and is within 1-10x on
+  97.5-98.3 % (median 1.3-1.4x); the period's covers all and is within 1-10x on all (median
+  1.07-1.09x); the first order's likewise all (median 1.00-1.01x). The steps beyond 10x are
+  states whose third order is as far off as its correction (the second order accidentally
+  right) or whose last term is large: 4x the paper's amplitude, or a step near 90 deg of a
+  nearly circular swing (``docs/second_order.md``). At the paper's state the second order's
+  estimate is 8.75e-4 deg and 3.62e-3 s against errors of 3.91e-4 deg and 3.28e-3 s (2.2x,
+  1.10x), the first order's 0.2208 deg and 0.1944 s against 0.2203 deg and 0.1940 s.
 
 * **warnings past stated bounds** (:class:`TheoryDomainWarning`, the numbers in the text):
 
@@ -67,7 +87,8 @@ __all__ = [
     "C_NEXT",
     "C_PERIOD",
     "C_STEP",
-    "C_THIRD",
+    "C_THIRD_PERIOD",
+    "C_THIRD_STEP",
     "MAX_DETUNING",
     "MAX_PERIOD_SENSITIVITY",
     "MAX_RELATIVE_AMPLITUDE",
@@ -83,10 +104,15 @@ __all__ = [
 C_STEP = 0.2
 #: Step error per unit ``sqrt(N) / l`` and per degree of second-order correction (measured).
 C_NEXT = 0.5
-#: The third order's own error in units of ``(sqrt(N) / l)^3`` times the step or period: 1, the
-#: natural size of a term of that order (not fitted: the 160 calibration states need 0.64 for
-#: the step and 0.23 for the period).
-C_THIRD = 1.0
+#: The third order's own error beyond ``(sqrt(N) / l) |P3 - P2|``, in units of
+#: ``(sqrt(N) / l)^3`` times the step: the largest the calibration states need (1.03, seed 2 of
+#: ``analysis/study_theory_error.py``, the 89 states whose third-order error its references
+#: resolve to 10 %), rounded up to two digits.
+C_THIRD_STEP = 1.1
+#: The same for the period, ``(sqrt(N) / l)^3`` times the period (the calibration needs 0.118 of
+#: its 155 resolved states): a period's third-order error is a smaller share of the period than a
+#: step's of the step.
+C_THIRD_PERIOD = 0.12
 #: Period error per unit ``N / l^2`` and per second of period plus sensitivity (measured).
 C_PERIOD = 0.31
 #: Largest relative amplitude ``sqrt(N) / l`` without a warning (4x the paper's 0.0248).
@@ -200,21 +226,30 @@ def assess(params, p2, p1, s_step: float, s_period: float, p3=None) -> TheoryDom
         size_step = C_STEP * eps2 * (abs(step) + s_step) + C_NEXT * amp * correction
         size_period = C_PERIOD * eps2 * (period + s_period)
         sens = s_period / period
-        next_step = next_period = math.nan
+        step3 = period3 = math.nan
         if p3 is not None and math.isfinite(p3.modulation_period_s):
-            next_step = abs(_principal_deg(p3.precession_per_cycle_deg - step))
-            next_period = abs(p3.modulation_period_s - period)
-        if math.isfinite(next_step) and math.isfinite(next_period):
-            # the next order's correction, plus the third order's own error: one order
-            # smaller than its correction, or the natural size of a third-order term
-            third = C_THIRD * amp**3
-            err_step = (1.0 + amp) * next_step + third * abs(step)
-            err_period = (1.0 + amp) * next_period + third * period
+            # on the second order's branch
+            step3 = step + _principal_deg(p3.precession_per_cycle_deg - step)
+            period3 = p3.modulation_period_s
+        third = math.isfinite(step3) and math.isfinite(period3)
+        if third:
+            # the third order's own error: one order smaller than its correction, plus the
+            # size of a third-order term (constants from the calibration states)
+            own_step = amp * abs(step3 - step) + C_THIRD_STEP * amp**3 * abs(step)
+            own_period = amp * abs(period3 - period) + C_THIRD_PERIOD * amp**3 * period
+            # the next order's correction plus that
+            err_step = abs(step3 - step) + own_step
+            err_period = abs(period3 - period) + own_period
         else:
             err_step, err_period = size_step, size_period
     else:
         err_step = err_period = sens = math.inf
-    if finite and math.isfinite(p1.modulation_period_s):
+        third = False
+    if finite and math.isfinite(p1.modulation_period_s) and third:
+        # the first order against the third, plus the third order's own error
+        err1_step = abs(p1.precession_per_cycle_deg - step3) + own_step
+        err1_period = abs(p1.modulation_period_s - period3) + own_period
+    elif finite and math.isfinite(p1.modulation_period_s):
         err1_step = abs(step - p1.precession_per_cycle_deg) + err_step
         err1_period = abs(period - p1.modulation_period_s) + err_period
     else:
