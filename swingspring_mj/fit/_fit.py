@@ -11,7 +11,9 @@ Steps (docs/fit.md):
    from the small-oscillation one) is close enough for Levenberg-Marquardt, then windows doubled
    until they span a modulation cycle (at least twenty swing periods), each stage starting
    from the last one's states. Each solve is ``mujoco.sysid.optimize``
-   (:func:`~swingspring_mj.fit._solve.solve`).
+   (:func:`~swingspring_mj.fit._solve.solve`). The last stage joins its windows (continuity:
+   each window's end state is the next one's start, a residual of its own), so the whole
+   clip constrains every window's state and the shared parameters, as one trajectory would.
 4. **Intervals** from the Jacobian at the optimum (``mujoco.sysid.calculate_intervals``):
    95 % Student-t half-widths with the residual's own variance; a parameter the data do not
    determine gets an infinite (or wider than its range) interval and is reported undetermined.
@@ -38,7 +40,9 @@ from swingspring_mj.fit._shooting import (
     SHARED,
     Shooting,
     Windows,
+    aligned_step,
     fit_model,
+    join_weights,
     spring_params,
 )
 from swingspring_mj.fit._solve import Solution, import_sysid, solve
@@ -302,6 +306,7 @@ def fit_clip(
     train_until: float | None = None,
     max_iters: int = 40,
     compare: bool = True,
+    join_windows: bool = True,
 ) -> FitResult:
     """Identify the point-mass spring of a clip (module docstring).
 
@@ -328,6 +333,9 @@ def fit_clip(
         Levenberg-Marquardt iterations per stage.
     compare : bool
         Run the model and the theory for the precession comparison (default True).
+    join_windows : bool
+        Join the last stage's windows into one trajectory (default True; False: every
+        window's state free of its neighbours', the fit of earlier versions, for studies).
 
     Returns
     -------
@@ -381,7 +389,9 @@ def fit_clip(
     free_idx, shared0 = _parameters(clip, free, fixed, mass)
     scale_m = float(clip.measured.settings.get("swing_amplitude_m", 0.03))
     warnings = list(measured.warnings)
-    sol, shoot = _stages(clip, shared0, free_idx, mass, gravity, scale_m, max_iters)
+    sol, shoot = _stages(
+        clip, shared0, free_idx, mass, gravity, scale_m, max_iters, join_windows=join_windows
+    )
     return _result(
         full_clip, clip, sol, shoot, mass, gravity, scale_m, warnings, train_until, compare
     )
@@ -428,11 +438,13 @@ def _stages(
     gravity: float,
     scale_m: float,
     max_iters: int,
+    *,
+    join_windows: bool = True,
 ) -> tuple[Solution, Shooting]:
     meas = clip.measured
     span = float(clip.t[-1] - clip.t[0])
     counts = _window_counts(span, shared0[0], float(meas.modulation_period_s))
-    dt = OMEGA_DT / (2 * math.pi * shared0[1])
+    dt0 = OMEGA_DT / (2 * math.pi * shared0[1])
     bounds = _bounds(shared0, scale_m, mass)
     states = None
     shared = shared0.copy()
@@ -441,13 +453,16 @@ def _stages(
     losses = {2, 3, 4}
     for n, count in enumerate(counts):
         win = Windows.split(clip.t, count)
-        shoot = Shooting(clip.t, clip.obs, win, mass, gravity, dt)
+        last = n == len(counts) - 1
+        joins = join_weights(shared[1]) if (last and join_windows) else None
+        # joined: a whole number of steps per window (the end of one is the next one's start)
+        dt = dt0 if joins is None else aligned_step(win.length, dt0)
+        shoot = Shooting(clip.t, clip.obs, win, mass, gravity, dt, joins=joins)
         if states is None:
             states = _grid_states(shoot, clip, shared)
         else:
             step = sol.states.shape[0] // count
             states = sol.states[::step][:count]
-        last = n == len(counts) - 1
         # the losses only once the windows are long enough to see them decay
         free_now = free_idx if (last or n > 0) else [p for p in free_idx if p not in losses]
         sol = solve(

@@ -353,7 +353,7 @@ def fit_real_clip(
         ``length_m_ci95``, ``rest_length_m[_ci95]``, ``spring_options``) in its JSON.
     """
     from swingspring_mj.fit._fit import _NOISE_MARGIN, fit_clip
-    from swingspring_mj.fit._shooting import Shooting
+    from swingspring_mj.fit._shooting import Shooting, aligned_step, join_weights
     from swingspring_mj.fit._solve import solve
 
     if options.is_point_mass:
@@ -398,7 +398,15 @@ def fit_real_clip(
     bounds[0] = (0.8 * k0, 1.25 * k0)
     bounds[1] = (0.8 * l0, 1.25 * l0)
     dt = spring.time_step(shared0)
-    shoot = Shooting(clip.t, clip.obs, pshoot.windows, spring.m, spring.g, dt, spring=spring)
+    joins = None
+    if pshoot.joins is not None:
+        # joined as the point fit's windows: on the bob's state (the coil starts every window
+        # straight, its own modes are not carried over; they swing the bob below the noise)
+        dt = aligned_step(pshoot.windows.length, dt)
+        joins = join_weights(spring.frequencies(k0, l0)[1])
+    shoot = Shooting(
+        clip.t, clip.obs, pshoot.windows, spring.m, spring.g, dt, spring=spring, joins=joins
+    )
     cost = _cost_s(shoot, shared0, psol.states, len(free_idx), max_iters)
     if cost > _MAX_COST_S:
         raise InputError(

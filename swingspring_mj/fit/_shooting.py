@@ -12,6 +12,15 @@ The Jacobian is finite differences with *colouring*: a window's state moves only
 residuals, so the same state component of every window is perturbed in one batch, and a
 Jacobian costs ``n_shared_dynamic + 6`` rollouts of the clip, not ``n_shared + 6 W``; the origin
 offsets enter linearly (their columns are exact).
+
+**Joins** (continuity, the standard multiple-shooting formulation): with ``joins`` given, the
+residual also holds, for every pair of consecutive windows, the end state of window ``j``'s
+rollout minus window ``j + 1``'s start state (6 numbers, paper coordinates), times a weight
+per component (:func:`join_weights`). The window length is then a whole number of steps
+(:func:`aligned_step`), so the end state is a step of the rollout itself, not an
+interpolation; the joins cost no rollout of their own (the end states come with the windows'
+rollouts, and a window's join moves with its own state and the next window's start, whose
+column is exact: ``-weight``), so the colouring stays.
 """
 
 from __future__ import annotations
@@ -31,7 +40,18 @@ from swingspring_mj.fit._names import SHARED
 
 mujoco = import_mujoco()
 
-__all__ = ["DYNAMIC", "OFFSETS", "SHARED", "Shooting", "Windows", "fit_model", "spring_params"]
+__all__ = [
+    "DYNAMIC",
+    "JOIN_SIGMA_OVER_NOISE",
+    "OFFSETS",
+    "SHARED",
+    "Shooting",
+    "Windows",
+    "aligned_step",
+    "fit_model",
+    "join_weights",
+    "spring_params",
+]
 
 # the shared parameters, in the order of the shared vector; DYNAMIC need rollouts to
 # differentiate, OFFSETS enter the prediction linearly
@@ -64,6 +84,34 @@ def _compensated(f: float, dt: float) -> float:
 
 
 STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
+
+#: The join's standard deviation, as a fraction of the clip's noise per coordinate (position;
+#: velocity: that times omega_Z). The model is deterministic: its trajectory does not jump at a
+#: window boundary (the stepped model's own joins are exact to rounding, ~1e-15 m, the grid
+#: being aligned), so the physical value is zero - a hard equality. A penalty of 1e-3 of the
+#: noise is that equality in effect: a window's own ~750 frames fix its state to about
+#: ``noise sqrt(4 / 750) ~ 0.07 noise``, so a join weighs ~5e3 times more than the window's
+#: data (the joins' remaining defects are ~1e-4 of the states' errors, and the intervals move
+#: by less than 1e-6 relative), while the Jacobian's columns stay within a factor 1e3 of the
+#: data's (``calculate_intervals``' eigenvalue floor is 1e-15 of the largest).
+JOIN_SIGMA_OVER_NOISE = 1e-3
+
+
+def aligned_step(length: float, timestep: float) -> float:
+    """The largest step, s, not above ``timestep`` that divides the window ``length`` (s) into a
+    whole number of steps (so the end of one window's rollout is a step, at the next window's
+    start)."""
+    return length / math.ceil(length / timestep - 1e-9)
+
+
+def join_weights(f_bounce: float) -> NDArray[np.float64]:
+    """The joins' weights (6,): residual metres per metre (position) and per m/s (velocity),
+    so that a defect of one join sigma (:data:`JOIN_SIGMA_OVER_NOISE` of the noise; in velocity
+    times ``omega_Z = 2 pi f_bounce``, Hz) counts as one coordinate of one frame at the noise
+    (the data's residual is in metres, its sigma the noise: the weight is noise / sigma)."""
+    w_z = 2.0 * math.pi * f_bounce
+    inv = 1.0 / JOIN_SIGMA_OVER_NOISE
+    return np.array([inv, inv, inv, inv / w_z, inv / w_z, inv / w_z])
 
 
 def spring_params(m: float, g: float, f_swing: float, f_bounce: float) -> SpringParams:
@@ -177,6 +225,10 @@ class Shooting:
         ``initial(model, states)`` its full-physics start of each (W, 6) bob state and
         ``rest_height(model)`` the height of the bob's sensor at rest, m (the origin of the
         paper coordinates).
+    joins : ndarray, shape (6,), optional
+        Join the windows (module docstring): the weight of each state component's defect,
+        residual m per m (position) and per m/s (velocity) (:func:`join_weights`). The
+        window length must be a whole number of ``timestep`` (:func:`aligned_step`).
     """
 
     def __init__(
@@ -188,12 +240,23 @@ class Shooting:
         g: float,
         timestep: float,
         spring=None,
+        joins: NDArray[np.float64] | None = None,
     ) -> None:
         self.t, self.obs, self.windows = t, obs, windows
         self.m, self.g, self.dt = m, g, timestep
         self.spring = spring
         self.dim = obs.shape[1]
         self.nstep = math.ceil(windows.length / timestep) + 2
+        # the step of a window's rollout at the next window's start
+        self.join_step = round(windows.length / timestep)
+        self.joins = None if joins is None or windows.count < 2 else np.asarray(joins, float)
+        if self.joins is not None and abs(self.join_step * timestep - windows.length) > (
+            1e-9 * windows.length
+        ):
+            raise ValueError(
+                f"joined windows of {windows.length:g} s need a step that divides them, got "
+                f"{timestep:g} s; take aligned_step(length, timestep)"
+            )
         # Hermite basis of every sample in its window (the step grid is fixed)
         self._rows: list[NDArray[np.intp]] = []
         self._basis: list[NDArray[np.float64]] = []
@@ -207,7 +270,9 @@ class Shooting:
             h11 = (s**3 - s**2) * timestep
             self._rows.append(i)
             self._basis.append(np.stack([h00, h10, h01, h11]))
-        self.n_res = sum(ix.size for ix in windows.index) * self.dim
+        self.n_data = sum(ix.size for ix in windows.index) * self.dim
+        self.n_joins = 0 if self.joins is None else 6 * (windows.count - 1)
+        self.n_res = self.n_data + self.n_joins
         self._datas = None
 
     # ------------------------------------------------------------------ rollouts
@@ -235,6 +300,13 @@ class Shooting:
     ) -> list[list[NDArray]]:
         """Bob positions at the samples (paper coordinates plus offset), for each pair of a
         model and a (W, 6) state array: ``out[j][k]`` is (n_k, d) for window ``k``."""
+        return self._rollout(models, shared, states)[0]
+
+    def _rollout(
+        self, models: list[mujoco.MjModel], shared: list[NDArray], states: list[NDArray]
+    ) -> tuple[list[list[NDArray]], list[NDArray]]:
+        """:meth:`predict`'s positions and, per pair, the (W, 6) paper-coordinate state of each
+        window's rollout at ``join_step`` (the next window's start)."""
         from mujoco import rollout
 
         inits, model_list, lengths = [], [], []
@@ -253,12 +325,15 @@ class Shooting:
         )
         if not np.all(np.isfinite(sens)):
             raise RunFailed("the fit's MuJoCo rollout diverged (non-finite state)")
-        out = []
+        out, ends = [], []
         W = self.windows.count
+        n = min(self.join_step, self.nstep - 1)
         for j, sh in enumerate(shared):
             block = sens[j * W : (j + 1) * W]
             pos = block[..., 0:3] - np.array([0.0, 0.0, lengths[j]])
             vel = block[..., 3:6]
+            # sensor row i is the state at step i (sensors are computed before the step)
+            ends.append(np.concatenate([pos[:, n], vel[:, n]], axis=1))
             per = []
             for k in range(W):
                 i, b = self._rows[k], self._basis[k]
@@ -266,18 +341,33 @@ class Shooting:
                 p += b[2, :, None] * pos[k, i + 1] + b[3, :, None] * vel[k, i + 1]
                 per.append(p[:, : self.dim] + sh[5 : 5 + self.dim])
             out.append(per)
-        return out
+        return out, ends
 
     def residual(self, shared: NDArray, states: NDArray) -> NDArray[np.float64]:
-        """Model minus data, m, flat (window by window, sample by sample, coordinate)."""
+        """Model minus data, m, flat (window by window, sample by sample, coordinate); then,
+        with joins, the weighted join defects (pair by pair, state component)."""
         model = self.model(shared)
-        pred = self.predict([model], [shared], [states])[0]
-        return self._flat(pred)
+        pred, ends = self._rollout([model], [shared], [states])
+        return self._flat(pred[0], ends[0], states)
 
-    def _flat(self, pred: list[NDArray]) -> NDArray[np.float64]:
-        return np.concatenate(
-            [(p - self.obs[ix]).ravel() for p, ix in zip(pred, self.windows.index, strict=True)]
-        )
+    def _flat(
+        self, pred: list[NDArray], ends: NDArray | None = None, states: NDArray | None = None
+    ) -> NDArray[np.float64]:
+        data = [(p - self.obs[ix]).ravel() for p, ix in zip(pred, self.windows.index, strict=True)]
+        if self.joins is not None and ends is not None:
+            data.append(self._defects(ends, states).ravel())
+        return np.concatenate(data)
+
+    def _defects(self, ends: NDArray, states: NDArray) -> NDArray[np.float64]:
+        """(W - 1, 6) weighted join defects: window j's end minus window j + 1's start."""
+        return (ends[:-1] - states[1:]) * self.joins
+
+    def join_defects(self, shared: NDArray, states: NDArray) -> NDArray[np.float64]:
+        """(W - 1, 6) join defects, unweighted (m and m/s): window j's rollout at window
+        j + 1's start minus that window's state (whether or not the residual holds them)."""
+        model = self.model(shared)
+        ends = self._rollout([model], [shared], [states])[1][0]
+        return ends[:-1] - states[1:]
 
     def jacobian(
         self,
@@ -302,9 +392,9 @@ class Shooting:
             name = SHARED[p]
             if name in OFFSETS:
                 axis = OFFSETS.index(name)
-                col = np.zeros((self.n_res // self.dim, self.dim))
+                col = np.zeros((self.n_data // self.dim, self.dim))
                 col[:, axis] = 1.0
-                J[:, c] = col.ravel()
+                J[: self.n_data, c] = col.ravel()  # the joins do not see the offsets
                 continue
             sh = shared.copy()
             sh[p] += steps_shared[c]
@@ -320,15 +410,28 @@ class Shooting:
             st_list.append(st)
             cols.append(("state", c, steps_state[c]))
         if models:
-            preds = self.predict(models, sh_list, st_list)
+            preds, ends = self._rollout(models, sh_list, st_list)
             # window k's residual rows
             bounds = np.cumsum([0] + [ix.size * self.dim for ix in self.windows.index])
-            for (kind, c, h), pred in zip(cols, preds, strict=True):
-                diff = (self._flat(pred) - r0) / h
+            r0_data = r0[: self.n_data]
+            for (kind, c, h), pred, end, st in zip(cols, preds, ends, st_list, strict=True):
                 if kind == "shared":
-                    J[:, c] = diff
-                else:
-                    for k in range(W):
-                        rows = slice(bounds[k], bounds[k + 1])
-                        J[rows, n_sh + k * n_st + c] = diff[rows]
+                    J[:, c] = (self._flat(pred, end, st) - r0) / h
+                    continue
+                diff = (self._flat(pred) - r0_data) / h
+                for k in range(W):
+                    rows = slice(bounds[k], bounds[k + 1])
+                    J[rows, n_sh + k * n_st + c] = diff[rows]
+                if self.joins is None:
+                    continue
+                # join j moves with window j's state through its end (this batch perturbs
+                # every window's component at once, and each end sees only its own window's:
+                # the defects against the unperturbed starts) and with window j + 1's start,
+                # exactly: -weight
+                q = free_state[c]
+                dend = (self._defects(end, states) - r0[self.n_data :].reshape(-1, 6)) / h
+                for j in range(W - 1):
+                    rows = slice(self.n_data + 6 * j, self.n_data + 6 * (j + 1))
+                    J[rows, n_sh + j * n_st + c] = dend[j]
+                    J[self.n_data + 6 * j + q, n_sh + (j + 1) * n_st + c] = -self.joins[q]
         return J

@@ -46,9 +46,11 @@ class Solution:
     ``shared`` (len(SHARED),) and ``states`` (W, 6) at the optimum; ``sigma_shared``,
     ``ci_shared`` (95 % half-widths; NaN for fixed entries, inf for undetermined ones) and the
     same for the states; ``cov`` the covariance of the free vector (order: free shared, then
-    window by window the free state components); ``residual`` the final residual (m);
-    ``status`` MuJoCo's termination message; ``converged`` whether the last Gauss-Newton step
-    is below a tenth of every interval; ``iterations``.
+    window by window the free state components); ``residual`` the final residual of the data
+    (m; sample by sample); ``joins`` the joins' weighted defects (m; empty without joins;
+    :class:`~swingspring_mj.fit._shooting.Shooting`); ``status`` MuJoCo's termination message;
+    ``converged`` whether the last Gauss-Newton step is below a tenth of every interval;
+    ``iterations``.
     """
 
     shared: NDArray[np.float64]
@@ -60,6 +62,7 @@ class Solution:
     free_shared: list[int]
     free_state: list[int]
     residual: NDArray[np.float64]
+    joins: NDArray[np.float64]
     status: str
     converged: bool
     iterations: int
@@ -192,6 +195,8 @@ def solve(
     shared, states = unpack(opt_params)
     r = shoot.residual(shared, states)
     J = np.asarray(result.jac)
+    # the joins are rows of their own: a hard equality held by a penalty counts one row per
+    # constraint, which leaves n - p = (data rows) - (free entries the joins leave free)
     cov, ci = sysid.calculate_intervals([r], J)
     sigma = np.sqrt(np.maximum(np.diag(cov), 0.0))
     # undetermined: calculate_intervals gives inf where a null direction touches the entry
@@ -214,7 +219,8 @@ def solve(
         cov=cov,
         free_shared=list(free_shared),
         free_state=list(free_state),
-        residual=r,
+        residual=r[: shoot.n_data],
+        joins=r[shoot.n_data :],
         status=status,
         converged=converged,
         iterations=iterations,
