@@ -18,6 +18,11 @@ frames without noise, measured the same way. Printed:
   chi-square of each seed's differences (their full covariance) against its degrees of
   freedom; the same for the mean over the held-back cycles.
 
+Also per seed: the identified parameters' errors against the truth (the frequencies, the
+tuning, the spring damping and the linear drag), in units of their stated 95 % half-widths.
+``--no-joins``: the fit with every window's state free of its neighbours' (earlier versions'
+fit, for comparison).
+
 Cost: one 180 s fit and the model's runs per seed, about 15-40 s of CPU each.
 
 ``--measure-only``: no fit; the single steps' scatter about the noiseless clip's against
@@ -52,8 +57,20 @@ def _run():
     return params, run
 
 
-def one_seed(params, run, seed: int) -> dict:
-    """Fit one seed's clip on its first :data:`TRAIN_S` s; the held-back rows with the truth."""
+def _truth(params) -> dict[str, float]:
+    f_r, f_z = params.omega_R / (2 * math.pi), params.omega_Z / (2 * math.pi)
+    return {
+        "swing_frequency_hz": f_r,
+        "bounce_frequency_hz": f_z,
+        "tuning_ratio": f_z / (2 * f_r),
+        "spring_damping_n_s_per_m": SPRING_DAMPING,
+        "linear_drag_n_s_per_m": LINEAR_DRAG,
+    }
+
+
+def one_seed(params, run, seed: int, join_windows: bool = True) -> dict:
+    """Fit one seed's clip on its first :data:`TRAIN_S` s; the held-back rows with the truth
+    and the identified parameters' errors."""
     from swingspring_mj.analysis.make_tracked_sample import degrade
     from swingspring_mj.fit import fit_clip
     from swingspring_mj.measure._tracked import measure_arrays
@@ -63,9 +80,21 @@ def one_seed(params, run, seed: int) -> dict:
     truth = measure_arrays(clean["t"], clean["x"], clean["y"])
     t0 = time.process_time()
     res = fit_clip(
-        clip["t"], clip["x"], clip["y"], mass=params.m, gravity=params.g, train_until=TRAIN_S
+        clip["t"],
+        clip["x"],
+        clip["y"],
+        mass=params.m,
+        gravity=params.g,
+        train_until=TRAIN_S,
+        join_windows=join_windows,
     )
     cpu = time.process_time() - t0
+    errors = {}
+    for name, true in _truth(params).items():
+        value, ci = getattr(res, name), getattr(res, name + "_ci95")
+        half = 0.5 * (ci[1] - ci[0]) if ci else math.nan
+        err = (value if value is not None else math.nan) - true
+        errors[name] = {"true": true, "error": err, "half_width": half, "z": err / half}
     rows = []
     for row in res.held_back or []:
         j = int(np.argmin(np.abs(truth.plateau_times_s[:-1] - row["start_s"])))
@@ -74,6 +103,9 @@ def one_seed(params, run, seed: int) -> dict:
         "seed": seed,
         "cpu_s": cpu,
         "converged": res.converged,
+        "residual_rms_m": res.residual_rms_m,
+        "noise_m": res.noise_m,
+        "parameters": errors,
         "rows": rows,
         "mean": res.held_back_mean,
     }
@@ -100,9 +132,26 @@ def summary(seeds: list[dict]) -> dict:
         if s["mean"]:
             t = np.mean([r["true_deg"] for r in s["rows"]])
             mean_true.append((s["mean"]["predicted_deg"] - t, s["mean"]["predicted_stderr_deg"]))
+    par = {}
+    for name in seeds[0]["parameters"]:
+        e = np.array([s["parameters"][name]["error"] for s in seeds])
+        h = np.array([s["parameters"][name]["half_width"] for s in seeds])
+        true = seeds[0]["parameters"][name]["true"]
+        rel = name.endswith("_hz")
+        par[name] = {
+            ("error_rms_rel" if rel else "error_rms"): _rms(e / true if rel else e),
+            ("half_width_median_rel" if rel else "half_width_median"): float(
+                np.median(h / true if rel else h)
+            ),
+            "inside_95": f"{int(np.sum(np.abs(e) <= h))}/{e.size}",
+        }
     return {
         "seeds": len(seeds),
         "cycles": int(pred.size),
+        "parameters": par,
+        "residual_over_noise_mean": float(
+            np.mean([s["residual_rms_m"] / s["noise_m"] for s in seeds])
+        ),
         "cpu_s_per_fit": float(np.mean([s["cpu_s"] for s in seeds])),
         "all_converged": all(s["converged"] for s in seeds),
         "pred_minus_true_max_abs_deg": float(np.max(np.abs(pred - true))),
@@ -165,6 +214,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", metavar="FILE", help="write every row and the summary as JSON")
     ap.add_argument("--measure-only", action="store_true", help="no fit: the steps' scatter")
     ap.add_argument(
+        "--no-joins", action="store_true", help="windows not joined (earlier versions' fit)"
+    )
+    ap.add_argument(
         "--plateau-fraction",
         type=float,
         nargs="+",
@@ -184,7 +236,7 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     seeds = []
     for k in range(args.seeds):
-        s = one_seed(params, run, args.first_seed + k)
+        s = one_seed(params, run, args.first_seed + k, join_windows=not args.no_joins)
         seeds.append(s)
         for r in s["rows"]:
             print(
