@@ -116,6 +116,7 @@ class FitResult:
     windows: int
     window_s: float
     samples: int
+    windows_joined: bool
     free: list[str]
     undetermined: list[str]
     warnings: list[str]
@@ -694,7 +695,7 @@ def _run_fields(
     """The :class:`FitResult` fields the point and the real-spring fits fill alike: the bob
     and gravity, the residual against the noise, the solver's outcome, the clip's measured
     precession (the model's and the theory's are filled by :func:`_compare`) and the
-    windows."""
+    windows (whether joined into one trajectory)."""
     return {
         "mass_kg": mass,
         "gravity_m_s2": gravity,
@@ -712,6 +713,7 @@ def _run_fields(
         "windows": shoot.windows.count,
         "window_s": float(shoot.windows.length),
         "samples": int(clip.t.size),
+        "windows_joined": shoot.joins is not None,
     }
 
 

@@ -126,7 +126,8 @@ def fit_table(res: FitResult) -> str:
         ),
         (
             "fit",
-            f"{r.windows} windows of {r.window_s:.1f} s, {r.samples} samples, "
+            f"{r.windows} {'joined ' if r.windows_joined else ''}windows of {r.window_s:.1f} s, "
+            f"{r.samples} samples, "
             f"{'converged' if r.converged else 'NOT converged'} ({r.status})",
         ),
     ]

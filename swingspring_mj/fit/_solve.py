@@ -10,7 +10,7 @@ import io
 import os
 import re
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import NDArray
@@ -62,11 +62,11 @@ class Solution:
     free_shared: list[int]
     free_state: list[int]
     residual: NDArray[np.float64]
-    joins: NDArray[np.float64]
     status: str
     converged: bool
     iterations: int
     jacobian: NDArray[np.float64]
+    joins: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
 
 
 def _steps(shared: NDArray, states: NDArray, free_shared, free_state, scale_m: float):
