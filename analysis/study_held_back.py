@@ -136,12 +136,12 @@ def summary(seeds: list[dict]) -> dict:
     for name in seeds[0]["parameters"]:
         e = np.array([s["parameters"][name]["error"] for s in seeds])
         h = np.array([s["parameters"][name]["half_width"] for s in seeds])
-        true = seeds[0]["parameters"][name]["true"]
+        ref = seeds[0]["parameters"][name]["true"]
         rel = name.endswith("_hz")
         par[name] = {
-            ("error_rms_rel" if rel else "error_rms"): _rms(e / true if rel else e),
+            ("error_rms_rel" if rel else "error_rms"): _rms(e / ref if rel else e),
             ("half_width_median_rel" if rel else "half_width_median"): float(
-                np.median(h / true if rel else h)
+                np.median(h / ref if rel else h)
             ),
             "inside_95": f"{int(np.sum(np.abs(e) <= h))}/{e.size}",
         }
