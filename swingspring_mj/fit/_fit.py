@@ -455,7 +455,7 @@ def _stages(
     for n, count in enumerate(counts):
         win = Windows.split(clip.t, count)
         last = n == len(counts) - 1
-        joins = join_weights(shared[1]) if (last and join_windows) else None
+        joins = join_weights(shared[1], float(meas.noise_m)) if (last and join_windows) else None
         # joined: a whole number of steps per window (the end of one is the next one's start)
         dt = dt0 if joins is None else aligned_step(win.length, dt0)
         shoot = Shooting(clip.t, clip.obs, win, mass, gravity, dt, joins=joins)

@@ -180,6 +180,61 @@ class RealSpring:
         params = self._of(model)
         return pivot_height(params) - params.l
 
+    def restart_jump(
+        self, shared: NDArray, state: NDArray, length: float, timestep: float
+    ) -> tuple[float, float]:
+        """The bob-state jump that restarting the coil straight is worth, (m, m/s) RMS over
+        the components: the real spring run from the bob ``state`` (6,) for two windows of
+        ``length`` s (RK4 at ``timestep``, a divisor of it), against the same run restarted
+        at the second window from its bob state with the coil straight; the jump is the
+        least-squares change of that restart's bob state that best takes the difference out
+        over the second window (what a join of the bob's state alone cannot carry: the coil's
+        own modes)."""
+        from swingspring_mj.fit._shooting import Shooting, Windows
+
+        n = round(length / timestep)
+        t = np.arange(2 * n + 1) * timestep
+        second = np.arange(n, 2 * n + 1, 2)
+        model = self.model(shared, timestep)
+        one = Shooting(
+            t,
+            np.zeros((t.size, 3)),
+            Windows(starts=np.zeros(1), length=2 * n * timestep, index=[second]),
+            self.m,
+            self.g,
+            timestep,
+            spring=self,
+        )
+        through = one.predict([model], [shared], [state[None, :]])[0][0]
+        two = Shooting(
+            t,
+            np.zeros((t.size, 3)),
+            Windows(
+                starts=np.array([0.0, n * timestep]),
+                length=n * timestep,
+                index=[np.arange(0), second],
+            ),
+            self.m,
+            self.g,
+            timestep,
+            spring=self,
+            joins=np.ones(6),
+        )
+        states = np.array([state, np.zeros(6)])
+        states[1] = two._rollout([model], [shared], [states])[1][0][0]
+        # the second window restarted straight, and displaced along each bob-state component
+        h = np.array([1e-7, 1e-7, 1e-7, 1e-6, 1e-6, 1e-6])
+        trials = [states] + [states + np.outer([0.0, 1.0], h[q] * np.eye(6)[q]) for q in range(6)]
+        preds = two.predict([model] * 7, [shared] * 7, trials)
+        base = preds[0][1]
+        diff = (base - through).ravel()
+        jac = np.column_stack([((p[1] - base) / h[q]).ravel() for q, p in enumerate(preds[1:])])
+        jump, *_ = np.linalg.lstsq(jac, -diff, rcond=None)
+        return (
+            float(np.sqrt(np.mean(jump[:3] ** 2))),
+            float(np.sqrt(np.mean(jump[3:] ** 2))),
+        )
+
     # ------------------------------------------------------------------ its frequencies
     def frequencies(self, k: float, l: float) -> tuple[float, float]:
         """The real spring's own swing and bounce frequencies, Hz."""
@@ -403,7 +458,9 @@ def fit_real_clip(
         # joined as the point fit's windows: on the bob's state (the coil starts every window
         # straight, its own modes are not carried over; they swing the bob below the noise)
         dt = aligned_step(pshoot.windows.length, dt)
-        joins = join_weights(spring.frequencies(k0, l0)[1])
+        # the model's own discontinuity: the coil restarted straight at every window
+        jump = spring.restart_jump(shared0, psol.states[0], pshoot.windows.length, dt)
+        joins = join_weights(spring.frequencies(k0, l0)[1], float(clip.measured.noise_m), jump)
     shoot = Shooting(
         clip.t, clip.obs, pshoot.windows, spring.m, spring.g, dt, spring=spring, joins=joins
     )

@@ -104,14 +104,22 @@ def aligned_step(length: float, timestep: float) -> float:
     return length / math.ceil(length / timestep - 1e-9)
 
 
-def join_weights(f_bounce: float) -> NDArray[np.float64]:
-    """The joins' weights (6,): residual metres per metre (position) and per m/s (velocity),
-    so that a defect of one join sigma (:data:`JOIN_SIGMA_OVER_NOISE` of the noise; in velocity
-    times ``omega_Z = 2 pi f_bounce``, Hz) counts as one coordinate of one frame at the noise
-    (the data's residual is in metres, its sigma the noise: the weight is noise / sigma)."""
+def join_weights(
+    f_bounce: float, noise_m: float, extra: tuple[float, float] = (0.0, 0.0)
+) -> NDArray[np.float64]:
+    """The joins' weights (6,): residual metres per metre (position) and per m/s (velocity).
+
+    The join's sigma is :data:`JOIN_SIGMA_OVER_NOISE` of the noise ``noise_m`` (m) in position
+    and ``omega_Z = 2 pi f_bounce`` (Hz) times that in velocity, combined in quadrature with
+    ``extra`` (m, m/s): a discontinuity of the model itself (the real spring's coil restarted
+    straight at every window, :meth:`~swingspring_mj.fit._real.RealSpring.restart_jump`). The
+    data's residual is in metres with the noise as its sigma, so a weight is noise / sigma: a
+    defect of one sigma counts as one coordinate of one frame at the noise.
+    """
     w_z = 2.0 * math.pi * f_bounce
-    inv = 1.0 / JOIN_SIGMA_OVER_NOISE
-    return np.array([inv, inv, inv, inv / w_z, inv / w_z, inv / w_z])
+    s_pos = math.hypot(JOIN_SIGMA_OVER_NOISE * noise_m, extra[0])
+    s_vel = math.hypot(JOIN_SIGMA_OVER_NOISE * noise_m * w_z, extra[1])
+    return noise_m / np.array([s_pos, s_pos, s_pos, s_vel, s_vel, s_vel])
 
 
 def spring_params(m: float, g: float, f_swing: float, f_bounce: float) -> SpringParams:
