@@ -14,8 +14,9 @@ numpy loads). Targets (issue 22): fitted in under 60 s; the swing and bounce fre
 per cycle. That last one is judged against the *true* steps (the same frames without noise,
 measured the same way): the clip's own measured steps carry ~0.17 deg of noise each at 0.5 mm
 (docs/fit.md, "Held-back cycles"), so against them the report gives the differences in units of
-the combined error instead. One seed says little about the prediction (its propagated error is
-~0.2 deg); the distribution over seeds is ``python -m swingspring_mj.analysis.study_held_back``.
+the combined error instead. The prediction's propagated error is ~0.03 deg with the windows
+joined (docs/fit.md, "Joins"; ~0.2 deg without); the distribution over seeds is ``python -m
+swingspring_mj.analysis.study_held_back``.
 ``--quick``: a 2-minute clip (no targets judged). ``--real``: the real-spring fit (a 2-segment
 0.02 kg coil under the 0.2 kg bob of 2 cm radius, the project's real-spring MJCF with the same
 losses, tuned 1 % off; ``swingspring fit --spring-mass 0.02 --segments 2 --bob-radius 0.02``) of
