@@ -80,6 +80,12 @@ def test_model_clip_recovered_and_held_back_predicted(model_clip):
     assert _inside(res.spring_damping_n_s_per_m_ci95, 3e-4)
     assert _inside(res.offset_m_ci95[0], 0.05) and _inside(res.offset_m_ci95[1], -0.03)
     assert res.residual_rms_m == pytest.approx(5e-4, rel=0.1)
+    # the windows are joined into one trajectory: every join's defect (window j's end minus
+    # window j + 1's start) is far below what the window's own data fix its state to
+    sol, shoot = res.extra["solution"], res.extra["shooting"]
+    assert res.windows_joined and res.windows >= 2
+    defects = shoot.join_defects(sol.shared, sol.states)
+    assert np.all(np.abs(defects) < 1e-2 * sol.sigma_states[1:])
     # the held-back cycles: predicted by the model trained on the first 60 s; the differences
     # from the measured steps within 3 of their combined errors (the prediction's propagated
     # from the fit, the measurement's), and the predictions within 3 of their own errors of
@@ -277,3 +283,51 @@ def test_a_negative_fitted_damping_is_saved_as_zero_with_a_warning():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         np.testing.assert_array_equal(_passive(res, shared), shared)
+
+
+def test_join_jacobian_matches_brute_force_differences():
+    """The joins' Jacobian columns (a window's end moves with its own state and the shared
+    parameters; the next start enters with -weight, exactly), assembled with the colouring,
+    equal plain forward differences of the whole residual, column by column; a chain of
+    states set from each window's end has zero defects (the grid is aligned)."""
+    from swingspring_mj.analysis.fit_clips import hidden_truth
+    from swingspring_mj.fit._shooting import (
+        OMEGA_DT,
+        Shooting,
+        Windows,
+        aligned_step,
+        join_weights,
+    )
+
+    params = lab_spring(detuning=1.01)
+    run = model_run(params, lab_state(params), 21.0, spring_damping=2e-4, linear_drag=8e-4)
+    clip = degrade(run, duration=20.0, seed=3)
+    t, obs = clip["t"], np.column_stack([clip["x"], clip["y"]])
+    win = Windows.split(t, 3)
+    sh = hidden_truth(params, 2e-4, 8e-4)
+    dt = aligned_step(win.length, OMEGA_DT / (2 * math.pi * sh[1]))
+    shoot = Shooting(t, obs, win, params.m, params.g, dt, joins=join_weights(sh[1], 5e-4))
+    states = np.zeros((3, 6))
+    states[0] = [*run.pos[0], *run.vel[0]]
+    for k in range(1, 3):  # each start from the previous window's end
+        states[k] += shoot.join_defects(sh, states)[k - 1]
+    assert np.max(np.abs(shoot.join_defects(sh, states))) == 0.0
+    states[1, 0] += 2e-5  # a defect, so the join rows are not at zero
+    r0 = shoot.residual(sh, states)
+    assert r0.size == shoot.n_data + 12
+    free_sh, free_st = [0, 1, 2, 3, 5, 6], list(range(6))
+    h_sh = np.array([1e-7 * sh[0], 1e-7 * sh[1], 1e-7, 1e-7, 1e-6, 1e-6])
+    h_st = np.array([3e-8, 3e-8, 3e-8, 1.5e-7, 1.5e-7, 1.5e-7])
+    J = shoot.jacobian(sh, states, free_sh, free_st, r0, h_sh, h_st)
+    brute = np.zeros_like(J)
+    for c, p in enumerate(free_sh):
+        s2 = sh.copy()
+        s2[p] += h_sh[c]
+        brute[:, c] = (shoot.residual(s2, states) - r0) / h_sh[c]
+    for k in range(3):
+        for c, q in enumerate(free_st):
+            s3 = states.copy()
+            s3[k, q] += h_st[c]
+            brute[:, 6 + 6 * k + c] = (shoot.residual(sh, s3) - r0) / h_st[c]
+    scale = np.max(np.abs(brute), axis=0)
+    assert np.all(np.max(np.abs(J - brute), axis=0) <= 1e-6 * scale)
