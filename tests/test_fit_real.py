@@ -9,7 +9,7 @@ miss of one of the ~10 checked values at a fixed seed possible in principle; see
 deterministic and was not chosen for passing). The same clip with a coil ten times too
 heavy does not reach the noise and says so. The point-mass limit (a coil of 1 mg) agrees with
 the point fit. Trained on the first 60 s (``--train-until``), the identified real spring
-predicts the held-back cycle. CPU: ~20 s, ~21 s, ~8 s and ~15 s (one core).
+predicts the held-back cycle. CPU: ~17 s, ~20 s, ~9 s and ~15 s (one core).
 """
 
 from __future__ import annotations
@@ -123,8 +123,9 @@ def test_real_clip_recovered_within_intervals(real_clip, tmp_path, capsys):
 
 def test_coil_mass_far_off_does_not_reach_the_noise(real_clip):
     """A coil given as 0.2 kg (ten times the clip's): the fit still matches the two
-    frequencies (k and l absorb them) but not the coupling; it says so (residual 1.25 times
-    the noise at this seed, the margin is 1.2) rather than handing out a silent number."""
+    frequencies (k and l absorb them) but not the coupling; it says so (residual 1.31 times
+    the noise at this seed with the windows joined, 1.25 before the joins; the margin is 1.2)
+    rather than handing out a silent number."""
     from swingspring_mj.fit._real import fit_real_clip
 
     params, clip, _ = real_clip
