@@ -9,7 +9,7 @@ miss of one of the ~10 checked values at a fixed seed possible in principle; see
 deterministic and was not chosen for passing). The same clip with a coil ten times too
 heavy does not reach the noise and says so. The point-mass limit (a coil of 1 mg) agrees with
 the point fit. Trained on the first 60 s (``--train-until``), the identified real spring
-predicts the held-back cycle. CPU: ~17 s, ~20 s, ~9 s and ~15 s (one core).
+predicts the held-back cycle. CPU: ~21 s, ~19 s, ~18 s and ~14 s (one core).
 """
 
 from __future__ import annotations

@@ -842,7 +842,8 @@ def _theory(
     """Second-order theory at the identified frequencies and length, for every window's state
     (its constants of motion), averaged over the windows; errors from the frequencies'
     covariance (or, ``params_of`` given, that of the shared entries 0 and 1 it maps to the
-    theory's point mass: a real spring's ``k, l``) and each window state's."""
+    theory's point mass: a real spring's ``k, l``) and the windows' states, linearised
+    together with their full covariance (joined windows' states are correlated)."""
     sh, free = sol.shared, sol.free_shared
     if params_of is None:
 
@@ -856,25 +857,36 @@ def _theory(
         res.warnings.append("the second-order theory has no prediction for these states")
         return
     mean = float(np.mean([steps[k] for k in good]))
-    var = 0.0
+    # linearised over the frequencies and every window's state together, with their full
+    # covariance: joined windows lie on one trajectory, so their states' errors are
+    # correlated (and correlated with the frequencies'); each entry's change of the mean for
+    # one sigma of it, then var = d^T R d with R the entries' correlation
     freq = [i for i, p in enumerate(free) if p in (0, 1) and names[p] not in res.undetermined]
-    for d in _directions(_free_cov(sol, freq)):
-        s2 = sh.copy()
-        for j, i in enumerate(freq):
-            s2[free[i]] += d[j]
-        p2 = params_of(s2)
-        vals = [_theory_step(p2, sol.states[k]) for k in good]
-        if all(v is not None for v in vals):
-            var += (float(np.mean(vals)) - mean) ** 2
     n_sh = len(free)
-    for k in good:
-        cols = [n_sh + 6 * k + q for q in range(6)]
-        vk = 0.0
-        for d in _directions(_free_cov(sol, cols)):
-            v = _theory_step(params, sol.states[k] + d)
-            if v is not None:
-                vk += (v - steps[k]) ** 2
-        var += vk / len(good) ** 2
+    entries = freq + [n_sh + 6 * k + q for k in good for q in range(6)]
+    cov = _free_cov(sol, entries)
+    sig = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    delta = np.zeros(len(entries))
+    for e, i in enumerate(entries):
+        if not (math.isfinite(sig[e]) and sig[e] > 0):
+            continue
+        if i < n_sh:
+            s2 = sh.copy()
+            s2[free[i]] += sig[e]
+            p2 = params_of(s2)
+            vals = [_theory_step(p2, sol.states[k]) for k in good]
+            if all(v is not None for v in vals):
+                delta[e] = float(np.mean(vals)) - mean
+            continue
+        k, q = divmod(i - n_sh, 6)
+        state = sol.states[k].copy()
+        state[q] += sig[e]
+        v = _theory_step(params, state)
+        if v is not None:
+            delta[e] = (v - steps[k]) / len(good)
+    ok = np.isfinite(sig) & (sig > 0)
+    corr = cov[np.ix_(ok, ok)] / np.outer(sig[ok], sig[ok])
+    var = max(float(delta[ok] @ corr @ delta[ok]), 0.0) if np.any(ok) else 0.0
     res.theory_precession_per_cycle_deg = mean
     res.theory_precession_per_cycle_stderr_deg = math.sqrt(var)
     from swingspring_mj.core._state import InitialState
