@@ -11,7 +11,9 @@ Steps (docs/fit.md):
    from the small-oscillation one) is close enough for Levenberg-Marquardt, then windows doubled
    until they span a modulation cycle (at least twenty swing periods), each stage starting
    from the last one's states. Each solve is ``mujoco.sysid.optimize``
-   (:func:`~swingspring_mj.fit._solve.solve`).
+   (:func:`~swingspring_mj.fit._solve.solve`). The last stage joins its windows (continuity:
+   each window's end state is the next one's start, a residual of its own), so the whole
+   clip constrains every window's state and the shared parameters, as one trajectory would.
 4. **Intervals** from the Jacobian at the optimum (``mujoco.sysid.calculate_intervals``):
    95 % Student-t half-widths with the residual's own variance; a parameter the data do not
    determine gets an infinite (or wider than its range) interval and is reported undetermined.
@@ -38,7 +40,9 @@ from swingspring_mj.fit._shooting import (
     SHARED,
     Shooting,
     Windows,
+    aligned_step,
     fit_model,
+    join_weights,
     spring_params,
 )
 from swingspring_mj.fit._solve import Solution, import_sysid, solve
@@ -112,6 +116,7 @@ class FitResult:
     windows: int
     window_s: float
     samples: int
+    windows_joined: bool
     free: list[str]
     undetermined: list[str]
     warnings: list[str]
@@ -302,6 +307,7 @@ def fit_clip(
     train_until: float | None = None,
     max_iters: int = 40,
     compare: bool = True,
+    join_windows: bool = True,
 ) -> FitResult:
     """Identify the point-mass spring of a clip (module docstring).
 
@@ -328,6 +334,9 @@ def fit_clip(
         Levenberg-Marquardt iterations per stage.
     compare : bool
         Run the model and the theory for the precession comparison (default True).
+    join_windows : bool
+        Join the last stage's windows into one trajectory (default True; False: every
+        window's state free of its neighbours', the fit of earlier versions, for studies).
 
     Returns
     -------
@@ -381,7 +390,9 @@ def fit_clip(
     free_idx, shared0 = _parameters(clip, free, fixed, mass)
     scale_m = float(clip.measured.settings.get("swing_amplitude_m", 0.03))
     warnings = list(measured.warnings)
-    sol, shoot = _stages(clip, shared0, free_idx, mass, gravity, scale_m, max_iters)
+    sol, shoot = _stages(
+        clip, shared0, free_idx, mass, gravity, scale_m, max_iters, join_windows=join_windows
+    )
     return _result(
         full_clip, clip, sol, shoot, mass, gravity, scale_m, warnings, train_until, compare
     )
@@ -428,11 +439,13 @@ def _stages(
     gravity: float,
     scale_m: float,
     max_iters: int,
+    *,
+    join_windows: bool = True,
 ) -> tuple[Solution, Shooting]:
     meas = clip.measured
     span = float(clip.t[-1] - clip.t[0])
     counts = _window_counts(span, shared0[0], float(meas.modulation_period_s))
-    dt = OMEGA_DT / (2 * math.pi * shared0[1])
+    dt0 = OMEGA_DT / (2 * math.pi * shared0[1])
     bounds = _bounds(shared0, scale_m, mass)
     states = None
     shared = shared0.copy()
@@ -441,13 +454,16 @@ def _stages(
     losses = {2, 3, 4}
     for n, count in enumerate(counts):
         win = Windows.split(clip.t, count)
-        shoot = Shooting(clip.t, clip.obs, win, mass, gravity, dt)
+        last = n == len(counts) - 1
+        joins = join_weights(shared[1], float(meas.noise_m)) if (last and join_windows) else None
+        # joined: a whole number of steps per window (the end of one is the next one's start)
+        dt = dt0 if joins is None else aligned_step(win.length, dt0)
+        shoot = Shooting(clip.t, clip.obs, win, mass, gravity, dt, joins=joins)
         if states is None:
             states = _grid_states(shoot, clip, shared)
         else:
             step = sol.states.shape[0] // count
             states = sol.states[::step][:count]
-        last = n == len(counts) - 1
         # the losses only once the windows are long enough to see them decay
         free_now = free_idx if (last or n > 0) else [p for p in free_idx if p not in losses]
         sol = solve(
@@ -679,7 +695,7 @@ def _run_fields(
     """The :class:`FitResult` fields the point and the real-spring fits fill alike: the bob
     and gravity, the residual against the noise, the solver's outcome, the clip's measured
     precession (the model's and the theory's are filled by :func:`_compare`) and the
-    windows."""
+    windows (whether joined into one trajectory)."""
     return {
         "mass_kg": mass,
         "gravity_m_s2": gravity,
@@ -697,6 +713,7 @@ def _run_fields(
         "windows": shoot.windows.count,
         "window_s": float(shoot.windows.length),
         "samples": int(clip.t.size),
+        "windows_joined": shoot.joins is not None,
     }
 
 
@@ -825,7 +842,8 @@ def _theory(
     """Second-order theory at the identified frequencies and length, for every window's state
     (its constants of motion), averaged over the windows; errors from the frequencies'
     covariance (or, ``params_of`` given, that of the shared entries 0 and 1 it maps to the
-    theory's point mass: a real spring's ``k, l``) and each window state's."""
+    theory's point mass: a real spring's ``k, l``) and the windows' states, linearised
+    together with their full covariance (joined windows' states are correlated)."""
     sh, free = sol.shared, sol.free_shared
     if params_of is None:
 
@@ -839,25 +857,36 @@ def _theory(
         res.warnings.append("the second-order theory has no prediction for these states")
         return
     mean = float(np.mean([steps[k] for k in good]))
-    var = 0.0
+    # linearised over the frequencies and every window's state together, with their full
+    # covariance: joined windows lie on one trajectory, so their states' errors are
+    # correlated (and correlated with the frequencies'); each entry's change of the mean for
+    # one sigma of it, then var = d^T R d with R the entries' correlation
     freq = [i for i, p in enumerate(free) if p in (0, 1) and names[p] not in res.undetermined]
-    for d in _directions(_free_cov(sol, freq)):
-        s2 = sh.copy()
-        for j, i in enumerate(freq):
-            s2[free[i]] += d[j]
-        p2 = params_of(s2)
-        vals = [_theory_step(p2, sol.states[k]) for k in good]
-        if all(v is not None for v in vals):
-            var += (float(np.mean(vals)) - mean) ** 2
     n_sh = len(free)
-    for k in good:
-        cols = [n_sh + 6 * k + q for q in range(6)]
-        vk = 0.0
-        for d in _directions(_free_cov(sol, cols)):
-            v = _theory_step(params, sol.states[k] + d)
-            if v is not None:
-                vk += (v - steps[k]) ** 2
-        var += vk / len(good) ** 2
+    entries = freq + [n_sh + 6 * k + q for k in good for q in range(6)]
+    cov = _free_cov(sol, entries)
+    sig = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    delta = np.zeros(len(entries))
+    for e, i in enumerate(entries):
+        if not (math.isfinite(sig[e]) and sig[e] > 0):
+            continue
+        if i < n_sh:
+            s2 = sh.copy()
+            s2[free[i]] += sig[e]
+            p2 = params_of(s2)
+            vals = [_theory_step(p2, sol.states[k]) for k in good]
+            if all(v is not None for v in vals):
+                delta[e] = float(np.mean(vals)) - mean
+            continue
+        k, q = divmod(i - n_sh, 6)
+        state = sol.states[k].copy()
+        state[q] += sig[e]
+        v = _theory_step(params, state)
+        if v is not None:
+            delta[e] = (v - steps[k]) / len(good)
+    ok = np.isfinite(sig) & (sig > 0)
+    corr = cov[np.ix_(ok, ok)] / np.outer(sig[ok], sig[ok])
+    var = max(float(delta[ok] @ corr @ delta[ok]), 0.0) if np.any(ok) else 0.0
     res.theory_precession_per_cycle_deg = mean
     res.theory_precession_per_cycle_stderr_deg = math.sqrt(var)
     from swingspring_mj.core._state import InitialState
