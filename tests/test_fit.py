@@ -47,6 +47,7 @@ JSON_KEYS = {
     "model_precession_per_cycle_stderr_deg",
     "theory_precession_per_cycle_deg",
     "theory_precession_per_cycle_stderr_deg",
+    "theory_precession_per_cycle_error_deg",
 }
 
 
@@ -133,6 +134,16 @@ def test_exact_clip_through_the_command_line(tmp_path, capsys):
     )
     assert abs(meas - model) < 3 * err
     assert abs(out["theory_precession_per_cycle_deg"] - meas) < 0.1 * abs(meas)
+    # sharper: the theory's own (next-order) error is stated apart from the fit's propagated
+    # one, and the two with the measurement's cover the difference (3 sigma for the random
+    # parts; the own error is an estimate of a bias, added in full)
+    own = out["theory_precession_per_cycle_error_deg"]
+    assert 0 < own < 1.0
+    theory_gap = abs(out["theory_precession_per_cycle_deg"] - meas)
+    random = math.hypot(
+        out["precession_per_cycle_stderr_deg"], out["theory_precession_per_cycle_stderr_deg"]
+    )
+    assert theory_gap < 3 * random + own
     # the saved MJCF: the project's spring with the identified frequencies and losses
     import mujoco
 

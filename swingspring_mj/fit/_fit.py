@@ -123,6 +123,9 @@ class FitResult:
     train_until_s: float | None = None
     held_back: list[dict[str, float | None]] | None = None
     held_back_mean: dict[str, Any] | None = None
+    #: the second order's own estimated error at the identified spring and state (deg;
+    #: :mod:`swingspring_mj.theory._domain`), apart from the fit's propagated stderr
+    theory_precession_per_cycle_error_deg: float | None = None
     # ---- the real spring's own keys (empty for the point mass: its JSON is unchanged)
     extra_keys: dict[str, Any] = field(default_factory=dict, repr=False)
     # ---- not in the JSON object: what the plot and --save-model need
@@ -899,6 +902,8 @@ def _theory(
         res.warnings.append(f"second-order theory: {exc}")
     else:
         res.warnings.extend(f"second-order theory: {w}" for w in domain.warnings)
+        err = domain.precession_error_deg
+        res.theory_precession_per_cycle_error_deg = float(err) if math.isfinite(err) else None
 
 
 def _held_back(

@@ -18,7 +18,10 @@ __all__ = ["fit_table", "held_back_lines", "plot_fit", "save_model"]
 def _pm(value, ci, spec: str, scale: float = 1.0, unit: str = "") -> str:
     if value is None:
         if ci is not None:
-            return f"undetermined (95 % interval {ci[0] * scale:{spec}} to {ci[1] * scale:{spec}})"
+            return (
+                f"undetermined (95 % interval {ci[0] * scale:{spec}} to {ci[1] * scale:{spec}}"
+                f"{unit})"
+            )
         return "not fitted"
     if ci is None:
         return f"{value * scale:{spec}}{unit} (fixed)"
@@ -26,20 +29,32 @@ def _pm(value, ci, spec: str, scale: float = 1.0, unit: str = "") -> str:
     return f"{value * scale:{spec}} +- {half:.2g}{unit}"
 
 
+def _seconds(value: float) -> str:
+    """A decay time: tenths of a second up to 10^4 s, four significant digits beyond (a
+    decay time of days is known to a few per cent at best)."""
+    return f"{value:.1f}" if abs(value) < 1e4 else f"{value:.4g}"
+
+
 def _decay_text(value, ci) -> str:
     if ci is None:
-        return "not fitted" if value is None else f"{value:.1f} s"
+        return "not fitted" if value is None else f"{_seconds(value)} s"
     if ci[0] is None:
         return "no decay: the fitted loss rate is <= 0 within its interval"
     if value is None or ci[1] is None:
-        return f"no decay resolved: longer than {ci[0]:.0f} s (95 %)"
-    return f"{value:.1f} s (95 %: {ci[0]:.1f} to {ci[1]:.1f} s)"
+        return f"no decay resolved: longer than {_seconds(ci[0])} s (95 %)"
+    return f"{_seconds(value)} s (95 %: {_seconds(ci[0])} to {_seconds(ci[1])} s)"
 
 
 def _err(value, err, spec=".3f") -> str:
     if value is None:
         return "-"
     return f"{value:+{spec}} +- {err:.3f}" if err is not None else f"{value:+{spec}}"
+
+
+def _own_error(err: float | None) -> str:
+    # the +- before it is the fit's propagated error; the theory's own (next-order) estimate
+    # is a different error and is named apart, so the two are not read as one
+    return "" if err is None else f" (the theory's own error +-{err:.2g})"
 
 
 def held_back_lines(res: FitResult) -> list[str]:
@@ -90,8 +105,14 @@ def fit_table(res: FitResult) -> str:
     """The human-readable report (95 % intervals as +- half-widths)."""
     r = res
     rows = [
-        ("swing frequency", _pm(r.swing_frequency_hz, r.swing_frequency_hz_ci95, ".6f") + " Hz"),
-        ("bounce frequency", _pm(r.bounce_frequency_hz, r.bounce_frequency_hz_ci95, ".6f") + " Hz"),
+        (
+            "swing frequency",
+            _pm(r.swing_frequency_hz, r.swing_frequency_hz_ci95, ".6f", unit=" Hz"),
+        ),
+        (
+            "bounce frequency",
+            _pm(r.bounce_frequency_hz, r.bounce_frequency_hz_ci95, ".6f", unit=" Hz"),
+        ),
         ("tuning w_Z/(2 w_R)", _pm(r.tuning_ratio, r.tuning_ratio_ci95, ".6f")),
         (
             "length, stiffness",
@@ -100,15 +121,15 @@ def fit_table(res: FitResult) -> str:
         ),
         (
             "spring damping",
-            _pm(r.spring_damping_n_s_per_m, r.spring_damping_n_s_per_m_ci95, ".3g") + " N s/m",
+            _pm(r.spring_damping_n_s_per_m, r.spring_damping_n_s_per_m_ci95, ".3g", unit=" N s/m"),
         ),
         (
             "linear drag",
-            _pm(r.linear_drag_n_s_per_m, r.linear_drag_n_s_per_m_ci95, ".3g") + " N s/m",
+            _pm(r.linear_drag_n_s_per_m, r.linear_drag_n_s_per_m_ci95, ".3g", unit=" N s/m"),
         ),
         (
             "quadratic drag",
-            _pm(r.quadratic_drag_kg_per_m, r.quadratic_drag_kg_per_m_ci95, ".3g") + " kg/m",
+            _pm(r.quadratic_drag_kg_per_m, r.quadratic_drag_kg_per_m_ci95, ".3g", unit=" kg/m"),
         ),
         ("swing decay time", _decay_text(r.swing_decay_time_s, r.swing_decay_time_s_ci95)),
         ("bounce decay time", _decay_text(r.bounce_decay_time_s, r.bounce_decay_time_s_ci95)),
@@ -139,7 +160,8 @@ def fit_table(res: FitResult) -> str:
         ),
         (
             "theory (2nd order)",
-            _err(r.theory_precession_per_cycle_deg, r.theory_precession_per_cycle_stderr_deg),
+            _err(r.theory_precession_per_cycle_deg, r.theory_precession_per_cycle_stderr_deg)
+            + _own_error(r.theory_precession_per_cycle_error_deg),
         ),
     ]
     real = r.extra_keys.get("model") == "real_spring"
