@@ -1,12 +1,19 @@
 """What a sweep's forkserver imports once, so that no worker pays for it on its first chunk
-(issue 24.5): MuJoCo (made importable for computing whatever ``MUJOCO_GL`` holds), the engines'
-integrators, the measurement and the comparison against the reference. A module that cannot be
-imported here is imported by the chunk that needs it, which reports the error there."""
+(issue 24.5): MuJoCo (without rendering), the engines' integrators, the measurement and the
+comparison against the reference. A module that cannot be imported here is imported by the
+chunk that needs it, which reports the error there.
+
+The forkserver and its workers only compute, so MuJoCo is imported with ``MUJOCO_GL=disable``
+(the user's value put back afterwards): with no GL backend named, ``import mujoco`` loads GLFW,
+which starts a Python subprocess to read the GLFW library's version (~0.05 s of CPU).
+"""
 
 from __future__ import annotations
 
 import contextlib
 import importlib
+import os
+import sys
 
 MODULES = (
     "swingspring_mj.analysis.sweep.chunk",
@@ -18,10 +25,23 @@ MODULES = (
     "swingspring_mj.core._io",
 )
 
-with contextlib.suppress(Exception):
-    from swingspring_mj.core._mujoco_gl import prepare_mujoco_import
 
-    prepare_mujoco_import()
+def _import_mujoco_without_gl() -> None:
+    if "mujoco" in sys.modules:
+        return
+    user_value = os.environ.get("MUJOCO_GL")
+    os.environ["MUJOCO_GL"] = "disable"
+    try:
+        import mujoco  # noqa: F401
+    finally:
+        if user_value is None:
+            del os.environ["MUJOCO_GL"]
+        else:
+            os.environ["MUJOCO_GL"] = user_value
+
+
+with contextlib.suppress(Exception):
+    _import_mujoco_without_gl()
 for _name in MODULES:
     with contextlib.suppress(Exception):
         importlib.import_module(_name)

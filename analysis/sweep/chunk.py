@@ -95,13 +95,16 @@ def num(value: Any) -> float:
     return math.nan if value is None else float(value)
 
 
-def _measure(traj) -> tuple[dict[str, float], Any, str]:
-    """Measured numbers of one trajectory, its PrecessionResult (or None) and the status."""
-    from swingspring_mj.measure._measure import (
-        conservation_ratios,
-        measure_precession,
-        precession_report,
-    )
+def _measure(traj, *, theory_notes: bool = True) -> tuple[dict[str, float], Any, str]:
+    """Measured numbers of one trajectory, its PrecessionResult (or None) and the status.
+
+    The numbers are the result's own (the fields :func:`precession_report` copies), without
+    the rest of the report: its theory, decay and branches are not part of a sweep's record
+    and cost ~15 ms per run. ``theory_notes``: issue the warnings the report's theory line
+    issues (its domain warnings, part of the run's ``warning``), as the report did; False for
+    the reference run, whose measurement warnings :func:`run_points` drops.
+    """
+    from swingspring_mj.measure._measure import conservation_ratios, measure_precession
 
     values = nan_values()
     ratios = conservation_ratios(traj)
@@ -110,17 +113,53 @@ def _measure(traj) -> tuple[dict[str, float], Any, str]:
         result = measure_precession(traj)
     except SwingSpringError as exc:
         return values, None, f"measurement failed: {exc}"
-    report = precession_report(traj, result)
+    if theory_notes:
+        _issue_theory_warnings(traj)
     values.update(
-        modulation_period_s=num(report["modulation_period_s"]),
-        precession_per_cycle_deg=num(report["precession_per_cycle_deg"]),
-        precession_step_std_deg=num(report["precession_step_std_deg"]),
-        cycles=int(report["cycles"]),
-        azimuth_total_deg=num(report["azimuth_total_deg"]),
-        azimuth_series_change_deg=num(report["azimuth_series_change_deg"]),
-        degenerate_triples_bridged=int(report["degenerate_triples_bridged"]),
+        modulation_period_s=num(result.modulation_period_s),
+        precession_per_cycle_deg=num(result.precession_per_cycle_deg),
+        precession_step_std_deg=num(result.step_std_deg),
+        cycles=int(result.n_cycles),
+        azimuth_total_deg=num(result.total_change_deg),
+        azimuth_series_change_deg=num(result.series_change_deg),
+        degenerate_triples_bridged=int(result.n_bridged),
     )
     return values, result, "ok"
+
+
+def _issue_theory_warnings(traj) -> None:
+    """Issue again the warnings of the theory beside ``traj``
+    (:func:`~swingspring_mj.measure._measure.theory_prediction`), computed once per initial
+    state and spring (every engine of a point shares them)."""
+    from swingspring_mj.measure._measure import theory_params
+
+    params = theory_params(traj)
+    key = (
+        tuple(traj.initial_state.pos),
+        tuple(traj.initial_state.vel),
+        tuple(params.as_dict().items()),
+    )
+    for category, message in _theory_warnings(key, traj):
+        warnings.warn(message, category, stacklevel=2)
+
+
+_THEORY_WARNINGS: dict[tuple, tuple[tuple[type[Warning], str], ...]] = {}
+"""The theory's warnings per (initial state, spring) key, for the life of the process."""
+
+
+def _theory_warnings(key: tuple, traj) -> tuple[tuple[type[Warning], str], ...]:
+    from swingspring_mj.measure._measure import theory_prediction
+
+    found = _THEORY_WARNINGS.get(key)
+    if found is None:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            theory_prediction(traj)
+        found = tuple((w.category, str(w.message)) for w in caught)
+        if len(_THEORY_WARNINGS) > 64:  # a sweep's points come a few at a time: keep it small
+            _THEORY_WARNINGS.clear()
+        _THEORY_WARNINGS[key] = found
+    return found
 
 
 def _run_mujoco(points: list[dict[str, Any]], nthread: int | None) -> dict[int, Any]:
@@ -256,7 +295,7 @@ def run_points(
             ref = mujoco_runs.get(p["index"])
             ref_measured = None
             if ref is not None and not isinstance(ref, Exception):
-                ref_measured = _measure(ref)
+                ref_measured = _measure(ref, theory_notes=False)
             for engine in engines:
                 caught.clear()  # (this drops the warnings of measuring the reference)
                 traj = ref if engine == REFERENCE_ENGINE else _simulate(engine, p)

@@ -314,18 +314,59 @@ def software_versions() -> dict[str, str]:
     """Versions of the packages whose numbers a result depends on."""
     import scipy
 
-    from swingspring_mj.core._mujoco_gl import import_mujoco
-
-    mujoco = import_mujoco()
-
     from swingspring_mj._version import __version__
 
     return {
         "swingspring_mj": __version__,
-        "mujoco": mujoco.__version__,
+        "mujoco": mujoco_version(),
         "numpy": np.__version__,
         "scipy": scipy.__version__,
     }
+
+
+def mujoco_version() -> str:
+    """``mujoco.__version__``, without importing mujoco if it is not imported yet.
+
+    The package's ``__version__`` is its library's ``mj_versionString()``; that function is
+    called in the library the package loads (the one shared library in its folder) through
+    ``ctypes``, a few ms, where the import costs ~0.1 s of CPU and, with ``MUJOCO_GL`` unset, a
+    Python subprocess (GLFW's version probe): a sweep's parent process needs the string only.
+    Anything unexpected (no such library, or several) imports mujoco instead.
+    """
+    import sys
+
+    module = sys.modules.get("mujoco")
+    if module is None:
+        version = _mujoco_library_version()
+        if version is not None:
+            return version
+    from swingspring_mj.core._mujoco_gl import import_mujoco
+
+    return import_mujoco().__version__
+
+
+def _mujoco_library_version() -> str | None:
+    """``mj_versionString()`` of the shared library in mujoco's package folder, or None."""
+    import ctypes
+    import glob
+    import importlib.util
+
+    try:
+        spec = importlib.util.find_spec("mujoco")
+        folders = list(spec.submodule_search_locations or []) if spec is not None else []
+        libraries = [
+            path
+            for folder in folders
+            for pattern in ("libmujoco.so.*", "libmujoco.*.dylib", "mujoco.dll")
+            for path in glob.glob(os.path.join(glob.escape(folder), pattern))
+        ]
+        if len(libraries) != 1:
+            return None
+        library = ctypes.CDLL(libraries[0])
+        library.mj_versionString.restype = ctypes.c_char_p
+        return library.mj_versionString().decode()
+    except (OSError, AttributeError, ValueError, ImportError, UnicodeDecodeError):
+        return None
 
 
 def trajectory_meta(traj: Trajectory) -> dict[str, Any]:
