@@ -25,7 +25,6 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.optimize import brentq
 
 from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._model import build_model
@@ -216,6 +215,8 @@ def continuum_vertical_omega(k: float, m: float, spring_mass: float) -> float:
     if spring_mass == 0.0:
         return math.sqrt(k / m)
     ratio = spring_mass / m
+    from scipy.optimize import brentq  # imported when needed: ~0.1 s
+
     beta = brentq(lambda b: b * math.tan(b) - ratio, 1e-12, math.pi / 2 - 1e-12, xtol=1e-15)
     return beta * math.sqrt(k / spring_mass)
 
@@ -294,6 +295,8 @@ def _solve_bob_mass(
             f"no bob mass up to {hi:.3g} kg tunes this spring (ratio {2 * (f_hi + 1):.4g}); "
             "check the stiffness and the rest length"
         )
+    from scipy.optimize import brentq  # imported when needed: ~0.1 s
+
     return brentq(off, lo, hi, xtol=xtol * m_pm, rtol=1e-14)
 
 
@@ -309,6 +312,8 @@ def _solve_stiffness(
             f"no stiffness between {lo:.3g} and {hi:.3g} N/m tunes a bob of {m:g} kg on a "
             f"coil of {big_m:g} kg and L0 = {l0:g} m; check the inputs"
         )
+    from scipy.optimize import brentq  # imported when needed: ~0.1 s
+
     return brentq(off, lo, hi, xtol=xtol * k_pm, rtol=1e-14)
 
 

@@ -63,7 +63,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.ndimage import maximum_filter1d, median_filter
 
 from swingspring_mj.core._errors import InputError
 from swingspring_mj.measure._ellipse import squared_eccentricity
@@ -211,6 +210,40 @@ class _Options:
         )
 
 
+def _running_max(a: NDArray[np.float64], size: int) -> NDArray[np.float64]:
+    """``scipy.ndimage.maximum_filter1d(a, size, mode="nearest")`` for an odd ``size``, without
+    importing ``scipy.ndimage`` (~0.2 s of CPU in every process that measures; issue 24.5).
+
+    A maximum is one of the values, so the result is the same to the bit; in O(n) (van Herk /
+    Gil-Werman): blocks of ``size`` samples, the running maxima from each block's start and
+    from its end, and each window's maximum from the two blocks it spans.
+    """
+    if not np.all(np.isfinite(a)):  # NaN ordering is scipy's own: let scipy do it
+        from scipy.ndimage import maximum_filter1d
+
+        return maximum_filter1d(a, size=size, mode="nearest")
+    n, half = a.size, size // 2
+    padded = np.pad(a, half, mode="edge")
+    blocks = np.full(-(-padded.size // size) * size, -np.inf)
+    blocks[: padded.size] = padded
+    blocks = blocks.reshape(-1, size)
+    from_start = np.maximum.accumulate(blocks, axis=1).ravel()
+    from_end = np.maximum.accumulate(blocks[:, ::-1], axis=1)[:, ::-1].ravel()
+    return np.maximum(from_end[:n], from_start[size - 1 : size - 1 + n])
+
+
+def _running_median(a: NDArray[np.float64], size: int) -> NDArray[np.float64]:
+    """``scipy.ndimage.median_filter(a, size, mode="nearest")`` of 1-D ``a`` for an odd
+    ``size``: the middle one of each window's values (the same bits), without scipy."""
+    if not np.all(np.isfinite(a)):
+        from scipy.ndimage import median_filter
+
+        return median_filter(a, size=size, mode="nearest")
+    half = size // 2
+    windows = np.lib.stride_tricks.sliding_window_view(np.pad(a, half, mode="edge"), size)
+    return np.partition(windows, half, axis=1)[:, half]
+
+
 def _scale_window(t: NDArray[np.float64], omega_R: float | None) -> int:
     """Odd window (samples) of the local data scale: one pendular period ``2 pi / omega_R``."""
     if omega_R is None:
@@ -344,7 +377,7 @@ def _reject_outliers(
     az = _bridged_azimuth(tc, azimuth, good, counts)
     outlier = np.zeros_like(good)
     if outlier_deg is not None and az.size >= _OUTLIER_WINDOW:
-        med = median_filter(az, size=_OUTLIER_WINDOW, mode="nearest")
+        med = _running_median(az, _OUTLIER_WINDOW)
         outlier = good & (np.abs(az - med) > math.radians(outlier_deg))
         if np.any(outlier):
             good = good & ~outlier
@@ -407,7 +440,7 @@ def conic_fit(
     opts = _Options.check(line_tol, fallback_line_tol, min_spread, max_axis_ratio, outlier_deg)
     u, v, r, scale = _normalised(x, y)
     window = _scale_window(t, omega_R)
-    local_scale = maximum_filter1d(r, size=window, mode="nearest")[1:-1]
+    local_scale = _running_max(r, window)[1:-1]
 
     line_scatter, line_azimuth = _line_fits(u, v)
     planar = line_scatter < opts.line_tol

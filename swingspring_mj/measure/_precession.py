@@ -108,7 +108,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.integrate import cumulative_trapezoid
 
 from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.measure._conic import _check_positive, _validate_series, conic_fit
@@ -303,7 +302,7 @@ def horizontal_envelope(
     t, x, y = _validate_series(t, x, y, min_samples=2, who="horizontal_envelope")
     w = _check_positive("omega_R", omega_R, "rad/s; use SpringParams.omega_R")
     half = math.pi / w
-    F = cumulative_trapezoid(x * x + y * y, t, initial=0.0)
+    F = _cumulative_trapezoid(x * x + y * y, t)
     if t[-1] - t[0] > 2.0 * half:
         # Near the ends a truncated window would pick up the fast ripple of x^2 + y^2 (and
         # fake maxima); hold the nearest full-window value there instead.
@@ -313,6 +312,14 @@ def horizontal_envelope(
         lo, hi = np.full_like(t, t[0]), np.full_like(t, t[-1])
     mean = (np.interp(hi, t, F) - np.interp(lo, t, F)) / (hi - lo)
     return np.sqrt(2.0 * np.maximum(mean, 0.0))
+
+
+def _cumulative_trapezoid(y: NDArray, t: NDArray) -> NDArray[np.float64]:
+    """``scipy.integrate.cumulative_trapezoid(y, t, initial=0.0)`` of 1-D ``y``, the same
+    operations (so the same bits) without importing ``scipy.integrate`` (~0.4 s of CPU in
+    every process that measures; issue 24.5)."""
+    res = np.cumsum(np.diff(t) * (y[1:] + y[:-1]) / 2.0)
+    return np.concatenate((np.full((1,), 0.0, dtype=res.dtype), res))
 
 
 def _smoothed(t: NDArray, env: NDArray, w: float) -> NDArray[np.float64]:
@@ -336,7 +343,7 @@ def _smoothed(t: NDArray, env: NDArray, w: float) -> NDArray[np.float64]:
         return env
     out = env
     for n in (2.0, 3.0):  # the n-th running mean is held within n half-periods of the ends
-        F = cumulative_trapezoid(out, t, initial=0.0)
+        F = _cumulative_trapezoid(out, t)
         tc = np.clip(t, t[0] + n * half, t[-1] - n * half)
         out = (np.interp(tc + half, t, F) - np.interp(tc - half, t, F)) / (2.0 * half)
     return out
