@@ -50,7 +50,7 @@ def integrate(
     if max_evaluations is not None:
         rhs = _bounded(rhs, max_evaluations, what)
     t_span = (float(t_eval[0]), float(t_eval[-1]))
-    if method == "DOP853":
+    if method == "DOP853" and np.isrealobj(y0):  # (a complex state: scipy's own below)
         from swingspring_mj.core._dop853 import dop853
 
         status, message, ys = dop853(rhs, y0, t_eval, rtol=rtol, atol=atol, max_step=max_step)
