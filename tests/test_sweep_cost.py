@@ -1,7 +1,7 @@
 """What a sweep's processes import and compute besides the runs (issue 24.5): the pool's
-forkserver preload loads no scipy and no GL, the parent reads MuJoCo's version without importing
-it, and a run's record takes only what it needs from the measurement, with the same numbers and
-warnings as the full report gave."""
+forkserver preload loads scipy's integrator once and no GL, the parent reads MuJoCo's version
+without importing it, and a run's record takes only what it needs from the measurement, with the
+same numbers and warnings as the full report gave."""
 
 from __future__ import annotations
 
@@ -37,15 +37,16 @@ def _python(code: str, **env: str) -> str:
     return out.stdout.strip()
 
 
-def test_the_forkserver_preload_imports_no_scipy_and_no_gl():
+def test_the_forkserver_preload_imports_the_integrator_once_and_no_gl():
+    # scipy.integrate (the reference engines' solve_ivp) once in the forkserver, inherited by
+    # every worker; no GL (the workers never render); the measurement's scipy.ndimage not at all
     code = (
         "import os, sys; import swingspring_mj.analysis.sweep._preload; "
-        "print(sorted({m.split('.')[1] for m in sys.modules if m.startswith('scipy.')} - "
-        "{'_lib', '_cyutility', '_distributor_init', '__config__', 'version'}), "
+        "print('scipy.integrate' in sys.modules, 'scipy.ndimage' in sys.modules, "
         "'glfw' in sys.modules, 'swingspring_mj.measure._measure' in sys.modules, "
         "os.environ.get('MUJOCO_GL'))"
     )
-    assert _python(code, MUJOCO_GL="egl") == "[] False True egl"  # the user's value is back
+    assert _python(code, MUJOCO_GL="egl") == "True False False True egl"  # the user's value back
     assert _python(code).endswith("None")  # and an unset one stays unset
 
 

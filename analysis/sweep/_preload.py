@@ -1,7 +1,7 @@
 """What a sweep's forkserver imports once, so that no worker pays for it on its first chunk
-(issue 24.5): MuJoCo (without rendering), the engines' integrators, the measurement and the
-comparison against the reference. A module that cannot be imported here is imported by the
-chunk that needs it, which reports the error there.
+(issue 24.5): MuJoCo (without rendering), the engines' integrators (scipy's ``solve_ivp``
+among them), the measurement and the comparison against the reference. A module that cannot
+be imported here is imported by the chunk that needs it, which reports the error there.
 
 The forkserver and its workers only compute, so MuJoCo is imported with ``MUJOCO_GL=disable``
 (the user's value put back afterwards): with no GL backend named, ``import mujoco`` loads GLFW,
@@ -23,6 +23,7 @@ MODULES = (
     "swingspring_mj.theory._modulation",
     "swingspring_mj.analysis.compare",
     "swingspring_mj.core._io",
+    "scipy.integrate",  # the reference engines' solve_ivp: once here, not once per worker
 )
 
 

@@ -1,6 +1,6 @@
-"""Shared adaptive ODE integration for the reference engines: DOP853 as scipy's ``solve_ivp``
-computes it (:mod:`swingspring_mj.core._dop853`, the same bits without importing
-``scipy.integrate``), any other ``solve_ivp`` method by scipy itself."""
+"""Shared adaptive ODE integration for the reference engines (scipy ``solve_ivp``, imported
+when first used: a process that only runs MuJoCo or measures does not pay for
+``scipy.integrate``; a sweep's forkserver imports it once for all its workers)."""
 
 from __future__ import annotations
 
@@ -49,21 +49,21 @@ def integrate(
         raise InputError(f"atol = {atol!r} must be positive and finite", parameter="atol")
     if max_evaluations is not None:
         rhs = _bounded(rhs, max_evaluations, what)
-    t_span = (float(t_eval[0]), float(t_eval[-1]))
-    if method == "DOP853" and np.isrealobj(y0):  # (a complex state: scipy's own below)
-        from swingspring_mj.core._dop853 import dop853
+    from scipy.integrate import solve_ivp
 
-        status, message, ys = dop853(rhs, y0, t_eval, rtol=rtol, atol=atol, max_step=max_step)
-    else:
-        from scipy.integrate import solve_ivp
-
-        sol = solve_ivp(
-            rhs, t_span, y0, method=method, t_eval=t_eval, rtol=rtol, atol=atol, max_step=max_step
-        )
-        status, message, ys = sol.status, sol.message, sol.y
-    if status != 0 or ys.shape[1] != t_eval.shape[0]:
-        raise RunFailed(f"integration of {what} failed: {message}")
-    y = ys.T
+    sol = solve_ivp(
+        rhs,
+        (float(t_eval[0]), float(t_eval[-1])),
+        y0,
+        method=method,
+        t_eval=t_eval,
+        rtol=rtol,
+        atol=atol,
+        max_step=max_step,
+    )
+    if sol.status != 0 or sol.y.shape[1] != t_eval.shape[0]:
+        raise RunFailed(f"integration of {what} failed: {sol.message}")
+    y = sol.y.T
     if not np.all(np.isfinite(y)):
         raise RunFailed(f"integration of {what} produced non-finite values (diverged)")
     return y
