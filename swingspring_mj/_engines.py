@@ -361,8 +361,10 @@ def check_run(
             )
         sampling.steps_per_sample(check_time_step(dt, params))
     elif info.time_step == "fixed":
-        # a model file (ModelFile) runs at its own step
-        sampling.steps_per_sample(getattr(options.get("model_file"), "timestep", DEFAULT_DT))
+        # a model file (ModelFile) runs at its own step: checked as a dt would be (too coarse
+        # for the bounce is said as such, not as a sample interval to change)
+        step = getattr(options.get("model_file"), "timestep", DEFAULT_DT)
+        sampling.steps_per_sample(check_time_step(step, params))
     estimate = estimate_cost(info, params, sampling, dt=dt, nstates=nstates, options=options)
     check_budget(estimate, engine, allow_long=allow_long, budget=budget)
     return sampling

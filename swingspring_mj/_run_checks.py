@@ -216,9 +216,9 @@ def estimate_cost(
     memory = float(n) * BYTES_PER_SAMPLE * nstates
     duration = sampling.duration
     if engine.cost == "rk4":
-        # without dt: the model's 1.25 ms (a segmented coil's default is at most 2.5 ms, so
-        # this errs on the long side)
-        step = dt or DEFAULT_DT
+        # without dt: a model file's own step, else the model's 1.25 ms (a segmented coil's
+        # default is at most 2.5 ms, so this errs on the long side)
+        step = dt or getattr(options.get("model_file"), "timestep", None) or DEFAULT_DT
         steps = duration / step
         spring = options.get("options") or getattr(options.get("model_file"), "options", None)
         segments = getattr(spring, "segments", 1)

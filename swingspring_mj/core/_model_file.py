@@ -264,17 +264,23 @@ def load_model_file(path: str | os.PathLike) -> ModelFile:
         or it is not a swinging spring the project can run (one line naming what is missing or
         what differs from the project's model).
     """
+    from swingspring_mj.core._mujoco_runner import install_warning_handler
+
     p = Path(path)
     if not p.is_file():
         raise InputError(f"model file {p} not found; give an MJCF file (.xml)", parameter="model")
+    # the parser's warnings (a NaN in the XML) would go to the console and MUJOCO_LOG.TXT
+    install_warning_handler()
     try:
         model = mujoco.MjModel.from_xml_path(str(p))
     except Exception as exc:  # MuJoCo's parser and compiler raise ValueError with their text
         message = " ".join(str(exc).split())
         raise InputError(f"MuJoCo cannot read the model file {p}: {message}") from None
     _require_names(p, model)
+    _require_modelled(p, model)
     if _id(model, "JOINT", "spring") >= 0:
         kind, params, options = "point", _point_params(p, model), None
+        _require_point_mass(p, model, params)
     else:
         kind, params, options = _real_spring(p, model)
     losses = _losses(model, kind, options)
@@ -329,6 +335,78 @@ def _require_names(path: Path, model: mujoco.MjModel) -> None:
         raise _not_runnable(path, f"its gravity {g.tolist()} m/s^2 is not straight down (0 0 -g)")
     if np.any(model.opt.wind != 0.0):
         raise _not_runnable(path, "it has wind (option wind), which the project does not model")
+
+
+def _require_modelled(path: Path, model: mujoco.MjModel) -> None:
+    """Refuse what MuJoCo would run but the project's spring has not: the engines, the
+    energy check and the theory would not know of it (the point mass is not compared with a
+    rebuilt model, and a coil's comparison covers its own arrays only)."""
+    dt = float(model.opt.timestep)
+    if not (math.isfinite(dt) and dt > 0.0):
+        raise _not_runnable(path, f"its time step (option timestep) {dt:g} s is not positive")
+    parts = [
+        (model.nu > 0, f"actuators ({model.nu})"),
+        (model.neq > 0, f"equality constraints ({model.neq})"),
+        (np.any(model.jnt_limited) or np.any(model.tendon_limited), "joint or tendon limits"),
+        (
+            np.any(model.dof_frictionloss) or np.any(model.tendon_frictionloss),
+            "dry friction (frictionloss)",
+        ),
+        (np.any(model.dof_armature), "armature"),
+        (np.any(model.body_gravcomp), "gravity compensation (gravcomp)"),
+    ]
+    flags = int(model.opt.disableflags)
+    for name in ("gravity", "spring", "damper"):
+        bit = int(getattr(mujoco.mjtDisableBit, f"mjDSBL_{name.upper()}"))
+        parts.append((bool(flags & bit), f'<flag {name}="disable"/>'))
+    found = [what for present, what in parts if present]
+    if found:
+        raise _not_runnable(
+            path,
+            f"it has {', '.join(found)}, which the project's spring has not (the engines, the "
+            "energy check and the theory would not know of it); remove it",
+        )
+    losses = {
+        "damping": min(
+            np.min(model.dof_damping, initial=0.0), np.min(model.tendon_damping, initial=0.0)
+        ),
+        "fluid density": float(model.opt.density),
+        "fluid viscosity": float(model.opt.viscosity),
+    }
+    for what, value in losses.items():
+        if value < 0.0:
+            raise _not_runnable(
+                path,
+                f"its {what} {value:g} is negative, which feeds energy in (a passive spring only "
+                "loses it); give 0 or more",
+            )
+
+
+def _require_point_mass(path: Path, model: mujoco.MjModel, params: SpringParams) -> None:
+    """The point mass's dynamics beyond ``m, l, g, k`` as the project builds them: the bob's
+    negligible inertia, no stiffness on the swing joint, no force in the visual tendon (which
+    the engines drop)."""
+    from swingspring_mj.core._model import bob_inertia
+
+    bob = _id(model, "BODY", "bob")
+    inertia = np.asarray(model.body_inertia[bob], dtype=float)
+    want = bob_inertia(params)
+    if not np.allclose(inertia, want, rtol=1e-9, atol=0.0):
+        raise _not_runnable(
+            path,
+            f"its point bob has the inertia {inertia.tolist()} kg m^2, not the negligible "
+            f"{want:g} kg m^2 of the project's point mass (a finite bob is a real spring: "
+            "swingspring model --bob-radius)",
+        )
+    swing = _id(model, "JOINT", "swing")
+    if np.any(np.ravel(model.jnt_stiffness[swing]) != 0.0):
+        raise _not_runnable(path, "its swing joint has a stiffness (the pendulum has none)")
+    if np.any(model.tendon_stiffness != 0.0) or np.any(model.tendon_damping != 0.0):
+        raise _not_runnable(
+            path,
+            "its tendon has a stiffness or damping (the point mass's tendon only draws the "
+            "spring, and the engines drop it)",
+        )
 
 
 def _joint(path: Path, model: mujoco.MjModel, name: str, kind: str) -> int:
