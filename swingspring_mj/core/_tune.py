@@ -408,7 +408,17 @@ def tune(
     count = [0]
 
     def tuning(m: float, k: float) -> float:
-        ratio = small_oscillations(spring(m, k), options).tuning
+        params = spring(m, k)
+        modes = small_oscillations(params, options)
+        if not modes.swing_rad_s > 0.0:  # was a ZeroDivisionError
+            raise InputError(
+                f"MuJoCo's model of this spring has no swing (bob {m:.3g} kg, l = {params.l:.3g} "
+                f"m, k = {k:g} N/m): it is too small for the model, whose bob keeps an inertia "
+                "of at least 1e-13 kg m^2 (the least MuJoCo steps); give a larger rest length "
+                f"L0 (now {l0:g} m) or a heavier bob (a stiffer spring)",
+                parameter="rest_length_m",
+            )
+        ratio = modes.tuning
         count[0] += 1
         if progress is not None:
             progress(count[0], ratio)
