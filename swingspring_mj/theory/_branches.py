@@ -195,6 +195,15 @@ def select_branch(
         Q = 0.0 if kind == "rest" else 1.0
         roots = (0.0, 0.0, 0.0) if kind == "rest" else (0.0, 1.0, 1.0)
         return kind, _Constant(np.array([A0, B0, C0]), Q), roots
+    if not N3 > 0.0:  # was a ZeroDivisionError below
+        from swingspring_mj.core._errors import InputError
+
+        raise InputError(
+            f"the envelope amplitudes (largest {max(absA, absB, absC):.3g} m) are too small for "
+            "floating point: their squares, the invariants, underflow to 0 below about 1e-154 "
+            "m; give a larger amplitude, or 0 for the rest state",
+            parameter="state",
+        )
     if abs(H3) <= _H_ZERO_RTOL * absA * absB * absC:
         jc = min(1.0, abs(J3) / N3)  # |2 J / N|: f(Q) = Q((Q - 1)^2 - jc^2) has the roots
         return "rigid-body", rigid_body_branch(A0, B0, C0, J3), (0.0, 1.0 - jc, 1.0 + jc)

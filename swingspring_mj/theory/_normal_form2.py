@@ -123,9 +123,20 @@ def normal_form(params: SpringParams) -> NormalForm2:
     key = (params.m, params.l, params.g, params.k)
     nf = _CACHE.get(key)
     if nf is None:
-        co = normal_form_coefficients(*key)
         wR, wZ = params.omega_R, params.omega_Z
-        w3 = tuple((tuple(p), complex(fn(wR, wZ, params.l))) for p, fn in W3_TERMS)
+        try:
+            co = normal_form_coefficients(*key)
+            w3 = tuple((tuple(p), complex(fn(wR, wZ, params.l))) for p, fn in W3_TERMS)
+        except (OverflowError, ZeroDivisionError):  # powers of the frequencies up to the 7th
+            from swingspring_mj.core._errors import InputError
+
+            raise InputError(
+                f"the second-order normal form of m = {params.m:g} kg, l = {params.l:g} m, g = "
+                f"{params.g:g} m/s^2, k = {params.k:g} N/m (omega_R = {wR:.3g}, omega_Z = "
+                f"{wZ:.3g} rad/s) is beyond the range of floating point; give values nearer to "
+                "1 in SI units",
+                parameter="m",
+            ) from None
         nf = NormalForm2(
             omega_R=wR,
             omega_Z=wZ,
