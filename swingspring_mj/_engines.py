@@ -339,6 +339,13 @@ def check_run(
     info = engine_info(engine)
     info.check_options(options)
     check_types(state, params, options.get("options"), allow_long)
+    model_file = options.get("model_file")
+    if model_file is not None and not hasattr(model_file, "run"):  # a path, not a ModelFile
+        raise InputError(
+            f"model_file = {_kind(model_file)} is not a model file; give "
+            f"load_model_file({model_file!r}) (a ModelFile)",
+            parameter="model_file",
+        )
     for count, what in (("nthread", "threads"), ("chunk_steps", "steps")):
         if options.get(count) is not None:
             check_count(options[count], count, what)

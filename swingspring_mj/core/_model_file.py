@@ -266,6 +266,12 @@ def load_model_file(path: str | os.PathLike) -> ModelFile:
     """
     from swingspring_mj.core._mujoco_runner import install_warning_handler
 
+    if not isinstance(path, (str, os.PathLike)):  # was a TypeError of Path()
+        raise InputError(
+            f"model file {path!r} ({type(path).__name__}) is not a path; give the MJCF file's "
+            "path (a str or Path)",
+            parameter="model",
+        )
     p = Path(path)
     if not p.is_file():
         raise InputError(f"model file {p} not found; give an MJCF file (.xml)", parameter="model")

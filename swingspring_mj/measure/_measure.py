@@ -205,6 +205,12 @@ def measure_precession(traj: Trajectory, *, azimuth: str = "conic") -> Precessio
         The sampling did not follow a burst, so a step's sense is a guess
         (:func:`sense_ambiguity`).
     """
+    if not isinstance(traj, Trajectory):  # was an AttributeError
+        raise InputError(
+            f"traj = {type(traj).__name__} is not a Trajectory; give the result of simulate(), "
+            "read_trajectory(path) or trajectory_from_arrays(t, x, y)",
+            parameter="traj",
+        )
     check_azimuth_source(traj.engine, azimuth)
     if azimuth == "conic":
         az = None
