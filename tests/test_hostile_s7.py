@@ -271,3 +271,9 @@ def test_the_api_refuses_a_path_where_an_object_belongs(tmp_path):
     for value in (3, None):
         with pytest.raises(ss.InputError, match="is not a path"):
             ss.load_model_file(value)  # was a TypeError
+
+
+def test_a_folder_as_model_file_is_called_a_folder(capsys, tmp_path):
+    """Was "model file ... not found" for a folder that exists."""
+    err = _refusal(capsys, ["info", "--model", str(tmp_path)])
+    assert "is a folder; give an MJCF file" in err

@@ -273,6 +273,8 @@ def load_model_file(path: str | os.PathLike) -> ModelFile:
             parameter="model",
         )
     p = Path(path)
+    if p.is_dir():
+        raise InputError(f"model file {p} is a folder; give an MJCF file (.xml)", parameter="model")
     if not p.is_file():
         raise InputError(f"model file {p} not found; give an MJCF file (.xml)", parameter="model")
     # the parser's warnings (a NaN in the XML) would go to the console and MUJOCO_LOG.TXT
