@@ -339,6 +339,13 @@ def check_run(
     info = engine_info(engine)
     info.check_options(options)
     check_types(state, params, options.get("options"), allow_long)
+    model_file = options.get("model_file")
+    if model_file is not None and not hasattr(model_file, "run"):  # a path, not a ModelFile
+        raise InputError(
+            f"model_file = {_kind(model_file)} is not a model file; give "
+            f"load_model_file({model_file!r}) (a ModelFile)",
+            parameter="model_file",
+        )
     for count, what in (("nthread", "threads"), ("chunk_steps", "steps")):
         if options.get(count) is not None:
             check_count(options[count], count, what)
@@ -361,8 +368,10 @@ def check_run(
             )
         sampling.steps_per_sample(check_time_step(dt, params))
     elif info.time_step == "fixed":
-        # a model file (ModelFile) runs at its own step
-        sampling.steps_per_sample(getattr(options.get("model_file"), "timestep", DEFAULT_DT))
+        # a model file (ModelFile) runs at its own step: checked as a dt would be (too coarse
+        # for the bounce is said as such, not as a sample interval to change)
+        step = getattr(options.get("model_file"), "timestep", DEFAULT_DT)
+        sampling.steps_per_sample(check_time_step(step, params))
     estimate = estimate_cost(info, params, sampling, dt=dt, nstates=nstates, options=options)
     check_budget(estimate, engine, allow_long=allow_long, budget=budget)
     return sampling
