@@ -196,6 +196,31 @@ def test_fit_names_given_twice_or_both_ways_are_refused(capsys, tmp_path, argv, 
     assert words in _refusal(capsys, ["fit", str(clip), *argv])
 
 
+@pytest.mark.parametrize(
+    ("free", "fixed", "words"),
+    [
+        (["swing_frequency", "swing_frequency_hz"], None, "free=names swing_frequency_hz twice"),
+        (["swing_frequency"], {"swing_frequency_hz": 0.78}, "both identified (free=swing"),
+        (None, {"linear_drag": -1.0}, "fixed=linear_drag=-1 holds a loss negative"),
+    ],
+)
+def test_the_python_fit_refuses_the_same_names_as_the_command(free, fixed, words):
+    """``fit_clip`` and ``fit_real_clip`` check the names as the command does, before any
+    work (the API used to give mujoco.minimize's reshape error, or hold a name silently)."""
+    pytest.importorskip("mujoco.sysid")
+    from swingspring_mj import SpringOptions
+    from swingspring_mj.fit import fit_clip
+    from swingspring_mj.fit._real import fit_real_clip
+
+    t = np.arange(50) * 0.04
+    x, y = 0.05 * np.cos(5 * t), np.zeros_like(t)
+    with pytest.raises(ss.InputError, match=re.escape(words)):
+        fit_clip(t, x, y, mass=0.2, free=free, fixed=fixed)
+    options = SpringOptions(spring_mass_kg=0.02, segments=2)
+    with pytest.raises(ss.InputError, match=re.escape(words)):
+        fit_real_clip(t, x, y, mass=0.2, options=options, free=free, fixed=fixed)
+
+
 def test_fit_keeps_mujocos_warnings_off_the_console(capfd, tmp_path, monkeypatch):
     """The fit's unstable trial models (e.g. --fixed linear_drag=1) printed MuJoCo's
     "WARNING: Nan, Inf or huge value in QPOS" hundreds of times and wrote MUJOCO_LOG.TXT."""

@@ -29,7 +29,7 @@ def _fixed(pairs: list[str]) -> dict[str, float]:
                 f"--fixed {pair!r} is not NAME=VALUE with a number (e.g. --fixed spring_damping=0)",
                 parameter="fixed",
             )
-        if name.strip() in out:  # a short and a full name: _check_names
+        if name.strip() in out:  # a short and a full name: fit._names.check_names
             raise InputError(
                 f"--fixed holds {name.strip()} twice ({name.strip()}={out[name.strip()]:g}, "
                 f"{pair}); give each parameter once",
@@ -46,51 +46,6 @@ def _free(text: str | None) -> list[str] | None:
     if not names:
         raise InputError("--free needs at least one parameter name", parameter="free")
     return names
-
-
-_LOSSES = ("spring_damping_n_s_per_m", "linear_drag_n_s_per_m", "quadratic_drag_kg_per_m")
-
-
-def _check_names(free: list[str] | None, fixed: dict[str, float]) -> None:
-    """Refuse a parameter named twice in ``--free`` or ``--fixed`` (a short and a full name
-    alike), in both, or a loss held negative; unknown names are the fit's to refuse."""
-    from swingspring_mj.fit._names import ALIASES
-
-    aliases = {**ALIASES, "stiffness": "stiffness_n_per_m", "length": "length_m"}
-
-    def full(name: str) -> str:
-        return aliases.get(name, name)
-
-    seen: dict[str, str] = {}
-    for name in free or []:
-        if full(name) in seen:
-            raise InputError(
-                f"--free names {full(name)} twice ({seen[full(name)]}, {name}); give each "
-                "parameter once",
-                parameter="free",
-            )
-        seen[full(name)] = name
-    held: dict[str, str] = {}
-    for name, value in fixed.items():
-        if full(name) in held:
-            raise InputError(
-                f"--fixed holds {full(name)} twice ({held[full(name)]}, {name}={value:g}); give "
-                "each parameter once",
-                parameter="fixed",
-            )
-        held[full(name)] = f"{name}={value:g}"
-        if full(name) in seen:
-            raise InputError(
-                f"{full(name)} is both identified (--free {seen[full(name)]}) and held "
-                f"(--fixed {name}={value:g}); drop it from one of them",
-                parameter="fixed",
-            )
-        if full(name) in _LOSSES and value < 0.0:
-            raise InputError(
-                f"--fixed {name}={value:g} holds a loss negative, which feeds energy in (a "
-                "passive spring only loses it); give 0 or more",
-                parameter="fixed",
-            )
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -180,7 +135,9 @@ def run(args: argparse.Namespace) -> int:
     if args.save_model:
         check_output_path(args.save_model, force=args.force, extensions=(".xml",))
     free, fixed = _free(args.free), _fixed(args.fixed)
-    _check_names(free, fixed)
+    from swingspring_mj.fit._names import check_names
+
+    check_names(free, fixed, cli=True)
     from swingspring_mj.core._mujoco_runner import install_warning_handler
 
     # the fit's trial models may go unstable: MuJoCo's warnings stay off the console and out

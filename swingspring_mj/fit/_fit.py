@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from swingspring_mj.core._errors import InputError, RunFailed, SwingSpringError
-from swingspring_mj.fit._names import ALIASES, DEFAULT_FREE
+from swingspring_mj.fit._names import ALIASES, DEFAULT_FREE, check_names
 from swingspring_mj.fit._shooting import (
     DYNAMIC,
     OMEGA_DT,
@@ -354,6 +354,7 @@ def fit_clip(
     import_sysid()
     from swingspring_mj.core._validate import positive_finite
 
+    check_names(free, fixed)
     mass = positive_finite(mass, "bob mass", "kg", parameter="m")
     gravity = positive_finite(gravity, "gravity", "m/s^2", parameter="g")
     t = np.asarray(t, dtype=float)
@@ -430,7 +431,11 @@ def _parameters(
     free_idx = sorted(SHARED.index(n) for n in names)
     for p in (0, 1):
         if shared0[p] <= 0:
-            raise InputError(f"{SHARED[p]} must be positive, got {shared0[p]:g}", parameter="fixed")
+            raise InputError(
+                f"{SHARED[p]} must be positive, got {shared0[p]:g}: hold it at a positive "
+                "frequency (Hz), or leave it free to start from the clip's own",
+                parameter="fixed",
+            )
     return free_idx, shared0
 
 

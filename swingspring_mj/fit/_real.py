@@ -45,7 +45,7 @@ from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._mujoco_gl import import_mujoco
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core.real_spring.build import add_bob_drag_geoms
-from swingspring_mj.fit._names import ALIASES, SHARED
+from swingspring_mj.fit._names import ALIASES, SHARED, check_names
 
 mujoco = import_mujoco()
 
@@ -419,6 +419,7 @@ def fit_real_clip(
             "with --fixed spring_damping=VALUE or --fixed linear_drag=VALUE)",
             parameter="damping_ns_per_m",
         )
+    check_names(free, fixed)
     own_free, own_fixed, point_free, point_fixed = _real_names(free, fixed)
     point = fit_clip(
         t,
