@@ -200,6 +200,12 @@ def _file_spring(args: argparse.Namespace, mf) -> tuple[dict, object, dict]:
     return spring, options, report
 
 
+def _six(value: float) -> str:
+    """Six decimals, as the table prints its values; below 1e-3 six significant digits (a
+    2.5e-8 kg bob is not "0.000000 kg")."""
+    return f"{value:.6f}" if abs(value) >= 1e-3 else f"{value:.6g}"
+
+
 def run(args: argparse.Namespace) -> int:
     from swingspring_mj.cli._model_file import model_file_from
     from swingspring_mj.cli._spring_options import spring_options_from
@@ -261,20 +267,20 @@ def run(args: argparse.Namespace) -> int:
     if file_report is not None:
         print(f"model file    {file_report['path']} ({file_report['description']})")
         print(
-            f"  as it is    bob mass {file_report['bob_mass_kg']:.6f} kg, tuning "
+            f"  as it is    bob mass {_six(file_report['bob_mass_kg'])} kg, tuning "
             f"{file_report['tuning_ratio']:.9f} (its stiffness, rest length, gravity, coil and "
             "bob kept; its losses do not enter the tuning)"
         )
     print(f"tuned for     f_bounce = 2 f_swing: solved for the {solved} ({coil}, {bob})")
-    print(f"bob mass      {result.bob_mass_kg:.6f} kg")
+    print(f"bob mass      {_six(result.bob_mass_kg)} kg")
     print(
-        f"point mass    {result.point_mass_bob_mass_kg:.6f} kg  (m = k L0 / (3 g), massless "
+        f"point mass    {_six(result.point_mass_bob_mass_kg)} kg  (m = k L0 / (3 g), massless "
         "spring, point bob)"
     )
     print(f"stiffness     {result.stiffness_n_per_m:.6g} N/m")
-    print(f"length        {result.equilibrium_length_m:.6f} m at rest (pivot to bob centre)")
-    print(f"swing         {result.swing_frequency_hz:.6f} Hz")
-    print(f"bounce        {result.bounce_frequency_hz:.6f} Hz")
+    print(f"length        {_six(result.equilibrium_length_m)} m at rest (pivot to bob centre)")
+    print(f"swing         {_six(result.swing_frequency_hz)} Hz")
+    print(f"bounce        {_six(result.bounce_frequency_hz)} Hz")
     print(f"tuning        {result.tuning_ratio:.9f}  (f_bounce / (2 f_swing))")
     print(
         f"sensitivity   {result.ratio_per_gram:+.4g} per gram added to the bob "
