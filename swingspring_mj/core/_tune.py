@@ -82,14 +82,17 @@ def _qacc_jacobian(model: mujoco.MjModel, dofs: NDArray[np.int_] | None = None) 
 
 
 def _planar_dofs(model: mujoco.MjModel) -> tuple[NDArray[np.int_], NDArray[np.int_]]:
-    """qvel indices of the swing in the y-z plane (the balls' local-x rotations, the slides
-    along y of the tendon coil's nodes) and of the stretch (the slides along z), top to
+    """qvel indices of the swing in the y-z plane (the balls' local-x rotations; the tendon
+    coil's hinge about x and its nodes' slides along y) and of the stretch (the slides along z), top to
     bottom; the slides along x (the other swing plane) are left out."""
     balls, slides = [], []
     for j in range(model.njnt):
         adr = int(model.jnt_dofadr[j])
         if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_BALL:
             balls.append(adr)  # rotation about the local x axis: swing in the y-z plane
+        elif model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE:
+            if np.abs(model.jnt_axis[j])[0] == 1.0:
+                balls.append(adr)  # the tendon coil's frame tilting about x: the same plane
         elif model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE:
             axis = np.abs(model.jnt_axis[j])
             if axis[2] == 1.0:

@@ -19,6 +19,7 @@ from swingspring_mj.core.real_spring.geometry import (
     pivot_height,
     rest_length,
     segment_lengths,
+    tilt_split,
 )
 from swingspring_mj.core.real_spring.options import SpringOptions
 
@@ -144,70 +145,134 @@ def _add_node_geoms(
         coil.fluid_ellipsoid = 1.0
 
 
-#: The tendon coil's bob carries the rotary inertia that tilts with the coil (True), or sits on
-#: three world slides like the other nodes, every node's inertia idle (False: the benchmark's
-#: switch, to measure what the tilting inertia does; ``benchmarks/bench_real_spring.py``).
-TILT_ON_BOB = True
+#: The tendon coil carries the rings' (and the bob's) rotary inertia (True), or leaves it out
+#: (False: the benchmark's switch, to measure what it does; ``benchmarks/bench_real_spring.py``).
+RING_INERTIA = True
+
+
+def _node_tree(count: int) -> dict[int, int]:
+    """The parent of each node ``1..count`` (0: the coil's frame) in a balanced binary tree
+    whose in-order is ``1..count``, listed parents first.
+
+    Two nodes that follow each other along the coil are then always one above the other in the
+    tree, so a tendon through both stays within MuJoCo's sparse mass matrix (which keeps only a
+    dof's ancestors); the tree is ``log2(count)`` deep, so the cost per step stays near ``O(n)``.
+    """
+    parent: dict[int, int] = {}
+
+    def place(lo: int, hi: int, up: int) -> None:
+        if lo > hi:
+            return
+        mid = (lo + hi + 1) // 2
+        parent[mid] = up
+        place(lo, mid - 1, mid)
+        place(mid + 1, hi, mid)
+
+    place(1, count, 0)
+    return parent
+
+
+def _offset_coefs(parent: dict[int, int], lower: int, upper: int) -> dict[int, float]:
+    """Coefficients on the nodes' slides of ``xi_lower - xi_upper`` (a node's offset in the
+    frame is the sum of its own and its ancestors' slides; node 0 and the bob: no offset)."""
+
+    def path(j: int) -> list[int]:
+        out = []
+        while j in parent:
+            out.append(j)
+            j = parent[j]
+        return out
+
+    coefs: dict[int, float] = {}
+    for sign, j in ((1.0, lower), (-1.0, upper)):
+        for k in path(j):
+            coefs[k] = coefs.get(k, 0.0) + sign
+    return {k: v for k, v in coefs.items() if v != 0.0}
 
 
 def _add_tendon_coil(spec: mujoco.MjSpec, params: SpringParams, options: SpringOptions) -> None:
     """The coil as ``n`` point masses joined by ``n`` spring tendons (no bending stiffness).
 
-    Node ``i < n`` is a body on the world at its hanging position with three world-axis slides
-    ``x_i, y_i, z_i`` (qpos 0 at rest) and mass ``mu_i`` (:func:`~.geometry.node_masses`) at
-    its origin: no joint couples two nodes, the mass matrix is diagonal. Segment ``i`` is the
-    spatial tendon ``segment_i`` from the node above (the pivot for the first) to node ``i``
-    with stiffness ``n k``, damping ``n c`` and spring length ``L0 / n``: the forces of the
-    chain's slides. The bob (node ``n``) hangs from the pivot like the XML's point mass, on the
-    ball ``swing_n`` and the slide ``stretch_n`` (no stiffness: its tendon pulls it), and
-    carries the rotary inertia that tilts with the coil (:func:`~.geometry.tilt_inertia`: every
-    ring's and its own), tilting with the line from the pivot to the bob: exact for a straight
-    coil (the swing at small amplitude), where the chain tilts each ring with its own segment.
-    Not here: bending stiffness (:func:`~.geometry.coil_kind` takes the chain for it).
+    The body ``coil_frame`` turns about the pivot on the hinges ``tilt_x``, ``tilt_y`` (about
+    the world x axis, then its own y axis): its axis is the line from the pivot to the bob,
+    which hangs on its slide ``stretch_n`` (the child body ``bob``). The nodes ``1..n-1``
+    (bodies ``coil_i``, mass ``mu_i`` of :func:`~.geometry.node_masses`) sit in the frame on
+    three slides ``x_i, y_i, z_i`` along its axes, each relative to its parent in the balanced
+    tree of :func:`_node_tree` (qpos 0 at rest). Segment ``i`` is the spatial tendon
+    ``segment_i`` from the node above (the pivot for the first) to node ``i``, with stiffness
+    ``n k``, damping ``n c`` and spring length ``L0 / n``: the forces of the chain's slides.
+
+    The rotary inertia the chain tilts with each segment (every ring's, the bob's) is carried
+    as :func:`~.geometry.tilt_split` says: ``c`` on the frame (exact for the straight coil at
+    any amplitude), the rest as the armature of the fixed tendons ``bend_x_i``, ``bend_y_i``
+    (segment ``i``'s sideways offset in the frame plus its lever times the frame's tilt): the
+    chain's kinetic energy to second order about rest, so the chain's modes. Not here: bending
+    stiffness (:func:`~.geometry.coil_kind` takes the chain for it).
     """
     lengths = segment_lengths(params, options)
     mu = node_masses(params, options)
     n = options.segments
-    height = pivot_height(params)
     depth = np.cumsum(lengths)
-    axes = {"x": [1.0, 0.0, 0.0], "y": [0.0, 1.0, 0.0], "z": [0.0, 0.0, 1.0]}
-    above = "pivot"
     rest = rest_length(params, options) / n
-    for i in range(n):
-        last = i == n - 1
-        name = "bob" if last else f"coil_{i + 1}"
-        inertia = _node_inertia(params, options, i)
-        if last and TILT_ON_BOB:
-            body = spec.worldbody.add_body(name=name, pos=[0.0, 0.0, height])
-            body.childclass = "swinging_spring"
-            body.add_joint(name=f"swing_{n}", type=mujoco.mjtJoint.mjJNT_BALL)
-            body.add_joint(
-                name=f"stretch_{n}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0.0, 0.0, -1.0]
-            )
-            node = np.array([0.0, 0.0, -depth[i]])
-            # every node's rotary inertia (tilt_inertia, and a point bob's 1e-12 m l^2)
-            inertia = np.sum([_node_inertia(params, options, j) for j in range(n)], axis=0)
-        else:
-            body = spec.worldbody.add_body(name=name, pos=[0.0, 0.0, height - depth[i]])
-            body.childclass = "swinging_spring"
-            for axis_name, axis in axes.items():
-                body.add_joint(
-                    name=f"{axis_name}_{i + 1}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis
-                )
-            node = np.zeros(3)
+    tiny = 1e-12 * params.m * params.l**2  # kg m^2: MuJoCo needs some inertia on every body
+    c, armature, lever = tilt_split(params, options)
+    if not RING_INERTIA:
+        c, armature = tiny, np.zeros(n)
+    frame = spec.worldbody.add_body(
+        name="coil_frame", pos=[0.0, 0.0, pivot_height(params)], childclass="swinging_spring"
+    )
+    frame.add_joint(name="tilt_x", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[1.0, 0.0, 0.0])
+    frame.add_joint(name="tilt_y", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 1.0, 0.0])
+    frame.explicitinertial = True
+    frame.mass = 1e-12 * params.m  # at the pivot: it neither moves nor weighs
+    frame.ipos = [0.0, 0.0, 0.0]
+    # the bob and the nodes carry `tiny` each, tilting with the frame too
+    frame.inertia = [max(c - n * tiny, tiny), max(c - n * tiny, tiny), tiny]
+    bodies = {0: frame}
+    parent = _node_tree(n - 1)
+    for j, up in parent.items():
+        body = bodies[up].add_body(
+            name=f"coil_{j}",
+            pos=[0.0, 0.0, -(depth[j - 1] - (depth[up - 1] if up else 0.0))],
+            childclass="swinging_spring",
+        )
+        for axis_name, axis in (("x", [1.0, 0.0, 0.0]), ("y", [0.0, 1.0, 0.0])):
+            body.add_joint(name=f"{axis_name}_{j}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis)
+        body.add_joint(name=f"z_{j}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0.0, 0.0, 1.0])
+        bodies[j] = body
+    bob = frame.add_body(name="bob", childclass="swinging_spring")
+    bob.add_joint(name=f"stretch_{n}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0.0, 0.0, -1.0])
+    bodies[n] = bob
+    for i in range(1, n + 1):
+        body = bodies[i]
+        node = np.array([0.0, 0.0, -depth[-1]]) if i == n else np.zeros(3)
         body.explicitinertial = True
-        body.mass = float(mu[i])
+        body.mass = float(mu[i - 1])
         body.ipos = node
-        body.inertia = inertia
-        _add_node_geoms(body, i, node, lengths, params, options)
-        site = "bob_site" if last else f"node_{i + 1}"
-        tendon = spec.add_tendon(name=f"segment_{i + 1}", width=0.004, rgba=[0.2, 0.45, 0.85, 1])
+        body.inertia = [tiny, tiny, tiny]
+        _add_node_geoms(body, i - 1, node, lengths, params, options)
+    above = "pivot"
+    for i in range(1, n + 1):
+        site = "bob_site" if i == n else f"node_{i}"
+        tendon = spec.add_tendon(name=f"segment_{i}", width=0.004, rgba=[0.2, 0.45, 0.85, 1])
         tendon.stiffness = _first(tendon.stiffness, n * params.k)
         tendon.damping = _first(tendon.damping, n * options.damping_ns_per_m)
         tendon.springlength = np.array([rest, rest])
         tendon.wrap_site(above)
         tendon.wrap_site(site)
         above = site
+    if not RING_INERTIA:
+        return
+    for i in range(1, n + 1):
+        coefs = _offset_coefs(parent, i, i - 1)
+        # world x of a point at depth D below the pivot: xi_x - D tilt_y; world y: xi_y + D tilt_x
+        for axis_name, hinge, sign in (("x", "tilt_y", -1.0), ("y", "tilt_x", 1.0)):
+            bend = spec.add_tendon(name=f"bend_{axis_name}_{i}", group=5)
+            bend.armature = float(armature[i - 1])
+            if lever[i - 1] != 0.0:
+                bend.wrap_joint(hinge, sign * float(lever[i - 1]))
+            for k, coef in sorted(coefs.items()):
+                bend.wrap_joint(f"{axis_name}_{k}", coef)
 
 
 def _add_chain(spec: mujoco.MjSpec, params: SpringParams, options: SpringOptions) -> None:

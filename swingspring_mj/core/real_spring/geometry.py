@@ -26,6 +26,7 @@ __all__ = [
     "rest_length",
     "segment_lengths",
     "tilt_inertia",
+    "tilt_split",
 ]
 
 # The pivot hangs at 2 l above the world origin (the floor in scene.xml), so the bob swings
@@ -135,6 +136,51 @@ def tilt_inertia(params: SpringParams, options: SpringOptions) -> float:
     rings = 0.5 * options.spring_mass_kg * options.coil_radius_m**2 * (n - 0.5) / n
     bob = float(options.bob_inertia(params.m)[0]) if options.bob_radius_m > 0.0 else 0.0
     return rings + bob
+
+
+def _ring_tilt_inertias(params: SpringParams, options: SpringOptions) -> NDArray[np.float64]:
+    """The chain's rotary inertia across the axis that tilts with segment ``i``, kg m^2, shape
+    (n,): node ``i``'s ring ``mu_i r_c^2 / 2``, the last with the bob's own (a point bob's
+    ``1e-12 m l^2``, as :func:`~.build._node_inertia` gives it)."""
+    n = options.segments
+    mu = np.full(n, options.spring_mass_kg / n)
+    mu[-1] = options.spring_mass_kg / (2 * n)
+    inertia = 0.5 * mu * options.coil_radius_m**2
+    if options.bob_radius_m > 0.0:
+        inertia[-1] += float(options.bob_inertia(params.m)[0])
+    else:
+        inertia[-1] += 1e-12 * params.m * params.l**2
+    return inertia
+
+
+def tilt_split(
+    params: SpringParams, options: SpringOptions
+) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:
+    """How the tendon coil carries the chain's rotary inertia: ``(c, b, lever)``.
+
+    The chain tilts node ``i``'s inertia ``I_i`` (:func:`_ring_tilt_inertias`) with its own
+    segment; to second order about the hanging rest its kinetic energy is
+    ``sum_i b_i |L_i w + dxi_i|^2 / 2``, with ``b_i = I_i / L_i^2`` (kg), ``w`` the tilt rate
+    of the line from the pivot to the bob and ``dxi_i`` the rate of segment ``i``'s sideways
+    offset across that line. The tendon coil carries
+
+    * ``c`` (kg m^2) on a body that tilts with the pivot-to-bob line: exact for a straight coil
+      at any amplitude and stretch, ``c = l^2 / sum(1 / b_i)``, the largest part of
+      ``sum I_i`` that leaves a non-negative rest (the whole of it when every ``I_i / L_i``
+      is the same; ``1 - 1/(2n)`` of it with the half ring at the bob);
+    * the rest as the armature ``b_i`` of segment ``i``'s sideways offset plus ``lever_i``
+      (m) times the line's tilt, ``lever_i = L_i - l / (b_i sum(1 / b_j))``: that makes the
+      two sums equal for every motion to second order (the chain's modes exactly).
+
+    ``lever`` is 0 for a uniform coil (then the armature sees the bending alone).
+    """
+    inertia = _ring_tilt_inertias(params, options)
+    lengths = segment_lengths(params, options)
+    b = inertia / lengths**2
+    total = float(np.sum(1.0 / b))
+    c = float(np.sum(lengths)) ** 2 / total
+    lever = lengths - float(np.sum(lengths)) / (b * total)
+    return c, b, lever
 
 
 def pendular_moment(params: SpringParams, options: SpringOptions) -> float:
