@@ -12,7 +12,8 @@ Run: ``python benchmarks/bench_real_spring.py [--quick] [--json FILE]``. Prints 
 * the two coils side by side over the same 1000 s (the default step): the bob path of the
   tendon coil against the chain's, relative to the swing amplitude (target 1e-5), their
   precession per cycle and modulation period, for the default 2 cm coil and for a thin one
-  (``r_c = 0.1 mm``, its rings' inertia negligible);
+  (``r_c = 0.1 mm``, its rings' inertia negligible); the same for the tree tendon coil
+  (``build.TENDON_COIL = "tree"``: the rings' tilt as tendon armature, the chain's modes);
 * the cost per step (bare ``mj_step``) of both coils against the point-mass model.
 
 Times are CPU seconds of this process (``time.process_time``), and the runs' wall time beside
@@ -79,40 +80,79 @@ def step_cost_us(model: mujoco.MjModel, integrator: str, nstep: int = 4000) -> f
 
 
 def _modes(params, out: dict) -> None:
-    """Swing and bounce of the 16-segment coil: the chain, the tendon coil, and the tendon coil
-    with its tilting rotary inertia left out (``build.TILT_ON_BOB = False``)."""
+    """Swing and bounce of the 16-segment coil: the chain, the tendon coil, the tendon coil
+    with its tilting rotary inertia left out (``build.TILT_ON_BOB = False``) and the tree
+    tendon coil (``build.TENDON_COIL = "tree"``)."""
     from swingspring_mj.core import _model
     from swingspring_mj.core.real_spring import build
 
     modes = {}
-    for label, coil, tilt in (
-        ("chain", "chain", True),
-        ("tendons", "tendons", True),
-        ("tendons_no_tilt", "tendons", False),
+    for label, coil, tilt, kind in (
+        ("chain", "chain", True, "bob"),
+        ("tendons", "tendons", True, "bob"),
+        ("tendons_no_tilt", "tendons", False, "bob"),
+        ("tendons_tree", "tendons", True, "tree"),
     ):
-        build.TILT_ON_BOB = tilt
+        build.TILT_ON_BOB, build.TENDON_COIL = tilt, kind
         _model._compiled.cache_clear()
         opts = SpringOptions(spring_mass_kg=SPRING_MASS, segments=16, coil_model=coil)
         modes[label] = small_oscillations(params, opts)
-    build.TILT_ON_BOB = True
+    build.TILT_ON_BOB, build.TENDON_COIL = True, "bob"
     _model._compiled.cache_clear()
     chain = modes["chain"]
-    for label in ("tendons", "tendons_no_tilt"):
+    for label in ("tendons", "tendons_no_tilt", "tendons_tree"):
         swing = modes[label].swing_rad_s / chain.swing_rad_s - 1.0
         bounce = modes[label].bounce_rad_s / chain.bounce_rad_s - 1.0
+        second = modes[label].swing_all_rad_s[1] / chain.swing_all_rad_s[1] - 1.0
         out[f"modes_{label}_swing_rel"] = swing
         out[f"modes_{label}_bounce_rel"] = bounce
-        print(f"modes, {label} against the chain: swing {swing:+.3g}, bounce {bounce:+.3g}")
+        out[f"modes_{label}_second_swing_rel"] = second
+        print(
+            f"modes, {label} against the chain: swing {swing:+.3g}, bounce {bounce:+.3g}, "
+            f"second swing mode {second:+.3g}"
+        )
 
 
-def _compare_coils(chain, tendons, coil_radius: float, out: dict) -> None:
+def _tree_runs(params, duration: float, out: dict) -> dict:
+    """The tree tendon coil (``build.TENDON_COIL = "tree"``) of 16 segments over ``duration``
+    at the default step, for the 2 cm and the 0.1 mm coil: ``{r_c: trajectory}``, its CPU
+    time in ``out``."""
+    from swingspring_mj.core import _model
+    from swingspring_mj.core.real_spring import build
+
+    build.TENDON_COIL = "tree"
+    _model._compiled.cache_clear()
+    runs = {}
+    try:
+        for rc in (0.02, 1e-4):
+            opts = SpringOptions(
+                spring_mass_kg=SPRING_MASS, segments=16, coil_radius_m=rc, coil_model="tendons"
+            )
+            c0 = time.process_time()
+            runs[rc] = run_real_spring(
+                PAPER_STATE, params, opts, duration=duration, nthread=1
+            ).trajectory
+            cpu = time.process_time() - c0
+            out[f"run_{duration:g}s_16seg_tree_rc{rc * 1e3:g}mm_cpu_s"] = cpu
+            print(
+                f"{duration:g} s of the 16-segment tree tendon coil, r_c {rc * 1e3:g} mm: "
+                f"{cpu:.1f} s CPU"
+            )
+    finally:
+        build.TENDON_COIL = "bob"
+        _model._compiled.cache_clear()
+    return runs
+
+
+def _compare_coils(chain, tendons, coil_radius: float, out: dict, tag: str = "") -> None:
     """The tendon coil's bob against the chain's over the same run: the largest distance
-    relative to the largest swing amplitude of the chain, and the measured precession."""
+    relative to the largest swing amplitude of the chain, and the measured precession
+    (``tag``: a prefix of the keys, ``"tree_"`` for the tree tendon coil)."""
     from swingspring_mj.measure._measure import measure_precession
 
     amp = float(np.max(np.hypot(chain.x, chain.y)))
     dist = np.linalg.norm(tendons.pos - chain.pos, axis=1)
-    tag = f"coils_rc{coil_radius * 1e3:g}mm"
+    tag = f"{tag}coils_rc{coil_radius * 1e3:g}mm"
     out[f"{tag}_bob_distance_m"] = float(dist.max())
     out[f"{tag}_bob_distance_in_amplitude"] = float(dist.max()) / amp
     line = (
@@ -259,9 +299,17 @@ def main(argv: list[str] | None = None) -> int:
         ).trajectory
     for rc in (0.02, 1e-4):
         _compare_coils(trajectories["chain", rc], trajectories["tendons", rc], rc, out)
+    trees = _tree_runs(params, duration, out)
+    for rc in (0.02, 1e-4):
+        _compare_coils(trajectories["chain", rc], trees[rc], rc, out, tag="tree_")
     point = build_model(PAPER_PARAMS)
-    for coil in ("chain", "tendons"):
-        tag = "" if coil == "chain" else "_tendons"
+    from swingspring_mj.core import _model
+    from swingspring_mj.core.real_spring import build
+
+    for coil, kind in (("chain", "bob"), ("tendons", "bob"), ("tendons", "tree")):
+        tag = "" if coil == "chain" else "_tendons" if kind == "bob" else "_tree"
+        build.TENDON_COIL = kind
+        _model._compiled.cache_clear()
         for n in (1, 4, 8, 16, 32):
             if n == 1 and coil == "tendons":
                 continue  # one segment is the chain (the XML's ball and slide)
@@ -275,7 +323,10 @@ def main(argv: list[str] | None = None) -> int:
                 f"{out[f'step_us_n{n}{tag}_RK4']:7.2f} us/step, Euler "
                 f"{out[f'step_us_n{n}{tag}_Euler']:6.2f} us/step, RK4 x"
                 f"{out[f'step_us_n{n}{tag}_RK4'] / out['step_us_n1_RK4']:.1f} the point mass"
+                f"{' (tree)' if kind == 'tree' else ''}"
             )
+    build.TENDON_COIL = "bob"
+    _model._compiled.cache_clear()
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(out, fh, indent=2)

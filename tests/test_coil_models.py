@@ -179,6 +179,95 @@ def test_the_straight_initial_state_of_the_tendon_coil():
     assert opts.coil_model == "auto"
 
 
+# ---------------------------------------------------------------- the tree tendon coil
+def test_mujoco_keeps_tendon_armature_within_one_tree_only():
+    # Why the rings' tilt is not the armature of x_i - x_(i-1) between nodes on world slides:
+    # MuJoCo adds a tendon's armature a J'J to the mass matrix only where its sparse pattern
+    # has an entry (a dof and its ancestors). Two bodies of separate trees lose the coupling
+    # -a (kept: the diagonal a each); one below the other keep it. Should MuJoCo ever couple
+    # separate trees, this fails and the nodes on world slides could carry the rings' tilt.
+    def coupling(nested: bool) -> float:
+        inner = '<body name="b"><joint name="x2" type="slide" axis="1 0 0"/>'
+        inner += '<inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/></body>'
+        a = '<body name="a"><joint name="x1" type="slide" axis="1 0 0"/>'
+        a += '<inertial pos="0 0 0" mass="1" diaginertia="1 1 1"/>'
+        bodies = a + inner + "</body>" if nested else a + "</body>" + inner
+        xml = (
+            f'<mujoco><worldbody>{bodies}</worldbody><tendon><fixed armature="0.5">'
+            '<joint joint="x2" coef="1"/><joint joint="x1" coef="-1"/></fixed></tendon></mujoco>'
+        )
+        model = mujoco.MjModel.from_xml_string(xml)
+        data = mujoco.MjData(model)
+        mujoco.mj_forward(model, data)
+        full = np.zeros((2, 2))
+        mujoco.mj_fullM(model, data, full)
+        assert full[0, 0] >= 1.5 and full[1, 1] == pytest.approx(1.5)
+        return float(full[0, 1])
+
+    assert coupling(nested=False) == 0.0  # -0.5 dropped
+    assert coupling(nested=True) == pytest.approx(1.0 - 0.5)  # the child's mass, less a
+
+
+@pytest.fixture
+def tree_coil(monkeypatch):
+    """``build.TENDON_COIL = "tree"`` for one test (the compiled-model cache emptied)."""
+    from swingspring_mj.core import _model
+    from swingspring_mj.core.real_spring import build
+
+    monkeypatch.setattr(build, "TENDON_COIL", "tree")
+    _model._compiled.cache_clear()
+    yield
+    _model._compiled.cache_clear()
+
+
+@pytest.mark.parametrize("coil_radius", [0.02, 0.05])
+def test_the_tree_coil_has_every_mode_of_the_chain(tree_coil, coil_radius):
+    # the rings tilt as the chain tilts them to second order about rest, so every swing
+    # mode (the coil's bending modes too) is the chain's: measured 1.2e-11, the finite
+    # differences of the linearisation; the default tendon coil's bending modes are 7e-4 to
+    # 3e-2 off at 4 segments (it tilts every ring with the pivot's line)
+    opts = {c: _opts(c, segments=4, coil_radius_m=coil_radius) for c in ("chain", "tendons")}
+    w = {c: small_oscillations(TUNED, o) for c, o in opts.items()}
+    ratio = w["tendons"].swing_all_rad_s / w["chain"].swing_all_rad_s
+    assert np.max(np.abs(ratio - 1.0)) < 1e-9
+    assert w["tendons"].bounce_rad_s == pytest.approx(w["chain"].bounce_rad_s, rel=1e-9)
+
+
+def test_the_tree_coil_hangs_at_rest_and_starts_straight(tree_coil):
+    n = 16
+    opts = _opts("tendons", segments=n)
+    model = build_model(TUNED, options=opts)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    assert np.max(np.abs(data.qacc)) < 1e-9
+    # a node tree log2(n) deep: the sparse mass matrix grows as n log n, not n^2
+    assert model.nv == 3 * n and model.nM < 12 * model.nv
+    st = InitialState((0.03, -0.02, 0.04), (0.01, 0.05, -0.02))
+    run = run_real_spring(st, TUNED, opts, duration=0.05)
+    assert run.trajectory.pos[0] == pytest.approx(st.pos, abs=1e-14)
+    assert run.trajectory.vel[0] == pytest.approx(st.vel, abs=1e-14)
+    # every node on the line from the pivot to the bob, at D_j / l of the way
+    from swingspring_mj.core._spring_options import coil_points
+    from swingspring_mj.core.real_spring.engine import real_state_to_qpos_qvel
+
+    data.qpos[:], data.qvel[:] = real_state_to_qpos_qvel(st.pos, st.vel, TUNED, opts, model)
+    mujoco.mj_forward(model, data)
+    pts = coil_points(model, data)
+    depth = np.cumsum(segment_lengths(TUNED, opts))
+    assert np.allclose(pts[1:] - pts[0], np.outer(depth / TUNED.l, pts[-1] - pts[0]), atol=1e-14)
+
+
+def test_the_tree_coil_conserves_the_energy_like_the_chain(tree_coil):
+    params = SpringParams(m=1.0, l=1.0, g=PAPER_PARAMS.g, k=PAPER_PARAMS.k)
+    tr = run_real_spring(PAPER_STATE, params, _opts("tendons", segments=8), duration=20.0)
+    e = tr.trajectory.energy
+    # MuJoCo's energy counts the tendons' armature; RK4 damps the fastest vibrations as in
+    # the chain (measured 1.9e-6 in 20 s)
+    assert np.max(np.abs(e - e[0])) < 3e-6 * e[0]
+    chain = run_real_spring(PAPER_STATE, params, _opts("chain", segments=8), duration=0.05)
+    assert chain.trajectory.energy[0] == pytest.approx(e[0], rel=1e-10)
+
+
 # ------------------------------------------------------------------------- compute model
 def _steps(model: mujoco.MjModel, qpos, qvel, nstep: int = 4000) -> np.ndarray:
     data = mujoco.MjData(model)

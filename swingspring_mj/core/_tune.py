@@ -83,8 +83,8 @@ def _qacc_jacobian(model: mujoco.MjModel, dofs: NDArray[np.int_] | None = None) 
 
 def _planar_dofs(model: mujoco.MjModel) -> tuple[NDArray[np.int_], NDArray[np.int_]]:
     """qvel indices of the swing in the y-z plane (the balls' local-x rotations; the tendon
-    coil's hinge about x and its nodes' slides along y) and of the stretch (the slides along z), top to
-    bottom; the slides along x (the other swing plane) are left out."""
+    coil's nodes' slides along y and the tree coil's hinge about x) and of the stretch (the
+    slides along z), top to bottom; the slides along x (the other swing plane) are left out."""
     balls, slides = [], []
     for j in range(model.njnt):
         adr = int(model.jnt_dofadr[j])

@@ -145,9 +145,89 @@ def _add_node_geoms(
         coil.fluid_ellipsoid = 1.0
 
 
-#: The tendon coil carries the rings' (and the bob's) rotary inertia (True), or leaves it out
-#: (False: the benchmark's switch, to measure what it does; ``benchmarks/bench_real_spring.py``).
-RING_INERTIA = True
+#: The tendon coil's construction (the benchmark's switch, ``benchmarks/bench_real_spring.py``):
+#: ``"bob"`` (the default: nodes on world slides, a diagonal mass matrix, every ring's tilt on
+#: the bob, :func:`_add_tendon_coil_on_bob`) or ``"tree"`` (the chain's modes exactly, the
+#: rings' tilt as tendon armature on a tree of nodes, :func:`_add_tendon_coil_tree`; 1.9 times
+#: the cost per step). See docs/real_spring.md, "Coil models".
+TENDON_COIL = "bob"
+
+
+def _add_tendon_coil(spec: mujoco.MjSpec, params: SpringParams, options: SpringOptions) -> None:
+    """The coil as ``n`` point masses joined by ``n`` spring tendons: :data:`TENDON_COIL`."""
+    if TENDON_COIL == "tree":
+        _add_tendon_coil_tree(spec, params, options)
+    else:
+        _add_tendon_coil_on_bob(spec, params, options)
+
+
+#: The tendon coil's bob carries the rotary inertia that tilts with the coil (True), or sits on
+#: three world slides like the other nodes, every node's inertia idle (False: the benchmark's
+#: switch, to measure what the tilting inertia does; ``benchmarks/bench_real_spring.py``).
+TILT_ON_BOB = True
+
+
+def _add_tendon_coil_on_bob(
+    spec: mujoco.MjSpec, params: SpringParams, options: SpringOptions
+) -> None:
+    """The tendon coil of :data:`TENDON_COIL` ``"bob"``: ``n`` point masses on world slides
+    joined by ``n`` spring tendons (no bending stiffness).
+
+    Node ``i < n`` is a body on the world at its hanging position with three world-axis slides
+    ``x_i, y_i, z_i`` (qpos 0 at rest) and mass ``mu_i`` (:func:`~.geometry.node_masses`) at
+    its origin: no joint couples two nodes, the mass matrix is diagonal. Segment ``i`` is the
+    spatial tendon ``segment_i`` from the node above (the pivot for the first) to node ``i``
+    with stiffness ``n k``, damping ``n c`` and spring length ``L0 / n``: the forces of the
+    chain's slides. The bob (node ``n``) hangs from the pivot like the XML's point mass, on the
+    ball ``swing_n`` and the slide ``stretch_n`` (no stiffness: its tendon pulls it), and
+    carries the rotary inertia that tilts with the coil (:func:`~.geometry.tilt_inertia`: every
+    ring's and its own), tilting with the line from the pivot to the bob: exact for a straight
+    coil (the swing at small amplitude), where the chain tilts each ring with its own segment.
+    Not here: bending stiffness (:func:`~.geometry.coil_kind` takes the chain for it).
+    """
+    lengths = segment_lengths(params, options)
+    mu = node_masses(params, options)
+    n = options.segments
+    height = pivot_height(params)
+    depth = np.cumsum(lengths)
+    axes = {"x": [1.0, 0.0, 0.0], "y": [0.0, 1.0, 0.0], "z": [0.0, 0.0, 1.0]}
+    above = "pivot"
+    rest = rest_length(params, options) / n
+    for i in range(n):
+        last = i == n - 1
+        name = "bob" if last else f"coil_{i + 1}"
+        inertia = _node_inertia(params, options, i)
+        if last and TILT_ON_BOB:
+            body = spec.worldbody.add_body(name=name, pos=[0.0, 0.0, height])
+            body.childclass = "swinging_spring"
+            body.add_joint(name=f"swing_{n}", type=mujoco.mjtJoint.mjJNT_BALL)
+            body.add_joint(
+                name=f"stretch_{n}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0.0, 0.0, -1.0]
+            )
+            node = np.array([0.0, 0.0, -depth[i]])
+            # every node's rotary inertia (tilt_inertia, and a point bob's 1e-12 m l^2)
+            inertia = np.sum([_node_inertia(params, options, j) for j in range(n)], axis=0)
+        else:
+            body = spec.worldbody.add_body(name=name, pos=[0.0, 0.0, height - depth[i]])
+            body.childclass = "swinging_spring"
+            for axis_name, axis in axes.items():
+                body.add_joint(
+                    name=f"{axis_name}_{i + 1}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis
+                )
+            node = np.zeros(3)
+        body.explicitinertial = True
+        body.mass = float(mu[i])
+        body.ipos = node
+        body.inertia = inertia
+        _add_node_geoms(body, i, node, lengths, params, options)
+        site = "bob_site" if last else f"node_{i + 1}"
+        tendon = spec.add_tendon(name=f"segment_{i + 1}", width=0.004, rgba=[0.2, 0.45, 0.85, 1])
+        tendon.stiffness = _first(tendon.stiffness, n * params.k)
+        tendon.damping = _first(tendon.damping, n * options.damping_ns_per_m)
+        tendon.springlength = np.array([rest, rest])
+        tendon.wrap_site(above)
+        tendon.wrap_site(site)
+        above = site
 
 
 def _node_tree(count: int) -> dict[int, int]:
@@ -190,8 +270,10 @@ def _offset_coefs(parent: dict[int, int], lower: int, upper: int) -> dict[int, f
     return {k: v for k, v in coefs.items() if v != 0.0}
 
 
-def _add_tendon_coil(spec: mujoco.MjSpec, params: SpringParams, options: SpringOptions) -> None:
-    """The coil as ``n`` point masses joined by ``n`` spring tendons (no bending stiffness).
+def _add_tendon_coil_tree(
+    spec: mujoco.MjSpec, params: SpringParams, options: SpringOptions
+) -> None:
+    """The tendon coil of :data:`TENDON_COIL` ``"tree"`` (no bending stiffness either).
 
     The body ``coil_frame`` turns about the pivot on the hinges ``tilt_x``, ``tilt_y`` (about
     the world x axis, then its own y axis): its axis is the line from the pivot to the bob,
@@ -206,8 +288,11 @@ def _add_tendon_coil(spec: mujoco.MjSpec, params: SpringParams, options: SpringO
     as :func:`~.geometry.tilt_split` says: ``c`` on the frame (exact for the straight coil at
     any amplitude), the rest as the armature of the fixed tendons ``bend_x_i``, ``bend_y_i``
     (segment ``i``'s sideways offset in the frame plus its lever times the frame's tilt): the
-    chain's kinetic energy to second order about rest, so the chain's modes. Not here: bending
-    stiffness (:func:`~.geometry.coil_kind` takes the chain for it).
+    chain's kinetic energy to second order about rest, so every mode of the chain (measured to
+    1e-11). Why a tree and not the nodes on world slides: MuJoCo adds a tendon's armature to
+    the mass matrix only between a dof and its ancestors, so two nodes of separate trees
+    would lose their coupling (``tests/test_coil_models.py``). The tree costs 1.9 times the
+    default's step (docs/real_spring.md, "Coil models"). Not here: bending stiffness.
     """
     lengths = segment_lengths(params, options)
     mu = node_masses(params, options)
@@ -216,8 +301,6 @@ def _add_tendon_coil(spec: mujoco.MjSpec, params: SpringParams, options: SpringO
     rest = rest_length(params, options) / n
     tiny = 1e-12 * params.m * params.l**2  # kg m^2: MuJoCo needs some inertia on every body
     c, armature, lever = tilt_split(params, options)
-    if not RING_INERTIA:
-        c, armature = tiny, np.zeros(n)
     frame = spec.worldbody.add_body(
         name="coil_frame", pos=[0.0, 0.0, pivot_height(params)], childclass="swinging_spring"
     )
@@ -261,8 +344,6 @@ def _add_tendon_coil(spec: mujoco.MjSpec, params: SpringParams, options: SpringO
         tendon.wrap_site(above)
         tendon.wrap_site(site)
         above = site
-    if not RING_INERTIA:
-        return
     for i in range(1, n + 1):
         coefs = _offset_coefs(parent, i, i - 1)
         # world x of a point at depth D below the pivot: xi_x - D tilt_y; world y: xi_y + D tilt_x

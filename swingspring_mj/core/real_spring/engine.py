@@ -121,7 +121,7 @@ def real_state_to_qpos_qvel(
     q1, v1 = paper_to_qpos_qvel(pos, vel, params)
     lengths = segment_lengths(params, options)
     if coil_kind(params, options) == "tendons":
-        return _tendon_state(pos, vel, params, lengths, model)
+        return _tendon_state(pos, vel, q1, v1, params, lengths, model)
     ball_q, slide_q, ball_v, slide_v = _dof_layout(model, n)
     qpos = model.qpos0.copy()
     qvel = np.zeros(model.nv)
@@ -147,15 +147,54 @@ def _joint_address(model: mujoco.MjModel, name: str) -> tuple[int, int]:
 def _tendon_state(
     pos: Sequence[float],
     vel: Sequence[float],
+    q1: NDArray,
+    v1: NDArray,
     params: SpringParams,
     lengths: NDArray,
     model: mujoco.MjModel,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """:func:`real_state_to_qpos_qvel` of the tendon coil: the frame's hinges ``tilt_x``,
-    ``tilt_y`` and the bob's slide ``stretch_n`` put the bob at ``pos`` with ``vel``; node
-    ``j`` sits on the frame's axis at ``D_j / l`` of the way to the bob (its slides ``z_j``
-    relative to its parent in the node tree), so it moves with ``D_j / l`` of the bob's
-    velocity."""
+    """:func:`real_state_to_qpos_qvel` of the tendon coil: node ``j`` at ``D_j / l`` of the
+    way from the pivot to the bob, moving with ``D_j / l`` times its velocity; the bob on its
+    ball and slide as the point mass (``q1, v1``: :func:`paper_to_qpos_qvel`)."""
+    n = lengths.size
+    depth = np.cumsum(lengths)
+    qpos = model.qpos0.copy()
+    qvel = np.zeros(model.nv)
+    bob = np.asarray(pos, dtype=float) - np.array([0.0, 0.0, params.l])  # from the pivot
+    v_bob = np.asarray(vel, dtype=float)
+    if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "tilt_x") >= 0:
+        return _tree_state(pos, vel, params, lengths, model)
+    on_ball = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"swing_{n}") >= 0
+    for j in range(n - 1 if on_ball else n):
+        frac = depth[j] / params.l
+        for c, axis in enumerate("xyz"):
+            qa, va = _joint_address(model, f"{axis}_{j + 1}")
+            rest = 0.0 if axis != "z" else -depth[j]
+            qpos[qa] = frac * bob[c] - rest
+            qvel[va] = frac * v_bob[c]
+    if not on_ball:  # pragma: no cover - the study's coil without the tilting inertia
+        return qpos, qvel
+    qa, va = _joint_address(model, f"swing_{n}")
+    qs, vs = _joint_address(model, f"stretch_{n}")
+    qpos[qa : qa + 4] = q1[:4]
+    qvel[va : va + 3] = v1[:3]
+    qpos[qs] = q1[4]
+    qvel[vs] = v1[3]
+    return qpos, qvel
+
+
+def _tree_state(
+    pos: Sequence[float],
+    vel: Sequence[float],
+    params: SpringParams,
+    lengths: NDArray,
+    model: mujoco.MjModel,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`real_state_to_qpos_qvel` of the tree tendon coil (``build.TENDON_COIL ==
+    "tree"``): the frame's hinges ``tilt_x``, ``tilt_y`` and the bob's slide ``stretch_n`` put
+    the bob at ``pos`` with ``vel``; node ``j`` sits on the frame's axis at ``D_j / l`` of the
+    way to the bob (its slide ``z_j`` relative to its parent in the node tree), so it moves
+    with ``D_j / l`` of the bob's velocity."""
     from swingspring_mj.core.real_spring.build import _node_tree
 
     n = lengths.size
