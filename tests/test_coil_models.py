@@ -268,6 +268,22 @@ def test_the_tree_coil_conserves_the_energy_like_the_chain(tree_coil):
     assert chain.trajectory.energy[0] == pytest.approx(e[0], rel=1e-10)
 
 
+def test_a_tree_coil_file_reads_back_and_runs_bit_for_bit(tree_coil, tmp_path):
+    from swingspring_mj.core._mjcf import write_model
+    from swingspring_mj.core._model_file import load_model_file, run_model_file
+    from swingspring_mj.core.real_spring import build
+
+    opts = SpringOptions(spring_mass_kg=0.1, segments=5, coil_radius_m=0.03)
+    path, _ = write_model(tmp_path / "tree.xml", TUNED, opts)
+    ref = run_real_spring(PAPER_STATE, TUNED, opts, duration=2.0).trajectory
+    with build.tendon_coil("bob"):  # the loader builds the file's own construction
+        mf = load_model_file(path)
+    assert mf.kind == "tendons" and mf.options == opts and mf.params == TUNED
+    run = run_model_file(mf, duration=2.0).trajectory
+    for name in ("pos", "vel", "energy"):
+        assert np.array_equal(getattr(run, name), getattr(ref, name)), name
+
+
 # ------------------------------------------------------------------------- compute model
 def _steps(model: mujoco.MjModel, qpos, qvel, nstep: int = 4000) -> np.ndarray:
     data = mujoco.MjData(model)

@@ -50,6 +50,8 @@ _CHECKED = (
     "tendon_stiffness",
     "tendon_lengthspring",
     "tendon_damping",
+    "tendon_armature",
+    "wrap_prm",
 )
 
 
@@ -145,6 +147,16 @@ def _full_precision(root: ET.Element, spec: mujoco.MjSpec) -> None:
         for attr in ("stiffness", "springlength", "damping"):
             if attr in el.attrib:
                 el.set(attr, _fmt(getattr(tendon, attr), _count(el, attr)))
+    fixed = list(root.iter("fixed"))  # the tree tendon coil's bends: armature, coefficients
+    if fixed:
+        model = spec.compile()
+        for el in fixed:
+            tid = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_TENDON, el.get("name"))
+            if "armature" in el.attrib:
+                el.set("armature", _fmt(model.tendon_armature[tid]))
+            adr = int(model.tendon_adr[tid])
+            for k, joint in enumerate(el.findall("joint")):  # in the order of the wraps
+                joint.set("coef", _fmt(model.wrap_prm[adr + k]))
     for el in root.iter("key"):
         key = spec.key(el.get("name"))
         for attr in ("qpos", "qvel"):

@@ -71,6 +71,7 @@ _SAME = (
     "tendon_stiffness",
     "tendon_lengthspring",
     "tendon_damping",
+    "tendon_armature",
 )
 _INTEGRATOR_NAMES = {"mjINT_EULER": "Euler", "mjINT_RK4": "RK4", "mjINT_IMPLICIT": "implicit"}
 _INTEGRATOR_NAMES["mjINT_IMPLICITFAST"] = "implicitfast"
@@ -408,7 +409,11 @@ def _real_spring(path: Path, model: mujoco.MjModel) -> tuple[str, SpringParams, 
         bending = float(model.jnt_stiffness[_id(model, "JOINT", "ball_2")]) if n > 1 else 0.0
     elif tendons:
         kind, n = "tendons", tendons
-        _joint(path, model, f"swing_{n}", "ball")
+        if _id(model, "JOINT", "tilt_x") >= 0:  # the tree tendon coil (build.TENDON_COIL)
+            _joint(path, model, "tilt_x", "hinge")
+            _joint(path, model, "tilt_y", "hinge")
+        else:
+            _joint(path, model, f"swing_{n}", "ball")
         _joint(path, model, f"stretch_{n}", "slide")
         seg = _id(model, "TENDON", "segment_1")
         stiffness = float(np.ravel(model.tendon_stiffness[seg])[0])
@@ -500,7 +505,14 @@ def _masses(
     if n > 1:
         mu = float(model.body_mass[coil])
         spring_mass = _product(mu, n)
-        radius = math.sqrt(2.0 * float(model.body_inertia[coil][0]) / mu)
+        ring = float(model.body_inertia[coil][0])
+        bend = _id(model, "TENDON", "bend_x_1")
+        if bend >= 0:  # the tree tendon coil: ring 1's tilt is the armature I_1 / L_1^2
+            data = mujoco.MjData(model)
+            mujoco.mj_kinematics(model, data)
+            top = float(data.site_xpos[_id(model, "SITE", "pivot")][2])
+            ring = float(model.tendon_armature[bend]) * (top - float(data.xpos[coil][2])) ** 2
+        radius = math.sqrt(2.0 * ring / mu)
         # the bob: the shortest decimal that the builder's m + M / 2n gives back exactly
         bobs = [m for m in _snapped(mass - spring_mass / (2 * n), 1e-12)]
         bobs = [m for m in bobs if m + spring_mass / (2 * n) == mass] or bobs
@@ -542,19 +554,21 @@ def _coil_model(params: SpringParams, options: SpringOptions, kind: str) -> Spri
 def _differs(model: mujoco.MjModel, params: SpringParams, options: SpringOptions) -> str | None:
     """What differs between ``model`` and the project's model of ``params`` and ``options``
     (None: the same, to 1e-12 relative)."""
-    from swingspring_mj.core._model import build_model, build_spec
-    from swingspring_mj.core.real_spring.build import add_bob_drag_geoms
+    from swingspring_mj.core._model import build_spec
+    from swingspring_mj.core.real_spring.build import add_bob_drag_geoms, tendon_coil
 
+    tree = _id(model, "JOINT", "tilt_x") >= 0  # the tree tendon coil, built as the file's
     try:
-        wants = [build_model(params, options=options)]
-        if options.air_density_kg_m3 == 0.0 and options.air_viscosity_pa_s == 0.0:
-            # a fit's drag (swingspring fit --spring-mass ... --save-model): MuJoCo's fluid on
-            # the bob's geom alone, the coil's nodes kept out by vanishing geoms
-            spec = build_spec(params, options=options)
-            add_bob_drag_geoms(spec, options)
-            wants.append(spec.compile())
-    except InputError as exc:
-        return str(exc)
+        with tendon_coil("tree" if tree else "bob"):
+            wants = [build_spec(params, options=options).compile()]
+            if options.air_density_kg_m3 == 0.0 and options.air_viscosity_pa_s == 0.0:
+                # a fit's drag (swingspring fit --spring-mass ... --save-model): MuJoCo's fluid
+                # on the bob's geom alone, the coil's nodes kept out by vanishing geoms
+                spec = build_spec(params, options=options)
+                add_bob_drag_geoms(spec, options)
+                wants.append(spec.compile())
+    except (InputError, ValueError) as exc:  # ValueError: MuJoCo's compiler
+        return " ".join(str(exc).split())
     first = None
     for want in wants:
         differs = _difference(model, want)

@@ -7,9 +7,13 @@ air and damping); :func:`apply_spring_options` edits a spec of
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
+
 import numpy as np
 from numpy.typing import NDArray
 
+from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._mujoco_gl import import_mujoco
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._schema import INTEGRATORS as INTEGRATOR_NAMES
@@ -151,6 +155,22 @@ def _add_node_geoms(
 #: rings' tilt as tendon armature on a tree of nodes, :func:`_add_tendon_coil_tree`; 1.9 times
 #: the cost per step). See docs/real_spring.md, "Coil models".
 TENDON_COIL = "bob"
+
+
+@contextlib.contextmanager
+def tendon_coil(kind: str) -> Iterator[None]:
+    """:data:`TENDON_COIL` set to ``kind`` (``"bob"`` or ``"tree"``) inside the block, for a
+    builder that must match a given model (the model-file loader). The compiled-model cache
+    of :func:`~swingspring_mj.core._model.build_model` does not see it: build the spec and
+    compile it inside the block."""
+    global TENDON_COIL
+    if kind not in ("bob", "tree"):
+        raise InputError(f"tendon coil {kind!r} is not known; choose bob or tree")
+    before, TENDON_COIL = TENDON_COIL, kind
+    try:
+        yield
+    finally:
+        TENDON_COIL = before
 
 
 def _add_tendon_coil(spec: mujoco.MjSpec, params: SpringParams, options: SpringOptions) -> None:
