@@ -3,7 +3,10 @@
 The tendon coil (point masses on world slides joined by spring tendons, the tilting rotary
 inertia on its bob) against the ball-joint chain: the choice of ``coil_model="auto"``, the
 diagonal mass matrix, the same modes and the same bob path where they are the same physics,
-its energy, angular momentum and damping. The compute model (``build_model(compute=True)``):
+its energy, angular momentum and damping. The tree tendon coil (``build.TENDON_COIL =
+"tree"``: the rings' tilt as tendon armature on a tree of nodes): MuJoCo's armature rule that
+needs the tree, the chain's modes, its rest, start, energy and model file. The compute model
+(``build_model(compute=True)``):
 without the viewer's tendon, the energy flag and the constraint stage, the same steps bit for
 bit. The continuum check (``beta tan beta = M/m``) of both coils is in test_real_spring.py.
 """

@@ -205,6 +205,15 @@ def coil_kind(params: SpringParams, options: SpringOptions) -> str:
     ``tilt_inertia / pendular_moment`` in general), but a finite bob rocks on the coil's end
     (the swing 6.6e-6 off for a 3 cm sphere): that takes the chain. One segment is the XML's
     ball and slide either way: the chain. See docs/real_spring.md, "Coil models".
+
+    The bound kept: in the coil's own vibrations (started by the straight initial coil) the
+    rings tilt with the pivot's line, so the tendon coil's bob path leaves the chain's by about
+    ``6.2e-6 (r_c / 1 mm)^2`` of the swing amplitude per 1000 s, at most about 1.3e-4 (the
+    tuned 16-segment spring of 0.1 kg), while the precession and the modulation period agree
+    to 3e-6 deg and 2e-5 s at the default 2 cm rings. Below 1e-5 of the amplitude over 1000 s
+    that holds for ``r_c`` up to about 1.2 mm; beyond, the tree tendon coil
+    (``build.TENDON_COIL = "tree"``: each ring tilts with its own segment, 2e-7 at 2 cm, at 1.9
+    times the cost per step) or the chain (``coil_model="chain"``).
     """
     if options.coil_model != "auto":
         return options.coil_model
