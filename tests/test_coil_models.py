@@ -6,9 +6,9 @@ diagonal mass matrix, the same modes and the same bob path where they are the sa
 its energy, angular momentum and damping. The tree tendon coil (``build.TENDON_COIL =
 "tree"``: the rings' tilt as tendon armature on a tree of nodes): MuJoCo's armature rule that
 needs the tree, the chain's modes, its rest, start, energy and model file. The compute model
-(``build_model(compute=True)``):
-without the viewer's tendon, the energy flag and the constraint stage, the same steps bit for
-bit. The continuum check (``beta tan beta = M/m``) of both coils is in test_real_spring.py.
+(``build_model(compute=True)``): without the viewer's tendon, the energy flag and the
+constraint stage, the same steps bit for bit. The continuum check (``beta tan beta = M/m``)
+of the three coils is in test_real_spring.py.
 """
 
 from __future__ import annotations

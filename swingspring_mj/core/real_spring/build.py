@@ -152,8 +152,8 @@ def _add_node_geoms(
 #: The tendon coil's construction (the benchmark's switch, ``benchmarks/bench_real_spring.py``):
 #: ``"bob"`` (the default: nodes on world slides, a diagonal mass matrix, every ring's tilt on
 #: the bob, :func:`_add_tendon_coil_on_bob`) or ``"tree"`` (the chain's modes exactly, the
-#: rings' tilt as tendon armature on a tree of nodes, :func:`_add_tendon_coil_tree`; 1.9 times
-#: the cost per step). See docs/real_spring.md, "Coil models".
+#: rings' tilt as tendon armature on a tree of nodes, :func:`_add_tendon_coil_tree`; 2.0 times
+#: the cost per step at 16 segments). See docs/real_spring.md, "Coil models".
 TENDON_COIL = "bob"
 
 
@@ -311,8 +311,9 @@ def _add_tendon_coil_tree(
     chain's kinetic energy to second order about rest, so every mode of the chain (measured to
     1e-11). Why a tree and not the nodes on world slides: MuJoCo adds a tendon's armature to
     the mass matrix only between a dof and its ancestors, so two nodes of separate trees
-    would lose their coupling (``tests/test_coil_models.py``). The tree costs 1.9 times the
-    default's step (docs/real_spring.md, "Coil models"). Not here: bending stiffness.
+    would lose their coupling (``tests/test_coil_models.py``). The tree costs 2.0 times the
+    default's step at 16 segments (docs/real_spring.md, "Coil models"). Not here: bending
+    stiffness.
     """
     lengths = segment_lengths(params, options)
     mu = node_masses(params, options)

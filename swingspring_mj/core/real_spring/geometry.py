@@ -212,8 +212,9 @@ def coil_kind(params: SpringParams, options: SpringOptions) -> str:
     tuned 16-segment spring of 0.1 kg), while the precession and the modulation period agree
     to 3e-6 deg and 2e-5 s at the default 2 cm rings. Below 1e-5 of the amplitude over 1000 s
     that holds for ``r_c`` up to about 1.2 mm; beyond, the tree tendon coil
-    (``build.TENDON_COIL = "tree"``: each ring tilts with its own segment, 2e-7 at 2 cm, at 1.9
-    times the cost per step) or the chain (``coil_model="chain"``).
+    (``build.TENDON_COIL = "tree"``: each ring tilts with its own segment, 2e-7 at 2 cm; per
+    step 2.0 times the tendon coil's and 0.75 times the chain's at 16 segments) or the chain
+    (``coil_model="chain"``, the cheaper of the two below about 10 segments).
     """
     if options.coil_model != "auto":
         return options.coil_model
