@@ -155,8 +155,9 @@ def _compare_coils(chain, tendons, coil_radius: float, out: dict, tag: str = "")
     tag = f"{tag}coils_rc{coil_radius * 1e3:g}mm"
     out[f"{tag}_bob_distance_m"] = float(dist.max())
     out[f"{tag}_bob_distance_in_amplitude"] = float(dist.max()) / amp
+    coil = "the tree tendon coil's" if tag.startswith("tree") else "tendons'"
     line = (
-        f"coil radius {coil_radius * 1e3:g} mm: tendons' bob within {dist.max():.3g} m of the "
+        f"coil radius {coil_radius * 1e3:g} mm: {coil} bob within {dist.max():.3g} m of the "
         f"chain's = {dist.max() / amp:.3g} of the swing amplitude {amp:.4g} m"
     )
     try:
