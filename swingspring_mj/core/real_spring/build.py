@@ -332,6 +332,19 @@ def _add_tendon_coil_tree(
     frame.ipos = [0.0, 0.0, 0.0]
     # the bob and the nodes carry `tiny` each, tilting with the frame too
     frame.inertia = [max(c - n * tiny, tiny), max(c - n * tiny, tiny), tiny]
+    # a vanishing fluid geom: else MuJoCo's inertia-box drag would see the frame as a box of
+    # sqrt(c / mass), kilometres, in any air or fitted drag
+    nodrag = frame.add_geom(
+        name="coil_frame_nodrag",
+        type=mujoco.mjtGeom.mjGEOM_SPHERE,
+        size=[NODRAG_SIZE, 0, 0],
+        contype=0,
+        conaffinity=0,
+        group=5,
+        rgba=[0, 0, 0, 0],
+    )
+    nodrag.fluid_ellipsoid = 1.0
+    nodrag.fluid_coefs = [0.0] * 5
     bodies = {0: frame}
     parent = _node_tree(n - 1)
     for j, up in parent.items():
