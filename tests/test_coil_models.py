@@ -14,6 +14,7 @@ of the three coils is in test_real_spring.py.
 from __future__ import annotations
 
 import importlib
+from dataclasses import replace
 
 import mujoco
 import numpy as np
@@ -269,6 +270,28 @@ def test_the_tree_coil_conserves_the_energy_like_the_chain(tree_coil):
     assert np.max(np.abs(e - e[0])) < 3e-6 * e[0]
     chain = run_real_spring(PAPER_STATE, params, _opts("chain", segments=8), duration=0.05)
     assert chain.trajectory.energy[0] == pytest.approx(e[0], rel=1e-10)
+
+
+def test_the_tree_coil_in_air_with_a_finite_bob(tree_coil):
+    # the frame carries a vanishing fluid geom: without it MuJoCo's inertia-box drag took the
+    # massless frame for a box of sqrt(c / mass) ~ 6 km and the first step was NaN
+    params = SpringParams(m=1.0, l=1.0, g=PAPER_PARAMS.g, k=PAPER_PARAMS.k)
+    opts = SpringOptions.with_standard_air(
+        spring_mass_kg=0.1, segments=4, bob_radius_m=0.03, coil_model="tendons"
+    )
+    run = run_real_spring(
+        InitialState((0.05, 0.0, 0.03), (0.0, 0.05, 0.0)), params, opts, duration=4.0
+    )
+    e = run.trajectory.energy
+    lost = e[0] - e[-1]
+    dissipated = cumulative_trapezoid(run.power, run.trajectory.t, initial=0.0)[-1]
+    # measured 1.1e-4 relative over 10 s: the trapezoid over 0.05 s samples
+    assert lost > 0.0 and dissipated == pytest.approx(lost, rel=1e-3)
+    # a finite bob tilts with the last segment as in the chain: the same modes (measured to
+    # the printed digits; the default tendon coil's second swing mode is 7 % off)
+    w = {c: small_oscillations(params, replace(opts, coil_model=c)) for c in ("chain", "tendons")}
+    ratio = w["tendons"].swing_all_rad_s / w["chain"].swing_all_rad_s
+    assert np.max(np.abs(ratio - 1.0)) < 1e-9
 
 
 def test_a_tree_coil_file_reads_back_and_runs_bit_for_bit(tree_coil, tmp_path):
