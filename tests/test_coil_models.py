@@ -1,11 +1,11 @@
-"""The two models of a massive coil (issue 24) and the engines' compute model.
+"""The three models of a massive coil (issue 24) and the engines' compute model.
 
 The tendon coil (point masses on world slides joined by spring tendons, the tilting rotary
 inertia on its bob) against the ball-joint chain: the choice of ``coil_model="auto"``, the
 diagonal mass matrix, the same modes and the same bob path where they are the same physics,
-its energy, angular momentum and damping. The tree tendon coil (``build.TENDON_COIL =
-"tree"``: the rings' tilt as tendon armature on a tree of nodes): MuJoCo's armature rule that
-needs the tree, the chain's modes, its rest, start, energy and model file. The compute model
+its energy, angular momentum and damping. The tree tendon coil (``coil_model="tree"``: the
+rings' tilt as tendon armature on a tree of nodes): MuJoCo's armature rule that needs the
+tree, the chain's modes, its rest, start, energy, model file and command line. The compute model
 (``build_model(compute=True)``): without the viewer's tendon, the energy flag and the
 constraint stage, the same steps bit for bit. The continuum check (``beta tan beta = M/m``)
 of the three coils is in test_real_spring.py.
@@ -59,15 +59,17 @@ def test_auto_takes_the_tendons_where_they_are_the_chains_physics():
     # one segment, and the paper's point mass: the XML's ball and slide
     assert coil_kind(p, SpringOptions(spring_mass_kg=0.1, segments=1)) == "chain"
     assert coil_kind(p, SpringOptions()) == "chain"
-    # forced either way
+    # forced either way; the tree only so
     assert coil_kind(p, _opts("chain", segments=16)) == "chain"
     assert coil_kind(p, _opts("tendons", segments=4, bob_radius_m=0.03)) == "tendons"
+    assert coil_kind(p, _opts("tree", segments=4, bob_radius_m=0.03)) == "tree"
 
 
 def test_a_forced_coil_model_that_cannot_be_is_refused():
-    with pytest.raises(InputError, match="no bending stiffness") as err:
-        _opts("tendons", segments=4, bending_stiffness_nm_per_rad=0.1)
-    assert err.value.parameter == "coil_model"
+    for coil in ("tendons", "tree"):
+        with pytest.raises(InputError, match=f"coil model '{coil}' has no bending") as err:
+            _opts(coil, segments=4, bending_stiffness_nm_per_rad=0.1)
+        assert err.value.parameter == "coil_model"
     with pytest.raises(InputError, match="needs a massive coil") as err:
         SpringOptions(coil_model="chain")
     assert err.value.parameter == "coil_model"
@@ -212,34 +214,22 @@ def test_mujoco_keeps_tendon_armature_within_one_tree_only():
     assert coupling(nested=True) == pytest.approx(1.0 - 0.5)  # the child's mass, less a
 
 
-@pytest.fixture
-def tree_coil(monkeypatch):
-    """``build.TENDON_COIL = "tree"`` for one test (the compiled-model cache emptied)."""
-    from swingspring_mj.core import _model
-    from swingspring_mj.core.real_spring import build
-
-    monkeypatch.setattr(build, "TENDON_COIL", "tree")
-    _model._compiled.cache_clear()
-    yield
-    _model._compiled.cache_clear()
-
-
 @pytest.mark.parametrize("coil_radius", [0.02, 0.05])
-def test_the_tree_coil_has_every_mode_of_the_chain(tree_coil, coil_radius):
+def test_the_tree_coil_has_every_mode_of_the_chain(coil_radius):
     # the rings tilt as the chain tilts them to second order about rest, so every swing
     # mode (the coil's bending modes too) is the chain's: measured 1.2e-11, the finite
     # differences of the linearisation; the default tendon coil's bending modes are 7e-4 to
     # 3e-2 off at 4 segments (it tilts every ring with the pivot's line)
-    opts = {c: _opts(c, segments=4, coil_radius_m=coil_radius) for c in ("chain", "tendons")}
+    opts = {c: _opts(c, segments=4, coil_radius_m=coil_radius) for c in ("chain", "tree")}
     w = {c: small_oscillations(TUNED, o) for c, o in opts.items()}
-    ratio = w["tendons"].swing_all_rad_s / w["chain"].swing_all_rad_s
+    ratio = w["tree"].swing_all_rad_s / w["chain"].swing_all_rad_s
     assert np.max(np.abs(ratio - 1.0)) < 1e-9
-    assert w["tendons"].bounce_rad_s == pytest.approx(w["chain"].bounce_rad_s, rel=1e-9)
+    assert w["tree"].bounce_rad_s == pytest.approx(w["chain"].bounce_rad_s, rel=1e-9)
 
 
-def test_the_tree_coil_hangs_at_rest_and_starts_straight(tree_coil):
+def test_the_tree_coil_hangs_at_rest_and_starts_straight():
     n = 16
-    opts = _opts("tendons", segments=n)
+    opts = _opts("tree", segments=n)
     model = build_model(TUNED, options=opts)
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
@@ -261,9 +251,10 @@ def test_the_tree_coil_hangs_at_rest_and_starts_straight(tree_coil):
     assert np.allclose(pts[1:] - pts[0], np.outer(depth / TUNED.l, pts[-1] - pts[0]), atol=1e-14)
 
 
-def test_the_tree_coil_conserves_the_energy_like_the_chain(tree_coil):
+def test_the_tree_coil_conserves_the_energy_like_the_chain():
     params = SpringParams(m=1.0, l=1.0, g=PAPER_PARAMS.g, k=PAPER_PARAMS.k)
-    tr = run_real_spring(PAPER_STATE, params, _opts("tendons", segments=8), duration=20.0)
+    tr = run_real_spring(PAPER_STATE, params, _opts("tree", segments=8), duration=20.0)
+    assert tr.trajectory.settings["coil_model"] == "tree"
     e = tr.trajectory.energy
     # MuJoCo's energy counts the tendons' armature; RK4 damps the fastest vibrations as in
     # the chain (measured 1.9e-6 in 20 s)
@@ -272,12 +263,12 @@ def test_the_tree_coil_conserves_the_energy_like_the_chain(tree_coil):
     assert chain.trajectory.energy[0] == pytest.approx(e[0], rel=1e-10)
 
 
-def test_the_tree_coil_in_air_with_a_finite_bob(tree_coil):
+def test_the_tree_coil_in_air_with_a_finite_bob():
     # the frame carries a vanishing fluid geom: without it MuJoCo's inertia-box drag took the
     # massless frame for a box of sqrt(c / mass) ~ 6 km and the first step was NaN
     params = SpringParams(m=1.0, l=1.0, g=PAPER_PARAMS.g, k=PAPER_PARAMS.k)
     opts = SpringOptions.with_standard_air(
-        spring_mass_kg=0.1, segments=4, bob_radius_m=0.03, coil_model="tendons"
+        spring_mass_kg=0.1, segments=4, bob_radius_m=0.03, coil_model="tree"
     )
     run = run_real_spring(
         InitialState((0.05, 0.0, 0.03), (0.0, 0.05, 0.0)), params, opts, duration=4.0
@@ -289,22 +280,20 @@ def test_the_tree_coil_in_air_with_a_finite_bob(tree_coil):
     assert lost > 0.0 and dissipated == pytest.approx(lost, rel=1e-3)
     # a finite bob tilts with the last segment as in the chain: the same modes (measured to
     # the printed digits; the default tendon coil's second swing mode is 7 % off)
-    w = {c: small_oscillations(params, replace(opts, coil_model=c)) for c in ("chain", "tendons")}
-    ratio = w["tendons"].swing_all_rad_s / w["chain"].swing_all_rad_s
+    w = {c: small_oscillations(params, replace(opts, coil_model=c)) for c in ("chain", "tree")}
+    ratio = w["tree"].swing_all_rad_s / w["chain"].swing_all_rad_s
     assert np.max(np.abs(ratio - 1.0)) < 1e-9
 
 
-def test_a_tree_coil_file_reads_back_and_runs_bit_for_bit(tree_coil, tmp_path):
+def test_a_tree_coil_file_reads_back_and_runs_bit_for_bit(tmp_path):
     from swingspring_mj.core._mjcf import write_model
     from swingspring_mj.core._model_file import load_model_file, run_model_file
-    from swingspring_mj.core.real_spring import build
 
-    opts = SpringOptions(spring_mass_kg=0.1, segments=5, coil_radius_m=0.03)
+    opts = SpringOptions(spring_mass_kg=0.1, segments=5, coil_radius_m=0.03, coil_model="tree")
     path, _ = write_model(tmp_path / "tree.xml", TUNED, opts)
     ref = run_real_spring(PAPER_STATE, TUNED, opts, duration=2.0).trajectory
-    with build.tendon_coil("bob"):  # the loader builds the file's own construction
-        mf = load_model_file(path)
-    assert mf.kind == "tendons" and mf.options == opts and mf.params == TUNED
+    mf = load_model_file(path)
+    assert mf.kind == "tree" and mf.options == opts and mf.params == TUNED
     run = run_model_file(mf, duration=2.0).trajectory
     for name in ("pos", "vel", "energy"):
         assert np.array_equal(getattr(run, name), getattr(ref, name)), name

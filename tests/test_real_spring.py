@@ -271,22 +271,10 @@ def test_continuum_equation_reduces_to_the_m_over_3_rule():
 
 @pytest.mark.parametrize("coil", ["chain", "tendons", "tree"])
 @pytest.mark.parametrize("ratio", VERTICAL_RATIOS)
-def test_segmented_vertical_mode_converges_to_the_continuum_at_second_order(
-    ratio, coil, monkeypatch
-):
-    # the coil models (the ball-joint chain, the spring tendons, the tree tendon coil of
-    # build.TENDON_COIL) against beta tan beta = M/m
-    from swingspring_mj.core import _model
-    from swingspring_mj.core.real_spring import build
-
-    if coil == "tree":
-        monkeypatch.setattr(build, "TENDON_COIL", "tree")
-        coil = "tendons"
-    _model._compiled.cache_clear()
-    try:
-        errs = _vertical_errors(ratio, coil)
-    finally:
-        _model._compiled.cache_clear()
+def test_segmented_vertical_mode_converges_to_the_continuum_at_second_order(ratio, coil):
+    # the coil models (the ball-joint chain, the spring tendons, the tree tendon coil)
+    # against beta tan beta = M/m
+    errs = _vertical_errors(ratio, coil)
     # target: 0.05 % at n = 16 for M/m up to 0.5 (measured: 0.003, 0.007, 0.013 %)
     assert errs[VERTICAL_N.index(16)] < 5e-4
     # better than the M/3 rule the continuum generalises

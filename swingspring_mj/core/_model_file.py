@@ -94,7 +94,7 @@ class ModelFile:
     params : SpringParams
         Bob mass ``m`` (kg), length ``l`` pivot to bob centre at rest (m), gravity ``g``
         (m/s^2), stiffness ``k`` of the whole spring (N/m), read from the model.
-    kind : {"point", "chain", "tendons"}
+    kind : {"point", "chain", "tendons", "tree"}
         The point mass of the project's XML, or a coil (:func:`~.real_spring.geometry.coil_kind`).
     options : SpringOptions or None
         The real spring the coil is (read from the model, rebuilt and compared); None for the
@@ -129,7 +129,7 @@ class ModelFile:
 
     @property
     def is_real(self) -> bool:
-        """A coil (the chain or the tendons), not the XML's point mass."""
+        """A coil (the chain, the tendons or the tree), not the XML's point mass."""
         return self.kind != "point"
 
     @property
@@ -409,7 +409,8 @@ def _real_spring(path: Path, model: mujoco.MjModel) -> tuple[str, SpringParams, 
         bending = float(model.jnt_stiffness[_id(model, "JOINT", "ball_2")]) if n > 1 else 0.0
     elif tendons:
         kind, n = "tendons", tendons
-        if _id(model, "JOINT", "tilt_x") >= 0:  # the tree tendon coil (build.TENDON_COIL)
+        if _id(model, "JOINT", "tilt_x") >= 0:  # the tree tendon coil (coil_model="tree")
+            kind = "tree"
             _joint(path, model, "tilt_x", "hinge")
             _joint(path, model, "tilt_y", "hinge")
         else:
@@ -554,19 +555,17 @@ def _coil_model(params: SpringParams, options: SpringOptions, kind: str) -> Spri
 def _differs(model: mujoco.MjModel, params: SpringParams, options: SpringOptions) -> str | None:
     """What differs between ``model`` and the project's model of ``params`` and ``options``
     (None: the same, to 1e-12 relative)."""
-    from swingspring_mj.core._model import build_spec
-    from swingspring_mj.core.real_spring.build import add_bob_drag_geoms, tendon_coil
+    from swingspring_mj.core._model import build_model, build_spec
+    from swingspring_mj.core.real_spring.build import add_bob_drag_geoms
 
-    tree = _id(model, "JOINT", "tilt_x") >= 0  # the tree tendon coil, built as the file's
     try:
-        with tendon_coil("tree" if tree else "bob"):
-            wants = [build_spec(params, options=options).compile()]
-            if options.air_density_kg_m3 == 0.0 and options.air_viscosity_pa_s == 0.0:
-                # a fit's drag (swingspring fit --spring-mass ... --save-model): MuJoCo's fluid
-                # on the bob's geom alone, the coil's nodes kept out by vanishing geoms
-                spec = build_spec(params, options=options)
-                add_bob_drag_geoms(spec, options)
-                wants.append(spec.compile())
+        wants = [build_model(params, options=options)]
+        if options.air_density_kg_m3 == 0.0 and options.air_viscosity_pa_s == 0.0:
+            # a fit's drag (swingspring fit --spring-mass ... --save-model): MuJoCo's fluid on
+            # the bob's geom alone, the coil's nodes kept out by vanishing geoms
+            spec = build_spec(params, options=options)
+            add_bob_drag_geoms(spec, options)
+            wants.append(spec.compile())
     except (InputError, ValueError) as exc:  # ValueError: MuJoCo's compiler
         return " ".join(str(exc).split())
     first = None

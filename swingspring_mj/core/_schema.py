@@ -59,8 +59,10 @@ DEFAULT_INTEGRATOR = "RK4"
 BOB_SHAPES: tuple[str, ...] = ("sphere", "cylinder")
 """Shapes of a finite bob; a cylinder hangs with its axis vertical."""
 
-COIL_MODELS: tuple[str, ...] = ("auto", "chain", "tendons")
-"""Models of a massive coil: chosen from the physics, the ball-joint chain, the spring tendons."""
+COIL_MODELS: tuple[str, ...] = ("auto", "chain", "tendons", "tree")
+"""Models of a massive coil: chosen from the physics, the ball-joint chain, the spring tendons
+(every ring's tilt on the bob), the spring tendons on a tree of nodes (each ring's tilt with
+its own segment, the chain's modes)."""
 
 MAX_SEGMENTS = 256
 """Most segments a coil model may have."""

@@ -7,13 +7,9 @@ air and damping); :func:`apply_spring_options` edits a spec of
 
 from __future__ import annotations
 
-import contextlib
-from collections.abc import Iterator
-
 import numpy as np
 from numpy.typing import NDArray
 
-from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._mujoco_gl import import_mujoco
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core._schema import INTEGRATORS as INTEGRATOR_NAMES
@@ -73,6 +69,10 @@ def apply_spring_options(spec: mujoco.MjSpec, params: SpringParams, options: Spr
     ``"tendons"``
         Bodies ``coil_i``/``bob`` on the world, each on three slides ``x_i, y_i, z_i``, joined
         by the spatial tendons ``segment_i`` (:func:`_add_tendon_coil`): a diagonal mass matrix.
+    ``"tree"``
+        The frame ``coil_frame`` on the hinges ``tilt_x``/``tilt_y`` with the bob on its slide,
+        the nodes on slides in a tree, the same spatial tendons and the rings' tilt as the
+        armature of the fixed tendons ``bend_x_i``/``bend_y_i`` (:func:`_add_tendon_coil_tree`).
 
     :func:`coil_points` gives the polyline of the segmented coil for a renderer.
     """
@@ -81,8 +81,11 @@ def apply_spring_options(spec: mujoco.MjSpec, params: SpringParams, options: Spr
     if options.has_air:
         spec.option.density = options.air_density_kg_m3
         spec.option.viscosity = options.air_viscosity_pa_s
-    if coil_kind(params, options) == "tendons":
+    kind = coil_kind(params, options)
+    if kind == "tendons":
         _add_tendon_coil(spec, params, options)
+    elif kind == "tree":
+        _add_tendon_coil_tree(spec, params, options)
     else:
         _add_chain(spec, params, options)
     # The drawn spring stays the pivot-to-bob tendon of the XML: a tendon through every node
@@ -149,49 +152,15 @@ def _add_node_geoms(
         coil.fluid_ellipsoid = 1.0
 
 
-#: The tendon coil's construction (the benchmark's switch, ``benchmarks/bench_real_spring.py``):
-#: ``"bob"`` (the default: nodes on world slides, a diagonal mass matrix, every ring's tilt on
-#: the bob, :func:`_add_tendon_coil_on_bob`) or ``"tree"`` (the chain's modes exactly, the
-#: rings' tilt as tendon armature on a tree of nodes, :func:`_add_tendon_coil_tree`; 2.0 times
-#: the cost per step at 16 segments). See docs/real_spring.md, "Coil models".
-TENDON_COIL = "bob"
-
-
-@contextlib.contextmanager
-def tendon_coil(kind: str) -> Iterator[None]:
-    """:data:`TENDON_COIL` set to ``kind`` (``"bob"`` or ``"tree"``) inside the block, for a
-    builder that must match a given model (the model-file loader). The compiled-model cache
-    of :func:`~swingspring_mj.core._model.build_model` does not see it: build the spec and
-    compile it inside the block."""
-    global TENDON_COIL
-    if kind not in ("bob", "tree"):
-        raise InputError(f"tendon coil {kind!r} is not known; choose bob or tree")
-    before, TENDON_COIL = TENDON_COIL, kind
-    try:
-        yield
-    finally:
-        TENDON_COIL = before
-
-
-def _add_tendon_coil(spec: mujoco.MjSpec, params: SpringParams, options: SpringOptions) -> None:
-    """The coil as ``n`` point masses joined by ``n`` spring tendons: :data:`TENDON_COIL`."""
-    if TENDON_COIL == "tree":
-        _add_tendon_coil_tree(spec, params, options)
-    else:
-        _add_tendon_coil_on_bob(spec, params, options)
-
-
 #: The tendon coil's bob carries the rotary inertia that tilts with the coil (True), or sits on
 #: three world slides like the other nodes, every node's inertia idle (False: the benchmark's
 #: switch, to measure what the tilting inertia does; ``benchmarks/bench_real_spring.py``).
 TILT_ON_BOB = True
 
 
-def _add_tendon_coil_on_bob(
-    spec: mujoco.MjSpec, params: SpringParams, options: SpringOptions
-) -> None:
-    """The tendon coil of :data:`TENDON_COIL` ``"bob"``: ``n`` point masses on world slides
-    joined by ``n`` spring tendons (no bending stiffness).
+def _add_tendon_coil(spec: mujoco.MjSpec, params: SpringParams, options: SpringOptions) -> None:
+    """The coil model ``"tendons"``: ``n`` point masses on world slides joined by ``n`` spring
+    tendons (no bending stiffness).
 
     Node ``i < n`` is a body on the world at its hanging position with three world-axis slides
     ``x_i, y_i, z_i`` (qpos 0 at rest) and mass ``mu_i`` (:func:`~.geometry.node_masses`) at
@@ -293,7 +262,8 @@ def _offset_coefs(parent: dict[int, int], lower: int, upper: int) -> dict[int, f
 def _add_tendon_coil_tree(
     spec: mujoco.MjSpec, params: SpringParams, options: SpringOptions
 ) -> None:
-    """The tendon coil of :data:`TENDON_COIL` ``"tree"`` (no bending stiffness either).
+    """The coil model ``"tree"``: the spring tendons with each ring's tilt (no bending
+    stiffness either).
 
     The body ``coil_frame`` turns about the pivot on the hinges ``tilt_x``, ``tilt_y`` (about
     the world x axis, then its own y axis): its axis is the line from the pivot to the bob,
@@ -312,8 +282,8 @@ def _add_tendon_coil_tree(
     1e-11). Why a tree and not the nodes on world slides: MuJoCo adds a tendon's armature to
     the mass matrix only between a dof and its ancestors, so two nodes of separate trees
     would lose their coupling (``tests/test_coil_models.py``). The tree costs 2.0 times the
-    default's step at 16 segments (docs/real_spring.md, "Coil models"). Not here: bending
-    stiffness.
+    step of ``"tendons"`` and 0.75 times the chain's at 16 segments (docs/real_spring.md,
+    "Coil models"). Not here: bending stiffness.
     """
     lengths = segment_lengths(params, options)
     mu = node_masses(params, options)

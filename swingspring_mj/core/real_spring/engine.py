@@ -120,8 +120,11 @@ def real_state_to_qpos_qvel(
     n = options.segments
     q1, v1 = paper_to_qpos_qvel(pos, vel, params)
     lengths = segment_lengths(params, options)
-    if coil_kind(params, options) == "tendons":
+    kind = coil_kind(params, options)
+    if kind == "tendons":
         return _tendon_state(pos, vel, q1, v1, params, lengths, model)
+    if kind == "tree":
+        return _tree_state(pos, vel, params, lengths, model)
     ball_q, slide_q, ball_v, slide_v = _dof_layout(model, n)
     qpos = model.qpos0.copy()
     qvel = np.zeros(model.nv)
@@ -162,8 +165,6 @@ def _tendon_state(
     qvel = np.zeros(model.nv)
     bob = np.asarray(pos, dtype=float) - np.array([0.0, 0.0, params.l])  # from the pivot
     v_bob = np.asarray(vel, dtype=float)
-    if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "tilt_x") >= 0:
-        return _tree_state(pos, vel, params, lengths, model)
     on_ball = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"swing_{n}") >= 0
     for j in range(n - 1 if on_ball else n):
         frac = depth[j] / params.l
@@ -190,8 +191,8 @@ def _tree_state(
     lengths: NDArray,
     model: mujoco.MjModel,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """:func:`real_state_to_qpos_qvel` of the tree tendon coil (``build.TENDON_COIL ==
-    "tree"``): the frame's hinges ``tilt_x``, ``tilt_y`` and the bob's slide ``stretch_n`` put
+    """:func:`real_state_to_qpos_qvel` of the tree tendon coil (``coil_model="tree"``): the
+    frame's hinges ``tilt_x``, ``tilt_y`` and the bob's slide ``stretch_n`` put
     the bob at ``pos`` with ``vel``; node ``j`` sits on the frame's axis at ``D_j / l`` of the
     way to the bob (its slide ``z_j`` relative to its parent in the node tree), so it moves
     with ``D_j / l`` of the bob's velocity."""

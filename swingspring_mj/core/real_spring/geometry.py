@@ -191,11 +191,12 @@ def pendular_moment(params: SpringParams, options: SpringOptions) -> float:
 
 
 def coil_kind(params: SpringParams, options: SpringOptions) -> str:
-    """The coil model that :func:`~.build.apply_spring_options` builds: ``"chain"`` or
-    ``"tendons"``.
+    """The coil model that :func:`~.build.apply_spring_options` builds: ``"chain"``,
+    ``"tendons"`` or ``"tree"``.
 
-    A forced ``options.coil_model`` is kept. ``"auto"`` takes the tendon coil (a diagonal mass
-    matrix, ~3x faster per step) where it is the chain's physics: a coil of two or more
+    A forced ``options.coil_model`` is kept (``"tree"`` only so: ``"auto"`` never takes it).
+    ``"auto"`` takes the tendon coil (a diagonal mass matrix, ~3x faster per step) where it
+    is the chain's physics: a coil of two or more
     segments without bending stiffness (only the chain's ball joints carry it) and with a
     point bob. The criterion is the rotary inertia that tilts with the coil
     (:func:`tilt_inertia`): the tendon coil carries it on its bob, tilting with the line from
@@ -212,7 +213,7 @@ def coil_kind(params: SpringParams, options: SpringOptions) -> str:
     tuned 16-segment spring of 0.1 kg), while the precession and the modulation period agree
     to 3e-6 deg and 2e-5 s at the default 2 cm rings. Below 1e-5 of the amplitude over 1000 s
     that holds for ``r_c`` up to about 1.2 mm; beyond, the tree tendon coil
-    (``build.TENDON_COIL = "tree"``: each ring tilts with its own segment, 2e-7 at 2 cm; per
+    (``coil_model="tree"``: each ring tilts with its own segment, 2e-7 at 2 cm; per
     step 2.0 times the tendon coil's and 0.75 times the chain's at 16 segments) or the chain
     (``coil_model="chain"``, the cheaper of the two below about 10 segments).
     """

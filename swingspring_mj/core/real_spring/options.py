@@ -61,13 +61,17 @@ class SpringOptions:
     air_density_kg_m3, air_viscosity_pa_s : float
         Air density (kg/m^3) and dynamic viscosity (Pa s) for MuJoCo's ellipsoid fluid model
         (0, 0: no air). :meth:`with_standard_air` sets :data:`STANDARD_AIR`.
-    coil_model : {"auto", "chain", "tendons"}
+    coil_model : {"auto", "chain", "tendons", "tree"}
         How a massive coil is modelled: ``"chain"`` nested bodies on ball and slide joints
         (bending stiffness, each ring's rotary inertia tilting with its segment; a dense mass
         matrix), ``"tendons"`` point masses on slides joined by spring tendons (a diagonal
-        mass matrix, ~3x faster; no bending stiffness). ``"auto"`` takes the tendons for a
-        coil of two or more segments without bending stiffness and with a point bob (a finite
-        bob's rotary inertia rocks on the coil's end), else the chain
+        mass matrix, ~3x faster; no bending stiffness; every ring's tilt on the bob),
+        ``"tree"`` the spring tendons on a frame hinged at the pivot with the nodes in a tree
+        (each ring's tilt with its own segment as tendon armature: the chain's modes, a finite
+        bob's rocking too; no bending stiffness; cheaper per step than the chain above ~10
+        segments). ``"auto"`` takes the tendons for a coil of two or more segments without
+        bending stiffness and with a point bob (a finite bob's rotary inertia rocks on the
+        coil's end), else the chain; it never takes the tree
         (:func:`~swingspring_mj.core.real_spring.geometry.coil_kind`).
     damping_ns_per_m : float
         Internal damping of the whole spring, N s/m (force per unit stretch rate).
@@ -198,7 +202,9 @@ class SpringOptions:
         unit="",
         cf_unit="",
         description="model of a massive coil",
-        note="auto: tendons for a point bob and no bending stiffness, else chain",
+        note="auto: tendons for a point bob and no bending stiffness, else chain; tree: the "
+        "tendons with each ring's tilt, the chain's physics without bending stiffness and "
+        "cheaper than it above ~10 segments, for rings over ~1.2 mm",
         kind="choice",
         bound=None,
         choices=COIL_MODELS,
@@ -234,9 +240,9 @@ class SpringOptions:
                 "coil to model; give a spring mass > 0 kg or leave the coil model at auto",
                 parameter="coil_model",
             )
-        if self.coil_model == "tendons" and self.bending_stiffness_nm_per_rad > 0.0:
+        if self.coil_model in ("tendons", "tree") and self.bending_stiffness_nm_per_rad > 0.0:
             raise InputError(
-                f"coil model 'tendons' has no bending stiffness, but bending stiffness "
+                f"coil model {self.coil_model!r} has no bending stiffness, but bending stiffness "
                 f"{self.bending_stiffness_nm_per_rad:g} N m/rad is given; use the coil model "
                 "chain (or auto) for a stiff coil, or bending stiffness 0",
                 parameter="coil_model",
