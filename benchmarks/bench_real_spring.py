@@ -13,8 +13,8 @@ Run: ``python benchmarks/bench_real_spring.py [--quick] [--json FILE]``. Prints 
   tendon coil against the chain's, relative to the swing amplitude (target 1e-5), their
   precession per cycle and modulation period, for the default 2 cm coil and for a thin one
   (``r_c = 0.1 mm``, its rings' inertia negligible); the same for the tree tendon coil
-  (``build.TENDON_COIL = "tree"``: the rings' tilt as tendon armature, the chain's modes);
-* the cost per step (bare ``mj_step``) of both coils against the point-mass model.
+  (``coil_model="tree"``: the rings' tilt as tendon armature, the chain's modes);
+* the cost per step (bare ``mj_step``) of the three coils against the point-mass model.
 
 Times are CPU seconds of this process (``time.process_time``), and the runs' wall time beside
 them: on a shared machine the wall time also counts the other users' load.
@@ -82,22 +82,22 @@ def step_cost_us(model: mujoco.MjModel, integrator: str, nstep: int = 4000) -> f
 def _modes(params, out: dict) -> None:
     """Swing and bounce of the 16-segment coil: the chain, the tendon coil, the tendon coil
     with its tilting rotary inertia left out (``build.TILT_ON_BOB = False``) and the tree
-    tendon coil (``build.TENDON_COIL = "tree"``)."""
+    tendon coil (``coil_model="tree"``)."""
     from swingspring_mj.core import _model
     from swingspring_mj.core.real_spring import build
 
     modes = {}
-    for label, coil, tilt, kind in (
-        ("chain", "chain", True, "bob"),
-        ("tendons", "tendons", True, "bob"),
-        ("tendons_no_tilt", "tendons", False, "bob"),
-        ("tendons_tree", "tendons", True, "tree"),
+    for label, coil, tilt in (
+        ("chain", "chain", True),
+        ("tendons", "tendons", True),
+        ("tendons_no_tilt", "tendons", False),
+        ("tendons_tree", "tree", True),
     ):
-        build.TILT_ON_BOB, build.TENDON_COIL = tilt, kind
+        build.TILT_ON_BOB = tilt
         _model._compiled.cache_clear()
         opts = SpringOptions(spring_mass_kg=SPRING_MASS, segments=16, coil_model=coil)
         modes[label] = small_oscillations(params, opts)
-    build.TILT_ON_BOB, build.TENDON_COIL = True, "bob"
+    build.TILT_ON_BOB = True
     _model._compiled.cache_clear()
     chain = modes["chain"]
     for label in ("tendons", "tendons_no_tilt", "tendons_tree"):
@@ -114,33 +114,24 @@ def _modes(params, out: dict) -> None:
 
 
 def _tree_runs(params, duration: float, out: dict) -> dict:
-    """The tree tendon coil (``build.TENDON_COIL = "tree"``) of 16 segments over ``duration``
-    at the default step, for the 2 cm and the 0.1 mm coil: ``{r_c: trajectory}``, its CPU
-    time in ``out``."""
-    from swingspring_mj.core import _model
-    from swingspring_mj.core.real_spring import build
-
-    build.TENDON_COIL = "tree"
-    _model._compiled.cache_clear()
+    """The tree tendon coil (``coil_model="tree"``) of 16 segments over ``duration`` at the
+    default step, for the 2 cm and the 0.1 mm coil: ``{r_c: trajectory}``, its CPU time in
+    ``out``."""
     runs = {}
-    try:
-        for rc in (0.02, 1e-4):
-            opts = SpringOptions(
-                spring_mass_kg=SPRING_MASS, segments=16, coil_radius_m=rc, coil_model="tendons"
-            )
-            c0 = time.process_time()
-            runs[rc] = run_real_spring(
-                PAPER_STATE, params, opts, duration=duration, nthread=1
-            ).trajectory
-            cpu = time.process_time() - c0
-            out[f"run_{duration:g}s_16seg_tree_rc{rc * 1e3:g}mm_cpu_s"] = cpu
-            print(
-                f"{duration:g} s of the 16-segment tree tendon coil, r_c {rc * 1e3:g} mm: "
-                f"{cpu:.1f} s CPU"
-            )
-    finally:
-        build.TENDON_COIL = "bob"
-        _model._compiled.cache_clear()
+    for rc in (0.02, 1e-4):
+        opts = SpringOptions(
+            spring_mass_kg=SPRING_MASS, segments=16, coil_radius_m=rc, coil_model="tree"
+        )
+        c0 = time.process_time()
+        runs[rc] = run_real_spring(
+            PAPER_STATE, params, opts, duration=duration, nthread=1
+        ).trajectory
+        cpu = time.process_time() - c0
+        out[f"run_{duration:g}s_16seg_tree_rc{rc * 1e3:g}mm_cpu_s"] = cpu
+        print(
+            f"{duration:g} s of the 16-segment tree tendon coil, r_c {rc * 1e3:g} mm: "
+            f"{cpu:.1f} s CPU"
+        )
     return runs
 
 
@@ -304,15 +295,10 @@ def main(argv: list[str] | None = None) -> int:
     for rc in (0.02, 1e-4):
         _compare_coils(trajectories["chain", rc], trees[rc], rc, out, tag="tree_")
     point = build_model(PAPER_PARAMS)
-    from swingspring_mj.core import _model
-    from swingspring_mj.core.real_spring import build
-
-    for coil, kind in (("chain", "bob"), ("tendons", "bob"), ("tendons", "tree")):
-        tag = "" if coil == "chain" else "_tendons" if kind == "bob" else "_tree"
-        build.TENDON_COIL = kind
-        _model._compiled.cache_clear()
+    for coil in ("chain", "tendons", "tree"):
+        tag = "" if coil == "chain" else f"_{coil}"
         for n in (1, 4, 8, 16, 32):
-            if n == 1 and coil == "tendons":
+            if n == 1 and coil != "chain":
                 continue  # one segment is the chain (the XML's ball and slide)
             opts = SpringOptions(spring_mass_kg=SPRING_MASS, segments=n, coil_model=coil)
             model = point if n == 1 else build_model(params, options=opts, compute=True)
@@ -324,10 +310,7 @@ def main(argv: list[str] | None = None) -> int:
                 f"{out[f'step_us_n{n}{tag}_RK4']:7.2f} us/step, Euler "
                 f"{out[f'step_us_n{n}{tag}_Euler']:6.2f} us/step, RK4 x"
                 f"{out[f'step_us_n{n}{tag}_RK4'] / out['step_us_n1_RK4']:.1f} the point mass"
-                f"{' (tree)' if kind == 'tree' else ''}"
             )
-    build.TENDON_COIL = "bob"
-    _model._compiled.cache_clear()
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(out, fh, indent=2)

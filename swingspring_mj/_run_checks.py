@@ -94,15 +94,25 @@ MUJOCO_STEP_SECONDS = 15e-6
 # benchmarks/bench_real_spring.py, ``step_cost_us``): the point mass 6.95 us; the ball-joint
 # chain (nv = 4 n) within 5 % of 4.56 + 0.571 nv + 1.05e-4 nv^3 us (the cubic term:
 # factorising its dense mass matrix); the tendon coil (point masses joined by spring tendons,
-# a diagonal mass matrix but for the bob's block) within 3 % of 6.38 + 1.357 n us.
+# a diagonal mass matrix but for the bob's block) within 3 % of 6.38 + 1.357 n us; the tree
+# tendon coil (``coil_model="tree"``: nodes on slides in a binary tree log2(n) deep, so its
+# sparse mass matrix grows as n log n) within 0.1 % of 5.46 + 2.26 n + 0.229 n log2(n) us.
+# The tree was measured in a later run (2026-12-18, 15:30 UTC, best of 3) beside the chain
+# and the tendon coil at 4 to 32 segments and the point mass: its figures are scaled to the
+# run above by 1.043, the geometric mean of the 8 ratios recorded / re-measured of the chain's
+# and the tendon coil's figures (each 1.02-1.07; the point mass's 6.95 / 6.53 us: 1.064).
 POINT_STEP_US_MEASURED = 6.95
 """The point mass's bare RK4 ``mj_step``, us, measured beside the coils' figures below."""
 CHAIN_STEP_US_MEASURED = (13.65, 26.34, 71.99, 291.57)
 """The chain's bare RK4 ``mj_step``, us, at 4, 8, 16 and 32 segments (the same run)."""
 TENDON_STEP_US_MEASURED = (11.68, 17.71, 27.66, 49.87)
 """The tendon coil's bare RK4 ``mj_step``, us, at 4, 8, 16 and 32 segments (the same run)."""
+TREE_STEP_US_MEASURED = (16.34, 29.04, 56.30, 114.45)
+"""The tree tendon coil's bare RK4 ``mj_step``, us, at 4, 8, 16 and 32 segments (measured
+15.66, 27.84, 53.97, 109.72 in the later run, scaled to the run above by 1.043)."""
 _CHAIN_STEP_US = (4.56, 0.571, 1.05e-4)
 _TENDON_STEP_US = (6.38, 1.357)
+_TREE_STEP_US = (5.46, 2.26, 0.229)
 SYMPLECTIC_FORCE_SECONDS = 0.15e-6
 ADAPTIVE_PERIOD_SECONDS = 0.02
 MODULATION_SAMPLE_SECONDS = 200e-6
@@ -169,19 +179,24 @@ def mujoco_step_seconds(segments: int = 1, coil: str = "chain") -> float:
 
     :data:`MUJOCO_STEP_SECONDS` for the point mass (one segment, either ``coil``), scaled by
     the measured cost of the coil's bare step against the point mass's: the chain's
-    (``coil="chain"``, cubic in its ``nv = 4 segments`` dofs: its dense mass matrix) or the
-    tendon coil's (``coil="tendons"``, linear in the segments).
+    (``coil="chain"``, cubic in its ``nv = 4 segments`` dofs: its dense mass matrix), the
+    tendon coil's (``coil="tendons"``, linear in the segments) or the tree tendon coil's
+    (``coil="tree"``, ``n log n``: its sparse mass matrix along the node tree).
     """
     n = max(1, int(segments))
-    if coil not in ("chain", "tendons"):
+    if coil not in ("chain", "tendons", "tree"):
         raise InputError(
-            f"coil = {coil!r} is not a coil model; give 'chain' or 'tendons'", parameter="coil"
+            f"coil = {coil!r} is not a coil model; give 'chain', 'tendons' or 'tree'",
+            parameter="coil",
         )
     if n == 1:
         return MUJOCO_STEP_SECONDS
     if coil == "tendons":
         a, b = _TENDON_STEP_US
         bare = a + b * n
+    elif coil == "tree":
+        a, b, c = _TREE_STEP_US
+        bare = a + b * n + c * n * math.log2(n)
     else:
         a, b, c = _CHAIN_STEP_US
         bare = a + b * (4 * n) + c * (4 * n) ** 3
@@ -224,7 +239,8 @@ def estimate_cost(
         segments = getattr(spring, "segments", 1)
         coil = _coil_model(params, spring)
         per_step = mujoco_step_seconds(segments, coil)
-        model = f" ({segments}-segment {'tendon coil' if coil == 'tendons' else 'chain'})"
+        names = {"tendons": "tendon coil", "tree": "tree tendon coil", "chain": "chain"}
+        model = f" ({segments}-segment {names[coil]})"
         return RunEstimate(
             n,
             memory,

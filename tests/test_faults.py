@@ -142,22 +142,25 @@ def test_the_estimate_of_a_coil_follows_its_models_measured_step(index, segments
         MUJOCO_STEP_SECONDS,
         POINT_STEP_US_MEASURED,
         TENDON_STEP_US_MEASURED,
+        TREE_STEP_US_MEASURED,
     )
     from swingspring_mj.core.real_spring.geometry import coil_kind
 
     # the cost model of a measured run: its steps at the bare step measured for its coil model
     # (beside the point mass's, in one run of the benchmark), with the margin the point mass's
     # estimate keeps over its own measured step (15 us against ~5.6: the upper end, a loaded
-    # machine); the estimate must be within 15 % of it (the fits' error), for either model
+    # machine); the estimate must be within 15 % of it (the fits' error), for every model
     margin = MUJOCO_STEP_SECONDS * 1e6 / POINT_STEP_US_MEASURED
     sampling = Sampling.make(100.0, 0.05)
     auto = SpringOptions(spring_mass_kg=0.1, segments=segments)  # a point bob: the tendons
     assert coil_kind(PAPER_PARAMS, auto) == "tendons"
     stiff = dataclasses.replace(auto, bending_stiffness_nm_per_rad=1e-3)  # only the chain has it
     assert coil_kind(PAPER_PARAMS, stiff) == "chain"
+    tree = dataclasses.replace(auto, coil_model="tree")  # only when asked for
     for options, measured_us in (
         (auto, TENDON_STEP_US_MEASURED[index]),
         (stiff, CHAIN_STEP_US_MEASURED[index]),
+        (tree, TREE_STEP_US_MEASURED[index]),
     ):
         est = estimate_run(
             "mujoco", PAPER_PARAMS, sampling, dt=2.5e-3, options={"options": options}
@@ -165,6 +168,7 @@ def test_the_estimate_of_a_coil_follows_its_models_measured_step(index, segments
         assert est.steps == pytest.approx(40_000)
         model_s = est.steps * measured_us * 1e-6 * margin
         assert est.seconds == pytest.approx(model_s, rel=0.15), (options, est.what)
+        assert f"({segments}-segment {'tree tendon coil' if options is tree else ''}" in est.what
     forced = dataclasses.replace(auto, coil_model="chain")  # a forced model is counted as such
     assert estimate_run(
         "mujoco", PAPER_PARAMS, sampling, options={"options": forced}

@@ -195,27 +195,26 @@ def coil_kind(params: SpringParams, options: SpringOptions) -> str:
     ``"tendons"`` or ``"tree"``.
 
     A forced ``options.coil_model`` is kept (``"tree"`` only so: ``"auto"`` never takes it).
-    ``"auto"`` takes the tendon coil (a diagonal mass matrix, ~3x faster per step) where it
-    is the chain's physics: a coil of two or more
-    segments without bending stiffness (only the chain's ball joints carry it) and with a
-    point bob. The criterion is the rotary inertia that tilts with the coil
-    (:func:`tilt_inertia`): the tendon coil carries it on its bob, tilting with the line from
-    the pivot, where the chain tilts each node's with its own segment. The two agree where
-    the coil stays straight in the swing: the rings' inertia spread along it shifts the
-    swing frequency by 6e-9 (``M = 0.1 kg``, ``r_c = 2 cm``; at most 3e-4 of
+    ``"auto"`` takes the tendon coil (a diagonal mass matrix, ~3x faster per step) where it is
+    the chain's physics: a coil of two or more segments without bending stiffness (only the
+    chain's ball joints carry it) and with a point bob. The criterion is the rotary inertia that
+    tilts with the coil (:func:`tilt_inertia`): the tendon coil carries it on its bob, tilting
+    with the line from the pivot, where the chain tilts each node's with its own segment. The
+    two agree where the coil stays straight in the swing: the rings' inertia spread along it
+    shifts the swing frequency by 6e-9 (``M = 0.1 kg``, ``r_c = 2 cm``; at most 3e-4 of
     ``tilt_inertia / pendular_moment`` in general), but a finite bob rocks on the coil's end
     (the swing 6.6e-6 off for a 3 cm sphere): that takes the chain. One segment is the XML's
     ball and slide either way: the chain. See docs/real_spring.md, "Coil models".
 
     The bound kept: in the coil's own vibrations (started by the straight initial coil) the
     rings tilt with the pivot's line, so the tendon coil's bob path leaves the chain's by about
-    ``6.2e-6 (r_c / 1 mm)^2`` of the swing amplitude per 1000 s, at most about 1.3e-4 (the
-    tuned 16-segment spring of 0.1 kg), while the precession and the modulation period agree
-    to 3e-6 deg and 2e-5 s at the default 2 cm rings. Below 1e-5 of the amplitude over 1000 s
-    that holds for ``r_c`` up to about 1.2 mm; beyond, the tree tendon coil
-    (``coil_model="tree"``: each ring tilts with its own segment, 2e-7 at 2 cm; per
-    step 2.0 times the tendon coil's and 0.75 times the chain's at 16 segments) or the chain
-    (``coil_model="chain"``, the cheaper of the two below about 10 segments).
+    ``6.2e-6 (r_c / 1 mm)^2`` of the swing amplitude per 1000 s, at most about 1.3e-4 (the tuned
+    16-segment spring of 0.1 kg), while the precession and the modulation period agree to 3e-6
+    deg and 2e-5 s at the default 2 cm rings. Below 1e-5 of the amplitude over 1000 s that holds
+    for ``r_c`` up to about 1.2 mm; beyond, the tree tendon coil (``coil_model="tree"``: each
+    ring tilts with its own segment, 2e-7 at 2 cm; per step 2.0 times the tendon coil's and 0.75
+    times the chain's at 16 segments) or the chain (``coil_model="chain"``, the cheaper of the
+    two below about 10 segments).
     """
     if options.coil_model != "auto":
         return options.coil_model
