@@ -14,6 +14,7 @@ of the three coils is in test_real_spring.py.
 from __future__ import annotations
 
 import importlib
+import math
 from dataclasses import replace
 
 import mujoco
@@ -297,6 +298,47 @@ def test_a_tree_coil_file_reads_back_and_runs_bit_for_bit(tmp_path):
     run = run_model_file(mf, duration=2.0).trajectory
     for name in ("pos", "vel", "energy"):
         assert np.array_equal(getattr(run, name), getattr(ref, name)), name
+
+
+def test_the_tree_coil_on_the_command_line_is_the_chain_and_its_file_is_itself(tmp_path, capsys):
+    import json
+
+    from swingspring_mj import cli
+
+    def precession(*words: str) -> dict:
+        assert cli.main(["precession", "--duration", "120", "--json", *words]) == 0
+        return json.loads(capsys.readouterr().out)
+
+    tree = precession("--spring-mass", "0.1", "--coil-model", "tree")
+    chain = precession("--spring-mass", "0.1", "--coil-model", "chain")
+    assert tree["coil_model"] == "tree" and chain["coil_model"] == "chain"
+    assert tree["spring_options"]["coil_model"] == "tree"
+    # The tree's bob leaves the chain's path by 2e-7 of the swing amplitude over 1000 s
+    # (benchmarks/bench_real_spring.py), so its azimuth at a plateau (the horizontal swing near
+    # its amplitude) by at most 2e-7 rad = 1.15e-5 deg, a step between two plateaus by twice
+    # that; the modulation's phase by at most 2e-7 rad too, its period by 2e-7 T / 2 pi =
+    # 1.4e-6 s. Measured over these 120 s: 1.1e-7 deg and 8e-8 s; the default tendon coil
+    # (every ring's tilt on the bob) is 2.0e-4 deg and 3.5e-5 s off, so the bounds tell them apart.
+    bound = 2e-7
+    step = 2.0 * math.degrees(bound)
+    assert tree["precession_per_cycle_deg"] == pytest.approx(
+        chain["precession_per_cycle_deg"], abs=step
+    )
+    for a, b in zip(tree["plateau_azimuth_deg"], chain["plateau_azimuth_deg"], strict=True):
+        assert a == pytest.approx(b, abs=math.degrees(bound))
+    period = chain["modulation_period_s"]
+    assert tree["modulation_period_s"] == pytest.approx(period, abs=bound * period / (2 * math.pi))
+    # the saved model reads back as the tree and runs bit for bit as the options did
+    path = tmp_path / "t.xml"
+    words = ["model", "--spring-mass", "0.1", "--coil-model", "tree", "--out", str(path)]
+    assert cli.main(words) == 0
+    capsys.readouterr()
+    loaded = precession("--model", str(path))
+    assert loaded["coil_model"] == "tree" and loaded["model_file"]["kind"] == "tree"
+    skip = {"wall_time_s", "spring_options", "model_file"}
+    assert {k: v for k, v in loaded.items() if k not in skip} == {
+        k: v for k, v in tree.items() if k not in skip
+    }
 
 
 # ------------------------------------------------------------------------- compute model

@@ -85,7 +85,12 @@ def real_spring_info(params, options) -> dict[str, Any]:
     rest (:func:`~swingspring_mj.core._tune.small_oscillations`; losses act on velocities and
     do not enter), Hz and rad/s; masses in kg, lengths in m.
     """
-    from swingspring_mj.core._spring_options import node_masses, rest_length, segment_lengths
+    from swingspring_mj.core._spring_options import (
+        coil_kind,
+        node_masses,
+        rest_length,
+        segment_lengths,
+    )
     from swingspring_mj.core._tune import small_oscillations
     from swingspring_mj.measure._measure import swing_length
 
@@ -110,6 +115,7 @@ def real_spring_info(params, options) -> dict[str, Any]:
     return {
         "spring_options": options.as_dict(),
         "description": options.describe(),
+        "coil_model": coil_kind(params, options),  # the coil built (auto's choice resolved)
         "swing_frequency_hz": modes.swing_hz,
         "bounce_frequency_hz": modes.bounce_hz,
         "swing_rad_s": modes.swing_rad_s,

@@ -152,6 +152,8 @@ def run(args: argparse.Namespace) -> int:
     report["wall_time_s"] = time.perf_counter() - start
     if options is not None:  # the point-mass report keeps its keys unchanged
         report["spring_options"] = options.as_dict()
+    if "coil_model" in (traj.settings or {}):  # the coil built (auto's choice resolved)
+        report["coil_model"] = traj.settings["coil_model"]
     mf = spring.model_file
     if mf is not None:
         report["model_file"] = file_report(args, mf, args.engine)
