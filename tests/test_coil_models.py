@@ -74,6 +74,11 @@ def test_a_forced_coil_model_that_cannot_be_is_refused():
     with pytest.raises(InputError, match="needs a massive coil") as err:
         SpringOptions(coil_model="chain")
     assert err.value.parameter == "coil_model"
+    # one segment is the chain's ball and slide (a one-segment tree's file could not tell its
+    # bob's mass from its coil's: the frame carries no twist inertia)
+    with pytest.raises(InputError, match="'tree' needs two or more segments") as err:
+        _opts("tree", segments=1)
+    assert err.value.parameter == "coil_model"
     with pytest.raises(InputError, match="coil model 'beads' is not known"):
         _opts("beads", segments=4)
 

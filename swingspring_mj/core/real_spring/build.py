@@ -350,8 +350,6 @@ def _add_tendon_coil_tree(
         above = site
     for i in range(1, n + 1):
         coefs = _offset_coefs(parent, i, i - 1)
-        if not coefs and lever[i - 1] == 0.0:
-            continue  # no offset to carry (one segment: all of its tilt is on the frame)
         # world x of a point at depth D below the pivot: xi_x - D tilt_y; world y: xi_y + D tilt_x
         for axis_name, hinge, sign in (("x", "tilt_y", -1.0), ("y", "tilt_x", 1.0)):
             bend = spec.add_tendon(name=f"bend_{axis_name}_{i}", group=5)

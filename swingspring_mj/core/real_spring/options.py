@@ -240,6 +240,13 @@ class SpringOptions:
                 "coil to model; give a spring mass > 0 kg or leave the coil model at auto",
                 parameter="coil_model",
             )
+        if self.coil_model == "tree" and self.segments < 2:
+            raise InputError(
+                f"coil model 'tree' needs two or more segments, but segments = {self.segments}: "
+                "one segment is the XML's ball and slide (the chain's); give segments >= 2 or "
+                "the coil model chain",
+                parameter="coil_model",
+            )
         if self.coil_model in ("tendons", "tree") and self.bending_stiffness_nm_per_rad > 0.0:
             raise InputError(
                 f"coil model {self.coil_model!r} has no bending stiffness, but bending stiffness "
