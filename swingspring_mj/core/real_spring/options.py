@@ -69,9 +69,9 @@ class SpringOptions:
         ``"tree"`` the spring tendons on a frame hinged at the pivot with the nodes in a tree
         (each ring's tilt with its own segment as tendon armature: the chain's modes, a finite
         bob's rocking too; no bending stiffness; two or more segments; cheaper per step than
-        the chain above ~10 segments). ``"auto"`` takes the tendons for a coil of two or more segments without
-        bending stiffness and with a point bob (a finite bob's rotary inertia rocks on the
-        coil's end), else the chain; it never takes the tree
+        the chain above ~10 segments). ``"auto"`` takes the tendons for a coil of two or more
+        segments without bending stiffness and with a point bob (a finite bob's rotary inertia
+        rocks on the coil's end), else the chain; it never takes the tree
         (:func:`~swingspring_mj.core.real_spring.geometry.coil_kind`).
     damping_ns_per_m : float
         Internal damping of the whole spring, N s/m (force per unit stretch rate).
