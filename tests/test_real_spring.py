@@ -269,10 +269,11 @@ def test_continuum_equation_reduces_to_the_m_over_3_rule():
     assert 5e-4 < off < 7e-4
 
 
-@pytest.mark.parametrize("coil", ["chain", "tendons"])
+@pytest.mark.parametrize("coil", ["chain", "tendons", "tree"])
 @pytest.mark.parametrize("ratio", VERTICAL_RATIOS)
 def test_segmented_vertical_mode_converges_to_the_continuum_at_second_order(ratio, coil):
-    # both coil models (the ball-joint chain, the spring tendons) against beta tan beta = M/m
+    # the coil models (the ball-joint chain, the spring tendons, the tree tendon coil)
+    # against beta tan beta = M/m
     errs = _vertical_errors(ratio, coil)
     # target: 0.05 % at n = 16 for M/m up to 0.5 (measured: 0.003, 0.007, 0.013 %)
     assert errs[VERTICAL_N.index(16)] < 5e-4

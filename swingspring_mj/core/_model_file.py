@@ -71,6 +71,7 @@ _SAME = (
     "tendon_stiffness",
     "tendon_lengthspring",
     "tendon_damping",
+    "tendon_armature",
 )
 _INTEGRATOR_NAMES = {"mjINT_EULER": "Euler", "mjINT_RK4": "RK4", "mjINT_IMPLICIT": "implicit"}
 _INTEGRATOR_NAMES["mjINT_IMPLICITFAST"] = "implicitfast"
@@ -93,7 +94,7 @@ class ModelFile:
     params : SpringParams
         Bob mass ``m`` (kg), length ``l`` pivot to bob centre at rest (m), gravity ``g``
         (m/s^2), stiffness ``k`` of the whole spring (N/m), read from the model.
-    kind : {"point", "chain", "tendons"}
+    kind : {"point", "chain", "tendons", "tree"}
         The point mass of the project's XML, or a coil (:func:`~.real_spring.geometry.coil_kind`).
     options : SpringOptions or None
         The real spring the coil is (read from the model, rebuilt and compared); None for the
@@ -128,7 +129,7 @@ class ModelFile:
 
     @property
     def is_real(self) -> bool:
-        """A coil (the chain or the tendons), not the XML's point mass."""
+        """A coil (the chain, the tendons or the tree), not the XML's point mass."""
         return self.kind != "point"
 
     @property
@@ -494,7 +495,12 @@ def _real_spring(path: Path, model: mujoco.MjModel) -> tuple[str, SpringParams, 
         bending = float(model.jnt_stiffness[_id(model, "JOINT", "ball_2")]) if n > 1 else 0.0
     elif tendons:
         kind, n = "tendons", tendons
-        _joint(path, model, f"swing_{n}", "ball")
+        if _id(model, "JOINT", "tilt_x") >= 0:  # the tree tendon coil (coil_model="tree")
+            kind = "tree"
+            _joint(path, model, "tilt_x", "hinge")
+            _joint(path, model, "tilt_y", "hinge")
+        else:
+            _joint(path, model, f"swing_{n}", "ball")
         _joint(path, model, f"stretch_{n}", "slide")
         seg = _id(model, "TENDON", "segment_1")
         stiffness = float(np.ravel(model.tendon_stiffness[seg])[0])
@@ -586,7 +592,14 @@ def _masses(
     if n > 1:
         mu = float(model.body_mass[coil])
         spring_mass = _product(mu, n)
-        radius = math.sqrt(2.0 * float(model.body_inertia[coil][0]) / mu)
+        ring = float(model.body_inertia[coil][0])
+        bend = _id(model, "TENDON", "bend_x_1")
+        if bend >= 0:  # the tree tendon coil: ring 1's tilt is the armature I_1 / L_1^2
+            data = mujoco.MjData(model)
+            mujoco.mj_kinematics(model, data)
+            top = float(data.site_xpos[_id(model, "SITE", "pivot")][2])
+            ring = float(model.tendon_armature[bend]) * (top - float(data.xpos[coil][2])) ** 2
+        radius = math.sqrt(2.0 * ring / mu)
         # the bob: the shortest decimal that the builder's m + M / 2n gives back exactly
         bobs = [m for m in _snapped(mass - spring_mass / (2 * n), 1e-12)]
         bobs = [m for m in bobs if m + spring_mass / (2 * n) == mass] or bobs
@@ -639,8 +652,8 @@ def _differs(model: mujoco.MjModel, params: SpringParams, options: SpringOptions
             spec = build_spec(params, options=options)
             add_bob_drag_geoms(spec, options)
             wants.append(spec.compile())
-    except InputError as exc:
-        return str(exc)
+    except (InputError, ValueError) as exc:  # ValueError: MuJoCo's compiler
+        return " ".join(str(exc).split())
     first = None
     for want in wants:
         differs = _difference(model, want)

@@ -19,6 +19,7 @@ from swingspring_mj.core.real_spring.geometry import (
     pivot_height,
     rest_length,
     segment_lengths,
+    tilt_split,
 )
 from swingspring_mj.core.real_spring.options import SpringOptions
 
@@ -68,6 +69,10 @@ def apply_spring_options(spec: mujoco.MjSpec, params: SpringParams, options: Spr
     ``"tendons"``
         Bodies ``coil_i``/``bob`` on the world, each on three slides ``x_i, y_i, z_i``, joined
         by the spatial tendons ``segment_i`` (:func:`_add_tendon_coil`): a diagonal mass matrix.
+    ``"tree"``
+        The frame ``coil_frame`` on the hinges ``tilt_x``/``tilt_y`` with the bob on its slide,
+        the nodes on slides in a tree, the same spatial tendons and the rings' tilt as the
+        armature of the fixed tendons ``bend_x_i``/``bend_y_i`` (:func:`_add_tendon_coil_tree`).
 
     :func:`coil_points` gives the polyline of the segmented coil for a renderer.
     """
@@ -76,8 +81,11 @@ def apply_spring_options(spec: mujoco.MjSpec, params: SpringParams, options: Spr
     if options.has_air:
         spec.option.density = options.air_density_kg_m3
         spec.option.viscosity = options.air_viscosity_pa_s
-    if coil_kind(params, options) == "tendons":
+    kind = coil_kind(params, options)
+    if kind == "tendons":
         _add_tendon_coil(spec, params, options)
+    elif kind == "tree":
+        _add_tendon_coil_tree(spec, params, options)
     else:
         _add_chain(spec, params, options)
     # The drawn spring stays the pivot-to-bob tendon of the XML: a tendon through every node
@@ -151,7 +159,8 @@ TILT_ON_BOB = True
 
 
 def _add_tendon_coil(spec: mujoco.MjSpec, params: SpringParams, options: SpringOptions) -> None:
-    """The coil as ``n`` point masses joined by ``n`` spring tendons (no bending stiffness).
+    """The coil model ``"tendons"``: ``n`` point masses on world slides joined by ``n`` spring
+    tendons (no bending stiffness).
 
     Node ``i < n`` is a body on the world at its hanging position with three world-axis slides
     ``x_i, y_i, z_i`` (qpos 0 at rest) and mass ``mu_i`` (:func:`~.geometry.node_masses`) at
@@ -208,6 +217,147 @@ def _add_tendon_coil(spec: mujoco.MjSpec, params: SpringParams, options: SpringO
         tendon.wrap_site(above)
         tendon.wrap_site(site)
         above = site
+
+
+def _node_tree(count: int) -> dict[int, int]:
+    """The parent of each node ``1..count`` (0: the coil's frame) in a balanced binary tree
+    whose in-order is ``1..count``, listed parents first.
+
+    Two nodes that follow each other along the coil are then always one above the other in the
+    tree, so a tendon through both stays within MuJoCo's sparse mass matrix (which keeps only a
+    dof's ancestors); the tree is ``log2(count)`` deep, so the cost per step stays near ``O(n)``.
+    """
+    parent: dict[int, int] = {}
+
+    def place(lo: int, hi: int, up: int) -> None:
+        if lo > hi:
+            return
+        mid = (lo + hi + 1) // 2
+        parent[mid] = up
+        place(lo, mid - 1, mid)
+        place(mid + 1, hi, mid)
+
+    place(1, count, 0)
+    return parent
+
+
+def _offset_coefs(parent: dict[int, int], lower: int, upper: int) -> dict[int, float]:
+    """Coefficients on the nodes' slides of ``xi_lower - xi_upper`` (a node's offset in the
+    frame is the sum of its own and its ancestors' slides; node 0 and the bob: no offset)."""
+
+    def path(j: int) -> list[int]:
+        out = []
+        while j in parent:
+            out.append(j)
+            j = parent[j]
+        return out
+
+    coefs: dict[int, float] = {}
+    for sign, j in ((1.0, lower), (-1.0, upper)):
+        for k in path(j):
+            coefs[k] = coefs.get(k, 0.0) + sign
+    return {k: v for k, v in coefs.items() if v != 0.0}
+
+
+def _add_tendon_coil_tree(
+    spec: mujoco.MjSpec, params: SpringParams, options: SpringOptions
+) -> None:
+    """The coil model ``"tree"``: the spring tendons with each ring's tilt (no bending
+    stiffness either).
+
+    The body ``coil_frame`` turns about the pivot on the hinges ``tilt_x``, ``tilt_y`` (about
+    the world x axis, then its own y axis): its axis is the line from the pivot to the bob,
+    which hangs on its slide ``stretch_n`` (the child body ``bob``). The nodes ``1..n-1``
+    (bodies ``coil_i``, mass ``mu_i`` of :func:`~.geometry.node_masses`) sit in the frame on
+    three slides ``x_i, y_i, z_i`` along its axes, each relative to its parent in the balanced
+    tree of :func:`_node_tree` (qpos 0 at rest). Segment ``i`` is the spatial tendon
+    ``segment_i`` from the node above (the pivot for the first) to node ``i``, with stiffness
+    ``n k``, damping ``n c`` and spring length ``L0 / n``: the forces of the chain's slides.
+
+    The rotary inertia the chain tilts with each segment (every ring's, the bob's) is carried
+    as :func:`~.geometry.tilt_split` says: ``c`` on the frame (exact for the straight coil at
+    any amplitude), the rest as the armature of the fixed tendons ``bend_x_i``, ``bend_y_i``
+    (segment ``i``'s sideways offset in the frame plus its lever times the frame's tilt): the
+    chain's kinetic energy to second order about rest, so every mode of the chain (measured to
+    1e-11). Why a tree and not the nodes on world slides: MuJoCo adds a tendon's armature to
+    the mass matrix only between a dof and its ancestors, so two nodes of separate trees
+    would lose their coupling (``tests/test_coil_models.py``). The tree costs 2.0 times the
+    step of ``"tendons"`` and 0.75 times the chain's at 16 segments (docs/real_spring.md,
+    "Coil models"). Not here: bending stiffness.
+    """
+    lengths = segment_lengths(params, options)
+    mu = node_masses(params, options)
+    n = options.segments
+    depth = np.cumsum(lengths)
+    rest = rest_length(params, options) / n
+    tiny = 1e-12 * params.m * params.l**2  # kg m^2: MuJoCo needs some inertia on every body
+    c, armature, lever = tilt_split(params, options)
+    frame = spec.worldbody.add_body(
+        name="coil_frame", pos=[0.0, 0.0, pivot_height(params)], childclass="swinging_spring"
+    )
+    frame.add_joint(name="tilt_x", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[1.0, 0.0, 0.0])
+    frame.add_joint(name="tilt_y", type=mujoco.mjtJoint.mjJNT_HINGE, axis=[0.0, 1.0, 0.0])
+    frame.explicitinertial = True
+    frame.mass = 1e-12 * params.m  # at the pivot: it neither moves nor weighs
+    frame.ipos = [0.0, 0.0, 0.0]
+    # the bob and the nodes carry `tiny` each, tilting with the frame too
+    frame.inertia = [max(c - n * tiny, tiny), max(c - n * tiny, tiny), tiny]
+    # a vanishing fluid geom: else MuJoCo's inertia-box drag would see the frame as a box of
+    # sqrt(c / mass), kilometres, in any air or fitted drag
+    nodrag = frame.add_geom(
+        name="coil_frame_nodrag",
+        type=mujoco.mjtGeom.mjGEOM_SPHERE,
+        size=[NODRAG_SIZE, 0, 0],
+        contype=0,
+        conaffinity=0,
+        group=5,
+        rgba=[0, 0, 0, 0],
+    )
+    nodrag.fluid_ellipsoid = 1.0
+    nodrag.fluid_coefs = [0.0] * 5
+    bodies = {0: frame}
+    parent = _node_tree(n - 1)
+    for j, up in parent.items():
+        body = bodies[up].add_body(
+            name=f"coil_{j}",
+            pos=[0.0, 0.0, -(depth[j - 1] - (depth[up - 1] if up else 0.0))],
+            childclass="swinging_spring",
+        )
+        for axis_name, axis in (("x", [1.0, 0.0, 0.0]), ("y", [0.0, 1.0, 0.0])):
+            body.add_joint(name=f"{axis_name}_{j}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=axis)
+        body.add_joint(name=f"z_{j}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0.0, 0.0, 1.0])
+        bodies[j] = body
+    bob = frame.add_body(name="bob", childclass="swinging_spring")
+    bob.add_joint(name=f"stretch_{n}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[0.0, 0.0, -1.0])
+    bodies[n] = bob
+    for i in range(1, n + 1):
+        body = bodies[i]
+        node = np.array([0.0, 0.0, -depth[-1]]) if i == n else np.zeros(3)
+        body.explicitinertial = True
+        body.mass = float(mu[i - 1])
+        body.ipos = node
+        body.inertia = [tiny, tiny, tiny]
+        _add_node_geoms(body, i - 1, node, lengths, params, options)
+    above = "pivot"
+    for i in range(1, n + 1):
+        site = "bob_site" if i == n else f"node_{i}"
+        tendon = spec.add_tendon(name=f"segment_{i}", width=0.004, rgba=[0.2, 0.45, 0.85, 1])
+        tendon.stiffness = _first(tendon.stiffness, n * params.k)
+        tendon.damping = _first(tendon.damping, n * options.damping_ns_per_m)
+        tendon.springlength = np.array([rest, rest])
+        tendon.wrap_site(above)
+        tendon.wrap_site(site)
+        above = site
+    for i in range(1, n + 1):
+        coefs = _offset_coefs(parent, i, i - 1)
+        # world x of a point at depth D below the pivot: xi_x - D tilt_y; world y: xi_y + D tilt_x
+        for axis_name, hinge, sign in (("x", "tilt_y", -1.0), ("y", "tilt_x", 1.0)):
+            bend = spec.add_tendon(name=f"bend_{axis_name}_{i}", group=5)
+            bend.armature = float(armature[i - 1])
+            if lever[i - 1] != 0.0:
+                bend.wrap_joint(hinge, sign * float(lever[i - 1]))
+            for k, coef in sorted(coefs.items()):
+                bend.wrap_joint(f"{axis_name}_{k}", coef)
 
 
 def _add_chain(spec: mujoco.MjSpec, params: SpringParams, options: SpringOptions) -> None:

@@ -115,13 +115,16 @@ def real_state_to_qpos_qvel(
     ``r / l`` from its equilibrium length, and it turns and stretches as one (every node moves
     with ``D_j / l`` times the bob's velocity, ``D_j`` its equilibrium distance from the pivot).
     With one segment this is :func:`~swingspring_mj.core._state.paper_to_qpos_qvel`; the
-    tendon coil's nodes get the same positions and velocities on their slides.
+    tendon coil's nodes get the same positions and velocities (:func:`_tendon_state`).
     """
     n = options.segments
     q1, v1 = paper_to_qpos_qvel(pos, vel, params)
     lengths = segment_lengths(params, options)
-    if coil_kind(params, options) == "tendons":
+    kind = coil_kind(params, options)
+    if kind == "tendons":
         return _tendon_state(pos, vel, q1, v1, params, lengths, model)
+    if kind == "tree":
+        return _tree_state(pos, vel, params, lengths, model)
     ball_q, slide_q, ball_v, slide_v = _dof_layout(model, n)
     qpos = model.qpos0.copy()
     qvel = np.zeros(model.nv)
@@ -178,6 +181,48 @@ def _tendon_state(
     qvel[va : va + 3] = v1[:3]
     qpos[qs] = q1[4]
     qvel[vs] = v1[3]
+    return qpos, qvel
+
+
+def _tree_state(
+    pos: Sequence[float],
+    vel: Sequence[float],
+    params: SpringParams,
+    lengths: NDArray,
+    model: mujoco.MjModel,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """:func:`real_state_to_qpos_qvel` of the tree tendon coil (``coil_model="tree"``): the
+    frame's hinges ``tilt_x``, ``tilt_y`` and the bob's slide ``stretch_n`` put
+    the bob at ``pos`` with ``vel``; node ``j`` sits on the frame's axis at ``D_j / l`` of the
+    way to the bob (its slide ``z_j`` relative to its parent in the node tree), so it moves
+    with ``D_j / l`` of the bob's velocity."""
+    from swingspring_mj.core.real_spring.build import _node_tree
+
+    n = lengths.size
+    depth = np.concatenate([[0.0], np.cumsum(lengths)])
+    p = np.asarray(pos, dtype=float) - np.array([0.0, 0.0, params.l])  # from the pivot
+    v = np.asarray(vel, dtype=float)
+    r = float(np.linalg.norm(p))
+    # p = r (-sin b, sin a cos b, -cos a cos b): tilt_x = a about x, then tilt_y = b about y
+    a = math.atan2(p[1], -p[2])
+    b = math.atan2(-p[0], math.hypot(p[1], p[2]))
+    sa, ca, sb, cb = math.sin(a), math.cos(a), math.sin(b), math.cos(b)
+    jac = np.column_stack(
+        [r * np.array([0.0, ca * cb, sa * cb]), r * np.array([-cb, -sa * sb, ca * sb]), p / r]
+    )
+    rates = np.linalg.solve(jac, v)
+    qpos = model.qpos0.copy()
+    qvel = np.zeros(model.nv)
+    for name, q, dq in (("tilt_x", a, rates[0]), ("tilt_y", b, rates[1])):
+        qa, va = _joint_address(model, name)
+        qpos[qa], qvel[va] = q, dq
+    qa, va = _joint_address(model, f"stretch_{n}")
+    qpos[qa], qvel[va] = r - params.l, rates[2]
+    for j, up in _node_tree(n - 1).items():
+        qa, va = _joint_address(model, f"z_{j}")
+        span = depth[j] - depth[up]  # the rest distance to the parent along the axis
+        qpos[qa] = -span * (r / params.l - 1.0)
+        qvel[va] = -span * rates[2] / params.l
     return qpos, qvel
 
 

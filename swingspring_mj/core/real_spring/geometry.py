@@ -26,6 +26,7 @@ __all__ = [
     "rest_length",
     "segment_lengths",
     "tilt_inertia",
+    "tilt_split",
 ]
 
 # The pivot hangs at 2 l above the world origin (the floor in scene.xml), so the bob swings
@@ -137,6 +138,51 @@ def tilt_inertia(params: SpringParams, options: SpringOptions) -> float:
     return rings + bob
 
 
+def _ring_tilt_inertias(params: SpringParams, options: SpringOptions) -> NDArray[np.float64]:
+    """The chain's rotary inertia across the axis that tilts with segment ``i``, kg m^2, shape
+    (n,): node ``i``'s ring ``mu_i r_c^2 / 2``, the last with the bob's own (a point bob's
+    ``1e-12 m l^2``, as :func:`~.build._node_inertia` gives it)."""
+    n = options.segments
+    mu = np.full(n, options.spring_mass_kg / n)
+    mu[-1] = options.spring_mass_kg / (2 * n)
+    inertia = 0.5 * mu * options.coil_radius_m**2
+    if options.bob_radius_m > 0.0:
+        inertia[-1] += float(options.bob_inertia(params.m)[0])
+    else:
+        inertia[-1] += 1e-12 * params.m * params.l**2
+    return inertia
+
+
+def tilt_split(
+    params: SpringParams, options: SpringOptions
+) -> tuple[float, NDArray[np.float64], NDArray[np.float64]]:
+    """How the tendon coil carries the chain's rotary inertia: ``(c, b, lever)``.
+
+    The chain tilts node ``i``'s inertia ``I_i`` (:func:`_ring_tilt_inertias`) with its own
+    segment; to second order about the hanging rest its kinetic energy is
+    ``sum_i b_i |L_i w + dxi_i|^2 / 2``, with ``b_i = I_i / L_i^2`` (kg), ``w`` the tilt rate
+    of the line from the pivot to the bob and ``dxi_i`` the rate of segment ``i``'s sideways
+    offset across that line. The tendon coil carries
+
+    * ``c`` (kg m^2) on a body that tilts with the pivot-to-bob line: exact for a straight coil
+      at any amplitude and stretch, ``c = l^2 / sum(1 / b_i)``, the largest part of
+      ``sum I_i`` that leaves a non-negative rest (the whole of it when every ``I_i / L_i``
+      is the same; ``1 - 1/(2n)`` of it with the half ring at the bob);
+    * the rest as the armature ``b_i`` of segment ``i``'s sideways offset plus ``lever_i``
+      (m) times the line's tilt, ``lever_i = L_i - l / (b_i sum(1 / b_j))``: that makes the
+      two sums equal for every motion to second order (the chain's modes exactly).
+
+    ``lever`` is 0 for a uniform coil (then the armature sees the bending alone).
+    """
+    inertia = _ring_tilt_inertias(params, options)
+    lengths = segment_lengths(params, options)
+    b = inertia / lengths**2
+    total = float(np.sum(1.0 / b))
+    c = float(np.sum(lengths)) ** 2 / total
+    lever = lengths - float(np.sum(lengths)) / (b * total)
+    return c, b, lever
+
+
 def pendular_moment(params: SpringParams, options: SpringOptions) -> float:
     """Moment of inertia of the hanging coil's node masses and the bob about the pivot,
     ``sum mu_i D_i^2``, kg m^2 (``D_i``: node ``i``'s distance from the pivot at rest)."""
@@ -145,20 +191,30 @@ def pendular_moment(params: SpringParams, options: SpringOptions) -> float:
 
 
 def coil_kind(params: SpringParams, options: SpringOptions) -> str:
-    """The coil model that :func:`~.build.apply_spring_options` builds: ``"chain"`` or
-    ``"tendons"``.
+    """The coil model that :func:`~.build.apply_spring_options` builds: ``"chain"``,
+    ``"tendons"`` or ``"tree"``.
 
-    A forced ``options.coil_model`` is kept. ``"auto"`` takes the tendon coil (a diagonal mass
-    matrix, ~3x faster per step) where it is the chain's physics: a coil of two or more
-    segments without bending stiffness (only the chain's ball joints carry it) and with a
-    point bob. The criterion is the rotary inertia that tilts with the coil
-    (:func:`tilt_inertia`): the tendon coil carries it on its bob, tilting with the line from
-    the pivot, where the chain tilts each node's with its own segment. The two agree where
-    the coil stays straight in the swing: the rings' inertia spread along it shifts the
-    swing frequency by 6e-9 (``M = 0.1 kg``, ``r_c = 2 cm``; at most 3e-4 of
+    A forced ``options.coil_model`` is kept (``"tree"`` only so: ``"auto"`` never takes it).
+    ``"auto"`` takes the tendon coil (a diagonal mass matrix, ~3x faster per step) where it is
+    the chain's physics: a coil of two or more segments without bending stiffness (only the
+    chain's ball joints carry it) and with a point bob. The criterion is the rotary inertia that
+    tilts with the coil (:func:`tilt_inertia`): the tendon coil carries it on its bob, tilting
+    with the line from the pivot, where the chain tilts each node's with its own segment. The
+    two agree where the coil stays straight in the swing: the rings' inertia spread along it
+    shifts the swing frequency by 6e-9 (``M = 0.1 kg``, ``r_c = 2 cm``; at most 3e-4 of
     ``tilt_inertia / pendular_moment`` in general), but a finite bob rocks on the coil's end
     (the swing 6.6e-6 off for a 3 cm sphere): that takes the chain. One segment is the XML's
     ball and slide either way: the chain. See docs/real_spring.md, "Coil models".
+
+    The bound kept: in the coil's own vibrations (started by the straight initial coil) the
+    rings tilt with the pivot's line, so the tendon coil's bob path leaves the chain's by about
+    ``6.2e-6 (r_c / 1 mm)^2`` of the swing amplitude per 1000 s, at most about 1.3e-4 (the tuned
+    16-segment spring of 0.1 kg), while the precession and the modulation period agree to 3e-6
+    deg and 2e-5 s at the default 2 cm rings. Below 1e-5 of the amplitude over 1000 s that holds
+    for ``r_c`` up to about 1.2 mm; beyond, the tree tendon coil (``coil_model="tree"``: each
+    ring tilts with its own segment, 2e-7 at 2 cm; per step 2.0 times the tendon coil's and 0.75
+    times the chain's at 16 segments) or the chain (``coil_model="chain"``, the cheaper of the
+    two below about 10 segments).
     """
     if options.coil_model != "auto":
         return options.coil_model
