@@ -37,10 +37,18 @@ DURATION_S = 240.0
 
 
 def z_scores(
-    length: float, tuning: float, conditions=CONDITIONS, seeds=range(20), duration=DURATION_S
+    length: float,
+    tuning: float,
+    conditions=CONDITIONS,
+    seeds=range(20),
+    duration=DURATION_S,
+    varied: dict | None = None,
 ) -> dict[tuple[int, float, float], tuple[np.ndarray, np.ndarray]]:
     """Per condition, the z of the step and of the period over ``seeds`` (a clip the
-    measurement refuses, such as one whose dropped frames leave a long gap, has none)."""
+    measurement refuses, such as one whose dropped frames leave a long gap, has none) on
+    clips of ``duration`` (s). ``varied``, if given, receives per condition how many clips
+    had a genuine step-to-step variation added to the stated error of the step and of the
+    period (``settings["step_variation_deg"]``, ``["cycle_variation_s"]``)."""
     params = lab_spring(l=length, detuning=tuning)
     state = lab_state(params, x0=0.03 * length)
     clean = measure_precession(simulate("exact", state, params, duration=duration, sample_dt=0.02))
@@ -48,6 +56,7 @@ def z_scores(
     out = {}
     for fps, noise, drop in conditions:
         zs, zp = [], []
+        n_step = n_cycle = 0
         for seed in seeds:
             d = degrade(run, duration=duration, fps=fps, noise_m=noise, drop=drop, seed=seed)
             with warnings.catch_warnings():
@@ -56,6 +65,8 @@ def z_scores(
                     r = measure_arrays(d["t"], d["x"], d["y"])
                 except SwingSpringError:  # a clip measure refuses (a long gap): no z, counted
                     continue
+            n_step += bool(r.settings["step_variation_deg"])
+            n_cycle += bool(r.settings["cycle_variation_s"])
             zs.append(
                 (r.precession_per_cycle_deg - clean.precession_per_cycle_deg)
                 / r.precession_per_cycle_stderr_deg
@@ -64,6 +75,8 @@ def z_scores(
                 (r.modulation_period_s - clean.modulation_period_s) / r.modulation_period_stderr_s
             )
         out[(fps, noise, drop)] = (np.array(zs), np.array(zp))
+        if varied is not None:
+            varied[(fps, noise, drop)] = (n_step, n_cycle)
     return out
 
 
@@ -135,23 +148,43 @@ def main(argv: list[str] | None = None) -> int:
         help="conditions by frame rate (default all)",
     )  # fmt: skip
     ap.add_argument(
+        "--duration", type=float, default=DURATION_S, metavar="S",
+        help=f"clip length, s (default {DURATION_S:g}; at least 120)",
+    )  # fmt: skip
+    ap.add_argument(
         "--clean", action="store_true",
         help="also the windowed measurement of the noise-free frames against the clean value",
     )  # fmt: skip
     args = ap.parse_args(argv)
+    if not args.duration >= 120.0:
+        ap.error(
+            f"--duration {args.duration:g}: a clip needs at least 120 s (several modulation "
+            "cycles of up to ~30 s); give --duration 120 or more"
+        )
     conditions = tuple(c for c in CONDITIONS if c[0] in args.fps)
     seeds = range(args.first_seed, args.first_seed + args.seeds)
-    print(f"seeds {seeds.start}-{seeds.stop - 1} ({len(seeds)} per cell); RMS +- sampling error")
-    print("spring  fps  noise  dropped     RMS z step  mean z step     RMS z period  mean z period")
+    print(
+        f"{args.duration:g} s clips, seeds {seeds.start}-{seeds.stop - 1} ({len(seeds)} per "
+        "cell); RMS +- sampling error; varied: clips with a genuine variation added (step, period)"
+    )
+    print(
+        "spring  fps  noise  dropped     RMS z step  mean z step     RMS z period  mean z period"
+        "  varied"
+    )
     for name, (length, tuning) in SPRINGS.items():
         if length not in args.lengths:
             continue
-        res = z_scores(length, tuning, conditions=conditions, seeds=seeds)
+        varied: dict = {}
+        res = z_scores(
+            length, tuning, conditions=conditions, seeds=seeds, duration=args.duration,
+            varied=varied,
+        )  # fmt: skip
         for (fps, noise, drop), (zs, zp) in res.items():
             refused = f"  ({len(seeds) - zs.size} clips refused)" if zs.size < len(seeds) else ""
+            vs, vp = varied[(fps, noise, drop)]
             print(
                 f"{name}  {fps:3d}  {noise * 1e3:3.1f} mm  {drop:4.0%}   {_stats(zs)}   "
-                f"{_stats(zp)}{refused}"
+                f"{_stats(zp)}  {vs:3d} {vp:3d}{refused}"
             )
         zs = np.concatenate([v[0] for v in res.values()])
         zp = np.concatenate([v[1] for v in res.values()])
@@ -161,7 +194,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         if args.clean:
             for (fps, _, _), (ds, dp, ss, sp) in noiseless_offsets(
-                length, tuning, conditions=conditions
+                length, tuning, conditions=conditions, duration=args.duration
             ).items():
                 print(
                     f"{name}  {fps:3d}  noise-free frames: step {ds:+.2e} deg = {ds / ss:+.2f} "

@@ -284,7 +284,7 @@ def test_mean_step_error_is_right_for_steps_that_share_plateaus():
     assert abs(old / observed - 1.0) > 0.15
     # the stated error of the mean step matches the scatter of the mean steps
     means = (p[:, -1] - p[:, 0]) / 3
-    _, _, _, stderr = _mean_and_error(p[0], s)
+    _, _, _, stderr, _ = _mean_and_error(p[0], s)
     assert float(np.std(means)) == pytest.approx(math.sqrt(1 + 9) / 3, rel=0.03)
     # one draw's stderr adds its chance excess scatter; on average it stays near the truth
     stated = [_mean_and_error(row, s)[3] for row in p[:4000]]
@@ -294,7 +294,7 @@ def test_mean_step_error_is_right_for_steps_that_share_plateaus():
     times = np.cumsum(20.0 + np.diff(rng.normal(0.0, 0.05, 16)))
     s_t = np.full(times.size, 0.05)
     s_t[3] = np.nan
-    steps_t, _, _, err_t = _mean_and_error(times, s_t)
+    steps_t, _, _, err_t, _ = _mean_and_error(times, s_t)
     assert err_t == _lag1_mean_error(steps_t)
     assert err_t < float(np.std(steps_t, ddof=1) / math.sqrt(steps_t.size))
 

@@ -951,8 +951,10 @@ def _windowed_result(
     options: dict[str, float],
 ) -> TrackedResult:
     """Steps, period and their errors (step 7), the warnings, and the result."""
-    steps, step_err, mean, stderr = _mean_and_error(np.degrees(cy.azimuth), np.degrees(cy.sigma))
-    _, _, period_mean, period_err = _mean_and_error(cy.kept, cy.kept_err)
+    steps, step_err, mean, stderr, step_var = _mean_and_error(
+        np.degrees(cy.azimuth), np.degrees(cy.sigma)
+    )
+    _, _, period_mean, period_err, cycle_var = _mean_and_error(cy.kept, cy.kept_err)
     env_t, env = sw.fits.tc[sw.good], sw.fits.env[sw.good]
     trend = decay_trend(cy.kept, np.interp(cy.kept, env_t, env), steps)
     warn_list = [
@@ -1000,8 +1002,17 @@ def _windowed_result(
             "window_s": sw.window_periods * sw.period,
             "noise_to_swing": sw.noise / sw.top,
             "swing_amplitude_m": sw.top,
+            # the genuine step-to-step variation added to the stated errors (0: none
+            # significant; None: the errors unknown, the scatter taken instead)
+            "step_variation_deg": _root(step_var),
+            "cycle_variation_s": _root(cycle_var),
         },
     )
+
+
+def _root(variance: float) -> float | None:
+    """The square root of a variance, None when it is not known (NaN)."""
+    return math.sqrt(variance) if math.isfinite(variance) else None
 
 
 def _even_note(sw: _Swing) -> str:

@@ -793,36 +793,118 @@ def _expected_step_variance(step_err: NDArray, s_first: float, s_last: float) ->
     return (float(np.sum(step_err**2)) - float(s_first**2 + s_last**2) / n) / (n - 1)
 
 
-def _mean_and_error(p: NDArray, s: NDArray) -> tuple[NDArray, NDArray, float, float | None]:
-    """Steps of the sequence ``p`` with errors ``s`` and the mean step with its stderr."""
+#: Standard errors of its own null scatter by which the steps' lag-structure excess
+#: (:func:`_lag_excess`) must exceed 0 to count as a genuine step-to-step variation.
+VARIATION_SIGNIFICANCE = 2.0
+
+
+def _lag_excess(steps: NDArray, s: NDArray) -> tuple[float, float, float]:
+    """The statistic behind the genuine-variation term of :func:`_mean_and_error`.
+
+    ``steps`` (n,): ``p_{i+1} - p_i``; ``s`` (n + 1,): the errors of the ``p``. A step is
+    ``mu + eta_i + e_{i+1} - e_i``: a genuine variation ``eta`` (variance ``tau^2``) and the
+    independent errors ``e`` of the two plateaus it joins, so neighbouring steps have
+    covariance ``-s_{i+1}^2``. The lag-0 and lag-1 sums of the centred steps ``c``,
+    ``Q = (sum c_i^2 + 2 sum c_i c_{i+1}) / (n - 1)``, cancel the plateaus' share to the ends:
+    ``E[Q] = tau^2 + E_0`` with ``E_0`` of order ``s^2 / n``, whatever the errors' scale. The
+    excess of the steps' variance over the stated errors instead grows with any misstatement
+    of them: at 100 cycles a 5 % underestimate of the maxima's time errors (2 mm noise) made
+    it significant on 15 % of clips, which then stated the period ~6x too uncertain.
+
+    Returns ``(Q, E_0, sd_0)``: the statistic and its mean and standard deviation without a
+    genuine variation, for Gaussian ``e`` (exact: ``Q`` is a quadratic form ``e^T K e``, ``K``
+    banded plus rows and columns at the two ends, so ``E = sum K_ii s_i^2`` and ``Var = 2 sum
+    K_ij^2 s_i^2 s_j^2`` cost O(n)).
+    """
+    n = steps.size
+    c = steps - float(np.mean(steps))
+    q = (float(np.sum(c * c)) + 2.0 * float(np.sum(c[1:] * c[:-1]))) / (n - 1)
+    e0, var0 = _lag_form_moments(s)
+    return q, e0 / (n - 1), math.sqrt(max(var0, 0.0)) / (n - 1)
+
+
+def _lag_form_moments(s: NDArray) -> tuple[float, float]:
+    """Mean and variance of ``sum c_i^2 + 2 sum c_i c_{i+1}`` (``c``: the centred steps of
+    ``p = e``, ``e_i ~ N(0, s_i^2)`` independent, ``s`` shape (n + 1,), n >= 2).
+
+    With ``d = D e`` (``(D e)_i = e_{i+1} - e_i``), ``W = I + T`` (``T``: ones beside the
+    diagonal), ``u = (-1, 0, ..., 0, 1)``, ``w = W 1`` and ``c = (D - 1 u^T / n) e``, the form
+    is ``e^T K e``, ``K = D^T W D - (g u^T + u g^T) / n + (1^T w) u u^T / n^2``, ``g = D^T w``:
+    a pentadiagonal matrix plus entries in the rows and columns 0 and n only.
+    """
+    s2 = np.asarray(s, dtype=float) ** 2
+    big = s2.size
+    n = big - 1
+    # the band of D^T W D: sum d_i^2 + 2 sum d_i d_{i+1}, as e^T K e with K symmetric
+    k0 = np.zeros(big)
+    k1 = np.zeros(max(big - 1, 0))  # K[i, i + 1]
+    k2 = np.zeros(max(big - 2, 0))  # K[i, i + 2]
+    k0[:-1] += 1.0
+    k0[1:] += 1.0
+    k1 -= 1.0
+    if n >= 2:
+        k1[1:] += 1.0
+        k1[:-1] += 1.0
+        k0[1:-1] -= 2.0
+        k2 -= 1.0
+    w = np.ones(n)
+    w[1:] += 1.0
+    w[:-1] += 1.0
+    g = np.zeros(big)
+    g[1:] += w
+    g[:-1] -= w
+    u = np.zeros(big)
+    u[0], u[n] = -1.0, 1.0
+    omega = float(np.sum(w))
+
+    def row(i: int) -> NDArray:
+        """Row ``i`` of K (0 or n), dense."""
+        r = -(g[i] * u + u[i] * g) / n + omega * u[i] * u / n**2
+        r[i] += k0[i]
+        for k, band in ((1, k1), (2, k2)):
+            if i + k <= n:
+                r[i + k] += band[i]
+            if i - k >= 0:
+                r[i - k] += band[i - k]
+        return r
+
+    r0, rn = row(0), row(n)
+    mean = float(np.sum(k0[1:-1] * s2[1:-1])) + r0[0] * s2[0] + rn[n] * s2[n]
+    # sum_ij K_ij^2 s_i^2 s_j^2: rows 0 and n in full, their columns in the rows between, and
+    # the band among the rows between
+    inner = s2[1:-1]
+    total = s2[0] * float(np.sum(r0**2 * s2)) + s2[n] * float(np.sum(rn**2 * s2))
+    total += float(np.sum((r0[1:-1] ** 2 * s2[0] + rn[1:-1] ** 2 * s2[n]) * inner))
+    total += float(np.sum(k0[1:-1] ** 2 * inner**2))
+    total += 2.0 * float(np.sum(k1[1:-1] ** 2 * inner[:-1] * inner[1:]))
+    total += 2.0 * float(np.sum(k2[1:-1] ** 2 * inner[:-2] * inner[2:]))
+    return mean, 2.0 * total
+
+
+def _mean_and_error(p: NDArray, s: NDArray) -> tuple[NDArray, NDArray, float, float | None, float]:
+    """Steps of the sequence ``p`` with errors ``s``, the mean step with its stderr, and the
+    genuine variation's variance added to it (0 when the steps' scatter is their errors';
+    NaN when the errors are unknown).
+
+    The mean is ``(p_last - p_first) / n``: its error is the end plateaus' ``sqrt(s_first^2 +
+    s_last^2) / n``. A genuine step-to-step variation ``tau^2`` (:func:`_lag_excess`) adds
+    ``tau^2 / n`` when it exceeds 0 by :data:`VARIATION_SIGNIFICANCE` of its null scatter.
+    """
     steps = np.diff(p)
     n = steps.size
     step_err = np.sqrt(s[:-1] ** 2 + s[1:] ** 2)
     mean = float((p[-1] - p[0]) / n)
     if not np.all(np.isfinite(s)):
-        var_meas = math.nan
-    else:
-        var_meas = float(s[0] ** 2 + s[-1] ** 2) / n**2
-    excess = 0.0
-    if n >= 2:
-        expected = _expected_step_variance(step_err, s[0], s[-1])
-        observed = float(np.var(steps, ddof=1))
-        if math.isfinite(expected):
-            # only a significant excess: the sample variance of n - 1 degrees of freedom
-            # scatters by sqrt(2 / (n - 1)) of itself, and a chance excess taken as a genuine
-            # variation stated the mean step up to 1.7x too uncertain on clips whose steps
-            # repeat
-            limit = expected * (1.0 + 2.0 * math.sqrt(2.0 / (n - 1)))
-            excess = observed - expected if observed > limit else 0.0
-        else:
-            excess = observed
-    if not math.isfinite(var_meas):
         # errors unknown (a maximum whose parabola failed): from the scatter, which is
         # anticorrelated like the errors (neighbouring steps share an end)
-        err = _lag1_mean_error(steps)
-    else:
-        err = math.sqrt(var_meas + excess / n)
-    return steps, step_err, mean, err
+        return steps, step_err, mean, _lag1_mean_error(steps), math.nan
+    var_meas = float(s[0] ** 2 + s[-1] ** 2) / n**2
+    excess = 0.0
+    if n >= 3:  # two centred steps sum to zero: their lag sums carry nothing
+        q, q0, sd0 = _lag_excess(steps, s)
+        if sd0 > 0.0 and q - q0 > VARIATION_SIGNIFICANCE * sd0:
+            excess = q - q0
+    return steps, step_err, mean, math.sqrt(var_meas + excess / n), excess
 
 
 def _lag1_mean_error(steps: ArrayLike) -> float | None:
