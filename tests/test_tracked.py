@@ -290,13 +290,17 @@ def test_mean_step_error_is_right_for_steps_that_share_plateaus():
     stated = [_mean_and_error(row, s)[3] for row in p[:4000]]
     assert 0.9 < float(np.sqrt(np.mean(np.square(stated)))) / float(np.std(means)) < 1.3
     assert stderr is not None
-    # an unknown error (a maximum whose parabola failed): the scatter, read as anticorrelated
+    # an end's error unknown (a maximum whose parabola failed): the scatter, read as
+    # anticorrelated; an inner one's: the mean does not see it, the ends' errors are used
     times = np.cumsum(20.0 + np.diff(rng.normal(0.0, 0.05, 16)))
     s_t = np.full(times.size, 0.05)
-    s_t[3] = np.nan
-    steps_t, _, _, err_t, _ = _mean_and_error(times, s_t)
-    assert err_t == _lag1_mean_error(steps_t)
+    s_t[0] = np.nan
+    steps_t, _, _, err_t, var_t = _mean_and_error(times, s_t)
+    assert err_t == _lag1_mean_error(steps_t) and math.isnan(var_t)
     assert err_t < float(np.std(steps_t, ddof=1) / math.sqrt(steps_t.size))
+    s_t[0], s_t[3] = 0.05, np.nan
+    _, _, _, err_t, var_t = _mean_and_error(times, s_t)
+    assert var_t == 0.0 and err_t == pytest.approx(math.sqrt(2.0) * 0.05 / (times.size - 1))
 
 
 @pytest.mark.parametrize("n", [8, 14, 29])

@@ -884,7 +884,7 @@ def _lag_form_moments(s: NDArray) -> tuple[float, float]:
 def _mean_and_error(p: NDArray, s: NDArray) -> tuple[NDArray, NDArray, float, float | None, float]:
     """Steps of the sequence ``p`` with errors ``s``, the mean step with its stderr, and the
     genuine variation's variance added to it (0 when the steps' scatter is their errors';
-    NaN when the errors are unknown).
+    NaN when an end's error is unknown).
 
     The mean is ``(p_last - p_first) / n``: its error is the end plateaus' ``sqrt(s_first^2 +
     s_last^2) / n``. A genuine step-to-step variation ``tau^2`` (:func:`_lag_excess`) adds
@@ -894,14 +894,18 @@ def _mean_and_error(p: NDArray, s: NDArray) -> tuple[NDArray, NDArray, float, fl
     n = steps.size
     step_err = np.sqrt(s[:-1] ** 2 + s[1:] ** 2)
     mean = float((p[-1] - p[0]) / n)
-    if not np.all(np.isfinite(s)):
-        # errors unknown (a maximum whose parabola failed): from the scatter, which is
-        # anticorrelated like the errors (neighbouring steps share an end)
+    if not (math.isfinite(float(s[0])) and math.isfinite(float(s[-1]))):
+        # an end's error unknown (a maximum whose parabola failed): from the scatter, which
+        # is anticorrelated like the errors (neighbouring steps share an end)
         return steps, step_err, mean, _lag1_mean_error(steps), math.nan
     var_meas = float(s[0] ** 2 + s[-1] ** 2) / n**2
     excess = 0.0
     if n >= 3:  # two centred steps sum to zero: their lag sums carry nothing
-        q, q0, sd0 = _lag_excess(steps, s)
+        # an inner error unknown: the mean does not see it, and the lag sums cancel any one
+        # plateau's own error, so only their null scatter needs a value: the others' median
+        finite = np.isfinite(s)
+        s_null = s if np.all(finite) else np.where(finite, s, float(np.median(s[finite])))
+        q, q0, sd0 = _lag_excess(steps, s_null)
         if sd0 > 0.0 and q - q0 > VARIATION_SIGNIFICANCE * sd0:
             excess = q - q0
     return steps, step_err, mean, math.sqrt(var_meas + excess / n), excess
