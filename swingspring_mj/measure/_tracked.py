@@ -71,12 +71,16 @@ Algorithm (``method="windowed"``)
 7. **Steps and their errors**: ``step_i = p_{i+1} - p_i`` with standard error
    ``sqrt(s_i^2 + s_{i+1}^2)``. Consecutive steps share a plateau, so their errors are
    anticorrelated, and the mean step is ``(p_last - p_first) / n`` exactly: its measurement
-   error is ``sqrt(s_first^2 + s_last^2) / n``. A genuine step-to-step variation is estimated
-   from the excess of the steps' sample variance over what the plateau errors explain
-   (``E[var] = (sum_i (s_i^2 + s_{i+1}^2) - (s_first^2 + s_last^2) / n) / (n - 1)``); when
-   significant (the sample variance above ``E[var] (1 + 2 sqrt(2 / (n - 1)))``, two of its own
-   standard errors), ``excess / n`` is added to the variance of the mean. The reported
-   ``precession_per_cycle_stderr_deg`` is therefore the error of the mean step of *this
+   error is ``sqrt(s_first^2 + s_last^2) / n``. A genuine step-to-step variation ``tau^2`` is
+   estimated from the steps' lag structure, ``Q = (sum c_i^2 + 2 sum c_i c_{i+1}) / (n - 1)``
+   of the centred steps ``c``, in which the plateaus' share cancels whatever its scale
+   (``E[Q] = tau^2 +`` an end term of order ``s^2 / n``); when ``Q`` exceeds its mean without
+   a variation by two of its standard deviations (both exact for Gaussian plateau errors),
+   ``tau^2 / n`` is added to the variance of the mean (an inner maximum without an error
+   takes the others' median for that test; an end one's falls back to the scatter). The old
+   test, the steps' variance above the stated errors', fired on 6 % of clips at any length and,
+   at 100 cycles, on up to 17 %: it resolved a 5 % misstatement of the errors themselves.
+   The reported ``precession_per_cycle_stderr_deg`` is therefore the error of the mean step of *this
    record* plus the sampling error of a varying step. The modulation period is
    ``(t_last - t_first) / n`` over the same plateaus (the definition of the conic method), its
    standard error built the same way from the maxima's time errors.
