@@ -393,7 +393,10 @@ def fit_clip(
         clip = full_clip
     free_idx, shared0 = _parameters(clip, free, fixed, mass)
     scale_m = float(clip.measured.settings.get("swing_amplitude_m", 0.03))
+    held = held_loss_check(clip, shared0, free_idx, mass)
     warnings = list(measured.warnings)
+    if held is not None:
+        warnings.append(held)
     sol, shoot = _stages(
         clip, shared0, free_idx, mass, gravity, scale_m, max_iters, join_windows=join_windows
     )
@@ -437,6 +440,80 @@ def _parameters(
                 parameter="fixed",
             )
     return free_idx, shared0
+
+
+#: A held loss whose swing decay time is below this fraction of the clip's own (or of the
+#: clip's span, where the clip does not decay measurably) is refused: the model's swing would
+#: die long before the clip's does, no start or step can follow the clip, and the trials
+#: only probe models that run away (docs/fit.md, "Bad input"). Between this and 1 the fit
+#: runs and says which held value the clip contradicts.
+HELD_DECAY_REFUSE = 0.1
+
+_LOSS_UNITS = {2: "N s/m", 3: "N s/m", 4: "kg/m"}
+_SHORT = {full: short for short, full in ALIASES.items()}
+
+
+def held_swing_decay(
+    shared: NDArray, held: list[int], mass: float, f_swing: float, amplitude_m: float
+) -> float:
+    """Swing amplitude decay time, s, of the held losses ``held`` (indices 2-4 of
+    :data:`SHARED`) of ``shared``: the rate ``c / 2m`` of the linear drag, about half the
+    bounce's ``b / 2m`` for the spring damping (it drains the swing only while the energy is
+    in the bounce, about half the time), and for the quadratic drag the linear drag
+    ``8 c2 omega A / (3 pi)`` that loses the same energy per cycle at the swing amplitude
+    ``amplitude_m``; inf with no held loss."""
+    w = 2.0 * math.pi * f_swing
+    c_eff = {
+        2: 0.5 * shared[2],
+        3: shared[3],
+        4: 8.0 * shared[4] * w * amplitude_m / (3.0 * math.pi),
+    }
+    c = sum(c_eff[p] for p in held)
+    return 2.0 * mass / c if c > 0 else math.inf
+
+
+def held_loss_check(clip: _Clip, shared0: NDArray, free_idx: list[int], mass: float) -> str | None:
+    """Refuse held losses (``--fixed``) that contradict the clip's own decay, or the warning
+    for one that may (None if none is held or the clip allows it).
+
+    The held losses' swing decay time (:func:`held_swing_decay`) against the clip's own
+    (``measure``'s decay of the swing amplitude; a clip that does not decay measurably: its
+    span, a lower bound of it): below :data:`HELD_DECAY_REFUSE` of it, an InputError naming
+    the held values, the decay they imply and the fix; below half of it, a warning (the fit
+    runs).
+    """
+    held = [p for p in (2, 3, 4) if p not in free_idx and shared0[p] > 0.0]
+    if not held:
+        return None
+    meas = clip.measured
+    amp = float(meas.settings.get("swing_amplitude_m", math.nan))
+    tau = held_swing_decay(shared0, held, mass, float(shared0[0]), amp)
+    if not math.isfinite(tau):
+        return None
+    span = float(clip.t[-1] - clip.t[0])
+    decay = (meas.decay or {}).get("decay_time_s")
+    if decay is not None and math.isfinite(decay) and decay > 0:
+        own, clip_says = float(decay), f"the clip's own swing decays in {float(decay):.3g} s"
+    else:
+        own, clip_says = span, f"the clip's swing does not decay measurably over its {span:.3g} s"
+    if tau >= 0.5 * own:  # within a factor 2: the clip's decay is not that precise
+        return None
+    values = ", ".join(f"{_SHORT[SHARED[p]]}={shared0[p]:g} {_LOSS_UNITS[p]}" for p in held)
+    implied = f"the held {values} makes the swing amplitude decay in about {tau:.3g} s"
+    if len(held) == 1 and held[0] == 3:
+        implied = f"the held {values} makes the swing amplitude decay in 2 m / c = {tau:.3g} s"
+    # the held values scaled to the clip's own decay time
+    fix = " and ".join(
+        f"{_SHORT[SHARED[p]]} at most {shared0[p] * tau / own:.2g} {_LOSS_UNITS[p]}" for p in held
+    )
+    if tau < HELD_DECAY_REFUSE * own:
+        raise InputError(
+            f"{implied}, but {clip_says} ({own / tau:.3g} times longer): no model with that "
+            f"loss can follow the clip; hold {fix} (check the unit and --mass), or leave it "
+            "free",
+            parameter="fixed",
+        )
+    return f"{implied}, {clip_says}: the held value may keep the fit from the clip's noise"
 
 
 def _stages(

@@ -51,6 +51,7 @@ __all__ = [
     "fit_model",
     "join_weights",
     "spring_params",
+    "unstable_rows",
 ]
 
 # the shared parameters, in the order of the shared vector; DYNAMIC need rollouts to
@@ -95,6 +96,22 @@ STATE_SPEC = mujoco.mjtState.mjSTATE_FULLPHYSICS
 #: by less than 1e-6 relative), while the Jacobian's columns stay within a factor 1e3 of the
 #: data's (``calculate_intervals``' eigenvalue floor is 1e-15 of the largest).
 JOIN_SIGMA_OVER_NOISE = 1e-3
+
+
+def unstable_rows(
+    state: NDArray[np.float64], sens: NDArray[np.float64], init: NDArray[np.float64], span: float
+) -> NDArray[np.bool_]:
+    """Which rollouts (rows of ``mujoco.rollout``'s ``state`` (R, nstep, nstate) and ``sens``
+    (R, nstep, nsensor); ``init`` (R, nstate) their full-physics starts) went unstable.
+
+    MuJoCo answers a diverging state (a bad qacc, a huge qpos or qvel: its ``data.warning``
+    counters) by resetting the data - time back to 0, the bob at rest - and stepping on, so
+    an unstable trial is finite but wrong. The reset shows in the state's time (its first
+    entry): a stable rollout ends ``span`` s (nstep steps) after its start."""
+    end_time = state[:, -1, 0] - init[:, 0]
+    reset = np.abs(end_time - span) > 1e-6 * max(span, 1.0)
+    finite = np.all(np.isfinite(sens.reshape(sens.shape[0], -1)), axis=1)
+    return reset | ~finite
 
 
 def aligned_step(length: float, timestep: float) -> float:
@@ -311,10 +328,18 @@ class Shooting:
         return self._rollout(models, shared, states)[0]
 
     def _rollout(
-        self, models: list[mujoco.MjModel], shared: list[NDArray], states: list[NDArray]
+        self,
+        models: list[mujoco.MjModel],
+        shared: list[NDArray],
+        states: list[NDArray],
+        strict: bool = True,
     ) -> tuple[list[list[NDArray]], list[NDArray]]:
         """:meth:`predict`'s positions and, per pair, the (W, 6) paper-coordinate state of each
-        window's rollout at ``join_step`` (the next window's start)."""
+        window's rollout at ``join_step`` (the next window's start).
+
+        A window whose rollout goes unstable (:func:`unstable_rows`) raises RunFailed, or with
+        ``strict=False`` gives NaN positions and end state: the residual of an optimiser's trial
+        step, which it rejects as a bad step."""
         from mujoco import rollout
 
         inits, model_list, lengths = [], [], []
@@ -328,11 +353,20 @@ class Shooting:
                 inits.append(self._initial(model, params, st))
             model_list.extend([model] * st.shape[0])
         init = np.concatenate(inits)
-        _, sens = rollout.rollout(
+        state, sens = rollout.rollout(
             model_list, self._data(models[0]), init, nstep=self.nstep, persistent_pool=False
         )
-        if not np.all(np.isfinite(sens)):
-            raise RunFailed("the fit's MuJoCo rollout diverged (non-finite state)")
+        bad = unstable_rows(state, sens, init, self.nstep * self.dt)
+        if np.any(bad):
+            if strict:
+                raise RunFailed(
+                    "the fit's MuJoCo rollout went unstable (a MuJoCo warning reset the "
+                    "simulation, or a non-finite state)"
+                )
+            # a trial the optimiser must reject (mujoco.minimize retries a non-finite
+            # objective with more regularisation), not a state to fit
+            sens = sens.copy()
+            sens[bad] = np.nan
         out, ends = [], []
         W = self.windows.count
         n = min(self.join_step, self.nstep - 1)
@@ -355,7 +389,7 @@ class Shooting:
         """Model minus data, m, flat (window by window, sample by sample, coordinate); then,
         with joins, the weighted join defects (pair by pair, state component)."""
         model = self.model(shared)
-        pred, ends = self._rollout([model], [shared], [states])
+        pred, ends = self._rollout([model], [shared], [states], strict=False)
         return self._flat(pred[0], ends[0], states)
 
     def _flat(
@@ -386,10 +420,15 @@ class Shooting:
         r0: NDArray,
         steps_shared: NDArray,
         steps_state: NDArray,
+        _retry: bool = True,
     ) -> NDArray[np.float64]:
         """Forward-difference Jacobian, (n_res, len(free_shared) + W len(free_state)): the
         free shared parameters' columns first, then window by window the free state
-        components. ``steps_*`` are the difference steps of each free entry."""
+        components. ``steps_*`` are the difference steps of each free entry.
+
+        A column whose perturbed rollout goes unstable (a trial at the edge of stability) is
+        taken by a backward difference instead; one unstable both ways is zero (no slope the
+        model can run)."""
         W = self.windows.count
         n_sh = len(free_shared)
         n_st = len(free_state)
@@ -418,7 +457,7 @@ class Shooting:
             st_list.append(st)
             cols.append(("state", c, steps_state[c]))
         if models:
-            preds, ends = self._rollout(models, sh_list, st_list)
+            preds, ends = self._rollout(models, sh_list, st_list, strict=False)
             # window k's residual rows
             bounds = np.cumsum([0] + [ix.size * self.dim for ix in self.windows.index])
             r0_data = r0[: self.n_data]
@@ -442,4 +481,11 @@ class Shooting:
                     rows = slice(self.n_data + 6 * j, self.n_data + 6 * (j + 1))
                     J[rows, n_sh + j * n_st + c] = dend[j]
                     J[self.n_data + 6 * j + q, n_sh + (j + 1) * n_st + c] = -self.joins[q]
+        bad = ~np.all(np.isfinite(J), axis=0)
+        if np.any(bad) and _retry:
+            back = self.jacobian(
+                shared, states, free_shared, free_state, r0, -steps_shared, -steps_state, False
+            )
+            J[:, bad] = back[:, bad]
+            J[~np.isfinite(J)] = 0.0
         return J

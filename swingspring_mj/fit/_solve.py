@@ -7,6 +7,7 @@ the Jacobian at the optimum, scaled by the residual's own variance)."""
 from __future__ import annotations
 
 import io
+import math
 import os
 import re
 import sys
@@ -67,6 +68,17 @@ class Solution:
     iterations: int
     jacobian: NDArray[np.float64]
     joins: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+
+
+#: Residual evaluations (trial rollouts) per allowed iteration before a solve stops at its best
+#: point: the fits that converge take 1-2 per iteration (the sample's two stages: 7 and 4
+#: in all); a clip the model cannot follow takes up to ~140 per iteration (every trial step
+#: rejected), which over 40 iterations and a few stages would run for hours.
+EVALS_PER_ITER = 5
+
+
+class _BudgetExhausted(Exception):
+    """The solve's trial rollouts are used up (:data:`EVALS_PER_ITER`)."""
 
 
 def _steps(shared: NDArray, states: NDArray, free_shared, free_state, scale_m: float):
@@ -146,11 +158,19 @@ def solve(
         return shared, states
 
     h_sh, h_st = _steps(shared0, states0, free_shared, free_state, scale_m)
+    budget = EVALS_PER_ITER * max_iters
+    best: dict = {"cost": math.inf, "x": None, "count": 0}
 
     def residual_fn(x, params, **_):
+        best["count"] += 1
+        if best["count"] > budget:
+            raise _BudgetExhausted
         params.update_from_vector(np.asarray(x, dtype=float).ravel())
         shared, states = unpack(params)
         r = shoot.residual(shared, states)
+        cost = float(r @ r)
+        if cost < best["cost"]:  # NaN (an unstable trial) never is
+            best.update(cost=cost, x=np.array(x, dtype=float).ravel())
         # MuJoCo's minimize passes x as a column and wants the residual as one
         return [r.reshape(-1, 1) if np.ndim(x) > 1 else r], None, None
 
@@ -170,6 +190,7 @@ def solve(
     # purpose); its other messages stay. Restored at once: no process-wide change.
     level = absl_logging.get_verbosity()
     absl_logging.set_verbosity(absl_logging.ERROR)
+    jac = None
     try:
         opt_params, result = sysid.optimize(
             pdict,
@@ -184,6 +205,17 @@ def solve(
             gtol=0.01 * noise_m,
             output=out,
         )
+    except _BudgetExhausted:
+        # every trial rejected or barely better (a model that cannot follow the clip, its
+        # steps probing unstable regions): stop at the best point seen, not after thousands
+        # of rollouts (mujoco.minimize raises its regulariser by 10^0.1 per rejected trial,
+        # up to 140 trials per iteration)
+        opt_params = pdict.copy()
+        if best["x"] is not None:
+            opt_params.update_from_vector(best["x"])
+        shared, states = unpack(opt_params)
+        r = shoot.residual(shared, states)
+        jac = jacobian(opt_params.as_vector(), r)
     finally:
         absl_logging.set_verbosity(level)
     text = out.getvalue()
@@ -192,9 +224,12 @@ def solve(
     found = re.search(r"Terminated after (\d+) iterations: ([^y]*)", text)
     iterations = int(found.group(1)) if found else max_iters
     status = found.group(2).strip() if found else "unknown"
+    if jac is not None:
+        iterations = len(re.findall(r"^iter:", text, flags=re.M))
+        status = f"stopped after {budget} trial rollouts without converging"
     shared, states = unpack(opt_params)
     r = shoot.residual(shared, states)
-    J = np.asarray(result.jac)
+    J = np.asarray(result.jac) if jac is None else np.asarray(jac)
     # the joins are rows of their own: a hard equality held by a penalty counts one row per
     # constraint, which leaves n - p = (data rows) - (free entries the joins leave free)
     cov, ci = sysid.calculate_intervals([r], J)
