@@ -513,7 +513,7 @@ def held_loss_check(clip: _Clip, shared0: NDArray, free_idx: list[int], mass: fl
             "free",
             parameter="fixed",
         )
-    return f"{implied}, {clip_says}: the held value may keep the fit from the clip's noise"
+    return f"{implied}, but {clip_says}: the held value may keep the fit from the clip's noise"
 
 
 def _stages(
