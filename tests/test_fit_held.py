@@ -127,6 +127,11 @@ def test_an_unstable_trial_is_a_rejected_step_not_a_reset_state(lossless_clip):
     assert np.all(np.isnan(shoot.residual(unstable, states)))
     with pytest.raises(RunFailed, match="unstable"):
         shoot.predict([shoot.model(unstable)], [unstable], [states])
+    # a solve that starts there has no step to take: said at once, not retried
+    from swingspring_mj.fit._solve import solve
+
+    with pytest.raises(RunFailed, match="starting model goes unstable"):
+        solve(shoot, unstable, states, [0, 1], [], {}, 0.02, noise_m=5e-4, max_iters=2)
 
 
 def test_each_solve_is_bounded_when_every_trial_is_rejected(lossless_clip, monkeypatch):

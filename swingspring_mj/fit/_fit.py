@@ -616,7 +616,10 @@ def _sigma_runs(
     try:
         return _run_and_measure(shoot_args, shared_list, state_list, t, start, spring), True
     except RunFailed:
-        runs = _run_and_measure(shoot_args, shared_list[:1], state_list[:1], t, start, spring)
+        try:
+            runs = _run_and_measure(shoot_args, shared_list[:1], state_list[:1], t, start, spring)
+        except RunFailed:  # the fit's own run goes unstable over the whole clip
+            return [(None, None)], False
         return runs, False
 
 
@@ -878,15 +881,19 @@ def _compare(
     start = float(shoot.windows.starts[0])
     block = dyn + [n_sh + q for q in range(6)]
     runs, propagated = _sigma_runs(args, sol, sh, free, dyn, block, 0, full.t, start, spring)
-    if not propagated:
+    base, model_path = runs[0]
+    if not propagated and model_path is not None:
         res.warnings.append(
             "the model's precession error could not be propagated (a one-sigma displacement of "
             "the fit does not run); it is given without an error"
         )
-    base, model_path = runs[0]
     res.extra["model_path"] = model_path
     res.extra["model_measured"] = base
-    if base is None:
+    if model_path is None:
+        res.warnings.append(
+            "the identified model's own MuJoCo run over the clip goes unstable: no model precession"
+        )
+    elif base is None:
         res.warnings.append("the identified model's own run shows no measurable precession")
     else:
         res.model_precession_per_cycle_deg = float(base.precession_per_cycle_deg)

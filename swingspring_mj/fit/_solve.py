@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from swingspring_mj.core._errors import InputError
+from swingspring_mj.core._errors import InputError, RunFailed
 from swingspring_mj.fit._shooting import SHARED, Shooting
 
 __all__ = ["Solution", "import_sysid", "solve"]
@@ -169,6 +169,12 @@ def solve(
         shared, states = unpack(params)
         r = shoot.residual(shared, states)
         cost = float(r @ r)
+        if best["count"] == 1 and not math.isfinite(cost):  # minimize's first call: the start
+            raise RunFailed(
+                "the fit's starting model goes unstable in MuJoCo (its rollout resets or "
+                "diverges); check the held values (--fixed) and the clip's units",
+                parameter="fixed",
+            )
         if cost < best["cost"]:  # NaN (an unstable trial) never is
             best.update(cost=cost, x=np.array(x, dtype=float).ravel())
         # MuJoCo's minimize passes x as a column and wants the residual as one
