@@ -167,7 +167,7 @@ def test_each_solve_is_bounded_when_every_trial_is_rejected(lossless_clip, monke
         max_iters=2,
     )
     budget = _solve.EVALS_PER_ITER * 2
-    assert "stopped after" in sol.status and not sol.converged
+    assert "trial rollouts used up" in sol.status and not sol.converged
     # the budget's evaluations, plus the best point's and the final residual's
     assert len(calls) <= budget + 3
     np.testing.assert_array_equal(sol.states, states0)

@@ -71,9 +71,10 @@ class Solution:
 
 
 #: Residual evaluations (trial rollouts) per allowed iteration before a solve stops at its best
-#: point: the fits that converge take 1-2 per iteration (the sample's two stages: 7 and 4
-#: in all); a clip the model cannot follow takes up to ~140 per iteration (every trial step
-#: rejected), which over 40 iterations and a few stages would run for hours.
+#: point: the fits that converge take 1-2 per iteration (the sample's two stages: 7 in 6
+#: iterations, 4 in 3); the audit's held drag forced on the sample about 4 (142 in 39, 160 in
+#: 39); with every trial step rejected mujoco.minimize takes up to 140 per iteration, which
+#: over 40 iterations and a few stages would run for hours.
 EVALS_PER_ITER = 5
 
 
@@ -232,7 +233,7 @@ def solve(
     status = found.group(2).strip() if found else "unknown"
     if jac is not None:
         iterations = len(re.findall(r"^iter:", text, flags=re.M))
-        status = f"stopped after {budget} trial rollouts without converging"
+        status = f"its budget of {budget} trial rollouts used up"
     shared, states = unpack(opt_params)
     r = shoot.residual(shared, states)
     J = np.asarray(result.jac) if jac is None else np.asarray(jac)
