@@ -141,7 +141,7 @@ def run(args: argparse.Namespace) -> int:
     from swingspring_mj.core._mujoco_runner import install_warning_handler
 
     # the fit's trial models may go unstable: MuJoCo's warnings stay off the console and out
-    # of MUJOCO_LOG.TXT (the shooting sees them in its data all the same)
+    # of MUJOCO_LOG.TXT (the shooting sees the reset they cause: fit._shooting.unstable_rows)
     install_warning_handler()
     from swingspring_mj.cli._spring_options import real_spring_asked, spring_options_from
 
