@@ -361,7 +361,9 @@ class Shooting:
             if strict:
                 raise RunFailed(
                     "the fit's MuJoCo rollout went unstable (a MuJoCo warning reset the "
-                    "simulation, or a non-finite state)"
+                    "simulation, or a non-finite state): the model at these parameters cannot "
+                    "run; check the held values (--fixed), the spring options and the units",
+                    parameter="fixed",
                 )
             # a trial the optimiser must reject (mujoco.minimize retries a non-finite
             # objective with more regularisation), not a state to fit
