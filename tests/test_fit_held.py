@@ -172,3 +172,45 @@ def test_each_solve_is_bounded_when_every_trial_is_rejected(lossless_clip, monke
     assert len(calls) <= budget + 3
     np.testing.assert_array_equal(sol.states, states0)
     assert np.all(np.isfinite(sol.residual)) and np.all(np.isfinite(sol.jacobian))
+
+
+def test_a_real_spring_the_point_prefit_leaves_anti_damped_is_refused_with_the_held_loss():
+    """The real spring (--spring-mass 0.02 --segments 2) started from a point pre-fit that
+    offset a held drag with a negative spring damping (the sample with linear_drag=0.006:
+    -0.00827 N s/m): its coil's own modes grow, MuJoCo resets the run; the fit says so with
+    the held loss and its fix, instead of fitting reset states. The same spring without the
+    negative damping runs."""
+    from types import SimpleNamespace
+
+    from swingspring_mj.cli import build_parser
+    from swingspring_mj.cli._spring_options import spring_options_from
+    from swingspring_mj.core._errors import InputError, RunFailed
+    from swingspring_mj.core._mujoco_runner import install_warning_handler
+    from swingspring_mj.fit._real import RealSpring, _cannot_start
+    from swingspring_mj.fit._shooting import aligned_step
+
+    install_warning_handler()
+    args = build_parser("fit").parse_args(
+        ["fit", "clip.csv", "--spring-mass", "0.02", "--segments", "2"]
+    )
+    spring = RealSpring(0.2, 9.81, spring_options_from(args))
+    k0, l0 = spring.invert(0.788782, 1.589416)
+    state = np.array([0.04, 0.0, 0.005, 0.0, 0.15, 0.0])
+    shared = np.array([k0, l0, 0.0, 0.006, 0.0, 0.0, 0.0, 0.0])
+    dt = aligned_step(25.0, spring.time_step(shared))
+    assert np.all(np.isfinite(spring.restart_jump(shared, state, 25.0, dt)))
+    shared[2] = -0.00827
+    with pytest.raises(RunFailed, match="unstable"):
+        spring.restart_jump(shared, state, 25.0, dt)
+    held = (
+        "the held linear_drag=0.006 N s/m makes the swing amplitude decay in 2 m / c = 66.7 s, "
+        "but the clip's swing does not decay measurably over its 300 s: the held value may "
+        "keep the fit from the clip's noise"
+    )
+    point = SimpleNamespace(residual_rms_m=8.47e-3, noise_m=4.94e-4, warnings=[held])
+    exc = _cannot_start(point, shared)
+    assert isinstance(exc, InputError) and exc.parameter == "fixed"
+    for words in ("-0.00827 N s/m is negative", "linear_drag=0.006", "leave it free", "8.47 mm"):
+        assert words in str(exc)
+    point.warnings = []  # nothing held: a failed run, with what to try
+    assert isinstance(_cannot_start(point, shared), RunFailed)

@@ -41,7 +41,7 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import NDArray
 
-from swingspring_mj.core._errors import InputError, SwingSpringError
+from swingspring_mj.core._errors import InputError, RunFailed, SwingSpringError
 from swingspring_mj.core._mujoco_gl import import_mujoco
 from swingspring_mj.core._params import SpringParams
 from swingspring_mj.core.real_spring.build import add_bob_drag_geoms
@@ -460,7 +460,10 @@ def fit_real_clip(
         # straight, its own modes are not carried over; they swing the bob below the noise)
         dt = aligned_step(pshoot.windows.length, dt)
         # the model's own discontinuity: the coil restarted straight at every window
-        jump = spring.restart_jump(shared0, psol.states[0], pshoot.windows.length, dt)
+        try:
+            jump = spring.restart_jump(shared0, psol.states[0], pshoot.windows.length, dt)
+        except RunFailed:
+            raise _cannot_start(point, shared0) from None
         joins = join_weights(spring.frequencies(k0, l0)[1], float(clip.measured.noise_m), jump)
     shoot = Shooting(
         clip.t, clip.obs, pshoot.windows, spring.m, spring.g, dt, spring=spring, joins=joins
@@ -474,21 +477,49 @@ def fit_real_clip(
             "the bob's mass), or fit a shorter clip",
             parameter="segments",
         )
-    sol = solve(
-        shoot,
-        shared0,
-        psol.states,
-        free_idx,
-        list(range(6)),
-        bounds,
-        scale_m,
-        noise_m=float(clip.measured.noise_m),
-        max_iters=max_iters,
-        names=REAL_SHARED,
-    )
+    try:
+        sol = solve(
+            shoot,
+            shared0,
+            psol.states,
+            free_idx,
+            list(range(6)),
+            bounds,
+            scale_m,
+            noise_m=float(clip.measured.noise_m),
+            max_iters=max_iters,
+            names=REAL_SHARED,
+        )
+    except RunFailed:  # its start cannot run (a trial that cannot is a rejected step)
+        raise _cannot_start(point, shared0) from None
     return _real_result(
         point, full, clip, sol, shoot, spring, bounds, _NOISE_MARGIN, compare, train_until
     )
+
+
+def _cannot_start(point, shared0: NDArray) -> SwingSpringError:
+    """The refusal of a real spring MuJoCo cannot run at the point pre-fit's values: what the
+    pre-fit found (a negative spring damping feeds the coil's own modes, which no drag on the
+    bob damps) and, where a held loss contradicts the clip, that loss and the fix."""
+    b = float(shared0[2])
+    why = (
+        f"its spring damping {b:.3g} N s/m is negative and feeds the coil's own modes"
+        if b < 0
+        else f"spring damping {b:.3g} N s/m, linear drag {float(shared0[3]):.3g} N s/m"
+    )
+    text = (
+        "the real-spring fit cannot start: MuJoCo's run of the real spring at the point "
+        f"pre-fit's values goes unstable ({why}; the pre-fit's residual "
+        f"{1e3 * point.residual_rms_m:.3g} mm against the clip's noise "
+        f"{1e3 * point.noise_m:.3g} mm)"
+    )
+    held = [w for w in point.warnings if w.startswith("the held ")]
+    if held:
+        cause = held[0].split(": the held value")[0]
+        return InputError(
+            f"{text}: {cause}; hold a smaller value or leave it free", parameter="fixed"
+        )
+    return RunFailed(f"{text}; fit the point mass first (without the spring options)")
 
 
 _MAX_COST_S = 3600.0  # CPU, s: a longer fit is refused with its estimate and the remedy
