@@ -27,7 +27,7 @@ REPORT_KEYS = (
 )
 
 
-def _python(code: str, **env: str) -> str:
+def _python(code: str, **env: str | None) -> str:
     full = {**os.environ, **env}
     for name, value in env.items():
         if value is None:
@@ -47,7 +47,7 @@ def test_the_forkserver_preload_imports_the_integrator_once_and_no_gl():
         "os.environ.get('MUJOCO_GL'))"
     )
     assert _python(code, MUJOCO_GL="egl") == "True False False True egl"  # the user's value back
-    assert _python(code).endswith("None")  # and an unset one stays unset
+    assert _python(code, MUJOCO_GL=None).endswith("None")  # and an unset one stays unset
 
 
 def test_the_parent_reads_mujocos_version_without_importing_it():
