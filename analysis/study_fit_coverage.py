@@ -1,16 +1,22 @@
 """Coverage of ``swingspring fit``'s 95 % intervals over seeds (issue 22, validation).
 
-    python -m swingspring_mj.analysis.study_fit_coverage [--seeds N] [--duration S] [--json FILE]
+    python -m swingspring_mj.analysis.study_fit_coverage [--seeds N] [--duration S]
+        [--sources model,exact,real] [--json FILE]
 
 For each seed a lab spring (analysis/make_tracked_sample.py's, ``l = 0.4 m``, ``m = 0.2 kg``)
 with hidden parameters drawn at random - detuning ``omega_Z / (2 omega_R)`` in 0.985-1.025,
 spring damping 0-4e-4 N s/m, linear drag 2e-4-1.2e-3 N s/m, origin offset within 10 cm, start
 8-14 mm out - is run by the project's own MJCF (analysis/fit_clips.py ``model_run``) and by the
 ``exact`` engine's equations with the same losses (``exact_run``), degraded to a camera clip (30
-fps, jitter, 0.5 mm noise, 3 % dropped frames, x-y only) and fitted. Printed: per parameter
-and source the fraction of seeds whose truth lies in the 95 % interval (near 0.95 when the
-intervals are right), the median |error| / half-width, and the failures. The fits run one at a
-time in this process (a study of the estimator, not of the machine).
+fps, jitter, 0.5 mm noise, 3 % dropped frames, x-y only) and fitted. The ``real`` source is
+tests/test_fit_real.py's clip with its hidden parameters drawn the same way: the project's
+real-spring MJCF (a 2-segment coil of 0.02 kg under the 0.2 kg bob of radius 2 cm; ``real_run``)
+fitted by ``fit_real_clip`` with that coil and bob (``--spring-mass 0.02 --segments 2
+--bob-radius 0.02``), its ``k``, ``l`` and offsets checked too. Printed: per parameter and
+source the fraction of seeds whose truth lies in the 95 % interval (near 0.95 when the
+intervals are right) with its binomial sampling error, the mean and the RMS of ``z = error /
+sigma`` (0 and 1 when the intervals are right) with theirs, and the failures. The fits run one
+at a time in this process (a study of the estimator, not of the machine).
 """
 
 from __future__ import annotations
@@ -48,7 +54,113 @@ def draw(rng: np.random.Generator):
     return params, state, truth, offset
 
 
+#: the ``real`` source's coil and bob (tests/test_fit_real.py's: a 2-segment coil of 0.02 kg
+#: under the 0.2 kg bob of radius 2 cm), given to the fit as the user would
+REAL_COIL = dict(spring_mass_kg=0.02, segments=2, bob_radius_m=0.02)
+REAL_NAMES = (
+    "stiffness_n_per_m",
+    "length_m",
+    *NAMES,
+    "offset_x_m",
+    "offset_y_m",
+)
+
+
+def draw_real(rng: np.random.Generator):
+    """A hidden real spring (tests/test_fit_real.py's clip with its parameters drawn): the
+    real spring whose own swing frequency is the lab spring's and whose tuning is drawn in
+    0.985-1.025 (``k, l`` by Newton on ``small_oscillations``), the losses and the offset as
+    :func:`draw`, the start 8-14 mm out."""
+    from swingspring_mj.analysis.make_tracked_sample import lab_spring, lab_state
+    from swingspring_mj.core._params import SpringParams
+    from swingspring_mj.core._tune import small_oscillations
+    from swingspring_mj.core.real_spring.options import SpringOptions
+    from swingspring_mj.fit._real import RealSpring
+
+    coil = SpringOptions(**REAL_COIL)
+    detuning = rng.uniform(0.985, 1.025)
+    base = lab_spring(detuning=1.0)
+    f_r = base.omega_R / (2 * math.pi)
+    k, l = RealSpring(base.m, base.g, coil).invert(f_r, 2 * f_r * detuning)
+    params = SpringParams(m=base.m, l=l, g=base.g, k=k)
+    state = lab_state(params, x0=rng.uniform(0.008, 0.014), push=rng.uniform(0.1, 0.4))
+    modes = small_oscillations(params, coil)
+    offset = (*rng.uniform(-0.1, 0.1, 2), 0.0)
+    truth = {
+        "stiffness_n_per_m": k,
+        "length_m": l,
+        "swing_frequency_hz": modes.swing_hz,
+        "bounce_frequency_hz": modes.bounce_hz,
+        "tuning_ratio": modes.tuning,
+        "spring_damping_n_s_per_m": rng.uniform(0.0, 4e-4),
+        "linear_drag_n_s_per_m": rng.uniform(2e-4, 1.2e-3),
+        "offset_x_m": offset[0],
+        "offset_y_m": offset[1],
+    }
+    return params, coil, state, truth, offset
+
+
+def _entry(truth: float, value, ci) -> dict:
+    """Truth, value, interval, inside, and ``z = error / sigma`` (sigma the half-width / 1.96:
+    the fits' t quantiles at their thousands of degrees of freedom)."""
+    ok = ci is not None and value is not None and all(math.isfinite(c) for c in ci)
+    return {
+        "truth": truth,
+        "value": value,
+        "ci95": ci,
+        "inside": ci is not None and ci[0] <= truth <= ci[1],
+        "z": (value - truth) / (0.5 * (ci[1] - ci[0]) / 1.96) if ok else None,
+    }
+
+
+def one_real(seed: int, duration: float) -> dict:
+    """One ``real`` seed: the project's real-spring MJCF (analysis/fit_clips.py
+    ``real_run``) degraded to a camera clip and fitted by ``fit_real_clip`` with the clip's
+    own coil and bob."""
+    from swingspring_mj.analysis.fit_clips import real_run
+    from swingspring_mj.analysis.make_tracked_sample import degrade
+    from swingspring_mj.fit._real import fit_real_clip
+
+    rng = np.random.default_rng(seed)
+    params, coil, state, truth, offset = draw_real(rng)
+    run = real_run(
+        params,
+        coil,
+        state,
+        duration + 1.0,
+        spring_damping=truth["spring_damping_n_s_per_m"],
+        linear_drag=truth["linear_drag_n_s_per_m"],
+    )
+    clip = degrade(run, duration=duration, offset_m=offset, seed=seed + 1)
+    t0 = time.process_time()
+    res = fit_real_clip(
+        clip["t"],
+        clip["x"],
+        clip["y"],
+        mass=params.m,
+        gravity=params.g,
+        options=coil,
+        compare=False,
+    )
+    out = {"source": "real", "seed": seed, "cpu_s": time.process_time() - t0}
+    out["converged"] = res.converged
+    out["reaches_noise"] = res.reaches_noise
+    keys = res.extra_keys
+    for name in REAL_NAMES:
+        if name.startswith("offset_"):
+            i = 0 if name == "offset_x_m" else 1
+            value, ci = res.offset_m[i], res.offset_m_ci95[i]
+        elif name in ("stiffness_n_per_m", "length_m"):
+            value, ci = getattr(res, name), keys[name + "_ci95"]
+        else:
+            value, ci = getattr(res, name), getattr(res, name + "_ci95")
+        out[name] = _entry(truth[name], value, ci)
+    return out
+
+
 def one(source: str, seed: int, duration: float) -> dict:
+    if source == "real":
+        return one_real(seed, duration)
     from swingspring_mj.analysis.fit_clips import exact_run, model_run
     from swingspring_mj.analysis.make_tracked_sample import degrade
     from swingspring_mj.fit import fit_clip
@@ -72,16 +184,26 @@ def one(source: str, seed: int, duration: float) -> dict:
     for name in NAMES:
         value = getattr(res, name)
         ci = getattr(res, name + "_ci95")
-        out[name] = {
-            "truth": truth[name],
-            "value": value,
-            "ci95": ci,
-            "inside": ci is not None and ci[0] <= truth[name] <= ci[1],
-            "z": (value - truth[name]) / (0.5 * (ci[1] - ci[0]))
-            if ci and value is not None
-            else None,
-        }
+        out[name] = _entry(truth[name], value, ci)
     return out
+
+
+def summary_line(name: str, rows: list[dict]) -> str:
+    """One parameter's coverage of its 95 % intervals over ``rows`` with its binomial sampling
+    error ``sqrt(p (1 - p) / n)``, the mean of ``z = error / sigma`` (+- its sampling error
+    ``1 / sqrt(n)`` for right intervals) and RMS(z) (1 for right intervals; +- ``RMS / sqrt(2
+    n)``, the sampling error of a normal sample's RMS)."""
+    inside = [r[name]["inside"] for r in rows]
+    zs = np.array([r[name]["z"] for r in rows if r[name]["z"] is not None])
+    n, p = len(inside), float(np.mean(inside))
+    cover = f"{p:.2f} +- {math.sqrt(max(p * (1 - p), 0.25 / n) / n):.2f} ({sum(inside)}/{n})"
+    if not zs.size:
+        return f"{name:28s} coverage {cover}"
+    rms = float(np.sqrt(np.mean(zs**2)))
+    return (
+        f"{name:28s} {cover:22s} {np.mean(zs):+.2f} +- {1 / math.sqrt(zs.size):.2f}"
+        f"        {rms:.2f} +- {rms / math.sqrt(2 * zs.size):.2f}"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -89,7 +211,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=30, help="seeds per source (30)")
     ap.add_argument("--first-seed", type=int, default=0, help="first seed (0)")
     ap.add_argument("--duration", type=float, default=100.0, help="clip length, s (100)")
-    ap.add_argument("--sources", default="model,exact", help="model,exact")
+    ap.add_argument(
+        "--sources",
+        default="model,exact",
+        help="comma-separated model,exact,real (model,exact): the point MJCF, the exact "
+        "engine, the real-spring MJCF fitted by fit_real_clip",
+    )
     ap.add_argument("--json", metavar="FILE", help="write every fit's numbers as JSON")
     args = ap.parse_args(argv)
     rows, failures = [], []
@@ -103,8 +230,9 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"{source} seed {seed}: failed ({str(exc)[:80]})", flush=True)
                 continue
             rows.append(row)
+            names = REAL_NAMES if source == "real" else NAMES
             flags = " ".join(
-                f"{n.split('_')[0]}:{'in' if row[n]['inside'] else 'OUT'}" for n in NAMES
+                f"{n.split('_')[0]}:{'in' if row[n]['inside'] else 'OUT'}" for n in names
             )
             print(f"{source} seed {seed}: {row['cpu_s']:.1f} s CPU, {flags}", flush=True)
     print(f"\n{len(rows)} fits, {len(failures)} failures, duration {args.duration:g} s")
@@ -118,13 +246,12 @@ def main(argv: list[str] | None = None) -> int:
             f"  converged {sum(r['converged'] for r in sel)}, reach the noise "
             f"{sum(r['reaches_noise'] for r in sel)}"
         )
-        for name in NAMES:
-            inside = [r[name]["inside"] for r in sel]
-            zs = [abs(r[name]["z"]) for r in sel if r[name]["z"] is not None]
-            print(
-                f"  {name:28s} coverage {np.mean(inside):.2f} ({sum(inside)}/{len(inside)}), "
-                f"median |err|/half-width {np.median(zs):.2f}"
-            )
+        print(
+            f"  {'parameter':28s} coverage (+-binomial)   mean z (+-1/sqrt n)   "
+            "RMS z (+-RMS/sqrt 2n)"
+        )
+        for name in REAL_NAMES if source == "real" else NAMES:
+            print("  " + summary_line(name, sel))
     for f in failures:
         print("failed:", f)
     if args.json:
