@@ -113,12 +113,47 @@ def _entry(truth: float, value, ci) -> dict:
     }
 
 
-def one_real(seed: int, duration: float) -> dict:
+def restarted_run(params, coil, run, starts, length: float, damping: float, drag: float):
+    """The real spring of ``run`` restarted straight at every window start ``starts`` (s;
+    windows of ``length`` s, one more appended to run past the clip), the bob's state carried
+    over: the fit's own model, with its restarts and exact joins (``real_restarted``)."""
+    from scipy.interpolate import CubicHermiteSpline
+
+    from swingspring_mj.analysis.fit_clips import Run
+    from swingspring_mj.fit._real import RealSpring
+    from swingspring_mj.fit._shooting import Shooting, Windows, aligned_step
+
+    spring = RealSpring(params.m, params.g, coil)
+    shared = np.array([params.k, params.l, damping, drag, 0.0, 0.0, 0.0, 0.0])
+    count = len(starts) + 1
+    per = round(length / 0.0025)  # samples every ~2.5 ms, as real_run
+    t = starts[0] + np.arange(count * per + 1) * (length / per)
+    index = [np.arange(k * per, (k + 1) * per + (k == count - 1)) for k in range(count)]
+    win = Windows(starts=starts[0] + length * np.arange(count), length=length, index=index)
+    dt = aligned_step(length, 0.00125)
+    shoot = Shooting(
+        t, np.zeros((t.size, 3)), win, params.m, params.g, dt, spring=spring, joins=np.ones(6)
+    )
+    model = shoot.model(shared)
+    spline = CubicHermiteSpline(run.t, run.pos, run.vel)
+    states = np.zeros((count, 6))
+    states[0] = [*spline(starts[0]), *spline.derivative()(starts[0])]
+    for k in range(count - 1):  # window k's end is window k + 1's start
+        states[k + 1] = shoot._rollout([model], [shared], [states])[1][0][k]
+    pos = np.concatenate(shoot.predict([model], [shared], [states])[0])
+    # degrade's spline reaches the frames before the first start (a few ms) by its cubic
+    return Run(t=t, pos=pos, vel=np.gradient(pos, t, axis=0, edge_order=2))
+
+
+def one_real(seed: int, duration: float, restarted: bool = False) -> dict:
     """One ``real`` seed: the project's real-spring MJCF (analysis/fit_clips.py
     ``real_run``) degraded to a camera clip and fitted by ``fit_real_clip`` with the clip's
-    own coil and bob."""
+    own coil and bob. ``restarted`` (source ``real_restarted``, a diagnostic): the same
+    spring and noise, its coil restarted straight at the windows that the point pre-fit of
+    the clip chooses (:func:`restarted_run`), so that the fit's model is exact."""
     from swingspring_mj.analysis.fit_clips import real_run
     from swingspring_mj.analysis.make_tracked_sample import degrade
+    from swingspring_mj.fit import fit_clip
     from swingspring_mj.fit._real import fit_real_clip
 
     rng = np.random.default_rng(seed)
@@ -132,6 +167,14 @@ def one_real(seed: int, duration: float) -> dict:
         linear_drag=truth["linear_drag_n_s_per_m"],
     )
     clip = degrade(run, duration=duration, offset_m=offset, seed=seed + 1)
+    if restarted:
+        point = fit_clip(
+            clip["t"], clip["x"], clip["y"], mass=params.m, gravity=params.g, compare=False
+        )
+        win = point.extra["shooting"].windows
+        damping, drag = truth["spring_damping_n_s_per_m"], truth["linear_drag_n_s_per_m"]
+        again = restarted_run(params, coil, run, win.starts, win.length, damping, drag)
+        clip = degrade(again, duration=duration, offset_m=offset, seed=seed + 1)
     t0 = time.process_time()
     res = fit_real_clip(
         clip["t"],
@@ -142,9 +185,15 @@ def one_real(seed: int, duration: float) -> dict:
         options=coil,
         compare=False,
     )
-    out = {"source": "real", "seed": seed, "cpu_s": time.process_time() - t0}
+    source = "real_restarted" if restarted else "real"
+    out = {"source": source, "seed": seed, "cpu_s": time.process_time() - t0}
     out["converged"] = res.converged
     out["reaches_noise"] = res.reaches_noise
+    if restarted:  # the restarts where the fit's windows start (the same frames, windows)
+        fitted = res.extra["shooting"].windows
+        out["windows_match"] = bool(
+            fitted.length == win.length and np.array_equal(fitted.starts, win.starts)
+        )
     keys = res.extra_keys
     for name in REAL_NAMES:
         if name.startswith("offset_"):
@@ -159,8 +208,8 @@ def one_real(seed: int, duration: float) -> dict:
 
 
 def one(source: str, seed: int, duration: float) -> dict:
-    if source == "real":
-        return one_real(seed, duration)
+    if source in ("real", "real_restarted"):
+        return one_real(seed, duration, restarted=source == "real_restarted")
     from swingspring_mj.analysis.fit_clips import exact_run, model_run
     from swingspring_mj.analysis.make_tracked_sample import degrade
     from swingspring_mj.fit import fit_clip
@@ -230,7 +279,7 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"{source} seed {seed}: failed ({str(exc)[:80]})", flush=True)
                 continue
             rows.append(row)
-            names = REAL_NAMES if source == "real" else NAMES
+            names = REAL_NAMES if source.startswith("real") else NAMES
             flags = " ".join(
                 f"{n.split('_')[0]}:{'in' if row[n]['inside'] else 'OUT'}" for n in names
             )
@@ -250,7 +299,7 @@ def main(argv: list[str] | None = None) -> int:
             f"  {'parameter':28s} coverage (+-binomial)   mean z (+-1/sqrt n)   "
             "RMS z (+-RMS/sqrt 2n)"
         )
-        for name in REAL_NAMES if source == "real" else NAMES:
+        for name in REAL_NAMES if source.startswith("real") else NAMES:
             print("  " + summary_line(name, sel))
     for f in failures:
         print("failed:", f)
