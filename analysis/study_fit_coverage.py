@@ -14,9 +14,10 @@ real-spring MJCF (a 2-segment coil of 0.02 kg under the 0.2 kg bob of radius 2 c
 fitted by ``fit_real_clip`` with that coil and bob (``--spring-mass 0.02 --segments 2
 --bob-radius 0.02``), its ``k``, ``l`` and offsets checked too. Printed: per parameter and
 source the fraction of seeds whose truth lies in the 95 % interval (near 0.95 when the
-intervals are right) with its binomial sampling error, the mean and the RMS of ``z = error /
-sigma`` (0 and 1 when the intervals are right) with theirs, and the failures. The fits run one
-at a time in this process (a study of the estimator, not of the machine).
+intervals are right; +- the binomial sampling error of a true 95 %), the mean and the RMS of
+``z = error / sigma`` (0 and 1 when the intervals are right) with their sampling errors, and
+the failures. The fits run one at a time in this process (a study of the estimator, not of the
+machine).
 """
 
 from __future__ import annotations
@@ -108,7 +109,7 @@ def _entry(truth: float, value, ci) -> dict:
         "truth": truth,
         "value": value,
         "ci95": ci,
-        "inside": ci is not None and ci[0] <= truth <= ci[1],
+        "inside": bool(ci is not None and ci[0] <= truth <= ci[1]),
         "z": (value - truth) / (0.5 * (ci[1] - ci[0]) / 1.96) if ok else None,
     }
 
@@ -238,14 +239,14 @@ def one(source: str, seed: int, duration: float) -> dict:
 
 
 def summary_line(name: str, rows: list[dict]) -> str:
-    """One parameter's coverage of its 95 % intervals over ``rows`` with its binomial sampling
-    error ``sqrt(p (1 - p) / n)``, the mean of ``z = error / sigma`` (+- its sampling error
-    ``1 / sqrt(n)`` for right intervals) and RMS(z) (1 for right intervals; +- ``RMS / sqrt(2
-    n)``, the sampling error of a normal sample's RMS)."""
+    """One parameter's coverage of its 95 % intervals over ``rows`` with the binomial sampling
+    error of right intervals' coverage ``sqrt(0.95 * 0.05 / n)``, the mean of ``z = error /
+    sigma`` (+- its sampling error ``1 / sqrt(n)`` for right intervals) and RMS(z) (1 for
+    right intervals; +- ``RMS / sqrt(2 n)``, the sampling error of a normal sample's RMS)."""
     inside = [r[name]["inside"] for r in rows]
     zs = np.array([r[name]["z"] for r in rows if r[name]["z"] is not None])
     n, p = len(inside), float(np.mean(inside))
-    cover = f"{p:.2f} +- {math.sqrt(max(p * (1 - p), 0.25 / n) / n):.2f} ({sum(inside)}/{n})"
+    cover = f"{p:.2f} +- {math.sqrt(0.95 * 0.05 / n):.2f} ({int(sum(inside))}/{n})"
     if not zs.size:
         return f"{name:28s} coverage {cover}"
     rms = float(np.sqrt(np.mean(zs**2)))
@@ -296,7 +297,7 @@ def main(argv: list[str] | None = None) -> int:
             f"{sum(r['reaches_noise'] for r in sel)}"
         )
         print(
-            f"  {'parameter':28s} coverage (+-binomial)   mean z (+-1/sqrt n)   "
+            f"  {'parameter':28s} coverage (+-at 0.95)   mean z (+-1/sqrt n)   "
             "RMS z (+-RMS/sqrt 2n)"
         )
         for name in REAL_NAMES if source.startswith("real") else NAMES:
