@@ -242,7 +242,8 @@ def summary_line(name: str, rows: list[dict]) -> str:
     """One parameter's coverage of its 95 % intervals over ``rows`` with the binomial sampling
     error of right intervals' coverage ``sqrt(0.95 * 0.05 / n)``, the mean of ``z = error /
     sigma`` (+- its sampling error ``1 / sqrt(n)`` for right intervals) and RMS(z) (1 for
-    right intervals; +- ``RMS / sqrt(2 n)``, the sampling error of a normal sample's RMS)."""
+    right intervals; +- ``RMS / sqrt(2 n)``, the sampling error of a normal sample's RMS),
+    and the median |error| / half-width (0.34 for right intervals)."""
     inside = [r[name]["inside"] for r in rows]
     zs = np.array([r[name]["z"] for r in rows if r[name]["z"] is not None])
     n, p = len(inside), float(np.mean(inside))
@@ -253,6 +254,7 @@ def summary_line(name: str, rows: list[dict]) -> str:
     return (
         f"{name:28s} {cover:22s} {np.mean(zs):+.2f} +- {1 / math.sqrt(zs.size):.2f}"
         f"        {rms:.2f} +- {rms / math.sqrt(2 * zs.size):.2f}"
+        f"        {np.median(np.abs(zs)) / 1.96:.2f}"
     )
 
 
@@ -298,7 +300,7 @@ def main(argv: list[str] | None = None) -> int:
         )
         print(
             f"  {'parameter':28s} coverage (+-at 0.95)   mean z (+-1/sqrt n)   "
-            "RMS z (+-RMS/sqrt 2n)"
+            "RMS z (+-RMS/sqrt 2n)   median |err|/half-width"
         )
         for name in REAL_NAMES if source.startswith("real") else NAMES:
             print("  " + summary_line(name, sel))
