@@ -181,7 +181,6 @@ def _add_tendon_coil(spec: mujoco.MjSpec, params: SpringParams, options: SpringO
     depth = np.cumsum(lengths)
     axes = {"x": [1.0, 0.0, 0.0], "y": [0.0, 1.0, 0.0], "z": [0.0, 0.0, 1.0]}
     above = "pivot"
-    rest = rest_length(params, options) / n
     for i in range(n):
         last = i == n - 1
         name = "bob" if last else f"coil_{i + 1}"
@@ -210,12 +209,7 @@ def _add_tendon_coil(spec: mujoco.MjSpec, params: SpringParams, options: SpringO
         body.inertia = inertia
         _add_node_geoms(body, i, node, lengths, params, options)
         site = "bob_site" if last else f"node_{i + 1}"
-        tendon = spec.add_tendon(name=f"segment_{i + 1}", width=0.004, rgba=[0.2, 0.45, 0.85, 1])
-        tendon.stiffness = _first(tendon.stiffness, n * params.k)
-        tendon.damping = _first(tendon.damping, n * options.damping_ns_per_m)
-        tendon.springlength = np.array([rest, rest])
-        tendon.wrap_site(above)
-        tendon.wrap_site(site)
+        _add_segment_tendon(spec, i + 1, above, site, params, options)
         above = site
 
 
@@ -289,7 +283,6 @@ def _add_tendon_coil_tree(
     mu = node_masses(params, options)
     n = options.segments
     depth = np.cumsum(lengths)
-    rest = rest_length(params, options) / n
     tiny = 1e-12 * params.m * params.l**2  # kg m^2: MuJoCo needs some inertia on every body
     c, armature, lever = tilt_split(params, options)
     frame = spec.worldbody.add_body(
@@ -341,12 +334,7 @@ def _add_tendon_coil_tree(
     above = "pivot"
     for i in range(1, n + 1):
         site = "bob_site" if i == n else f"node_{i}"
-        tendon = spec.add_tendon(name=f"segment_{i}", width=0.004, rgba=[0.2, 0.45, 0.85, 1])
-        tendon.stiffness = _first(tendon.stiffness, n * params.k)
-        tendon.damping = _first(tendon.damping, n * options.damping_ns_per_m)
-        tendon.springlength = np.array([rest, rest])
-        tendon.wrap_site(above)
-        tendon.wrap_site(site)
+        _add_segment_tendon(spec, i, above, site, params, options)
         above = site
     for i in range(1, n + 1):
         coefs = _offset_coefs(parent, i, i - 1)
@@ -358,6 +346,27 @@ def _add_tendon_coil_tree(
                 bend.wrap_joint(hinge, sign * float(lever[i - 1]))
             for k, coef in sorted(coefs.items()):
                 bend.wrap_joint(f"{axis_name}_{k}", coef)
+
+
+def _add_segment_tendon(
+    spec: mujoco.MjSpec,
+    i: int,
+    above: str,
+    site: str,
+    params: SpringParams,
+    options: SpringOptions,
+) -> None:
+    """Segment ``i`` (1-based) of a tendon coil: the spatial tendon ``segment_i`` from the site
+    ``above`` to ``site`` with the chain's slide forces, stiffness ``n k``, damping ``n c`` and
+    spring length ``L0 / n``."""
+    n = options.segments
+    rest = rest_length(params, options) / n
+    tendon = spec.add_tendon(name=f"segment_{i}", width=0.004, rgba=[0.2, 0.45, 0.85, 1])
+    tendon.stiffness = _first(tendon.stiffness, n * params.k)
+    tendon.damping = _first(tendon.damping, n * options.damping_ns_per_m)
+    tendon.springlength = np.array([rest, rest])
+    tendon.wrap_site(above)
+    tendon.wrap_site(site)
 
 
 def _add_chain(spec: mujoco.MjSpec, params: SpringParams, options: SpringOptions) -> None:
