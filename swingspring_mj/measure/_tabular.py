@@ -525,10 +525,13 @@ def _parse_fast(
     if _other_breaks(raw, skip, encoding):
         return None
     data = raw[skip:].replace(b",", b".") if decimal_comma else raw
-    stream = io.BytesIO(data)
-    if not decimal_comma:
-        stream.seek(skip)
+    start = 0 if decimal_comma else skip
     used = sorted(set(roles.values()))
+    arr = _parse_pandas(data, start, delim, used)
+    if arr is not None:
+        return {role: arr[:, used.index(i)] for role, i in roles.items()}
+    stream = io.BytesIO(data)
+    stream.seek(start)
     try:
         # universal newlines: \r\n and \r end a line, as for str.splitlines
         arr = np.loadtxt(
@@ -542,6 +545,53 @@ def _parse_fast(
     except (ValueError, TypeError, IndexError):
         return None
     return {role: arr[:, used.index(i)] for role, i in roles.items()}
+
+
+#: Tables of at least this many bytes (from the first data row; ~300,000 rows of t,x,y) are
+#: read by pandas' C reader where pandas 3.1 or newer is installed (the ``fast`` extra): 5-6x
+#: faster than ``np.loadtxt`` (2M rows of t,x,y,z: 0.3 against 1.8 s), less its import (~0.35
+#: s), which a smaller table does not repay.
+PANDAS_MIN_BYTES = 8 << 20
+#: The bytes of a table that both readers read alike: plain numbers and line breaks (the
+#: delimiter is added); anything else (spaces, quotes, ``nan``/``NA``, comments) goes to numpy.
+_PLAIN_NUMBER_BYTES = b"0123456789.+-eE\r\n"
+
+
+def _parse_pandas(data: bytes, start: int, delim: str | None, used: list[int]) -> np.ndarray | None:
+    """The columns ``used`` (0-based, increasing) of the table ``data[start:]`` by pandas' C
+    reader, shape (rows, len(used)); None when pandas is not installed (or older than 3.1), the
+    table is smaller than :data:`PANDAS_MIN_BYTES`, holds anything but plain numbers, or does
+    not read.
+
+    Identical to the other readers: pandas 3.1 converts every number correctly rounded, as
+    ``float()`` does (its ``float_precision`` modes were merged into that one converter;
+    ``tests/test_tabular_pandas.py`` checks 200,000 hard numbers), an empty cell or a short
+    row is missing (NaN) as in :func:`_parse_rows`, blank lines and ``\r\n`` or ``\r`` line
+    ends are skipped as there; a longer row than the first is an error, read by numpy.
+    """
+    if len(data) - start < PANDAS_MIN_BYTES or delim not in (",", ";", "\t"):
+        return None
+    try:
+        import pandas as pd
+    except ImportError:
+        return None
+    if tuple(int(p) for p in re.findall(r"\d+", pd.__version__)[:2]) < (3, 1):
+        return None  # older converters may be 1 ulp off float() (pandas GH 17154)
+    plain = _PLAIN_NUMBER_BYTES + delim.encode()
+    # what is left of the whole once the plain bytes are deleted is the header's rest alone
+    # (no copy of the 50 MB body)
+    if len(data.translate(None, plain)) != len(data[:start].translate(None, plain)):
+        return None
+    stream = io.BytesIO(data)
+    stream.seek(start)
+    try:
+        frame = pd.read_csv(
+            stream, header=None, sep=delim, usecols=used, dtype=np.float64, engine="c"
+        )
+    except (ValueError, TypeError, IndexError, pd.errors.ParserError):
+        return None
+    arr = frame.to_numpy(dtype=np.float64)
+    return arr if arr.ndim == 2 and arr.shape[1] == len(used) else None
 
 
 def _assemble(
