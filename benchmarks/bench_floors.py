@@ -327,6 +327,7 @@ def sweep_overhead(quick: bool) -> dict:
 
     bare()  # warm: imports and caches are the sweep's overhead, not the floor's
     floor = _cpu_best(bare, 1)
+    pool_floor = _bare_in_pool(spec)
 
     with tempfile.TemporaryDirectory() as tmp:
         # every process reads compiled bytecode, as an installed package's do (pip compiles
@@ -357,6 +358,7 @@ def sweep_overhead(quick: bool) -> dict:
             pool, pool_total, pool_wall, pool_chunks = str(exc), math.nan, math.nan, math.nan
 
     floor = min(floor, _cpu_best(bare, 1))  # the best of one pass before, one after
+    pool_floor = min(pool_floor, _bare_in_pool(spec))
     what = dict(points=len(spec.points), point_duration_s=spec.points[0]["duration"])
     figures = {
         "sweep": _entry(
@@ -383,8 +385,43 @@ def sweep_overhead(quick: bool) -> dict:
             outside_chunks_s=pool_total - pool_chunks,
             overhead_percent=100.0 * (pool_total - floor) / floor,
             target_percent=5.0,
+            pool_floor_s=pool_floor,
+            overhead_vs_pool_floor_percent=100.0 * (pool_total - pool_floor) / pool_floor,
         )
     return figures
+
+
+def _bare_point(point: dict, engines: list[str]) -> float:
+    """CPU (s) of the bare simulations of one sweep point (every engine), in this process."""
+    from swingspring_mj import InitialState, SpringParams, simulate
+
+    c0 = time.process_time()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for engine in engines:
+            simulate(
+                engine,
+                InitialState.from_array(point["ic"]),
+                SpringParams(**point["params"]),
+                duration=point["duration"],
+                sample_dt=point["sample_dt"],
+            )
+    return time.process_time() - c0
+
+
+def _bare_in_pool(spec) -> float:
+    """CPU (s) of the bare simulations of the sweep's points run two at a time, as the sweep's
+    pool of 2 workers runs them (one point per task, the same order): two processes computing at
+    once on 2 cores each take a few per cent more CPU for the same work (shared caches, memory
+    bandwidth, clock), which is the hardware's cost, not the sweep's. Forked from this warm
+    process (imports and caches are not counted), each simulation timed inside its worker."""
+    import multiprocessing
+    from functools import partial
+
+    ctx = multiprocessing.get_context("fork")
+    with ctx.Pool(2) as pool:
+        work = partial(_bare_point, engines=list(spec.engines))
+        return float(sum(pool.map(work, spec.points, chunksize=1)))
 
 
 # --------------------------------------------------------------------------- the coil helper's

@@ -68,6 +68,12 @@ def _note(key: str, e: dict) -> str:
                 if "outside_chunks_s" in e
                 else ""
             )
+            + (
+                f"; against the same simulations run two at a time ({e['pool_floor_s']:.1f} s): "
+                f"{e['overhead_vs_pool_floor_percent']:+.1f} %"
+                if "pool_floor_s" in e
+                else ""
+            )
         )
     if key == "point_mass_step":
         return f"{e.get('duration_s', math.nan):g} s runs"
