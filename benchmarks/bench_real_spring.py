@@ -181,9 +181,12 @@ def _bare_rollout_cpu(model: mujoco.MjModel, init: np.ndarray, nstep: int) -> fl
 def floor_figures(quick: bool = False) -> dict:
     """The 16-segment coil (issue 24.1-2) against its floor, for ``bench_floors.py``: the
     engine's run (``run_real_spring``, one thread, the default step) of each coil model against
-    a bare ``rollout`` of the same compute model over the same steps, and the tendon coil
-    against the ball-joint chain (target: 1000 s of the tendon coil under 15 s CPU). CPU s,
-    best of two; ``quick``: 100 s runs."""
+    a bare ``rollout`` of the same compute model over the same steps, the tendon coil
+    against the ball-joint chain (target: 1000 s of the tendon coil under 15 s CPU), and the
+    tree tendon coil (``coil_model="tree"``, the chain's path to 2e-7) against the chain: the
+    two halves of issue 24.1's target, which no coil meets together
+    (``bench_coil_constructions.py``). CPU s, best of two, the coils' runs interleaved;
+    ``quick``: 100 s runs."""
     from swingspring_mj.core._sampling import Sampling
     from swingspring_mj.core.real_spring.engine import _initial_physics_states, _real_model
 
@@ -196,15 +199,21 @@ def floor_figures(quick: bool = False) -> dict:
         gravity_m_s2=G,
     ).params()
     out: dict = {}
-    cpu: dict[str, float] = {}
+    cpu = dict.fromkeys(("tendons", "chain", "tree"), math.inf)
+    for _ in range(2):  # interleaved, best of two: the machine is shared
+        for coil in cpu:
+            opts = SpringOptions(spring_mass_kg=SPRING_MASS, segments=16, coil_model=coil)
+            cpu[coil] = min(
+                cpu[coil],
+                _best(
+                    lambda opts=opts: run_real_spring(
+                        PAPER_STATE, params, opts, duration=duration, nthread=1
+                    ),
+                    1,
+                ),
+            )
     for coil in ("tendons", "chain"):
         opts = SpringOptions(spring_mass_kg=SPRING_MASS, segments=16, coil_model=coil)
-        cpu[coil] = _best(
-            lambda opts=opts: run_real_spring(
-                PAPER_STATE, params, opts, duration=duration, nthread=1
-            ),
-            2,
-        )
         sampling = Sampling.make(duration, 0.05)
         model, dt = _real_model(params, opts, "RK4", None, sampling, compute=True)
         init = _initial_physics_states(model, params, opts, [PAPER_STATE])[0]
@@ -222,6 +231,13 @@ def floor_figures(quick: bool = False) -> dict:
         "ratio": cpu["tendons"] / cpu["chain"],
         "floor": "the ball-joint chain's run; target: the tendon coil under "
         f"{15.0 * duration / 1000.0:g} s",
+    }
+    out[f"16-segment tree coil against the chain, {duration:g} s"] = {
+        "project_s": cpu["tree"],
+        "floor_s": cpu["chain"],
+        "ratio": cpu["tree"] / cpu["chain"],
+        "floor": "the ball-joint chain's run; the tree meets the chain's path (2e-7 of the "
+        "amplitude in 1000 s, target 1e-5), not the time",
     }
     return out
 
