@@ -31,6 +31,8 @@ BENCHMARKS = {
     "tracked": "bench_tracked.py",
     "normal_form2": "bench_normal_form2.py",
     "real_spring": "bench_real_spring.py",
+    # issue 24.1: the coil constructions tried for the chain's path at the tendon coil's cost
+    "coil_constructions": "bench_coil_constructions.py",
     "monodromy": "bench_monodromy.py",
     # every path of issue 24 as a ratio against its floor (benchmarks/perf_table.py writes
     # docs/performance.md's table from it)
