@@ -90,6 +90,13 @@ COLUMNS = (
     "T3",
     "ref_step",
     "ref_T",
+    "x",
+    "y",
+    "z",
+    "vx",
+    "vy",
+    "vz",
+    "k",
 )
 
 
@@ -197,9 +204,40 @@ def study(seed: int, states: int, cycles: float = CYCLES) -> np.ndarray:
                 t3,
                 ref_step,
                 ref_t,
+                *st.pos,
+                *st.vel,
+                params.k,
             )
         )
     return np.array(rows)
+
+
+def states_of(rows: np.ndarray) -> list[tuple[ss.InitialState, ss.SpringParams]]:
+    """The initial state and spring of each row."""
+    col = {name: k for k, name in enumerate(COLUMNS)}
+    out = []
+    for r in rows:
+        pos = tuple(float(r[col[q]]) for q in ("x", "y", "z"))
+        vel = tuple(float(r[col[q]]) for q in ("vx", "vy", "vz"))
+        out.append((ss.InitialState(pos, vel), ss.SpringParams(k=float(r[col["k"]]))))
+    return out
+
+
+def reestimate(rows: np.ndarray) -> np.ndarray:
+    """``rows`` with the estimates (``est2_*``, ``est1_*``) recomputed by the current
+    :func:`swingspring_mj.theory.theory_domain` from the stored states (the references, the
+    true errors, stay): a change of the estimate is checked without running ``exact`` again."""
+    col = {name: k for k, name in enumerate(COLUMNS)}
+    out = rows.copy()
+    for i, (st, params) in enumerate(states_of(rows)):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            dom = theory_domain(st, params)
+        out[i, col["est2_step"]] = dom.precession_error_deg
+        out[i, col["est2_T"]] = dom.modulation_period_error_s
+        out[i, col["est1_step"]] = dom.first_order_precession_error_deg
+        out[i, col["est1_T"]] = dom.first_order_modulation_period_error_s
+    return out
 
 
 def _no_step(rows: np.ndarray) -> np.ndarray:
@@ -285,7 +323,12 @@ def cases(rows: np.ndarray) -> list[str]:
                 f"{est[i]:.3g}, |P3 - P2| {abs(p3 - p2):.3g}, third order's error "
                 f"{rows[i, col[f'err3_{q}']]:.2g}); sqrt(N)/l {rows[i, col['amp']]:.3g}, "
                 f"tuning {rows[i, col['tuning']]:.4f}, |J|/N {rows[i, col['j_over_n']]:.2f}, "
-                f"second order {p2:.5g} {unit}"
+                f"second order {p2:.7g}, third {p3:.7g}, first "
+                f"{rows[i, col[f'{q}1']]:.7g}, exact {rows[i, col[f'ref_{q}']]:.7g} {unit} "
+                f"({int(rows[i, col['n_cycles']])} cycles); state pos "
+                f"({', '.join(f'{rows[i, col[c]]:.6g}' for c in ('x', 'y', 'z'))}) vel "
+                f"({', '.join(f'{rows[i, col[c]]:.6g}' for c in ('vx', 'vy', 'vz'))}), "
+                f"k {rows[i, col['k']]:.8g}"
             )
     return out
 
@@ -298,6 +341,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--save", help="write the rows (COLUMNS) to this .npz file")
     ap.add_argument("--load", help="summarise the rows of a --save file instead of running")
     ap.add_argument(
+        "--reestimate",
+        action="store_true",
+        help="with --load: recompute the estimates from the stored states by the current code",
+    )
+    ap.add_argument(
         "--cases", action="store_true", help="list the states outside 1-10x, with their numbers"
     )
     args = ap.parse_args(argv)
@@ -306,6 +354,8 @@ def main(argv: list[str] | None = None) -> int:
             if tuple(saved["columns"]) != COLUMNS:
                 raise SystemExit(f"{args.load} has other columns than this study's")
             rows = saved["rows"]
+        if args.reestimate:
+            rows = reestimate(rows)
     else:
         rows = study(args.seed, args.states, args.cycles)
     if args.save:

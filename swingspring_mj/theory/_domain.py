@@ -8,22 +8,53 @@ second order: ``second_order_prediction`` and the ``modulation2`` engine) carrie
   - second order: the **third-order correction** ``P3 - P2``
     (:mod:`._normal_form3`: the quintic resonant terms of the normal form and the map's
     second-order terms ``{zeta, W4} + {{zeta, W3}, W3} / 2``, the Lie transform carried one
-    order further), plus the third order's own error, one order smaller than its correction
-    and the size ``(sqrt(N) / l)^3`` of a third-order term::
+    order further), plus the third order's own error: one order smaller than its correction,
+    and the size of a third-order term, ``s^3`` times the geometric mean of the prediction and
+    its sensitivity to the state (a neglected term moves the prediction directly and through
+    the state it starts from)::
 
-        delta_step   = (1 + sqrt(N)/l) |step_3 - step_2| + 1.1  (sqrt(N)/l)^3 |step_2|  deg
-        delta_period = (1 + sqrt(N)/l) |T_3 - T_2|       + 0.12 (sqrt(N)/l)^3 T_2       s
+        delta_step   = (1 + 3 s) |step_3 - step_2| + 0.16 s^3 sqrt(|step_2| S_step)  deg
+        delta_period = (1 + 3 s) |T_3 - T_2|       + 0.07 s^3 sqrt(T_2 S_T)          s
 
-    ``N = |a|^2 + |b|^2 + 4 |c|^2`` of the normal-form state. The constants
-    (:data:`C_THIRD_STEP`, :data:`C_THIRD_PERIOD`) are the largest that the third order's own
-    error needs on the calibration states (seed 2 of ``analysis/study_theory_error.py``, never
-    the held-out seeds), rounded up: 1.03 and 0.118. Also tried on them: the neglected order
-    from the measured ratio of successive orders, ``|P3 - P2|^2 / |P2 - P1|`` (one standard
-    deviation of its ratio to the third order's error is a factor 14, of ``(sqrt(N)/l)^3
-    |step_2|``'s a factor 2.6: ``|P2 - P1|`` carries the first order's own, different map), and
-    other scales of the step's term (``(sqrt(N)/l)^3`` times 90 deg, ``sqrt(90 |step_2|)`` or
-    ``90 |sin step_2|``: more calibration steps beyond 10x; ``min(|step_2|, 180 - |step_2|)``:
-    the same).
+    ``s = sqrt(N) / l``, ``N = |a|^2 + |b|^2 + 4 |c|^2`` of the normal-form state, ``S_step =
+    |d step_2 / d ln zeta|`` (deg) and ``S_T = |d T_2 / d ln zeta|`` (s) the sensitivities
+    below. The constants (:data:`C_ORDER`, :data:`C_THIRD_STEP`, :data:`C_THIRD_PERIOD`) are
+    the largest that the third order's own error needs on the calibration states (seeds 2, 3
+    and 5 of ``analysis/study_theory_error.py``, 400 states; never the held-out seeds 7, 9
+    and 13), over the states whose third-order error their references resolve to 10 % and is
+    below half its correction (225 steps, 383 periods; the others are the second order right
+    by accident, or nearly, below), rounded up: 0.159 and 0.0685 with ``C_ORDER`` 3 (1, 2 and
+    5 tried: 3 and 5 leave the fewest calibration states beyond 10x, 3 the lower median).
+    Where a sensitivity is not finite the term is session 7's, ``1.1 s^3 |step_2|`` and
+    ``0.12 s^3 T_2``.
+
+    Until session 8 the estimate was ``(1 + s) |P3 - P2| + C s^3 |P2|`` (``C`` 1.1 and 0.12
+    from seed 2). The step's ``C`` was set by states whose large correction made the third
+    order's own error large: that error is ``s |P3 - P2|`` times a median 0.7 and up to 25 on
+    the calibration states, not ``s^3 |step|`` times one constant (fitted: ``err_3 ~ s^1.9
+    |step|^0.5 |P3 - P2|^0.4``, scatter a factor 2.3), and ``1.1 s^3 |step_2|`` then
+    exceeded the true error 11-18x at 4x the paper's amplitude (0.05-0.06 deg against 3-6e-3)
+    and 28x for a nearly circular swing stepping -89.5 deg (1.9e-4 against 6.8e-6). Also
+    tried on the calibration states (steps beyond 10x among 400, with ``C_ORDER`` 3): ``s^3
+    |step_2|`` (3), ``s^3 (|step_2| + w S_step)`` for ``w`` 0.03-1 (3-8), ``s^3 |step_2| + w
+    s^4 S_step`` (7-11), ``s^2 sqrt(|step_2| |step_3 - step_2|)`` (2, but 99.7 % covered),
+    ``s^2 |step_2 - step_1|`` (179), ``s^3`` times 90 deg (22); in session 7 the neglected
+    order from the ratio of successive orders, ``|P3 - P2|^2 / |P2 - P1|`` (its ratio to the
+    third order's error scatters by a factor 14: ``|P2 - P1|`` carries the first order's own,
+    different map).
+
+    **The second order right by accident.** Where the second order's error is below a tenth
+    of the third-order correction, the third order is off by at least 0.9 of its own
+    correction. What an estimate from the next order sees (``P2``, ``P3``, the size, the
+    sensitivities) is what it sees on the common state whose truth lies near ``P3`` and whose
+    error is ``|P3 - P2|``; an estimate that covers that state is at least ``|P3 - P2|``, more
+    than 10x the accidental error, and only the fourth order could tell the two apart. Of 753
+    resolved steps (seeds 2, 3, 5, 7, 9, 13) 2 are such (0.27 +- 0.19 %), of 760 periods 1
+    (0.13 +- 0.13 %); the estimate exceeds their errors 44-400x. The other tails are nearly
+    such states, the third order off by more than half its correction (2.4 +- 0.6 % of the
+    steps, 0.7 +- 0.3 % of the periods): the size term, which covers the states whose
+    correction vanishes by accident (the third order off by 14x its correction), then
+    exceeds their errors 12-20x.
     The map's terms depend on where on its orbit (fast and slow phase) a state starts, and so
     does the second order's error (the paper's orbit started 20-140 s later: 7.4e-4 to
     2.0e-2 deg, while the true step is one number); the third-order correction follows it
@@ -85,10 +116,13 @@ from dataclasses import dataclass
 
 __all__ = [
     "C_NEXT",
+    "C_ORDER",
     "C_PERIOD",
     "C_STEP",
     "C_THIRD_PERIOD",
+    "C_THIRD_PERIOD_SIZE",
     "C_THIRD_STEP",
+    "C_THIRD_STEP_SIZE",
     "MAX_DETUNING",
     "MAX_PERIOD_SENSITIVITY",
     "MAX_RELATIVE_AMPLITUDE",
@@ -104,15 +138,25 @@ __all__ = [
 C_STEP = 0.2
 #: Step error per unit ``sqrt(N) / l`` and per degree of second-order correction (measured).
 C_NEXT = 0.5
-#: The third order's own error beyond ``(sqrt(N) / l) |P3 - P2|``, in units of
-#: ``(sqrt(N) / l)^3`` times the step: the largest the calibration states need (1.03, seed 2 of
-#: ``analysis/study_theory_error.py``, the 89 states whose third-order error its references
-#: resolve to 10 %), rounded up to two digits.
-C_THIRD_STEP = 1.1
-#: The same for the period, ``(sqrt(N) / l)^3`` times the period (the calibration needs 0.118 of
-#: its 155 resolved states): a period's third-order error is a smaller share of the period than a
-#: step's of the step.
-C_THIRD_PERIOD = 0.12
+#: The third order's own error per unit ``sqrt(N) / l`` of its correction ``|P3 - P2|``: the
+#: ratio of successive orders is ``sqrt(N) / l`` times a number that reaches 3 (chosen with the
+#: constants below on the calibration states, seeds 2, 3 and 5 of
+#: ``analysis/study_theory_error.py``; 1, 2 and 5 tried).
+C_ORDER = 3.0
+#: The third order's own error beyond ``C_ORDER (sqrt(N) / l) |P3 - P2|``, in units of
+#: ``(sqrt(N) / l)^3`` times the geometric mean of the step and its sensitivity to the state,
+#: ``sqrt(|step_2| |d step / d ln zeta|)``: the largest the calibration states need (0.159 over
+#: the 225 states whose third-order error their references resolve to 10 % and is below half
+#: its correction), rounded up.
+C_THIRD_STEP = 0.16
+#: The same for the period, ``(sqrt(N) / l)^3 sqrt(T_2 |d T / d ln zeta|)`` (0.0685 over 383
+#: calibration states).
+C_THIRD_PERIOD = 0.07
+#: Where a sensitivity is not finite (a neighbour of the state has no period): the third order's
+#: own error beyond ``C_ORDER (sqrt(N) / l) |P3 - P2|`` as ``(sqrt(N) / l)^3`` times the step
+#: (the period) alone, the session-7 constants (the calibration states need 0.36 and 0.093).
+C_THIRD_STEP_SIZE = 1.1
+C_THIRD_PERIOD_SIZE = 0.12
 #: Period error per unit ``N / l^2`` and per second of period plus sensitivity (measured).
 C_PERIOD = 0.31
 #: Largest relative amplitude ``sqrt(N) / l`` without a warning (4x the paper's 0.0248).
@@ -233,10 +277,20 @@ def assess(params, p2, p1, s_step: float, s_period: float, p3=None) -> TheoryDom
             period3 = p3.modulation_period_s
         third = math.isfinite(step3) and math.isfinite(period3)
         if third:
-            # the third order's own error: one order smaller than its correction, plus the
-            # size of a third-order term (constants from the calibration states)
-            own_step = amp * abs(step3 - step) + C_THIRD_STEP * amp**3 * abs(step)
-            own_period = amp * abs(period3 - period) + C_THIRD_PERIOD * amp**3 * period
+            # the third order's own error: one order smaller than its correction, plus a
+            # third-order term's size, the prediction's own and through its sensitivity to
+            # the state (geometric mean; constants from the calibration states)
+            amp3 = amp**3
+            if math.isfinite(s_step):
+                size3_step = C_THIRD_STEP * amp3 * math.sqrt(abs(step) * s_step)
+            else:
+                size3_step = C_THIRD_STEP_SIZE * amp3 * abs(step)
+            if math.isfinite(s_period):
+                size3_period = C_THIRD_PERIOD * amp3 * math.sqrt(period * s_period)
+            else:
+                size3_period = C_THIRD_PERIOD_SIZE * amp3 * period
+            own_step = C_ORDER * amp * abs(step3 - step) + size3_step
+            own_period = C_ORDER * amp * abs(period3 - period) + size3_period
             # the next order's correction plus that
             err_step = abs(step3 - step) + own_step
             err_period = abs(period3 - period) + own_period
