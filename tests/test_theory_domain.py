@@ -3,18 +3,20 @@
 The second order's error estimate (``theory/_domain.py``) is the next order's correction: the
 third-order normal form (``theory/_normal_form3.py``: the quintic resonant terms and the
 map's second-order terms, a numeric Lie transform) minus the second order, times
-``1 + sqrt(N)/l``, plus the third order's own error ``C (sqrt(N)/l)^3`` times the step or
-period (``C`` 1.1 and 0.12, from the calibration seed 2 only). Because the map's terms depend on
-where on its orbit a state starts, the estimate follows the second order's phase-dependent
-error (the paper's orbit started 20-140 s later: errors 7.4e-4 to 2.0e-2 deg, estimates
-1.05-1.64x of them). It is checked against the exact engine on states it was not calibrated on
-(seed 11 of ``analysis/study_theory_error.random_state``, and the paper's state and orbit),
-each against the study's reference (60 cycles at half the integrator's default step, error bars
-3e-7 deg and 3e-8 s at the paper's state, far below the errors checked): it covers the true error
-and exceeds it by at most 10x; the first order's estimate (the second-order correction plus the
-second order's own) likewise. Held out (seeds 7 and 9, 120 states each) 97-98 % of the steps and
-all periods are within 1-10x (``docs/second_order.md``). The hostile states of item 7 get a
-warning with their numbers.
+``1 + 3 sqrt(N)/l``, plus ``C (sqrt(N)/l)^3`` times the geometric mean of the step (period) and
+its sensitivity to the state (``C`` 0.16 and 0.07, from the calibration seeds 2, 3 and 5 only).
+Because the map's terms depend on where on its orbit a state starts, the estimate follows the
+second order's phase-dependent error (the paper's orbit started 20-140 s later: errors 7.4e-4
+to 2.0e-2 deg, estimates 1.09-1.23x of them). It is checked against the exact engine on states
+it was not calibrated on (seed 11 of ``analysis/study_theory_error.random_state``, and the
+paper's state and orbit), each against the study's reference (60 cycles at half the
+integrator's default step, error bars 3e-7 deg and 3e-8 s at the paper's state, far below the
+errors checked): it covers the true error and exceeds it by at most 10x; the first order's
+estimate (its distance from the third order plus the third order's own error) likewise. Held
+out (seeds 7, 9 and 13, 120 states each) 99.2-100 % of the steps and 99.2-100 % of the periods
+are within 1-10x; the rest are states where the third order is off by more than half its own
+correction (``docs/second_order.md``). The hostile states of item 7 get a warning with their
+numbers.
 """
 
 from __future__ import annotations
@@ -51,7 +53,7 @@ def _check_covered(p, ref, factor: float = 10.0) -> None:
     """``p``'s estimates cover its true errors against ``ref`` (the study's reference: step,
     period, their error bars) and exceed them by at most ``factor``. The references resolve the
     errors to 5 % (their bars are 1e-8 to 0.025 of the errors here); "covers" allows the bar,
-    as the study does: held-out case 5's step estimate is 1.01x its error of 4.38e-4 +- 1.1e-5
+    as the study does: held-out case 5's step estimate is 1.02x its error of 4.38e-4 +- 1.1e-5
     deg (the third order's own error, 7e-6 deg, is at the reference's resolution)."""
     step, period, bar_step, bar_t, _ = ref
     err_step = abs(p.precession_per_cycle_deg - step)
@@ -71,8 +73,9 @@ def test_the_estimate_covers_the_error_of_held_out_states(case):
     assert not p2.domain_warnings
     # 240 cycles (the study's refined reference): case 5's error is 4.39e-4 +- 4.4e-5 deg at 60
     ref = reference(state, params, p2.modulation_period_s, REFINE_FACTOR * CYCLES)
-    # not more than 10x: the estimate is the next order's correction (1.0-8.4x on these:
-    # second order step 1.01-8.4x, period 1.02-1.3x; first order 1.0-1.15x)
+    # not more than 10x: the estimate is the next order's correction (1.0-3.4x on these:
+    # second order step 1.02-3.4x, period 1.05-1.32x; first order 1.0-1.24x; session 7's
+    # estimate: step up to 8.4x)
     for p in (p2, p1):
         _check_covered(p, ref)
 
@@ -90,12 +93,12 @@ def test_the_paper_state_is_covered_within_10x(paper_exact):
     p2 = second_order_prediction(ss.PAPER_STATE, ss.PAPER_PARAMS)
     p1 = first_order_prediction(ss.PAPER_STATE, ss.PAPER_PARAMS)
     ref = paper_exact[1]
-    # error 3.9e-4 deg, estimate 8.75e-4 (2.2x; 0.019 in session 5, 49x); error 3.28e-3 s,
-    # estimate 3.62e-3 s (1.10x; 5.8e-3 before the calibrated 0.12)
+    # error 3.91e-4 deg, estimate 5.31e-4 (1.36x; 8.75e-4 in session 7, 2.2x; 0.019 in session
+    # 5, 49x); error 3.28e-3 s, estimate 3.59e-3 s (1.10x; 3.62e-3 in session 7)
     _check_covered(p2, ref)
-    assert p2.precession_error_deg / abs(p2.precession_per_cycle_deg - ref[0]) < 3.0
+    assert p2.precession_error_deg / abs(p2.precession_per_cycle_deg - ref[0]) < 1.6
     assert p2.modulation_period_error_s / abs(p2.modulation_period_s - ref[1]) < 1.3
-    # the first order: 0.2208 deg and 0.1944 s against 0.2203 deg and 0.1940 s (1.002x each)
+    # the first order: 0.2205 deg and 0.1944 s against 0.2203 deg and 0.1940 s (1.001x, 1.002x)
     _check_covered(p1, ref, factor=1.01)
     assert not p2.domain_warnings and not p1.domain_warnings
     # the third order itself is 18x (step) and 73x (period) closer: 2.2e-5 deg, 4.5e-5 s
@@ -113,8 +116,9 @@ def test_the_estimate_follows_where_on_its_orbit_a_state_starts(paper_exact):
     for t in (20.0, 60.0, 110.0):
         i = int(np.argmin(np.abs(traj.t - t)))
         q = second_order_prediction(ss.InitialState(tuple(traj.pos[i]), tuple(traj.vel[i])))
-        # measured 1.05-1.64x (step) and 1.03-1.11x (period) at 20, 60 and 110 s
-        _check_covered(q, ref, factor=3.0)
+        # measured 1.09-1.23x (step) and 1.08-1.14x (period) at 20, 60 and 110 s (session 7's
+        # estimate: 1.05-1.64x and 1.03-1.11x)
+        _check_covered(q, ref, factor=2.0)
 
 
 def test_the_third_order_normal_form_reproduces_the_second_order_one():
@@ -139,7 +143,8 @@ def test_the_third_order_normal_form_reproduces_the_second_order_one():
 def test_twenty_times_the_paper_amplitude_warns_with_its_numbers():
     with pytest.warns(TheoryDomainWarning, match=r"relative amplitude sqrt\(N\)/l = 0\.488"):
         p = second_order_prediction(ss.PAPER_STATE.scaled(20.0))
-    assert p.precession_error_deg > 1.0  # 3.5 deg (6.9 from the size alone): the estimate says it
+    # 1.13 deg (3.5 in session 7, 6.9 from the size alone): the estimate says it
+    assert p.precession_error_deg > 0.5
 
 
 @pytest.mark.parametrize("ratio", [1.2, 3.0])
@@ -180,16 +185,16 @@ def test_precession_json_and_text_carry_the_estimate(capsys):
     import json
 
     theory = json.loads(capsys.readouterr().out)["theory"]
-    # the next order's correction and the third order's own error: 8.75e-4 deg and 3.62e-3 s
-    # (the errors are 3.91e-4 deg, 3.28e-3 s); the first order's distance from the third plus
-    # that own error: 0.2208 deg and 0.1944 s (its errors 0.2203 deg, 0.1940 s; 0.2031 s when
-    # it was the second order's distance plus the second order's estimate). The tolerance, 1 %
-    # (0.1 % for the first order): a 10 % change of either calibrated constant moves the second
-    # order's estimates by 5 % and 0.8 %
+    # the next order's correction and the third order's own error: 5.31e-4 deg and 3.59e-3 s
+    # (the errors are 3.91e-4 deg, 3.28e-3 s; session 7: 8.75e-4 deg, 3.62e-3 s); the first
+    # order's distance from the third plus that own error: 0.2205 deg and 0.1944 s (its errors
+    # 0.2203 deg, 0.1940 s). The tolerance, 0.3 % (0.1 % for the first order): a 10 % change of
+    # the step's or the period's calibrated constant moves the second order's estimate by 2.5 %
+    # and 0.34 %, of C_ORDER by 0.5 % and 0.7 %
     theory_step = theory["second_order_precession_per_cycle_error_deg"]
-    assert theory_step == pytest.approx(8.75e-4, rel=0.01)
-    assert theory["second_order_modulation_period_error_s"] == pytest.approx(3.62e-3, rel=0.01)
-    assert theory["precession_per_cycle_error_deg"] == pytest.approx(0.2208, rel=1e-3)
+    assert theory_step == pytest.approx(5.31e-4, rel=3e-3)
+    assert theory["second_order_modulation_period_error_s"] == pytest.approx(3.593e-3, rel=3e-3)
+    assert theory["precession_per_cycle_error_deg"] == pytest.approx(0.2205, rel=1e-3)
     assert theory["modulation_period_error_s"] == pytest.approx(0.1944, rel=1e-3)
     assert theory["domain_warnings"] == []
     assert np.isclose(theory["domain"]["relative_amplitude"], 0.02477, rtol=1e-3)
