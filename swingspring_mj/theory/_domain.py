@@ -33,8 +33,9 @@ second order: ``second_order_prediction`` and the ``modulation2`` engine) carrie
     order's own error large: that error is ``s |P3 - P2|`` times a median 0.7 and up to 25 on
     the calibration states, not ``s^3 |step|`` times one constant (fitted: ``err_3 ~ s^1.9
     |step|^0.5 |P3 - P2|^0.4``, scatter a factor 2.3), and ``1.1 s^3 |step_2|`` then
-    exceeded the true error 11-18x at 4x the paper's amplitude (0.05-0.06 deg against 3-6e-3)
-    and 28x for a nearly circular swing stepping -89.5 deg (1.9e-4 against 6.8e-6). Also
+    exceeded the true error 11-60x on 9 states at 4x the paper's amplitude (0.02-0.1 deg
+    against 1-6e-3; now within 8.6x) and 28x for a nearly circular swing stepping -89.5 deg
+    (1.9e-4 against 6.8e-6; its sensitivity is 7 deg; now 1.9x). Also
     tried on the calibration states (steps beyond 10x among 400, with ``C_ORDER`` 3): ``s^3
     |step_2|`` (3), ``s^3 (|step_2| + w S_step)`` for ``w`` 0.03-1 (3-8), ``s^3 |step_2| + w
     s^4 S_step`` (7-11), ``s^2 sqrt(|step_2| |step_3 - step_2|)`` (2, but 99.7 % covered),
@@ -58,7 +59,7 @@ second order: ``second_order_prediction`` and the ``modulation2`` engine) carrie
     The map's terms depend on where on its orbit (fast and slow phase) a state starts, and so
     does the second order's error (the paper's orbit started 20-140 s later: 7.4e-4 to
     2.0e-2 deg, while the true step is one number); the third-order correction follows it
-    (estimates 1.05-1.64x of those step errors, 1.03-1.19x of the period's), which an
+    (estimates 1.09-1.23x of those step errors, 1.08-1.17x of the period's), which an
     estimate from the orbit's size cannot.
     Where the third order is not available (its map does not invert, or its reduced motion
     has no period) the size of the neglected terms stands in, ``N / l^2`` relative
@@ -74,24 +75,26 @@ second order: ``second_order_prediction`` and the ``modulation2`` engine) carrie
     states on the exact engine, ``analysis/study_theory_error.py`` seed 2; this bound is loose
     by a median 6x, up to 50x at the paper's state);
   - first order: its distance from the third order plus the third order's own error, the
-    last two terms above (``|P1 - P3| + sqrt(N)/l |P3 - P2| + C (sqrt(N)/l)^3 |P2|``); until
-    session 7 the second-order correction plus the second order's estimate, ``|P2 - P1| +
-    delta_2``, which the triangle inequality makes larger: where the first order happens to
-    lie near the true value (its error and the second-order correction of opposite sign) it
-    exceeded the error by up to 55x on the calibration states (now at most 5.9x). Without the
-    third order: ``|P2 - P1| + delta_2``.
+    last two terms above (``|P1 - P3| + 3 s |P3 - P2| + C s^3 sqrt(|P2| S)``); until session 7
+    the second-order correction plus the second order's estimate, ``|P2 - P1| + delta_2``,
+    which the triangle inequality makes larger: where the first order happens to lie near the
+    true value (its error and the second-order correction of opposite sign) it exceeded the
+    error by up to 55x on the calibration states (now at most 8.9x on seeds 2 and 3, 19x on a
+    seed-5 period whose first order is 50x closer than the second). Without the third order:
+    ``|P2 - P1| + delta_2``.
 
-  Checked on 2 x 120 held-out states (``analysis/study_theory_error.py --seed 7``, ``--seed
-  9``: relative amplitudes 0.012-0.1, tunings 0.98-1.02, ``|J|/N`` up to 0.5; references of 60
-  or 240 cycles with an error bar per state, median 3-4e-6 deg and 2-3e-7 s): the second
-  order's step estimate covers every step the references resolve and is within 1-10x on
-  97.5-98.3 % (median 1.3-1.4x); the period's covers all and is within 1-10x on all (median
-  1.07-1.09x); the first order's likewise all (median 1.00-1.01x). The steps beyond 10x are
-  states whose third order is as far off as its correction (the second order accidentally
-  right) or whose last term is large: 4x the paper's amplitude, or a step near 90 deg of a
-  nearly circular swing (``docs/second_order.md``). At the paper's state the second order's
-  estimate is 8.75e-4 deg and 3.62e-3 s against errors of 3.91e-4 deg and 3.28e-3 s (2.2x,
-  1.10x), the first order's 0.2208 deg and 0.1944 s against 0.2203 deg and 0.1940 s.
+  Checked on 3 x 120 held-out states (``analysis/study_theory_error.py --seed 7``, ``--seed
+  9``, ``--seed 13``, the last first run after the form and constants were fixed: relative
+  amplitudes 0.012-0.1, tunings 0.98-1.02, ``|J|/N`` up to 0.5; references of 60 or 240
+  cycles with an error bar per state, median 3-4e-6 deg and 2-3e-7 s): the second order's
+  step estimate covers every step the references resolve and is within 1-10x on 99.2-100 %
+  (median 1.19-1.23x; session 7's form: 95.0-98.3 %, median 1.30-1.37x); the period's covers
+  all and is within 1-10x on 99.2-100 % (median 1.11-1.14x); the first order's covers all and
+  is within 1-10x on all (median 1.00-1.01x). The held-out states beyond 10x (2 steps, 18x
+  and 20x; 1 period, 12x) have the third order off by more than half its correction (above).
+  At the paper's state the second order's estimate is 5.31e-4 deg and 3.59e-3 s against
+  errors of 3.91e-4 deg and 3.28e-3 s (1.36x, 1.10x; session 7: 8.75e-4 deg and 3.62e-3 s),
+  the first order's 0.2205 deg and 0.1944 s against 0.2203 deg and 0.1940 s.
 
 * **warnings past stated bounds** (:class:`TheoryDomainWarning`, the numbers in the text):
 
