@@ -25,11 +25,15 @@ from cycle to cycle (near the +-90 deg jump at a separatrix, where no single ste
 bar above :data:`NO_STEP_DEG`) is reported apart too. Only states whose measurement fails (no
 plateaus) are left out.
 
-Seed 2 (160 states) is the calibration set of ``theory/_domain.py`` (the form of the estimate and
-its constants were chosen on it; seeds 3 and 5 were looked at while choosing in session 6; seeds 7
-and 9 are held out). ``python -m swingspring_mj.analysis.study_theory_error [--seed N]
-[--states M] [--cycles C] [--save FILE.npz] [--load FILE.npz] [--cases]`` (about 1 min of CPU
-for 160 states).
+Seeds 2 (160 states), 3 and 5 (120 each) are the calibration set of ``theory/_domain.py`` (the
+form of the estimate and its constants were chosen on them, in session 8; session 7 used seed 2
+alone, session 6 looked at 3 and 5 while choosing); seeds 7, 9 and 13 (120 each) are held out,
+13 first run after the form and the constants were fixed. ``python -m
+swingspring_mj.analysis.study_theory_error [--seed N] [--states M] [--cycles C] [--save
+FILE.npz] [--load FILE.npz [--reestimate]] [--cases]`` (about 1 min of CPU for 160 states). The
+rows keep each state and spring (``x`` ... ``vz``, ``k``), so ``--load FILE.npz --reestimate``
+recomputes the estimates by the current code against the stored references in seconds;
+``--cases`` lists the states outside 1-10x with all their numbers.
 """
 
 from __future__ import annotations

@@ -80,6 +80,49 @@ def test_the_estimate_covers_the_error_of_held_out_states(case):
         _check_covered(p, ref)
 
 
+# session 7's held-out tails (seeds 7 and 9 of the study, states 79, 77 and 31): (pos, vel, k,
+# cycles of the reference). At 4x the paper's amplitude its ``1.1 (sqrt(N)/l)^3 |step_2|`` was
+# 11x and 13x the step's error; on the nearly circular swing stepping -89.5 deg, 28x
+TAILS = [
+    (
+        (-0.013544102049753155, 0.0061580338408435305, -0.006020904120907478),
+        (-0.024363212945268695, -0.09839819079226808, 0.2865447265504176),
+        38.4015303388239,
+        CYCLES,
+    ),
+    (
+        (0.028595409171055686, -0.0003973658904740829, -0.04586228877645706),
+        (0.04885435210750143, -0.033241242781457694, -0.050226250198126404),
+        39.47841760435743,
+        CYCLES,
+    ),
+    (
+        (0.0003075000010255501, -0.009392411011400694, 7.080496306687813e-05),
+        (0.02529624227414098, -0.0013737712435497825, -0.0019903298951160007),
+        39.47841760435743,
+        REFINE_FACTOR * CYCLES,
+    ),
+]
+
+
+@pytest.mark.parametrize("case", range(len(TAILS)))
+def test_the_estimate_at_4x_the_amplitude_and_near_90_deg_is_within_5x(case):
+    # the third order's own error as 3 sqrt(N)/l |P3 - P2| plus 0.16 (sqrt(N)/l)^3 times the
+    # geometric mean of the step and its sensitivity: measured 3.4x, 4.4x and 1.9x (steps),
+    # 1.48x, 1.43x, 1.04x (periods). The third state's reference (240 cycles, 5 s of CPU)
+    # resolves its step error of 6.8e-6 deg to 1.2e-6 (17 %): "covers" allows that bar
+    pos, vel, k, cycles = TAILS[case]
+    state, params = ss.InitialState(pos, vel), ss.SpringParams(k=k)
+    p2 = second_order_prediction(state, params)
+    ref = reference(state, params, p2.modulation_period_s, cycles)
+    err_step = abs(p2.precession_per_cycle_deg - ref[0])
+    err_period = abs(p2.modulation_period_s - ref[1])
+    assert ref[2] < 0.2 * err_step and ref[3] < 0.01 * err_period
+    assert err_step - ref[2] <= p2.precession_error_deg <= 5.0 * err_step
+    assert err_period - ref[3] <= p2.modulation_period_error_s <= 5.0 * err_period
+    assert not p2.domain_warnings
+
+
 @pytest.fixture(scope="module")
 def paper_exact():
     """The study's reference of the paper's state (60 second-order cycles on ``exact``: step,
@@ -222,3 +265,24 @@ def test_the_study_reference_bar_bounds_the_slope_and_unresolved_states_stay_apa
     line = summary(rows)[0]
     assert "  1 resolved: covered 100.0%" in line
     assert "1 below their reference's resolution (error bars 1e-06-1e-06 deg" in line
+
+
+def test_the_study_recomputes_the_estimates_from_its_stored_states():
+    from swingspring_mj.analysis.study_theory_error import COLUMNS, reestimate, states_of
+
+    # a row holds its state and spring: --reestimate recomputes the estimates without exact
+    col = {name: k for k, name in enumerate(COLUMNS)}
+    rows = np.zeros((1, len(COLUMNS)))
+    for name, v in zip(("x", "y", "z"), ss.PAPER_STATE.pos, strict=True):
+        rows[0, col[name]] = v
+    for name, v in zip(("vx", "vy", "vz"), ss.PAPER_STATE.vel, strict=True):
+        rows[0, col[name]] = v
+    rows[0, col["k"]] = ss.PAPER_PARAMS.k
+    ((state, params),) = states_of(rows)
+    assert state.pos == ss.PAPER_STATE.pos and params.k == ss.PAPER_PARAMS.k
+    dom = theory_domain(ss.PAPER_STATE, ss.PAPER_PARAMS)
+    out = reestimate(rows)
+    assert out[0, col["est2_step"]] == dom.precession_error_deg
+    assert out[0, col["est2_T"]] == dom.modulation_period_error_s
+    assert out[0, col["est1_step"]] == dom.first_order_precession_error_deg
+    assert out[0, col["est1_T"]] == dom.first_order_modulation_period_error_s
