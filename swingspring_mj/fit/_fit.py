@@ -123,8 +123,9 @@ class FitResult:
     train_until_s: float | None = None
     held_back: list[dict[str, float | None]] | None = None
     held_back_mean: dict[str, Any] | None = None
-    #: the second order's own estimated error at the identified spring and state (deg;
-    #: :mod:`swingspring_mj.theory._domain`), apart from the fit's propagated stderr
+    #: the second order's own estimated error of its mean over the windows' states at the
+    #: identified spring (deg; :mod:`swingspring_mj.theory._domain`), apart from the fit's
+    #: propagated stderr
     theory_precession_per_cycle_error_deg: float | None = None
     # ---- the real spring's own keys (empty for the point mass: its JSON is unchanged)
     extra_keys: dict[str, Any] = field(default_factory=dict, repr=False)
@@ -991,8 +992,38 @@ def _theory(
         res.warnings.append(f"second-order theory: {exc}")
     else:
         res.warnings.extend(f"second-order theory: {w}" for w in domain.warnings)
-        err = domain.precession_error_deg
+        err = _own_error_of_mean(params, sol, good, steps)
         res.theory_precession_per_cycle_error_deg = float(err) if math.isfinite(err) else None
+
+
+def _own_error_of_mean(params, sol, good: list[int], steps: list) -> float:
+    """The second order's own error of the windows' mean step (deg): the windows' signed
+    third-order corrections averaged plus the mean of their own-error terms (the second
+    order's error changes with where on its orbit a state is and partly cancels in the mean:
+    along the shipped sample's true orbit the windows' errors are -0.27 to +0.25 deg, their
+    mean -0.025). Where a window has no third order: the mean of the windows' estimates."""
+    from swingspring_mj.core._state import InitialState
+    from swingspring_mj.theory._domain import _principal_deg
+    from swingspring_mj.theory._normal_form2 import theory_domain
+    from swingspring_mj.theory._normal_form3 import third_order_prediction
+
+    ests, corrections = [], []
+    for k in good:
+        state = InitialState(sol.states[k][:3], sol.states[k][3:])
+        try:
+            ests.append(theory_domain(state, params).precession_error_deg)
+            with np.errstate(all="ignore"):
+                p3 = third_order_prediction(state, params).precession_per_cycle_deg
+            corrections.append(_principal_deg(p3 - steps[k]))
+        except (SwingSpringError, ValueError, ArithmeticError, np.linalg.LinAlgError):
+            corrections.append(math.nan)
+        if not math.isfinite(ests[-1]):
+            return math.inf
+    d = np.asarray(corrections)
+    e = np.asarray(ests)
+    if not np.all(np.isfinite(d)):
+        return float(np.mean(e))  # |mean error| <= mean |error| <= mean estimate
+    return float(abs(np.mean(d)) + np.mean(e - np.abs(d)))
 
 
 def _held_back(
