@@ -342,3 +342,29 @@ def test_join_jacobian_matches_brute_force_differences():
             brute[:, 6 + 6 * k + c] = (shoot.residual(sh, s3) - r0) / h_st[c]
     scale = np.max(np.abs(brute), axis=0)
     assert np.all(np.max(np.abs(J - brute), axis=0) <= 1e-6 * scale)
+
+
+def test_the_theorys_own_error_is_that_of_the_windows_mean():
+    # the fit's theory is the mean of the second order over the windows' states; its own error
+    # changes with where on the orbit a state is (along the shipped sample's true orbit, at 25 s
+    # steps: -0.27 to +0.25 deg, 8e-4 at the first, mean -0.025), so the first window's estimate
+    # alone (0.018 deg) does not cover the mean's error; the windows' signed third-order
+    # corrections averaged plus their own-error terms do (measured 0.090 deg, 3.6x)
+    from types import SimpleNamespace
+
+    import swingspring_mj as ss
+    from swingspring_mj.analysis.study_theory_error import reference
+    from swingspring_mj.fit._fit import _own_error_of_mean, _theory_step
+    from swingspring_mj.theory import theory_domain
+
+    params, state = lab_spring(), lab_state(lab_spring())
+    traj = ss.simulate("exact", state, params, duration=300.0)
+    idx = [int(np.argmin(np.abs(traj.t - t))) for t in np.arange(0.0, 300.0, 25.0)]
+    states = [np.concatenate([traj.pos[i], traj.vel[i]]) for i in idx]
+    steps = [_theory_step(params, s) for s in states]
+    exact_step = reference(state, params, 20.05)[0]
+    err = abs(float(np.mean(steps)) - exact_step)
+    est = _own_error_of_mean(params, SimpleNamespace(states=states), list(range(12)), steps)
+    assert err < est < 10.0 * err
+    first = theory_domain(ss.InitialState(traj.pos[0], traj.vel[0]), params)
+    assert first.precession_error_deg < err
