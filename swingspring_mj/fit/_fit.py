@@ -991,9 +991,16 @@ def _theory(
     except SwingSpringError as exc:
         res.warnings.append(f"second-order theory: {exc}")
     else:
-        res.warnings.extend(f"second-order theory: {w}" for w in domain.warnings)
         err = _own_error_of_mean(params, sol, good, steps)
         res.theory_precession_per_cycle_error_deg = float(err) if math.isfinite(err) else None
+        # the domain's text quotes the first window's step estimate: the fit's theory is the
+        # windows' mean, whose own error is printed beside it, so the text says that one
+        first_window = f"second order +-{domain.precession_error_deg:.2g} deg"
+        mean_windows = f"second order +-{err:.2g} deg (the windows' mean)"
+        res.warnings.extend(
+            f"second-order theory: {w.replace(first_window, mean_windows)}"
+            for w in domain.warnings
+        )
 
 
 def _own_error_of_mean(params, sol, good: list[int], steps: list) -> float:
