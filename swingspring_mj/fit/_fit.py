@@ -998,8 +998,7 @@ def _theory(
         first_window = f"second order +-{domain.precession_error_deg:.2g} deg"
         mean_windows = f"second order +-{err:.2g} deg (the windows' mean)"
         res.warnings.extend(
-            f"second-order theory: {w.replace(first_window, mean_windows)}"
-            for w in domain.warnings
+            f"second-order theory: {w.replace(first_window, mean_windows)}" for w in domain.warnings
         )
 
 
