@@ -35,6 +35,13 @@ either time does:
   also gives ``outside_chunks_s``: the tree's CPU less what its chunks recorded (start-up,
   imports outside the chunks, parsing, writing; with one worker the compute imports fall in
   the first chunk), steadier than the overhead, which is a difference of two long timings.
+  Two more floors, because on a shared machine the CPU of the same simulation moves by several
+  per cent with what runs beside it: ``pool_floor_s``, the bare simulations run two at a time
+  in a pool as the sweep's workers run them (two processes at once on 2 cores each take a few
+  per cent more CPU: the hardware's cost), and ``simulations_in_run_s``, the CPU of the
+  sweep's own simulations as its chunks timed them (``simulate_cpu_s``), in the same processes
+  at the same moments: ``overhead_in_run_percent`` is everything else (start-up, imports,
+  the pool, measuring, comparing, writing) against them, immune to the load.
 * coil figures (issue 24.1-2): taken from ``bench_real_spring.floor_figures()`` and
   ``bench_mujoco.floor_figures()`` when those functions exist (each returns
   ``{name: {"project_s": .., "floor_s": .., "ratio": .., "floor": "what"}}``); else listed as
@@ -295,10 +302,11 @@ def _tree_cpu(
     return (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime), wall, res
 
 
-def _chunks_cpu(out: Path) -> float:
-    """The CPU (s) the chunks of the sweep that wrote ``out`` recorded (``--keep-chunks``)."""
+def _chunks_cpu(out: Path, key: str = "cpu_s") -> float:
+    """The CPU (s) the chunks of the sweep that wrote ``out`` recorded (``--keep-chunks``):
+    their whole (``cpu_s``) or their simulations' alone (``simulate_cpu_s``)."""
     files = out.parent.glob(f"{out.name}.chunks/chunk_*.json")
-    return sum(json.loads(p.read_text())["timing"]["cpu_s"] for p in files)
+    return sum(json.loads(p.read_text())["timing"][key] for p in files)
 
 
 def sweep_overhead(quick: bool) -> dict:
@@ -347,6 +355,7 @@ def sweep_overhead(quick: bool) -> dict:
         if res.returncode not in (0, 1):
             raise RuntimeError(res.stderr.strip()[-300:])
         chunks = _chunks_cpu(Path(tmp) / "sweep.nc")
+        sims = _chunks_cpu(Path(tmp) / "sweep.nc", "simulate_cpu_s")
         pool_cmd = list(cmd)
         pool_cmd[pool_cmd.index("--workers") + 1] = "2"
         pool_cmd[pool_cmd.index("--out") + 1] = str(Path(tmp) / "pool.nc")
@@ -354,8 +363,10 @@ def sweep_overhead(quick: bool) -> dict:
             pool_total, pool_wall, pool_res = _tree_cpu(pool_cmd, env)
             pool = None if pool_res.returncode in (0, 1) else pool_res.stderr.strip()[-200:]
             pool_chunks = _chunks_cpu(Path(tmp) / "pool.nc")
+            pool_sims = _chunks_cpu(Path(tmp) / "pool.nc", "simulate_cpu_s")
         except RuntimeError as exc:
             pool, pool_total, pool_wall, pool_chunks = str(exc), math.nan, math.nan, math.nan
+            pool_sims = math.nan
 
     floor = min(floor, _cpu_best(bare, 1))  # the best of one pass before, one after
     pool_floor = min(pool_floor, _bare_in_pool(spec))
@@ -370,6 +381,8 @@ def sweep_overhead(quick: bool) -> dict:
             outside_chunks_s=total - chunks,
             overhead_percent=100.0 * (total - floor) / floor,
             target_percent=5.0,
+            simulations_in_run_s=sims,
+            overhead_in_run_percent=100.0 * (total - sims) / sims,
         )
     }
     if pool is not None:
@@ -387,6 +400,8 @@ def sweep_overhead(quick: bool) -> dict:
             target_percent=5.0,
             pool_floor_s=pool_floor,
             overhead_vs_pool_floor_percent=100.0 * (pool_total - pool_floor) / pool_floor,
+            simulations_in_run_s=pool_sims,
+            overhead_in_run_percent=100.0 * (pool_total - pool_sims) / pool_sims,
         )
     return figures
 

@@ -74,6 +74,12 @@ def _note(key: str, e: dict) -> str:
                 if "pool_floor_s" in e
                 else ""
             )
+            + (
+                f"; against its own simulations' CPU in the same run "
+                f"({e['simulations_in_run_s']:.1f} s): {e['overhead_in_run_percent']:+.1f} %"
+                if "simulations_in_run_s" in e
+                else ""
+            )
         )
     if key == "point_mass_step":
         return f"{e.get('duration_s', math.nan):g} s runs"

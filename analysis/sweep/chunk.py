@@ -274,21 +274,30 @@ def _engine_run(engine: str, p: dict[str, Any], traj, ref, ref_measured) -> Run:
 
 
 def run_points(
-    points: list[dict[str, Any]], engines: list[str], *, nthread: int | None = 1
+    points: list[dict[str, Any]],
+    engines: list[str],
+    *,
+    nthread: int | None = 1,
+    timing: dict[str, float] | None = None,
 ) -> list[Run]:
     """Every engine on every point (point-major order), measured.
 
     ``points`` are :attr:`SweepSpec.points` entries (``index``, ``params``, ``ic``,
     ``duration``, ``sample_dt``, ``dt``, and if given ``options`` and ``integrator`` are used);
     ``nthread`` the MuJoCo threads of a batch (1 in a chunk: the parallelism is across chunks;
-    None: all cores).
+    None: all cores). ``timing``, if given, receives ``simulate_cpu_s``: the CPU (s) of the
+    simulations alone, the points' own cost against which the sweep's overhead is measured
+    (``benchmarks/bench_floors.py``).
     """
     from swingspring_mj.analysis.compare import REFERENCE_ENGINE
 
     runs = []
+    sim_cpu = 0.0
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
+        c0 = time.process_time()
         mujoco_runs = _run_mujoco(points, nthread) if REFERENCE_ENGINE in engines else {}
+        sim_cpu += time.process_time() - c0
         mujoco_caught = list(caught)
         caught.clear()
         for p in points:
@@ -298,11 +307,15 @@ def run_points(
                 ref_measured = _measure(ref, theory_notes=False)
             for engine in engines:
                 caught.clear()  # (this drops the warnings of measuring the reference)
+                c0 = time.process_time()
                 traj = ref if engine == REFERENCE_ENGINE else _simulate(engine, p)
+                sim_cpu += time.process_time() - c0
                 run = _engine_run(engine, p, traj, ref, ref_measured)
                 run.caught = (mujoco_caught if engine == REFERENCE_ENGINE else []) + list(caught)
                 run.notes = [str(w.message) for w in run.caught]
                 runs.append(run)
+    if timing is not None:
+        timing["simulate_cpu_s"] = sim_cpu
     return runs
 
 
@@ -330,11 +343,14 @@ def run_chunk(payload: dict[str, Any]) -> dict[str, Any]:
 
     prepare_mujoco_import()  # a worker computes whatever MUJOCO_GL it inherited
     wall0, cpu0 = time.perf_counter(), time.process_time()
-    records = [run.record() for run in run_points(payload["points"], list(payload["engines"]))]
+    sim: dict[str, float] = {}
+    runs = run_points(payload["points"], list(payload["engines"]), timing=sim)
+    records = [run.record() for run in runs]
     # timing is kept in the chunk file for throughput studies; it is not part of the result
     timing = {
         "wall_s": time.perf_counter() - wall0,
         "cpu_s": time.process_time() - cpu0,
+        "simulate_cpu_s": sim["simulate_cpu_s"],
         "worker": f"{socket.gethostname()}:{os.getpid()}",
     }
     return {
