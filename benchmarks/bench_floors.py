@@ -213,24 +213,30 @@ _LAUNCH = (
 )
 
 
-def measure_command(rows: int, z: bool = False) -> dict:
+def measure_command(rows: int, z: bool = False, repeat: int = 3) -> dict:
     """``swingspring measure FILE`` end to end in a fresh interpreter: wall, CPU and peak RSS
-    (``z``: of a table with a z column)."""
+    (``z``: of a table with a z column), the run of least CPU of ``repeat`` (the machine is
+    shared) and the largest peak RSS of them."""
+    runs = []
     with tempfile.TemporaryDirectory() as tmp:
         path = _tracked_csv(rows, Path(tmp), z)
         cmd = [sys.executable, "-m", "swingspring_mj.cli", "measure", str(path), "--units", "mm"]
-        w0 = time.perf_counter()
-        out = subprocess.run(
-            [sys.executable, "-c", _LAUNCH, *cmd], check=True, capture_output=True, text=True
-        )
-        wall = time.perf_counter() - w0
-    cpu, maxrss = out.stdout.split()
+        for _ in range(repeat):
+            w0 = time.perf_counter()
+            out = subprocess.run(
+                [sys.executable, "-c", _LAUNCH, *cmd], check=True, capture_output=True, text=True
+            )
+            wall = time.perf_counter() - w0
+            cpu, maxrss = out.stdout.split()
+            runs.append((float(cpu), wall, float(maxrss) / 1024))
+    cpu, wall, _ = min(runs)
     return {
         "rows": rows,
         "columns": "t,x,y,z" if z else "t,x,y",
         "wall_s": wall,
-        "cpu_s": float(cpu),
-        "peak_rss_mb": float(maxrss) / 1024,
+        "cpu_s": cpu,
+        "cpu_s_runs": [r[0] for r in runs],
+        "peak_rss_mb": max(r[2] for r in runs),
         "target_s": 5.0,
         "target_mb": 400.0,
     }
