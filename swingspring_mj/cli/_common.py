@@ -41,6 +41,7 @@ FLAGS: Mapping[str, str] = MappingProxyType(
         "engine": "--engine",
         "force": "--force",
         "out": "--out",
+        "plot": "--plot",  # the figure beside a command's result (measure, compare, fit)
         "azimuth": "--azimuth",
     }
 )

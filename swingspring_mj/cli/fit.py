@@ -72,6 +72,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         free="--free",
         fixed="--fixed",
         train_until="--train-until",
+        save_model="--save-model",
         m="--mass",
         g="--gravity",
     )
@@ -131,9 +132,13 @@ def run(args: argparse.Namespace) -> int:
 
     import_sysid()
     if args.plot:
-        check_output_path(args.plot, force=args.force, extensions=(".png", ".pdf", ".svg"))
+        check_output_path(
+            args.plot, force=args.force, extensions=(".png", ".pdf", ".svg"), parameter="plot"
+        )
     if args.save_model:
-        check_output_path(args.save_model, force=args.force, extensions=(".xml",))
+        check_output_path(
+            args.save_model, force=args.force, extensions=(".xml",), parameter="save_model"
+        )
     free, fixed = _free(args.free), _fixed(args.fixed)
     from swingspring_mj.fit._names import check_names
 

@@ -37,7 +37,7 @@ def _write_sample(out: str, force: bool) -> None:
     """Copy the shipped sample to ``out`` (checked first; written atomically)."""
     from swingspring_mj.core._io import atomic_output, check_output_path
 
-    path = check_output_path(out, force=force, extensions=(".csv",))
+    path = check_output_path(out, force=force, extensions=(".csv",), parameter="write_sample")
     data = sample_path().read_bytes()
     with atomic_output(path, "wb") as fh:
         fh.write(data)
@@ -100,7 +100,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "errors of a trajectory file: the project's .npz/.csv or any CSV/TSV table with a "
         "header (e.g. a Tracker or OpenCV export of a filmed spring; x-y only is fine).",
     )
-    add_flags(p, columns="--columns", units="--units", time_units="--time-units", method="--method")
+    add_flags(
+        p,
+        columns="--columns",
+        units="--units",
+        time_units="--time-units",
+        method="--method",
+        write_sample="--write-sample",
+    )
     p.add_argument("file", metavar="FILE", nargs="?", help=".npz, .csv, .tsv or .txt table")
     p.add_argument(
         "--sample",
@@ -159,7 +166,9 @@ def run(args: argparse.Namespace) -> int:
         from swingspring_mj.core._io import check_output_path
         from swingspring_mj.measure._tracked_plot import PLOT_EXTENSIONS
 
-        check_output_path(args.plot, force=args.force, extensions=PLOT_EXTENSIONS)
+        check_output_path(
+            args.plot, force=args.force, extensions=PLOT_EXTENSIONS, parameter="plot"
+        )
     result = measure_file(
         source,
         columns=args.columns,

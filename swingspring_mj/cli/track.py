@@ -133,7 +133,9 @@ def run(args: argparse.Namespace) -> int:
     import_cv2()
     out = check_output_path(args.out, force=args.force, extensions=(".csv",))
     if args.overlay is not None:
-        check_output_path(args.overlay, force=args.force, extensions=(".mp4",))
+        check_output_path(
+            args.overlay, force=args.force, extensions=(".mp4",), parameter="overlay"
+        )
         if check_output_path(args.overlay, force=True).resolve() == out.resolve():
             raise InputError("--overlay and --out name the same file", parameter="overlay")
     colour = _colour(args.bob_color)

@@ -50,27 +50,31 @@ TRAJECTORY_EXTENSIONS = (".npz", ".csv")
 
 
 def check_output_path(
-    path: str | os.PathLike, *, force: bool = False, extensions: tuple[str, ...] | None = None
+    path: str | os.PathLike,
+    *,
+    force: bool = False,
+    extensions: tuple[str, ...] | None = None,
+    parameter: str = "out",
 ) -> Path:
     """Validate an output path before any work is done; returns it as a :class:`Path`.
 
     Refuses, in this order, an empty path, an existing folder, an unknown extension, an
     existing file without ``force``, a missing parent folder and an unwritable location, each
-    with the fix in the message (``parameter`` is ``"out"``, or ``"force"`` for an existing
-    file).
+    with the fix in the message (``parameter`` is ``parameter``, the name of the output
+    (``"out"``, or ``"plot"`` for a figure beside it), or ``"force"`` for an existing file).
     """
     if not os.fspath(path).strip():  # Path("") would silently become the current folder
-        raise InputError("the output path is empty; give a file name", parameter="out")
+        raise InputError("the output path is empty; give a file name", parameter=parameter)
     path = Path(path)
     if path.is_dir():
         raise InputError(
-            f"output path {str(path)!r} is a folder; give a file name", parameter="out"
+            f"output path {str(path)!r} is a folder; give a file name", parameter=parameter
         )
     if extensions is not None and path.suffix.lower() not in extensions:
         raise InputError(
             f"output file {str(path)!r} has the extension {path.suffix or '(none)'!r}; allowed: "
             f"{', '.join(extensions)}",
-            parameter="out",
+            parameter=parameter,
         )
     if path.exists() and not force:
         raise InputError(
@@ -83,10 +87,10 @@ def check_output_path(
         raise InputError(
             f"cannot write {str(path)!r}: the folder {str(parent)!r} does not exist; "
             "create it first",
-            parameter="out",
+            parameter=parameter,
         )
     if not os.access(parent, os.W_OK | os.X_OK):
-        raise InputError(f"cannot write {str(path)!r}: the folder is not writable", parameter="out")
+        raise InputError(f"cannot write {str(path)!r}: the folder is not writable", parameter=parameter)
     return path
 
 
