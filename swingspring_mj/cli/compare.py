@@ -117,9 +117,7 @@ def run(args: argparse.Namespace) -> int:
     if args.plot is not None:
         from swingspring_mj.core._io import check_output_path
 
-        check_output_path(
-            args.plot, force=args.force, extensions=PLOT_EXTENSIONS, parameter="plot"
-        )
+        check_output_path(args.plot, force=args.force, extensions=PLOT_EXTENSIONS, parameter="plot")
     model_file = model_file_from(args)
     if model_file is None:
         options = spring_options_from(args)

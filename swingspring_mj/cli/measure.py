@@ -166,9 +166,7 @@ def run(args: argparse.Namespace) -> int:
         from swingspring_mj.core._io import check_output_path
         from swingspring_mj.measure._tracked_plot import PLOT_EXTENSIONS
 
-        check_output_path(
-            args.plot, force=args.force, extensions=PLOT_EXTENSIONS, parameter="plot"
-        )
+        check_output_path(args.plot, force=args.force, extensions=PLOT_EXTENSIONS, parameter="plot")
     result = measure_file(
         source,
         columns=args.columns,

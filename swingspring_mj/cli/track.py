@@ -11,6 +11,7 @@ import argparse
 import math
 import sys
 import warnings
+from pathlib import Path
 
 from swingspring_mj.cli._common import add_flags, dumps
 from swingspring_mj.core._errors import InputError
@@ -133,11 +134,18 @@ def run(args: argparse.Namespace) -> int:
     import_cv2()
     out = check_output_path(args.out, force=args.force, extensions=(".csv",))
     if args.overlay is not None:
-        check_output_path(
-            args.overlay, force=args.force, extensions=(".mp4",), parameter="overlay"
-        )
+        check_output_path(args.overlay, force=args.force, extensions=(".mp4",), parameter="overlay")
         if check_output_path(args.overlay, force=True).resolve() == out.resolve():
             raise InputError("--overlay and --out name the same file", parameter="overlay")
+    video = Path(args.video)
+    for name, path in (("out", out), ("overlay", args.overlay)):
+        # --force allows overwriting outputs, never the clip being read (its only copy)
+        if path is not None and video.exists() and Path(path).resolve() == video.resolve():
+            flag = "--out" if name == "out" else "--overlay"
+            raise InputError(
+                f"{flag} {str(path)!r} is the video being tracked: give another file name",
+                parameter=name,
+            )
     colour = _colour(args.bob_color)
     roi = _ints(args.roi, 4, "roi", "roi") if args.roi is not None else None
     if not (math.isfinite(args.max_reprojection) and args.max_reprojection > 0):

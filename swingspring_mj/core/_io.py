@@ -90,7 +90,9 @@ def check_output_path(
             parameter=parameter,
         )
     if not os.access(parent, os.W_OK | os.X_OK):
-        raise InputError(f"cannot write {str(path)!r}: the folder is not writable", parameter=parameter)
+        raise InputError(
+            f"cannot write {str(path)!r}: the folder is not writable", parameter=parameter
+        )
     return path
 
 

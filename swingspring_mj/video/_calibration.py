@@ -43,6 +43,16 @@ FORMAT = "swingspring-camera-calibration"
 VERSION = 1
 #: Fewest images with the whole board found.
 MIN_IMAGES = 3
+#: Inner corners per side of a board accepted (OpenCV's detector needs more than 2).
+BOARD_CORNERS = (3, 100)
+#: The side of a square accepted, m.
+SQUARE_RANGE_M = (1e-4, 10.0)
+#: Smallest image side searched for the board, px.
+MIN_IMAGE_PX = 16
+#: Largest standard deviation of fx or fy accepted, relative (tilted boards: 0.3-0.8 %).
+MAX_FOCAL_SPREAD = 0.05
+#: Smallest diagonal field of view accepted, deg (a long telephoto lens: about 5).
+MIN_FOV_DEG = 1.0
 _MAX_FILE_BYTES = 1 << 20
 _KEYS = (
     "format",
@@ -130,9 +140,25 @@ def parse_board(text: str) -> tuple[int, int]:
             f"board = {text!r}: give the inner corners as COLSxROWS, e.g. 9x6",
             parameter="board",
         ) from None
-    if cols < 2 or rows < 2:
+    return check_board((cols, rows), text)
+
+
+def check_board(board: object, text: object = None) -> tuple[int, int]:
+    """``board`` as (cols, rows) of inner corners, each :data:`BOARD_CORNERS` (OpenCV's
+    detector needs 3 or more; more than 100 a side is a typo, and its corner table alone
+    would be gigabytes)."""
+    lo, hi = BOARD_CORNERS
+    shown = text if text is not None else board
+    try:
+        cols, rows = (int(c) for c in board)  # type: ignore[union-attr]
+        ok = all(float(c) == int(c) for c in board)  # type: ignore[union-attr]
+    except (TypeError, ValueError, OverflowError):
+        ok = False
+    if not ok or not (lo <= cols <= hi and lo <= rows <= hi):
         raise InputError(
-            f"board = {text!r}: a chessboard has at least 2x2 inner corners", parameter="board"
+            f"board = {shown!r}: a chessboard has {lo} to {hi} inner corners per side (COLSxROWS,"
+            " e.g. 9x6 for a board of 10x7 squares)",
+            parameter="board",
         )
     return cols, rows
 
@@ -168,7 +194,14 @@ def calibrate_images(
             f"square = {square_m!r} m: give the side of one square in metres (> 0)",
             parameter="square",
         )
-    cols, rows = board
+    lo, hi = SQUARE_RANGE_M
+    if not lo <= square_m <= hi:
+        raise InputError(
+            f"square = {square_m!r} m: give the side of one square in metres, {lo:g} to {hi:g} "
+            "(a printed board: 0.01 to 0.05)",
+            parameter="square",
+        )
+    cols, rows = check_board(board)
     obj = np.zeros((cols * rows, 3), np.float32)
     obj[:, :2] = np.mgrid[0:cols, 0:rows].T.reshape(-1, 2) * square_m
     obj_pts, img_pts, missed = [], [], []
@@ -176,7 +209,10 @@ def calibrate_images(
     criteria = (cv2.TERM_CRITERIA_EPS | cv2.TERM_CRITERIA_MAX_ITER, 50, 1e-4)
     for name in images:
         data = read_input_bytes(name, "calibration image", 256 * 2**20)
-        img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_GRAYSCALE)
+        try:
+            img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_GRAYSCALE)
+        except cv2.error:  # an empty file: OpenCV asserts instead of returning None
+            img = None
         if img is None:
             raise InputError(f"{os.fspath(name)!r} is not an image OpenCV can read (PNG, JPEG)")
         here = (img.shape[1], img.shape[0])
@@ -186,6 +222,11 @@ def calibrate_images(
             raise InputError(
                 f"{os.fspath(name)!r} is {here[0]}x{here[1]} px but the first image is "
                 f"{size[0]}x{size[1]}: give images of one camera at one resolution"
+            )
+        if min(here) < MIN_IMAGE_PX:
+            raise InputError(
+                f"{os.fspath(name)!r} is {here[0]}x{here[1]} px: too small to hold a chessboard "
+                f"(at least {MIN_IMAGE_PX} px a side); give photos at the video's resolution"
             )
         flags = cv2.CALIB_CB_ADAPTIVE_THRESH | cv2.CALIB_CB_NORMALIZE_IMAGE
         found, corners = cv2.findChessboardCorners(img, (cols, rows), flags)
@@ -203,7 +244,27 @@ def calibrate_images(
             parameter="board",
         )
     assert size is not None
-    rms, K, dist, _, _ = cv2.calibrateCamera(obj_pts, img_pts, size, None, None)
+    rms, K, dist, _, _, std, *_ = cv2.calibrateCameraExtended(obj_pts, img_pts, size, None, None)
+    # boards all facing the camera (none tilted) leave the focal length undetermined: OpenCV
+    # still returns one (1e9 px for a 320 px image), with a standard deviation to match
+    spreads = np.array([std[0, 0] / K[0, 0], std[1, 0] / K[1, 1]], float)
+    # the diagonal's field of view, deg (a focal length of 1e9 px: 0.00002 deg)
+    fov = math.degrees(2.0 * math.atan(math.hypot(*size) / (2.0 * max(K[0, 0], K[1, 1]))))
+    if not (
+        math.isfinite(rms)
+        and np.all(np.isfinite(spreads))
+        and np.all(spreads <= MAX_FOCAL_SPREAD)
+        and fov >= MIN_FOV_DEG
+    ):
+        raise InputError(
+            f"the focal length is undetermined by these {len(img_pts)} images (fx = "
+            f"{K[0, 0]:.4g} +- {float(std[0, 0]):.2g} px, fy = {K[1, 1]:.4g} +- "
+            f"{float(std[1, 0]):.2g} px, a field of view of {fov:.2g} deg; at most "
+            f"{100 * MAX_FOCAL_SPREAD:g} % and at least {MIN_FOV_DEG:g} deg are accepted): "
+            "photograph the board tilted 20-45 deg in different directions, not facing the "
+            "camera",
+            parameter="images",
+        )
     calib = CameraCalibration(
         image_size=size,
         camera_matrix=np.asarray(K, float),

@@ -218,6 +218,7 @@ class BobDetector:
         self.roi = roi or (0, 0, width, height)
         self.areas: deque[float] = deque(maxlen=51)
         self.last: list[tuple[float, float, float]] = []  # (t, u, v) of the last two found
+        self.background_frames = 0  # frames where the colour covered the searched image
         self.scale = _scale_for(self.roi[2])
 
     # ------------------------------------------------------------------ search
@@ -267,11 +268,21 @@ class BobDetector:
         if n < 2:
             return None
         areas = stats[1:, cv2.CC_STAT_AREA].astype(float) * k * k
+        # a region over half the searched image, or across all of it, is the background (a
+        # --bob-color of the wall or floor), never the bob: its centre is the frame's centre
+        h, w = mask.shape
+        spans = (stats[1:, cv2.CC_STAT_WIDTH] >= w) & (stats[1:, cv2.CC_STAT_HEIGHT] >= h)
+        background = spans | (stats[1:, cv2.CC_STAT_AREA] > 0.5 * w * h)
+        if background.any():
+            self.background_frames += 1
+        if background.all():
+            return None
         med = self._median_area()
         if med is None:
             score = areas
         else:
             score = -np.abs(np.log(np.maximum(areas, 1.0) / med))
+        score = np.where(background, -np.inf, score)
         i = int(np.argmax(score))
         if areas[i] < 3.0:
             return None

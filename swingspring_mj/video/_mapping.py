@@ -39,6 +39,8 @@ __all__ = ["DEFAULT_MAX_REPROJECTION_PX", "PixelMap", "pixel_map", "read_plane_p
 
 #: Largest RMS reprojection error (px) of the plane points accepted by default.
 DEFAULT_MAX_REPROJECTION_PX = 2.0
+#: The ``--scale`` accepted, m/px: 0.1 um (a microscope) to 1 m (a 1920 px view 2 km wide).
+SCALE_RANGE_M_PER_PX = (1e-7, 1.0)
 #: Points whose spread across their best line is below this fraction of their spread along it
 #: count as collinear.
 COLLINEAR_RATIO = 0.02
@@ -238,6 +240,15 @@ def pixel_map(
             raise InputError(
                 f"scale = {scale!r} m/px: give the size of one pixel in the bob's rest plane, "
                 "m (> 0)",
+                parameter="scale",
+            )
+        lo, hi = SCALE_RANGE_M_PER_PX
+        if not lo <= scale <= hi:
+            # a typo or a unit slip (px/m, mm): the tracked path would be nm or km across
+            raise InputError(
+                f"scale = {scale!r} m/px makes the {width} px wide view {scale * width:.3g} m "
+                f"across: give the size of one pixel in the bob's rest plane in m, {lo:g} to "
+                f"{hi:g} (a 1 m wide view of 1920 px: 0.00052)",
                 parameter="scale",
             )
         if view not in ("up", "down"):

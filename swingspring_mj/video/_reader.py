@@ -198,9 +198,11 @@ class VideoReader:
             raise InputError(f"start = {start!r} s: give a time >= 0", parameter="start")
         if end is not None and not math.isfinite(end):
             raise InputError(f"end = {end!r} s: give a finite time", parameter="end")
-        if start is not None and end is not None and end <= start:
+        if end is not None and end <= (start or 0.0):
+            # an end at or before t = 0 (no --start) leaves no frame, like one before --start
             raise InputError(
-                f"end = {end:g} s is not after start = {start:g} s: give an end after the start",
+                f"end = {end:g} s is not after start = {start or 0.0:g} s: give an end after "
+                "the start",
                 parameter="end",
             )
         self.start, self.end = start, end
@@ -273,8 +275,8 @@ class VideoReader:
         if self.times.read == 0:
             raise InputError(
                 f"{str(self.path)!r}: no frame lies between start = {self.start or 0:g} s and "
-                f"end = {self.end if self.end is not None else math.inf:g} s (the clip has "
-                f"{decoded} frames, up to t = {t:.3f} s); choose a range inside the clip",
+                f"end = {self.end if self.end is not None else math.inf:g} s ({decoded} frames "
+                f"decoded, up to t = {t:.3f} s); choose a range inside the clip",
                 parameter="start",
             )
 

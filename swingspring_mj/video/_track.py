@@ -210,11 +210,17 @@ def track_video(
     }
     warn: list[str] = list(pixel_map.warnings)
     if arr.shape[0] == 0:
+        covered = (
+            f", in {det.background_frames} of them the colour covers most of the image (the "
+            "background, not the bob)"
+            if det.background_frames
+            else ""
+        )
         raise InputError(
             f"the bob was found in none of the {read} frames (colour RGB "
             f"{','.join(map(str, colour.bgr[::-1]))}, {colour.source}; {missing} frames without "
-            f"a region of that colour, {rejected} with one of the wrong size or shape): give "
-            "--bob-color R,G,B of the bob and --roi X,Y,W,H around its swing",
+            f"a region of that colour{covered}, {rejected} with one of the wrong size or "
+            "shape): give --bob-color R,G,B of the bob and --roi X,Y,W,H around its swing",
             parameter="bob_color",
         )
     found = arr.shape[0]
