@@ -49,6 +49,18 @@ __all__ = [
 TRAJECTORY_EXTENSIONS = (".npz", ".csv")
 
 
+def as_path(value: object, what: str = "file", parameter: str | None = None) -> Path:
+    """``value`` as a :class:`Path` if it is a ``str`` or path-like, else an
+    :class:`InputError` (``Path(None)`` or ``Path(3)`` raise a ``TypeError`` from pathlib)."""
+    if not isinstance(value, (str, os.PathLike)):
+        raise InputError(
+            f"{what} = {value!r} (a {type(value).__name__}) is not a file name; give a str or a "
+            "pathlib.Path",
+            parameter=parameter,
+        )
+    return Path(value)
+
+
 def check_output_path(
     path: str | os.PathLike,
     *,
@@ -63,6 +75,7 @@ def check_output_path(
     with the fix in the message (``parameter`` is ``parameter``, the name of the output
     (``"out"``, or ``"plot"`` for a figure beside it), or ``"force"`` for an existing file).
     """
+    as_path(path, "output path", parameter)
     if not os.fspath(path).strip():  # Path("") would silently become the current folder
         raise InputError("the output path is empty; give a file name", parameter=parameter)
     path = Path(path)
@@ -470,7 +483,7 @@ def check_input_file(path: str | os.PathLike, what: str, max_bytes: int) -> Path
     SwingSpringError
         For a missing file, a folder, a file that is not regular, or one over ``max_bytes``.
     """
-    path = Path(path)
+    path = as_path(path, what)
     try:
         st = os.stat(path)
     except FileNotFoundError:
@@ -505,7 +518,7 @@ def read_input_bytes(path: str | os.PathLike, what: str, max_bytes: int) -> byte
 
 def read_trajectory(path: str | os.PathLike) -> Trajectory:
     """Read a trajectory written by :func:`write_trajectory` as ``.npz``."""
-    path = Path(path)
+    path = as_path(path, ".npz trajectory", "path")
     if path.suffix.lower() != ".npz":
         raise InputError(f"can only read .npz trajectories, not {str(path)!r}")
     check_input_file(path, ".npz trajectory", MAX_NPZ_BYTES)

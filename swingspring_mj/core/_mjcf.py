@@ -19,7 +19,7 @@ import numpy as np
 
 from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._mujoco_gl import import_mujoco
-from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
+from swingspring_mj.core._params import PAPER_PARAMS, SpringParams, require_params
 from swingspring_mj.core._sampling import DEFAULT_SAMPLE_DT, Sampling
 from swingspring_mj.core._state import PAPER_STATE
 from swingspring_mj.core.real_spring.options import POINT_MASS, SpringOptions
@@ -86,6 +86,7 @@ def model_spec(
     from swingspring_mj.core._model import build_spec
     from swingspring_mj.core.real_spring.engine import _real_model, real_state_to_qpos_qvel
 
+    require_params(params)
     if not isinstance(options, SpringOptions):
         raise InputError(
             f"options = {options!r} is not a real spring; give SpringOptions(...)",

@@ -18,7 +18,7 @@ import numpy as np
 
 from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._mujoco_gl import import_mujoco
-from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
+from swingspring_mj.core._params import PAPER_PARAMS, SpringParams, require_params
 from swingspring_mj.core._state import PAPER_STATE, paper_to_qpos_qvel
 from swingspring_mj.core.real_spring.build import apply_spring_options
 from swingspring_mj.core.real_spring.geometry import PIVOT_HEIGHT_IN_L, pivot_height
@@ -105,6 +105,7 @@ def build_spec(
     ``compute=True`` is the model the engines step (:func:`strip_for_compute`): the same
     physics without what only a viewer needs.
     """
+    require_params(params)
     path = SCENE_PATH if scene else MODEL_PATH
     _check_model_file(path)
     if params.m < _MASS_MIN:
@@ -245,6 +246,12 @@ def params_from_model(model: mujoco.MjModel) -> SpringParams:
         If the model's spring reference does not give the rest length ``l0 = l - m g / k``
         (the model would not hang at rest at the equilibrium the other engines assume).
     """
+    if not isinstance(model, mujoco.MjModel):
+        raise InputError(
+            f"model = {model!r} (a {type(model).__name__}) is not a compiled MuJoCo model; give "
+            "an MjModel (build_model(), or load_model_file(path).model for a file)",
+            parameter="model",
+        )
     bob = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "bob")
     spring = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, "spring")
     if bob < 0 or spring < 0:

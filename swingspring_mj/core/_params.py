@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._schema import check_value, option, options_of
 
-__all__ = ["PAPER_PARAMS", "SpringParams"]
+__all__ = ["PAPER_PARAMS", "SpringParams", "require_params"]
 
 # derived quantities that must be positive and finite (the engines divide by them and the
 # model places the pivot at 2 l): name in messages -> how to compute it
@@ -270,3 +270,15 @@ class SpringParams:
 
 PAPER_PARAMS = SpringParams()
 """The case of Holm & Lynch's numerical section: m = 1 kg, l = 1 m, g = pi^2, k = 4 pi^2."""
+
+
+def require_params(value: object, name: str = "params") -> SpringParams:
+    """``value`` if it is a :class:`SpringParams`, else an :class:`InputError` naming ``name``
+    (``build_model("paper")`` would fail inside on ``"paper".m``)."""
+    if not isinstance(value, SpringParams):
+        raise InputError(
+            f"{name} = {value!r} (a {type(value).__name__}) is not a spring; give "
+            "SpringParams(m=, l=, g=, k=) (e.g. PAPER_PARAMS)",
+            parameter=name,
+        )
+    return value

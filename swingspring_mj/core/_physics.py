@@ -17,10 +17,21 @@ __all__ = ["FULL_ENERGY_KIND", "angular_momentum", "full_energy"]
 FULL_ENERGY_KIND = "full energy relative to the resting state"
 
 
+def _inputs(pos: object, vel: object, params: object):
+    """The public functions' arguments checked: (..., 3) positions and velocities, a spring."""
+    from swingspring_mj.core._params import require_params
+    from swingspring_mj.core._validate import vectors
+
+    return (
+        vectors(pos, "pos", 3, "m"),
+        vectors(vel, "vel", 3, "m/s"),
+        require_params(params),
+    )
+
+
 def full_energy(pos: ArrayLike, vel: ArrayLike, params: SpringParams) -> NDArray[np.float64]:
     """Full energy of the spring relative to rest, J; ``pos``, ``vel`` (..., 3) paper coords."""
-    pos = np.asarray(pos, dtype=float)
-    vel = np.asarray(vel, dtype=float)
+    pos, vel, params = _inputs(pos, vel, params)
     rod = pos - np.array([0.0, 0.0, params.l])
     r = np.linalg.norm(rod, axis=-1)
     w2 = params.omega_Z**2
@@ -32,6 +43,5 @@ def full_energy(pos: ArrayLike, vel: ArrayLike, params: SpringParams) -> NDArray
 
 def angular_momentum(pos: ArrayLike, vel: ArrayLike, params: SpringParams) -> NDArray[np.float64]:
     """Vertical angular momentum ``m (x vy - y vx)``, kg m^2/s; inputs (..., 3)."""
-    pos = np.asarray(pos, dtype=float)
-    vel = np.asarray(vel, dtype=float)
+    pos, vel, params = _inputs(pos, vel, params)
     return params.m * (pos[..., 0] * vel[..., 1] - pos[..., 1] * vel[..., 0])

@@ -62,8 +62,13 @@ class InitialState:
             try:
                 if isinstance(value, (str, bytes, dict)):
                     raise TypeError
+                # a bool is not a coordinate (True would be 1 m)
+                if np.asarray(value, dtype=object).dtype.kind == "b" or any(
+                    isinstance(v, (bool, np.bool_)) for v in np.ravel(np.asarray(value, object))
+                ):
+                    raise TypeError
                 arr = np.asarray(value, dtype=float)
-            except (TypeError, ValueError):
+            except (TypeError, ValueError, OverflowError):
                 raise InputError(
                     f"initial {name} {value!r} is not three numbers; give (x, y, z) in "
                     f"{'m' if name == 'position' else 'm/s'}",
@@ -85,7 +90,16 @@ class InitialState:
     @classmethod
     def from_array(cls, ic: ArrayLike) -> InitialState:
         """Build from the six numbers ``(x, y, z, vx, vy, vz)`` (m, m/s)."""
-        arr = np.asarray(ic, dtype=float).ravel()
+        from swingspring_mj.core._validate import is_number
+
+        # any shape of six numbers (e.g. (2, 3)); a bool, a string or None is refused by name
+        flat = np.ravel(np.asarray(ic, dtype=object)).tolist()
+        if isinstance(ic, (str, bytes)) or not all(is_number(v) for v in flat):
+            raise InputError(
+                f"state = {ic!r} is not six numbers; give X Y Z VX VY VZ (m and m/s)",
+                parameter="state",
+            )
+        arr = np.asarray(flat, dtype=float)
         if arr.shape != (6,):
             raise InputError(
                 f"an initial state needs six numbers X Y Z VX VY VZ, got {arr.size}",
@@ -261,8 +275,11 @@ def paper_to_qpos_qvel(
     qvel : ndarray, shape (..., 4)
         Ball angular velocity in the body frame (rad/s) and stretch rate (m/s).
     """
-    pos = np.asarray(pos, dtype=float)
-    vel = np.asarray(vel, dtype=float)
+    from swingspring_mj.core._params import require_params
+    from swingspring_mj.core._validate import vectors
+
+    pos, vel = vectors(pos, "pos", 3, "m"), vectors(vel, "vel", 3, "m/s")
+    params = require_params(params)
     rod = pos - np.array([0.0, 0.0, params.l])  # pivot -> bob
     r = np.linalg.norm(rod, axis=-1, keepdims=True)
     u = rod / r
@@ -284,8 +301,12 @@ def qpos_qvel_to_paper(
     ``qpos`` (..., 5) and ``qvel`` (..., 4) as there; returns ``pos`` and ``vel`` (..., 3) in m
     and m/s. Any twist of the ball about the rod does not move the bob and is ignored.
     """
-    qpos = np.asarray(qpos, dtype=float)
-    qvel = np.asarray(qvel, dtype=float)
+    from swingspring_mj.core._params import require_params
+    from swingspring_mj.core._validate import vectors
+
+    qpos = vectors(qpos, "qpos", 5, "quaternion w x y z, then the slide in m")
+    qvel = vectors(qvel, "qvel", 4, "ball rad/s x y z, then the slide in m/s")
+    params = require_params(params)
     quat = qpos[..., :4] / np.linalg.norm(qpos[..., :4], axis=-1, keepdims=True)
     r = params.l + qpos[..., 4:5]
     u = _rotate(quat, np.broadcast_to(np.array([0.0, 0.0, -1.0]), (*quat.shape[:-1], 3)))

@@ -29,7 +29,7 @@ from numpy.typing import NDArray
 from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._model import build_model
 from swingspring_mj.core._mujoco_gl import import_mujoco
-from swingspring_mj.core._params import SpringParams
+from swingspring_mj.core._params import SpringParams, require_params
 from swingspring_mj.core._schema import default_segments
 from swingspring_mj.core._validate import positive_finite
 from swingspring_mj.core.real_spring.geometry import equilibrium_length
@@ -163,6 +163,7 @@ def small_oscillations(
     ``model`` may be passed instead of being built (it must hang at rest in ``qpos0``).
     """
     if model is None:
+        require_params(params)
         model = build_model(params, options=options)
     balls, slides = _planar_dofs(model)
     dofs = np.concatenate([balls, slides])

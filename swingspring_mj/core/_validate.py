@@ -8,7 +8,7 @@ import math
 
 from swingspring_mj.core._errors import InputError
 
-__all__ = ["finite", "is_number", "non_negative_finite", "positive_finite"]
+__all__ = ["finite", "is_number", "non_negative_finite", "positive_finite", "vectors"]
 
 
 def is_number(value: object) -> bool:
@@ -71,3 +71,31 @@ def non_negative_finite(
             parameter=parameter,
         )
     return v
+
+
+def vectors(value: object, name: str, last: int, unit: str, *, parameter: str | None = None):
+    """``value`` as a float array of shape ``(..., last)`` (one vector or a series of them);
+    refuses strings, None, bools and other shapes with an :class:`InputError` naming ``name``
+    (numpy's own error would be "could not convert string to float" or a broadcast)."""
+    import numpy as np
+
+    try:
+        if value is None or isinstance(value, (str, bytes, dict)):
+            raise TypeError
+        raw = np.asarray(value)
+        if raw.dtype.kind not in "iuf":
+            raise TypeError  # bools, strings, objects
+        arr = raw.astype(float)
+    except (TypeError, ValueError, OverflowError):
+        raise InputError(
+            f"{name} = {value!r} is not an array of numbers; give {last} numbers ({unit}) per "
+            f"sample, shape ({last},) or (n, {last})",
+            parameter=parameter or name,
+        ) from None
+    if arr.ndim == 0 or arr.shape[-1] != last:
+        raise InputError(
+            f"{name} has shape {arr.shape}; give {last} numbers ({unit}) per sample, shape "
+            f"({last},) or (n, {last})",
+            parameter=parameter or name,
+        )
+    return arr

@@ -523,6 +523,15 @@ def _or_none(value: float) -> float | None:
 
 def precession_report(traj: Trajectory, result: PrecessionResult) -> dict[str, Any]:
     """The ``precession --json`` object for ``traj`` and its measured ``result``."""
+    for name, value, kind, fix in (
+        ("traj", traj, Trajectory, "the result of simulate() or read_any()"),
+        ("result", result, PrecessionResult, "measure_precession(traj)"),
+    ):
+        if not isinstance(value, kind):
+            raise InputError(
+                f"{name} = {type(value).__name__} is not a {kind.__name__}; give {fix}",
+                parameter=name,
+            )
     params = traj.params
     state = traj.initial_state
     theory = theory_params(traj)

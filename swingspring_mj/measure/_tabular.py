@@ -50,6 +50,7 @@ from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._io import (
     MAX_NPZ_BYTES,
     MAX_TABLE_BYTES,
+    as_path,
     check_input_file,
     read_input_bytes,
 )
@@ -217,6 +218,26 @@ def _named_column(
             parameter="columns",
         )
     return hits[0]
+
+
+def _column_names(columns: object) -> list[str]:
+    """A sequence of column names or 1-based numbers (``[1, 2, 3]``) as strings."""
+    from swingspring_mj.core._validate import is_number
+
+    try:
+        items = list(columns)  # type: ignore[call-overload]
+    except TypeError:
+        items = None
+    ok = items is not None and all(
+        isinstance(c, str) or (is_number(c) and float(c) == int(c) and int(c) >= 1) for c in items
+    )
+    if not ok:
+        raise InputError(
+            f"columns = {columns!r}: give the names (or 1-based numbers) of the t,x,y[,z] "
+            "columns, as 't,x,y' or ['t', 'x', 'y'] or [1, 2, 3]",
+            parameter="columns",
+        )
+    return [c if isinstance(c, str) else str(int(c)) for c in items]  # type: ignore[union-attr]
 
 
 def _resolve_columns(
@@ -466,10 +487,12 @@ def read_tabular(
     time_units : {"s", "ms"}, optional
         Unit of the times (default: from the header, else s).
     """
-    path = Path(path)
+    path = as_path(path, "trajectory file", "path")
     raw, text, encoding = _read_text(path)
     if isinstance(columns, str):
         columns = [c for c in columns.split(",") if c.strip()]
+    elif columns is not None:
+        columns = _column_names(columns)
     # the header and the first data row from the start of the text (all of it if need be)
     head, offsets = _head(text)
     if not head:
@@ -662,13 +685,35 @@ def trajectory_from_arrays(
     ``t`` (s) and ``x, y[, z]`` (m), shape (n,); no velocities (NaN), ``z`` NaN when not given,
     ``params_known=False``. The arrays are checked when measured, not here.
     """
-    t = np.asarray(t, dtype=float)
+    cols = {"t": t, "x": x, "y": y, "z": z}
+    arrays: dict[str, np.ndarray] = {}
+    for name, value in cols.items():
+        if value is None and name == "z":
+            continue
+        try:
+            if value is None or isinstance(value, (str, bytes)):
+                raise TypeError
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(
+                f"{name} = {value!r} is not an array of numbers; give {name} as a 1-D array "
+                f"({'s' if name == 't' else 'm'})",
+                parameter=name,
+            ) from None
+        if arr.ndim != 1 or arr.shape != np.shape(arrays.get("t", arr)):
+            raise InputError(
+                f"{name} has shape {arr.shape}; t, x, y (and z) must be 1-D arrays of one "
+                f"length (t: {np.shape(arrays.get('t', arr))})",
+                parameter=name,
+            )
+        arrays[name] = arr
+    t = arrays["t"]
     n = t.shape[0]
     pos = np.full((n, 3), np.nan)
-    pos[:, 0] = np.asarray(x, dtype=float)
-    pos[:, 1] = np.asarray(y, dtype=float)
+    pos[:, 0] = arrays["x"]
+    pos[:, 1] = arrays["y"]
     if z is not None:
-        pos[:, 2] = np.asarray(z, dtype=float)
+        pos[:, 2] = arrays["z"]
     settings = {"source": source, "params_known": False, "has_z": z is not None}
     return _data_trajectory(t, pos, _nan((n, 3)), settings)
 
@@ -706,7 +751,7 @@ def read_any(
     time_units: str | None = None,
 ) -> Trajectory:
     """Read a project ``.npz`` (parameters included) or any text table (:func:`read_tabular`)."""
-    path = Path(path)
+    path = as_path(path, "trajectory file", "path")
     if path.suffix.lower() == ".npz":
         given = {"columns": columns, "units": units, "time_units": time_units}
         named = [k for k, v in given.items() if v is not None]

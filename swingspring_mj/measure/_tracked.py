@@ -892,6 +892,29 @@ def _vertical(
     return f_bounce, f_bounce / (2.0 * (sw.omega / (2.0 * math.pi))), centre
 
 
+#: Longest fitting window accepted, swing periods: a longer one spans a modulation cycle (tens
+#: of swings), which the windows must resolve.
+MAX_WINDOW_PERIODS = 50.0
+
+
+def _in_range(
+    value: object, name: str, lo: float, hi: float, unit: str, *, zero: bool = False
+) -> float:
+    """``value`` as a float in ``(lo, hi]`` (``[lo, hi]`` with ``zero``), else an
+    :class:`InputError` naming ``name``."""
+    from swingspring_mj.core._validate import is_number
+
+    v = float(value) if is_number(value) else math.nan  # type: ignore[arg-type]
+    if not (lo < v <= hi or (zero and v == lo)):
+        above = f"{lo:g} or more" if zero else f"a number above {lo:g}"
+        raise InputError(
+            f"{name} = {value!r} is not allowed: give {above} and at most {hi:g} "
+            f"({unit}), or leave it out for the default",
+            parameter=name,
+        )
+    return v
+
+
 def measure_arrays(
     t: ArrayLike,
     x: ArrayLike,
@@ -937,6 +960,15 @@ def measure_arrays(
         Malformed or too short input, sampling too coarse for the swing, no horizontal swing,
         no modulation, fewer than two complete plateaus; each message names the fix.
     """
+    window_periods = _in_range(
+        window_periods, "window_periods", 0.0, MAX_WINDOW_PERIODS, "swing periods"
+    )
+    plateau_fraction = _in_range(
+        plateau_fraction, "plateau_fraction", 0.0, 0.5, "modulation cycles"
+    )
+    min_prominence = _in_range(
+        min_prominence, "min_prominence", 0.0, 1.0, "of the envelope's range", zero=True
+    )
     t, x, y, z = _check_series(t, x, y, z)
     gaps, dt_med = _gaps(t)
     rec = _Record(t, x, y, z, gaps, dt_med, float(t[-1] - t[0]))
