@@ -488,11 +488,11 @@ def read_tabular(
         Unit of the times (default: from the header, else s).
     """
     path = as_path(path, "trajectory file", "path")
-    raw, text, encoding = _read_text(path)
     if isinstance(columns, str):
         columns = [c for c in columns.split(",") if c.strip()]
     elif columns is not None:
         columns = _column_names(columns)
+    raw, text, encoding = _read_text(path)
     # the header and the first data row from the start of the text (all of it if need be)
     head, offsets = _head(text)
     if not head:
