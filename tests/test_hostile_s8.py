@@ -292,3 +292,21 @@ def test_pandas_reader_agrees_on_odd_tables(tmp_path, monkeypatch, edit, newline
     else:
         assert np.array_equal(a.t, b.t) and np.array_equal(a.pos, b.pos, equal_nan=True)
         assert a.settings == b.settings
+
+
+# ------------------------------------------------------------------------------ 6. monodromy
+@pytest.mark.parametrize(
+    "flags, words",
+    [
+        # every point refused its step: exit 0 and a figure of 48 failed points
+        (["--dt", "0"], "dt = 0.0 s is not allowed"),
+        (["--dt", "1e300"], "too coarse"),
+        (["--engine", "closed-form", "--dt", "0.001"], "takes no time step"),
+        # 0 was all cores, -1 one, without a word
+        (["--workers", "0"], "whole number of processes >= 1"),
+    ],
+)
+def test_monodromy_refuses_a_step_or_pool_no_point_can_take(capsys, tmp_path, flags, words):
+    out = tmp_path / "m.png"
+    _refusal(capsys, ["monodromy", "--out", out, *flags], words, f"(set with {flags[-2]})")
+    assert not out.exists() and not (tmp_path / "m.png.runs").exists()

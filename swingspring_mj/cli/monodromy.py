@@ -102,6 +102,12 @@ def run(args: argparse.Namespace) -> int:
     from swingspring_mj.analysis import monodromy as mono
 
     mono.check_inputs(args.points, args.radius, args.duration_cycles, args.engine)
+    if args.workers is not None and args.workers < 1:
+        raise InputError(
+            f"workers = {args.workers}: give a whole number of processes >= 1 (or leave it out: "
+            "all cores)",
+            parameter="workers",
+        )
     from swingspring_mj.analysis._headless import configure_headless
 
     configure_headless()
@@ -110,7 +116,15 @@ def run(args: argparse.Namespace) -> int:
     dt = args.dt
     if mf is not None:
         run_params, options, dt = file_spring(args, mf)
-    elif args.retune:
+    elif dt is not None:
+        # every point's run would refuse it (exit 0 with a figure of failed points): the
+        # engine's own check of the step, once, before any point runs
+        from swingspring_mj._engines import check_run
+        from swingspring_mj.core._params import PAPER_PARAMS
+        from swingspring_mj.core._state import PAPER_STATE
+
+        check_run(args.engine, PAPER_STATE, PAPER_PARAMS, duration=1.0, sample_dt=0.05, dt=dt)
+    if mf is None and args.retune:
         if options is None:
             raise InputError(
                 "--retune re-tunes a real spring's bob mass, and no real-spring option is given: "
@@ -164,6 +178,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         radius="--radius",
         engine="--engine",
         duration_cycles="--duration-cycles",
+        workers="--workers",
     )
     p.add_argument("--out", required=True, metavar="FILE", help="figure: .png, .pdf or .svg")
     p.add_argument(
