@@ -310,3 +310,20 @@ def test_monodromy_refuses_a_step_or_pool_no_point_can_take(capsys, tmp_path, fl
     out = tmp_path / "m.png"
     _refusal(capsys, ["monodromy", "--out", out, *flags], words, f"(set with {flags[-2]})")
     assert not out.exists() and not (tmp_path / "m.png.runs").exists()
+
+
+# ---------------------------------------------------------------------------------- 7. sweep
+def test_a_sweep_file_with_a_byte_order_mark_reads(capsys, tmp_path):
+    # was "not a valid TOML file: Invalid statement (at line 1, column 1)"
+    pytest.importorskip("xarray")
+    text = '[sweep]\nengines = ["exact"]\n[axes]\ntuning = [1.0, 1.01]\n'
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    plain, marked = tmp_path / "a" / "s.toml", tmp_path / "b" / "s.toml"
+    plain.write_text(text, encoding="utf-8")
+    marked.write_text(text, encoding="utf-8-sig")
+    outs = []
+    for path in (plain, marked):
+        assert main(["sweep", str(path), "--check"]) == 0
+        outs.append(capsys.readouterr().out.replace(str(path), "FILE"))
+    assert outs[0] == outs[1] and "2 points" in outs[0]

@@ -63,7 +63,8 @@ def load_sweep(
     # a device, a FIFO or a huge file is refused before it is read (/dev/zero has no end)
     raw = read_input_bytes(path, "sweep file", MAX_SWEEP_BYTES)
     try:
-        text = raw.decode("utf-8")
+        # utf-8-sig: a byte-order mark (Windows editors write one) is not TOML's first statement
+        text = raw.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise InputError(f"cannot read the sweep file {str(path)!r}: {exc}") from None
     return parse_sweep(text, str(path), allow_long=allow_long, duration=duration)
