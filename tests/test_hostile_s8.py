@@ -327,3 +327,30 @@ def test_a_sweep_file_with_a_byte_order_mark_reads(capsys, tmp_path):
         assert main(["sweep", str(path), "--check"]) == 0
         outs.append(capsys.readouterr().out.replace(str(path), "FILE"))
     assert outs[0] == outs[1] and "2 points" in outs[0]
+
+
+# ------------------------------------------------------------------------------------ 8. fit
+@pytest.fixture(scope="module")
+def clip_csv(tmp_path_factory):
+    tr = ss.simulate("exact", duration=440.0, sample_dt=0.05)
+    path = tmp_path_factory.mktemp("fit") / "clip.csv"
+    rows = np.column_stack([tr.t, tr.pos])
+    path.write_text("t,x,y,z\n" + "".join(",".join(f"{v:.9g}" for v in r) + "\n" for r in rows))
+    return path
+
+
+@pytest.mark.parametrize(
+    "held, words",
+    [
+        # overflowed into "length l = np.float64(nan) m ... (set with --length)", a flag fit lacks
+        ("bounce_frequency=1e-300", "1e-300 times the clip's own"),
+        # rad/s given as Hz
+        ("swing_frequency=3.13", "6.28 times the clip's own"),
+        # "l0 = l - m g / k ... is not positive ... (set with --stiffness)"
+        ("swing_frequency=1.2", "at or below the swing"),
+    ],
+)
+def test_fit_refuses_held_frequencies_no_spring_has(capsys, clip_csv, held, words):
+    pytest.importorskip("mujoco.sysid")
+    err = _refusal(capsys, ["fit", clip_csv, "--fixed", held], words, "(set with --fixed)")
+    assert "--length" not in err and "--stiffness" not in err

@@ -432,6 +432,7 @@ def _parameters(
         if SHARED[p] in names:
             names.remove(SHARED[p])
     free_idx = sorted(SHARED.index(n) for n in names)
+    own = (f_r, f_z)
     for p in (0, 1):
         if shared0[p] <= 0:
             raise InputError(
@@ -439,7 +440,31 @@ def _parameters(
                 "frequency (Hz), or leave it free to start from the clip's own",
                 parameter="fixed",
             )
+        ratio = shared0[p] / own[p]
+        if not 1.0 / HELD_FREQUENCY_FACTOR <= ratio <= HELD_FREQUENCY_FACTOR:
+            # 1e-300 Hz overflowed into "length l = nan (set with --length)", a flag fit lacks
+            raise InputError(
+                f"{SHARED[p]} held at {shared0[p]:g} Hz is {ratio:.3g} times the clip's own "
+                f"{own[p]:.4g} Hz: no model so far off can follow the clip; hold it within a "
+                f"factor of {HELD_FREQUENCY_FACTOR:g} of that (check the unit: Hz, not rad/s), or "
+                "leave it free",
+                parameter="fixed",
+            )
+    if shared0[1] <= shared0[0]:
+        # a spring hangs stretched only with the bounce above the swing (l0 = l - g / w_Z^2 > 0);
+        # was "l0 ... is not positive ... (set with --stiffness)", a flag fit lacks
+        raise InputError(
+            f"the held frequencies leave the bounce ({shared0[1]:.4g} Hz) at or below the swing "
+            f"({shared0[0]:.4g} Hz): no spring hanging at rest has that; check the values held "
+            "(Hz, not rad/s) or leave one free",
+            parameter="fixed",
+        )
     return free_idx, shared0
+
+
+#: A held frequency further than this factor from the clip's own is refused (2 pi: rad/s
+#: given as Hz).
+HELD_FREQUENCY_FACTOR = 3.0
 
 
 #: A held loss whose swing decay time is below this fraction of the clip's own (or of the
