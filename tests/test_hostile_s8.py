@@ -354,3 +354,14 @@ def test_fit_refuses_held_frequencies_no_spring_has(capsys, clip_csv, held, word
     pytest.importorskip("mujoco.sysid")
     err = _refusal(capsys, ["fit", clip_csv, "--fixed", held], words, "(set with --fixed)")
     assert "--length" not in err and "--stiffness" not in err
+
+
+# --------------------------------------------------------------------------------- 9. movies
+@pytest.mark.parametrize("speed", ["1e-300", "1e-6"])
+def test_a_forced_movie_still_has_a_ceiling(capsys, tmp_path, speed):
+    # 1e-300 with --force: numpy's "Maximum allowed size exceeded" traceback; 1e-6: 4e7 frames
+    # rendered for days (and without --force a 300-digit frame count)
+    out = tmp_path / "m.gif"
+    argv = ["swing-plane", "--engine", "exact", "--duration", "2", "--out", out]
+    _refusal(capsys, [*argv, "--speed", speed, "--force"], "even with force", "(set with --speed)")
+    assert not out.exists()

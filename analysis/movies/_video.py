@@ -60,6 +60,9 @@ __all__ = [
 VIDEO_EXTENSIONS = (".mp4", ".gif")
 DEFAULT_FPS = {".mp4": 30.0, ".gif": 20.0}
 MAX_FRAMES = 10_000
+#: Frames no movie gets, even with ``force`` (14 h at 20 frames/s; more was a numpy
+#: "Maximum allowed size exceeded" traceback, or days of rendering).
+HARD_MAX_FRAMES = 1_000_000
 """A movie of more frames than this is refused unless ``force`` allows it."""
 DEFAULT_MOVIE_SECONDS = 60.0
 """Without a ``speed`` it is the smallest 1-2-5 value that keeps the movie this short, s."""
@@ -255,7 +258,16 @@ def plan_timing(
         speed = positive_finite(speed, "speed", "simulated s per movie s", parameter="speed")
     else:
         speed = default_speed(duration)
-    n_frames = math.floor(duration * fps / speed * (1.0 + 1e-12)) + 1
+    frames = duration * fps / speed * (1.0 + 1e-12)
+    if frames >= HARD_MAX_FRAMES:
+        raise InputError(
+            f"{duration:g} s at speed {speed:g} (simulated s per movie s) and {fps:g} frames/s "
+            f"makes {frames:.3g} frames ({frames / fps:.3g} s of movie), more than "
+            f"{HARD_MAX_FRAMES:,} even with force: raise the speed to at least "
+            f"{duration * fps / (HARD_MAX_FRAMES - 1):.3g} or lower the frame rate",
+            parameter="speed",
+        )
+    n_frames = math.floor(frames) + 1
     if n_frames > max_frames and not force:
         raise InputError(
             f"{duration:g} s at speed {speed:g} (simulated s per movie s) and {fps:g} frames/s "
