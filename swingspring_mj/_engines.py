@@ -349,6 +349,8 @@ def check_run(
     for count, what in (("nthread", "threads"), ("chunk_steps", "steps")):
         if options.get(count) is not None:
             check_count(options[count], count, what)
+    # 0 (or False) states would pass any run under the budget
+    nstates = check_count(nstates, "nstates", "states")
     if options.get("options") is not None:  # a real spring (SpringOptions)
         check_engine_options(engine, options["options"])
     state.check_for(params)

@@ -244,6 +244,10 @@ _POS, _VEL = [0.01, 0.0, 0.005], [0.0, 0.02, 0.0]
         (lambda: ss.InitialState((True, 0, 0), (0, 0, 0)), "state"),
         (lambda: ss.InitialState.from_array([True] * 6), "state"),
         (lambda: ss.read_tabular("t.csv", columns=[1.5, 2, 3]), "columns"),
+        (
+            lambda: ss.check_run("exact", ss.PAPER_STATE, ss.PAPER_PARAMS, duration=1, nstates=0),
+            "nstates",
+        ),
     ],
 )
 def test_the_api_names_the_argument_of_the_wrong_type(call, name):
