@@ -377,7 +377,8 @@ def test_bad_lab_requests_fail_before_any_work(tmp_path, capsys, gl, extra, mess
 BAD_BOARD = [
     (("--chessboard", "9x9"), "square board"),
     (("--chessboard", "nine"), "COLSxROWS"),
-    (("--chessboard", "9x1"), "2 to 40 inner corners"),
+    (("--chessboard", "9x1"), "3 to 40 inner corners"),
+    (("--chessboard", "9x2"), "3 to 40 inner corners"),
     (("--chessboard", "9x6", "--poses", "2"), "from 3 to 100"),
     (("--chessboard", "9x6", "--square", "0"), "side of a square"),
     (("--chessboard", "9x6", "--exposure", "0.01"), "not to the still calibration images"),

@@ -52,12 +52,13 @@ def parse_board(text: str) -> tuple[int, int]:
 
 
 def check_board(cols: int, rows: int) -> tuple[int, int]:
-    """Inner corners: each from 2 to 40, and not square (a square board's corners have no
-    unique order for a detector)."""
+    """Inner corners: each from 3 to 40 (OpenCV's detector, which ``calibrate`` runs on these
+    images, needs more than 2), and not square (a square board's corners have no unique order
+    for a detector)."""
     for n in (cols, rows):
-        if not 2 <= n <= _MAX_CORNERS:
+        if not 3 <= n <= _MAX_CORNERS:
             raise InputError(
-                f"chessboard {cols}x{rows}: each side needs 2 to {_MAX_CORNERS} inner corners",
+                f"chessboard {cols}x{rows}: each side needs 3 to {_MAX_CORNERS} inner corners",
                 parameter="chessboard",
             )
     if cols == rows:

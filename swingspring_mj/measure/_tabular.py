@@ -454,7 +454,7 @@ def _frames(
     if missing:
         notes.append(
             f"{missing} of {present.size} rows of {path.name} have no position "
-            "(empty or NaN cells) and were left out as dropped frames"
+            "(empty, NaN or infinite cells) and were left out as dropped frames"
         )
     if int(present.sum()) < MIN_ROWS:
         lacking = f" ({missing} rows have a time but no position)" if missing else ""
