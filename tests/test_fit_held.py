@@ -93,6 +93,16 @@ def test_held_loss_check_refuses_warns_or_passes(lossless_clip):
     assert check(0.6 * span) is None
     shared = np.array([0.78, 1.56, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # a drag held at 0: no loss
     assert held_loss_check(c, shared, free, params.m) is None
+    # a held loss at the float range's end (its decay time 0 s): said so, without numpy's
+    # overflow warnings or "inf times longer ... at most 0"
+    import warnings
+
+    shared = np.array([0.78, 1.56, 0.0, 0.0, 1e308, 0.0, 0.0, 0.0])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(InputError, match="beyond any swing") as exc:
+            held_loss_check(c, shared, [0, 1, 2, 3, 5, 6], params.m)
+    assert "inf" not in str(exc.value) and "at most 0" not in str(exc.value)
 
 
 def _shooting(clip, params, windows=2):

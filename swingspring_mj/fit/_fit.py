@@ -489,10 +489,11 @@ def held_swing_decay(
     ``8 c2 omega A / (3 pi)`` that loses the same energy per cycle at the swing amplitude
     ``amplitude_m``; inf with no held loss."""
     w = 2.0 * math.pi * f_swing
+    # Python floats: a held value near the float range overflows to inf (decay time 0), quietly
     c_eff = {
-        2: 0.5 * shared[2],
-        3: shared[3],
-        4: 8.0 * shared[4] * w * amplitude_m / (3.0 * math.pi),
+        2: 0.5 * float(shared[2]),
+        3: float(shared[3]),
+        4: 8.0 * float(shared[4]) * w * amplitude_m / (3.0 * math.pi),
     }
     c = sum(c_eff[p] for p in held)
     return 2.0 * mass / c if c > 0 else math.inf
@@ -532,6 +533,13 @@ def held_loss_check(clip: _Clip, shared0: NDArray, free_idx: list[int], mass: fl
     fix = " and ".join(
         f"{_SHORT[SHARED[p]]} at most {shared0[p] * tau / own:.2g} {_LOSS_UNITS[p]}" for p in held
     )
+    if tau <= 0.0:  # the held loss overflows the float range
+        raise InputError(
+            f"the held {values} is beyond any swing (its decay time is below the float range), "
+            f"but {clip_says}: hold a loss many orders of magnitude smaller (check the unit and "
+            "--mass), or leave it free",
+            parameter="fixed",
+        )
     if tau < HELD_DECAY_REFUSE * own:
         raise InputError(
             f"{implied}, but {clip_says} ({own / tau:.3g} times longer): no model with that "
