@@ -1,6 +1,7 @@
 """Coil constructions for issue 24.1: is there one with the chain's path at the tendon coil's cost?
 
 Run: ``python benchmarks/bench_coil_constructions.py [--quick] [--rounds N] [--json FILE]``
+(``--coarse-step``: only :func:`coarse_step_runs`, the tree coil and the chain at coarser steps)
 (``nice -n 5`` on a shared machine). The tuned 16-segment 0.1 kg coil, 2 cm rings, the paper
 state, RK4 at the default 2.5 ms, one thread. Three parts:
 
@@ -295,13 +296,72 @@ def path_runs(duration: float) -> dict:
     return out
 
 
+#: The coarser steps of :func:`coarse_step_runs` (divisors of the 0.05 s sample interval): the
+#: 3.85 ms at which the tree coil's 1000 s would cost the 15 s of the issue's target.
+COARSE_STEPS = (0.05 / 14, 0.05 / 13)
+
+
+def coarse_step_runs(duration: float) -> dict:
+    """The tree coil, and the chain, at :data:`COARSE_STEPS` against the chain at the default
+    2.5 ms: can a coarser step buy the tree's time back? The engine's ``omega_max dt <= 1.8``
+    rule is lifted for these runs (RK4 is stable to 2.83; the coil's fastest mode is at 2.4
+    here)."""
+    saved = engine.MAX_OMEGA_DT
+    engine.MAX_OMEGA_DT = 2.75
+    runs = {}
+    try:
+        for label, dt in (
+            ("chain", None),
+            ("tree", None),
+            *(("tree", d) for d in COARSE_STEPS),
+            ("chain", COARSE_STEPS[-1]),
+        ):
+            with _swapped(label) as options:
+                c0 = time.process_time()
+                tr = run_real_spring(
+                    PAPER_STATE, TUNED, options, duration=duration, dt=dt, nthread=1
+                ).trajectory
+                step = engine.SEGMENTED_DT if dt is None else dt
+                runs[f"{label} at {1e3 * step:.3g} ms"] = (tr.pos, time.process_time() - c0)
+    finally:
+        engine.MAX_OMEGA_DT = saved
+    reference = next(iter(runs.values()))[0]
+    amp = float(np.max(np.hypot(reference[:, 0], reference[:, 1])))
+    out = {}
+    for key, (pos, cpu) in runs.items():
+        dist = np.linalg.norm(pos - reference, axis=1)
+        out[key] = {
+            "cpu_s": cpu,
+            "path_in_amplitude": float(dist.max()) / amp,
+            "path_in_amplitude_first_half": float(dist[: dist.size // 2].max()) / amp,
+        }
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="100 s runs instead of 1000 s")
     parser.add_argument("--rounds", type=int, default=8, help="interleaved step-cost rounds")
     parser.add_argument("--json", type=str, default=None, help="write the numbers here")
+    parser.add_argument(
+        "--coarse-step",
+        action="store_true",
+        help="only the tree coil and the chain at steps coarser than 2.5 ms against the chain",
+    )
     args = parser.parse_args(argv)
     duration = 100.0 if args.quick else 1000.0
+    if args.coarse_step:
+        coarse = coarse_step_runs(duration)
+        print(f"{duration:g} s against the chain at 2.5 ms (RK4, one thread):")
+        for key, p in coarse.items():
+            print(
+                f"  {key:22s} {p['cpu_s']:5.1f} s CPU, bob path {p['path_in_amplitude']:.2g} of "
+                f"the amplitude (first half {p['path_in_amplitude_first_half']:.2g})"
+            )
+        if args.json:
+            with open(args.json, "w") as fh:
+                json.dump({"coarse_step": coarse}, fh, indent=2)
+        return 0
     models = compute_models()
     steps = step_costs(models, args.rounds)
     print("bare RK4 mj_step of the compute model (best of interleaved rounds):")
