@@ -70,3 +70,25 @@ def test_theory_entries_describe_a_refused_state_without_raising():
     assert out["domain"] is None
     assert len(out["domain_warnings"]) == 1
     assert "beyond the second-order normal form's domain" in out["domain_warnings"][0]
+
+
+@pytest.mark.parametrize(
+    ("argv", "named"),
+    [
+        (["--dt", "0.01"], "drop --dt"),
+        (["--duration", "500"], "drop --duration"),
+        (["--sample-dt", "0.1", "--duration", "500"], "drop --duration and --sample-dt"),
+        (["--allow-long"], "drop --allow-long"),
+    ],
+)
+def test_the_formula_refuses_the_run_flags_it_would_ignore(capsys, argv, named):
+    # without --trajectory the formula evaluates no motion: a run's step, length, sampling or
+    # budget given beside it changed nothing and exited 0 (session 9's docs audit)
+    assert main(["precession", "--engine", "closed-form", *argv]) == 2
+    err = capsys.readouterr().err
+    assert named in err and "Traceback" not in err
+    if "--dt" not in argv:
+        assert "add --trajectory" in err
+    # the same flags with --trajectory run and measure the motion (--dt: the engine's refusal)
+    if "--dt" not in argv and "--allow-long" not in argv:
+        assert main(["precession", "--engine", "closed-form", "--trajectory", *argv]) == 0

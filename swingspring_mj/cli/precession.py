@@ -15,6 +15,7 @@ from swingspring_mj.cli._common import (
 )
 from swingspring_mj.cli._model_file import add_model_option, file_report, run_spring
 from swingspring_mj.cli._spring_options import add_spring_options
+from swingspring_mj.core._errors import InputError
 
 HELP = "measure the stepwise precession per modulation cycle"
 
@@ -55,6 +56,7 @@ def _formula(args: argparse.Namespace, start: float) -> int:
     from swingspring_mj.theory._closed_form_engine import check_resonant
     from swingspring_mj.theory._prediction import theory_entries
 
+    _refuse_run_flags(args)
     spring = run_spring(args)
     state, params = spring.state, spring.params
     check_resonant(params)  # the refusals of the closed-form engine, before any work
@@ -118,6 +120,39 @@ def _formula(args: argparse.Namespace, start: float) -> int:
     for text in theory["domain_warnings"]:
         print(f"{'theory domain':<22} {text}")
     return 0
+
+
+def _refuse_run_flags(args: argparse.Namespace) -> None:
+    """The formula evaluates no trajectory: a run's ``--dt``, ``--duration``, ``--sample-dt``
+    or ``--allow-long`` given beside it would be ignored, so they are refused by name."""
+    from swingspring_mj.core._schema import RunSettings
+
+    default = RunSettings()
+    given = [
+        flag
+        for flag, value, unset in (
+            ("--dt", args.dt, default.dt),
+            ("--duration", args.duration, default.duration),
+            ("--sample-dt", args.sample_dt, default.sample_dt),
+            ("--allow-long", args.allow_long, default.allow_long),
+        )
+        if value != unset
+    ]
+    if not given:
+        return
+    named = " and ".join(given)
+    if "--dt" in given:
+        raise InputError(
+            "--dt is a time step, and the closed form has none: without --trajectory its "
+            "period and step come from the invariants of the initial state, with it its "
+            f"solution is evaluated at the sample times; drop {named}"
+        )
+    raise InputError(
+        f"{named} {'sets' if len(given) == 1 else 'set'} the run of a trajectory, and "
+        "--engine closed-form evaluates none: its period and step come from the invariants "
+        "of the initial state; add --trajectory to evaluate its motion over --duration and "
+        f"measure it, or drop {named}"
+    )
 
 
 def _error(theory: dict, prefix: str, unit: str) -> str:
