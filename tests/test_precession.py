@@ -261,3 +261,29 @@ def test_largest_jump_per_step():
     r = precession(t, x, y, omega_R=W)
     assert np.all(r.azimuth_largest_jump_deg > 20.0)
     assert np.all(r.azimuth_largest_jump_deg > AMBIGUOUS_JUMP_DEG)
+
+
+def test_sampling_near_a_quarter_period_is_refused_not_measured_wrong() -> None:
+    """The paper's motion scaled to a 1 cm spring (omega_R = 31.3 rad/s, pendular period
+    0.2006 s): at the default 0.05 s there are 4.0 samples per swing, where the first and
+    third sample of every three-point conic fit are antipodal. The measurement used to accept
+    it (the limit was a quarter period) and read 29.7097 deg and 16.7540 s without a warning,
+    0.035 deg and 2.6 ms off the scaled paper values (29.74440 deg, 167.00692 s x pi /
+    omega_R); the second order's own error is 5e-4 deg. It is now refused with the interval to
+    use; at 0.04 s (5.0 samples per swing) the step is good to 1e-5 deg."""
+    from swingspring_mj import InitialState, SpringParams, simulate
+    from swingspring_mj.measure._measure import measure_precession
+
+    length = 0.01
+    params = SpringParams.with_tuning(1.0, m=1.0, l=length, g=9.81)
+    scale_t = np.pi / params.omega_R  # paper seconds -> this spring's seconds
+    paper_pos, paper_vel = np.array([0.006, 0.0, 0.012]), np.array([0.0, 0.00489, 0.0])
+    state = InitialState(tuple(paper_pos * length), tuple(paper_vel * length / scale_t))
+    coarse = simulate("exact", state, params, duration=60.0, sample_dt=0.05)
+    with pytest.raises(SwingSpringError, match=r"too coarse.*fifth.*every 0\.04 s"):
+        measure_precession(coarse)
+    fine = measure_precession(simulate("exact", state, params, duration=60.0, sample_dt=0.04))
+    # the paper's exact step and cycle (1000 s at 0.01-0.2 s: 29.7443953-29.7443967 deg) are
+    # dimensionless and in pendular periods: the same on any spring at the same relative state
+    assert fine.precession_per_cycle_deg == pytest.approx(29.744396, abs=1e-5)
+    assert fine.modulation_period_s == pytest.approx(167.00692 * scale_t, rel=2e-6)

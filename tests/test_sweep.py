@@ -174,7 +174,7 @@ def test_bad_file_refused_before_any_run(tmp_path, capsys):
     bad.write_text(FAST.replace("duration = 600.0", "duration = 600.0\nsample_dt = 2.0"))
     assert cli.main(["sweep", str(bad), "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert "line 10" in err and "quarter pendular period" in err
+    assert "line 10" in err and "fifth of the pendular period" in err
     assert not list(tmp_path.glob("r.*"))  # no result, no chunk folder
 
 

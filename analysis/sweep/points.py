@@ -27,6 +27,7 @@ from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
 from swingspring_mj.core._sampling import DEFAULT_DT, Sampling, check_time_step
 from swingspring_mj.core._state import InitialState, state_with_j_over_n
+from swingspring_mj.measure._run_length import MIN_SAMPLES_PER_PERIOD
 
 __all__ = ["KEYS_OF", "resolve_point"]
 
@@ -145,11 +146,13 @@ def _check_sampling(
 ) -> None:
     sample_dt, dt = v["sample_dt"], v.get("dt")
     sampling = Sampling.make(duration, sample_dt)
-    quarter = 0.25 * params.period_R
-    if sample_dt > quarter:
+    # the measurement's limit (swingspring_mj.measure._precession): the conic fit degenerates
+    # near a quarter period
+    coarsest = params.period_R / MIN_SAMPLES_PER_PERIOD
+    if sample_dt > coarsest * (1.0 + 1e-9):
         raise InputError(
-            f"sample_dt = {sample_dt:g} s is more than a quarter pendular period "
-            f"({quarter:.4g} s), too coarse to measure the precession",
+            f"sample_dt = {sample_dt:g} s is more than a fifth of the pendular period "
+            f"({coarsest:.4g} s), too coarse to measure the precession",
             parameter="sample_dt",
         )
     if dt is not None:

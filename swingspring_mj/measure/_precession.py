@@ -94,9 +94,12 @@ interval because each conic fit is exact for an ellipse whatever the phase step 
 samples and the plateau averages whole pendular periods; what remains is the conic fit's
 fast wobble (+-0.07 degrees at 0.2 s on the synthetic signal, first order in the rate of
 change of the ellipse), which the plateau mean reduces to < 1e-3 degrees. The sampling must
-resolve the fast motion: an interval above a quarter pendular period (0.5 s in the paper
-case) is refused, since at half a period consecutive samples become antipodal and every
-triple is degenerate.
+resolve the fast motion: an interval above a fifth of a pendular period
+(``MIN_SAMPLES_PER_PERIOD``; 0.4 s in the paper case) is refused. At a quarter period the
+first and third sample of every triple are antipodal, so every triple is degenerate, and close
+to it the fit is ill-conditioned (the paper's case at 4.1 samples per period: 3.5e-3 deg off;
+at 4, a quarter period, 8e-3 deg with the steps scattering by 0.46 deg, and 35 deg off at four
+times the paper's amplitude); from 5 samples per period on the step is good to 2e-5 deg.
 
 Cost: about 15-20 ms for 20,000 samples (the conic fit dominates).
 """
@@ -114,7 +117,11 @@ from swingspring_mj.measure._conic import _check_positive, _validate_series, con
 from swingspring_mj.measure._ellipse import unwrap_azimuth
 from swingspring_mj.measure._peaks import find_peaks
 from swingspring_mj.measure._result import deprecated_alias
-from swingspring_mj.measure._run_length import MIN_CYCLE_IN_PERIODS, RUN_CYCLES
+from swingspring_mj.measure._run_length import (
+    MIN_CYCLE_IN_PERIODS,
+    MIN_SAMPLES_PER_PERIOD,
+    RUN_CYCLES,
+)
 
 __all__ = [
     "AMBIGUOUS_JUMP_DEG",
@@ -122,6 +129,7 @@ __all__ = [
     "MIN_BURST_IN_PERIODS",
     "MIN_CYCLES",
     "MIN_CYCLE_IN_PERIODS",
+    "MIN_SAMPLES_PER_PERIOD",
     "RUN_CYCLES",
     "PrecessionResult",
     "horizontal_envelope",
@@ -161,7 +169,7 @@ MIN_CYCLES = 2
 AMBIGUOUS_JUMP_DEG = 15.0
 #: Steps whose principal value lies within this of +-90 degrees are the ones whose sense can be
 #: lost (orbits passing close to a circular swing, ``H -> 0``), degrees: an unresolved burst
-#: at the coarsest accepted sampling (a quarter pendular period) still turns by > 80 degrees.
+#: at the coarsest accepted sampling (a fifth of a pendular period) still turns by > 80 degrees.
 AMBIGUOUS_STEP_MARGIN_DEG = 10.0
 #: Shortest burst, in pendular periods, whose sense the sampled path ``x, y`` carries: a faster
 #: turn changes the shape of a nearly circular orbit within a fraction of one swing, and the
@@ -494,14 +502,24 @@ def _largest_jumps(
 
 
 def _check_sampling(t: NDArray, w: float, period: float) -> None:
-    """Refuse a sampling interval above a quarter pendular period (the fast swing unresolved)."""
+    """Refuse a sampling interval above ``1 / MIN_SAMPLES_PER_PERIOD`` of a pendular period:
+    the fast swing unresolved, or the three-point conic fit (near-)degenerate."""
     dt_max = float(np.max(np.diff(t)))
-    if dt_max > 0.25 * period:
+    dt_allowed = period / MIN_SAMPLES_PER_PERIOD
+    if dt_max > dt_allowed * (1.0 + 1e-9):
         raise InputError(
-            f"the sampling interval {dt_max:g} s is too coarse for omega_R = {w:g} rad/s: it "
-            f"must not exceed a quarter pendular period ({0.25 * period:g} s) so that each "
-            "fast swing is resolved; sample more often (the default 0.05 s is fine)"
+            f"the sampling interval {dt_max:g} s is too coarse for omega_R = {w:g} rad/s "
+            f"(pendular period {period:.4g} s): it must not exceed a fifth of the pendular "
+            f"period ({dt_allowed:.4g} s; near a quarter period the first and third sample of "
+            "each three-point conic fit are nearly antipodal and the fit degenerates); sample "
+            f"more often, e.g. every {_round_down(dt_allowed):g} s"
         )
+
+
+def _round_down(dt: float) -> float:
+    """``dt`` (s) rounded down to two significant figures: an interval to suggest."""
+    scale = 10.0 ** (math.floor(math.log10(dt)) - 1)
+    return math.floor(dt / scale * (1.0 + 1e-12)) * scale
 
 
 @dataclass(frozen=True)
@@ -651,7 +669,8 @@ def precession(
     Raises
     ------
     SwingSpringError
-        For malformed input, a sampling interval above a quarter pendular period, prominent
+        For malformed input, a sampling interval above a fifth of a pendular period
+        (``MIN_SAMPLES_PER_PERIOD``), prominent
         maxima of the horizontal amplitude closer (on average) than ``MIN_CYCLE_IN_PERIODS``
         pendular periods (ripple, not modulation cycles: no stepwise precession), or a run
         with fewer than two complete plateaus (no step can be measured; the message says how
