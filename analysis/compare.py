@@ -293,6 +293,7 @@ def compare_engines(
         measure_precession,
         precession_report,
     )
+    from swingspring_mj.measure._precession import check_sampling_interval
 
     names = tuple(ENGINES) if engines is None else tuple(dict.fromkeys(engines))
     unknown = [e for e in names if e not in ENGINES]
@@ -318,6 +319,8 @@ def compare_engines(
         check_run(
             name, state, spring, **_settings_of(name, settings), **(mujoco_extra if real else {})
         )
+    if not real_spring:  # every run swings at omega_R: a sampling the measurement refuses
+        check_sampling_interval(sample_dt, point_mass.omega_R)
 
     out: dict[str, EngineComparison] = {}
     runs: dict[str, tuple[Trajectory, PrecessionResult | None, dict[str, Any] | None]] = {}

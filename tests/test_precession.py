@@ -287,3 +287,24 @@ def test_sampling_near_a_quarter_period_is_refused_not_measured_wrong() -> None:
     # dimensionless and in pendular periods: the same on any spring at the same relative state
     assert fine.precession_per_cycle_deg == pytest.approx(29.744396, abs=1e-5)
     assert fine.modulation_period_s == pytest.approx(167.00692 * scale_t, rel=2e-6)
+
+
+@pytest.mark.parametrize("command", ["precession", "compare"])
+def test_a_sampling_the_measurement_refuses_is_refused_before_the_run(
+    command: str, capsys, monkeypatch
+) -> None:
+    """The 1 cm spring at the default --sample-dt 0.05 s: ``precession`` and ``compare`` say so
+    (exit 2, with the flag) before any engine runs, not after the simulation."""
+    from swingspring_mj import _engines
+    from swingspring_mj.cli import main
+
+    def no_run(info):
+        raise AssertionError(f"the {info.name} engine was started: not refused up front")
+
+    monkeypatch.setattr(_engines.Engine, "runner", property(no_run))
+    spring = ["--length", "0.01", "--gravity", "9.81", "--stiffness", "3924"]
+    ic = ["--ic", "6e-5", "0", "1.2e-4", "0", "4.875e-4", "0", "--duration", "60"]
+    extra = ["--engine", "exact"] if command == "precession" else ["--engines", "exact"]
+    assert main([command, *extra, *spring, *ic]) == 2
+    err = capsys.readouterr().err
+    assert "fifth of the pendular period (0.04012 s" in err and "(set with --sample-dt)" in err

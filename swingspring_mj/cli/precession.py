@@ -140,10 +140,14 @@ def run(args: argparse.Namespace) -> int:
         measure_precession,
         precession_report,
     )
+    from swingspring_mj.measure._precession import check_sampling_interval
 
     spring = run_spring(args)
     options = spring.options
     check_azimuth_source(args.engine, args.azimuth)  # before the run, not after it
+    if options is None and spring.model_file is None:
+        # the point mass swings at omega_R: a sampling the measurement refuses, before the run
+        check_sampling_interval(args.sample_dt, spring.params.omega_R)
     start = time.perf_counter()
     traj = simulate(args.engine, spring.state, spring.params, **run_settings(args), **spring.kwargs)
     note_duration(args)

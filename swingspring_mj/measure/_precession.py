@@ -132,6 +132,7 @@ __all__ = [
     "MIN_SAMPLES_PER_PERIOD",
     "RUN_CYCLES",
     "PrecessionResult",
+    "check_sampling_interval",
     "horizontal_envelope",
     "precession",
 ]
@@ -504,15 +505,32 @@ def _largest_jumps(
 def _check_sampling(t: NDArray, w: float, period: float) -> None:
     """Refuse a sampling interval above ``1 / MIN_SAMPLES_PER_PERIOD`` of a pendular period:
     the fast swing unresolved, or the three-point conic fit (near-)degenerate."""
-    dt_max = float(np.max(np.diff(t)))
+    try:
+        check_sampling_interval(float(np.max(np.diff(t))), w)
+    except InputError as exc:  # the samples' interval: not the sample_dt of a run to set
+        raise InputError(str(exc)) from None
+
+
+def check_sampling_interval(sample_dt: float, omega_R: float) -> None:
+    """Refuse, before a run, a sampling interval ``sample_dt`` (s) that the measurement of a
+    spring swinging at ``omega_R`` (rad/s) would refuse: more than a fifth of the pendular
+    period ``2 pi / omega_R`` (:data:`MIN_SAMPLES_PER_PERIOD`).
+
+    Raises
+    ------
+    SwingSpringError
+        With ``parameter="sample_dt"`` and the interval to use.
+    """
+    period = 2.0 * math.pi / omega_R
     dt_allowed = period / MIN_SAMPLES_PER_PERIOD
-    if dt_max > dt_allowed * (1.0 + 1e-9):
+    if sample_dt > dt_allowed * (1.0 + 1e-9):
         raise InputError(
-            f"the sampling interval {dt_max:g} s is too coarse for omega_R = {w:g} rad/s "
-            f"(pendular period {period:.4g} s): it must not exceed a fifth of the pendular "
-            f"period ({dt_allowed:.4g} s; near a quarter period the first and third sample of "
-            "each three-point conic fit are nearly antipodal and the fit degenerates); sample "
-            f"more often, e.g. every {_round_down(dt_allowed):g} s"
+            f"the sampling interval {sample_dt:g} s is too coarse for omega_R = {omega_R:g} "
+            f"rad/s (pendular period {period:.4g} s): it must not exceed a fifth of the "
+            f"pendular period ({dt_allowed:.4g} s; near a quarter period the first and third "
+            "sample of each three-point conic fit are nearly antipodal and the fit "
+            f"degenerates); sample more often, e.g. every {_round_down(dt_allowed):g} s",
+            parameter="sample_dt",
         )
 
 
