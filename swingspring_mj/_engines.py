@@ -21,10 +21,10 @@ from swingspring_mj._run_checks import (
 from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
 from swingspring_mj.core._sampling import (
-    DEFAULT_DT,
     DEFAULT_SAMPLE_DT,
     Sampling,
     check_time_step,
+    default_time_step,
 )
 from swingspring_mj.core._state import PAPER_STATE, InitialState
 from swingspring_mj.core._trajectory import Trajectory
@@ -372,7 +372,9 @@ def check_run(
     elif info.time_step == "fixed":
         # a model file (ModelFile) runs at its own step: checked as a dt would be (too coarse
         # for the bounce is said as such, not as a sample interval to change)
-        step = getattr(options.get("model_file"), "timestep", DEFAULT_DT)
+        step = getattr(options.get("model_file"), "timestep", None) or default_time_step(
+            params, sampling.sample_dt
+        )
         sampling.steps_per_sample(check_time_step(step, params))
     estimate = estimate_cost(info, params, sampling, dt=dt, nstates=nstates, options=options)
     check_budget(estimate, engine, allow_long=allow_long, budget=budget)

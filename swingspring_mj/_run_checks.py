@@ -20,7 +20,7 @@ import numpy as np
 
 from swingspring_mj.core._errors import InputError, RunFailed
 from swingspring_mj.core._params import SpringParams
-from swingspring_mj.core._sampling import DEFAULT_DT, Sampling
+from swingspring_mj.core._sampling import DEFAULT_DT, Sampling, default_time_step
 from swingspring_mj.core._state import pivot_clearance, through_pivot_error
 from swingspring_mj.core._trajectory import Trajectory
 
@@ -231,9 +231,14 @@ def estimate_cost(
     memory = float(n) * BYTES_PER_SAMPLE * nstates
     duration = sampling.duration
     if engine.cost == "rk4":
-        # without dt: a model file's own step, else the model's 1.25 ms (a segmented coil's
-        # default is at most 2.5 ms, so this errs on the long side)
-        step = dt or getattr(options.get("model_file"), "timestep", None) or DEFAULT_DT
+        # without dt: a model file's own step, else the point mass's default (1.25 ms, or
+        # T_Z / 800 for a faster spring; a segmented coil's default is at most 2.5 ms, so this
+        # errs on the long side)
+        step = (
+            dt
+            or getattr(options.get("model_file"), "timestep", None)
+            or default_time_step(params, sampling.sample_dt)
+        )
         steps = duration / step
         spring = options.get("options") or getattr(options.get("model_file"), "options", None)
         segments = getattr(spring, "segments", 1)

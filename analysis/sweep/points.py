@@ -25,7 +25,7 @@ from swingspring_mj.analysis.sweep.spec import (
 from swingspring_mj.core._envelopes import envelopes_from_state, invariants
 from swingspring_mj.core._errors import InputError, SwingSpringError
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
-from swingspring_mj.core._sampling import DEFAULT_DT, Sampling, check_time_step
+from swingspring_mj.core._sampling import Sampling, check_time_step, default_time_step
 from swingspring_mj.core._state import InitialState, state_with_j_over_n
 from swingspring_mj.measure._run_length import MIN_SAMPLES_PER_PERIOD
 
@@ -158,11 +158,12 @@ def _check_sampling(
     if dt is not None:
         sampling.steps_per_sample(check_time_step(dt, params))
     elif "mujoco" in engines:
+        default = default_time_step(params, sample_dt)
         try:
-            sampling.steps_per_sample(check_time_step(DEFAULT_DT, params))
+            sampling.steps_per_sample(check_time_step(default, params))
         except SwingSpringError as exc:
             raise InputError(
-                f"with MuJoCo's default step {DEFAULT_DT:g} s: {exc}; set dt in [base]",
+                f"with MuJoCo's default step {default:g} s: {exc}; set dt in [base]",
                 parameter=exc.parameter,
             ) from None
 

@@ -31,7 +31,12 @@ from swingspring_mj.core._mujoco_runner import (
 )
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
 from swingspring_mj.core._physics import FULL_ENERGY_KIND, angular_momentum, full_energy
-from swingspring_mj.core._sampling import DEFAULT_DT, DEFAULT_SAMPLE_DT, Sampling, check_time_step
+from swingspring_mj.core._sampling import (
+    DEFAULT_SAMPLE_DT,
+    Sampling,
+    check_time_step,
+    default_time_step,
+)
 from swingspring_mj.core._schema import DEFAULT_INTEGRATOR, INTEGRATORS
 from swingspring_mj.core._state import (
     PAPER_STATE,
@@ -147,8 +152,10 @@ def simulate_mujoco(
     duration : float
         Length of the run, s.
     dt : float, optional
-        Time step, s; at most ``T_Z / 20``. Default: the model's 1.25 ms; for a segmented
-        coil 2.5 ms unless its fastest mode needs less
+        Time step, s; at most ``T_Z / 20``. Default: the model's 1.25 ms, or ``T_Z / 800``
+        dividing ``sample_dt`` for a spring with ``T_Z < 1 s``
+        (:func:`~swingspring_mj.core._sampling.default_time_step`); for a segmented coil
+        2.5 ms unless its fastest mode needs less
         (:func:`~swingspring_mj.core.real_spring.engine.default_real_time_step`).
     sample_dt : float
         Output sampling interval, s; a multiple of ``dt``.
@@ -208,7 +215,9 @@ def simulate_mujoco(
     if not state_list:
         raise InputError("no initial states given", parameter="state")
     sampling = Sampling.make(duration, sample_dt)
-    dt = check_time_step(DEFAULT_DT if dt is None else dt, params)
+    if dt is None:  # 1.25 ms, or T_Z / 800 dividing sample_dt for a faster spring
+        dt = default_time_step(params, sampling.sample_dt)
+    dt = check_time_step(dt, params)
     stride = sampling.steps_per_sample(dt)
     for s in state_list:
         s.check_for(params)

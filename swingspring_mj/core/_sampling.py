@@ -16,8 +16,10 @@ __all__ = [
     "DEFAULT_DT",
     "DEFAULT_SAMPLE_DT",
     "MAX_SAMPLES",
+    "STEPS_PER_VERTICAL_PERIOD_DEFAULT",
     "STEPS_PER_VERTICAL_PERIOD_MIN",
     "Sampling",
+    "default_time_step",
 ]
 
 DEFAULT_SAMPLE_DT = 0.05
@@ -25,7 +27,16 @@ DEFAULT_SAMPLE_DT = 0.05
 
 DEFAULT_DT = 0.00125
 """Default MuJoCo time step, s (the XML's; 800 RK4 steps per vertical period of the paper: the
-largest round step that keeps the energy error of the 1000 s run below 1e-8 relative)."""
+largest round step that keeps the energy error of the 1000 s run below 1e-8 relative); a
+faster spring takes :func:`default_time_step`."""
+
+STEPS_PER_VERTICAL_PERIOD_DEFAULT = 800
+"""RK4 steps per vertical period ``T_Z`` of MuJoCo's default step (:func:`default_time_step`):
+:data:`DEFAULT_DT` is ``T_Z / 800`` of the paper's spring. RK4's error grows as
+``(omega_Z dt)^4`` per unit ``omega_Z t``, so a step fixed in seconds loses accuracy on a faster
+spring (a 1 cm spring, ``T_Z = 0.1 s``, at 1.25 ms: its step 1.2e-3 deg off the ``exact``
+engine's over 3.6 modulation cycles, 4000 times the paper's error); a fixed count per period
+keeps every spring at the paper's accuracy per modulation cycle."""
 
 STEPS_PER_VERTICAL_PERIOD_MIN = 20
 """A time step must resolve the vertical period T_Z = 2 pi / omega_Z with at least this many
@@ -43,6 +54,23 @@ _MULTIPLE_RTOL = 1e-9
 def max_time_step(params: SpringParams) -> float:
     """Largest time step allowed for ``params``: ``T_Z / 20``, s."""
     return params.period_Z / STEPS_PER_VERTICAL_PERIOD_MIN
+
+
+def default_time_step(params: SpringParams, sample_dt: float = DEFAULT_SAMPLE_DT) -> float:
+    """MuJoCo's time step when none is given, s: :data:`DEFAULT_DT` (the XML's 1.25 ms) for the
+    paper's spring and every slower one, and for a faster spring (``T_Z / 800 < 1.25 ms``) the
+    largest step not above ``T_Z / STEPS_PER_VERTICAL_PERIOD_DEFAULT`` that divides
+    ``sample_dt`` (s) into a whole number of steps.
+
+    The paper's spring and the slower ones keep the XML's step bit for bit (and its rule that
+    ``sample_dt`` be a multiple of it); a faster one takes as many steps per vertical period as
+    the paper's, so its accuracy per modulation cycle is the paper's.
+    """
+    target = params.period_Z / STEPS_PER_VERTICAL_PERIOD_DEFAULT
+    if DEFAULT_DT <= target * (1.0 + 1e-9):
+        return DEFAULT_DT
+    steps = max(1, math.ceil(sample_dt / target * (1.0 - 1e-12)))
+    return sample_dt / steps
 
 
 def check_time_step(dt: float, params: SpringParams) -> float:

@@ -31,7 +31,13 @@ from swingspring_mj.core._mujoco_runner import (
     sensor_slices,
 )
 from swingspring_mj.core._params import PAPER_PARAMS, SpringParams
-from swingspring_mj.core._sampling import DEFAULT_DT, DEFAULT_SAMPLE_DT, Sampling, check_time_step
+from swingspring_mj.core._sampling import (
+    DEFAULT_DT,
+    DEFAULT_SAMPLE_DT,
+    Sampling,
+    check_time_step,
+    default_time_step,
+)
 from swingspring_mj.core._state import PAPER_STATE, InitialState, paper_to_qpos_qvel
 from swingspring_mj.core._trajectory import OwnFrequencies, Trajectory
 from swingspring_mj.core._tune import fastest_mode, small_oscillations
@@ -269,8 +275,7 @@ def default_real_time_step(
     The largest step that divides ``sample_dt`` (s) and is at most
 
     * :data:`SEGMENTED_DT` (2.5 ms) when that is at most ``T_Z / 300`` (``period_z``, s: the
-      vertical period, 1 s for the paper's spring), else the point-mass default 1.25 ms (a
-      faster spring is stepped as finely as the point mass is), and
+      vertical period, 1 s for the paper's spring), else the point-mass model's 1.25 ms, and
     * ``MAX_OMEGA_DT / omega_max``, what the coil's fastest mode (``omega_max``, rad/s) allows.
 
     A light coil therefore gets, say, 2 ms rather than a halving to 1.25 ms. Deterministic: a
@@ -429,19 +434,21 @@ def _real_model(
     """The compiled real spring with its integrator and time step, and the step, s.
 
     ``dt=None`` resolves to :func:`default_real_time_step` for a segmented coil, else the
-    model's 1.25 ms; any step is checked against ``T_Z / 20``, the sample interval and the
-    coil's fastest mode. ``compute=True``: the engine's model without the viewer's parts
-    (:func:`~swingspring_mj.core._model.strip_for_compute`).
+    point mass's :func:`~swingspring_mj.core._sampling.default_time_step` (the model's 1.25 ms,
+    ``T_Z / 800`` on a faster spring); any step is checked against ``T_Z / 20``, the sample
+    interval and the coil's fastest mode. ``compute=True``: the engine's model without the
+    viewer's parts (:func:`~swingspring_mj.core._model.strip_for_compute`).
     """
     if dt is not None:
         dt = check_time_step(dt, params)
         sampling.steps_per_sample(dt)
-    model = build_model(params, timestep=dt or DEFAULT_DT, options=options, compute=compute)
+    point_step = default_time_step(params, sampling.sample_dt)  # 1.25 ms, or T_Z/800
+    model = build_model(params, timestep=dt or point_step, options=options, compute=compute)
     model.opt.integrator = INTEGRATORS[integrator]
     omega_max = None if options.is_point_mass else _omega_max(model)
     if dt is None and options.segments > 1:
         dt = default_real_time_step(omega_max, sampling.sample_dt, params.period_Z)
-    dt = check_time_step(dt or DEFAULT_DT, params)
+    dt = check_time_step(dt or point_step, params)
     model.opt.timestep = dt
     if omega_max is not None:
         check_real_time_step(model, dt, options, omega_max=omega_max, period_z=params.period_Z)

@@ -1,0 +1,69 @@
+"""The physics away from the paper's spring: other lengths, gravities and masses.
+
+The motion of the point mass depends on ``omega_R``, ``omega_Z`` and ``l`` only, and the
+paper's state scaled by ``l`` (positions) and ``l omega_R / pi`` (velocities) is the paper's
+motion in units of ``l`` and ``1 / omega_R``: the steps (degrees) must be the paper's and every
+time must be the paper's times ``pi / omega_R``. A default that is fixed in seconds or metres
+where it should follow the spring breaks that.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from swingspring_mj import PAPER_PARAMS, PAPER_STATE, InitialState, SpringParams, simulate
+from swingspring_mj.core._sampling import DEFAULT_DT, default_time_step
+from swingspring_mj.theory._prediction import theory_entries
+
+# a 10 cm lab spring with a 50 g bob, a 3 m spring on the Moon, a 1 cm spring (m, l, g)
+SPRINGS = {"lab": (0.05, 0.1, 9.81), "moon": (2.0, 3.0, 1.62), "tiny": (1.0, 0.01, 9.81)}
+
+
+def scaled(m: float, l: float, g: float) -> tuple[SpringParams, InitialState, float]:
+    """The resonant spring, the paper's state scaled to it and the time scale ``pi / omega_R``."""
+    params = SpringParams.with_tuning(1.0, m=m, l=l, g=g)
+    scale_t = math.pi / params.omega_R
+    pos = np.array(PAPER_STATE.pos) * l
+    vel = np.array(PAPER_STATE.vel) * l / scale_t
+    return params, InitialState(tuple(pos), tuple(vel)), scale_t
+
+
+@pytest.mark.parametrize("name", list(SPRINGS))
+def test_the_theory_scales_with_the_spring(name: str) -> None:
+    """First and second order, their error estimates: steps equal, times in proportion
+    (measured to 1e-12 relative, the estimates from finite differences to 1e-7)."""
+    paper = theory_entries(PAPER_STATE, PAPER_PARAMS)
+    params, state, scale_t = scaled(*SPRINGS[name])
+    other = theory_entries(state, params)
+    for key in ("precession_per_cycle_deg", "second_order_precession_per_cycle_deg"):
+        assert other[key] == pytest.approx(paper[key], rel=1e-10), key
+    for key in ("modulation_period_s", "second_order_modulation_period_s"):
+        assert other[key] == pytest.approx(paper[key] * scale_t, rel=1e-10), key
+    assert other["second_order_modulation_period_error_s"] == pytest.approx(
+        paper["second_order_modulation_period_error_s"] * scale_t, rel=1e-6
+    )
+
+
+def test_mujocos_default_step_follows_the_vertical_period() -> None:
+    """The XML's 1.25 ms is ``T_Z / 800`` of the paper's spring, and was used for every spring:
+    on the 1 cm spring (``T_Z = 0.1 s``, 80 steps a period) MuJoCo ran 3.6e-8 m from ``exact``
+    within 20 s (6e-5 m of swing) and its energy moved by 3.3e-5 of itself, against 1.5e-9
+    over 1000 s for the paper. A faster spring now gets ``T_Z / 800`` dividing the sample
+    interval: 1.9e-11 m and 1.1e-9 (bounds 5e-10 m and 1e-8 below: RK4's error at the paper's
+    steps per period, with room for the exact engine's own). The paper's spring and the slower
+    ones keep 1.25 ms bit for bit."""
+    assert default_time_step(PAPER_PARAMS, 0.05) == DEFAULT_DT
+    assert default_time_step(scaled(*SPRINGS["moon"])[0], 0.05) == DEFAULT_DT
+    params, state, _ = scaled(*SPRINGS["tiny"])
+    for sample_dt in (0.04, 0.05, 0.0123):
+        dt = default_time_step(params, sample_dt)
+        assert dt <= params.period_Z / 800 < sample_dt / (round(sample_dt / dt) - 1)
+        assert sample_dt / dt == pytest.approx(round(sample_dt / dt), rel=1e-12)
+    ref = simulate("exact", state, params, duration=20.0, sample_dt=0.04)
+    mj = simulate("mujoco", state, params, duration=20.0, sample_dt=0.04)
+    assert mj.settings["dt"] == pytest.approx(0.04 / 320, rel=1e-15)
+    assert float(np.max(np.linalg.norm(mj.pos - ref.pos, axis=1))) < 5e-10
+    assert float(np.ptp(mj.energy) / mj.energy[0]) < 1e-8
