@@ -67,3 +67,16 @@ def test_mujocos_default_step_follows_the_vertical_period() -> None:
     assert mj.settings["dt"] == pytest.approx(0.04 / 320, rel=1e-15)
     assert float(np.max(np.linalg.norm(mj.pos - ref.pos, axis=1))) < 5e-10
     assert float(np.ptp(mj.energy) / mj.energy[0]) < 1e-8
+
+
+@pytest.mark.parametrize("tuning", [0.9, 1.1, 0.8999, 1.1001])
+def test_a_spring_tuned_to_the_detuning_bound_is_inside_it(tuning: float) -> None:
+    """``omega_Z / omega_R`` = 1.8 and 2.2 are the bound +-10 % itself. In floating point
+    ``with_tuning(1.1)`` is detuned by 10 % plus 9e-17 and drew "detuned by +10 %, beyond the
+    theory's bound +-10 %" while ``with_tuning(0.9)`` (10 % less 2e-17) drew nothing; now both
+    are inside, and a spring past the bound by 1e-4 warns on either side."""
+    from swingspring_mj.theory import theory_domain
+
+    dom = theory_domain(PAPER_STATE, SpringParams.with_tuning(tuning))
+    beyond = [w for w in dom.warnings if "beyond the theory's bound" in w]
+    assert len(beyond) == (0 if tuning in (0.9, 1.1) else 1), dom.warnings

@@ -326,7 +326,9 @@ def assess(params, p2, p1, s_step: float, s_period: float, p3=None) -> TheoryDom
             f"keeps the energy and the vertical angular momentum (they move by about "
             f"{0.2 * eps2:.2g} relative); {estimate}; use the exact or mujoco engine"
         )
-    detuned = abs(detuning) > MAX_DETUNING
+    # a spring tuned to the bound itself is inside it: with_tuning(1.1) is 10 % and 9e-17
+    # in floating point, with_tuning(0.9) 10 % less 2e-17
+    detuned = abs(detuning) > MAX_DETUNING * (1.0 + 1e-9)
     short = in_periods < MIN_CYCLE_IN_PERIODS or (finite and depth < MIN_DEPTH)
     if short and math.isfinite(period):
         what = (
