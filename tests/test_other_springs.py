@@ -80,3 +80,22 @@ def test_a_spring_tuned_to_the_detuning_bound_is_inside_it(tuning: float) -> Non
     dom = theory_domain(PAPER_STATE, SpringParams.with_tuning(tuning))
     beyond = [w for w in dom.warnings if "beyond the theory's bound" in w]
     assert len(beyond) == (0 if tuning in (0.9, 1.1) else 1), dom.warnings
+
+
+@pytest.mark.parametrize("tuning", [0.9, 1.1])
+def test_the_modulation_engine_starts_a_detuned_bounce_at_its_own_velocity(tuning: float) -> None:
+    """A pure bounce from the equilibrium, ``vz0 = 0.01 m/s``, is linear
+    (``z = (vz0 / omega_Z) sin(omega_Z t)``: along the axis the spring force is linear in the
+    stretch; ``exact`` follows it to 3e-10 of the amplitude, its integrator's error). The
+    modulation engine started it from the resonant envelope ``c0 = -i vz0 / (2 omega_R)``, at
+    ``tuning`` times the velocity and amplitude (10 % off at ``omega_Z / omega_R`` = 2.2 and
+    1.8); from ``c0 = -i vz0 / omega_Z`` it follows the linear motion to 3.4e-13 (bound 1e-11,
+    DOP853 at rtol 1e-13 over 20 s)."""
+    params = SpringParams.with_tuning(tuning)
+    state = InitialState((0.0, 0.0, 0.0), (0.0, 0.0, 0.01))
+    amplitude = 0.01 / params.omega_Z
+    for engine, bound in (("modulation", 1e-11), ("exact", 1e-8)):
+        traj = simulate(engine, state, params, duration=20.0, sample_dt=0.05)
+        linear = amplitude * np.sin(params.omega_Z * traj.t)
+        assert traj.vel[0, 2] == pytest.approx(0.01, rel=1e-12), engine
+        assert float(np.max(np.abs(traj.pos[:, 2] - linear))) < bound * amplitude, engine

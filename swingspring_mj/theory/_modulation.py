@@ -10,8 +10,10 @@ averaging the Lagrangian with the fast phase ``2 omega_R t`` adds exactly ``-sig
 detuning ``N`` and ``J`` stay invariant and ``H`` is replaced by
 ``H_sigma = H - (2 sigma / kappa) |c|^2``.
 
-The envelopes start from the paper's formulas (``a0 = x0 - i x0'/omega_R``, ...) and the motion is
-reconstructed with eqs. (2.5)-(2.7), the velocity including the slow envelope derivatives.
+The envelopes start from the paper's formulas (``a0 = x0 - i x0'/omega_R``, ...; off resonance
+``c0 = z0 - i z0'/omega_Z``, the envelope of the linear vertical motion above,
+:func:`initial_envelopes`) and the motion is reconstructed with eqs. (2.5)-(2.7), the velocity
+including the slow envelope derivatives.
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ __all__ = [
     "AVERAGED_ENERGY_KIND",
     "detuning",
     "effective_H",
+    "initial_envelopes",
     "modulation_derivatives",
     "simulate_modulation",
 ]
@@ -86,6 +89,23 @@ def _rhs(params: SpringParams, sigma: float | None = None):
         return np.array([da.real, da.imag, db.real, db.imag, dc.real, dc.imag])
 
     return rhs
+
+
+def initial_envelopes(state: InitialState, params: SpringParams) -> NDArray[np.complex128]:
+    """The engine's envelopes ``(a0, b0, c0)`` (m) at ``t = 0``, shape (3,): the paper's formulas
+    (:func:`~swingspring_mj.core._envelopes.envelopes_from_state`), except that off resonance
+    the vertical one is ``c0 = z0 - i vz0 / omega_Z``.
+
+    With the detuning term the linear vertical motion is ``c = c0 e^{i sigma t}``, i.e.
+    ``z = Re[c0 e^{i omega_Z t}]``, whose velocity at ``t = 0`` is ``omega_Z Im(-c0)``: only
+    this ``c0`` starts the motion at the state's own ``vz0``. The resonant formula
+    ``z0 - i vz0 / (2 omega_R)`` started a bounce of ``omega_Z / omega_R = 2.2`` at 1.1 times
+    its velocity and amplitude. At resonance the two are the same (and this is the paper's).
+    """
+    env0 = envelopes_from_state(state.pos, state.vel, params.omega_R)
+    if detuning(params) != 0.0:
+        env0[2] = complex(state.pos[2], -state.vel[2] / params.omega_Z)
+    return env0
 
 
 def integrate_envelopes(
@@ -160,7 +180,7 @@ def simulate_modulation(
     state.check_for(params)
     sampling = Sampling.make(duration, sample_dt)
     t = sampling.times
-    env0 = envelopes_from_state(state.pos, state.vel, params.omega_R)
+    env0 = initial_envelopes(state, params)
     warn_if_large_amplitude(env0, params, "modulation")
     env = integrate_envelopes(env0, t, params, rtol=rtol, atol=atol)
     settings = {
