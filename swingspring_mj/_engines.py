@@ -372,9 +372,7 @@ def check_run(
     elif info.time_step == "fixed":
         # a model file (ModelFile) runs at its own step: checked as a dt would be (too coarse
         # for the bounce is said as such, not as a sample interval to change)
-        step = getattr(options.get("model_file"), "timestep", None) or default_time_step(
-            params, sampling.sample_dt
-        )
+        step = getattr(options.get("model_file"), "timestep", None) or default_time_step(params)
         sampling.steps_per_sample(check_time_step(step, params))
     estimate = estimate_cost(info, params, sampling, dt=dt, nstates=nstates, options=options)
     check_budget(estimate, engine, allow_long=allow_long, budget=budget)

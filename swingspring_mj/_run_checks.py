@@ -235,9 +235,7 @@ def estimate_cost(
         # T_Z / 800 for a faster spring; a segmented coil's default is at most 2.5 ms, so this
         # errs on the long side)
         step = (
-            dt
-            or getattr(options.get("model_file"), "timestep", None)
-            or default_time_step(params, sampling.sample_dt)
+            dt or getattr(options.get("model_file"), "timestep", None) or default_time_step(params)
         )
         steps = duration / step
         spring = options.get("options") or getattr(options.get("model_file"), "options", None)

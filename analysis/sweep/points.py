@@ -158,7 +158,7 @@ def _check_sampling(
     if dt is not None:
         sampling.steps_per_sample(check_time_step(dt, params))
     elif "mujoco" in engines:
-        default = default_time_step(params, sample_dt)
+        default = default_time_step(params)
         try:
             sampling.steps_per_sample(check_time_step(default, params))
         except SwingSpringError as exc:

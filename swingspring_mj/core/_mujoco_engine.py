@@ -152,8 +152,8 @@ def simulate_mujoco(
     duration : float
         Length of the run, s.
     dt : float, optional
-        Time step, s; at most ``T_Z / 20``. Default: the model's 1.25 ms, or ``T_Z / 800``
-        dividing ``sample_dt`` for a spring with ``T_Z < 1 s``
+        Time step, s; at most ``T_Z / 20``. Default: the model's 1.25 ms, or ``1.25 ms / n``
+        not above ``T_Z / 800`` for a spring with ``T_Z < 1 s``
         (:func:`~swingspring_mj.core._sampling.default_time_step`); for a segmented coil
         2.5 ms unless its fastest mode needs less
         (:func:`~swingspring_mj.core.real_spring.engine.default_real_time_step`).
@@ -215,9 +215,8 @@ def simulate_mujoco(
     if not state_list:
         raise InputError("no initial states given", parameter="state")
     sampling = Sampling.make(duration, sample_dt)
-    if dt is None:  # 1.25 ms, or T_Z / 800 dividing sample_dt for a faster spring
-        dt = default_time_step(params, sampling.sample_dt)
-    dt = check_time_step(dt, params)
+    # 1.25 ms, or 1.25 ms / n <= T_Z / 800 for a faster spring
+    dt = check_time_step(default_time_step(params) if dt is None else dt, params)
     stride = sampling.steps_per_sample(dt)
     for s in state_list:
         s.check_for(params)

@@ -35,8 +35,8 @@ STEPS_PER_VERTICAL_PERIOD_DEFAULT = 800
 :data:`DEFAULT_DT` is ``T_Z / 800`` of the paper's spring. RK4's error grows as
 ``(omega_Z dt)^4`` per unit ``omega_Z t``, so a step fixed in seconds loses accuracy on a faster
 spring (a 1 cm spring, ``T_Z = 0.1 s``, at 1.25 ms: its step 1.2e-3 deg off the ``exact``
-engine's over 3.6 modulation cycles, 4000 times the paper's error); a fixed count per period
-keeps every spring at the paper's accuracy per modulation cycle."""
+engine's over 3.6 modulation cycles, 4000 times the paper's error); at least 800 steps per period
+keep every spring at the paper's accuracy per modulation cycle."""
 
 STEPS_PER_VERTICAL_PERIOD_MIN = 20
 """A time step must resolve the vertical period T_Z = 2 pi / omega_Z with at least this many
@@ -56,21 +56,23 @@ def max_time_step(params: SpringParams) -> float:
     return params.period_Z / STEPS_PER_VERTICAL_PERIOD_MIN
 
 
-def default_time_step(params: SpringParams, sample_dt: float = DEFAULT_SAMPLE_DT) -> float:
+def default_time_step(params: SpringParams) -> float:
     """MuJoCo's time step when none is given, s: :data:`DEFAULT_DT` (the XML's 1.25 ms) for the
     paper's spring and every slower one, and for a faster spring (``T_Z / 800 < 1.25 ms``) the
-    largest step not above ``T_Z / STEPS_PER_VERTICAL_PERIOD_DEFAULT`` that divides
-    ``sample_dt`` (s) into a whole number of steps.
+    largest ``1.25 ms / n`` (``n`` a whole number) not above
+    ``T_Z / STEPS_PER_VERTICAL_PERIOD_DEFAULT``.
 
-    The paper's spring and the slower ones keep the XML's step bit for bit (and its rule that
-    ``sample_dt`` be a multiple of it); a faster one takes as many steps per vertical period as
-    the paper's, so its accuracy per modulation cycle is the paper's.
+    A faster spring thus takes at least as many steps per vertical period as the paper's, so
+    its accuracy per modulation cycle is the paper's, and its step divides every sample
+    interval that 1.25 ms divides (the default 0.05 s among them): a sampling that runs on the
+    paper's spring runs on any, and the step does not depend on it (a model file written with
+    it, ``swingspring model``, runs at any of them). The paper's spring and the slower ones keep
+    the XML's step bit for bit.
     """
     target = params.period_Z / STEPS_PER_VERTICAL_PERIOD_DEFAULT
     if DEFAULT_DT <= target * (1.0 + 1e-9):
         return DEFAULT_DT
-    steps = max(1, math.ceil(sample_dt / target * (1.0 - 1e-12)))
-    return sample_dt / steps
+    return DEFAULT_DT / math.ceil(DEFAULT_DT / target * (1.0 - 1e-12))
 
 
 def check_time_step(dt: float, params: SpringParams) -> float:

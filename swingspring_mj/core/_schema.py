@@ -259,9 +259,9 @@ class RunSettings:
         cf_unit="s",
         description="MuJoCo RK4 time step",
         note=(
-            "0.00125, or T_Z/800 for a spring with T_Z < 1 s; a segmented coil 0.0025 unless "
-            "its fastest mode needs less; the fixed "
-            "step of exact/cubic, or caps their adaptive step"
+            "0.00125, or 0.00125/n <= T_Z/800 for a spring with T_Z < 1 s; a segmented coil "
+            "0.0025 unless its fastest mode needs less; the fixed step of exact/cubic, or caps "
+            "their adaptive step"
         ),
         bound="positive",
         flag="--dt",
