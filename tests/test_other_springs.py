@@ -100,3 +100,20 @@ def test_the_modulation_engine_starts_a_detuned_bounce_at_its_own_velocity(tunin
         linear = amplitude * np.sin(params.omega_Z * traj.t)
         assert traj.vel[0, 2] == pytest.approx(0.01, rel=1e-12), engine
         assert float(np.max(np.abs(traj.pos[:, 2] - linear))) < bound * amplitude, engine
+
+
+def test_a_segmented_coil_on_a_fast_spring_keeps_its_steps_per_period() -> None:
+    """A segmented coil's default step is 2.5 ms where that is at most ``T_Z / 300`` (the
+    integrator study's criterion), else 1.25 ms, which is coarser than ``T_Z / 300`` itself
+    below ``T_Z = 0.375 s`` (a 10 cm spring, 0.317 s: ``T_Z / 254``; a 3 cm one: ``T_Z / 139``).
+    There it is now the largest ``1.25 ms / n`` that is not; the paper's spring and those down
+    to 0.375 s are unchanged (a coil whose fastest mode is slow: 600 rad/s)."""
+    from swingspring_mj.core.real_spring.engine import SEGMENTED_DT, default_real_time_step
+
+    assert default_real_time_step(600.0, 0.05) == SEGMENTED_DT
+    assert default_real_time_step(600.0, 0.05, period_z=0.375) == DEFAULT_DT
+    for period_z in (0.317, 0.3, 0.1, 0.0317):
+        dt = default_real_time_step(600.0, 0.05, period_z=period_z)
+        assert dt <= period_z / 300, period_z
+        n = round(DEFAULT_DT / dt)
+        assert dt == DEFAULT_DT / n and period_z / 300 < DEFAULT_DT / (n - 1), period_z

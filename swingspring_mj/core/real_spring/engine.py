@@ -275,13 +275,19 @@ def default_real_time_step(
     The largest step that divides ``sample_dt`` (s) and is at most
 
     * :data:`SEGMENTED_DT` (2.5 ms) when that is at most ``T_Z / 300`` (``period_z``, s: the
-      vertical period, 1 s for the paper's spring), else the point-mass model's 1.25 ms, and
+      vertical period, 1 s for the paper's spring), else the point-mass model's 1.25 ms, or for
+      a spring faster than ``T_Z = 0.375 s``, where that too would be coarser than ``T_Z / 300``,
+      the largest ``1.25 ms / n`` that is not, and
     * ``MAX_OMEGA_DT / omega_max``, what the coil's fastest mode (``omega_max``, rad/s) allows.
 
     A light coil therefore gets, say, 2 ms rather than a halving to 1.25 ms. Deterministic: a
     function of the model and the sample interval only.
     """
-    wanted = SEGMENTED_DT if SEGMENTED_DT <= period_z / SEGMENTED_STEPS_PER_PERIOD_Z else DEFAULT_DT
+    finest = period_z / SEGMENTED_STEPS_PER_PERIOD_Z
+    if SEGMENTED_DT <= finest:
+        wanted = SEGMENTED_DT
+    else:  # 1.25 ms, or 1.25 ms / n <= T_Z / 300 below T_Z = 0.375 s (the same criterion)
+        wanted = DEFAULT_DT / math.ceil(DEFAULT_DT / finest * (1.0 - 1e-12))
     if omega_max > 0.0:
         wanted = min(wanted, MAX_OMEGA_DT / omega_max)
     steps = max(1, math.ceil(sample_dt / wanted * (1.0 - 1e-12)))  # a whole number per sample
