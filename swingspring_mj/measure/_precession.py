@@ -113,6 +113,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from swingspring_mj.core._errors import InputError, SwingSpringError
+from swingspring_mj.core._sampling import DEFAULT_DT
 from swingspring_mj.measure._conic import _check_positive, _validate_series, conic_fit
 from swingspring_mj.measure._ellipse import unwrap_azimuth
 from swingspring_mj.measure._peaks import find_peaks
@@ -535,7 +536,10 @@ def check_sampling_interval(sample_dt: float, omega_R: float) -> None:
 
 
 def _round_down(dt: float) -> float:
-    """``dt`` (s) rounded down to two significant figures: an interval to suggest."""
+    """An interval to suggest below ``dt`` (s): a whole number of MuJoCo's default 1.25 ms
+    (which every engine's default step divides), or below that two significant figures."""
+    if dt >= DEFAULT_DT:
+        return math.floor(dt / DEFAULT_DT * (1.0 + 1e-12)) * DEFAULT_DT
     scale = 10.0 ** (math.floor(math.log10(dt)) - 1)
     return math.floor(dt / scale * (1.0 + 1e-12)) * scale
 
