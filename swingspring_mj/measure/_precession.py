@@ -94,9 +94,12 @@ interval because each conic fit is exact for an ellipse whatever the phase step 
 samples and the plateau averages whole pendular periods; what remains is the conic fit's
 fast wobble (+-0.07 degrees at 0.2 s on the synthetic signal, first order in the rate of
 change of the ellipse), which the plateau mean reduces to < 1e-3 degrees. The sampling must
-resolve the fast motion: an interval above a quarter pendular period (0.5 s in the paper
-case) is refused, since at half a period consecutive samples become antipodal and every
-triple is degenerate.
+resolve the fast motion: an interval above a fifth of a pendular period
+(``MIN_SAMPLES_PER_PERIOD``; 0.4 s in the paper case) is refused. At a quarter period the
+first and third sample of every triple are antipodal, so every triple is degenerate, and close
+to it the fit is ill-conditioned (the paper's case at 4.1 samples per period: 3.5e-3 deg off;
+at 4, a quarter period, 8e-3 deg with the steps scattering by 0.46 deg, and 35 deg off at four
+times the paper's amplitude); from 5 samples per period on the step is good to 2e-5 deg.
 
 Cost: about 15-20 ms for 20,000 samples (the conic fit dominates).
 """
@@ -110,11 +113,16 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from swingspring_mj.core._errors import InputError, SwingSpringError
+from swingspring_mj.core._sampling import DEFAULT_DT
 from swingspring_mj.measure._conic import _check_positive, _validate_series, conic_fit
 from swingspring_mj.measure._ellipse import unwrap_azimuth
 from swingspring_mj.measure._peaks import find_peaks
 from swingspring_mj.measure._result import deprecated_alias
-from swingspring_mj.measure._run_length import MIN_CYCLE_IN_PERIODS, RUN_CYCLES
+from swingspring_mj.measure._run_length import (
+    MIN_CYCLE_IN_PERIODS,
+    MIN_SAMPLES_PER_PERIOD,
+    RUN_CYCLES,
+)
 
 __all__ = [
     "AMBIGUOUS_JUMP_DEG",
@@ -122,8 +130,10 @@ __all__ = [
     "MIN_BURST_IN_PERIODS",
     "MIN_CYCLES",
     "MIN_CYCLE_IN_PERIODS",
+    "MIN_SAMPLES_PER_PERIOD",
     "RUN_CYCLES",
     "PrecessionResult",
+    "check_sampling_interval",
     "horizontal_envelope",
     "precession",
 ]
@@ -161,7 +171,7 @@ MIN_CYCLES = 2
 AMBIGUOUS_JUMP_DEG = 15.0
 #: Steps whose principal value lies within this of +-90 degrees are the ones whose sense can be
 #: lost (orbits passing close to a circular swing, ``H -> 0``), degrees: an unresolved burst
-#: at the coarsest accepted sampling (a quarter pendular period) still turns by > 80 degrees.
+#: at the coarsest accepted sampling (a fifth of a pendular period) still turns by > 80 degrees.
 AMBIGUOUS_STEP_MARGIN_DEG = 10.0
 #: Shortest burst, in pendular periods, whose sense the sampled path ``x, y`` carries: a faster
 #: turn changes the shape of a nearly circular orbit within a fraction of one swing, and the
@@ -494,14 +504,44 @@ def _largest_jumps(
 
 
 def _check_sampling(t: NDArray, w: float, period: float) -> None:
-    """Refuse a sampling interval above a quarter pendular period (the fast swing unresolved)."""
-    dt_max = float(np.max(np.diff(t)))
-    if dt_max > 0.25 * period:
+    """Refuse a sampling interval above ``1 / MIN_SAMPLES_PER_PERIOD`` of a pendular period:
+    the fast swing unresolved, or the three-point conic fit (near-)degenerate."""
+    try:
+        check_sampling_interval(float(np.max(np.diff(t))), w)
+    except InputError as exc:  # the samples' interval: not the sample_dt of a run to set
+        raise InputError(str(exc)) from None
+
+
+def check_sampling_interval(sample_dt: float, omega_R: float) -> None:
+    """Refuse, before a run, a sampling interval ``sample_dt`` (s) that the measurement of a
+    spring swinging at ``omega_R`` (rad/s) would refuse: more than a fifth of the pendular
+    period ``2 pi / omega_R`` (:data:`MIN_SAMPLES_PER_PERIOD`).
+
+    Raises
+    ------
+    SwingSpringError
+        With ``parameter="sample_dt"`` and the interval to use.
+    """
+    period = 2.0 * math.pi / omega_R
+    dt_allowed = period / MIN_SAMPLES_PER_PERIOD
+    if sample_dt > dt_allowed * (1.0 + 1e-9):
         raise InputError(
-            f"the sampling interval {dt_max:g} s is too coarse for omega_R = {w:g} rad/s: it "
-            f"must not exceed a quarter pendular period ({0.25 * period:g} s) so that each "
-            "fast swing is resolved; sample more often (the default 0.05 s is fine)"
+            f"the sampling interval {sample_dt:g} s is too coarse for omega_R = {omega_R:g} "
+            f"rad/s (pendular period {period:.4g} s): it must not exceed a fifth of the "
+            f"pendular period ({dt_allowed:.4g} s; near a quarter period the first and third "
+            "sample of each three-point conic fit are nearly antipodal and the fit "
+            f"degenerates); sample more often, e.g. every {_round_down(dt_allowed):g} s",
+            parameter="sample_dt",
         )
+
+
+def _round_down(dt: float) -> float:
+    """An interval to suggest below ``dt`` (s): a whole number of MuJoCo's default 1.25 ms
+    (which every engine's default step divides), or below that two significant figures."""
+    if dt >= DEFAULT_DT:
+        return math.floor(dt / DEFAULT_DT * (1.0 + 1e-12)) * DEFAULT_DT
+    scale = 10.0 ** (math.floor(math.log10(dt)) - 1)
+    return math.floor(dt / scale * (1.0 + 1e-12)) * scale
 
 
 @dataclass(frozen=True)
@@ -651,7 +691,8 @@ def precession(
     Raises
     ------
     SwingSpringError
-        For malformed input, a sampling interval above a quarter pendular period, prominent
+        For malformed input, a sampling interval above a fifth of a pendular period
+        (``MIN_SAMPLES_PER_PERIOD``), prominent
         maxima of the horizontal amplitude closer (on average) than ``MIN_CYCLE_IN_PERIODS``
         pendular periods (ripple, not modulation cycles: no stepwise precession), or a run
         with fewer than two complete plateaus (no step can be measured; the message says how
