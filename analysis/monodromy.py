@@ -127,12 +127,15 @@ __all__ = [
     "STATED_ERROR_K",
     "LoopPoint",
     "LoopResult",
+    "MonodromyEstimate",
     "MonodromyResult",
+    "check_cost",
     "check_inputs",
     "check_scale",
     "compute",
     "constants_of_motion",
     "draw",
+    "estimate_cost",
     "lift",
     "loop_plane_points",
     "paper_N",
@@ -314,6 +317,134 @@ def check_scale(scale: float) -> None:
             f"<= {MAX_SCALE:g} (sqrt(N)/l <= {MAX_SCALE * 0.0248:.2f}, where the expansion in "
             "the amplitude behind the theory still holds); give a smaller scale",
             parameter="scale",
+        )
+
+
+# ----------------------------------------------------------------------------- the cost
+#: Points per loop whose periods the estimate computes (the period varies smoothly round a
+#: loop, so a dozen give its mean to a few per cent).
+ESTIMATE_SAMPLES = 12
+#: CPU time of one run beyond its engine's, s: its chunk on the sweep's executor (the
+#: measurement of the run, the record), its point's theory and its share of the dense loop's.
+#: Measured (2026-12-18, one worker, a loaded 2-core machine): the 72 runs of 12 points per
+#: loop at 2.5 cycles on ``exact`` took 3.0 s of CPU where the engine's cost model says 1.6 s,
+#: 0.02 s more per run; on ``mujoco`` 42.8 s where this estimate says 96 s (MuJoCo's step is
+#: costed at the cost model's upper 15 us; it ran at 6 us).
+POINT_OVERHEAD_S = 0.03
+#: An estimate above this (s of CPU) is announced before the runs start (``monodromy``'s note).
+ANNOUNCE_S = 60.0
+
+
+@dataclass(frozen=True)
+class MonodromyEstimate:
+    """The work of :func:`compute`, estimated before any point runs.
+
+    Attributes
+    ----------
+    points : int
+        Points per loop.
+    runs : int
+        Runs: both loops on the engine and the theory error's four reference loops on
+        ``exact`` (``6 points``).
+    simulated_s : float
+        Simulated time of all runs, s.
+    cpu_s : float
+        Estimated CPU time of all runs, s (the engines' cost models,
+        :func:`swingspring_mj._engines.estimate_run`, plus :data:`POINT_OVERHEAD_S` per run).
+    """
+
+    points: int
+    runs: int
+    simulated_s: float
+    cpu_s: float
+
+    def describe(self, workers: int | None = None) -> str:
+        """``"6 x 24 = 144 runs, ... about 5.6 min of CPU"`` (and the wall time on ``workers``)."""
+        from swingspring_mj.analysis.sweep.budget import _duration
+
+        text = (
+            f"{self.points:,} points per loop: {self.runs:,} runs (both loops and the theory "
+            f"error's four reference loops), {self.simulated_s:.3g} simulated s, about "
+            f"{_duration(self.cpu_s)} of CPU"
+        )
+        if workers is not None and workers > 1:
+            text += f" (about {_duration(self.cpu_s / workers)} on {workers} processes)"
+        return text
+
+
+def estimate_cost(
+    *,
+    points: int = DEFAULT_POINTS,
+    radius: float = DEFAULT_RADIUS,
+    engine: str = "mujoco",
+    duration_cycles: float = DEFAULT_CYCLES,
+    params: ss.SpringParams = ss.PAPER_PARAMS,
+    run_params: ss.SpringParams | None = None,
+    options: SpringOptions | None = None,
+    dt: float | None = None,
+    scale: float = 1.0,
+) -> MonodromyEstimate:
+    """The work of :func:`compute` with these arguments (checked inputs), before it starts.
+
+    Each run's length is ``duration_cycles`` of its point's closed-form period, computed at
+    :data:`ESTIMATE_SAMPLES` points spread round each loop (the mean period times the points),
+    and its cost the engine's own cost model at that length; the theory error's reference
+    loops run on ``exact`` at the amplitudes ``scale / f`` and ``scale * f``.
+    """
+    from swingspring_mj._engines import estimate_run
+    from swingspring_mj.core._sampling import Sampling
+
+    run_params = params if run_params is None else run_params
+    spring = {"options": options} if options is not None and not options.is_point_mass else {}
+    f = ERROR_SCALE_FACTOR
+    legs = [(scale, engine, run_params, dt, spring)]
+    legs += [(s, "exact", params, None, {}) for s in (scale / f, scale * f)]
+    simulated = cpu = 0.0
+    for s, eng, rp, step, opts in legs:
+        N = s**2 * paper_N()
+        for loop in LOOPS:
+            pts = loop_plane_points(loop, radius, points)
+            pick = np.unique(np.linspace(0, points - 1, min(points, ESTIMATE_SAMPLES)).round())
+            durations = []
+            for k in pick.astype(int):
+                st = state_at(float(pts[k, 0]), float(pts[k, 1]), N, params)
+                durations.append(duration_cycles * _theory_step(st, params)[1])
+            each = 0.0
+            for d in durations:
+                sampling = Sampling.make(d, sample_dt_for(d))
+                each += estimate_run(eng, rp, sampling, dt=step, options=opts).seconds
+            simulated += points * float(np.mean(durations))
+            cpu += points * (each / len(durations) + POINT_OVERHEAD_S)
+    return MonodromyEstimate(points=points, runs=6 * points, simulated_s=simulated, cpu_s=cpu)
+
+
+def check_cost(est: MonodromyEstimate, *, allow_long: bool = False) -> None:
+    """Refuse, unless ``allow_long``, loops beyond the sweep's budget: more than its
+    :data:`~swingspring_mj.analysis.sweep.budget.MAX_RUNS` runs or the CPU time of its
+    :data:`~swingspring_mj.analysis.sweep.budget.MAX_STEPS` MuJoCo steps (about four hours).
+
+    Raises
+    ------
+    InputError
+        With the estimate and the remedy (``parameter="allow_long"``).
+    """
+    from swingspring_mj.analysis.sweep.budget import MAX_RUNS, MAX_STEPS, STEP_SECONDS, _duration
+
+    if allow_long:
+        return
+    limit_s = MAX_STEPS * STEP_SECONDS
+    over = []
+    if est.runs > MAX_RUNS:
+        over.append(f"{MAX_RUNS:,} runs")
+    if est.cpu_s > limit_s:
+        over.append(f"{_duration(limit_s)} of CPU")
+    if over:
+        raise InputError(
+            f"the loops would take {est.describe()}: more than the limit of "
+            f"{' and '.join(over)} (a sweep's); use fewer points (the default "
+            f"{DEFAULT_POINTS} resolve the monodromy) or fewer duration cycles, or allow a "
+            "long run explicitly",
+            parameter="allow_long",
         )
 
 
@@ -642,6 +773,7 @@ def compute(
     store: Path | None = None,
     paths: bool = True,
     scale: float = 1.0,
+    allow_long: bool = False,
 ) -> MonodromyResult:
     """Run both loops on ``engine`` and compare them with the theory.
 
@@ -675,6 +807,9 @@ def compute(
     scale : float
         Amplitude of the loops in units of the paper's: ``N = scale^2`` times the paper's
         ``N`` (the plane coordinates do not change; 0 < scale <= :data:`MAX_SCALE`).
+    allow_long : bool
+        Run loops beyond the budget of :func:`check_cost` (more than 20,000 runs or about four
+        hours of CPU by :func:`estimate_cost`).
     """
     check_inputs(points, radius, duration_cycles, engine)
     check_scale(scale)
@@ -684,6 +819,19 @@ def compute(
             "or give --engine mujoco",
             parameter="engine",
         )
+    if not allow_long:
+        cost = estimate_cost(
+            points=points,
+            radius=radius,
+            engine=engine,
+            duration_cycles=duration_cycles,
+            params=params,
+            run_params=run_params,
+            options=options,
+            dt=dt,
+            scale=scale,
+        )
+        check_cost(cost)
     run_params = params if run_params is None else run_params
     t_start = time.perf_counter()
     N = scale**2 * paper_N()

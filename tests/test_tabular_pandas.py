@@ -116,6 +116,17 @@ def _same(a, b) -> None:
             "\n",
         ),
         (
+            # a sign without digits (an accounting zero, a cut-off number): refused with its
+            # line by both, as any cell that is no number (it was read as a dropped frame)
+            "lone signs",
+            "t,x,y",
+            [
+                r.rsplit(",", 1)[0] + (",-" if i % 2 else ",+") if i % 97 == 7 else r
+                for i, r in enumerate(_rows(400, 16))
+            ],
+            "\n",
+        ),
+        (
             "exponents and signs",
             "t,x,y",
             [r.replace(",", ",+", 1) + "e-0" for r in _rows(400, 15)],

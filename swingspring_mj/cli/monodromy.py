@@ -90,6 +90,32 @@ def file_spring(args: argparse.Namespace, mf):
     return spring_as_options(args, mf, "monodromy", args.engine)
 
 
+def _check_cost(args: argparse.Namespace, mono, run_params, options, dt) -> None:
+    """The loops' estimated CPU time, before any point runs: refused beyond the budget (unless
+    --allow-long), said on stderr when it is long (as ``tune`` and ``sweep --dry-run`` do)."""
+    import os
+    import sys
+
+    est = mono.estimate_cost(
+        points=args.points,
+        radius=args.radius,
+        engine=args.engine,
+        duration_cycles=args.duration_cycles,
+        run_params=run_params,
+        options=options,
+        dt=dt,
+    )
+    mono.check_cost(est, allow_long=args.allow_long)
+    if est.cpu_s > mono.ANNOUNCE_S:
+        workers = args.workers or os.cpu_count() or 1
+        print(
+            f"swingspring: note: the loops take {est.describe(workers)} (an upper estimate; "
+            "points already in the figure's .runs/ folder are not run again)",
+            file=sys.stderr,
+            flush=True,
+        )
+
+
 def run(args: argparse.Namespace) -> int:
     """``swingspring monodromy``: run both loops, draw and write the figure, print the table."""
     from swingspring_mj.cli._model_file import model_file_from
@@ -131,6 +157,7 @@ def run(args: argparse.Namespace) -> int:
                 "add --spring-mass, --bob-radius, ... or drop --retune"
             )
         run_params = mono.retuned(options).params()
+    _check_cost(args, mono, run_params, options, dt)
     res = mono.compute(
         run_params=run_params,
         points=args.points,
@@ -141,6 +168,7 @@ def run(args: argparse.Namespace) -> int:
         dt=dt,
         workers=args.workers,
         store=store,
+        allow_long=True,  # checked above, with the estimate said
     )
     fig = mono.draw(res)
     with atomic_output(out) as fh:
@@ -226,6 +254,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="do not keep or reuse the finished points in FILE.runs/",
     )
     p.add_argument("--force", action="store_true", help="overwrite an existing figure")
+    p.add_argument(
+        "--allow-long",
+        action="store_true",
+        help="run loops beyond the budget (more than 20,000 runs or about four hours of CPU, "
+        "estimated before the runs)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     add_model_option(
         p,

@@ -55,6 +55,26 @@ _FINAL_WINDOW_PERIODS = 20.0
 _PHASES = 8
 _NOISE_MARGIN = 1.2  # a fit whose RMS exceeds the noise by more than this "does not reach it"
 
+#: The bob masses the fit takes, kg: a milligram to a tonne. The mass only scales the losses
+#: (forces), but MuJoCo's model carries it: 1e300 kg overflows its inertias and the losses'
+#: bounds, and no bob a camera films lies outside this.
+MASS_RANGE_KG = (1e-6, 1e3)
+#: The gravities the fit takes, m/s^2: from a small moon's (Ceres 0.28) to four times
+#: Jupiter's. Gravity gives the length ``l = g / omega_R^2``; beyond this range no lab stands.
+GRAVITY_RANGE_M_S2 = (0.1, 100.0)
+
+
+def _physical(value: float, bounds: tuple[float, float], what: str, unit: str, key: str) -> float:
+    """``value`` (positive, finite) inside ``bounds``, else an InputError naming the range."""
+    lo, hi = bounds
+    if not lo <= value <= hi:
+        raise InputError(
+            f"{what} = {value:g} {unit} is outside the range a filmed spring can have "
+            f"({lo:g} to {hi:g} {unit}); give the value in {unit}",
+            parameter=key,
+        )
+    return value
+
 
 def parameter_index(name: str) -> int:
     """Index in :data:`SHARED` of a parameter name or alias, or an InputError naming them."""
@@ -324,9 +344,11 @@ def fit_clip(
     z : ndarray, shape (n,), optional
         Vertical position, m.
     mass : float
-        Bob mass, kg (the losses are forces: they scale with it; the frequencies do not).
+        Bob mass, kg (the losses are forces: they scale with it; the frequencies do not),
+        within :data:`MASS_RANGE_KG`.
     gravity : float
-        Gravity, m/s^2 (gives the length ``l = g / omega_R^2``).
+        Gravity, m/s^2 (gives the length ``l = g / omega_R^2``), within
+        :data:`GRAVITY_RANGE_M_S2`.
     free : list of str, optional
         Shared parameters to identify (names or :data:`ALIASES`); default :data:`DEFAULT_FREE`
         (``offset_z`` only with z).
@@ -357,7 +379,9 @@ def fit_clip(
 
     check_names(free, fixed)
     mass = positive_finite(mass, "bob mass", "kg", parameter="m")
+    mass = _physical(mass, MASS_RANGE_KG, "bob mass", "kg", "m")
     gravity = positive_finite(gravity, "gravity", "m/s^2", parameter="g")
+    gravity = _physical(gravity, GRAVITY_RANGE_M_S2, "gravity", "m/s^2", "g")
     t = np.asarray(t, dtype=float)
     cols = [np.asarray(x, dtype=float), np.asarray(y, dtype=float)]
     if z is not None:

@@ -20,7 +20,9 @@ Text tables
   when not given, a unit written in the header (``x (mm)``) is used, else metres and seconds.
   A unit given that contradicts the header's (``x (mm)`` with ``units="cm"``) is refused.
 * **Missing positions** (empty cells, ``nan``, ``NA``): the row is a dropped frame and is left
-  out, with a note carried into the measurement's warnings. A missing *time* is an error.
+  out, with a note carried into the measurement's warnings. A missing *time* is an error, and
+  so is a lone ``-`` or ``+`` (a sign without digits: a spreadsheet's accounting zero or a
+  cut-off number, never read as missing), as every other cell that is no number.
 * **Times** must increase strictly: a duplicate or a step back is an error naming both lines.
 
 Every problem is a :class:`swingspring_mj.SwingSpringError` with one line that names the
@@ -71,7 +73,12 @@ __all__ = [
 DATA_ENGINE = "data"
 #: Fewest samples with positions a table must hold.
 MIN_ROWS = 20
-_MISSING = {"", "nan", "na", "n/a", "null", "none", "-"}
+_MISSING = {"", "nan", "na", "n/a", "null", "none"}
+#: Cells that are a sign without digits. Not a missing cell: a spreadsheet's accounting format
+#: writes 0 as ``-`` and a cut-off export leaves a sign alone, so reading it as a dropped frame
+#: would hide a value. It is refused with its line as every other cell that is no number (the
+#: table still counts as a row of numbers, so the error names that line, not the header).
+_SIGNS = {"-", "+"}
 _ALIASES = {
     "t": "t",
     "time": "t",
@@ -325,7 +332,7 @@ def _is_row(toks: list[str]) -> bool:
     """A row of numbers (missing cells allowed, at least one number)."""
     return (
         bool(toks)
-        and all(_is_number(tok) or tok.lower() in _MISSING for tok in toks)
+        and all(_is_number(tok) or tok.lower() in _MISSING or tok in _SIGNS for tok in toks)
         and any(_is_number(tok) for tok in toks)
     )
 
@@ -394,6 +401,13 @@ def _parse_rows(
             tok = toks[roles[role]]
             if tok.lower() in _MISSING:
                 continue
+            if tok in _SIGNS:
+                raise InputError(
+                    f"line {lineno} of {str(path)!r}: {role} = {tok!r} is a sign without "
+                    "digits, not a number (a spreadsheet's accounting format writes 0 as '-'; "
+                    "a cut-off export leaves a lone sign); write the value, or leave the cell "
+                    "empty for a dropped frame"
+                )
             try:
                 data[r, c] = float(tok)
             except ValueError:

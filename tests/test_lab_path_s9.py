@@ -1,0 +1,180 @@
+"""The experimenter's path, session 9's audit: the leftovers of session 8 and what the audit of
+``track -> measure -> fit -> monodromy`` on other springs and cameras found.
+
+* ``fit --mass`` and ``--gravity`` are bounded physically (they were taken up to the float
+  range: ``--mass 1e300`` ran the fit);
+* ``monodromy`` estimates its CPU time before any point runs and refuses, unless
+  ``--allow-long``, loops beyond the sweep's budget (``--points 100000`` started silently on
+  days of work);
+* a lone ``-`` (or ``+``) cell of a tracked table is refused with its line, as every other cell
+  that is no number, by every reader (it was read as a dropped frame).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from swingspring_mj import SwingSpringError
+from swingspring_mj.cli import main
+from swingspring_mj.measure import _tabular
+from swingspring_mj.measure._tabular import read_any
+
+
+def _refusal(capsys, argv, *words) -> str:
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    assert code == 2, (code, out, err)
+    assert err.count("\n") == 1 and err.startswith("swingspring: error: "), err
+    assert "Traceback" not in err
+    for w in words:
+        assert w in err, (w, err)
+    return err
+
+
+# ------------------------------------------------------------ 1. fit --mass / --gravity bounds
+@pytest.mark.parametrize(
+    "flag, value, allowed",
+    [
+        ("--mass", "1e300", "1e-06 to 1000 kg"),
+        ("--mass", "1e-9", "1e-06 to 1000 kg"),
+        ("--gravity", "1e300", "0.1 to 100 m/s^2"),
+        ("--gravity", "1e-3", "0.1 to 100 m/s^2"),
+    ],
+)
+def test_fit_refuses_a_mass_or_gravity_no_spring_has(capsys, tmp_path, flag, value, allowed):
+    """Before: ``--mass 1e300`` and ``--gravity 1e300`` were accepted (positive and finite) and
+    the fit ran on them. Now one line names the flag, the range and the unit, before the clip
+    is measured."""
+    pytest.importorskip("mujoco.sysid")
+    pytest.importorskip("absl")
+    clip = tmp_path / "clip.csv"
+    assert main(["measure", "--write-sample", str(clip)]) == 0
+    capsys.readouterr()
+    _refusal(capsys, ["fit", clip, "--units", "mm", flag, value], flag, allowed)
+
+
+def test_fit_takes_the_ends_of_the_physical_range():
+    """The bounds are inclusive and refuse nothing a lab has (the paper's pi^2, the Moon's)."""
+    from swingspring_mj.fit._fit import GRAVITY_RANGE_M_S2, MASS_RANGE_KG, _physical
+
+    for value in (*MASS_RANGE_KG, 0.2):
+        assert _physical(value, MASS_RANGE_KG, "bob mass", "kg", "m") == value
+    for value in (*GRAVITY_RANGE_M_S2, 1.62, np.pi**2, 9.81):
+        assert _physical(value, GRAVITY_RANGE_M_S2, "gravity", "m/s^2", "g") == value
+
+
+# ------------------------------------------------------------- 2. monodromy's cost, up front
+def test_monodromy_refuses_100000_points_up_front_with_the_estimate(capsys, tmp_path):
+    """Before: ``--points 100000`` started without a word (600,000 runs). Now the estimate is
+    made from a dozen points per loop and the loops are refused in well under a second of
+    work beyond ``check_inputs``, naming the runs, the CPU time and ``--allow-long``."""
+    out = tmp_path / "m.png"
+    t0 = time.process_time()
+    err = _refusal(
+        capsys,
+        ["monodromy", "--points", "100000", "--engine", "exact", "--out", out],
+        "600,000 runs",
+        "of CPU",
+        "--allow-long",
+    )
+    assert time.process_time() - t0 < 20.0  # the refusal itself: no point ran
+    assert not out.exists() and not (tmp_path / "m.png.runs").exists()
+    assert "days" in err or "years" in err or " h " in err, err
+
+
+def test_monodromy_estimate_is_a_real_upper_estimate():
+    """The estimate of the default loops lies within a factor 3 above what they cost; here
+    checked on the cheap ``exact`` engine at the fewest points against the measured CPU time of
+    the runs (the process's own CPU, workers=1) and for the default mujoco loops against the
+    engines' cost model alone (so a change of the model shows)."""
+    from swingspring_mj.analysis import monodromy as mono
+
+    est = mono.estimate_cost(points=mono.MIN_POINTS, engine="exact", duration_cycles=2.5)
+    assert est.runs == 6 * mono.MIN_POINTS
+    t0 = time.process_time()
+    mono.compute(
+        points=mono.MIN_POINTS, engine="exact", duration_cycles=2.5, workers=1, paths=False
+    )
+    cpu = time.process_time() - t0
+    assert cpu <= est.cpu_s <= 3.0 * cpu + 5.0, (cpu, est)
+    default = mono.estimate_cost()
+    assert default.runs == 6 * mono.DEFAULT_POINTS
+    # 48 mujoco runs of ~3.7 modulation periods (135-157 s) at 1.25 ms and ~15 us per step,
+    # and 96 cheap exact runs: several minutes, below the announcement's minute only if
+    # something is off
+    assert mono.ANNOUNCE_S < default.cpu_s < 3600.0, default
+    mono.check_cost(default)  # the defaults run without --allow-long
+
+
+def test_monodromy_says_a_long_estimate_before_running(capsys, tmp_path, monkeypatch):
+    """A long (allowed) estimate is said on stderr before the first point runs."""
+    from swingspring_mj.analysis import monodromy as mono
+
+    def stop(**kw):
+        raise KeyboardInterrupt  # the runs would start here
+
+    monkeypatch.setattr(mono, "compute", stop)
+    monkeypatch.setattr(mono, "ANNOUNCE_S", 0.0)
+    argv = ["monodromy", "--points", "12", "--engine", "exact", "--out", str(tmp_path / "m.png")]
+    assert main(argv) == 130  # interrupted where the runs would start
+    err = capsys.readouterr().err
+    assert "swingspring: note: the loops take 12 points per loop: 72 runs" in err, err
+    assert "of CPU" in err
+
+
+# ------------------------------------------------------------- 3. a lone sign in a table
+def _table(path, cell: str, row: int = 150, col: int = 1) -> None:
+    rng = np.random.default_rng(3)
+    t = np.arange(400) / 30.0
+    rows = []
+    for i, tt in enumerate(t):
+        cells = [f"{tt:.4f}", f"{20 * np.sin(tt) + rng.normal():.3f}", f"{rng.normal():.3f}"]
+        if i == row:
+            cells[col] = cell
+        rows.append(",".join(cells))
+    path.write_text("t,x,y\n" + "\n".join(rows) + "\n")
+
+
+@pytest.mark.parametrize("cell", ["-", "+", " - "])
+@pytest.mark.parametrize("pandas", [False, True])
+def test_a_lone_sign_is_refused_with_its_line_by_every_reader(tmp_path, monkeypatch, cell, pandas):
+    """Before: ``-`` was read as a missing cell (a dropped frame, silently but for the count)
+    while ``+``, ``.`` or ``--`` were refused as no number. A lone sign is what a spreadsheet's
+    accounting format writes for 0, or what a cut-off export leaves: refused, naming its line,
+    by the line-by-line and the pandas path alike (line 152: the header is line 1)."""
+    if pandas:
+        pytest.importorskip("pandas")
+        monkeypatch.setattr(_tabular, "PANDAS_MIN_BYTES", 0)
+    path = tmp_path / "clip.csv"
+    _table(path, cell)
+    with pytest.raises(SwingSpringError, match=r"line 152 of .*x = '[-+]' is a sign without"):
+        read_any(path, units="mm")
+
+
+@pytest.mark.parametrize("cell", ["-", "+"])
+def test_a_lone_sign_in_the_first_data_row_names_that_row(tmp_path, cell):
+    """The first data row decides where the header is: a row with a lone sign is still a row
+    (not taken for the header, which would fail on its names)."""
+    path = tmp_path / "clip.csv"
+    _table(path, cell, row=0, col=2)
+    with pytest.raises(SwingSpringError, match=r"line 2 of .*y = '[-+]' is a sign without"):
+        read_any(path, units="mm")
+
+
+def test_empty_and_nan_cells_stay_dropped_frames(tmp_path):
+    """What is missing stays missing: an empty cell, ``nan``, ``NA``, ``null``."""
+    for cell in ("", "nan", "NA", "null", "-nan"):
+        path = tmp_path / "clip.csv"
+        _table(path, cell)
+        traj = read_any(path, units="mm")
+        assert traj.t.size == 399, cell
+        assert "left out as dropped frames" in traj.settings["reader_warnings"][0]
+
+
+def test_the_cli_names_a_lone_sign_in_one_line(capsys, tmp_path):
+    path = tmp_path / "clip.csv"
+    _table(path, "-")
+    _refusal(capsys, ["measure", path, "--units", "mm"], "line 152", "'-'", "empty")
