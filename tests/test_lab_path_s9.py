@@ -178,3 +178,92 @@ def test_the_cli_names_a_lone_sign_in_one_line(capsys, tmp_path):
     path = tmp_path / "clip.csv"
     _table(path, "-")
     _refusal(capsys, ["measure", path, "--units", "mm"], "line 152", "'-'", "empty")
+
+
+# ------------------------------------------- 4. the fit of a filmed clip: the camera's projection
+def _floor_clip(distance_m: float = 0.8, duration: float = 50.0, seed: int = 0):
+    """A 50 s clip of the lab spring (l = 0.4 m, tuned 1.01, 1.2 cm out and 2.4 cm up) as a
+    floor camera ``distance_m`` below the rest position maps it with ``track --scale --view
+    up``: the bob's horizontal position times ``D / (D + z)``, 0.28 mm noise, 30 fps with 0.1
+    frame jitter (the numbers of a 480x360 synthetic video of it, tracked)."""
+    import warnings
+
+    from scipy.interpolate import CubicHermiteSpline
+
+    import swingspring_mj as ss
+    from swingspring_mj.analysis.make_tracked_sample import lab_spring, lab_state
+
+    params = lab_spring()
+    run = ss.simulate("exact", lab_state(params), params, duration=duration + 2, sample_dt=0.005)
+    k = np.arange(round(duration * 30.0))
+    t = (k + 0.1 * np.sin(1.7 * k)) / 30.0
+    w = CubicHermiteSpline(run.t, run.pos, run.vel)(t)
+    seen = w[:, :2] * (distance_m / (distance_m + w[:, 2]))[:, None]
+    rng = np.random.default_rng(seed)
+    seen = seen + rng.normal(0.0, 2.8e-4, seen.shape)
+    warnings.simplefilter("ignore")
+    return params, t, seen
+
+
+def test_the_fit_projects_its_bob_as_the_camera_saw_it():
+    """Before: ``fit`` took a tracked clip's positions for the bob's horizontal position, but a
+    floor camera D below sees the swing magnified by D / (D + z): the bounce's perspective.
+    On this 50 s clip (D = 0.8 m, a 2.4 cm bounce: 3 %) the swing and bounce frequencies came
+    out 11.4 and 10.6 half-widths of their 95 % intervals from the truth (-2.1e-3 and +5.7e-4
+    relative), the residual within the noise (nothing said). With the camera's position
+    (``camera_m``, ``--camera-position``) the model's bob is projected as the tracker's map
+    did, and every frequency is within its interval (the fit of the same clip without the
+    perspective: -0.22, +0.27 half-widths; with it, projected: -0.21, +0.26). Tolerances: the
+    95 % intervals themselves (one seed; the truth inside them), and 3 half-widths as the
+    least bias that shows the projection is needed (11 measured). About 12 s of CPU."""
+    pytest.importorskip("mujoco.sysid")
+    pytest.importorskip("absl")
+    from swingspring_mj.fit._fit import fit_clip
+
+    params, t, seen = _floor_clip()
+    truth = {
+        "swing_frequency_hz": params.omega_R / (2 * np.pi),
+        "bounce_frequency_hz": params.omega_Z / (2 * np.pi),
+        "tuning_ratio": params.tuning,
+    }
+
+    def pulls(res):
+        out = {}
+        for key, value in truth.items():
+            lo, hi = getattr(res, key + "_ci95")
+            out[key] = (getattr(res, key) - value) / (0.5 * (hi - lo))
+        return out
+
+    kw = {"mass": params.m, "gravity": params.g, "compare": False}
+    projected = pulls(fit_clip(t, seen[:, 0], seen[:, 1], camera_m=(0.0, 0.0, -0.8), **kw))
+    assert all(abs(p) <= 1.0 for p in projected.values()), projected
+    plain = pulls(fit_clip(t, seen[:, 0], seen[:, 1], **kw))
+    assert abs(plain["swing_frequency_hz"]) > 3.0, plain
+
+
+@pytest.mark.parametrize(
+    "value, words",
+    [
+        ("0,0", "is not X,Y,Z"),
+        ("a,b,c", "is not X,Y,Z"),
+        ("0,0,nan", "three finite numbers"),
+        ("0,0,0.01", "of the bob's rest plane (z = 0)"),
+    ],
+)
+def test_a_bad_camera_position_is_one_line(capsys, tmp_path, value, words):
+    pytest.importorskip("mujoco.sysid")
+    pytest.importorskip("absl")
+    clip = tmp_path / "clip.csv"
+    assert main(["measure", "--write-sample", str(clip)]) == 0
+    capsys.readouterr()
+    _refusal(capsys, ["fit", clip, "--units", "mm", f"--camera-position={value}"], words)
+
+
+def test_a_camera_position_with_a_z_column_is_refused():
+    pytest.importorskip("mujoco.sysid")
+    from swingspring_mj.fit._fit import fit_clip
+
+    t = np.arange(3000) / 30.0
+    x, y, z = 0.01 * np.cos(5 * t), 0.01 * np.sin(5 * t) * np.cos(0.3 * t), 0.01 * np.cos(10 * t)
+    with pytest.raises(SwingSpringError, match="z column"):
+        fit_clip(t, x, y, z, mass=0.2, gravity=9.81, camera_m=(0, 0, -1), compare=False)

@@ -39,6 +39,22 @@ def _fixed(pairs: list[str]) -> dict[str, float]:
     return out
 
 
+def _camera_position(text: str | None) -> list[float] | None:
+    if text is None:
+        return None
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 3:
+        raise InputError(
+            f"--camera-position {text!r} is not X,Y,Z: give three numbers in m (a floor camera "
+            "0.9 m below the bob's rest position: 0,0,-0.9)",
+            parameter="camera_m",
+        )
+    return values
+
+
 def _free(text: str | None) -> list[str] | None:
     if text is None:
         return None
@@ -75,6 +91,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         save_model="--save-model",
         m="--mass",
         g="--gravity",
+        camera_m="--camera-position",
     )
     p.add_argument("clip", metavar="CLIP", help=".npz, .csv, .tsv or .txt table")
     p.add_argument("--columns", metavar="T,X,Y[,Z]", help="time and position columns")
@@ -113,6 +130,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         metavar="S",
         help="fit the clip up to S seconds and predict the steps of the held-back cycles",
     )
+    p.add_argument(
+        "--camera-position",
+        metavar="X,Y,Z",
+        help="the centre of the camera that filmed the clip, m, in the clip's frame (its rest "
+        "plane z = 0, z up): the fit projects its bob from there onto that plane as the "
+        "tracker did; a floor camera D below the bob with track --scale is 0,0,-D. Without it "
+        "a camera's perspective (the bounce's z/D magnification) biases the frequencies",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE", help="figure: .png, .pdf or .svg")
     p.add_argument("--save-model", metavar="FILE.xml", help="write the identified MJCF")
@@ -140,6 +165,7 @@ def run(args: argparse.Namespace) -> int:
             args.save_model, force=args.force, extensions=(".xml",), parameter="save_model"
         )
     free, fixed = _free(args.free), _fixed(args.fixed)
+    camera = _camera_position(args.camera_position)
     from swingspring_mj.fit._names import check_names
 
     check_names(free, fixed, cli=True)
@@ -172,6 +198,7 @@ def run(args: argparse.Namespace) -> int:
             free=free,
             fixed=fixed,
             train_until=args.train_until,
+            camera_m=camera,
         )
     else:
         from swingspring_mj.fit._real import fit_real_clip
@@ -187,6 +214,7 @@ def run(args: argparse.Namespace) -> int:
             free=free,
             fixed=fixed,
             train_until=args.train_until,
+            camera_m=camera,
         )
     if args.plot:
         from swingspring_mj.fit._report import plot_fit

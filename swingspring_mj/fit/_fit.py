@@ -230,6 +230,36 @@ def _check_scale(measured: Any, gravity: float) -> None:
         )
 
 
+def _camera(camera_m: Any, has_z: bool, swing_m: float) -> NDArray | None:
+    """The camera's centre (3,), m, checked: three finite numbers, off the rest plane by more
+    than the bob's swing (a camera inside the swing sees no projection), an x-y clip."""
+    if camera_m is None:
+        return None
+    from swingspring_mj.core._validate import vectors
+
+    c = np.asarray(vectors(camera_m, "camera position", 3, "m", parameter="camera_m"), float)
+    if c.shape != (3,) or not np.all(np.isfinite(c)):
+        raise InputError(
+            f"camera position = {camera_m!r}: give three finite numbers x, y, z, m",
+            parameter="camera_m",
+        )
+    if has_z:
+        raise InputError(
+            "the clip has a z column (a 3-D tracker, not one camera's projection): leave the "
+            "camera position out",
+            parameter="camera_m",
+        )
+    least = max(0.05, 2.0 * swing_m)
+    if not abs(c[2]) >= least:
+        raise InputError(
+            f"the camera position's height z = {c[2]:g} m lies within {least:.3g} m of the bob's "
+            "rest plane (z = 0): give its height above the plane (negative below it: a floor "
+            "camera 0.9 m below is 0,0,-0.9), m",
+            parameter="camera_m",
+        )
+    return c
+
+
 def _too_short(t: NDArray, exc: Exception) -> None:
     """Re-raise the measurement's refusal as the fit's: what can and cannot be identified."""
     span = float(t[-1] - t[0])
@@ -332,6 +362,7 @@ def fit_clip(
     max_iters: int = 40,
     compare: bool = True,
     join_windows: bool = True,
+    camera_m: Any = None,
 ) -> FitResult:
     """Identify the point-mass spring of a clip (module docstring).
 
@@ -363,6 +394,12 @@ def fit_clip(
     join_windows : bool
         Join the last stage's windows into one trajectory (default True; False: every
         window's state free of its neighbours', the fit of earlier versions, for studies).
+    camera_m : sequence of 3 floats, optional
+        The centre of the camera that filmed an x-y clip, in the clip's frame, m (its rest
+        plane is ``z = 0``, ``z`` up: a floor camera ``D`` below the origin is ``(0, 0, -D)``).
+        The model's bob is then projected from it onto the rest plane, as the tracker's map
+        did (:class:`~swingspring_mj.fit._shooting.Shooting`); without it a camera's
+        perspective (the bounce's ``z / D`` magnification) biases the frequencies.
 
     Returns
     -------
@@ -392,6 +429,7 @@ def fit_clip(
         _too_short(t, exc)
         raise
     _check_scale(measured, gravity)
+    camera = _camera(camera_m, z is not None, float(measured.settings.get("swing_amplitude_m", 0)))
     obs = np.column_stack(cols)
     full_clip = _Clip(t=t, obs=obs, measured=measured)
     if train_until is not None:
@@ -423,7 +461,15 @@ def fit_clip(
     if held is not None:
         warnings.append(held)
     sol, shoot = _stages(
-        clip, shared0, free_idx, mass, gravity, scale_m, max_iters, join_windows=join_windows
+        clip,
+        shared0,
+        free_idx,
+        mass,
+        gravity,
+        scale_m,
+        max_iters,
+        join_windows=join_windows,
+        camera=camera,
     )
     return _result(
         full_clip, clip, sol, shoot, mass, gravity, scale_m, warnings, train_until, compare
@@ -584,6 +630,7 @@ def _stages(
     max_iters: int,
     *,
     join_windows: bool = True,
+    camera: NDArray | None = None,
 ) -> tuple[Solution, Shooting]:
     meas = clip.measured
     span = float(clip.t[-1] - clip.t[0])
@@ -601,7 +648,7 @@ def _stages(
         joins = join_weights(shared[1], float(meas.noise_m)) if (last and join_windows) else None
         # joined: a whole number of steps per window (the end of one is the next one's start)
         dt = dt0 if joins is None else aligned_step(win.length, dt0)
-        shoot = Shooting(clip.t, clip.obs, win, mass, gravity, dt, joins=joins)
+        shoot = Shooting(clip.t, clip.obs, win, mass, gravity, dt, joins=joins, camera=camera)
         if states is None:
             states = _grid_states(shoot, clip, shared)
         else:

@@ -376,6 +376,7 @@ def fit_real_clip(
     train_until: float | None = None,
     max_iters: int = _REAL_ITERS,
     compare: bool = True,
+    camera_m=None,
 ):
     """Identify the real spring of ``options`` (known coil, bob; module docstring) of a clip.
 
@@ -398,6 +399,8 @@ def fit_real_clip(
         identified real spring (as :func:`~swingspring_mj.fit._fit.fit_clip`).
     max_iters : int
         Levenberg-Marquardt iterations of the real-spring solve.
+    camera_m : sequence of 3 floats, optional
+        The camera's centre in the clip's frame, m (as :func:`~swingspring_mj.fit._fit.fit_clip`).
     compare : bool
         Run the model and the theory for the precession comparison.
 
@@ -432,6 +435,7 @@ def fit_real_clip(
         fixed=point_fixed,
         train_until=train_until,
         compare=False,
+        camera_m=camera_m,
     )
     psol, pshoot = point.extra["solution"], point.extra["shooting"]
     # the whole clip and the part fitted (the same without train_until)
@@ -466,7 +470,15 @@ def fit_real_clip(
             raise _cannot_start(point, shared0) from None
         joins = join_weights(spring.frequencies(k0, l0)[1], float(clip.measured.noise_m), jump)
     shoot = Shooting(
-        clip.t, clip.obs, pshoot.windows, spring.m, spring.g, dt, spring=spring, joins=joins
+        clip.t,
+        clip.obs,
+        pshoot.windows,
+        spring.m,
+        spring.g,
+        dt,
+        spring=spring,
+        joins=joins,
+        camera=pshoot.camera,
     )
     cost = _cost_s(shoot, shared0, psol.states, len(free_idx), max_iters)
     if cost > _MAX_COST_S:

@@ -13,6 +13,14 @@ residuals, so the same state component of every window is perturbed in one batch
 Jacobian costs ``n_shared_dynamic + 6`` rollouts of the clip, not ``n_shared + 6 W``; the origin
 offsets enter linearly (their columns are exact).
 
+**A camera's projection** (``camera``, x-y clips): a tracked clip's positions are where the
+ray from the camera's centre through the bob meets the bob's rest plane, not the bob's
+horizontal position: a bob ``z`` above that plane is seen ``(p - C) C_z / (C_z - z)`` from the
+camera's foot ``C`` (a floor camera ``D`` below magnifies the swing by ``D / (D + z)``, an
+oblique one adds ``z cot(elevation)`` along its line of sight). With the camera's centre ``C``
+given in the clip's frame the prediction is that projection of the model's bob, and the
+offsets' columns are differenced as the other shared parameters' (they are scaled by it).
+
 **Joins** (continuity, the standard multiple-shooting formulation): with ``joins`` given, the
 residual also holds, for every pair of consecutive windows, the end state of window ``j``'s
 rollout minus window ``j + 1``'s start state (6 numbers, paper coordinates), times a weight
@@ -254,6 +262,10 @@ class Shooting:
         Join the windows (module docstring): the weight of each state component's defect,
         residual m per m (position) and per m/s (velocity) (:func:`join_weights`). The
         window length must be a whole number of ``timestep`` (:func:`aligned_step`).
+    camera : ndarray, shape (3,), optional
+        The camera's centre in the clip's frame, m (its rest plane is ``z = 0``; ``C_z < 0``
+        below it): the prediction is the bob's projection from it onto that plane (module
+        docstring; x-y clips only).
     """
 
     def __init__(
@@ -266,8 +278,12 @@ class Shooting:
         timestep: float,
         spring=None,
         joins: NDArray[np.float64] | None = None,
+        camera: NDArray[np.float64] | None = None,
     ) -> None:
         self.t, self.obs, self.windows = t, obs, windows
+        self.camera = None if camera is None else np.asarray(camera, float).reshape(3)
+        if self.camera is not None and obs.shape[1] != 2:
+            raise ValueError("a camera's projection is of x-y clips only")
         self.m, self.g, self.dt = m, g, timestep
         self.spring = spring
         self.dim = obs.shape[1]
@@ -383,7 +399,14 @@ class Shooting:
                 i, b = self._rows[k], self._basis[k]
                 p = b[0, :, None] * pos[k, i] + b[1, :, None] * vel[k, i]
                 p += b[2, :, None] * pos[k, i + 1] + b[3, :, None] * vel[k, i + 1]
-                per.append(p[:, : self.dim] + sh[5 : 5 + self.dim])
+                if self.camera is None:
+                    per.append(p[:, : self.dim] + sh[5 : 5 + self.dim])
+                    continue
+                # the ray from the camera's centre through the bob, met with the rest plane
+                # (the clip's z = 0)
+                c = self.camera
+                scale = c[2] / (c[2] - p[:, 2])
+                per.append(c[None, :2] + (p[:, :2] + sh[5:7] - c[None, :2]) * scale[:, None])
             out.append(per)
         return out, ends
 
@@ -439,7 +462,7 @@ class Shooting:
         base = self.model(shared)
         for c, p in enumerate(free_shared):
             name = SHARED[p]
-            if name in OFFSETS:
+            if name in OFFSETS and self.camera is None:
                 axis = OFFSETS.index(name)
                 col = np.zeros((self.n_data // self.dim, self.dim))
                 col[:, axis] = 1.0
