@@ -863,8 +863,9 @@ def _fit_quality(
     if not reaches:
         warnings.append(
             f"the fit does not reach the clip's noise: residual RMS {1e3 * rms:.3g} mm against "
-            f"a noise of {1e3 * noise:.3g} mm; {misses} of the motion, and the intervals are "
-            "wider than the data's own"
+            f"a noise of {1e3 * noise:.3g} mm; {misses} of the motion, and the intervals, "
+            "which assume the model describes the clip, may miss the truth by several of "
+            "their widths (a filmed clip: give the camera's position, --camera-position)"
         )
     if not sol.converged:
         warnings.append(
