@@ -235,8 +235,13 @@ def test_the_fit_projects_its_bob_as_the_camera_saw_it():
         return out
 
     kw = {"mass": params.m, "gravity": params.g, "compare": False}
-    projected = pulls(fit_clip(t, seen[:, 0], seen[:, 1], camera_m=(0.0, 0.0, -0.8), **kw))
+    res = fit_clip(t, seen[:, 0], seen[:, 1], camera_m=(0.0, 0.0, -0.8), **kw)
+    projected = pulls(res)
     assert all(abs(p) <= 1.0 for p in projected.values()), projected
+    assert res.as_dict()["camera_position_m"] == [0.0, 0.0, -0.8]
+    from swingspring_mj.fit._report import fit_table
+
+    assert "camera at            0, 0, -0.8 m" in fit_table(res)
     plain = pulls(fit_clip(t, seen[:, 0], seen[:, 1], **kw))
     assert abs(plain["swing_frequency_hz"]) > 3.0, plain
 

@@ -471,9 +471,12 @@ def fit_clip(
         join_windows=join_windows,
         camera=camera,
     )
-    return _result(
+    res = _result(
         full_clip, clip, sol, shoot, mass, gravity, scale_m, warnings, train_until, compare
     )
+    if camera is not None:  # only then: the JSON of a clip without one is unchanged
+        res.extra_keys["camera_position_m"] = [float(v) for v in camera]
+    return res
 
 
 def _parameters(

@@ -693,6 +693,8 @@ def _real_result(
             "residual_rms_m": point.residual_rms_m,
         },
     }
+    if shoot.camera is not None:
+        res.extra_keys["camera_position_m"] = [float(v) for v in shoot.camera]
     res.extra.update(solution=sol, shooting=shoot, clip=full, train_clip=clip, spring=spring)
     if compare:
         from swingspring_mj.fit._fit import _compare

@@ -140,6 +140,11 @@ def fit_table(res: FitResult) -> str:
                 for v, c in zip(r.offset_m, r.offset_m_ci95, strict=True)
             ),
         ),
+        *(
+            [("camera at", ", ".join(f"{v:g}" for v in camera) + " m (the bob projected from it)")]
+            if (camera := r.extra_keys.get("camera_position_m")) is not None
+            else []
+        ),
         (
             "residual RMS",
             f"{1e3 * r.residual_rms_m:.3f} mm against the clip's noise {1e3 * r.noise_m:.3f} mm "
