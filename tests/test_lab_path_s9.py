@@ -61,9 +61,9 @@ def test_fit_takes_the_ends_of_the_physical_range():
     from swingspring_mj.fit._fit import GRAVITY_RANGE_M_S2, MASS_RANGE_KG, _physical
 
     for value in (*MASS_RANGE_KG, 0.2):
-        assert _physical(value, MASS_RANGE_KG, "bob mass", "kg", "m") == value
+        assert _physical(value, MASS_RANGE_KG, "bob mass", "kg", "m", "") == value
     for value in (*GRAVITY_RANGE_M_S2, 1.62, np.pi**2, 9.81):
-        assert _physical(value, GRAVITY_RANGE_M_S2, "gravity", "m/s^2", "g") == value
+        assert _physical(value, GRAVITY_RANGE_M_S2, "gravity", "m/s^2", "g", "") == value
 
 
 # ------------------------------------------------------------- 2. monodromy's cost, up front

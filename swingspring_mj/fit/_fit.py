@@ -64,13 +64,16 @@ MASS_RANGE_KG = (1e-6, 1e3)
 GRAVITY_RANGE_M_S2 = (0.1, 100.0)
 
 
-def _physical(value: float, bounds: tuple[float, float], what: str, unit: str, key: str) -> float:
-    """``value`` (positive, finite) inside ``bounds``, else an InputError naming the range."""
+def _physical(
+    value: float, bounds: tuple[float, float], what: str, unit: str, key: str, fix: str
+) -> float:
+    """``value`` (positive, finite) inside ``bounds``, else an InputError naming the range and
+    ``fix``."""
     lo, hi = bounds
     if not lo <= value <= hi:
         raise InputError(
             f"{what} = {value:g} {unit} is outside the range a filmed spring can have "
-            f"({lo:g} to {hi:g} {unit}); give the value in {unit}",
+            f"({lo:g} to {hi:g} {unit}); {fix}",
             parameter=key,
         )
     return value
@@ -416,9 +419,18 @@ def fit_clip(
 
     check_names(free, fixed)
     mass = positive_finite(mass, "bob mass", "kg", parameter="m")
-    mass = _physical(mass, MASS_RANGE_KG, "bob mass", "kg", "m")
+    mass = _physical(
+        mass, MASS_RANGE_KG, "bob mass", "kg", "m", "give the bob's weighed mass in kg"
+    )
     gravity = positive_finite(gravity, "gravity", "m/s^2", parameter="g")
-    gravity = _physical(gravity, GRAVITY_RANGE_M_S2, "gravity", "m/s^2", "g")
+    gravity = _physical(
+        gravity,
+        GRAVITY_RANGE_M_S2,
+        "gravity",
+        "m/s^2",
+        "g",
+        "give the local gravity in m/s^2 (9.81 on Earth)",
+    )
     t = np.asarray(t, dtype=float)
     cols = [np.asarray(x, dtype=float), np.asarray(y, dtype=float)]
     if z is not None:
