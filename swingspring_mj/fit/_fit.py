@@ -55,6 +55,29 @@ _FINAL_WINDOW_PERIODS = 20.0
 _PHASES = 8
 _NOISE_MARGIN = 1.2  # a fit whose RMS exceeds the noise by more than this "does not reach it"
 
+#: The bob masses the fit takes, kg: a milligram to a tonne. The mass only scales the losses
+#: (forces), but MuJoCo's model carries it: 1e300 kg overflows its inertias and the losses'
+#: bounds, and no bob a camera films lies outside this.
+MASS_RANGE_KG = (1e-6, 1e3)
+#: The gravities the fit takes, m/s^2: from a small moon's (Ceres 0.28) to four times
+#: Jupiter's. Gravity gives the length ``l = g / omega_R^2``; beyond this range no lab stands.
+GRAVITY_RANGE_M_S2 = (0.1, 100.0)
+
+
+def _physical(
+    value: float, bounds: tuple[float, float], what: str, unit: str, key: str, fix: str
+) -> float:
+    """``value`` (positive, finite) inside ``bounds``, else an InputError naming the range and
+    ``fix``."""
+    lo, hi = bounds
+    if not lo <= value <= hi:
+        raise InputError(
+            f"{what} = {value:g} {unit} is outside the range a filmed spring can have "
+            f"({lo:g} to {hi:g} {unit}); {fix}",
+            parameter=key,
+        )
+    return value
+
 
 def parameter_index(name: str) -> int:
     """Index in :data:`SHARED` of a parameter name or alias, or an InputError naming them."""
@@ -210,6 +233,36 @@ def _check_scale(measured: Any, gravity: float) -> None:
         )
 
 
+def _camera(camera_m: Any, has_z: bool, swing_m: float) -> NDArray | None:
+    """The camera's centre (3,), m, checked: three finite numbers, off the rest plane by more
+    than the bob's swing (a camera inside the swing sees no projection), an x-y clip."""
+    if camera_m is None:
+        return None
+    from swingspring_mj.core._validate import vectors
+
+    c = np.asarray(vectors(camera_m, "camera position", 3, "m", parameter="camera_m"), float)
+    if c.shape != (3,) or not np.all(np.isfinite(c)):
+        raise InputError(
+            f"camera position = {camera_m!r}: give three finite numbers x, y, z, m",
+            parameter="camera_m",
+        )
+    if has_z:
+        raise InputError(
+            "the clip has a z column (a 3-D tracker, not one camera's projection): leave the "
+            "camera position out",
+            parameter="camera_m",
+        )
+    least = max(0.05, 2.0 * swing_m)
+    if not abs(c[2]) >= least:
+        raise InputError(
+            f"the camera position's height z = {c[2]:g} m lies within {least:.3g} m of the bob's "
+            "rest plane (z = 0): give its height above the plane (negative below it: a floor "
+            "camera 0.9 m below is 0,0,-0.9), m",
+            parameter="camera_m",
+        )
+    return c
+
+
 def _too_short(t: NDArray, exc: Exception) -> None:
     """Re-raise the measurement's refusal as the fit's: what can and cannot be identified."""
     span = float(t[-1] - t[0])
@@ -312,6 +365,7 @@ def fit_clip(
     max_iters: int = 40,
     compare: bool = True,
     join_windows: bool = True,
+    camera_m: Any = None,
 ) -> FitResult:
     """Identify the point-mass spring of a clip (module docstring).
 
@@ -324,9 +378,11 @@ def fit_clip(
     z : ndarray, shape (n,), optional
         Vertical position, m.
     mass : float
-        Bob mass, kg (the losses are forces: they scale with it; the frequencies do not).
+        Bob mass, kg (the losses are forces: they scale with it; the frequencies do not),
+        within :data:`MASS_RANGE_KG`.
     gravity : float
-        Gravity, m/s^2 (gives the length ``l = g / omega_R^2``).
+        Gravity, m/s^2 (gives the length ``l = g / omega_R^2``), within
+        :data:`GRAVITY_RANGE_M_S2`.
     free : list of str, optional
         Shared parameters to identify (names or :data:`ALIASES`); default :data:`DEFAULT_FREE`
         (``offset_z`` only with z).
@@ -341,6 +397,12 @@ def fit_clip(
     join_windows : bool
         Join the last stage's windows into one trajectory (default True; False: every
         window's state free of its neighbours', the fit of earlier versions, for studies).
+    camera_m : sequence of 3 floats, optional
+        The centre of the camera that filmed an x-y clip, in the clip's frame, m (its rest
+        plane is ``z = 0``, ``z`` up: a floor camera ``D`` below the origin is ``(0, 0, -D)``).
+        The model's bob is then projected from it onto the rest plane, as the tracker's map
+        did (:class:`~swingspring_mj.fit._shooting.Shooting`); without it a camera's
+        perspective (the bounce's ``z / D`` magnification) biases the frequencies.
 
     Returns
     -------
@@ -357,7 +419,18 @@ def fit_clip(
 
     check_names(free, fixed)
     mass = positive_finite(mass, "bob mass", "kg", parameter="m")
+    mass = _physical(
+        mass, MASS_RANGE_KG, "bob mass", "kg", "m", "give the bob's weighed mass in kg"
+    )
     gravity = positive_finite(gravity, "gravity", "m/s^2", parameter="g")
+    gravity = _physical(
+        gravity,
+        GRAVITY_RANGE_M_S2,
+        "gravity",
+        "m/s^2",
+        "g",
+        "give the local gravity in m/s^2 (9.81 on Earth)",
+    )
     t = np.asarray(t, dtype=float)
     cols = [np.asarray(x, dtype=float), np.asarray(y, dtype=float)]
     if z is not None:
@@ -368,6 +441,7 @@ def fit_clip(
         _too_short(t, exc)
         raise
     _check_scale(measured, gravity)
+    camera = _camera(camera_m, z is not None, float(measured.settings.get("swing_amplitude_m", 0)))
     obs = np.column_stack(cols)
     full_clip = _Clip(t=t, obs=obs, measured=measured)
     if train_until is not None:
@@ -399,11 +473,22 @@ def fit_clip(
     if held is not None:
         warnings.append(held)
     sol, shoot = _stages(
-        clip, shared0, free_idx, mass, gravity, scale_m, max_iters, join_windows=join_windows
+        clip,
+        shared0,
+        free_idx,
+        mass,
+        gravity,
+        scale_m,
+        max_iters,
+        join_windows=join_windows,
+        camera=camera,
     )
-    return _result(
+    res = _result(
         full_clip, clip, sol, shoot, mass, gravity, scale_m, warnings, train_until, compare
     )
+    if camera is not None:  # only then: the JSON of a clip without one is unchanged
+        res.extra_keys["camera_position_m"] = [float(v) for v in camera]
+    return res
 
 
 def _parameters(
@@ -560,6 +645,7 @@ def _stages(
     max_iters: int,
     *,
     join_windows: bool = True,
+    camera: NDArray | None = None,
 ) -> tuple[Solution, Shooting]:
     meas = clip.measured
     span = float(clip.t[-1] - clip.t[0])
@@ -577,7 +663,7 @@ def _stages(
         joins = join_weights(shared[1], float(meas.noise_m)) if (last and join_windows) else None
         # joined: a whole number of steps per window (the end of one is the next one's start)
         dt = dt0 if joins is None else aligned_step(win.length, dt0)
-        shoot = Shooting(clip.t, clip.obs, win, mass, gravity, dt, joins=joins)
+        shoot = Shooting(clip.t, clip.obs, win, mass, gravity, dt, joins=joins, camera=camera)
         if states is None:
             states = _grid_states(shoot, clip, shared)
         else:
@@ -792,8 +878,9 @@ def _fit_quality(
     if not reaches:
         warnings.append(
             f"the fit does not reach the clip's noise: residual RMS {1e3 * rms:.3g} mm against "
-            f"a noise of {1e3 * noise:.3g} mm; {misses} of the motion, and the intervals are "
-            "wider than the data's own"
+            f"a noise of {1e3 * noise:.3g} mm; {misses} of the motion, and the intervals, "
+            "which assume the model describes the clip, may miss the truth by several of "
+            "their widths (a filmed clip: give the camera's position, --camera-position)"
         )
     if not sol.converged:
         warnings.append(
