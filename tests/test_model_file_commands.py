@@ -104,6 +104,7 @@ def test_monodromy_of_a_file_runs_its_spring(tmp_path, real_file, capsys, monkey
         main([*argv, "--model", str(real_file), "--engine", "exact"])
     assert calls[-1]["options"] is None
     assert calls[-1]["run_params"] == load_model_file(real_file).equivalent_point_mass()
+    capsys.readouterr()  # the runs above announced their cost (a note on stderr); not an error
     err = _error(capsys, [*argv, "--model", str(real_file), "--retune"])
     assert "--retune conflicts with --model" in err
     assert "--segments conflicts" in _error(capsys, [*argv, "--model", str(real_file), *REAL[2:4]])
