@@ -19,6 +19,22 @@ With a camera calibration (``--camera CALIB.json``) every pixel point - the plan
 the bob - is undistorted first (``cv2.undistortPointsIter``), so the homography is exact for a
 pinhole and straight lines stay straight. The inverse map (world to distorted pixels) draws
 the overlay.
+
+**The camera's centre.** A tracked position is where the ray from the camera through the bob
+meets the rest plane, so ``swingspring fit`` needs the camera's centre to model what was seen
+(docs/fit.md). With a calibration it follows from the map (``PixelMap.camera_centre_m``: ``x, y``
+in the plane's coordinates, ``z`` up from it, m; a floor camera has ``z < 0``):
+
+- plane points: the camera's pose from the points and the intrinsics (:func:`camera_centre`:
+  ``cv2.solvePnP``, the planar IPPE solution refined by Levenberg-Marquardt on the distorted
+  pixels), ``C = -R^T t``; ``z`` is up because the points' ``x, y`` are right-handed seen from
+  above, so ``x cross y`` is up;
+- ``--scale``: the camera lies on the optical axis through the principal point (the plane's
+  origin), ``D = f s`` from the plane (``f`` the mean of ``fx, fy``, px): ``(0, 0, -D)``
+  looking up, ``(0, 0, +D)`` looking down.
+
+Without a calibration the focal length is unknown and so is the centre: none is given (no
+guess).
 """
 
 from __future__ import annotations
@@ -35,7 +51,13 @@ from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._io import read_input_bytes
 from swingspring_mj.video._calibration import CameraCalibration
 
-__all__ = ["DEFAULT_MAX_REPROJECTION_PX", "PixelMap", "pixel_map", "read_plane_points"]
+__all__ = [
+    "DEFAULT_MAX_REPROJECTION_PX",
+    "PixelMap",
+    "camera_centre",
+    "pixel_map",
+    "read_plane_points",
+]
 
 #: Largest RMS reprojection error (px) of the plane points accepted by default.
 DEFAULT_MAX_REPROJECTION_PX = 2.0
@@ -51,7 +73,10 @@ class PixelMap:
     """A pixel -> plane map (module docstring).
 
     ``kind`` is ``"homography"``, ``"scale"`` or ``"image"``; ``units`` ``"m"`` or ``"px"``;
-    ``notes`` the lines the tool prints about it (mirror, image coordinates, 4 points).
+    ``notes`` the lines the tool prints about it (mirror, image coordinates, 4 points);
+    ``camera_centre_m`` the camera's centre ``(x, y, z)`` in the plane's frame (m, ``z`` up)
+    where the calibration fixes it (module docstring), else None, and
+    ``camera_centre_source`` how it was found.
     """
 
     kind: str
@@ -64,6 +89,8 @@ class PixelMap:
     warnings: list[str] = field(default_factory=list)
     view: str | None = None
     scale_m_per_px: float | None = None
+    camera_centre_m: tuple[float, float, float] | None = None
+    camera_centre_source: str | None = None
 
     def _undistort(self, uv: NDArray) -> NDArray:
         uv = np.asarray(uv, float).reshape(-1, 2)
@@ -100,6 +127,8 @@ class PixelMap:
             "reprojection_rms_px": self.reprojection_rms_px,
             "reprojection_max_px": self.reprojection_max_px,
             "homography": self.H.tolist(),
+            "camera_centre_m": None if self.camera_centre_m is None else list(self.camera_centre_m),
+            "camera_centre_source": self.camera_centre_source,
         }
 
 
@@ -138,6 +167,47 @@ def _collinear(p: NDArray) -> bool:
     c = p - p.mean(axis=0)
     sv = np.linalg.svd(c, compute_uv=False)
     return bool(sv[0] == 0 or sv[1] < COLLINEAR_RATIO * sv[0])
+
+
+def camera_centre(points: NDArray, camera: CameraCalibration) -> NDArray[np.float64]:
+    """The centre of the calibrated camera that saw the plane points, in their frame, m.
+
+    Parameters
+    ----------
+    points : ndarray, shape (n, 4)
+        ``u, v`` (px, in the distorted image as clicked) and ``x, y`` (m, in the rest plane,
+        right-handed seen from above) of ``n >= 4`` points spanning the plane.
+    camera : CameraCalibration
+        The camera's intrinsics and distortion.
+
+    Returns
+    -------
+    ndarray, shape (3,)
+        ``(x, y, z)``, m: ``x, y`` in the points' frame, ``z`` up from their plane (the object
+        frame's ``z = x cross y``), negative for a camera below it.
+
+    Notes
+    -----
+    ``cv2.solvePnP`` with ``SOLVEPNP_IPPE`` (the planar pose, the better of its two solutions)
+    refined by ``cv2.solvePnPRefineLM`` on the reprojection error in the distorted image (the
+    pose with the fewest parameters, 6, that explains the points; the homography's 8 also fit
+    the clicking noise). Both solutions put the plane in front of the camera.
+    """
+    import cv2
+
+    obj = np.column_stack([points[:, 2:4], np.zeros(len(points))]).reshape(-1, 1, 3)
+    img = np.ascontiguousarray(points[:, :2], np.float64).reshape(-1, 1, 2)
+    K, dist = camera.camera_matrix.astype(np.float64), camera.dist_coeffs.astype(np.float64)
+    ok, rvec, tvec = cv2.solvePnP(obj, img, K, dist, flags=cv2.SOLVEPNP_IPPE)
+    if not ok:
+        raise InputError(
+            "the plane points and the calibration fix no camera pose: check the points and that "
+            "--camera is this camera's calibration",
+            parameter="plane_points",
+        )
+    rvec, tvec = cv2.solvePnPRefineLM(obj, img, K, dist, rvec, tvec)
+    R, _ = cv2.Rodrigues(rvec)
+    return -R.T @ tvec.reshape(3)
 
 
 def _homography(
@@ -194,6 +264,9 @@ def _homography(
         f"homography from {n} plane points: reprojection error {rms:.3g} px RMS, largest "
         f"{worst:.3g} px" + (" (points undistorted with --camera)" if camera else "")
     )
+    if camera is not None:
+        pm.camera_centre_m = tuple(float(v) for v in camera_centre(points, camera))
+        pm.camera_centre_source = "the plane points' pose with the calibration"
     if n == 4:
         pm.warnings.append(
             "four plane points fix the homography exactly, so its reprojection error (0) checks "
@@ -264,6 +337,12 @@ def pixel_map(
         sy = -scale if view == "down" else scale
         H = np.array([[scale, 0.0, -scale * cu], [0.0, sy, -sy * cv_], [0.0, 0.0, 1.0]])
         pm = PixelMap("scale", "m", H=H, camera=camera, view=view, scale_m_per_px=scale)
+        if camera is not None:
+            # a vertical optical axis through the principal point, which maps to the origin
+            f = 0.5 * float(camera.camera_matrix[0, 0] + camera.camera_matrix[1, 1])
+            depth = f * scale
+            pm.camera_centre_m = (0.0, 0.0, -depth if view == "up" else depth)
+            pm.camera_centre_source = f"--scale with the calibration's focal length {f:.6g} px"
         if view == "up":
             pm.notes.append(
                 "--view up: a camera below the bob sees it mirrored; y is taken as +v (image "
