@@ -232,6 +232,18 @@ def _print_summary(s: dict, result, out, args: argparse.Namespace) -> None:
         print(f"pixel noise   {s['pixel_noise_px']:.3g} px per coordinate (estimated)")
     for note in result.pixel_map.notes:
         print(f"map           {note}")
+    pm = result.pixel_map
+    if pm.camera_centre_m is not None:
+        xyz = ", ".join(f"{v:.4g}" for v in pm.camera_centre_m)
+        print(
+            f"camera        centre {xyz} m in the rest plane's frame, z up "
+            f"({pm.camera_centre_source}); in the CSV's header, for swingspring fit"
+        )
+    elif pm.kind != "image":
+        print(
+            "camera        centre unknown without --camera CALIB.json (for swingspring fit give "
+            "--camera-position X,Y,Z)"
+        )
     if "overlay_note" in s:
         print(f"overlay       {s['overlay_note']}")
     print(f"wrote         {out}" + (f" and {args.overlay}" if args.overlay else ""))

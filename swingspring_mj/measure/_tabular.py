@@ -24,6 +24,11 @@ Text tables
   so is a lone ``-`` or ``+`` (a sign without digits: a spreadsheet's accounting zero or a
   cut-off number, never read as missing), as every other cell that is no number.
 * **Times** must increase strictly: a duplicate or a step back is an error naming both lines.
+* **The camera's centre**: a comment above the first data row
+  ``# camera centre x y z m: X Y Z ...`` (what ``swingspring track`` writes when a calibration
+  fixes it; m in the rest plane's frame, ``z`` up, whatever ``units`` the positions have) is
+  read into ``settings["camera_position_m"]`` (three floats) for ``swingspring fit``; a table
+  without it has no such key. A malformed line, or two, is refused with its line.
 
 Every problem is a :class:`swingspring_mj.SwingSpringError` with one line that names the
 value and the fix. The result is a :class:`Trajectory` with ``engine="data"``: velocities,
@@ -62,6 +67,7 @@ from swingspring_mj.core._trajectory import Trajectory
 from swingspring_mj.measure._units import LENGTH_UNITS, TIME_UNITS
 
 __all__ = [
+    "CAMERA_CENTRE_COMMENT",
     "DATA_ENGINE",
     "LENGTH_UNITS",
     "TIME_UNITS",
@@ -71,6 +77,9 @@ __all__ = [
 ]
 
 DATA_ENGINE = "data"
+#: The start of the header comment with the camera's centre (three numbers, m, follow).
+CAMERA_CENTRE_COMMENT = "# camera centre x y z m:"
+_CAMERA_RE = re.compile(r"^\s*#\s*camera centre x y z m:(?P<rest>.*)$", re.IGNORECASE)
 #: Fewest samples with positions a table must hold.
 MIN_ROWS = 20
 _MISSING = {"", "nan", "na", "n/a", "null", "none"}
@@ -193,6 +202,34 @@ def _head(text: str) -> tuple[list[tuple[int, str]], list[int]]:
         if whole or (len(body) >= 3 and _scan(body)[2] is not None):
             return body, [offsets[i - 1] for i, _ in body]
         size *= 2
+
+
+def _header_camera(head: str, path: Path) -> dict[str, Any]:
+    """``{"camera_position_m": [x, y, z]}`` from the camera-centre comment among the lines
+    ``head`` above the first data row (module docstring), or ``{}`` without one."""
+    found: list[tuple[int, list[float]]] = []
+    for n, line in enumerate(head.splitlines(), 1):
+        m = _CAMERA_RE.match(line)
+        if m is None:
+            continue
+        toks = m.group("rest").split()[:3]
+        try:
+            xyz = [float(v) for v in toks]
+        except ValueError:
+            xyz = []
+        if len(xyz) != 3 or not all(np.isfinite(xyz)):
+            raise InputError(
+                f"line {n} of {str(path)!r}: the camera centre {m.group('rest').strip()[:60]!r} "
+                "is not three numbers x y z in m; correct the line or delete it (swingspring fit "
+                "then takes --camera-position X,Y,Z)"
+            )
+        found.append((n, xyz))
+    if len(found) > 1:
+        raise InputError(
+            f"lines {found[0][0]} and {found[1][0]} of {str(path)!r} both give a camera centre; "
+            "keep the one of the camera that filmed the clip and delete the other"
+        )
+    return {"camera_position_m": found[0][1]} if found else {}
 
 
 def _named_column(
@@ -512,6 +549,7 @@ def read_tabular(
     if not head:
         raise InputError(f"{str(path)!r} is empty: it holds no header and no data rows")
     delim, decimal_comma, header, first = _locate_table(head, path)
+    extra = _header_camera(text[: offsets[first]], path)
     roles, header_units = _resolve_columns(header, columns, path)
     names = {
         r: (header[i] if header is not None and i < len(header) else None) for r, i in roles.items()
@@ -529,7 +567,17 @@ def read_tabular(
         del raw  # the columns are all that is needed now (2M rows: 50 MB of text)
         try:
             return _assemble(
-                path, fast, None, roles, columns, header, header_units, units, t_scale, t_unit
+                path,
+                fast,
+                None,
+                roles,
+                columns,
+                header,
+                header_units,
+                units,
+                t_scale,
+                t_unit,
+                extra,
             )
         except _NeedLines:
             raw = read_input_bytes(path, "trajectory file", MAX_TABLE_BYTES)
@@ -539,7 +587,7 @@ def read_tabular(
     col = _parse_rows(rows, roles, delim, decimal_comma, path)
     linenos = np.array([ln for ln, _ in rows])
     return _assemble(
-        path, col, linenos, roles, columns, header, header_units, units, t_scale, t_unit
+        path, col, linenos, roles, columns, header, header_units, units, t_scale, t_unit, extra
     )
 
 
@@ -646,8 +694,10 @@ def _assemble(
     units: str | None,
     t_scale: float,
     t_unit: str,
+    extra: dict[str, Any] | None = None,
 ) -> Trajectory:
-    """The :class:`Trajectory` of the parsed columns (``linenos``: as in :func:`_check_times`)."""
+    """The :class:`Trajectory` of the parsed columns (``linenos``: as in :func:`_check_times`;
+    ``extra``: settings from the header comments, :func:`_header_camera`)."""
     names = {
         r: (header[i] if header is not None and i < len(header) else None) for r, i in roles.items()
     }
@@ -685,6 +735,7 @@ def _assemble(
         "columns": {r: (header[i] if header is not None else i + 1) for r, i in roles.items()},
         "units": used_units,
         "reader_warnings": notes,
+        **(extra or {}),
     }
     col.clear()  # the parsed table (2M rows: 48 MB) is not needed beside the trajectory
     return _data_trajectory(t, pos, vel, settings)

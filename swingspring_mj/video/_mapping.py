@@ -127,8 +127,6 @@ class PixelMap:
             "reprojection_rms_px": self.reprojection_rms_px,
             "reprojection_max_px": self.reprojection_max_px,
             "homography": self.H.tolist(),
-            "camera_centre_m": None if self.camera_centre_m is None else list(self.camera_centre_m),
-            "camera_centre_source": self.camera_centre_source,
         }
 
 

@@ -9,7 +9,10 @@ a frame where the bob is not found, or is found but rejected by its quality
 The CSV (:meth:`TrackResult.write_csv`) has the columns ``t,x,y,u,v,quality``: time (s, the
 container's timestamps), plane coordinates (m; px without a plane map), the detected centre
 in the image (px, as detected, before undistortion) and the quality (0-1). ``swingspring
-measure`` reads it unchanged.
+measure`` reads it unchanged. Where the calibration fixes the camera's centre
+(:mod:`swingspring_mj.video._mapping`) a header comment gives it,
+``# camera centre x y z m: X Y Z (how)``, which :func:`~swingspring_mj.measure.read_any` reads
+into ``settings["camera_position_m"]`` and ``swingspring fit`` uses.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from swingspring_mj.core._errors import InputError
+from swingspring_mj.measure._tabular import CAMERA_CENTRE_COMMENT
 from swingspring_mj.video._detect import (
     AUTO_SAMPLES,
     AUTO_SECONDS,
@@ -34,7 +38,13 @@ from swingspring_mj.video._detect import (
 from swingspring_mj.video._mapping import PixelMap
 from swingspring_mj.video._reader import VideoReader
 
-__all__ = ["MIN_FOUND_FRACTION", "TrackResult", "pixel_noise", "track_video"]
+__all__ = [
+    "MIN_FOUND_FRACTION",
+    "TrackResult",
+    "pixel_noise",
+    "track_video",
+]
+
 
 #: Below this fraction of frames with the bob a warning gives the numbers.
 MIN_FOUND_FRACTION = 0.5
@@ -81,6 +91,12 @@ class TrackResult:
             "frame_times": self.frame_times,
             "map": self.pixel_map.summary(),
             "reprojection_rms_px": self.pixel_map.reprojection_rms_px,
+            "camera_centre_m": (
+                None
+                if self.pixel_map.camera_centre_m is None
+                else list(self.pixel_map.camera_centre_m)
+            ),
+            "camera_centre_source": self.pixel_map.camera_centre_source,
             "warnings": list(self.warnings),
         }
 
@@ -94,6 +110,9 @@ class TrackResult:
         }[pm.kind]
         fh.write(f"# swingspring track {source}: t s (container timestamps); x y {plane}\n")
         fh.write("# u v px: detected centre in the video image; quality 0-1\n")
+        if pm.camera_centre_m is not None:
+            xyz = " ".join(f"{v:.9g}" for v in pm.camera_centre_m)
+            fh.write(f"{CAMERA_CENTRE_COMMENT} {xyz} ({pm.camera_centre_source}; z up)\n")
         fh.write("t,x,y,u,v,quality\n")
         for row in zip(self.t, self.x, self.y, self.u, self.v, self.quality, strict=True):
             fh.write(
