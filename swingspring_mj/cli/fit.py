@@ -6,11 +6,19 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from typing import TYPE_CHECKING
 
 from swingspring_mj.cli._common import add_flags
 from swingspring_mj.cli._spring_options import add_spring_options
 from swingspring_mj.core._errors import InputError
 from swingspring_mj.measure._units import LENGTH_UNITS, TIME_UNITS
+
+if TYPE_CHECKING:
+    from numpy.typing import NDArray
+
+    from swingspring_mj.core._trajectory import Trajectory
+    from swingspring_mj.core.real_spring.options import SpringOptions
+    from swingspring_mj.fit._fit import FitResult
 
 #: Gravity when --gravity is not given, m/s^2 (the lab's; the paper's case is pi^2).
 STANDARD_GRAVITY = 9.81
@@ -37,6 +45,10 @@ def _fixed(pairs: list[str]) -> dict[str, float]:
             )
         out[name.strip()] = number
     return out
+
+
+#: ``camera_position_from`` of the JSON: where the camera's centre came from.
+FROM_OPTION, FROM_TABLE = "--camera-position", "the tracked table"
 
 
 def _camera_position(text: str | None) -> list[float] | None:
@@ -136,7 +148,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="the centre of the camera that filmed the clip, m, in the clip's frame (its rest "
         "plane z = 0, z up): the fit projects its bob from there onto that plane as the "
         "tracker did; a floor camera D below the bob with track --scale is 0,0,-D. Without it "
-        "a camera's perspective (the bounce's z/D magnification) biases the frequencies",
+        "a camera's perspective (the bounce's z/D magnification) biases the frequencies. "
+        "Default: the centre in the table's header (track writes it when --camera CALIB.json "
+        "fixes it); 'none' or --no-camera-position: no projection",
+    )
+    p.add_argument(
+        "--no-camera-position",
+        action="store_true",
+        help="take the clip's positions as the bob's, without the camera's projection, even "
+        "where the table's header gives the camera's centre",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE", help="figure: .png, .pdf or .svg")
@@ -165,7 +185,14 @@ def run(args: argparse.Namespace) -> int:
             args.save_model, force=args.force, extensions=(".xml",), parameter="save_model"
         )
     free, fixed = _free(args.free), _fixed(args.fixed)
-    camera = _camera_position(args.camera_position)
+    off = args.no_camera_position or (args.camera_position or "").strip().lower() == "none"
+    if args.no_camera_position and args.camera_position is not None:
+        raise InputError(
+            f"--camera-position {args.camera_position} and --no-camera-position contradict "
+            "each other: give one",
+            parameter="camera_m",
+        )
+    camera = None if off else _camera_position(args.camera_position)
     from swingspring_mj.fit._names import check_names
 
     check_names(free, fixed, cli=True)
@@ -179,7 +206,6 @@ def run(args: argparse.Namespace) -> int:
     options = spring_options_from(args) if real_spring_asked(args) else None
     if options is not None and options.is_point_mass:
         options = None
-    from swingspring_mj.fit._fit import fit_clip
     from swingspring_mj.measure._tabular import read_any
 
     traj = read_any(args.clip, columns=args.columns, units=args.units, time_units=args.time_units)
@@ -187,35 +213,22 @@ def run(args: argparse.Namespace) -> int:
     if gravity is None:
         gravity = traj.params.g if traj.params_known else STANDARD_GRAVITY
     z = traj.pos[:, 2] if np.any(np.isfinite(traj.pos[:, 2])) else None
-    if options is None:
-        result = fit_clip(
-            traj.t,
-            traj.pos[:, 0],
-            traj.pos[:, 1],
-            z,
-            mass=args.mass,
-            gravity=gravity,
-            free=free,
-            fixed=fixed,
-            train_until=args.train_until,
-            camera_m=camera,
-        )
-    else:
-        from swingspring_mj.fit._real import fit_real_clip
-
-        result = fit_real_clip(
-            traj.t,
-            traj.pos[:, 0],
-            traj.pos[:, 1],
-            z,
-            mass=args.mass,
-            options=options,
-            gravity=gravity,
-            free=free,
-            fixed=fixed,
-            train_until=args.train_until,
-            camera_m=camera,
-        )
+    source = FROM_OPTION if camera is not None else None
+    if camera is None and not off and "camera_position_m" in traj.settings:
+        # the centre track found from the calibration (an explicit option wins, none turns it off)
+        camera, source = list(traj.settings["camera_position_m"]), FROM_TABLE
+    try:
+        result = _fit(args, traj, z, options, gravity, free, fixed, camera)
+    except InputError as exc:
+        if source == FROM_TABLE and getattr(exc, "parameter", None) == "camera_m":
+            raise InputError(
+                f"{exc} (the camera centre of the table's header; --no-camera-position leaves it "
+                "out)",
+                parameter="camera_m",
+            ) from None
+        raise
+    if source is not None:
+        result.extra_keys["camera_position_from"] = source
     if args.plot:
         from swingspring_mj.fit._report import plot_fit
 
@@ -236,3 +249,47 @@ def run(args: argparse.Namespace) -> int:
     for w in result.warnings:
         print(f"swingspring: warning: {w}", file=sys.stderr)
     return 0
+
+
+def _fit(
+    args: argparse.Namespace,
+    traj: Trajectory,
+    z: NDArray | None,
+    options: SpringOptions | None,
+    gravity: float,
+    free: list[str] | None,
+    fixed: dict[str, float],
+    camera: list[float] | None,
+) -> FitResult:
+    """The point-mass or the real-spring fit of the clip ``traj`` (the options of ``run``;
+    ``camera``: the camera's centre, m, or None)."""
+    from swingspring_mj.fit._fit import fit_clip
+
+    if options is None:
+        return fit_clip(
+            traj.t,
+            traj.pos[:, 0],
+            traj.pos[:, 1],
+            z,
+            mass=args.mass,
+            gravity=gravity,
+            free=free,
+            fixed=fixed,
+            train_until=args.train_until,
+            camera_m=camera,
+        )
+    from swingspring_mj.fit._real import fit_real_clip
+
+    return fit_real_clip(
+        traj.t,
+        traj.pos[:, 0],
+        traj.pos[:, 1],
+        z,
+        mass=args.mass,
+        options=options,
+        gravity=gravity,
+        free=free,
+        fixed=fixed,
+        train_until=args.train_until,
+        camera_m=camera,
+    )

@@ -141,7 +141,18 @@ def fit_table(res: FitResult) -> str:
             ),
         ),
         *(
-            [("camera at", ", ".join(f"{v:g}" for v in camera) + " m (the bob projected from it)")]
+            [
+                (
+                    "camera at",
+                    ", ".join(f"{v:g}" for v in camera)
+                    + " m (the bob projected from it"
+                    + (
+                        f"; from {source})"
+                        if (source := r.extra_keys.get("camera_position_from"))
+                        else ")"
+                    ),
+                )
+            ]
             if (camera := r.extra_keys.get("camera_position_m")) is not None
             else []
         ),
