@@ -222,15 +222,19 @@ def spy(monkeypatch):
     """``fit_clip`` replaced by a stop that records the camera it was given (no fit runs)."""
     pytest.importorskip("mujoco.sysid")
     pytest.importorskip("absl")
-    from swingspring_mj.fit import _fit
+    from swingspring_mj.fit import _fit, _real
 
     seen = {}
 
-    def stop(*args, camera_m=None, **kw):
-        seen["camera_m"] = camera_m
-        raise _Stop
+    def stopper(name):
+        def stop(*args, camera_m=None, **kw):
+            seen["camera_m"], seen["fit"] = camera_m, name
+            raise _Stop
 
-    monkeypatch.setattr(_fit, "fit_clip", stop)
+        return stop
+
+    monkeypatch.setattr(_fit, "fit_clip", stopper("point mass"))
+    monkeypatch.setattr(_real, "fit_real_clip", stopper("real spring"))
     return seen
 
 
@@ -254,6 +258,13 @@ def test_fit_takes_the_table_s_camera_unless_told_otherwise(spy, tmp_path):
         with pytest.raises(_Stop):
             main(["fit", str(path), *options])
         assert spy["camera_m"] == camera, (lines, options)
+    # the real-spring fit (a massive coil, two segments) takes the table's centre alike
+    path = tmp_path / "real.csv"
+    _table(path, [LINE])
+    spy.clear()
+    with pytest.raises(_Stop):
+        main(["fit", str(path), "--spring-mass", "0.02", "--segments", "2"])
+    assert spy == {"camera_m": table, "fit": "real spring"}
 
 
 def test_fit_refuses_both_a_camera_and_none(capsys, tmp_path):
