@@ -266,3 +266,20 @@ def test_one_helper_maps_the_spring_options_to_the_tune_keywords():
     )
     assert set(kw) == shared
     assert all(kw[name] == getattr(opts, name) for name in kw)
+
+
+def test_the_table_claims_the_stated_errors_only_for_the_theorys_spring(fast_result, capsys):
+    # the theory is the paper's point mass: a file's or a real spring's loops differ from it by
+    # their own physics, and "within stated errors: 0 of 12, largest ratio 395" read like a
+    # failed check (session 9's audit)
+    cli_mono._print_table(fast_result)
+    out = capsys.readouterr().out
+    assert out.count("within stated errors (|step - second order|") == 2
+    assert "not claimed" not in out
+    spring = {**fast_result.params["run_spring"], "k": 40.0}
+    other = mono.MonodromyResult(
+        params={**fast_result.params, "run_spring": spring}, loops=fast_result.loops
+    )
+    cli_mono._print_table(other)
+    out = capsys.readouterr().out
+    assert out.count("within stated errors: not claimed") == 2 and "k = 40 N/m" in out

@@ -25,6 +25,24 @@ def _fmt(x: float, spec: str = "+9.3f") -> str:
     return format(x, spec) if math.isfinite(x) else "      n/a"
 
 
+def _theorys_spring(params: dict) -> bool:
+    """Whether the loops ran the theory's spring: the paper's point mass (``params`` of the
+    result: ``run_spring`` the spring run, ``spring`` the theory's, ``spring_options``)."""
+    return params.get("spring_options") is None and params["run_spring"] == params["spring"]
+
+
+def _run_spring(params: dict) -> str:
+    """The spring the loops ran, in words: the real spring's description, or the point mass's
+    parameters."""
+    if params.get("spring_options") is not None:
+        return params["spring_model"]
+    rs = params["run_spring"]
+    return (
+        f"a point mass of m = {rs['m']:.6g} kg, l = {rs['l']:.6g} m, g = {rs['g']:.6g} m/s^2, "
+        f"k = {rs['k']:.6g} N/m"
+    )
+
+
 def _print_table(res) -> None:
     print(
         f"plane: jc = 2J/N, h = H/N^(3/2) at the paper's N (sqrt(N) = "
@@ -63,7 +81,15 @@ def _print_table(res) -> None:
                 f"{len(finite)} of {len(dev)} points"
             )
         se = loop.stated_error()
-        if se["of"]:
+        if se["of"] and not _theorys_spring(res.params):
+            # the theory is the paper's point mass: a real spring or a file's other spring
+            # differs from it by its own physics, which no stated error of the theory covers
+            print(
+                f"  within stated errors: not claimed: the loops ran another spring than the "
+                f"theory's (the paper's point mass): {_run_spring(res.params)}; the deviations "
+                f"hold their difference (the rule's largest ratio would be {se['max_ratio']:.3g})"
+            )
+        elif se["of"]:
             resid = se["max_abs_residual_after_next_order_deg"]
             print(
                 f"  within stated errors ({se['rule']}): {se['met']} of {se['of']} points, "
