@@ -27,6 +27,7 @@ KEYS = [
     "images_used",
     "board",
     "square_m",
+    "stderr",
 ]
 
 
@@ -61,7 +62,21 @@ def test_recovers_intrinsics_and_distortion(boards, tmp_path, capsys):
     assert abs(K[0, 2] - cam.K[0, 2]) < 4 and abs(K[1, 2] - cam.K[1, 2]) < 4
     assert obj["dist_coeffs"][0] == pytest.approx(DIST[0], abs=0.02)
     assert obj["rms_reprojection_px"] < 0.3
+    # the standard deviations OpenCV estimates from the corners' scatter, printed with the
+    # intrinsics: the truth within 4 of them (the rendered corners have no lens-model error,
+    # so the scatter is the whole error; measured 0.04-1.2 sigma on these 8 boards)
+    err = obj["stderr"]
+    assert set(err) == {"fx", "fy", "cx", "cy", "dist_coeffs"} and len(err["dist_coeffs"]) == 5
+    for i, key in enumerate(("fx", "fy")):
+        assert 0 < err[key] < 0.01 * K[i, i]
+        assert abs(K[i, i] - cam.K[i, i]) < 4 * err[key], (key, K[i, i], cam.K[i, i], err[key])
+    for i, key in enumerate(("cx", "cy")):
+        assert abs(K[i, 2] - cam.K[i, 2]) < 4 * err[key], (key, K[i, 2], cam.K[i, 2], err[key])
+    assert abs(obj["dist_coeffs"][0] - DIST[0]) < 4 * err["dist_coeffs"][0]
+    printed = capsys.readouterr().out
+    assert f"fx {K[0, 0]:.2f} +- {err['fx']:.2g} px" in printed
     calib = load_calibration(out)
+    assert calib.stderr == err  # read back
     # the recovered model undistorts like the true one over the whole image, corners (where
     # no board was seen) included, to 2.5 px
     grid = np.stack(np.meshgrid(np.linspace(15, 465, 7), np.linspace(15, 345, 5)), -1)
@@ -73,7 +88,7 @@ def test_recovers_intrinsics_and_distortion(boards, tmp_path, capsys):
     a = (calib.undistort(pts) - K[:2, 2]) / np.diag(K)[:2]
     b = (truth.undistort(pts) - cam.K[:2, 2]) / np.diag(cam.K)[:2]
     assert np.max(np.abs(a - b)) * cam.K[0, 0] < 2.5
-    assert "reprojection" in capsys.readouterr().out
+    assert "reprojection" in printed
 
 
 def test_refusals(boards, tmp_path, capsys):

@@ -58,9 +58,25 @@ def run(args: argparse.Namespace) -> int:
         f"({calib.image_size[0]}x{calib.image_size[1]} px, board {board[0]}x{board[1]} "
         f"inner corners, squares {args.square:g} m)"
     )
-    print(f"focal length  fx {K[0, 0]:.2f} px, fy {K[1, 1]:.2f} px")
-    print(f"centre        cx {K[0, 2]:.2f} px, cy {K[1, 2]:.2f} px")
-    print("distortion    k1 k2 p1 p2 k3 = " + " ".join(f"{v:.5g}" for v in calib.dist_coeffs))
+    err = calib.stderr
+
+    def pm(value: float, key: str, digits: int = 2) -> str:
+        """``value`` with its standard deviation (px)."""
+        return f"{value:.{digits}f}" + ("" if err is None else f" +- {err[key]:.2g}")
+
+    print(f"focal length  fx {pm(K[0, 0], 'fx')} px, fy {pm(K[1, 1], 'fy')} px")
+    print(f"centre        cx {pm(K[0, 2], 'cx')} px, cy {pm(K[1, 2], 'cy')} px")
+    print(
+        "distortion    k1 k2 p1 p2 k3 = "
+        + " ".join(
+            f"{v:.5g}" + ("" if err is None else f" +- {e:.2g}")
+            for v, e in zip(
+                calib.dist_coeffs, (err or {}).get("dist_coeffs", [0.0] * 5), strict=True
+            )
+        )
+    )
+    if err is not None:
+        print("              (+-: one standard deviation, from the corners' scatter)")
     print(f"reprojection  {calib.rms_reprojection_px:.3f} px RMS")
     print(f"wrote         {out}")
     return 0

@@ -8,10 +8,15 @@ k3``). The file (``swingspring calibrate ... --out CALIB.json``) is exactly::
     {"format": "swingspring-camera-calibration", "version": 1, "image_size": [w, h],
      "camera_matrix": [[fx, 0, cx], [0, fy, cy], [0, 0, 1]],
      "dist_coeffs": [k1, k2, p1, p2, k3], "rms_reprojection_px": float,
-     "images_used": int, "board": [cols, rows], "square_m": float}
+     "images_used": int, "board": [cols, rows], "square_m": float,
+     "stderr": {"fx": float, "fy": float, "cx": float, "cy": float,
+                "dist_coeffs": [k1, k2, p1, p2, k3]}}
 
-``board`` counts the *inner* corners (OpenCV's pattern size), ``square_m`` is the side of one
-square. :func:`load_calibration` reads it back and refuses anything else with one line.
+``stderr`` (optional: files without it read as before) holds the standard deviations of the
+intrinsics that ``cv2.calibrateCameraExtended`` estimates from the corners' scatter (px, and
+the distortion coefficients' own units). ``board`` counts the *inner* corners (OpenCV's
+pattern size), ``square_m`` is the side of one square. :func:`load_calibration` reads it back
+and refuses anything else with one line.
 """
 
 from __future__ import annotations
@@ -54,6 +59,8 @@ MAX_FOCAL_SPREAD = 0.05
 #: Smallest diagonal field of view accepted, deg (a long telephoto lens: about 5).
 MIN_FOV_DEG = 1.0
 _MAX_FILE_BYTES = 1 << 20
+#: the intrinsics' standard deviations in ``stderr`` besides ``dist_coeffs``
+_STDERR_KEYS = ("fx", "fy", "cx", "cy")
 _KEYS = (
     "format",
     "version",
@@ -78,10 +85,13 @@ class CameraCalibration:
     images_used: int
     board: tuple[int, int]
     square_m: float
+    #: standard deviations of fx, fy, cx, cy (px) and of the five distortion coefficients
+    #: (module docstring); None when unknown (a file without them, a renderer's true camera)
+    stderr: dict[str, Any] | None = None
 
     def as_dict(self) -> dict[str, Any]:
         """The JSON object (module docstring), key order as documented."""
-        return {
+        out = {
             "format": FORMAT,
             "version": VERSION,
             "image_size": [int(self.image_size[0]), int(self.image_size[1])],
@@ -92,6 +102,12 @@ class CameraCalibration:
             "board": [int(self.board[0]), int(self.board[1])],
             "square_m": float(self.square_m),
         }
+        if self.stderr is not None:
+            out["stderr"] = {
+                **{k: float(self.stderr[k]) for k in _STDERR_KEYS},
+                "dist_coeffs": [float(v) for v in self.stderr["dist_coeffs"]],
+            }
+        return out
 
     def undistort(self, uv: NDArray) -> NDArray[np.float64]:
         """Pixel points ``(n, 2)`` with the lens distortion removed (same camera matrix)."""
@@ -273,6 +289,11 @@ def calibrate_images(
         images_used=len(img_pts),
         board=(cols, rows),
         square_m=float(square_m),
+        # OpenCV's order: fx, fy, cx, cy, k1, k2, p1, p2, k3, then the models not fitted here
+        stderr={
+            **{k: float(std[i, 0]) for i, k in enumerate(_STDERR_KEYS)},
+            "dist_coeffs": [float(v) for v in np.asarray(std, float).ravel()[4:9]],
+        },
     )
     return calib, missed
 
@@ -326,6 +347,21 @@ def load_calibration(path: str | os.PathLike) -> CameraCalibration:
         "rms_reprojection_px, images_used, square_m",
     )
     del scalars
+    stderr = None
+    if "stderr" in obj:
+        raw_err = obj["stderr"]
+        if not isinstance(raw_err, dict) or any(
+            k not in raw_err for k in (*_STDERR_KEYS, "dist_coeffs")
+        ):
+            raise _bad(path, "'stderr' must hold fx, fy, cx, cy and dist_coeffs")
+        values = _matrix([raw_err[k] for k in _STDERR_KEYS], (4,), path, "stderr")
+        dist_err = _matrix(raw_err["dist_coeffs"], (5,), path, "stderr's dist_coeffs")
+        if np.any(values < 0) or np.any(dist_err < 0):
+            raise _bad(path, "'stderr' holds a negative standard deviation")
+        stderr = {
+            **{k: float(v) for k, v in zip(_STDERR_KEYS, values, strict=True)},
+            "dist_coeffs": [float(v) for v in dist_err],
+        }
     return CameraCalibration(
         image_size=(int(size[0]), int(size[1])),
         camera_matrix=K,
@@ -334,4 +370,5 @@ def load_calibration(path: str | os.PathLike) -> CameraCalibration:
         images_used=int(obj["images_used"]),
         board=(int(board[0]), int(board[1])),
         square_m=float(obj["square_m"]),
+        stderr=stderr,
     )
