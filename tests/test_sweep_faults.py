@@ -374,3 +374,23 @@ def test_a_run_through_the_pivot_is_a_failed_point_not_data(tmp_path):
     (row,) = list(csv.DictReader(open(tmp_path / "pv.csv")))
     assert row["status"].startswith("run failed: the bob passed through the pivot")
     assert row["precession_per_cycle_deg"] == ""
+
+
+@pytest.mark.parametrize("mode", ["grid", "list"])
+def test_estimate_counts_mujocos_default_step_of_each_spring(mode):
+    # MuJoCo's default step follows the vertical period (1.25 ms / n on springs faster than the
+    # paper's): a 5 cm spring takes 5 times the steps, which the estimate counted at 1.25 ms
+    from swingspring_mj.core._params import SpringParams
+    from swingspring_mj.core._sampling import default_time_step
+
+    text = (
+        f'[sweep]\nengines = ["mujoco"]\nmode = "{mode}"\n'
+        "[base]\nduration = 100.0\nsample_dt = 0.02\nscale = 0.04\n"
+        "[axes]\nl = [0.05, 0.1, 1.0]\ntuning = [1.0, 1.02, 0.99]\n"
+    )
+    spec = parse_sweep(text, f"{mode}.toml")
+    steps = sum(p["duration"] / default_time_step(SpringParams(**p["params"])) for p in spec.points)
+    assert spec.estimate.points == spec.n_points == (9 if mode == "grid" else 3)
+    assert spec.estimate.steps == pytest.approx(steps, rel=1e-12)
+    # 1.25 ms for every point would be 100 s / 1.25 ms per point
+    assert steps > 2 * spec.n_points * 100.0 / 0.00125

@@ -22,10 +22,12 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from swingspring_mj._run_checks import MUJOCO_STEP_SECONDS, mujoco_step_seconds
 from swingspring_mj.core._errors import InputError
-from swingspring_mj.core._sampling import DEFAULT_DT
+from swingspring_mj.core._params import PAPER_PARAMS
+from swingspring_mj.core._sampling import DEFAULT_DT, STEPS_PER_VERTICAL_PERIOD_DEFAULT
 
 __all__ = [
     "MAX_AXIS_VALUES",
@@ -186,6 +188,66 @@ def _reduce(
         return total
 
 
+#: The keys that make a point's spring (analysis/sweep/points.py ``_params``): MuJoCo's
+#: default step follows its vertical period.
+SPRING_KEYS = ("m", "l", "g", "k", "tuning")
+
+
+def _default_step_factor(values: dict[str, Any], columns: dict[str, NDArray]) -> NDArray:
+    """``n`` of MuJoCo's default step ``DEFAULT_DT / n`` (``core._sampling.default_time_step``:
+    1 for the paper's spring and slower ones, more for a faster one) of the springs given by
+    ``columns`` (the spring keys that vary, broadcast against each other) and ``values``."""
+
+    def get(key: str, default: float) -> NDArray:
+        return np.asarray(columns[key] if key in columns else values.get(key, default), float)
+
+    m = get("m", PAPER_PARAMS.m)
+    with np.errstate(all="ignore"):
+        if "tuning" in columns or "tuning" in values:
+            # k = m (2 tuning omega_R)^2: T_Z = T_R / (2 tuning), T_R = 2 pi sqrt(l / g)
+            period_r = 2.0 * np.pi * np.sqrt(get("l", PAPER_PARAMS.l) / get("g", PAPER_PARAMS.g))
+            period_z = period_r / (2.0 * get("tuning", 1.0))
+        else:
+            period_z = 2.0 * np.pi * np.sqrt(m / get("k", PAPER_PARAMS.k))
+        target = period_z / STEPS_PER_VERTICAL_PERIOD_DEFAULT
+        n = np.where(DEFAULT_DT <= target * (1.0 + 1e-9), 1.0, np.ceil(DEFAULT_DT / target))
+    # a value the point's own checks refuse (NaN, negative) counts as the paper's step here
+    return np.where(np.isfinite(n) & (n >= 1.0), n, 1.0) * np.ones_like(m)
+
+
+def _mujoco_default_steps(
+    axes: dict[str, tuple[float, ...]],
+    values: dict[str, Any],
+    run: dict[str, int],
+    mode: str,
+    n_points: int,
+) -> float:
+    """MuJoCo's steps over the points at its default step, which follows each point's spring
+    (``sum duration / (DEFAULT_DT / n)``): in a list the ``n`` of each point; on a grid the
+    spring axes folded into one axis of their combinations' ``n`` (their product's length, so
+    the counts stay), or, beyond :data:`MAX_POINTS` combinations, the largest ``n`` for every
+    point (the period falls monotonically along each spring axis: the fastest spring is a
+    corner of their box), an upper bound."""
+    varying = [k for k in SPRING_KEYS if k in axes]
+    powers = {**run, "dt": -1, "_step_factor": 1}
+    if mode == "list" and axes:
+        cols = {k: np.asarray(axes[k], float) for k in varying}
+        factor = _default_step_factor(values, cols) * np.ones(n_points)
+        return _reduce(
+            {**axes, "_step_factor": tuple(factor)}, values, powers, mode, n_points, "sum"
+        )
+    if math.prod(len(axes[k]) for k in varying) > MAX_POINTS:
+        corners = np.meshgrid(*([min(axes[k]), max(axes[k])] for k in varying), indexing="ij")
+        top = _default_step_factor(values, dict(zip(varying, corners, strict=True)))
+        bound = {**values, "_step_factor": float(np.max(top))}
+        return _reduce(axes, bound, powers, mode, n_points, "sum")
+    grids = np.meshgrid(*(np.asarray(axes[k], float) for k in varying), indexing="ij")
+    factor = _default_step_factor(values, dict(zip(varying, grids, strict=True))).ravel()
+    folded = {k: v for k, v in axes.items() if k not in varying}
+    folded["_step_factor"] = tuple(factor)
+    return _reduce(folded, values, powers, mode, n_points, "sum")
+
+
 def estimate(
     engines: list[str],
     mode: str,
@@ -196,6 +258,7 @@ def estimate(
     """The size and work of a sweep from its axis values and fixed values (no point built)."""
     n_points = count_points({k: len(v) for k, v in axes.items()}, mode)
     values = {"scale": 1.0, **base}
+    default_step = values.get("dt") is None and "dt" not in axes
     values["dt"] = values.get("dt") or DEFAULT_DT
     # the run length of a point: duration, or duration / scale ("inverse-scale")
     run = {"duration": 1, "scale": -1 if base.get("duration_scaling") == "inverse-scale" else 0}
@@ -218,6 +281,10 @@ def estimate(
         powers = {**run, "dt": -1, "segments": 1}
         mujoco_steps = _reduce(cost_axes, values, powers, mode, n_points, "sum")
         steps += mujoco_steps - steps_dt
+    elif "mujoco" in engines and default_step:
+        # the point mass at MuJoCo's default step: DEFAULT_DT / n on springs faster than the
+        # paper's (core._sampling.default_time_step)
+        steps += _mujoco_default_steps(axes, values, run, mode, n_points) - steps_dt
     return SweepEstimate(
         points=n_points,
         runs=n_points * len(engines),
