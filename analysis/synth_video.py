@@ -18,7 +18,13 @@ OpenCV and numpy from a truth trajectory (the ``exact`` engine):
    (``libx264``, ``yuv420p``) through imageio-ffmpeg's bundled ffmpeg; the frame times may
    jitter (``jitter`` frame intervals, a phone's variable frame rate), written as the
    container's timestamps. Without imageio-ffmpeg OpenCV's ``mp4v`` writer is used (constant
-   rate only), and :func:`encoder_name` says so.
+   rate only), and :func:`encoder_name` says so. H.264 predicts most frames from their
+   neighbours (motion compensation), and at these rates (``crf 23`` of a still, noisy
+   background: about 0.01-0.1 bit per pixel) part of a small ball's image in a decoded frame
+   is its neighbours' copy: a temporal smoothing that pulls the tracked centre toward the
+   swing's centre, by about 0.3 % of the distance from it for a 7 px ball at 20 fps (session
+   9's 65 deg audit; the raw frames, before the encoder, show 0.05 %: the exposure's blur).
+   ``keyint=1`` codes every frame on its own (intra only, as MJPG does), which removes it.
 
 The truth written beside each clip is the projected centre ``(u, v)`` of every frame and the
 world position at its time.
@@ -222,12 +228,24 @@ class _Writer:
     90 kHz time base) through the bundled ffmpeg, else OpenCV's ``mp4v`` at a constant rate."""
 
     def __init__(
-        self, path: Path, width: int, height: int, fps: float, jitter: float, crf: int
+        self,
+        path: Path,
+        width: int,
+        height: int,
+        fps: float,
+        jitter: float,
+        crf: int,
+        keyint: int | None = None,
     ) -> None:
         self.encoder = encoder_name()
         if self.encoder == "mp4v" or path.suffix.lower() == ".avi":
             if jitter:
                 raise ValueError("uneven frame times need H.264 through imageio-ffmpeg")
+            if keyint is not None and path.suffix.lower() != ".avi":
+                raise ValueError(
+                    f"keyint = {keyint!r} needs H.264 through imageio-ffmpeg (or an .avi: MJPG "
+                    "codes every frame on its own)"
+                )
             self.encoder = "mp4v" if path.suffix.lower() != ".avi" else "MJPG"
             fourcc = cv2.VideoWriter_fourcc(*self.encoder)
             self._cv = cv2.VideoWriter(str(path), fourcc, fps, (width, height))
@@ -261,6 +279,7 @@ class _Writer:
             "libx264",
             "-preset",
             "veryfast",
+            *(["-g", str(keyint)] if keyint is not None else []),
             "-crf",
             str(crf),
             "-pix_fmt",
@@ -349,6 +368,7 @@ def render_clip(
     noise_dn: float = 3.0,
     jitter: float = 0.0,
     crf: int = 23,
+    keyint: int | None = None,
     seed: int = 1,
     background: tuple[int, int, int] = (150, 140, 120),
     plane_marks: NDArray | None = None,
@@ -375,6 +395,10 @@ def render_clip(
         Frame-time wobble in frame intervals (:func:`frame_times`).
     crf : int
         H.264 quality (lower is better).
+    keyint : int, optional
+        H.264's largest distance between key frames, frames (default: libx264's, 250); ``1``
+        codes every frame on its own: no prediction from the neighbours, whose copy of the
+        ball otherwise smooths its decoded motion (module docstring).
     plane_marks : ndarray (n, 3), optional
         World points drawn as small white crosses (a grid laid in the bob's rest plane).
     hide : ndarray of bool (frames,), optional
@@ -399,7 +423,9 @@ def render_clip(
     for _ in range(_NOISE_BANK):
         n = rng.normal(0.0, noise_dn, bg.shape)
         bank.append((np.clip(n, 0, 255).astype(np.uint8), np.clip(-n, 0, 255).astype(np.uint8)))
-    writer = _Writer(path, camera.width, camera.height, fps, jitter, crf)
+    if keyint is not None and (isinstance(keyint, bool) or int(keyint) != keyint or keyint < 1):
+        raise ValueError(f"keyint = {keyint!r}: give a whole number of frames >= 1 (1: intra only)")
+    writer = _Writer(path, camera.width, camera.height, fps, jitter, crf, keyint)
     uv_all, world_all, rad_all = [], [], []
     try:
         for i, t in enumerate(times):
