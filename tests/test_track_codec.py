@@ -108,3 +108,11 @@ def test_h264_prediction_between_frames_shrinks_a_small_bobs_motion(tmp_path):
     print(f"inter-coded: scale error {s:+.5f} +- {se:.5f}, residual {rms:.3f} px")
     # measured -0.22 % +- 0.04 % (the audit's physics clip: -0.3 %)
     assert s < -SCALE_TOL, (s, se)
+
+
+@pytest.mark.parametrize("keyint", [0, 2.5, True])
+def test_keyint_refused(tmp_path, keyint):
+    cam = sv.oblique_camera(64, 48)
+    with pytest.raises(ValueError, match=f"keyint = {keyint!r}: give a whole number"):
+        sv.render_clip(_orbit(), cam, tmp_path / "x.mp4", duration=0.2, keyint=keyint)
+    assert not (tmp_path / "x.mp4").exists()
