@@ -18,13 +18,15 @@ OpenCV and numpy from a truth trajectory (the ``exact`` engine):
    (``libx264``, ``yuv420p``) through imageio-ffmpeg's bundled ffmpeg; the frame times may
    jitter (``jitter`` frame intervals, a phone's variable frame rate), written as the
    container's timestamps. Without imageio-ffmpeg OpenCV's ``mp4v`` writer is used (constant
-   rate only), and :func:`encoder_name` says so. H.264 predicts most frames from their
-   neighbours (motion compensation), and at these rates (``crf 23`` of a still, noisy
-   background: about 0.01-0.1 bit per pixel) part of a small ball's image in a decoded frame
-   is its neighbours' copy: a temporal smoothing that pulls the tracked centre toward the
-   swing's centre, by about 0.3 % of the distance from it for a 7 px ball at 20 fps (session
-   9's 65 deg audit; the raw frames, before the encoder, show 0.05 %: the exposure's blur).
-   ``keyint=1`` codes every frame on its own (intra only, as MJPG does), which removes it.
+   rate only), and :func:`encoder_name` says so. The codec is lossy, and at these rates
+   (``crf 23`` of a still, noisy background: about 0.01-0.1 bit per pixel) it moves a small
+   ball's decoded centre: the coding of each frame's detail, and H.264's prediction of most
+   frames from their neighbours, of which part of the difference is not coded, so that part of
+   the decoded ball is its neighbours' copy: a temporal smoothing that pulls the tracked
+   centre toward the swing's centre, by about 0.3 % of the distance from it for a 7 px ball at
+   20 fps (session 9's 65 deg audit, docs/film_your_spring.md; the raw frames, before the
+   encoder, show 0.05 %: the exposure's blur). ``keyint=1`` codes every frame on its own
+   (intra only, as MJPG does): no smoothing, the frames' own coding errors remain.
 
 The truth written beside each clip is the projected centre ``(u, v)`` of every frame and the
 world position at its time.
