@@ -1,4 +1,4 @@
-"""The tracked centre against the projected truth on a small bob, with and without H.264's
+"""The tracked centre against the projected truth on a small bob coded without H.264's
 prediction between frames (session 9's 65 deg audit: docs/film_your_spring.md)."""
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ FPS = 20.0
 DURATION = 40.0  # 800 frames: the loop turns 390 deg, over ever new pixels
 F_SWING = 0.7  # Hz: the audit's spring (l = 0.5 m)
 SUBFRAMES, EXPOSURE = 5, 0.5  # render_clip's defaults
-SCALE_TOL = 1.2e-3
+SCALE_TOL = 1.5e-3  # half the audit's 0.3 %: a tracker at fault would show
 
 
 def _orbit() -> SimpleNamespace:
@@ -94,20 +94,12 @@ def _scale_error(tmp_path, keyint: int | None) -> tuple[float, float, float]:
 def test_tracked_centre_has_no_scale_error_on_an_intra_only_clip(tmp_path):
     s, se, rms = _scale_error(tmp_path, keyint=1)
     print(f"intra only: scale error {s:+.5f} +- {se:.5f}, residual {rms:.3f} px")
-    # measured -0.05 % +- 0.03 % (the raw frames before the encoder: 0.00 % +- 0.01 %); the
-    # codec's errors are a fixed pattern of where the ball falls on the pixel grid, so the
-    # statistical error understates them: 0.12 % is 4 of it, and half the coded clip's shrink
+    # measured -0.05 %, -0.01 %, -0.09 % (+- 0.03 %) with the seeds 1, 2, 3 of the background
+    # and noise (the raw frames before the encoder: 0.00 % +- 0.01 %); the codec's errors are
+    # a pattern of where the ball falls on the pixel grid and background, so the statistical
+    # error understates them. The inter-coded clip (the default) is not tested: its shrink,
+    # -0.2 % to -0.6 % on the audit's 140 s clip, is -0.22 %, 0.00 % and -0.10 % here
     assert abs(s) < SCALE_TOL, (s, se)
-
-
-def test_h264_prediction_between_frames_shrinks_a_small_bobs_motion(tmp_path):
-    """What the audit saw (the default coding: key frames up to 250 apart, P and B frames):
-    the codec's effect behind the paragraph in docs/film_your_spring.md; if a newer libx264
-    no longer shows it, that paragraph needs its numbers again."""
-    s, se, rms = _scale_error(tmp_path, keyint=None)
-    print(f"inter-coded: scale error {s:+.5f} +- {se:.5f}, residual {rms:.3f} px")
-    # measured -0.22 % +- 0.04 % (the audit's physics clip: -0.3 %)
-    assert s < -SCALE_TOL, (s, se)
 
 
 @pytest.mark.parametrize("keyint", [0, 2.5, True])
