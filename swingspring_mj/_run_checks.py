@@ -232,7 +232,7 @@ def estimate_cost(
     duration = sampling.duration
     if engine.cost == "rk4":
         # without dt: a model file's own step, else the point mass's default (1.25 ms, or
-        # T_Z / 800 for a faster spring; a segmented coil's default is at most 2.5 ms, so this
+        # T_Z / 640 for a faster spring; a segmented coil's default is at most 2.5 ms, so this
         # errs on the long side)
         step = (
             dt or getattr(options.get("model_file"), "timestep", None) or default_time_step(params)

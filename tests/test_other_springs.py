@@ -51,21 +51,27 @@ def test_mujocos_default_step_follows_the_vertical_period() -> None:
     """The XML's 1.25 ms is ``T_Z / 800`` of the paper's spring, and was used for every spring:
     on the 1 cm spring (``T_Z = 0.1 s``, 80 steps a period) MuJoCo ran 3.6e-8 m from ``exact``
     within 20 s (6e-5 m of swing) and its energy moved by 3.3e-5 of itself, against 1.5e-9
-    over 1000 s for the paper. A faster spring now gets the largest ``1.25 ms / n`` not above
-    ``T_Z / 800`` (here 0.125 ms, so every sampling 1.25 ms divides still runs): 1.9e-11 m and
-    1.1e-9 (bounds 5e-10 m and 1e-8: RK4's error at the paper's steps per period, with room for
-    the exact engine's own). The paper's spring and the slower ones keep 1.25 ms bit for bit."""
+    over 1000 s for the paper. A spring with fewer than 640 steps a period at 1.25 ms now gets
+    the largest ``1.25 ms / n`` not above ``T_Z / 640`` (the paper's energy criterion, 1e-8 over
+    its six modulation cycles, at 2.4 times its error; here 0.15625 ms, so every sampling 1.25 ms
+    divides still runs): 2.3e-11 m and 1.3e-9, bounds 5e-10 m and 1e-8 (RK4's error at 640
+    steps a period, with room for the exact engine's own). The paper's spring, the slower ones and those up to 1.25 times
+    faster keep 1.25 ms bit for bit."""
     assert default_time_step(PAPER_PARAMS) == DEFAULT_DT
     assert default_time_step(scaled(*SPRINGS["moon"])[0]) == DEFAULT_DT
+    # the whole +-10 % detuning domain keeps the paper's step; 1.26 times faster does not
+    for tuning in (0.9, 1.1, 1.25):
+        assert default_time_step(SpringParams.with_tuning(tuning)) == DEFAULT_DT, tuning
+    assert default_time_step(SpringParams.with_tuning(1.26)) == DEFAULT_DT / 2
     for name in ("lab", "tiny"):
         params = scaled(*SPRINGS[name])[0]
         n = round(DEFAULT_DT / default_time_step(params))
         assert default_time_step(params) == DEFAULT_DT / n
-        assert DEFAULT_DT / n <= params.period_Z / 800 < DEFAULT_DT / (n - 1), name
+        assert DEFAULT_DT / n <= params.period_Z / 640 < DEFAULT_DT / (n - 1), name
     params, state, _ = scaled(*SPRINGS["tiny"])
     ref = simulate("exact", state, params, duration=20.0, sample_dt=0.04)
     mj = simulate("mujoco", state, params, duration=20.0, sample_dt=0.04)
-    assert mj.settings["dt"] == DEFAULT_DT / 10
+    assert mj.settings["dt"] == DEFAULT_DT / 8
     assert float(np.max(np.linalg.norm(mj.pos - ref.pos, axis=1))) < 5e-10
     assert float(np.ptp(mj.energy) / mj.energy[0]) < 1e-8
 

@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 from swingspring_mj._run_checks import MUJOCO_STEP_SECONDS, mujoco_step_seconds
 from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._params import PAPER_PARAMS
-from swingspring_mj.core._sampling import DEFAULT_DT, STEPS_PER_VERTICAL_PERIOD_DEFAULT
+from swingspring_mj.core._sampling import DEFAULT_DT, default_step_divisor
 
 __all__ = [
     "MAX_AXIS_VALUES",
@@ -209,8 +209,7 @@ def _default_step_factor(values: dict[str, Any], columns: dict[str, NDArray]) ->
             period_z = period_r / (2.0 * get("tuning", 1.0))
         else:
             period_z = 2.0 * np.pi * np.sqrt(m / get("k", PAPER_PARAMS.k))
-        target = period_z / STEPS_PER_VERTICAL_PERIOD_DEFAULT
-        n = np.where(DEFAULT_DT <= target * (1.0 + 1e-9), 1.0, np.ceil(DEFAULT_DT / target))
+        n = default_step_divisor(period_z)
     # a value the point's own checks refuse (NaN, negative) counts as the paper's step here
     return np.where(np.isfinite(n) & (n >= 1.0), n, 1.0) * np.ones_like(m)
 

@@ -153,7 +153,7 @@ def simulate_mujoco(
         Length of the run, s.
     dt : float, optional
         Time step, s; at most ``T_Z / 20``. Default: the model's 1.25 ms, or ``1.25 ms / n``
-        not above ``T_Z / 800`` for a spring with ``T_Z < 1 s``
+        not above ``T_Z / 640`` for a spring with ``T_Z < 0.8 s``
         (:func:`~swingspring_mj.core._sampling.default_time_step`); for a segmented coil
         2.5 ms unless its fastest mode needs less
         (:func:`~swingspring_mj.core.real_spring.engine.default_real_time_step`).
@@ -215,7 +215,7 @@ def simulate_mujoco(
     if not state_list:
         raise InputError("no initial states given", parameter="state")
     sampling = Sampling.make(duration, sample_dt)
-    # 1.25 ms, or 1.25 ms / n <= T_Z / 800 for a faster spring
+    # 1.25 ms, or 1.25 ms / n <= T_Z / 640 for a faster spring
     dt = check_time_step(default_time_step(params) if dt is None else dt, params)
     stride = sampling.steps_per_sample(dt)
     for s in state_list:

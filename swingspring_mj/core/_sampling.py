@@ -6,7 +6,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from swingspring_mj.core._errors import InputError
 from swingspring_mj.core._params import SpringParams
@@ -19,6 +19,7 @@ __all__ = [
     "STEPS_PER_VERTICAL_PERIOD_DEFAULT",
     "STEPS_PER_VERTICAL_PERIOD_MIN",
     "Sampling",
+    "default_step_divisor",
     "default_time_step",
 ]
 
@@ -30,13 +31,16 @@ DEFAULT_DT = 0.00125
 largest round step that keeps the energy error of the 1000 s run below 1e-8 relative); a
 faster spring takes :func:`default_time_step`."""
 
-STEPS_PER_VERTICAL_PERIOD_DEFAULT = 800
-"""RK4 steps per vertical period ``T_Z`` of MuJoCo's default step (:func:`default_time_step`):
-:data:`DEFAULT_DT` is ``T_Z / 800`` of the paper's spring. RK4's error grows as
-``(omega_Z dt)^4`` per unit ``omega_Z t``, so a step fixed in seconds loses accuracy on a faster
-spring (a 1 cm spring, ``T_Z = 0.1 s``, at 1.25 ms: its step 1.2e-3 deg off the ``exact``
-engine's over 3.6 modulation cycles, 4000 times the paper's error); at least 800 steps per period
-keep every spring at the paper's accuracy per modulation cycle."""
+STEPS_PER_VERTICAL_PERIOD_DEFAULT = 640
+"""Fewest RK4 steps per vertical period ``T_Z`` of MuJoCo's default step
+(:func:`default_time_step`). :data:`DEFAULT_DT` is ``T_Z / 800`` of the paper's spring, chosen
+to keep the energy error of its 1000 s run (six modulation cycles) below 1e-8 (1.5e-9
+measured); RK4's error grows as ``(omega_Z dt)^4`` per unit ``omega_Z t``, so a step fixed in
+seconds loses accuracy on a faster spring (a 1 cm spring, ``T_Z = 0.1 s``, at 1.25 ms: 80
+steps a period, its step 1.2e-3 deg off the ``exact`` engine's over 3.6 modulation cycles and
+its energy moving by 3.3e-5 in 20 s). 640 steps keep the same criterion on every spring
+(``(800/640)^4 = 2.4`` times the paper's error: 3.7e-9), and let 1.25 ms stand for springs up
+to 1.25 times faster than the paper's, the whole +-10 % detuning domain among them."""
 
 STEPS_PER_VERTICAL_PERIOD_MIN = 20
 """A time step must resolve the vertical period T_Z = 2 pi / omega_Z with at least this many
@@ -56,23 +60,30 @@ def max_time_step(params: SpringParams) -> float:
     return params.period_Z / STEPS_PER_VERTICAL_PERIOD_MIN
 
 
-def default_time_step(params: SpringParams) -> float:
-    """MuJoCo's time step when none is given, s: :data:`DEFAULT_DT` (the XML's 1.25 ms) for the
-    paper's spring and every slower one, and for a faster spring (``T_Z / 800 < 1.25 ms``) the
-    largest ``1.25 ms / n`` (``n`` a whole number) not above
-    ``T_Z / STEPS_PER_VERTICAL_PERIOD_DEFAULT``.
+def default_step_divisor(period_z: ArrayLike) -> NDArray[np.float64]:
+    """``n`` of MuJoCo's default step ``DEFAULT_DT / n`` for vertical periods ``period_z`` (s,
+    any shape): 1 while :data:`DEFAULT_DT` is at most ``T_Z /``
+    :data:`STEPS_PER_VERTICAL_PERIOD_DEFAULT`, else the fewest whole ``n`` that make it so."""
+    target = np.asarray(period_z, dtype=float) / STEPS_PER_VERTICAL_PERIOD_DEFAULT
+    with np.errstate(divide="ignore", invalid="ignore"):
+        n = np.ceil(DEFAULT_DT / target * (1.0 - 1e-12))
+    return np.where(DEFAULT_DT <= target * (1.0 + 1e-9), 1.0, n)
 
-    A faster spring thus takes at least as many steps per vertical period as the paper's, so
-    its accuracy per modulation cycle is the paper's, and its step divides every sample
-    interval that 1.25 ms divides (the default 0.05 s among them): a sampling that runs on the
-    paper's spring runs on any, and the step does not depend on it (a model file written with
-    it, ``swingspring model``, runs at any of them). The paper's spring and the slower ones keep
-    the XML's step bit for bit.
+
+def default_time_step(params: SpringParams) -> float:
+    """MuJoCo's time step when none is given, s: :data:`DEFAULT_DT` (the XML's 1.25 ms) while it
+    is at most ``T_Z / 640`` (:data:`STEPS_PER_VERTICAL_PERIOD_DEFAULT`: the paper's spring,
+    every slower one and those up to 1.25 times faster), else the largest ``1.25 ms / n``
+    (``n`` a whole number, :func:`default_step_divisor`) not above ``T_Z / 640``.
+
+    Every spring thus runs at the paper's accuracy criterion (its energy error per modulation
+    cycle at most 2.4 times the paper's), and the step divides every sample interval that
+    1.25 ms divides (the default 0.05 s among them): a sampling that runs on the paper's spring
+    runs on any, and the step does not depend on it (a model file written with it,
+    ``swingspring model``, runs at any of them). The paper's spring and those up to 1.25 times
+    faster keep the XML's step bit for bit.
     """
-    target = params.period_Z / STEPS_PER_VERTICAL_PERIOD_DEFAULT
-    if DEFAULT_DT <= target * (1.0 + 1e-9):
-        return DEFAULT_DT
-    return DEFAULT_DT / math.ceil(DEFAULT_DT / target * (1.0 - 1e-12))
+    return DEFAULT_DT / float(default_step_divisor(params.period_Z))
 
 
 def check_time_step(dt: float, params: SpringParams) -> float:

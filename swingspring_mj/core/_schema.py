@@ -259,7 +259,7 @@ class RunSettings:
         cf_unit="s",
         description="MuJoCo RK4 time step",
         note=(
-            "0.00125, or 0.00125/n <= T_Z/800 for a spring with T_Z < 1 s; a segmented coil "
+            "0.00125, or 0.00125/n <= T_Z/640 for a spring with T_Z < 0.8 s; a segmented coil "
             "0.0025 unless its fastest mode needs less; the fixed step of exact/cubic, or caps "
             "their adaptive step"
         ),

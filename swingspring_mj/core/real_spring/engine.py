@@ -441,14 +441,15 @@ def _real_model(
 
     ``dt=None`` resolves to :func:`default_real_time_step` for a segmented coil, else the
     point mass's :func:`~swingspring_mj.core._sampling.default_time_step` (the model's 1.25 ms;
-    ``1.25 ms / n <= T_Z / 800`` on a faster spring); any step is checked against ``T_Z / 20``,
-    the sample interval and the coil's fastest mode. ``compute=True``: the engine's model
-    without the viewer's parts (:func:`~swingspring_mj.core._model.strip_for_compute`).
+    ``1.25 ms / n <= T_Z / 640`` on a spring with ``T_Z < 0.8 s``); any step is checked against
+    ``T_Z / 20``, the sample interval and the coil's fastest mode. ``compute=True``: the
+    engine's model without the viewer's parts
+    (:func:`~swingspring_mj.core._model.strip_for_compute`).
     """
     if dt is not None:
         dt = check_time_step(dt, params)
         sampling.steps_per_sample(dt)
-    point_step = default_time_step(params)  # 1.25 ms, or 1.25 ms / n <= T_Z / 800
+    point_step = default_time_step(params)  # 1.25 ms, or 1.25 ms / n <= T_Z / 640
     model = build_model(params, timestep=dt or point_step, options=options, compute=compute)
     model.opt.integrator = INTEGRATORS[integrator]
     omega_max = None if options.is_point_mass else _omega_max(model)
