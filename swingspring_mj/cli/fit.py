@@ -265,31 +265,17 @@ def _fit(
     ``camera``: the camera's centre, m, or None)."""
     from swingspring_mj.fit._fit import fit_clip
 
+    clip = (traj.t, traj.pos[:, 0], traj.pos[:, 1], z)
+    common = {
+        "mass": args.mass,
+        "gravity": gravity,
+        "free": free,
+        "fixed": fixed,
+        "train_until": args.train_until,
+        "camera_m": camera,
+    }
     if options is None:
-        return fit_clip(
-            traj.t,
-            traj.pos[:, 0],
-            traj.pos[:, 1],
-            z,
-            mass=args.mass,
-            gravity=gravity,
-            free=free,
-            fixed=fixed,
-            train_until=args.train_until,
-            camera_m=camera,
-        )
+        return fit_clip(*clip, **common)
     from swingspring_mj.fit._real import fit_real_clip
 
-    return fit_real_clip(
-        traj.t,
-        traj.pos[:, 0],
-        traj.pos[:, 1],
-        z,
-        mass=args.mass,
-        options=options,
-        gravity=gravity,
-        free=free,
-        fixed=fixed,
-        train_until=args.train_until,
-        camera_m=camera,
-    )
+    return fit_real_clip(*clip, options=options, **common)
