@@ -14,21 +14,13 @@ from pathlib import Path
 import mujoco
 import numpy as np
 import pytest
+from cli_refusal import refusal as _refusal
 
 import swingspring_mj as ss
 from swingspring_mj.cli import main
 from swingspring_mj.core._mjcf import write_model
 
 ENV = {**os.environ, "MUJOCO_GL": "egl"}
-
-
-def _refusal(capsys, argv) -> str:
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    assert code == 2, (code, out, err)
-    assert err.count("\n") == 1 and err.startswith("swingspring: error: "), err
-    assert "Traceback" not in err
-    return err
 
 
 @pytest.fixture(scope="module")

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+from cli_refusal import refusal as _refusal
 
 import swingspring_mj as ss
 from swingspring_mj.cli import main
@@ -18,17 +19,6 @@ from swingspring_mj.measure import _tabular
 cv2 = pytest.importorskip("cv2")
 
 BACKGROUND = 30  # grey level of the synthetic clips' background (BGR 30,30,30)
-
-
-def _refusal(capsys, argv, *words) -> str:
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    assert code == 2, (code, out, err)
-    assert err.count("\n") == 1 and err.startswith("swingspring: error: "), err
-    assert "Traceback" not in err
-    for w in words:
-        assert w in err, (w, err)
-    return err
 
 
 @pytest.fixture(scope="module")

@@ -16,22 +16,12 @@ import time
 
 import numpy as np
 import pytest
+from cli_refusal import refusal as _refusal
 
 from swingspring_mj import SwingSpringError
 from swingspring_mj.cli import main
 from swingspring_mj.measure import _tabular
 from swingspring_mj.measure._tabular import read_any
-
-
-def _refusal(capsys, argv, *words) -> str:
-    code = main([str(a) for a in argv])
-    out, err = capsys.readouterr()
-    assert code == 2, (code, out, err)
-    assert err.count("\n") == 1 and err.startswith("swingspring: error: "), err
-    assert "Traceback" not in err
-    for w in words:
-        assert w in err, (w, err)
-    return err
 
 
 # ------------------------------------------------------------ 1. fit --mass / --gravity bounds

@@ -55,8 +55,8 @@ def test_mujocos_default_step_follows_the_vertical_period() -> None:
     the largest ``1.25 ms / n`` not above ``T_Z / 640`` (the paper's energy criterion, 1e-8 over
     its six modulation cycles, at 2.4 times its error; here 0.15625 ms, so every sampling 1.25 ms
     divides still runs): 2.3e-11 m and 1.3e-9, bounds 5e-10 m and 1e-8 (RK4's error at 640
-    steps a period, with room for the exact engine's own). The paper's spring, the slower ones and those up to 1.25 times
-    faster keep 1.25 ms bit for bit."""
+    steps a period, with room for the exact engine's own). The paper's spring, the slower ones
+    and those up to 1.25 times faster keep 1.25 ms bit for bit."""
     assert default_time_step(PAPER_PARAMS) == DEFAULT_DT
     assert default_time_step(scaled(*SPRINGS["moon"])[0]) == DEFAULT_DT
     # the whole +-10 % detuning domain keeps the paper's step; 1.26 times faster does not
