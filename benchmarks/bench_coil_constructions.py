@@ -282,13 +282,18 @@ def path_runs(duration: float) -> dict:
                 PAPER_STATE, TUNED, options, duration=duration, nthread=1
             ).trajectory
             runs[label] = (tr.pos, time.process_time() - c0)
-    chain = runs["chain"][0]
-    amp = float(np.max(np.hypot(chain[:, 0], chain[:, 1])))
-    out = {"chain": {"cpu_s": runs["chain"][1]}}
-    for label in PATH_RUNS:
-        pos, cpu = runs[label]
-        dist = np.linalg.norm(pos - chain, axis=1)
-        out[label] = {
+    out = _against(runs, runs["chain"][0])
+    return {"chain": {"cpu_s": runs["chain"][1]}, **{label: out[label] for label in PATH_RUNS}}
+
+
+def _against(runs: dict, reference: np.ndarray) -> dict:
+    """CPU s and the largest bob distance from ``reference`` (n, 3), in its swing amplitude,
+    over the whole run and its first half, of each ``(pos, cpu_s)`` of ``runs``."""
+    amp = float(np.max(np.hypot(reference[:, 0], reference[:, 1])))
+    out = {}
+    for key, (pos, cpu) in runs.items():
+        dist = np.linalg.norm(pos - reference, axis=1)
+        out[key] = {
             "cpu_s": cpu,
             "path_in_amplitude": float(dist.max()) / amp,
             "path_in_amplitude_first_half": float(dist[: dist.size // 2].max()) / amp,
@@ -325,17 +330,7 @@ def coarse_step_runs(duration: float) -> dict:
                 runs[f"{label} at {1e3 * step:.3g} ms"] = (tr.pos, time.process_time() - c0)
     finally:
         engine.MAX_OMEGA_DT = saved
-    reference = next(iter(runs.values()))[0]
-    amp = float(np.max(np.hypot(reference[:, 0], reference[:, 1])))
-    out = {}
-    for key, (pos, cpu) in runs.items():
-        dist = np.linalg.norm(pos - reference, axis=1)
-        out[key] = {
-            "cpu_s": cpu,
-            "path_in_amplitude": float(dist.max()) / amp,
-            "path_in_amplitude_first_half": float(dist[: dist.size // 2].max()) / amp,
-        }
-    return out
+    return _against(runs, next(iter(runs.values()))[0])
 
 
 def main(argv: list[str] | None = None) -> int:
